@@ -1,0 +1,104 @@
+"""Shared pieces of the command line: a parser that errs on one line, argument types, output."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any, NoReturn
+
+from robosurvey.coverage.grid import Grid, Target
+from robosurvey.errors import InputError, RobosurveyError
+from robosurvey.io.atomic import write_text_atomic
+from robosurvey.units import parse_length
+
+__all__ = [
+    "OneLineParser",
+    "length",
+    "positive_int",
+    "progress_wanted",
+    "target_from_text",
+    "write_json",
+]
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An :class:`argparse.ArgumentParser` whose errors are one line: ``prog: error: ...``."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def _argtype(parse: Any, what: str) -> Any:
+    def convert(text: str) -> Any:
+        try:
+            return parse(text)
+        except (RobosurveyError, ValueError) as err:
+            raise argparse.ArgumentTypeError(f"invalid {what} {text!r}: {err}") from None
+
+    convert.__name__ = what
+    return convert
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise InputError("expected a whole number") from None
+    if value < 1:
+        raise InputError("must be at least 1")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise InputError("must be at least 0")
+    return value
+
+
+def _length(text: str) -> float:
+    value = parse_length(text)
+    if value <= 0:
+        raise InputError("must be positive")
+    return value
+
+
+positive_int = _argtype(_positive_int, "positive integer")
+non_negative_int = _argtype(_non_negative_int, "count")
+length = _argtype(_length, "length")
+
+
+def target_from_text(text: str, grid: Grid) -> Target:
+    """Read ``--object``: ``DXxDY`` in cells when unitless (``0.5x0.25``) or with units
+    (``15cmx7.5cm``)."""
+    parts = text.lower().replace("\N{MULTIPLICATION SIGN}", "x").split("x")
+    if len(parts) != 2 or not all(p.strip() for p in parts):
+        raise InputError(f"--object must look like 0.5x0.25 (cells) or 15cmx7.5cm, got {text!r}")
+    sides = []
+    for part in parts:
+        part = part.strip()
+        try:
+            number = float(part)
+        except ValueError:
+            sides.append(parse_length(part))
+        else:
+            sides.append(number * grid.cell_size)
+    target = Target(dx=sides[0], dy=sides[1])
+    target.check_fits(grid)
+    return target
+
+
+def progress_wanted(quiet: bool) -> bool:
+    """Progress bars go to stderr, only when it is a terminal and ``--quiet`` is not given."""
+    return not quiet and sys.stderr.isatty()
+
+
+def write_json(doc: Any, destination: str) -> None:
+    """Write ``doc`` as JSON to a file (atomically) or to stdout for ``-``."""
+    text = json.dumps(doc, indent=1, allow_nan=False) + "\n"
+    if destination == "-":
+        sys.stdout.write(text)
+    else:
+        write_text_atomic(Path(destination), text)

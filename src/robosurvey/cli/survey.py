@@ -1,0 +1,217 @@
+"""``robosurvey survey`` and ``robosurvey plan``: compare planners, or write one planner's path."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from robosurvey.cli.common import (
+    OneLineParser,
+    length,
+    non_negative_int,
+    positive_int,
+    progress_wanted,
+    target_from_text,
+    write_json,
+)
+from robosurvey.coverage.grid import Grid, sensor_range_of
+from robosurvey.coverage.planners import PLANNERS, plan
+from robosurvey.coverage.survey import SurveyComparison, compare_planners
+from robosurvey.errors import UnknownNameError
+from robosurvey.io.paths import read_path_csv, write_path
+from robosurvey.robot import TURN_KINDS, resolve_robot
+
+__all__ = ["add_parsers"]
+
+
+def _area_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--rows", type=positive_int, default=8, help="cells along y (default 8)")
+    parser.add_argument("--cols", type=positive_int, default=8, help="cells along x (default 8)")
+    parser.add_argument(
+        "--cell",
+        type=length,
+        default=0.3,
+        metavar="SIZE",
+        help="cell side, e.g. 30cm or 0.3 (metres; default 0.3)",
+    )
+    parser.add_argument(
+        "--object",
+        default="0.5x0.25",
+        metavar="DXxDY",
+        help="object sides, in cells when unitless (default 0.5x0.25)",
+    )
+    parser.add_argument(
+        "--range",
+        type=length,
+        default=None,
+        dest="sensor_range",
+        metavar="R",
+        help="sensor range (default: half a cell)",
+    )
+
+
+def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
+    """Register ``survey`` and ``plan``."""
+    survey = subparsers.add_parser(
+        "survey",
+        help="compare coverage planners by the cumulative probability of detection",
+        description="Plan each planner's path (or read yours with --path), compute its exact "
+        "cumulative probability of detection, expected detection time and search efficiency, "
+        "and check them by Monte Carlo.",
+    )
+    _area_arguments(survey)
+    survey.add_argument(
+        "--planners",
+        default=None,
+        help=f"comma-separated planners (default: {','.join(PLANNERS)})",
+    )
+    survey.add_argument(
+        "--path",
+        type=Path,
+        default=None,
+        metavar="FILE.csv",
+        help="also (or, without --planners, only) evaluate this row,col path",
+    )
+    survey.add_argument("--robot", default="paper", help="paper or FILE.toml (speed, turn time)")
+    survey.add_argument(
+        "--turns",
+        choices=TURN_KINDS,
+        default="pivot",
+        help="turn kind for the time model (default pivot, on one wheel)",
+    )
+    survey.add_argument(
+        "--trials",
+        type=non_negative_int,
+        default=20000,
+        help="Monte Carlo objects per path (default 20000, 0 for none)",
+    )
+    survey.add_argument("--seed", type=int, default=1, help="Monte Carlo seed (default 1)")
+    survey.add_argument("--json", default=None, metavar="FILE|-", help="write the results as JSON")
+    survey.add_argument(
+        "--plot",
+        type=Path,
+        default=None,
+        metavar="FILE.png",
+        help="write the detection-curve figure",
+    )
+    survey.add_argument("--quiet", action="store_true", help="no progress bar")
+    survey.set_defaults(handler=run_survey)
+
+    plan_parser = subparsers.add_parser(
+        "plan",
+        help="write one planner's path as cells and metric coordinates",
+        description="Plan a coverage path and write it as CSV (step,row,col,x_m,y_m) or JSON.",
+    )
+    _area_arguments(plan_parser)
+    plan_parser.add_argument(
+        "--planner",
+        default="probabilistic",
+        help=f"one of {', '.join(PLANNERS)} (default probabilistic)",
+    )
+    plan_parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="path.csv|path.json",
+        help="output file (default: CSV on stdout)",
+    )
+    plan_parser.add_argument(
+        "--plot", type=Path, default=None, metavar="FILE.png", help="draw the path"
+    )
+    plan_parser.set_defaults(handler=run_plan)
+
+
+def _planner_names(text: str) -> list[str]:
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    for name in names:
+        if name not in PLANNERS:
+            raise UnknownNameError(f"unknown planner {name!r}; choose from {', '.join(PLANNERS)}")
+    if not names:
+        raise UnknownNameError(f"--planners is empty; choose from {', '.join(PLANNERS)}")
+    return names
+
+
+def run_survey(args: argparse.Namespace) -> int:
+    """Handler of ``robosurvey survey``."""
+    grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
+    target = target_from_text(args.object, grid)
+    robot = resolve_robot(args.robot)
+    if args.planners is not None:
+        names = _planner_names(args.planners)
+    else:
+        names = [] if args.path is not None else list(PLANNERS)
+    paths = [(args.path.stem, read_path_csv(args.path, grid))] if args.path is not None else []
+    comparison = compare_planners(
+        grid,
+        target,
+        planners=names,
+        paths=paths,
+        sensor_range=args.sensor_range,
+        robot=robot,
+        turn=args.turns,
+        trials=args.trials,
+        rng=args.seed,
+        progress=progress_wanted(args.quiet),
+    )
+    if args.json is not None:
+        write_json(comparison.to_dict(), args.json)
+    if args.plot is not None:
+        from robosurvey.plot import save_figure
+        from robosurvey.plot.coverage import comparison_figure
+
+        save_figure(comparison_figure(comparison), args.plot)
+    if args.json != "-":
+        print(format_comparison(comparison))
+    return 0
+
+
+def format_comparison(comparison: SurveyComparison) -> str:
+    """A plain-text table of a comparison."""
+    g, t, robot = comparison.grid, comparison.target, comparison.robot
+    lines = [
+        f"{g.rows} x {g.cols} cells of {g.cell_size:g} m; object {t.dx:g} m x {t.dy:g} m; "
+        f"sensor range {comparison.sensor_range:g} m; robot {robot.name} "
+        f"({robot.straight_speed:.3g} m/s)",
+        f"{'path':<16}{'steps':>6}{'turns':>6}{'revisits':>9}{'E[T] steps':>11}{'E[T] s':>9}"
+        f"{'efficiency':>11}  Monte Carlo E[T] steps (95% CI)",
+    ]
+    for e in comparison.evaluations:
+        mc = ""
+        if e.montecarlo is not None:
+            lo, hi = e.montecarlo.ci95_steps
+            mc = (
+                f"{e.montecarlo.expected_steps:.2f} [{lo:.2f}, {hi:.2f}] (n={e.montecarlo.trials})"
+            )
+        lines.append(
+            f"{e.name:<16}{e.shape.steps:>6}{e.shape.turns:>6}{e.shape.revisits:>9}"
+            f"{e.expected_steps:>11.2f}{e.expected_s:>9.1f}{e.efficiency:>11.3f}  {mc}"
+        )
+    lines.append(
+        f"{'Koopman limit':<16}{'':>21}{comparison.limit_steps:>11.2f}{comparison.limit_s:>9.1f}"
+        f"{1.0:>11.3f}"
+    )
+    return "\n".join(lines)
+
+
+def run_plan(args: argparse.Namespace) -> int:
+    """Handler of ``robosurvey plan``."""
+    grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
+    target = target_from_text(args.object, grid)
+    cells = plan(args.planner, grid, target, sensor_range=sensor_range_of(grid, args.sensor_range))
+    if args.out is not None:
+        write_path(args.out, cells, grid, planner=args.planner)
+    else:
+        from robosurvey.io.paths import path_to_csv
+
+        sys.stdout.write(path_to_csv(cells, grid))
+    if args.plot is not None:
+        from matplotlib.figure import Figure
+
+        from robosurvey.plot import save_figure
+        from robosurvey.plot.coverage import plot_path
+
+        fig = Figure(figsize=(6, 6 * grid.rows / grid.cols + 0.5))
+        plot_path(fig.subplots(), cells, grid, title=f"{args.planner}, {grid.rows} x {grid.cols}")
+        save_figure(fig, args.plot)
+    return 0

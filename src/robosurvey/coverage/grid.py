@@ -1,0 +1,235 @@
+"""The surveyed area as a grid of square cells, the hidden object, and cell paths.
+
+Conventions (see ``docs/conventions.md``): cell ``(row, col)`` is the square
+``[col S, (col + 1) S] x [row S, (row + 1) S]`` in the area's metric frame (x along columns,
+y along rows, metres); the robot starts at the centre of cell ``(0, 0)``. A path is an
+``(K, 2)`` integer array of ``(row, col)`` cells, one per step: step 0 is the start cell and
+step k the cell entered by the k-th move.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robosurvey.errors import InputError, PathError
+
+__all__ = ["Grid", "Target", "check_cells", "sensor_range_of", "world_from_cells"]
+
+
+def _check_count(name: str, value: object) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or int(value) < 1:
+        raise InputError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def _check_length(name: str, value: object, *, allow_zero: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InputError(f"{name} must be a number of metres, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+        bound = "non-negative" if allow_zero else "positive"
+        raise InputError(f"{name} must be {bound} and finite, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Grid:
+    """A ``rows x cols`` grid of square cells of side ``cell_size`` metres.
+
+    Parameters
+    ----------
+    rows, cols
+        Number of cells along y and along x.
+    cell_size
+        Side S of a cell [m].
+    blocked
+        Cells ``(row, col)`` the robot cannot enter and where no object lies. Planners do not
+        handle obstacles yet and reject a grid with blocked cells.
+
+    Examples
+    --------
+    >>> grid = Grid(rows=5, cols=6, cell_size=0.3)
+    >>> grid.n_free, round(grid.area, 2)
+    (30, 2.7)
+    """
+
+    rows: int
+    cols: int
+    cell_size: float = 0.3
+    blocked: frozenset[tuple[int, int]] = field(default_factory=frozenset)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rows", _check_count("rows", self.rows))
+        object.__setattr__(self, "cols", _check_count("cols", self.cols))
+        object.__setattr__(self, "cell_size", _check_length("cell size", self.cell_size))
+        blocked = frozenset((int(r), int(c)) for r, c in self.blocked)
+        for r, c in blocked:
+            if not (0 <= r < self.rows and 0 <= c < self.cols):
+                raise InputError(
+                    f"blocked cell {(r, c)} lies outside the {self.rows}x{self.cols} grid"
+                )
+        if (0, 0) in blocked:
+            raise InputError("the start cell (0, 0) cannot be blocked")
+        object.__setattr__(self, "blocked", blocked)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(rows, cols)``."""
+        return (self.rows, self.cols)
+
+    @property
+    def n_free(self) -> int:
+        """Number of cells that are not blocked."""
+        return self.rows * self.cols - len(self.blocked)
+
+    @property
+    def area(self) -> float:
+        """Area where the object may lie: the free cells [m^2]."""
+        return self.n_free * self.cell_size**2
+
+    @property
+    def long_side(self) -> float:
+        """Length of the longer side of the grid [m]."""
+        return max(self.rows, self.cols) * self.cell_size
+
+    def free_mask(self) -> NDArray[np.bool_]:
+        """``(rows, cols)`` boolean array, True where a cell is free."""
+        mask = np.ones(self.shape, dtype=bool)
+        for r, c in self.blocked:
+            mask[r, c] = False
+        return mask
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Target:
+    """The hidden object: a ``dx x dy`` rectangle [m] with uniformly random centre and
+    orientation (NOTES.md section 1). ``Target(dx=0, dy=0)`` is a point object.
+
+    Examples
+    --------
+    >>> Target.in_cells(0.5, 0.25, cell_size=0.3)
+    Target(dx=0.15, dy=0.075)
+    """
+
+    dx: float
+    dy: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "dx", _check_length("object length dx", self.dx, allow_zero=True))
+        object.__setattr__(self, "dy", _check_length("object width dy", self.dy, allow_zero=True))
+
+    @classmethod
+    def in_cells(cls, dx: float, dy: float, *, cell_size: float) -> Target:
+        """A target given in cell sides, the default unit of ``--object``."""
+        return cls(dx=dx * cell_size, dy=dy * cell_size)
+
+    @property
+    def mean_width(self) -> float:
+        """Mean caliper width over uniform orientations, 2 (dx + dy) / pi [m] (Cauchy)."""
+        return 2.0 * (self.dx + self.dy) / math.pi
+
+    @property
+    def circumradius(self) -> float:
+        """Half the diagonal [m]: no point of the object is farther from its centre."""
+        return 0.5 * math.hypot(self.dx, self.dy)
+
+    @property
+    def is_point(self) -> bool:
+        """True for a point object (dx = dy = 0)."""
+        return self.dx == 0 and self.dy == 0
+
+    def check_fits(self, grid: Grid) -> None:
+        """Raise :class:`InputError` unless the object fits in the area (sides against sides)."""
+        width, height = grid.cols * grid.cell_size, grid.rows * grid.cell_size
+        if max(self.dx, self.dy) > max(width, height) or min(self.dx, self.dy) > min(
+            width, height
+        ):
+            raise InputError(
+                f"object {self.dx:g} m x {self.dy:g} m is larger than the "
+                f"{width:g} m x {height:g} m area"
+            )
+
+
+def check_cells(
+    cells: ArrayLike, grid: Grid, *, lines: NDArray[np.int64] | None = None
+) -> NDArray[np.int64]:
+    """Validate a cell path and return it as an ``(K, 2)`` int64 array of ``(row, col)``.
+
+    The path must start at ``(0, 0)``, stay inside the grid, avoid blocked cells and move
+    between 4-neighbours. ``lines`` (one per cell) are file line numbers for the messages.
+
+    Raises
+    ------
+    PathError
+        Naming the first offending step (and its line when ``lines`` is given).
+    """
+    array = np.asarray(cells)
+    if array.ndim != 2 or array.shape[1] != 2 or len(array) == 0:
+        raise PathError(
+            f"a path must be a non-empty (K, 2) array of (row, col), got shape {array.shape}"
+        )
+    if not np.issubdtype(array.dtype, np.integer) and (
+        not np.all(np.isfinite(array)) or np.any(array != np.round(array))
+    ):
+        raise PathError("path cells must be integers")
+    path = array.astype(np.int64)
+
+    def where(i: int) -> str:
+        if lines is not None:
+            return f"line {int(lines[i])}"
+        return f"step {i}"
+
+    def fail(i: int, what: str) -> PathError:
+        return PathError(
+            f"{where(i)}: {what}", index=i, line=None if lines is None else int(lines[i])
+        )
+
+    if tuple(path[0]) != (0, 0):
+        raise fail(0, f"the path must start at cell (0, 0), got {tuple(int(v) for v in path[0])}")
+    outside = np.flatnonzero(
+        (path[:, 0] < 0) | (path[:, 0] >= grid.rows) | (path[:, 1] < 0) | (path[:, 1] >= grid.cols)
+    )
+    if outside.size:
+        i = int(outside[0])
+        raise fail(
+            i, f"cell {tuple(int(v) for v in path[i])} is outside the {grid.rows}x{grid.cols} grid"
+        )
+    if grid.blocked:
+        free = grid.free_mask()
+        bad = np.flatnonzero(~free[path[:, 0], path[:, 1]])
+        if bad.size:
+            i = int(bad[0])
+            raise fail(i, f"cell {tuple(int(v) for v in path[i])} is blocked")
+    jumps = np.flatnonzero(np.abs(np.diff(path, axis=0)).sum(axis=1) != 1)
+    if jumps.size:
+        i = int(jumps[0]) + 1
+        raise fail(
+            i,
+            f"cell {tuple(int(v) for v in path[i])} is not a 4-neighbour of the previous cell "
+            f"{tuple(int(v) for v in path[i - 1])}",
+        )
+    return path
+
+
+def world_from_cells(cells: ArrayLike, grid: Grid) -> NDArray[np.float64]:
+    """Centres of cells ``(K, 2)`` ``(row, col)`` as metric ``(K, 2)`` ``(x, y)`` [m]."""
+    cells = np.asarray(cells)
+    return (cells[:, ::-1].astype(np.float64) + 0.5) * grid.cell_size
+
+
+def sensor_range_of(grid: Grid, sensor_range: float | None) -> float:
+    """The sensor range R [m] to use: ``sensor_range``, or the paper's S / 2 when ``None``.
+
+    Raises
+    ------
+    InputError
+        ``sensor_range`` is not positive and finite.
+    """
+    if sensor_range is None:
+        return grid.cell_size / 2
+    return _check_length("sensor range", sensor_range)

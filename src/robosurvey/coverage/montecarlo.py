@@ -1,0 +1,179 @@
+"""Monte Carlo check of the detection model: random objects tested against the path.
+
+An implementation independent of :mod:`robosurvey.coverage.exact`: it draws objects (centre
+uniform over the free area, orientation uniform in ``[0, pi)``) and tests each against the
+node squares and edge rectangles of the path by the separating-axis theorem, with no polygon
+clipping and no patterns. The first step at which any footprint touching the object was
+reached is its detection step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from tqdm import tqdm
+
+from robosurvey.coverage.footprint import NEVER, first_steps
+from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
+from robosurvey.errors import InputError
+
+__all__ = ["MonteCarloResult", "empirical_cdf", "simulate_detections"]
+
+Rng = np.random.Generator | int | None
+_CHUNK = 1 << 16  # objects tested at once (about 0.5 kB each)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MonteCarloResult:
+    """Detection steps of random objects.
+
+    Attributes
+    ----------
+    steps
+        ``(N,)`` detection step of each object, -1 for an object the path never detects.
+    """
+
+    steps: NDArray[np.int64]
+
+    @property
+    def trials(self) -> int:
+        """Number of objects drawn."""
+        return len(self.steps)
+
+    @property
+    def detected_fraction(self) -> float:
+        """Fraction of the objects the path detects at all."""
+        return float(np.mean(self.steps >= 0))
+
+    def expected(self, times: NDArray[np.float64] | None = None) -> tuple[float, float, float]:
+        """Mean detection time of the detected objects and its 95 % confidence interval.
+
+        ``times`` ``(K,)`` maps steps to seconds; without it the result is in steps. The
+        interval is the normal one, mean +- 1.96 standard errors.
+        """
+        detected = self.steps[self.steps >= 0]
+        if detected.size == 0:
+            return (math.nan, math.nan, math.nan)
+        values = detected.astype(np.float64) if times is None else times[detected]
+        mean = float(values.mean())
+        half = (
+            1.96 * float(values.std(ddof=1)) / math.sqrt(values.size)
+            if values.size > 1
+            else math.inf
+        )
+        return (mean, mean - half, mean + half)
+
+
+def empirical_cdf(result: MonteCarloResult, n_steps: int) -> NDArray[np.float64]:
+    """``(n_steps,)`` fraction of the objects detected at or before each step."""
+    detected = result.steps[result.steps >= 0]
+    counts = np.bincount(detected, minlength=n_steps)[:n_steps]
+    return np.cumsum(counts) / result.trials
+
+
+def _hits(
+    d: NDArray[np.float64],
+    cos: NDArray[np.float64],
+    sin: NDArray[np.float64],
+    object_extent: tuple[NDArray[np.float64], NDArray[np.float64]],
+    object_half: tuple[float, float],
+    box_half: tuple[float, float],
+) -> NDArray[np.bool_]:
+    """Separating-axis test of rotated rectangles against axis-aligned boxes.
+
+    ``d`` ``(N, m, 2)`` is the object centre minus the box centre; ``cos``/``sin`` ``(N, 1)``
+    the object's orientation; ``object_extent`` its half extents along x and y ``(N, 1)``;
+    ``object_half`` and ``box_half`` the half sides. Returns ``(N, m)``, True where they meet.
+    """
+    c, s = np.abs(cos), np.abs(sin)
+    bx, by = box_half
+    ok = np.abs(d[..., 0]) <= bx + object_extent[0]
+    ok &= np.abs(d[..., 1]) <= by + object_extent[1]
+    ok &= np.abs(d[..., 0] * cos + d[..., 1] * sin) <= object_half[0] + bx * c + by * s
+    ok &= np.abs(d[..., 1] * cos - d[..., 0] * sin) <= object_half[1] + bx * s + by * c
+    return ok
+
+
+def simulate_detections(
+    cells: NDArray[np.int64],
+    grid: Grid,
+    target: Target,
+    *,
+    trials: int,
+    sensor_range: float | None = None,
+    rng: Rng = None,
+    progress: bool = False,
+) -> MonteCarloResult:
+    """Draw ``trials`` random objects and find the step at which the path detects each.
+
+    Parameters
+    ----------
+    cells
+        ``(K, 2)`` path of ``(row, col)`` cells.
+    grid, target
+        The area and the object model.
+    trials
+        Number of objects, at least 1.
+    sensor_range
+        R [m]; ``None`` for S / 2.
+    rng
+        A numpy Generator or a seed; ``None`` draws fresh entropy.
+    progress
+        Show a progress bar on stderr.
+    """
+    if isinstance(trials, bool) or not isinstance(trials, int | np.integer) or trials < 1:
+        raise InputError(f"trials must be a positive integer, got {trials!r}")
+    cells = check_cells(cells, grid)
+    generator = np.random.default_rng(rng)
+    s = grid.cell_size
+    r = sensor_range_of(grid, sensor_range)
+    half = (target.dx / 2, target.dy / 2)
+    reached = first_steps(cells, grid)
+    reach = math.floor(0.5 + (r + target.circumradius) / s)
+    pad = reach + 2
+    nodes = np.pad(reached.nodes, pad, constant_values=NEVER)
+    span = range(-reach, reach + 1)
+    offsets = np.array([(i, j) for i in span for j in span])
+    boxes = [("node", offsets, (r, r))]
+    if 2 * r < s:  # narrower footprints leave strips between node squares
+        hedges = np.pad(reached.hedges, ((pad, pad), (pad, pad + 1)), constant_values=NEVER)
+        vedges = np.pad(reached.vedges, ((pad, pad + 1), (pad, pad)), constant_values=NEVER)
+        # an edge reaches one cell further towards its higher-index end
+        span = range(-reach - 1, reach + 1)
+        edge_offsets = np.array([(i, j) for i in span for j in span])
+        boxes += [("h", edge_offsets, (s / 2 + r, r)), ("v", edge_offsets, (r, s / 2 + r))]
+    free_cells = np.argwhere(grid.free_mask())
+    out = np.empty(trials, dtype=np.int64)
+    with tqdm(total=trials, disable=not progress, unit="obj", unit_scale=True, leave=False) as bar:
+        for start in range(0, trials, _CHUNK):
+            n = min(_CHUNK, trials - start)
+            cell = free_cells[generator.integers(len(free_cells), size=n)]
+            centre = (cell[:, ::-1] + generator.random((n, 2))) * s
+            angle = generator.random(n) * np.pi
+            cos, sin = np.cos(angle)[:, None], np.sin(angle)[:, None]
+            extent = (
+                half[0] * np.abs(cos) + half[1] * np.abs(sin),
+                half[0] * np.abs(sin) + half[1] * np.abs(cos),
+            )
+            row = np.floor(centre[:, 1] / s).astype(np.int64)[:, None]
+            col = np.floor(centre[:, 0] / s).astype(np.int64)[:, None]
+            best = np.full(n, NEVER, dtype=np.int64)
+            for kind, off, box_half in boxes:
+                rr, cc = row + off[:, 0], col + off[:, 1]
+                if kind == "node":
+                    first = nodes[rr + pad, cc + pad]
+                    box_centre = np.stack([(cc + 0.5) * s, (rr + 0.5) * s], axis=-1)
+                elif kind == "h":
+                    first = hedges[rr + pad, cc + pad]
+                    box_centre = np.stack([(cc + 1.0) * s, (rr + 0.5) * s], axis=-1)
+                else:
+                    first = vedges[rr + pad, cc + pad]
+                    box_centre = np.stack([(cc + 0.5) * s, (rr + 1.0) * s], axis=-1)
+                hit = _hits(centre[:, None, :] - box_centre, cos, sin, extent, half, box_half)
+                best = np.minimum(best, np.where(hit, first, NEVER).min(axis=1))
+            out[start : start + n] = np.where(best == NEVER, -1, best)
+            bar.update(n)
+    return MonteCarloResult(steps=out)

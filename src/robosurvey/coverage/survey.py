@@ -1,0 +1,323 @@
+"""Judging paths: every metric of one path, and planners compared on one area."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robosurvey.coverage.exact import DEFAULT_ORIENTATIONS, detection_probabilities
+from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
+from robosurvey.coverage.metrics import (
+    PathShape,
+    expected_value,
+    koopman_expected_time,
+    paper_pn,
+    path_shape,
+    step_times,
+)
+from robosurvey.coverage.montecarlo import (
+    MonteCarloResult,
+    Rng,
+    empirical_cdf,
+    simulate_detections,
+)
+from robosurvey.coverage.planners import plan
+from robosurvey.robot import PAPER_ROBOT, RobotSpec, TurnKind
+
+__all__ = [
+    "MonteCarloSummary",
+    "PathEvaluation",
+    "SurveyComparison",
+    "compare_planners",
+    "evaluate_path",
+]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MonteCarloSummary:
+    """Monte Carlo estimate of a path's detection time.
+
+    ``expected_steps``/``expected_s`` are means over the detected objects with their 95 %
+    confidence intervals ``ci95_steps``/``ci95_s``; ``cdf`` ``(K,)`` is the empirical CDF.
+    """
+
+    trials: int
+    detected_fraction: float
+    expected_steps: float
+    ci95_steps: tuple[float, float]
+    expected_s: float
+    ci95_s: tuple[float, float]
+    cdf: NDArray[np.float64]
+
+    @classmethod
+    def from_result(
+        cls, result: MonteCarloResult, times: NDArray[np.float64]
+    ) -> MonteCarloSummary:
+        """Summarise detection steps, with ``times`` ``(K,)`` mapping steps to seconds."""
+        mean, lo, hi = result.expected()
+        mean_s, lo_s, hi_s = result.expected(times)
+        return cls(
+            trials=result.trials,
+            detected_fraction=result.detected_fraction,
+            expected_steps=mean,
+            ci95_steps=(lo, hi),
+            expected_s=mean_s,
+            ci95_s=(lo_s, hi_s),
+            cdf=empirical_cdf(result, len(times)),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready mapping."""
+        return {
+            "trials": self.trials,
+            "detected_fraction": self.detected_fraction,
+            "expected_detection_steps": self.expected_steps,
+            "ci95": list(self.ci95_steps),
+            "expected_detection_s": self.expected_s,
+            "ci95_s": list(self.ci95_s),
+        }
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PathEvaluation:
+    """Everything robosurvey measures of one path.
+
+    Attributes
+    ----------
+    name
+        Planner name, or a label for a path made elsewhere.
+    cells
+        ``(K, 2)`` the path.
+    shape
+        Steps, length, turns, revisits.
+    coverage
+        Fraction of the free area inside the path's sensor footprint.
+    probabilities
+        ``(K,)`` probability that step k detects the object (exact).
+    times
+        ``(K,)`` time at which each step is reached [s].
+    expected_steps, expected_s
+        Expected detection time given detection, in steps and seconds.
+    efficiency
+        Search efficiency, Koopman's limit over ``expected_steps`` (1.0 for an ideal
+        searcher that never overlaps its track).
+    efficiency_time
+        The same in seconds, where turning time counts against the path.
+    pn
+        The paper's P_n, one per new cell (:func:`~robosurvey.coverage.metrics.paper_pn`).
+    montecarlo
+        The independent Monte Carlo check, when asked for.
+    """
+
+    name: str
+    cells: NDArray[np.int64]
+    shape: PathShape
+    coverage: float
+    probabilities: NDArray[np.float64]
+    times: NDArray[np.float64]
+    expected_steps: float
+    expected_s: float
+    efficiency: float
+    efficiency_time: float
+    pn: NDArray[np.float64]
+    montecarlo: MonteCarloSummary | None = None
+
+    @property
+    def cdf(self) -> NDArray[np.float64]:
+        """``(K,)`` cumulative probability of detection at each step."""
+        return np.cumsum(self.probabilities)
+
+    @property
+    def detection_probability(self) -> float:
+        """Probability that the path detects the object at all."""
+        return float(self.probabilities.sum())
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready mapping (the ``planners`` entries of ``robosurvey survey --json``)."""
+        out: dict[str, Any] = {
+            "name": self.name,
+            "steps": self.shape.steps,
+            "length_m": self.shape.length,
+            "turns": self.shape.turns,
+            "revisits": self.shape.revisits,
+            "coverage": self.coverage,
+            "detection_probability": self.detection_probability,
+            "expected_detection_steps": self.expected_steps,
+            "expected_detection_s": self.expected_s,
+            "efficiency": self.efficiency,
+            "efficiency_time": self.efficiency_time,
+            "cdf": self.cdf.tolist(),
+            "times_s": self.times.tolist(),
+            "paper_pn": self.pn.tolist(),
+        }
+        if self.montecarlo is not None:
+            out["montecarlo"] = self.montecarlo.to_dict()
+        return out
+
+
+def evaluate_path(
+    cells: NDArray[np.int64],
+    grid: Grid,
+    target: Target,
+    *,
+    name: str = "path",
+    sensor_range: float | None = None,
+    robot: RobotSpec = PAPER_ROBOT,
+    turn: TurnKind = "pivot",
+    trials: int = 0,
+    rng: Rng = None,
+    orientations: int = DEFAULT_ORIENTATIONS,
+    progress: bool = False,
+) -> PathEvaluation:
+    """Measure a path: shape, exact detection curve, expected times, efficiency, P_n, Monte Carlo.
+
+    Parameters
+    ----------
+    cells
+        ``(K, 2)`` path of ``(row, col)``, starting at ``(0, 0)``.
+    grid, target
+        The area and the hidden object.
+    name
+        Label of the path.
+    sensor_range
+        R [m]; ``None`` for S / 2.
+    robot, turn
+        Speed and turn time that turn steps into seconds.
+    trials
+        Monte Carlo objects (0: none).
+    rng
+        Seed or Generator for the Monte Carlo objects.
+    orientations
+        Orientation samples of the exact average.
+    progress
+        Progress bar on stderr during Monte Carlo.
+    """
+    cells = check_cells(cells, grid)
+    target.check_fits(grid)
+    r = sensor_range_of(grid, sensor_range)
+    probabilities = detection_probabilities(
+        cells, grid, target, sensor_range=r, orientations=orientations
+    )
+    coverage = float(
+        detection_probabilities(cells, grid, Target(dx=0, dy=0), sensor_range=r).sum()
+    )
+    times = step_times(cells, grid, robot, turn=turn)
+    expected_s = expected_value(probabilities, times)
+    expected_steps = expected_value(probabilities, np.arange(len(cells), dtype=np.float64))
+    limit_s = koopman_expected_time(grid, target, r, robot.straight_speed)
+    limit_steps = limit_s * robot.straight_speed / grid.cell_size
+    mc = None
+    if trials:
+        result = simulate_detections(
+            cells, grid, target, trials=trials, sensor_range=r, rng=rng, progress=progress
+        )
+        mc = MonteCarloSummary.from_result(result, times)
+    return PathEvaluation(
+        name=name,
+        cells=cells,
+        shape=path_shape(cells, grid),
+        coverage=coverage,
+        probabilities=probabilities,
+        times=times,
+        expected_steps=expected_steps,
+        expected_s=expected_s,
+        efficiency=limit_steps / expected_steps if expected_steps > 0 else math.nan,
+        efficiency_time=limit_s / expected_s if expected_s > 0 else math.nan,
+        pn=paper_pn(cells, grid, target),
+        montecarlo=mc,
+    )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SurveyComparison:
+    """Planners (or given paths) evaluated on one area, beside Koopman's limit."""
+
+    grid: Grid
+    target: Target
+    sensor_range: float
+    robot: RobotSpec
+    limit_s: float
+    evaluations: tuple[PathEvaluation, ...]
+
+    @property
+    def limit_steps(self) -> float:
+        """Koopman's expected detection time in steps (moves of one cell)."""
+        return self.limit_s * self.robot.straight_speed / self.grid.cell_size
+
+    def by_name(self, name: str) -> PathEvaluation:
+        """The evaluation of the planner or path called ``name``."""
+        for evaluation in self.evaluations:
+            if evaluation.name == name:
+                return evaluation
+        raise KeyError(name)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``robosurvey survey --json``."""
+        return {
+            "grid": {
+                "rows": self.grid.rows,
+                "cols": self.grid.cols,
+                "cell_size_m": self.grid.cell_size,
+            },
+            "object": {"dx_m": self.target.dx, "dy_m": self.target.dy},
+            "sensor_range_m": self.sensor_range,
+            "robot": self.robot.name,
+            "limit": {
+                "expected_detection_steps": self.limit_steps,
+                "expected_detection_s": self.limit_s,
+            },
+            "planners": [e.to_dict() for e in self.evaluations],
+        }
+
+
+def compare_planners(
+    grid: Grid,
+    target: Target,
+    *,
+    planners: Sequence[str] = ("lawnmower", "floodfill", "probabilistic"),
+    paths: Sequence[tuple[str, NDArray[np.int64]]] = (),
+    sensor_range: float | None = None,
+    robot: RobotSpec = PAPER_ROBOT,
+    turn: TurnKind = "pivot",
+    trials: int = 0,
+    rng: Rng = None,
+    progress: bool = False,
+) -> SurveyComparison:
+    """Plan with each named planner, add the given ``(name, cells)`` paths, evaluate them all.
+
+    The Monte Carlo runs share one generator, seeded once from ``rng``, so a seed gives the
+    same numbers on every run.
+    """
+    target.check_fits(grid)
+    r = sensor_range_of(grid, sensor_range)
+    generator = np.random.default_rng(rng)
+    items = [(name, plan(name, grid, target, sensor_range=r)) for name in planners]
+    items += list(paths)
+    evaluations = tuple(
+        evaluate_path(
+            cells,
+            grid,
+            target,
+            name=name,
+            sensor_range=r,
+            robot=robot,
+            turn=turn,
+            trials=trials,
+            rng=generator,
+            progress=progress,
+        )
+        for name, cells in items
+    )
+    return SurveyComparison(
+        grid=grid,
+        target=target,
+        sensor_range=r,
+        robot=robot,
+        limit_s=koopman_expected_time(grid, target, r, robot.straight_speed),
+        evaluations=evaluations,
+    )

@@ -1,0 +1,1 @@
+"""Reading and writing files: paths, logs, trajectories. Every file is written atomically."""

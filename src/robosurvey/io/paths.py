@@ -1,0 +1,96 @@
+"""Cell paths in and out: CSV (``row,col``) and JSON, with cells and metric coordinates."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robosurvey.coverage.grid import Grid, check_cells, world_from_cells
+from robosurvey.errors import LogFormatError, PathError
+from robosurvey.io.atomic import write_text_atomic
+
+__all__ = ["path_to_csv", "path_to_json", "read_path_csv", "write_path"]
+
+
+def read_path_csv(path: str | Path, grid: Grid) -> NDArray[np.int64]:
+    """Read a cell path from CSV with a ``row,col`` header, one visited cell per line.
+
+    Other columns are ignored, so the output of ``robosurvey plan --out path.csv`` reads back.
+
+    Raises
+    ------
+    LogFormatError
+        The file cannot be read, lacks the columns, or a line is not two integers.
+    PathError
+        The path jumps, leaves the grid or does not start at (0, 0); the message names the line.
+    """
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as err:
+        raise LogFormatError(f"cannot read path file {str(path)!r}: {err.strerror}") from err
+    reader = csv.reader(io.StringIO(text))
+    header = next(reader, None)
+    if header is None:
+        raise LogFormatError(f"{path}: empty file, expected a header with columns row,col")
+    names = [h.strip() for h in header]
+    if "row" not in names or "col" not in names:
+        raise LogFormatError(
+            f"{path}: line 1: expected columns row,col, found {','.join(names)}", line=1
+        )
+    i_row, i_col = names.index("row"), names.index("col")
+    cells, lines = [], []
+    for line_no, fields in enumerate(reader, start=2):
+        if not fields or all(not f.strip() for f in fields):
+            continue
+        try:
+            cells.append((int(fields[i_row]), int(fields[i_col])))
+        except (ValueError, IndexError):
+            raise LogFormatError(
+                f"{path}: line {line_no}: expected integer row,col, got {','.join(fields)!r}",
+                line=line_no,
+            ) from None
+        lines.append(line_no)
+    if not cells:
+        raise LogFormatError(f"{path}: no cells after the header")
+    try:
+        return check_cells(np.array(cells), grid, lines=np.array(lines))
+    except PathError as err:
+        raise PathError(f"{path}: {err}", index=err.index, line=err.line) from None
+
+
+def path_to_csv(cells: NDArray[np.int64], grid: Grid) -> str:
+    """CSV text with columns ``step,row,col,x_m,y_m`` (cell centres in the area frame)."""
+    xy = world_from_cells(cells, grid)
+    out = io.StringIO()
+    out.write("step,row,col,x_m,y_m\n")
+    for k, ((r, c), (x, y)) in enumerate(zip(cells.tolist(), xy.tolist(), strict=True)):
+        out.write(f"{k},{r},{c},{x:.6g},{y:.6g}\n")
+    return out.getvalue()
+
+
+def path_to_json(cells: NDArray[np.int64], grid: Grid, **extra: Any) -> str:
+    """JSON text with the grid, the cells ``[[row, col], ...]`` and ``xy_m`` centres."""
+    doc = {
+        "grid": {"rows": grid.rows, "cols": grid.cols, "cell_size_m": grid.cell_size},
+        **extra,
+        "cells": cells.tolist(),
+        "xy_m": world_from_cells(cells, grid).round(9).tolist(),
+    }
+    return json.dumps(doc, indent=1) + "\n"
+
+
+def write_path(path: str | Path, cells: NDArray[np.int64], grid: Grid, **extra: Any) -> None:
+    """Write a path atomically as CSV or JSON, by the file's extension."""
+    suffix = Path(path).suffix.lower()
+    if suffix == ".json":
+        write_text_atomic(path, path_to_json(cells, grid, **extra))
+    elif suffix == ".csv":
+        write_text_atomic(path, path_to_csv(cells, grid))
+    else:
+        raise PathError(f"path output must end in .csv or .json, got {str(path)!r}")

@@ -1,0 +1,1 @@
+"""Absolute positioning from wheel encoders: integrators, error bounds, simulator, UMBmark."""

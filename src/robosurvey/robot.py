@@ -1,0 +1,338 @@
+"""The differential-drive robot: its specification, the paper's robot, TOML files.
+
+A :class:`RobotSpec` holds what the paper's section III.B asks for (encoder resolution, robot
+width, wheel circumference, wheel speed) plus the estimation interval T and the encoder kind,
+all in SI units. The quantities the paper derives from them (eq. 2-5) are properties; where
+the paper's eq. 4 simplifies eq. 3 wrongly, both the paper's constant and the correct
+kinematics are exposed, so the paper's numbers can be reproduced and corrected side by side.
+
+TOML files state every quantity with its unit::
+
+    name = "paper"
+    resolution = "0.544cm"      # wheel travel per encoder pulse (or pulses_per_revolution = 28.87)
+    width = "15cm"              # wheel separation W
+    wheel_diameter = "5cm"
+    speed = "60rpm"             # wheel speed S
+    interval = "0.25s"          # estimation interval T
+    encoder = "single"          # "single" (unsigned counts) or "quadrature" (signed counts)
+    left_scale = 1.0            # calibrated wheel-diameter multipliers (optional)
+    right_scale = 1.0
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any, Final, Literal, get_args
+
+from robosurvey.errors import SpecError, UnitError
+from robosurvey.units import CM, RPM, parse_angular_speed, parse_length, parse_time
+
+__all__ = [
+    "PAPER_ROBOT",
+    "PRESETS",
+    "EncoderKind",
+    "RobotSpec",
+    "TurnKind",
+    "load_robot",
+    "resolve_robot",
+    "robot_from_toml",
+    "robot_to_toml",
+]
+
+EncoderKind = Literal["single", "quadrature"]
+"""``single``: one channel, unsigned counts, direction known from the motor command;
+``quadrature``: two channels, signed counts."""
+
+TurnKind = Literal["pivot", "spin"]
+"""``pivot``: turn on one wheel, the other inhibited (the paper's movement 2);
+``spin``: turn on the spot, wheels in opposite directions (Borenstein's UMBmark)."""
+
+ENCODER_KINDS: Final[tuple[str, ...]] = get_args(EncoderKind)
+TURN_KINDS: Final[tuple[str, ...]] = get_args(TurnKind)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RobotSpec:
+    """A differential-drive robot with wheel encoders, in SI units.
+
+    Parameters
+    ----------
+    resolution
+        Wheel travel per encoder pulse of a nominal wheel [m] (the paper's R, eq. 5-6).
+    wheel_separation
+        Distance between the wheel contact points [m] (the paper's robot width W).
+    wheel_diameter
+        Nominal wheel diameter [m] (the paper's D_w).
+    wheel_speed
+        Wheel angular speed when driving [rad/s] (the paper's S, given in rpm).
+    interval
+        Estimation interval T [s]: the pose is computed every T seconds.
+    encoder
+        ``"single"`` (unsigned counts) or ``"quadrature"`` (signed counts).
+    left_scale, right_scale
+        Multipliers of the nominal wheel diameter found by calibration (1.0 when nominal);
+        the wheel travel per pulse scales with them. They play the role of ROS
+        ``diff_drive_controller``'s ``left_wheel_radius_multiplier`` and
+        ``right_wheel_radius_multiplier``.
+    name
+        A label for reports.
+
+    Examples
+    --------
+    >>> spec = PAPER_ROBOT
+    >>> round(spec.straight_speed, 4), round(spec.d_max * 100, 4)   # m/s, cm per interval
+    (0.1571, 3.927)
+    >>> round(math.degrees(spec.a_max), 6), round(math.degrees(spec.a_max_paper), 6)
+    (15.0, 30.0)
+    """
+
+    resolution: float
+    wheel_separation: float
+    wheel_diameter: float
+    wheel_speed: float
+    interval: float
+    encoder: EncoderKind = "single"
+    left_scale: float = 1.0
+    right_scale: float = 1.0
+    name: str = field(default="robot")
+
+    def __post_init__(self) -> None:
+        for f in ("resolution", "wheel_separation", "wheel_diameter", "wheel_speed", "interval"):
+            _check_positive(f, getattr(self, f))
+        for f in ("left_scale", "right_scale"):
+            _check_positive(f, getattr(self, f))
+        if self.encoder not in ENCODER_KINDS:
+            raise SpecError(
+                f"encoder must be one of {', '.join(ENCODER_KINDS)}, got {self.encoder!r}"
+            )
+
+    # --- eq. 2-5 -------------------------------------------------------------------------
+    @property
+    def circumference(self) -> float:
+        """Nominal wheel circumference C_w = pi D_w [m]."""
+        return math.pi * self.wheel_diameter
+
+    @property
+    def straight_speed(self) -> float:
+        """Speed of the axle centre when both wheels drive [m/s]: S C_w / 60 with S in rpm."""
+        return self.wheel_speed * self.wheel_diameter / 2.0
+
+    @property
+    def d_max(self) -> float:
+        """Largest distance a wheel travels in one interval, D_max = S C_w T / 60 (eq. 2) [m]."""
+        return self.straight_speed * self.interval
+
+    @property
+    def a_max(self) -> float:
+        """Largest heading change in one interval when turning on one wheel [rad] (eq. 3).
+
+        One wheel travels D_max while the other is inhibited, so the robot turns D_max / W.
+        Eq. 3 of the paper states this correctly; its simplification eq. 4 does not (see
+        :attr:`a_max_paper`).
+        """
+        return self.d_max / self.wheel_separation
+
+    @property
+    def a_max_paper(self) -> float:
+        """The paper's eq. 4, A_max = 6 S D_w T / W degrees with S in rpm, in radians.
+
+        Since C_w = pi D_w, eq. 3 simplifies to 3 S D_w T / W, not 6: this constant is twice
+        the true turn (30 degrees instead of 15 for the paper's robot). It is kept to reproduce
+        the paper's eq. 12-15, which use it.
+        """
+        rpm = self.wheel_speed / RPM
+        return math.radians(
+            6.0 * rpm * self.wheel_diameter / CM * self.interval / (self.wheel_separation / CM)
+        )
+
+    @property
+    def p_max(self) -> float:
+        """Largest pulse count of one encoder in one interval, P_max = D_max / R (eq. 5)."""
+        return self.d_max / self.resolution
+
+    @property
+    def pulses_per_revolution(self) -> float:
+        """Encoder pulses per wheel revolution, C_w / R."""
+        return self.circumference / self.resolution
+
+    @property
+    def meters_per_pulse(self) -> tuple[float, float]:
+        """Wheel travel per pulse of the (left, right) wheel [m], calibration included."""
+        return (self.resolution * self.left_scale, self.resolution * self.right_scale)
+
+    @property
+    def wheel_diameters(self) -> tuple[float, float]:
+        """Effective (left, right) wheel diameters [m], calibration included."""
+        return (self.wheel_diameter * self.left_scale, self.wheel_diameter * self.right_scale)
+
+    def turn_time(self, kind: TurnKind = "pivot", angle: float = math.pi / 2) -> float:
+        """Time of a turn by ``angle`` [rad] at wheel speed [s].
+
+        ``pivot`` (one wheel inhibited) drives the outer wheel along an arc of radius W;
+        ``spin`` drives both wheels along arcs of radius W / 2, so it takes half as long.
+        """
+        if kind not in TURN_KINDS:
+            raise SpecError(f"turn kind must be one of {', '.join(TURN_KINDS)}, got {kind!r}")
+        radius = self.wheel_separation if kind == "pivot" else self.wheel_separation / 2.0
+        return abs(angle) * radius / self.straight_speed
+
+
+def _check_positive(name: str, value: object) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise SpecError(f"{name} must be a positive number, got {value!r}")
+    if not (math.isfinite(value) and value > 0):
+        raise SpecError(f"{name} must be positive and finite, got {value!r}")
+
+
+PAPER_ROBOT: Final = RobotSpec(
+    name="paper",
+    resolution=0.544 * CM,
+    wheel_separation=15 * CM,
+    wheel_diameter=5 * CM,
+    wheel_speed=60 * RPM,
+    interval=0.25,
+    encoder="single",
+)
+"""The paper's robot (section III.E): T = 0.25 s, S = 60 rpm, W = 15 cm, D_w = 5 cm,
+R = 0.544 cm/pulse, single-channel shaft encoders."""
+
+PRESETS: Final[dict[str, RobotSpec]] = {"paper": PAPER_ROBOT}
+"""Built-in robots by name."""
+
+# TOML keys and how each is read.
+_LENGTH_KEYS: Final = {
+    "resolution": "resolution",
+    "width": "wheel_separation",
+    "wheel_diameter": "wheel_diameter",
+}
+_TOML_KEYS: Final = (
+    "name",
+    "resolution",
+    "pulses_per_revolution",
+    "width",
+    "wheel_diameter",
+    "speed",
+    "interval",
+    "encoder",
+    "left_scale",
+    "right_scale",
+)
+
+
+def robot_from_toml(text: str, *, source: str = "robot file") -> RobotSpec:
+    """Build a :class:`RobotSpec` from TOML text with explicit units.
+
+    Required: ``width``, ``wheel_diameter``, ``speed``, ``interval`` and one of
+    ``resolution`` (a length per pulse) or ``pulses_per_revolution`` (a number). Optional:
+    ``name``, ``encoder``, ``left_scale``, ``right_scale``.
+
+    Raises
+    ------
+    SpecError
+        Unknown keys, missing keys, or values without units.
+
+    Examples
+    --------
+    >>> spec = robot_from_toml('''
+    ... width = "20cm"
+    ... wheel_diameter = "84mm"
+    ... pulses_per_revolution = 2796.8
+    ... speed = "100rpm"
+    ... interval = "50ms"
+    ... encoder = "quadrature"
+    ... ''')
+    >>> round(spec.resolution * 1e6, 3)   # micrometres per tick
+    94.356
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise SpecError(f"{source}: not valid TOML: {err}") from err
+    return _robot_from_mapping(data, source=source)
+
+
+def _robot_from_mapping(data: dict[str, Any], *, source: str) -> RobotSpec:
+    unknown = sorted(set(data) - set(_TOML_KEYS))
+    if unknown:
+        raise SpecError(
+            f"{source}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(_TOML_KEYS)}"
+        )
+    missing = [k for k in ("width", "wheel_diameter", "speed", "interval") if k not in data]
+    if ("resolution" in data) == ("pulses_per_revolution" in data):
+        missing.append("exactly one of resolution, pulses_per_revolution")
+    if missing:
+        raise SpecError(f"{source}: missing {', '.join(missing)}")
+    try:
+        values: dict[str, Any] = {
+            attr: parse_length(data[key], default_unit=None)
+            for key, attr in _LENGTH_KEYS.items()
+            if key in data
+        }
+        values["wheel_speed"] = parse_angular_speed(data["speed"], default_unit=None)
+        values["interval"] = parse_time(data["interval"], default_unit=None)
+    except UnitError as err:
+        raise SpecError(f"{source}: {err}") from err
+    if "pulses_per_revolution" in data:
+        ppr = data["pulses_per_revolution"]
+        _check_positive("pulses_per_revolution", ppr)
+        values["resolution"] = math.pi * values["wheel_diameter"] / float(ppr)
+    for key in ("name", "encoder", "left_scale", "right_scale"):
+        if key in data:
+            values[key] = data[key]
+    if not isinstance(values.get("name", ""), str):
+        raise SpecError(f"{source}: name must be a string, got {values['name']!r}")
+    try:
+        return RobotSpec(**values)
+    except SpecError as err:
+        raise SpecError(f"{source}: {err}") from err
+
+
+def load_robot(path: str | Path) -> RobotSpec:
+    """Read a robot TOML file (see :func:`robot_from_toml`)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as err:
+        raise SpecError(f"cannot read robot file {str(path)!r}: {err.strerror}") from err
+    return robot_from_toml(text, source=str(path))
+
+
+def resolve_robot(name_or_path: str) -> RobotSpec:
+    """A preset by name (``"paper"``) or a TOML file by path."""
+    if name_or_path in PRESETS:
+        return PRESETS[name_or_path]
+    if name_or_path.endswith(".toml") or Path(name_or_path).exists():
+        return load_robot(name_or_path)
+    raise SpecError(
+        f"robot must be a preset ({', '.join(PRESETS)}) or a .toml file, got {name_or_path!r}"
+    )
+
+
+def robot_to_toml(spec: RobotSpec) -> str:
+    """Write a spec as TOML that :func:`robot_from_toml` reads back to the same spec.
+
+    >>> robot_from_toml(robot_to_toml(PAPER_ROBOT)) == PAPER_ROBOT
+    True
+    """
+    values = asdict(spec)
+    lines = [
+        f"name = {_toml_string(spec.name)}",
+        f'resolution = "{values["resolution"]!r}m"',
+        f'width = "{values["wheel_separation"]!r}m"',
+        f'wheel_diameter = "{values["wheel_diameter"]!r}m"',
+        f'speed = "{values["wheel_speed"]!r}rad/s"',
+        f'interval = "{values["interval"]!r}s"',
+        f"encoder = {_toml_string(spec.encoder)}",
+        f"left_scale = {values['left_scale']!r}",
+        f"right_scale = {values['right_scale']!r}",
+    ]
+    assert len(lines) == len(fields(spec))
+    return "\n".join(lines) + "\n"
+
+
+def _toml_string(text: str) -> str:
+    escaped = text.replace("\\", "\\\\").replace('"', '\\"')
+    return f'"{escaped}"'

@@ -1,0 +1,201 @@
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from robosurvey.cli import main
+
+
+def run(capsys, *argv):
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def test_survey_json_has_the_documented_fields(capsys, tmp_path):
+    status, out, _ = run(
+        capsys,
+        "survey",
+        "--rows",
+        "5",
+        "--cols",
+        "6",
+        "--cell",
+        "30cm",
+        "--trials",
+        "3000",
+        "--json",
+        "-",
+        "--quiet",
+    )
+    assert status == 0
+    doc = json.loads(out)
+    assert doc["grid"] == {"rows": 5, "cols": 6, "cell_size_m": 0.3}
+    assert doc["object"] == {"dx_m": pytest.approx(0.15), "dy_m": pytest.approx(0.075)}
+    assert [p["name"] for p in doc["planners"]] == ["lawnmower", "floodfill", "probabilistic"]
+    for p in doc["planners"]:
+        assert len(p["cdf"]) == p["steps"] + 1
+        assert p["cdf"][-1] == pytest.approx(1.0)
+        assert len(p["paper_pn"]) == 30
+        assert p["efficiency"] == pytest.approx(
+            doc["limit"]["expected_detection_steps"] / p["expected_detection_steps"]
+        )
+        lo, hi = p["montecarlo"]["ci95"]
+        assert lo < p["montecarlo"]["expected_detection_steps"] < hi
+        # exact and Monte Carlo agree (4 sigma of 3000 objects)
+        assert abs(
+            p["montecarlo"]["expected_detection_steps"] - p["expected_detection_steps"]
+        ) < 2 * (hi - lo)
+    assert doc["planners"][0]["turns"] == 8 and doc["planners"][0]["revisits"] == 0
+
+
+def test_survey_writes_json_file_and_plot_and_prints_a_table(capsys, tmp_path):
+    status, out, _ = run(
+        capsys,
+        "survey",
+        "--trials",
+        "0",
+        "--json",
+        str(tmp_path / "s.json"),
+        "--plot",
+        str(tmp_path / "s.png"),
+    )
+    assert status == 0
+    assert "probabilistic" in out and "Koopman limit" in out
+    assert json.loads((tmp_path / "s.json").read_text())["grid"]["rows"] == 8
+    assert (tmp_path / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_survey_evaluates_a_users_path(capsys, tmp_path):
+    path = tmp_path / "mine.csv"
+    path.write_text("row,col\n0,0\n0,1\n1,1\n1,0\n")
+    status, out, _ = run(
+        capsys,
+        "survey",
+        "--rows",
+        "2",
+        "--cols",
+        "2",
+        "--path",
+        str(path),
+        "--object",
+        "0x0",
+        "--trials",
+        "0",
+        "--json",
+        "-",
+    )
+    assert status == 0
+    (only,) = json.loads(out)["planners"]
+    assert only["name"] == "mine"
+    assert only["expected_detection_steps"] == pytest.approx(1.5)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["survey", "--rows", "0"], "invalid positive integer '0'"),
+        (["survey", "--rows", "2.5"], "invalid positive integer '2.5'"),
+        (["survey", "--cell=-3cm"], "invalid length '-3cm'"),
+        (["survey", "--range", "0"], "invalid length '0'"),
+        (["survey", "--object", "0.5by0.25"], "--object must look like"),
+        (["survey", "--object", "9x1"], "larger than"),
+        (["survey", "--trials", "-1"], "invalid count"),
+        (["survey", "--planners", "lawnmower,zigzag"], "unknown planner 'zigzag'"),
+        (["plan", "--planner", "zigzag"], "unknown planner 'zigzag'"),
+        (["survey", "--robot", "nosuch"], "preset"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_code_2(capsys, argv, message):
+    status, _, err = run(capsys, *argv)
+    assert status == 2
+    assert message in err
+    assert len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("row,col\n0,0\n0,1\n1,2\n", "line 4: cell (1, 2) is not a 4-neighbour"),
+        ("row,col\n0,0\n0,1\n0,x\n", "line 4: expected integer row,col"),
+        ("r,c\n0,0\n", "expected columns row,col"),
+        ("row,col\n0,0\n1,0\n2,0\n", "line 4: cell (2, 0) is outside"),
+    ],
+)
+def test_bad_path_files_name_the_line(capsys, tmp_path, content, message):
+    path = tmp_path / "p.csv"
+    path.write_text(content)
+    status, _, err = run(
+        capsys, "survey", "--rows", "2", "--cols", "3", "--path", str(path), "--trials", "0"
+    )
+    assert status == 2
+    assert message in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_plan_writes_csv_and_json_that_read_back(capsys, tmp_path):
+    status, _, _ = run(
+        capsys,
+        "plan",
+        "--rows",
+        "3",
+        "--cols",
+        "4",
+        "--planner",
+        "floodfill",
+        "--out",
+        str(tmp_path / "p.csv"),
+        "--plot",
+        str(tmp_path / "p.png"),
+    )
+    assert status == 0
+    lines = (tmp_path / "p.csv").read_text().splitlines()
+    assert lines[0] == "step,row,col,x_m,y_m"
+    assert lines[1] == "0,0,0,0.15,0.15"
+    assert len(lines) == 13
+    assert (tmp_path / "p.png").stat().st_size > 1000
+    # the CSV is a valid --path input
+    status, out, _ = run(
+        capsys,
+        "survey",
+        "--rows",
+        "3",
+        "--cols",
+        "4",
+        "--path",
+        str(tmp_path / "p.csv"),
+        "--trials",
+        "0",
+        "--json",
+        "-",
+    )
+    assert status == 0 and json.loads(out)["planners"][0]["steps"] == 11
+    status, _, _ = run(
+        capsys, "plan", "--rows", "3", "--cols", "4", "--out", str(tmp_path / "p.json")
+    )
+    doc = json.loads((tmp_path / "p.json").read_text())
+    assert doc["planner"] == "probabilistic"
+    np.testing.assert_allclose(doc["xy_m"][0], [0.15, 0.15])
+
+
+def test_installed_entry_point_runs():
+    exe = shutil.which("robosurvey")
+    cmd = [exe] if exe else [sys.executable, "-m", "robosurvey"]
+    out = subprocess.run(
+        [*cmd, "plan", "--rows", "2", "--cols", "2", "--planner", "lawnmower"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert out.stdout.splitlines()[1:] == [
+        "0,0,0,0.15,0.15",
+        "1,0,1,0.45,0.15",
+        "2,1,1,0.45,0.45",
+        "3,1,0,0.15,0.45",
+    ]
+    bad = subprocess.run([*cmd, "survey", "--rows", "x"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr

@@ -1,0 +1,91 @@
+import math
+
+import pytest
+
+from robosurvey.errors import SpecError
+from robosurvey.robot import (
+    PAPER_ROBOT,
+    RobotSpec,
+    load_robot,
+    resolve_robot,
+    robot_from_toml,
+    robot_to_toml,
+)
+
+PAPER_TOML = """
+name = "paper"
+resolution = "0.544cm"
+width = "15cm"
+wheel_diameter = "5cm"
+speed = "60rpm"
+interval = "0.25s"
+"""
+
+
+def test_paper_robot_derived_quantities_by_hand():
+    # eq. 2: D_max = S C_w T / 60 = 60 * (pi * 5 cm) * 0.25 / 60 = 1.25 pi cm
+    assert PAPER_ROBOT.d_max == pytest.approx(0.0125 * math.pi, rel=1e-12)
+    # eq. 3 correct: 15 degrees; the paper's eq. 4 constant gives 30 degrees
+    assert math.degrees(PAPER_ROBOT.a_max) == pytest.approx(15.0, rel=1e-12)
+    assert math.degrees(PAPER_ROBOT.a_max_paper) == pytest.approx(30.0, rel=1e-12)
+    # eq. 5: P_max = D_max / R = 3.927 cm / 0.544 cm
+    assert PAPER_ROBOT.p_max == pytest.approx(1.25 * math.pi / 0.544, rel=1e-12)
+    # a 90-degree pivot turn drives the outer wheel a quarter circle of radius W
+    assert PAPER_ROBOT.turn_time("pivot") == pytest.approx(
+        (math.pi / 2 * 0.15) / (0.05 * math.pi), rel=1e-12
+    )
+    assert PAPER_ROBOT.turn_time("spin") == pytest.approx(PAPER_ROBOT.turn_time("pivot") / 2)
+
+
+def test_toml_reads_the_paper_robot_and_round_trips():
+    assert robot_from_toml(PAPER_TOML) == PAPER_ROBOT
+    assert robot_from_toml(robot_to_toml(PAPER_ROBOT)) == PAPER_ROBOT
+    calibrated = RobotSpec(**{**_fields(PAPER_ROBOT), "left_scale": 1.001, "right_scale": 0.999})
+    assert robot_from_toml(robot_to_toml(calibrated)) == calibrated
+
+
+def _fields(spec):
+    return {f: getattr(spec, f) for f in spec.__dataclass_fields__}
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ('width = "15"', "needs a unit"),
+        ('colour = "red"', "unknown key"),
+        ('speed = "-60rpm"', "positive"),
+        ('encoder = "optical"', "encoder must be one of"),
+        ("pulses_per_revolution = 28", "exactly one of"),
+    ],
+)
+def test_toml_errors_name_the_problem(change, message):
+    key = change.split("=")[0].strip()
+    lines = [line for line in PAPER_TOML.splitlines() if not line.startswith(key + " ")]
+    with pytest.raises(SpecError, match=message):
+        robot_from_toml("\n".join([*lines, change]))
+
+
+def test_missing_keys_are_listed():
+    with pytest.raises(SpecError, match="missing width"):
+        robot_from_toml(
+            'wheel_diameter = "5cm"\nspeed = "60rpm"\ninterval = "1s"\nresolution = "1cm"'
+        )
+
+
+def test_spec_rejects_non_positive_dimensions():
+    with pytest.raises(SpecError, match="wheel_separation must be positive"):
+        RobotSpec(
+            resolution=0.01, wheel_separation=0.0, wheel_diameter=0.05, wheel_speed=1, interval=0.1
+        )
+
+
+def test_resolve_robot_by_name_and_file(tmp_path):
+    assert resolve_robot("paper") is PAPER_ROBOT
+    path = tmp_path / "bot.toml"
+    path.write_text(PAPER_TOML.replace('"paper"', '"bot"'))
+    assert load_robot(path).name == "bot"
+    assert resolve_robot(str(path)).name == "bot"
+    with pytest.raises(SpecError, match="preset"):
+        resolve_robot("no-such-robot")
+    with pytest.raises(SpecError, match="cannot read"):
+        resolve_robot(str(tmp_path / "missing.toml"))
