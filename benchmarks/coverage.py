@@ -10,17 +10,13 @@ Run: ``.venv/bin/python benchmarks/coverage.py``
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).parent))  # the helper beside this script
-
-from _measure import max_rss_mib, measure  # noqa: E402
-
-from robosurvey.coverage.exact import detection_cdf  # noqa: E402
-from robosurvey.coverage.grid import Grid, Target  # noqa: E402
-from robosurvey.coverage.montecarlo import simulate_detections  # noqa: E402
-from robosurvey.coverage.planners import PLANNERS, plan  # noqa: E402
+from _measure import max_rss_mib, measure  # beside this script, which Python puts on sys.path
+from robosurvey.coverage import exact as exact_module
+from robosurvey.coverage.exact import detection_cdf
+from robosurvey.coverage.grid import Grid, Target
+from robosurvey.coverage.montecarlo import simulate_detections
+from robosurvey.coverage.planners import PLANNERS, plan
 
 
 def main() -> None:
@@ -44,8 +40,6 @@ def main() -> None:
         detection_cdf(cells, grid, target)  # warm the pattern cache once, then time
         seconds, peak, _ = measure(lambda cells=cells: detection_cdf(cells, grid, target))
         exact[name] = {"seconds": round(seconds, 4), "peak_mib": round(peak, 1)}
-    from robosurvey.coverage import exact as exact_module
-
     exact_module._pattern_probability.cache_clear()
     cells = plan("lawnmower", grid, target)
     seconds, _, _ = measure(lambda: detection_cdf(cells, grid, target), repeat=1)
