@@ -1,4 +1,5 @@
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -199,3 +200,24 @@ def test_installed_entry_point_runs():
     ]
     bad = subprocess.run([*cmd, "survey", "--rows", "x"], capture_output=True, text=True)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+def test_a_single_cell_area_has_no_efficiency_and_still_writes_valid_json(capsys):
+    status, out, _ = run(
+        capsys, "survey", "--rows", "1", "--cols", "1", "--trials", "10", "--json", "-"
+    )
+    assert status == 0
+    (first, *_) = json.loads(out)["planners"]
+    assert first["expected_detection_steps"] == 0.0
+    assert first["efficiency"] is None
+
+
+def test_files_are_written_with_ordinary_permissions(tmp_path):
+    out = tmp_path / "p.csv"
+    old = os.umask(0o022)
+    try:
+        assert main(["plan", "--rows", "2", "--cols", "2", "--out", str(out)]) == 0
+    finally:
+        os.umask(old)
+    assert out.stat().st_mode & 0o777 == 0o644
+    assert [p.name for p in tmp_path.iterdir()] == ["p.csv"]  # no temporary file left behind

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any, NoReturn
@@ -11,6 +10,7 @@ from typing import Any, NoReturn
 from robosurvey.coverage.grid import Grid, Target
 from robosurvey.errors import InputError, RobosurveyError
 from robosurvey.io.atomic import write_text_atomic
+from robosurvey.io.results import dumps
 from robosurvey.units import parse_length
 
 __all__ = [
@@ -97,7 +97,7 @@ def progress_wanted(quiet: bool) -> bool:
 
 def write_json(doc: Any, destination: str) -> None:
     """Write ``doc`` as JSON to a file (atomically) or to stdout for ``-``."""
-    text = json.dumps(doc, indent=1, allow_nan=False) + "\n"
+    text = dumps(doc)
     if destination == "-":
         sys.stdout.write(text)
     else:

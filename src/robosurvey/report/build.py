@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -13,6 +12,7 @@ from matplotlib.figure import Figure
 
 from robosurvey import __version__
 from robosurvey.io.atomic import write_bytes_atomic, write_text_atomic
+from robosurvey.io.results import dumps
 from robosurvey.report.html import Page, figure_png
 
 __all__ = ["Report", "ReportOptions", "build_report"]
@@ -71,8 +71,6 @@ def build_report(out_dir: str | Path, options: ReportOptions, sections: list[Sec
     out.mkdir(parents=True, exist_ok=True)
     for name, png in report.figures.items():
         write_bytes_atomic(out / name, png)
-    write_text_atomic(
-        out / "results.json", json.dumps(report.results, indent=1, allow_nan=False) + "\n"
-    )
+    write_text_atomic(out / "results.json", dumps(report.results))
     write_text_atomic(out / "index.html", report.page.render())
     return report
