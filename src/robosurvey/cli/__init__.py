@@ -10,7 +10,7 @@ import sys
 from collections.abc import Sequence
 
 from robosurvey import __version__
-from robosurvey.cli import report, survey
+from robosurvey.cli import odometry, report, survey
 from robosurvey.cli.common import OneLineParser
 from robosurvey.errors import RobosurveyError
 
@@ -29,6 +29,7 @@ def build_parser() -> OneLineParser:
         title="commands", metavar="COMMAND", required=True, parser_class=OneLineParser
     )
     survey.add_parsers(subparsers)
+    odometry.add_parsers(subparsers)
     report.add_parsers(subparsers)
     return parser
 

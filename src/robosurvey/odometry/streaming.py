@@ -1,0 +1,105 @@
+"""Streaming odometry: one encoder reading at a time, for a live robot.
+
+Each update costs a few scalar operations; the poses equal those of the batch functions of
+:mod:`robosurvey.odometry.methods` to 1e-12 m (tested).
+"""
+
+from __future__ import annotations
+
+import math
+
+from robosurvey.errors import InputError
+from robosurvey.odometry.methods import Pose, State, get_method
+from robosurvey.robot import RobotSpec
+
+__all__ = ["Odometry"]
+
+
+class Odometry:
+    """A running pose estimate updated with each interval's pulse counts.
+
+    Parameters
+    ----------
+    spec
+        The robot.
+    method
+        One of :data:`~robosurvey.odometry.methods.METHODS`.
+    pose
+        Start pose ``(x [m], y [m], theta [rad])``.
+
+    Examples
+    --------
+    >>> from robosurvey.robot import PAPER_ROBOT
+    >>> odo = Odometry(PAPER_ROBOT, method="paper")
+    >>> for _ in range(10):
+    ...     pose = odo.update(7, 7)
+    >>> [round(v, 6) for v in pose]
+    [0.3808, 0.0, 0.0]
+    """
+
+    __slots__ = (
+        "_per_left",
+        "_per_right",
+        "_separation",
+        "_signed",
+        "_state",
+        "_step",
+        "method",
+        "spec",
+    )
+
+    def __init__(self, spec: RobotSpec, *, method: str = "midpoint", pose: Pose = (0.0, 0.0, 0.0)):
+        chosen = get_method(method)
+        self.spec = spec
+        self.method = chosen.name
+        self._step = chosen.step
+        self._per_left, self._per_right = spec.meters_per_pulse
+        self._separation = spec.wheel_separation
+        self._signed = spec.encoder == "quadrature"
+        x, y, theta = (float(v) for v in pose)
+        self._state: State = (x, y, theta, theta, 0.0)
+
+    @property
+    def pose(self) -> Pose:
+        """The current ``(x, y, theta)``."""
+        x, y, theta, _, _ = self._state
+        return (x, y, theta)
+
+    def update(
+        self, p_left: float, p_right: float, *, directions: tuple[int, int] = (1, 1)
+    ) -> Pose:
+        """Add one interval's counts and return the new pose.
+
+        ``directions`` are the commanded wheel directions (+1/-1) for a single-channel
+        encoder, whose counts are unsigned.
+
+        Raises
+        ------
+        InputError
+            A count that is not a finite integer, or negative for a single-channel encoder.
+        """
+        if not (isinstance(p_left, int) and isinstance(p_right, int)):
+            p_left, p_right = _as_count(p_left, "left"), _as_count(p_right, "right")
+        if not self._signed:
+            if p_left < 0 or p_right < 0:
+                raise InputError(
+                    f"single-channel encoder counts cannot be negative, got ({p_left}, {p_right})"
+                )
+            p_left *= directions[0]
+            p_right *= directions[1]
+        dl = p_left * self._per_left
+        dr = p_right * self._per_right
+        self._state = self._step(self._state, 0.5 * (dl + dr), (dr - dl) / self._separation)
+        x, y, theta, _, _ = self._state
+        return (x, y, theta)
+
+
+def _as_count(value: object, name: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        try:
+            value = float(value)  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            raise InputError(f"{name} count must be an integer, got {value!r}") from None
+    if not (math.isfinite(value) and value == int(value)):
+        raise InputError(f"{name} count must be a finite integer, got {value!r}")
+    return int(value)

@@ -1,0 +1,76 @@
+import json
+
+import numpy as np
+import pytest
+
+from robosurvey.cli import main
+from robosurvey.odometry.methods import integrate
+from robosurvey.robot import PAPER_ROBOT
+
+
+def test_square_json(capsys, tmp_path):
+    assert main(["odometry", "square", "--json", "-", "--plot", str(tmp_path / "sq.png")]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    names = [m["name"] for m in doc["methods"]]
+    assert names == ["paper", "midpoint", "euler", "exact", "recursive-half"]
+    assert len(doc["truth"]["corners"]) == 8
+    by_name = {m["name"]: m for m in doc["methods"]}
+    assert by_name["paper"]["final_error_m"] == pytest.approx(by_name["midpoint"]["final_error_m"])
+    assert (tmp_path / "sq.png").stat().st_size > 1000
+
+
+def test_bound_json(capsys):
+    assert main(["odometry", "bound", "--json", "-"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["paper_constants"]["emax_m"] == pytest.approx(0.005126, abs=2e-6)
+    assert doc["corrected"]["emax_mid_m"] < doc["paper_constants"]["emax_mid_m"]
+    assert {"rpm", "T", "emax_m", "emax_mid_m"} <= set(doc["table"][0])
+
+
+def test_run_integrates_a_log(capsys, tmp_path):
+    log = tmp_path / "log.csv"
+    log.write_text("t,left,right\n0.25,7,7\n0.5,7,8\n0.75,0,7\n")
+    out = tmp_path / "traj.csv"
+    assert (
+        main(
+            [
+                "odometry",
+                "run",
+                str(log),
+                "--robot",
+                "paper",
+                "--method",
+                "exact",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    rows = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert out.read_text().splitlines()[0] == "t,x,y,theta"
+    np.testing.assert_allclose(rows[:, 0], [0.0, 0.25, 0.5, 0.75])
+    expected = integrate([7, 7, 0], [7, 8, 7], PAPER_ROBOT, method="exact")
+    np.testing.assert_allclose(rows[:, 1:], expected, rtol=1e-8, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("content", "argv", "message"),
+    [
+        ("left,right\n1,2\n3\n", [], "line 3: expected 2 columns"),
+        ("left,right\n1,2\n3,x\n", [], "line 3: expected integer counts"),
+        ("a,b\n1,2\n", [], "expected columns left,right"),
+        ("left,right\n1,-2\n", [], "single-channel encoder"),
+        ("left,right\n1,2\n", ["--method", "kalman"], "unknown odometry method 'kalman'"),
+    ],
+)
+def test_run_bad_input_is_one_line(capsys, tmp_path, content, argv, message):
+    log = tmp_path / "log.csv"
+    log.write_text(content)
+    status = main(
+        ["odometry", "run", str(log), "--robot", "paper", "--out", str(tmp_path / "t.csv"), *argv]
+    )
+    err = capsys.readouterr().err
+    assert status == 2
+    assert message in err
+    assert len(err.strip().splitlines()) == 1
