@@ -34,11 +34,28 @@ __all__ = [
     "Simulation",
     "arc",
     "pivot",
+    "pulse_count",
+    "pulses_per_radian",
     "simulate",
     "spin",
     "straight",
     "wait",
 ]
+
+
+def pulse_count(phase: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Pulses counted when an encoder has turned through ``phase`` pulses since the start.
+
+    The floor of the phase; 1e-9 of a pulse is added so that a phase meant to be a whole
+    number of pulses is not counted one short by floating-point rounding.
+    """
+    return np.floor(np.asarray(phase) + 1e-9).astype(np.int64)
+
+
+def pulses_per_radian(spec: RobotSpec) -> float:
+    """Encoder pulses per radian of wheel rotation."""
+    return spec.pulses_per_revolution / (2 * math.pi)
+
 
 STOP, STRAIGHT, TURN, MIXED = 0, 1, 2, 3
 """Movement codes: the paper's movement 1 (straight), 2 (turn) and 3 (both in one interval)."""
@@ -335,14 +352,12 @@ def simulate(
     poses[1:, 1] = xy.imag[last_piece]
     poses[1:, 2] = heading_end[last_piece]
     # encoders: pulses from cumulative rotation, the fraction carried
-    per_radian = spec.pulses_per_revolution / (2 * np.pi)
+    per_radian = pulses_per_radian(spec)
     if spec.encoder == "quadrature":
         turned = np.cumsum(rolled, axis=0)[last_piece] * per_radian
     else:
         turned = np.cumsum(np.abs(rolled), axis=0)[last_piece] * per_radian
-    totals = np.floor(turned + 1e-9).astype(
-        np.int64
-    )  # 1e-9: a whole pulse is not lost to rounding
+    totals = pulse_count(turned)
     counts = np.diff(np.vstack([np.zeros((1, 2), dtype=np.int64), totals]), axis=0)
     net = np.zeros((n, 2))
     np.add.at(net, interval, rolled)

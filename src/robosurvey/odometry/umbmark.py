@@ -1,0 +1,545 @@
+"""UMBmark: the bidirectional square-path test and the calibration that follows from it.
+
+Borenstein & Feng (1995), "UMBmark: A benchmark test for measuring odometry errors in mobile
+robots", SPIE; and (1996), "Measurement and correction of systematic odometry errors in mobile
+robots", IEEE Trans. Robotics and Automation 12(6):869-880. NOTES.md section 3 states the
+procedure and formulas; the signs below are derived for this project's frames (x forward at
+the start, y left, a clockwise run turning right into y < 0).
+
+The return-position error of a run is ``eps = true position - odometry position`` at the end.
+A heading error ``phi`` made at point ``p`` of a square that should return to the origin
+moves the end by ``phi (p_y, -p_x)``. A turn error ``a`` (each turn ``a`` too far
+counter-clockwise; type A, wheelbase) at the three inner corners gives ``x = -2 a L`` in both
+directions; a curvature ``beta`` per leg (type B, unequal wheels; the leg acts as a turn by
+``beta`` at its midpoint) gives ``x = -2 beta L`` clockwise and ``+2 beta L`` counter-clockwise.
+Hence Borenstein and Feng's
+
+    alpha = (x_cw + x_ccw) / (-4 L),     beta = (x_cw - x_ccw) / (-4 L),
+
+``R = (L / 2) / sin(beta / 2)`` (the radius of the curved legs), ``E_d = (R + b/2) / (R - b/2)``
+and ``E_b = (pi/2) / (pi/2 - alpha)``. The derivation is first order in the errors (and exact
+only for turns on the spot), so the procedure can be repeated.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robosurvey.errors import InputError
+from robosurvey.odometry.runs import TruthRun
+from robosurvey.odometry.simulator import (
+    NO_ERRORS,
+    RobotErrors,
+    Segment,
+    pivot,
+    pulse_count,
+    pulses_per_radian,
+    simulate,
+    spin,
+    straight,
+    wait,
+)
+from robosurvey.robot import RobotSpec, TurnKind
+
+__all__ = [
+    "UmbmarkCalibration",
+    "UmbmarkEstimate",
+    "UmbmarkResult",
+    "calibrate_recorded",
+    "calibrate_simulated",
+    "estimate_corrections",
+    "odometry_driven_program",
+    "simulate_runs",
+    "simulate_umbmark",
+    "umbmark_from_runs",
+    "umbmark_result",
+]
+
+Direction = Literal["cw", "ccw"]
+Move = tuple[str, float]  # ("straight", m), ("spin" | "pivot", rad) or ("wait", intervals)
+
+
+# --- the robot drives by its own odometry ----------------------------------------------------
+
+
+def _wheel_events(
+    rate: float, phase: float, per_radian: float, signed: bool, count: int
+) -> tuple[NDArray[np.float64], int]:
+    """Times of the next ``count`` pulses of a wheel turning at ``rate`` [rad/s] from encoder
+    ``phase`` [pulses], and the sign each pulse adds to the count."""
+    if rate == 0:
+        return np.full(count, np.inf), 0
+    speed = abs(rate) * per_radian  # pulses per second
+    rising = rate > 0 or not signed
+    now = int(pulse_count(np.array(phase)))
+    k = np.arange(1, count + 1)
+    if rising:
+        times = (now + k - 1e-9 - phase) / speed
+    else:
+        times = (phase + 1e-9 - (now - k + 1)) / speed
+    sign = 1 if rate > 0 else -1  # believed direction of the wheel
+    return np.maximum(times, 0.0), sign
+
+
+Stopping = Literal["interpolated", "pulse"]
+
+
+def odometry_driven_program(
+    moves: Sequence[Move], belief: RobotSpec, *, stopping: Stopping = "pulse"
+) -> list[Segment]:
+    """Motion segments that end when the robot's own odometry says each move is done.
+
+    With ``stopping="interpolated"`` the controller stops each wheel at the rotation its
+    odometry model (``belief``, calibration included) says completes the move, interpolating
+    between encoder pulses as a motor controller that integrates wheel speed does. With
+    ``"pulse"`` it stops at the encoder pulse whose odometry reading is nearest the goal, the
+    encoders' fractional phase carried from move to move: on a coarse encoder (the paper's
+    robot turns 2.1 degrees per pulse on the spot) this adds a turn error of up to half a
+    pulse that changes with the phase, as large as the systematic errors UMBmark measures.
+
+    Parameters
+    ----------
+    moves
+        ``("straight", metres)``, ``("spin", radians)``, ``("pivot", radians)`` or
+        ``("wait", intervals)``: a stop of that many estimation intervals.
+    belief
+        What the robot believes about itself (calibration included).
+    """
+    per_radian = pulses_per_radian(belief)
+    signed = belief.encoder == "quadrature"
+    per_left, per_right = belief.meters_per_pulse
+    phase = np.zeros(2)  # encoder phase of each wheel [pulses]
+    program: list[Segment] = []
+    builders = {"straight": straight, "spin": spin, "pivot": pivot}
+    if stopping not in ("interpolated", "pulse"):
+        raise InputError(f"stopping must be 'interpolated' or 'pulse', got {stopping!r}")
+    for kind, goal in moves:
+        if kind == "wait":
+            program.append(wait(goal * belief.interval))
+            continue
+        if kind not in builders:
+            raise InputError(f"unknown move {kind!r}; use straight, spin, pivot or wait")
+        nominal = builders[kind](belief, goal)
+        if stopping == "interpolated":
+            program.append(nominal)
+            continue
+        rates = (nominal.left, nominal.right)
+        need = (
+            int(
+                abs(goal)
+                / min(per_left, per_right)
+                * (1 if kind == "straight" else belief.wheel_separation)
+                * 1.5
+            )
+            + 8
+        )
+        events = [
+            _wheel_events(r, p, per_radian, signed, need)
+            for r, p in zip(rates, phase, strict=True)
+        ]
+        times = np.concatenate([e[0] for e in events])
+        wheel = np.repeat([0, 1], need)
+        order = np.argsort(times, kind="stable")
+        times, wheel = times[order], wheel[order]
+        finite = np.isfinite(times)
+        times, wheel = times[finite], wheel[finite]
+        d_left = np.cumsum(np.where(wheel == 0, events[0][1] * per_left, 0.0))
+        d_right = np.cumsum(np.where(wheel == 1, events[1][1] * per_right, 0.0))
+        if kind == "straight":
+            progress = np.sign(goal) * 0.5 * (d_left + d_right)
+        else:
+            progress = np.sign(goal) * (d_right - d_left) / belief.wheel_separation
+        # stop at the pulse whose reading is nearest the goal (the robot brakes in time)
+        past = np.flatnonzero(progress >= abs(goal) - 1e-12)
+        if past.size == 0:  # pragma: no cover - the event budget always suffices
+            raise RuntimeError("odometry never reached the goal")
+        stop = int(past[0])
+        if stop > 0 and abs(goal) - progress[stop - 1] < progress[stop] - abs(goal):
+            stop -= 1
+        duration = float(times[stop])
+        program.append(replace(nominal, duration=duration))
+        turned = np.array(rates) * duration * per_radian
+        phase += turned if signed else np.abs(turned)
+    return program
+
+
+def square_moves(side: float, direction: Direction, turns: TurnKind) -> list[Move]:
+    """The four legs and four 90-degree turns of a UMBmark square, with a stop of one
+    estimation interval after each (``("wait", 1.0)``) so that no interval mixes two moves."""
+    if not (math.isfinite(side) and side > 0):
+        raise InputError(f"side must be a positive length, got {side!r}")
+    if direction not in ("cw", "ccw"):
+        raise InputError(f"direction must be 'cw' or 'ccw', got {direction!r}")
+    if turns not in ("spin", "pivot"):
+        raise InputError(f"turns must be 'spin' or 'pivot', got {turns!r}")
+    angle = -math.pi / 2 if direction == "cw" else math.pi / 2
+    return [
+        move
+        for _ in range(4)
+        for move in (("straight", side), ("wait", 1.0), (turns, angle), ("wait", 1.0))
+    ]
+
+
+# --- results and the correction ----------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class UmbmarkResult:
+    """Return-position errors of the runs of both directions.
+
+    ``errors_cw``/``errors_ccw`` are ``(n, 2)`` arrays of ``eps = true - odometry`` [m] at the
+    end of each run.
+    """
+
+    errors_cw: NDArray[np.float64]
+    errors_ccw: NDArray[np.float64]
+
+    @property
+    def cg_cw(self) -> NDArray[np.float64]:
+        """Centre of gravity (x_cg, y_cg) of the clockwise errors [m]."""
+        cg: NDArray[np.float64] = self.errors_cw.mean(axis=0)
+        return cg
+
+    @property
+    def cg_ccw(self) -> NDArray[np.float64]:
+        """Centre of gravity of the counter-clockwise errors [m]."""
+        cg: NDArray[np.float64] = self.errors_ccw.mean(axis=0)
+        return cg
+
+    @property
+    def emax_syst(self) -> float:
+        """E_max,syst = max(r_cg,cw, r_cg,ccw) [m], the measure of systematic odometry error."""
+        return float(max(np.hypot(*self.cg_cw), np.hypot(*self.cg_ccw)))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready mapping."""
+        return {
+            "emax_syst_m": self.emax_syst,
+            "cg_cw": self.cg_cw.tolist(),
+            "cg_ccw": self.cg_ccw.tolist(),
+            "errors_cw": self.errors_cw.tolist(),
+            "errors_ccw": self.errors_ccw.tolist(),
+        }
+
+
+def umbmark_result(errors_cw: Any, errors_ccw: Any) -> UmbmarkResult:
+    """Check and wrap return-position errors; at least two runs are needed in each direction."""
+    arrays = []
+    for name, errors in (("clockwise", errors_cw), ("counter-clockwise", errors_ccw)):
+        array = np.asarray(errors, dtype=np.float64).reshape(-1, 2)
+        if len(array) < 2:
+            raise InputError(f"UMBmark needs at least 2 {name} runs, got {len(array)}")
+        if not np.all(np.isfinite(array)):
+            raise InputError(f"the {name} errors must be finite numbers")
+        arrays.append(array)
+    return UmbmarkResult(errors_cw=arrays[0], errors_ccw=arrays[1])
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class UmbmarkEstimate:
+    """Borenstein and Feng's estimate of the systematic errors, and the corrected robot.
+
+    ``alpha``/``beta`` [rad], ``radius`` of the curved legs [m] (inf when beta = 0), the
+    relative ``ed``/``eb`` found in these runs, and ``corrected``: the spec used for the
+    runs with its wheel-diameter multipliers and wheelbase corrected.
+    """
+
+    alpha: float
+    beta: float
+    radius: float
+    ed: float
+    eb: float
+    corrected: RobotSpec
+
+    def to_dict(self, nominal: RobotSpec) -> dict[str, Any]:
+        """JSON-ready mapping; the cumulative values are relative to ``nominal``."""
+        c = self.corrected
+        return {
+            "alpha_rad": self.alpha,
+            "beta_rad": self.beta,
+            "radius_m": self.radius if math.isfinite(self.radius) else None,
+            "ed": c.right_scale / c.left_scale,
+            "eb": c.wheel_separation / nominal.wheel_separation,
+            "ed_this_step": self.ed,
+            "eb_this_step": self.eb,
+            "wheel_diameters_m": list(c.wheel_diameters),
+            "wheelbase_m": c.wheel_separation,
+            "ros": ros_multipliers(c, nominal),
+        }
+
+
+def ros_multipliers(spec: RobotSpec, nominal: RobotSpec) -> dict[str, float]:
+    """The corrections as ROS ``diff_drive_controller`` parameters, relative to ``nominal``."""
+    return {
+        "left_wheel_radius_multiplier": spec.left_scale / nominal.left_scale,
+        "right_wheel_radius_multiplier": spec.right_scale / nominal.right_scale,
+        "wheel_separation_multiplier": spec.wheel_separation / nominal.wheel_separation,
+    }
+
+
+def estimate_corrections(result: UmbmarkResult, side: float, spec: RobotSpec) -> UmbmarkEstimate:
+    """Borenstein and Feng's correction from the two centres of gravity (NOTES.md section 3).
+
+    ``spec`` is what the robot's odometry used in the runs; the corrected spec multiplies its
+    wheel diameters by ``c_L = 2 / (E_d + 1)`` and ``c_R = 2 / (1 / E_d + 1)`` (which keeps the
+    average diameter) and its wheelbase by ``E_b``.
+
+    Examples
+    --------
+    Clockwise errors 2 cm further in -x than counter-clockwise ones, on a 4 m square:
+
+    >>> from robosurvey.robot import PAPER_ROBOT
+    >>> r = umbmark_result([[-0.1, 0.0], [-0.1, 0.0]], [[-0.08, 0.0], [-0.08, 0.0]])
+    >>> e = estimate_corrections(r, 4.0, PAPER_ROBOT)
+    >>> round(e.alpha, 6), round(e.beta, 6)
+    (0.01125, 0.00125)
+    """
+    if not (math.isfinite(side) and side > 0):
+        raise InputError(f"side must be a positive length, got {side!r}")
+    x_cw, x_ccw = float(result.cg_cw[0]), float(result.cg_ccw[0])
+    alpha = (x_cw + x_ccw) / (-4 * side)
+    beta = (x_cw - x_ccw) / (-4 * side)
+    b = spec.wheel_separation
+    if beta == 0:
+        radius, ed = math.inf, 1.0
+    else:
+        radius = (side / 2) / math.sin(beta / 2)
+        ed = (radius + b / 2) / (radius - b / 2)
+    eb = (math.pi / 2) / (math.pi / 2 - alpha)
+    c_left, c_right = 2 / (ed + 1), 2 / (1 / ed + 1)
+    corrected = replace(
+        spec,
+        left_scale=spec.left_scale * c_left,
+        right_scale=spec.right_scale * c_right,
+        wheel_separation=b * eb,
+        name=f"{spec.name} (UMBmark-corrected)" if "corrected" not in spec.name else spec.name,
+    )
+    return UmbmarkEstimate(
+        alpha=alpha, beta=beta, radius=radius, ed=ed, eb=eb, corrected=corrected
+    )
+
+
+# --- in simulation -------------------------------------------------------------------------------
+
+
+def simulate_umbmark(
+    belief: RobotSpec,
+    *,
+    truth: RobotSpec | None = None,
+    errors: RobotErrors = NO_ERRORS,
+    side: float = 4.0,
+    runs: int = 5,
+    turns: TurnKind = "spin",
+    method: str = "midpoint",
+    stopping: Stopping = "pulse",
+    rng: np.random.Generator | int | None = None,
+) -> UmbmarkResult:
+    """Run the bidirectional square-path test on the ground-truth simulator.
+
+    Parameters
+    ----------
+    belief
+        The robot's odometry (what it drives by and computes its position with).
+    truth
+        The robot as built (default: ``belief`` without its calibration); ``errors`` apply to it.
+    errors
+        Systematic and non-systematic errors of the true robot.
+    side, runs, turns
+        Square side [m], runs per direction, ``spin`` (Borenstein) or ``pivot`` (the paper).
+    method
+        Odometry method.
+    stopping
+        How the controller ends a move (see :func:`odometry_driven_program`).
+    rng
+        Seed or Generator for slip and bumps; each run draws its own.
+    """
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 2:
+        raise InputError(f"runs must be an integer of at least 2 per direction, got {runs!r}")
+    return umbmark_from_runs(
+        simulate_runs(
+            belief,
+            truth=truth,
+            errors=errors,
+            side=side,
+            runs=runs,
+            turns=turns,
+            stopping=stopping,
+            rng=rng,
+        ),
+        belief,
+        side=side,
+        method=method,
+    )
+
+
+def simulate_runs(
+    belief: RobotSpec,
+    *,
+    truth: RobotSpec | None = None,
+    errors: RobotErrors = NO_ERRORS,
+    side: float = 4.0,
+    runs: int = 5,
+    turns: TurnKind = "spin",
+    stopping: Stopping = "pulse",
+    rng: np.random.Generator | int | None = None,
+) -> list[TruthRun]:
+    """The simulated UMBmark runs (clockwise first), as runs with ground truth."""
+    built = truth if truth is not None else replace(belief, left_scale=1.0, right_scale=1.0)
+    generator = np.random.default_rng(rng)
+    out = []
+    for direction in ("cw", "ccw"):
+        program = odometry_driven_program(
+            square_moves(side, direction, turns), belief, stopping=stopping
+        )
+        for k in range(runs):
+            sim = simulate(program, built, errors=errors, rng=generator)
+            out.append(TruthRun.from_simulation(sim, built, f"simulated {direction} {k + 1}"))
+    return out
+
+
+def umbmark_from_runs(
+    runs: Sequence[TruthRun], spec: RobotSpec, *, side: float, method: str = "midpoint"
+) -> UmbmarkResult:
+    """Return-position errors of runs with ground truth, sorted by direction of turn.
+
+    Raises
+    ------
+    InputError
+        A run that does not close its square (its true end is more than a quarter of the side
+        from its start), or fewer than 2 runs in a direction.
+    """
+    errors: dict[str, list[NDArray[np.float64]]] = {"cw": [], "ccw": []}
+    for run in runs:
+        gap = float(np.hypot(*(run.end[:2] - run.start[:2])))
+        if gap > side / 4:
+            raise InputError(
+                f"run {run.name} does not close a square: it ends {gap:.3g} m from its start "
+                f"(side {side:g} m)"
+            )
+        errors[run.direction].append(run.return_error(spec, method))
+    return umbmark_result(errors["cw"], errors["ccw"])
+
+
+def calibrate_recorded(
+    runs: Sequence[TruthRun],
+    spec: RobotSpec,
+    *,
+    side: float,
+    method: str = "midpoint",
+    iterations: int = 1,
+) -> UmbmarkCalibration:
+    """UMBmark on recorded runs, and the same ticks integrated again with the correction.
+
+    The robot's path does not change (it was recorded); only its odometry does, so "after" is
+    an in-sample measure of how well the corrected parameters explain these runs.
+    """
+    _check_iterations(iterations)
+    return _iterate(
+        spec,
+        lambda belief: umbmark_from_runs(runs, belief, side=side, method=method),
+        side,
+        iterations,
+    )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class UmbmarkCalibration:
+    """UMBmark before and after calibration.
+
+    ``history`` holds every result, the first before any correction; ``estimate`` is the last
+    correction kept and ``corrected`` the calibrated spec; ``after`` its result.
+    """
+
+    nominal: RobotSpec
+    before: UmbmarkResult
+    after: UmbmarkResult
+    estimate: UmbmarkEstimate
+    history: tuple[UmbmarkResult, ...] = field(default=())
+
+    @property
+    def corrected(self) -> RobotSpec:
+        """The calibrated robot spec."""
+        return self.estimate.corrected
+
+    @property
+    def improvement(self) -> float:
+        """E_max,syst before over after."""
+        return (
+            self.before.emax_syst / self.after.emax_syst if self.after.emax_syst > 0 else math.inf
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``robosurvey umbmark``."""
+        return {
+            "before": self.before.to_dict(),
+            "after": self.after.to_dict(),
+            "estimate": self.estimate.to_dict(self.nominal),
+            "improvement": self.improvement,
+            "iterations": len(self.history) - 1,
+            "emax_syst_history_m": [h.emax_syst for h in self.history],
+        }
+
+
+def calibrate_simulated(
+    spec: RobotSpec,
+    *,
+    errors: RobotErrors,
+    side: float = 4.0,
+    runs: int = 5,
+    turns: TurnKind = "spin",
+    iterations: int = 1,
+    method: str = "midpoint",
+    stopping: Stopping = "pulse",
+    rng: np.random.Generator | int | None = None,
+) -> UmbmarkCalibration:
+    """UMBmark, correct, run UMBmark again with the corrected odometry; up to ``iterations``
+    times, stopping early when E_max,syst stops improving (the best correction is kept)."""
+    _check_iterations(iterations)
+    generator = np.random.default_rng(rng)
+    truth = replace(spec, left_scale=1.0, right_scale=1.0)
+
+    def run(belief: RobotSpec) -> UmbmarkResult:
+        return simulate_umbmark(
+            belief,
+            truth=truth,
+            errors=errors,
+            side=side,
+            runs=runs,
+            turns=turns,
+            method=method,
+            stopping=stopping,
+            rng=generator,
+        )
+
+    return _iterate(spec, run, side, iterations)
+
+
+def _check_iterations(iterations: int) -> None:
+    if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
+        raise InputError(f"iterations must be a positive integer, got {iterations!r}")
+
+
+def _iterate(
+    spec: RobotSpec, run: Callable[[RobotSpec], UmbmarkResult], side: float, iterations: int
+) -> UmbmarkCalibration:
+    """Measure, correct, measure again; stop when E_max,syst stops improving (keep the best)."""
+    history = [run(spec)]
+    belief, best = spec, None
+    for _ in range(iterations):
+        estimate = estimate_corrections(history[-1], side, belief)
+        result = run(estimate.corrected)
+        history.append(result)
+        if best is not None and result.emax_syst >= best[1].emax_syst:
+            break
+        best = (estimate, result)
+        belief = estimate.corrected
+    assert best is not None
+    return UmbmarkCalibration(
+        nominal=spec, before=history[0], after=best[1], estimate=best[0], history=tuple(history)
+    )
