@@ -1,0 +1,56 @@
+"""Hand-measured UMBmark return-position errors: ``direction,x_error_m,y_error_m`` CSV."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robosurvey.errors import LogFormatError
+
+__all__ = ["read_return_errors"]
+
+_COLUMNS = ("direction", "x_error_m", "y_error_m")
+_DIRECTIONS = {"cw": "cw", "clockwise": "cw", "ccw": "ccw", "counterclockwise": "ccw",
+               "counter-clockwise": "ccw"}
+
+
+def read_return_errors(path: str | Path) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Read one row per run: its direction (``cw``/``ccw``) and its return-position error
+    ``true - odometry`` in metres. Returns the clockwise and counter-clockwise ``(n, 2)``.
+
+    Raises
+    ------
+    LogFormatError
+        Missing columns, an unknown direction or a value that is not a number, naming the line.
+    """
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as err:
+        raise LogFormatError(f"cannot read {str(path)!r}: {err.strerror}") from err
+    reader = csv.reader(text.splitlines())
+    header = [h.strip() for h in next(reader, [])]
+    if any(c not in header for c in _COLUMNS):
+        raise LogFormatError(f"{path}: line 1: expected columns {','.join(_COLUMNS)}, found "
+                             f"{','.join(header) or 'nothing'}", line=1)
+    index = [header.index(c) for c in _COLUMNS]
+    runs: dict[str, list[tuple[float, float]]] = {"cw": [], "ccw": []}
+    for line, fields in enumerate(reader, start=2):
+        if not fields or all(not f.strip() for f in fields):
+            continue
+        if len(fields) < len(header):
+            raise LogFormatError(f"{path}: line {line}: expected {len(header)} columns, got {len(fields)}",
+                                 line=line)
+        direction = fields[index[0]].strip().lower()
+        if direction not in _DIRECTIONS:
+            raise LogFormatError(
+                f"{path}: line {line}: unknown direction {fields[index[0]]!r}; use cw or ccw", line=line)
+        try:
+            runs[_DIRECTIONS[direction]].append((float(fields[index[1]]), float(fields[index[2]])))
+        except ValueError:
+            raise LogFormatError(f"{path}: line {line}: the errors must be numbers (metres)",
+                                 line=line) from None
+    return (np.array(runs["cw"], dtype=np.float64).reshape(-1, 2),
+            np.array(runs["ccw"], dtype=np.float64).reshape(-1, 2))
