@@ -56,7 +56,9 @@ def test_one_calibration_reduces_emax_eight_times_and_three_recover_ed_and_eb():
     thrice = calibrate_simulated(PAPER_ROBOT, errors=REAL_SIZE, turns="pivot", iterations=3)
     c = thrice.corrected
     assert c.right_scale / c.left_scale - 1 == pytest.approx(REAL_SIZE.ed - 1, rel=0.05)
-    assert c.wheel_separation / PAPER_ROBOT.wheel_separation - 1 == pytest.approx(REAL_SIZE.eb - 1, rel=0.05)
+    assert c.wheel_separation / PAPER_ROBOT.wheel_separation - 1 == pytest.approx(
+        REAL_SIZE.eb - 1, rel=0.05
+    )
 
 
 def test_spin_turns_on_a_finer_encoder_calibrate_as_well():
@@ -68,8 +70,10 @@ def test_spin_turns_on_a_finer_encoder_calibrate_as_well():
 def test_realistic_slip_still_allows_a_fourfold_improvement():
     # slip 0.2 % of each wheel's travel per interval: return scatter of about a centimetre
     errors = dataclasses.replace(REAL_SIZE, slip=0.002)
-    gains = [calibrate_simulated(PAPER_ROBOT, errors=errors, turns="pivot", rng=seed).improvement
-             for seed in range(9)]
+    gains = [
+        calibrate_simulated(PAPER_ROBOT, errors=errors, turns="pivot", rng=seed).improvement
+        for seed in range(9)
+    ]
     assert np.median(gains) >= 4
 
 
@@ -90,8 +94,10 @@ def test_errors_that_cancel_clockwise_are_caught_counter_clockwise():
 def _hand_errors():
     """The fixture's return errors computed without robosurvey's readers: numpy.loadtxt and the
     streaming odometry, one tick pair at a time (ticks per revolution = 43.7 * 64)."""
-    spec = robot_from_toml('width = "0.2m"\nwheel_diameter = "0.084m"\npulses_per_revolution = 2796.8\n'
-                           'speed = "1rad/s"\ninterval = "0.05s"\nencoder = "quadrature"\n')
+    spec = robot_from_toml(
+        'width = "0.2m"\nwheel_diameter = "0.084m"\npulses_per_revolution = 2796.8\n'
+        'speed = "1rad/s"\ninterval = "0.05s"\nencoder = "quadrature"\n'
+    )
     out = {"cw": [], "ccw": []}
     for path in RUNS:
         data = np.loadtxt(path, delimiter=",")
@@ -118,13 +124,16 @@ def test_real_runs_match_a_hand_computation_and_calibration_helps_in_sample():
     lsq = calibrate_lsq([p for r in runs for p in r.pieces(4)], spec)
     umb = calibrated.corrected
     assert lsq.corrected.right_scale / lsq.corrected.left_scale == pytest.approx(
-        umb.right_scale / umb.left_scale, abs=2e-4)
+        umb.right_scale / umb.left_scale, abs=2e-4
+    )
     assert lsq.wheelbase == pytest.approx(umb.wheel_separation, rel=1e-3)
 
 
 def test_least_squares_recovers_simulated_radii_and_wheelbase():
-    spec = robot_from_toml('width = "20cm"\nwheel_diameter = "84mm"\npulses_per_revolution = 2796.8\n'
-                           'speed = "40rpm"\ninterval = "50ms"\nencoder = "quadrature"\n')
+    spec = robot_from_toml(
+        'width = "20cm"\nwheel_diameter = "84mm"\npulses_per_revolution = 2796.8\n'
+        'speed = "40rpm"\ninterval = "50ms"\nencoder = "quadrature"\n'
+    )
     t = spec.interval
     errors = RobotErrors(ed=1.003, eb=0.99, scale=1.002)
     programs = [
@@ -134,8 +143,10 @@ def test_least_squares_recovers_simulated_radii_and_wheelbase():
         [arc(spec, 1.0, 2.0)],
         [arc(spec, 0.8, -2.5)],
     ]
-    runs = [TruthRun.from_simulation(simulate(p, spec, errors=errors), spec, str(i))
-            for i, p in enumerate(programs)]
+    runs = [
+        TruthRun.from_simulation(simulate(p, spec, errors=errors), spec, str(i))
+        for i, p in enumerate(programs)
+    ]
     cal = calibrate_lsq(runs, spec)
     r_left, r_right, b = errors.true_geometry(spec)
     np.testing.assert_allclose(cal.wheel_radii, (r_left, r_right), rtol=1e-3)
@@ -146,8 +157,11 @@ def test_bad_runs_are_named():
     spec, side, runs = read_optiodom(RUNS)
     with pytest.raises(InputError, match="at least 2 counter-clockwise runs, got 1"):
         umbmark_from_runs(runs[:6], spec, side=side)
-    open_run = dataclasses.replace(runs[0], truth=runs[0].truth[: len(runs[0].truth) // 2],
-                                   ticks=runs[0].ticks[: len(runs[0].truth) // 2 - 1])
+    open_run = dataclasses.replace(
+        runs[0],
+        truth=runs[0].truth[: len(runs[0].truth) // 2],
+        ticks=runs[0].ticks[: len(runs[0].truth) // 2 - 1],
+    )
     with pytest.raises(InputError, match="run 230620202317_run-01 does not close a square"):
         umbmark_from_runs([open_run, *runs[1:]], spec, side=side)
     with pytest.raises(InputError, match="at least 2 runs"):

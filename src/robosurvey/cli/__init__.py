@@ -10,7 +10,7 @@ import sys
 from collections.abc import Sequence
 
 from robosurvey import __version__
-from robosurvey.cli import calibration, odometry, report, survey
+from robosurvey.cli import calibration, mission, odometry, report, survey
 from robosurvey.cli.common import OneLineParser
 from robosurvey.errors import RobosurveyError
 
@@ -31,6 +31,7 @@ def build_parser() -> OneLineParser:
     survey.add_parsers(subparsers)
     odometry.add_parsers(subparsers)
     calibration.add_parsers(subparsers)
+    mission.add_parsers(subparsers)
     report.add_parsers(subparsers)
     return parser
 

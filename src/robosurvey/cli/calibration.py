@@ -20,7 +20,9 @@ def _ratio(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid ratio {text!r}: expected a number like 1.001") from None
+        raise argparse.ArgumentTypeError(
+            f"invalid ratio {text!r}: expected a number like 1.001"
+        ) from None
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"invalid ratio {text!r}: must be positive")
     return value
@@ -30,7 +32,9 @@ def _fraction(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid slip {text!r}: expected a number like 0.002") from None
+        raise argparse.ArgumentTypeError(
+            f"invalid slip {text!r}: expected a number like 0.002"
+        ) from None
     if not (math.isfinite(value) and 0 <= value < 0.5):
         raise argparse.ArgumentTypeError(f"invalid slip {text!r}: must be in [0, 0.5)")
     return value
@@ -38,69 +42,117 @@ def _fraction(text: str) -> float:
 
 def _output_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", default=None, metavar="FILE|-", help="write the results as JSON")
-    parser.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
-                        help="the UMBmark figure (return errors, centres of gravity)")
-    parser.add_argument("--write-spec", type=Path, default=None, metavar="FILE.toml",
-                        help="write the corrected robot spec")
+    parser.add_argument(
+        "--plot",
+        type=Path,
+        default=None,
+        metavar="FILE.png",
+        help="the UMBmark figure (return errors, centres of gravity)",
+    )
+    parser.add_argument(
+        "--write-spec",
+        type=Path,
+        default=None,
+        metavar="FILE.toml",
+        help="write the corrected robot spec",
+    )
 
 
 def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     """Register ``umbmark`` and ``calibrate``."""
     umbmark = subparsers.add_parser(
-        "umbmark", help="the bidirectional square-path test and its calibration",
+        "umbmark",
+        help="the bidirectional square-path test and its calibration",
         description="Borenstein and Feng's UMBmark: return errors of clockwise and "
-        "counter-clockwise squares, E_max,syst, and the corrections of E_d and E_b.")
-    sub = umbmark.add_subparsers(title="commands", metavar="COMMAND", required=True,
-                                 parser_class=OneLineParser)
-    sim = sub.add_parser("simulate", help="UMBmark on the ground-truth simulator, then again "
-                         "with the corrected odometry")
+        "counter-clockwise squares, E_max,syst, and the corrections of E_d and E_b.",
+    )
+    sub = umbmark.add_subparsers(
+        title="commands", metavar="COMMAND", required=True, parser_class=OneLineParser
+    )
+    sim = sub.add_parser(
+        "simulate",
+        help="UMBmark on the ground-truth simulator, then again with the corrected odometry",
+    )
     sim.add_argument("--robot", default="paper", help="paper or FILE.toml")
     sim.add_argument("--side", type=length, default=4.0, help="square side (default 4m)")
     sim.add_argument("--runs", type=positive_int, default=5, help="runs per direction (default 5)")
     sim.add_argument("--ed", type=_ratio, default=1.0, help="true D_R / D_L (default 1)")
     sim.add_argument("--eb", type=_ratio, default=1.0, help="true / nominal wheelbase (default 1)")
-    sim.add_argument("--slip", type=_fraction, default=0.0,
-                     help="std of each wheel's relative slip per interval (0.002 is a lab floor)")
-    sim.add_argument("--turns", choices=("spin", "pivot"), default="spin",
-                     help="on the spot (Borenstein, default) or on one wheel (the paper)")
-    sim.add_argument("--iterations", type=positive_int, default=1,
-                     help="calibrate up to this many times, while E_max,syst improves")
+    sim.add_argument(
+        "--slip",
+        type=_fraction,
+        default=0.0,
+        help="std of each wheel's relative slip per interval (0.002 is a lab floor)",
+    )
+    sim.add_argument(
+        "--turns",
+        choices=("spin", "pivot"),
+        default="spin",
+        help="on the spot (Borenstein, default) or on one wheel (the paper)",
+    )
+    sim.add_argument(
+        "--iterations",
+        type=positive_int,
+        default=1,
+        help="calibrate up to this many times, while E_max,syst improves",
+    )
     sim.add_argument("--seed", type=int, default=1)
     _output_arguments(sim)
     sim.set_defaults(handler=run_simulate)
 
     cal = sub.add_parser("calibrate", help="corrections from measured runs or return errors")
     source = cal.add_mutually_exclusive_group(required=True)
-    source.add_argument("--errors", type=Path, metavar="FILE.csv",
-                        help="hand-measured returns: direction,x_error_m,y_error_m")
-    source.add_argument("--runs", type=Path, nargs="+", metavar="FILE",
-                        help="recorded runs with ground truth (with --format)")
+    source.add_argument(
+        "--errors",
+        type=Path,
+        metavar="FILE.csv",
+        help="hand-measured returns: direction,x_error_m,y_error_m",
+    )
+    source.add_argument(
+        "--runs",
+        type=Path,
+        nargs="+",
+        metavar="FILE",
+        help="recorded runs with ground truth (with --format)",
+    )
     cal.add_argument("--format", choices=("optiodom",), default=None, help="format of --runs")
-    cal.add_argument("--robot", default=None,
-                     help="paper or FILE.toml (default: the data set's robot, or paper)")
+    cal.add_argument(
+        "--robot",
+        default=None,
+        help="paper or FILE.toml (default: the data set's robot, or paper)",
+    )
     cal.add_argument("--side", type=length, default=None, help="square side (if not in the data)")
     cal.add_argument("--iterations", type=positive_int, default=1)
     _output_arguments(cal)
     cal.set_defaults(handler=run_calibrate)
 
     calibrate = subparsers.add_parser("calibrate", help="odometry calibration beyond UMBmark")
-    csub = calibrate.add_subparsers(title="commands", metavar="COMMAND", required=True,
-                                    parser_class=OneLineParser)
-    lsq = csub.add_parser("lsq", help="least squares from runs with known start and end poses "
-                          "(Antonelli, Chiaverini & Fusco 2005)")
+    csub = calibrate.add_subparsers(
+        title="commands", metavar="COMMAND", required=True, parser_class=OneLineParser
+    )
+    lsq = csub.add_parser(
+        "lsq",
+        help="least squares from runs with known start and end poses "
+        "(Antonelli, Chiaverini & Fusco 2005)",
+    )
     lsq.add_argument("--runs", type=Path, nargs="+", required=True, metavar="FILE")
     lsq.add_argument("--format", choices=("optiodom",), required=True)
     lsq.add_argument("--robot", default=None, help="FILE.toml (default: the data set's robot)")
-    lsq.add_argument("--pieces", type=positive_int, default=4,
-                     help="cut each run into this many pieces, each with its true start and "
-                     "end (default 4: a leg and a turn)")
+    lsq.add_argument(
+        "--pieces",
+        type=positive_int,
+        default=4,
+        help="cut each run into this many pieces, each with its true start and "
+        "end (default 4: a leg and a turn)",
+    )
     lsq.add_argument("--json", default=None, metavar="FILE|-")
     lsq.add_argument("--write-spec", type=Path, default=None, metavar="FILE.toml")
     lsq.set_defaults(handler=run_lsq)
 
 
-def _finish(args: argparse.Namespace, doc: dict[str, Any], corrected: RobotSpec, figure: Any,
-            summary: str) -> int:
+def _finish(
+    args: argparse.Namespace, doc: dict[str, Any], corrected: RobotSpec, figure: Any, summary: str
+) -> int:
     if args.json is not None:
         write_json(doc, args.json)
     if getattr(args, "plot", None) is not None and figure is not None:
@@ -118,8 +170,10 @@ def _summary(doc: dict[str, Any]) -> str:
     est = doc["estimate"]
     lines = [f"E_max,syst before: {doc['before']['emax_syst_m'] * 100:.3f} cm"]
     if doc.get("after") is not None:
-        lines.append(f"E_max,syst after:  {doc['after']['emax_syst_m'] * 100:.3f} cm "
-                     f"(improvement {doc['improvement']:.1f}x)")
+        lines.append(
+            f"E_max,syst after:  {doc['after']['emax_syst_m'] * 100:.3f} cm "
+            f"(improvement {doc['improvement']:.1f}x)"
+        )
     lines += [
         f"E_d = {est['ed']:.6f}, E_b = {est['eb']:.6f} (alpha {est['alpha_rad']:.3e} rad, "
         f"beta {est['beta_rad']:.3e} rad)",
@@ -136,8 +190,15 @@ def run_simulate(args: argparse.Namespace) -> int:
 
     spec = resolve_robot(args.robot)
     errors = RobotErrors(ed=args.ed, eb=args.eb, slip=args.slip)
-    result = calibrate_simulated(spec, errors=errors, side=args.side, runs=args.runs,
-                                 turns=args.turns, iterations=args.iterations, rng=args.seed)
+    result = calibrate_simulated(
+        spec,
+        errors=errors,
+        side=args.side,
+        runs=args.runs,
+        turns=args.turns,
+        iterations=args.iterations,
+        rng=args.seed,
+    )
     doc = result.to_dict()
     doc["truth"] = {"ed": args.ed, "eb": args.eb, "slip": args.slip, "turns": args.turns}
 
@@ -160,7 +221,11 @@ def _recorded(args: argparse.Namespace) -> tuple[RobotSpec, float | None, list[A
 
 def run_calibrate(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey umbmark calibrate``."""
-    from robosurvey.odometry.umbmark import calibrate_recorded, estimate_corrections, umbmark_result
+    from robosurvey.odometry.umbmark import (
+        calibrate_recorded,
+        estimate_corrections,
+        umbmark_result,
+    )
 
     if args.errors is not None:
         from robosurvey.io.returns import read_return_errors
@@ -171,15 +236,22 @@ def run_calibrate(args: argparse.Namespace) -> int:
         cw, ccw = read_return_errors(args.errors)
         before = umbmark_result(cw, ccw)
         estimate = estimate_corrections(before, args.side, spec)
-        doc = {"before": before.to_dict(), "after": None, "estimate": estimate.to_dict(spec),
-               "improvement": None, "side_m": args.side}
+        doc = {
+            "before": before.to_dict(),
+            "after": None,
+            "estimate": estimate.to_dict(spec),
+            "improvement": None,
+            "side_m": args.side,
+        }
 
         def figure() -> Any:
             from robosurvey.plot.umbmark import umbmark_figure
 
             return umbmark_figure([("measured", before)])
 
-        summary = _summary(doc) + "\n(run UMBmark again with the corrected robot to measure the after)"
+        summary = (
+            _summary(doc) + "\n(run UMBmark again with the corrected robot to measure the after)"
+        )
         return _finish(args, doc, estimate.corrected, figure, summary)
     spec, side, runs = _recorded(args)
     side = args.side if args.side is not None else side
@@ -193,8 +265,12 @@ def run_calibrate(args: argparse.Namespace) -> int:
     def figure_recorded() -> Any:
         from robosurvey.plot.umbmark import umbmark_figure
 
-        return umbmark_figure([("recorded, nominal odometry", result.before),
-                               ("same ticks, corrected odometry", result.after)])
+        return umbmark_figure(
+            [
+                ("recorded, nominal odometry", result.before),
+                ("same ticks, corrected odometry", result.after),
+            ]
+        )
 
     return _finish(args, doc, result.corrected, figure_recorded, _summary(doc))
 
@@ -212,12 +288,16 @@ def run_lsq(args: argparse.Namespace) -> int:
         doc["emax_syst_before_m"] = umbmark_from_runs(runs, spec, side=side).emax_syst
         doc["emax_syst_after_m"] = umbmark_from_runs(runs, cal.corrected, side=side).emax_syst
     est = doc["estimate"]
-    summary = (f"least squares on {len(pieces)} pieces of {len(runs)} runs: wheel diameters "
-               f"{est['wheel_diameters_m'][0]:.6f} m (left), {est['wheel_diameters_m'][1]:.6f} m "
-               f"(right), wheelbase {est['wheelbase_m']:.6f} m; E_d = {est['ed']:.6f}, "
-               f"E_b = {est['eb']:.6f}")
+    summary = (
+        f"least squares on {len(pieces)} pieces of {len(runs)} runs: wheel diameters "
+        f"{est['wheel_diameters_m'][0]:.6f} m (left), {est['wheel_diameters_m'][1]:.6f} m "
+        f"(right), wheelbase {est['wheelbase_m']:.6f} m; E_d = {est['ed']:.6f}, "
+        f"E_b = {est['eb']:.6f}"
+    )
     if "emax_syst_after_m" in doc:
-        summary += (f"\nUMBmark E_max,syst of the runs: {doc['emax_syst_before_m'] * 100:.3f} cm "
-                    f"nominal, {doc['emax_syst_after_m'] * 100:.3f} cm calibrated")
+        summary += (
+            f"\nUMBmark E_max,syst of the runs: {doc['emax_syst_before_m'] * 100:.3f} cm "
+            f"nominal, {doc['emax_syst_after_m'] * 100:.3f} cm calibrated"
+        )
     args.plot = None
     return _finish(args, doc, cal.corrected, None, summary)

@@ -13,8 +13,13 @@ from robosurvey.errors import LogFormatError
 __all__ = ["read_return_errors"]
 
 _COLUMNS = ("direction", "x_error_m", "y_error_m")
-_DIRECTIONS = {"cw": "cw", "clockwise": "cw", "ccw": "ccw", "counterclockwise": "ccw",
-               "counter-clockwise": "ccw"}
+_DIRECTIONS = {
+    "cw": "cw",
+    "clockwise": "cw",
+    "ccw": "ccw",
+    "counterclockwise": "ccw",
+    "counter-clockwise": "ccw",
+}
 
 
 def read_return_errors(path: str | Path) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -33,24 +38,34 @@ def read_return_errors(path: str | Path) -> tuple[NDArray[np.float64], NDArray[n
     reader = csv.reader(text.splitlines())
     header = [h.strip() for h in next(reader, [])]
     if any(c not in header for c in _COLUMNS):
-        raise LogFormatError(f"{path}: line 1: expected columns {','.join(_COLUMNS)}, found "
-                             f"{','.join(header) or 'nothing'}", line=1)
+        raise LogFormatError(
+            f"{path}: line 1: expected columns {','.join(_COLUMNS)}, found "
+            f"{','.join(header) or 'nothing'}",
+            line=1,
+        )
     index = [header.index(c) for c in _COLUMNS]
     runs: dict[str, list[tuple[float, float]]] = {"cw": [], "ccw": []}
     for line, fields in enumerate(reader, start=2):
         if not fields or all(not f.strip() for f in fields):
             continue
         if len(fields) < len(header):
-            raise LogFormatError(f"{path}: line {line}: expected {len(header)} columns, got {len(fields)}",
-                                 line=line)
+            raise LogFormatError(
+                f"{path}: line {line}: expected {len(header)} columns, got {len(fields)}",
+                line=line,
+            )
         direction = fields[index[0]].strip().lower()
         if direction not in _DIRECTIONS:
             raise LogFormatError(
-                f"{path}: line {line}: unknown direction {fields[index[0]]!r}; use cw or ccw", line=line)
+                f"{path}: line {line}: unknown direction {fields[index[0]]!r}; use cw or ccw",
+                line=line,
+            )
         try:
             runs[_DIRECTIONS[direction]].append((float(fields[index[1]]), float(fields[index[2]])))
         except ValueError:
-            raise LogFormatError(f"{path}: line {line}: the errors must be numbers (metres)",
-                                 line=line) from None
-    return (np.array(runs["cw"], dtype=np.float64).reshape(-1, 2),
-            np.array(runs["ccw"], dtype=np.float64).reshape(-1, 2))
+            raise LogFormatError(
+                f"{path}: line {line}: the errors must be numbers (metres)", line=line
+            ) from None
+    return (
+        np.array(runs["cw"], dtype=np.float64).reshape(-1, 2),
+        np.array(runs["ccw"], dtype=np.float64).reshape(-1, 2),
+    )

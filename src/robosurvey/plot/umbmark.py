@@ -13,17 +13,34 @@ from robosurvey.odometry.umbmark import UmbmarkResult
 __all__ = ["plot_return_errors", "umbmark_figure"]
 
 
-def plot_return_errors(ax: Axes, result: UmbmarkResult, *, title: str = "", unit: float = 0.01,
-                       unit_name: str = "cm") -> None:
+def plot_return_errors(
+    ax: Axes, result: UmbmarkResult, *, title: str = "", unit: float = 0.01, unit_name: str = "cm"
+) -> None:
     """Return-position errors (true - odometry) of every run, and each direction's centre of
     gravity with its distance from the origin (r_cg; E_max,syst is the larger)."""
-    for errors, cg, color, name in ((result.errors_cw, result.cg_cw, "#1f77b4", "cw"),
-                                    (result.errors_ccw, result.cg_ccw, "#d62728", "ccw")):
-        ax.scatter(errors[:, 0] / unit, errors[:, 1] / unit, s=22, color=color, alpha=0.7,
-                   label=f"{name} runs")
+    for errors, cg, color, name in (
+        (result.errors_cw, result.cg_cw, "#1f77b4", "cw"),
+        (result.errors_ccw, result.cg_ccw, "#d62728", "ccw"),
+    ):
+        ax.scatter(
+            errors[:, 0] / unit,
+            errors[:, 1] / unit,
+            s=22,
+            color=color,
+            alpha=0.7,
+            label=f"{name} runs",
+        )
         r = float(np.hypot(*cg))
-        ax.scatter([cg[0] / unit], [cg[1] / unit], s=140, marker="X", color=color,
-                   edgecolor="black", lw=0.8, label=f"{name} centre, r = {r / unit:.2f} {unit_name}")
+        ax.scatter(
+            [cg[0] / unit],
+            [cg[1] / unit],
+            s=140,
+            marker="X",
+            color=color,
+            edgecolor="black",
+            lw=0.8,
+            label=f"{name} centre, r = {r / unit:.2f} {unit_name}",
+        )
     ax.axhline(0, color="0.6", lw=0.8)
     ax.axvline(0, color="0.6", lw=0.8)
     ax.set_xlabel(f"x error [{unit_name}]")

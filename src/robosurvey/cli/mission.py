@@ -1,0 +1,125 @@
+"""``robosurvey mission``: the surveying robot end to end."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from robosurvey.cli.common import (
+    OneLineParser,
+    length,
+    non_negative_int,
+    positive_int,
+    target_from_text,
+    write_json,
+)
+from robosurvey.coverage.grid import Grid
+from robosurvey.coverage.planners import PLANNERS
+from robosurvey.errors import UnknownNameError
+from robosurvey.odometry.methods import METHODS
+from robosurvey.odometry.simulator import RobotErrors
+from robosurvey.robot import resolve_robot
+
+__all__ = ["add_parsers"]
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid number {text!r}") from None
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"invalid number {text!r}: must be finite and >= 0")
+    return value
+
+
+def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
+    """Register ``mission``."""
+    p = subparsers.add_parser(
+        "mission",
+        help="plan, drive, count pulses, estimate, detect and report objects",
+        description="A surveying mission on the ground-truth simulator: the planned path is "
+        "driven by the true robot, its pulses integrated by the odometry, hidden objects found "
+        "by the true sensor footprint and reported at the estimated pose.",
+    )
+    p.add_argument("--rows", type=positive_int, default=8)
+    p.add_argument("--cols", type=positive_int, default=8)
+    p.add_argument(
+        "--cell", type=length, default=0.3, metavar="SIZE", help="cell side (default 30cm)"
+    )
+    p.add_argument("--object", default="0.5x0.25", metavar="DXxDY", help="in cells when unitless")
+    p.add_argument("--range", type=length, default=None, dest="sensor_range", metavar="R")
+    p.add_argument("--planner", default="probabilistic", help=f"one of {', '.join(PLANNERS)}")
+    p.add_argument("--robot", default="paper", help="paper or FILE.toml")
+    p.add_argument("--turns", choices=("pivot", "spin"), default="pivot")
+    p.add_argument("--method", default="exact", help=f"odometry: one of {', '.join(METHODS)}")
+    p.add_argument("--ed", type=_number, default=1.0, help="true D_R / D_L")
+    p.add_argument("--eb", type=_number, default=1.0, help="true / nominal wheelbase")
+    p.add_argument("--slip", type=_number, default=0.0, help="relative slip std per interval")
+    p.add_argument("--bump-rate", type=_number, default=0.0, help="bumps per interval")
+    p.add_argument("--bump-heading", type=_number, default=0.0, help="bump heading std [rad]")
+    p.add_argument("--objects", type=non_negative_int, default=10)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--json", default=None, metavar="FILE|-")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE.png")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Handler of ``robosurvey mission``."""
+    from robosurvey.mission import run_mission
+
+    if args.planner not in PLANNERS:
+        raise UnknownNameError(
+            f"unknown planner {args.planner!r}; choose from {', '.join(PLANNERS)}"
+        )
+    if args.method not in METHODS:
+        raise UnknownNameError(
+            f"unknown odometry method {args.method!r}; choose from {', '.join(METHODS)}"
+        )
+    grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
+    target = target_from_text(args.object, grid)
+    errors = RobotErrors(
+        ed=args.ed,
+        eb=args.eb,
+        slip=args.slip,
+        bump_rate=args.bump_rate,
+        bump_heading=args.bump_heading,
+    )
+    result = run_mission(
+        grid,
+        resolve_robot(args.robot),
+        planner=args.planner,
+        target=target,
+        sensor_range=args.sensor_range,
+        turns=args.turns,
+        errors=errors,
+        method=args.method,
+        objects=args.objects,
+        rng=args.seed,
+    )
+    doc = result.to_dict()
+    if args.json is not None:
+        write_json(doc, args.json)
+    if args.plot is not None:
+        from robosurvey.plot import save_figure
+        from robosurvey.plot.mission import mission_figure
+
+        save_figure(mission_figure(result), args.plot)
+    if args.json != "-":
+        found = sum(o["detected"] for o in doc["objects"])
+        err = doc["reporting_error_m"]
+        print(f"mission: {args.planner} on {args.rows} x {args.cols}, {doc['duration_s']:.0f} s")
+        print(
+            f"objects found: {found} of {len(doc['objects'])}; reporting error mean "
+            f"{(err['mean'] or 0) * 100:.2f} cm, max {(err['max'] or 0) * 100:.2f} cm"
+        )
+        drift = doc["drift"]
+        print(f"drift: final {drift['final_m'] * 100:.2f} cm, max {drift['max_m'] * 100:.2f} cm")
+        print(
+            f"explored: {doc['explored']['true_fraction'] * 100:.1f} % of the area "
+            f"(planned motion without errors: {doc['explored']['plan_fraction'] * 100:.1f} %), "
+            f"{len(doc['explored']['missed_cells'])} cells missed because of drift"
+        )
+    return 0

@@ -1,0 +1,429 @@
+"""The surveying robot end to end: plan, drive, count pulses, estimate, detect, report.
+
+The paper's conclusion couples its two halves, "the surveying algorithm coupled with the
+coordinate mapping technique". Here the planned cell path becomes a motion program, the
+ground-truth simulator drives the true robot (with the error models of
+:mod:`robosurvey.odometry.simulator`), its encoders are integrated by the chosen odometry
+method, and hidden objects are detected when the *true* sensor footprint reaches them. The
+robot reports the object's nearest point placed with its *estimated* pose, so the reporting
+error is the odometry error at that moment.
+
+Turns on one wheel move the axle centre off the line: a 90-degree pivot about the inner
+wheel ends W/2 further along the old heading and W/2 along the new one. The robot therefore
+stops W/2 short of the cell centre, pivots, and finds itself on the new centre line W/2
+past the centre, so it drives W/2 less on the next leg: it stays on its tracks. A reversal
+on one wheel is pivot, back up W, pivot. Turns on the spot need no compensation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robosurvey.coverage.exact import detection_probabilities
+from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of, world_from_cells
+from robosurvey.coverage.metrics import step_times
+from robosurvey.coverage.planners import plan
+from robosurvey.errors import InputError
+from robosurvey.odometry.methods import integrate
+from robosurvey.odometry.simulator import NO_ERRORS, RobotErrors, Simulation, simulate
+from robosurvey.odometry.umbmark import Move, odometry_driven_program
+from robosurvey.robot import RobotSpec, TurnKind
+
+__all__ = ["MissionResult", "ObjectReport", "path_moves", "run_mission"]
+
+Rng = np.random.Generator | int | None
+
+
+def path_moves(
+    cells: NDArray[np.int64], grid: Grid, spec: RobotSpec, *, turns: TurnKind
+) -> list[Move]:
+    """The cell path as straight legs and 90-degree turns, compensated for pivot turns.
+
+    Consecutive moves in one direction make one leg. The robot starts facing its first move.
+    With single-channel encoders, a stop of one estimation interval is made before and after
+    any move that runs a wheel backwards (a spin, a back-up), so that no interval mixes a
+    wheel's directions, which such encoders cannot tell apart.
+    """
+    moves = np.diff(cells, axis=0)
+    if len(moves) == 0:
+        return []
+    if turns not in ("pivot", "spin"):
+        raise InputError(f"turns must be 'pivot' or 'spin', got {turns!r}")
+    s, half = grid.cell_size, spec.wheel_separation / 2
+    if turns == "pivot" and s <= spec.wheel_separation:
+        raise InputError(
+            f"turns on one wheel need cells longer than the robot is wide ({s:g} m <= "
+            f"{spec.wheel_separation:g} m); use spin turns"
+        )
+    # legs: (direction, number of cells)
+    legs: list[tuple[tuple[int, int], int]] = []
+    for m in map(tuple, moves.tolist()):
+        if legs and legs[-1][0] == m:
+            legs[-1] = (m, legs[-1][1] + 1)
+        else:
+            legs.append((m, 1))
+    pause = spec.encoder == "single"
+    out: list[Move] = []
+    shorten_next = 0.0
+    for i, (direction, count) in enumerate(legs):
+        length = count * s - shorten_next
+        shorten_next = 0.0
+        turn = _turn(direction, legs[i + 1][0]) if i + 1 < len(legs) else 0
+        if turn and turns == "pivot":
+            length -= half
+            shorten_next = half
+        out.append(("straight", length))
+        if not turn:
+            continue
+        if turns == "spin":
+            out += _paused([("spin", turn * math.pi / 2)], pause)
+        elif abs(turn) == 1:
+            out.append(("pivot", turn * math.pi / 2))
+        else:  # reversal on one wheel: pivot, back up W, pivot
+            out += _paused(
+                [("pivot", math.pi / 2), ("straight", -2 * half), ("pivot", math.pi / 2)], pause
+            )
+    return out
+
+
+def _turn(a: tuple[int, int], b: tuple[int, int]) -> int:
+    """Quarter turns from move a to move b: +1 left, -1 right, 2 reversal, 0 none.
+
+    Moves are (drow, dcol); rows run along +y and columns along +x, so a move's heading
+    vector is (dcol, drow) and the cross product gives the sense."""
+    cross = a[1] * b[0] - a[0] * b[1]
+    dot = a[0] * b[0] + a[1] * b[1]
+    if dot == 1:
+        return 0
+    if dot == -1:
+        return 2
+    return 1 if cross > 0 else -1
+
+
+def _paused(moves: list[Move], pause: bool) -> list[Move]:
+    return [("wait", 1.0), *moves, ("wait", 1.0)] if pause else moves
+
+
+def _oriented_hits(
+    objects: NDArray[np.float64],
+    half: tuple[float, float],
+    poses: NDArray[np.float64],
+    reach: float,
+) -> NDArray[np.bool_]:
+    """``(N, M)`` True where object n (x, y, angle) meets the footprint square of half-side
+    ``reach`` centred on pose m and turned with it (separating axes of two rectangles)."""
+    d = objects[:, None, :2] - poses[None, :, :2]
+    a, t = objects[:, None, 2], poses[None, :, 2]
+    ca, sa, ct, st = np.cos(a), np.sin(a), np.cos(t), np.sin(t)
+    hx, hy = half
+    cross_c = np.abs(ca * ct + sa * st)  # |cos(a - t)|
+    cross_s = np.abs(sa * ct - ca * st)  # |sin(a - t)|
+    # footprint axes
+    along = np.abs(d[..., 0] * ct + d[..., 1] * st)
+    side = np.abs(-d[..., 0] * st + d[..., 1] * ct)
+    ok: NDArray[np.bool_] = along <= reach + hx * cross_c + hy * cross_s
+    ok &= side <= reach + hx * cross_s + hy * cross_c
+    # object axes
+    u = np.abs(d[..., 0] * ca + d[..., 1] * sa)
+    v = np.abs(-d[..., 0] * sa + d[..., 1] * ca)
+    ok &= u <= hx + reach * (cross_c + cross_s)
+    ok &= v <= hy + reach * (cross_s + cross_c)
+    return ok
+
+
+def first_contacts(
+    objects: NDArray[np.float64],
+    target: Target,
+    poses: NDArray[np.float64],
+    reach: float,
+    cell: float,
+) -> NDArray[np.int64]:
+    """Index of the first pose whose footprint meets each object, -1 if none.
+
+    Objects are ``(N, 3)`` (x, y, angle); poses ``(M, 3)``. Poses and objects are binned by
+    cells of side ``cell`` so that each object is tested only against poses near it.
+    """
+    out = np.full(len(objects), -1, dtype=np.int64)
+    if len(objects) == 0 or len(poses) == 0:
+        return out
+    half = (target.dx / 2, target.dy / 2)
+    near = reach * math.sqrt(2) + target.circumradius
+    span = math.ceil(near / cell)
+    pose_bins = np.floor(poses[:, :2] / cell).astype(np.int64)
+    object_bins = np.floor(objects[:, :2] / cell).astype(np.int64)
+    keys, inverse = np.unique(object_bins, axis=0, return_inverse=True)
+    for g, (bx, by) in enumerate(keys.tolist()):
+        members = np.flatnonzero(inverse.ravel() == g)
+        close = np.flatnonzero(
+            (np.abs(pose_bins[:, 0] - bx) <= span) & (np.abs(pose_bins[:, 1] - by) <= span)
+        )
+        if close.size == 0:
+            continue
+        hits = _oriented_hits(objects[members], half, poses[close], reach)
+        any_hit = hits.any(axis=1)
+        first = np.argmax(hits, axis=1)
+        out[members[any_hit]] = close[first[any_hit]]
+    return out
+
+
+def nearest_points(
+    objects: NDArray[np.float64], target: Target, positions: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """The point of each object (x, y, angle) nearest to the matching position ``(N, 2)``."""
+    c, s = np.cos(objects[:, 2]), np.sin(objects[:, 2])
+    d = positions - objects[:, :2]
+    local = np.stack([d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c], axis=1)
+    local = np.clip(local, [-target.dx / 2, -target.dy / 2], [target.dx / 2, target.dy / 2])
+    return objects[:, :2] + np.stack(
+        [local[:, 0] * c - local[:, 1] * s, local[:, 0] * s + local[:, 1] * c], axis=1
+    )
+
+
+def random_objects(grid: Grid, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
+    """``(n, 3)`` objects (x, y, angle): centres uniform over the free cells, angles in [0, pi)."""
+    free = np.argwhere(grid.free_mask())
+    cells = free[rng.integers(len(free), size=n)]
+    xy = (cells[:, ::-1] + rng.random((n, 2))) * grid.cell_size
+    return np.column_stack([xy, rng.random(n) * np.pi])
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ObjectReport:
+    """One hidden object: where it is, when it was found, where the robot says it is."""
+
+    object: tuple[float, float, float]
+    detected: bool
+    detection_time: float | None
+    true_point: tuple[float, float] | None
+    reported_point: tuple[float, float] | None
+
+    @property
+    def error(self) -> float | None:
+        """Distance between the reported and the true nearest point [m]."""
+        if self.true_point is None or self.reported_point is None:
+            return None
+        return math.dist(self.true_point, self.reported_point)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready mapping."""
+        return {
+            "object_xy_angle": list(self.object),
+            "detected": self.detected,
+            "detection_time_s": self.detection_time,
+            "true_xy_m": None if self.true_point is None else list(self.true_point),
+            "reported_xy_m": None if self.reported_point is None else list(self.reported_point),
+            "error_m": self.error,
+        }
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MissionResult:
+    """Everything a mission produced; see :func:`run_mission`."""
+
+    grid: Grid
+    target: Target
+    planner: str
+    cells: NDArray[np.int64]
+    moves: list[Move]
+    simulation: Simulation
+    estimate: NDArray[np.float64]
+    objects: tuple[ObjectReport, ...]
+    explored_fraction: float
+    planned_fraction: float
+    missed_cells: NDArray[np.int64]
+    plan_curve: tuple[NDArray[np.float64], NDArray[np.float64]]
+    true_curve: tuple[NDArray[np.float64], NDArray[np.float64]]
+
+    @property
+    def drift(self) -> NDArray[np.float64]:
+        """``(N + 1,)`` distance between estimated and true position at each sample [m]."""
+        d: NDArray[np.float64] = np.hypot(*(self.estimate[:, :2] - self.simulation.poses[:, :2]).T)
+        return d
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``robosurvey mission``."""
+        drift = self.drift
+        errors = [o.error for o in self.objects if o.error is not None]
+        return {
+            "grid": {
+                "rows": self.grid.rows,
+                "cols": self.grid.cols,
+                "cell_size_m": self.grid.cell_size,
+            },
+            "planner": self.planner,
+            "duration_s": float(self.simulation.times[-1]),
+            "objects": [o.to_dict() for o in self.objects],
+            "reporting_error_m": {
+                "mean": float(np.mean(errors)) if errors else None,
+                "max": float(np.max(errors)) if errors else None,
+            },
+            "drift": {"final_m": float(drift[-1]), "max_m": float(drift.max())},
+            "explored": {
+                "plan_fraction": self.planned_fraction,
+                "true_fraction": self.explored_fraction,
+                "missed_cells": self.missed_cells.tolist(),
+            },
+            "curves": {
+                "plan": {
+                    "time_s": self.plan_curve[0].tolist(),
+                    "cdf": self.plan_curve[1].tolist(),
+                },
+                "true": {
+                    "time_s": self.true_curve[0].tolist(),
+                    "cdf": self.true_curve[1].tolist(),
+                },
+            },
+        }
+
+
+def _coverage(
+    grid: Grid, poses: NDArray[np.float64], reach: float, per_cell: int = 8
+) -> NDArray[np.float64]:
+    """Per free cell (in :func:`numpy.argwhere` order), the fraction of it that the footprint
+    squares at ``poses`` covered, sampled at ``per_cell x per_cell`` points."""
+    offsets = (np.arange(per_cell) + 0.5) / per_cell
+    free = np.argwhere(grid.free_mask())
+    gx, gy = np.meshgrid(offsets, offsets)
+    unit = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    points = ((free[:, None, ::-1] + unit[None]) * grid.cell_size).reshape(-1, 2)
+    as_objects = np.column_stack([points, np.zeros(len(points))])
+    hit = first_contacts(as_objects, Target(dx=0, dy=0), poses, reach, grid.cell_size) >= 0
+    covered: NDArray[np.float64] = hit.reshape(len(free), -1).mean(axis=1)
+    return covered
+
+
+def run_mission(
+    grid: Grid,
+    spec: RobotSpec,
+    *,
+    planner: str = "probabilistic",
+    target: Target | None = None,
+    sensor_range: float | None = None,
+    turns: TurnKind = "pivot",
+    errors: RobotErrors = NO_ERRORS,
+    method: str = "exact",
+    objects: int = 10,
+    curve_objects: int = 5000,
+    rng: Rng = None,
+) -> MissionResult:
+    """Plan, drive, estimate and detect.
+
+    Parameters
+    ----------
+    grid, spec
+        The area and the robot as it believes itself to be (calibration included); the true
+        robot is ``spec`` without calibration, with ``errors``.
+    planner, target, sensor_range
+        As for :func:`robosurvey.coverage.planners.plan`; ``target`` defaults to half a cell by
+        a quarter cell.
+    turns
+        ``pivot`` (one wheel, compensated to stay on track) or ``spin``.
+    method
+        Odometry method.
+    objects
+        Hidden objects to find and report.
+    curve_objects
+        Objects drawn (from an independent stream) for the true run's detection curve.
+    rng
+        Seed or Generator for slip, bumps and objects.
+    """
+    if isinstance(objects, bool) or not isinstance(objects, int) or objects < 0:
+        raise InputError(f"objects must be a non-negative integer, got {objects!r}")
+    generator = np.random.default_rng(rng)
+    target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size) if target is None else target
+    target.check_fits(grid)
+    reach = sensor_range_of(grid, sensor_range)
+    cells = check_cells(plan(planner, grid, target, sensor_range=reach), grid)
+    moves = path_moves(cells, grid, spec, turns=turns)
+    start_xy = world_from_cells(cells[:1], grid)[0]
+    heading = math.atan2(*(cells[1] - cells[0])) if len(cells) > 1 else 0.0  # (drow, dcol)
+    pose = (float(start_xy[0]), float(start_xy[1]), heading)
+    program = odometry_driven_program(moves, spec) if moves else []
+    truth_spec = _built(spec)
+    if not program:
+        raise InputError("a one-cell area needs no mission")
+    sim = simulate(program, truth_spec, errors=errors, pose=pose, rng=generator)
+    directions = None if spec.encoder == "quadrature" else sim.directions
+    estimate = integrate(
+        sim.counts[:, 0], sim.counts[:, 1], spec, method=method, directions=directions, pose=pose
+    )
+    hidden = random_objects(grid, objects, generator)
+    first = first_contacts(hidden, target, sim.poses, reach, grid.cell_size)
+    reports = []
+    for obj, k in zip(hidden, first, strict=True):
+        if k < 0:
+            reports.append(
+                ObjectReport(
+                    object=tuple(obj),
+                    detected=False,
+                    detection_time=None,
+                    true_point=None,
+                    reported_point=None,
+                )
+            )
+            continue
+        true_pose, est_pose = sim.poses[k], estimate[k]
+        point = nearest_points(obj[None], target, true_pose[None, :2])[0]
+        offset = _to_robot(point - true_pose[:2], true_pose[2])  # what the sensor measures
+        reported = est_pose[:2] + _to_world(offset, est_pose[2])
+        reports.append(
+            ObjectReport(
+                object=(float(obj[0]), float(obj[1]), float(obj[2])),
+                detected=True,
+                detection_time=float(sim.times[k]),
+                true_point=(float(point[0]), float(point[1])),
+                reported_point=(float(reported[0]), float(reported[1])),
+            )
+        )
+    # explored area: the true run against the same program driven without any error, so that
+    # what drift costs is separated from the gaps that sampling and pivot turns leave anyway
+    planned = simulate(program, truth_spec, pose=pose)
+    covered = _coverage(grid, sim.poses, reach)
+    reference = _coverage(grid, planned.poses, reach)
+    missed = np.argwhere(grid.free_mask())[(reference >= 0.5) & (covered < 0.5)]
+    # detection curves over time: the plan's exact curve, the true run's by Monte Carlo
+    p = detection_probabilities(cells, grid, target, sensor_range=reach)
+    plan_times = step_times(cells, grid, spec, turn=turns)
+    curve_rng = np.random.default_rng(generator.integers(2**63))
+    sample = random_objects(grid, curve_objects, curve_rng)
+    hit = first_contacts(sample, target, sim.poses, reach, grid.cell_size)
+    found_times = np.sort(sim.times[hit[hit >= 0]])
+    grid_times = sim.times
+    true_cdf = np.searchsorted(found_times, grid_times, side="right") / max(curve_objects, 1)
+    return MissionResult(
+        grid=grid,
+        target=target,
+        planner=planner,
+        cells=cells,
+        moves=moves,
+        simulation=sim,
+        estimate=estimate,
+        objects=tuple(reports),
+        explored_fraction=float(covered.mean()),
+        planned_fraction=float(reference.mean()),
+        missed_cells=missed,
+        plan_curve=(plan_times, np.cumsum(p)),
+        true_curve=(grid_times, true_cdf),
+    )
+
+
+def _built(spec: RobotSpec) -> RobotSpec:
+    """The hardware of a robot: its spec without calibration factors (those are beliefs)."""
+    from dataclasses import replace
+
+    return replace(spec, left_scale=1.0, right_scale=1.0)
+
+
+def _to_robot(v: NDArray[np.float64], theta: float) -> NDArray[np.float64]:
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])
+
+
+def _to_world(v: NDArray[np.float64], theta: float) -> NDArray[np.float64]:
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])

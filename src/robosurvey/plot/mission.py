@@ -1,0 +1,86 @@
+"""The mission figure: true and estimated tracks, objects and where the robot reported them."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Polygon, Rectangle
+from numpy.typing import NDArray
+
+from robosurvey.mission import MissionResult
+
+__all__ = ["mission_figure"]
+
+
+def _corners(x: float, y: float, a: float, dx: float, dy: float) -> NDArray[np.float64]:
+    c, s = np.cos(a), np.sin(a)
+    local = np.array([[-dx, -dy], [dx, -dy], [dx, dy], [-dx, dy]]) / 2
+    corners: NDArray[np.float64] = np.array([x, y]) + local @ np.array([[c, s], [-s, c]])
+    return corners
+
+
+def mission_figure(result: MissionResult) -> Figure:
+    """Left: the area, the true track, the estimated track, objects and reports. Right: the
+    plan's and the true run's cumulative probability of detection over time, and the drift."""
+    fig = Figure(figsize=(11, 4.8))
+    ax, ax2 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.1, 1]})
+    g = result.grid
+    s = g.cell_size
+    for r, c in result.missed_cells.tolist():
+        ax.add_patch(Rectangle((c * s, r * s), s, s, color="#f5b7b1", zorder=0))
+    for x in np.arange(g.cols + 1) * s:
+        ax.plot([x, x], [0, g.rows * s], color="0.88", lw=0.7, zorder=0)
+    for y in np.arange(g.rows + 1) * s:
+        ax.plot([0, g.cols * s], [y, y], color="0.88", lw=0.7, zorder=0)
+    truth, est = result.simulation.poses, result.estimate
+    ax.plot(truth[:, 0], truth[:, 1], color="black", lw=1.6, label="true track")
+    ax.plot(est[:, 0], est[:, 1], "--", color="#1f77b4", lw=1.2, label="odometry estimate")
+    t = result.target
+    for o in result.objects:
+        ax.add_patch(
+            Polygon(
+                _corners(*o.object, t.dx, t.dy),
+                closed=True,
+                color="#2ca02c" if o.detected else "0.6",
+                alpha=0.8,
+                zorder=3,
+            )
+        )
+        if o.true_point and o.reported_point:
+            ax.plot(
+                *zip(o.true_point, o.reported_point, strict=True), color="#d62728", lw=1, zorder=4
+            )
+            ax.plot(*o.reported_point, "x", color="#d62728", ms=6, zorder=5)
+    ax.plot([], [], "s", color="#2ca02c", label="object (found)")
+    ax.plot([], [], "x", color="#d62728", label="reported position")
+    if len(result.missed_cells):
+        ax.plot([], [], "s", color="#f5b7b1", label="cell missed by drift")
+    ax.set_aspect("equal")
+    ax.set_xlim(-0.1 * s, (g.cols + 0.1) * s)
+    ax.set_ylim(-0.1 * s, (g.rows + 0.1) * s)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, frameon=False)
+    ax.set_title(f"{result.planner} on {g.rows} x {g.cols}: true and estimated tracks", fontsize=9)
+    (pt, pc), (tt, tc) = result.plan_curve, result.true_curve
+    ax2.step(pt, pc, where="post", color="#2ca02c", label="plan (exact, step-time model)")
+    ax2.plot(tt, tc, color="black", lw=1.2, label="true run (Monte Carlo)")
+    ax2.set_xlabel("time [s]")
+    ax2.set_ylabel("P(detected by t)")
+    ax2.set_ylim(0, 1.02)
+    ax2.grid(alpha=0.3)
+    twin = ax2.twinx()
+    twin.plot(
+        result.simulation.times,
+        result.drift * 100,
+        color="#d62728",
+        lw=1,
+        alpha=0.8,
+        label="drift",
+    )
+    twin.set_ylabel("drift |estimate - truth| [cm]", color="#d62728")
+    lines = ax2.get_legend_handles_labels()
+    more = twin.get_legend_handles_labels()
+    ax2.legend(lines[0] + more[0], lines[1] + more[1], fontsize=7, loc="center right")
+    ax2.set_title("cumulative probability of detection, and drift", fontsize=9)
+    return fig
