@@ -1,0 +1,141 @@
+import json
+import math
+
+import numpy as np
+import pytest
+
+from robosurvey.cli import main
+from robosurvey.coverage.grid import Grid, world_from_cells
+from robosurvey.coverage.planners import plan
+from robosurvey.mission import path_moves, run_mission
+from robosurvey.odometry.bounds import interval_error_bound
+from robosurvey.odometry.simulator import RobotErrors, simulate
+from robosurvey.odometry.umbmark import odometry_driven_program
+from robosurvey.robot import PAPER_ROBOT
+
+GRID = Grid(rows=8, cols=8, cell_size=0.3)
+
+
+@pytest.mark.parametrize("turns", ["pivot", "spin"])
+def test_compensated_turns_keep_the_robot_on_its_tracks(turns):
+    grid = Grid(rows=3, cols=4, cell_size=0.3)
+    cells = plan("lawnmower", grid)
+    moves = path_moves(cells, grid, PAPER_ROBOT, turns=turns)
+    if turns == "pivot":
+        w = PAPER_ROBOT.wheel_separation
+        assert moves[0] == ("straight", pytest.approx(3 * 0.3 - w / 2))
+        assert moves[2] == ("straight", pytest.approx(0.3 - w))
+    start = world_from_cells(cells[:1], grid)[0]
+    program = odometry_driven_program(moves, PAPER_ROBOT, stopping="interpolated")
+    sim = simulate(program, PAPER_ROBOT, pose=(start[0], start[1], 0.0))
+    end = world_from_cells(cells[-1:], grid)[0]
+    np.testing.assert_allclose(sim.end_pose[:2], end, atol=1e-9)
+    drow, dcol = cells[-1] - cells[-2]
+    assert math.remainder(sim.end_pose[2] - math.atan2(drow, dcol), 2 * math.pi) == pytest.approx(
+        0, abs=1e-9
+    )
+    # on the straight legs the axle centre is on a row or a column centre line
+    straight = sim.poses[1:][sim.movements == 1, :2] / 0.3 - 0.5
+    off_line = np.abs(straight - np.round(straight)).min(axis=1)
+    np.testing.assert_allclose(off_line, 0.0, atol=1e-9)
+
+
+def quantization_bound(result, k):
+    """What encoder quantization alone allows at sample k (no systematic or random error).
+
+    Counts are floors of the true rotation, so each wheel's count is less than one pulse off
+    and the heading less than R / W off, at every instant, without accumulating. A heading
+    off by R / W displaces everything driven with it: at most s R / W over the distance s
+    driven so far (one pulse of difference between the wheels persisting along a leg). The
+    travel error (under R) changes direction with every turn: R (1 + total turn). Intervals
+    that mix a turn and a straight stretch are not constant-curvature arcs: eq. 16's bound,
+    with the correct kinematics, each. The sensor's reading (at most R_s sqrt 2 from the
+    robot) is turned by the heading error too.
+    """
+    sim = result.simulation
+    r, w = PAPER_ROBOT.resolution, PAPER_ROBOT.wheel_separation
+    travelled = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(sim.poses[:, :2], axis=0).T))])
+    turned = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(sim.poses[:, 2])))])
+    mixed = np.concatenate([[0], np.cumsum(sim.movements == 3)])
+    lever = result.grid.cell_size / 2 * math.sqrt(2)
+    e_max = interval_error_bound(PAPER_ROBOT, kinematics="correct").emax
+    return (travelled[k] + lever) * r / w + r * (1 + turned[k]) + mixed[k] * e_max
+
+
+def reporting(result):
+    times = result.simulation.times
+    out = []
+    for o in result.objects:
+        if o.detected:
+            k = int(np.argmin(np.abs(times - o.detection_time)))
+            out.append((k, o.error))
+    return out
+
+
+def test_without_errors_objects_are_reported_within_the_quantization_bound():
+    result = run_mission(GRID, PAPER_ROBOT, objects=60, method="exact", rng=3)
+    found = reporting(result)
+    assert len(found) >= 55
+    errors = np.array([e for _, e in found])
+    bounds = np.array([quantization_bound(result, k) for k, _ in found])
+    assert np.all(errors <= bounds)
+    assert errors.max() > 0  # quantization does show
+    # a first-order method is not held by it: its error grows with every turn
+    euler = run_mission(GRID, PAPER_ROBOT, objects=60, method="recursive-half", rng=3)
+    assert any(e > quantization_bound(euler, k) for k, e in reporting(euler))
+
+
+def test_unequal_wheels_make_the_reporting_error_grow_with_distance():
+    result = run_mission(GRID, PAPER_ROBOT, objects=80, errors=RobotErrors(ed=1.003), rng=5)
+    found = sorted(reporting(result))
+    errors = np.array([e for _, e in found])
+    third = len(errors) // 3
+    assert errors[-third:].mean() > 3 * errors[:third].mean()
+    d = result.to_dict()
+    assert d["drift"]["max_m"] > 0.2
+    assert d["explored"]["true_fraction"] < d["explored"]["plan_fraction"]
+
+
+def test_mission_json(capsys, tmp_path):
+    status = main(
+        [
+            "mission",
+            "--rows",
+            "5",
+            "--cols",
+            "6",
+            "--objects",
+            "5",
+            "--ed",
+            "1.002",
+            "--json",
+            "-",
+            "--plot",
+            str(tmp_path / "m.png"),
+        ]
+    )
+    assert status == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["objects"]) == 5
+    assert {"detected", "detection_time_s", "true_xy_m", "reported_xy_m", "error_m"} <= set(
+        doc["objects"][0]
+    )
+    assert {"final_m", "max_m"} == set(doc["drift"])
+    assert len(doc["curves"]["plan"]["cdf"]) == len(doc["curves"]["plan"]["time_s"])
+    assert doc["curves"]["true"]["cdf"][-1] <= 1
+    assert (tmp_path / "m.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--planner", "zigzag"], "unknown planner"),
+        (["--method", "kalman"], "unknown odometry method"),
+        (["--cell", "10cm"], "turns on one wheel need cells longer"),
+        (["--objects", "-1"], "invalid count"),
+    ],
+)
+def test_mission_bad_input(capsys, argv, message):
+    assert main(["mission", *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
