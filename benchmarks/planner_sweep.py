@@ -1,11 +1,10 @@
 """The probabilistic planner against both baselines on every grid from 5 x 5 to 64 x 64.
 
-For each object size, prints the number of grids where the probabilistic planner's exact
-expected detection step is not lower than both lawn mower's and flood fill's (equal for point
-objects), and the grids with the smallest margins. Grids are taken with rows <= cols; every
-planner plans a transposed grid as the transpose, so the other half is the same.
+For each object size (in cells), prints the number of grids where the probabilistic
+planner's exact expected detection step is not lower than both lawn mower's and flood fill's
+(for point objects, where they tie, lower than), and the smallest margin.
 
-Run: ``.venv/bin/python benchmarks/planner_sweep.py [DXxDY ...]`` (sides in cells).
+Run: ``.venv/bin/python benchmarks/planner_sweep.py [DXxDY ...]``
 """
 
 from __future__ import annotations
@@ -14,45 +13,8 @@ import json
 import sys
 import time
 
-import numpy as np
-
-from robosurvey.coverage.exact import detection_probabilities
-from robosurvey.coverage.grid import Grid, Target
-from robosurvey.coverage.planners import PLANNERS, plan
-
-
-def expected_steps(cells: np.ndarray, grid: Grid, target: Target) -> float:
-    p = detection_probabilities(cells, grid, target)
-    return float(np.dot(np.arange(len(p)), p) / p.sum())
-
-
-def sweep(dx: float, dy: float, sides: range) -> dict[str, object]:
-    target = Target(dx=dx, dy=dy)
-    margins = []
-    failures = []
-    for rows in sides:
-        for cols in sides:
-            if cols < rows:
-                continue
-            grid = Grid(rows=rows, cols=cols, cell_size=1.0)
-            e = {n: expected_steps(plan(n, grid, target), grid, target) for n in PLANNERS}
-            base = min(e["lawnmower"], e["floodfill"])
-            margin = (base - e["probabilistic"]) / base
-            margins.append((margin, rows, cols))
-            beaten = margin > 1e-12 if not target.is_point else margin > -1e-12
-            if not beaten:
-                failures.append({"rows": rows, "cols": cols, **e})
-    margins.sort()
-    return {
-        "object_cells": [dx, dy],
-        "grids": len(margins),
-        "not_better": len(failures),
-        "failures": failures[:10],
-        "smallest_margins": [
-            {"rows": r, "cols": c, "margin": round(m, 5)} for m, r, c in margins[:3]
-        ],
-        "margin_64x64": round(next(m for m, r, c in margins if (r, c) == (64, 64)), 4),
-    }
+from robosurvey.coverage.grid import Target
+from robosurvey.coverage.survey import sweep_grids
 
 
 def main() -> None:
@@ -60,9 +22,11 @@ def main() -> None:
     for text in objects:
         dx, dy = (float(v) for v in text.split("x"))
         start = time.perf_counter()
-        result = sweep(dx, dy, range(5, 65))
-        result["seconds"] = round(time.perf_counter() - start, 1)
-        print(json.dumps(result), flush=True)
+        result = sweep_grids(Target(dx=dx, dy=dy), range(5, 65))
+        doc = result.to_dict()
+        doc["margin_64x64"] = round(result.margins[(64, 64)], 4)
+        doc["seconds"] = round(time.perf_counter() - start, 1)
+        print(json.dumps(doc), flush=True)
 
 
 if __name__ == "__main__":

@@ -31,12 +31,12 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 
 def run_report(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey report``."""
+    from robosurvey.report import SECTIONS
     from robosurvey.report.build import ReportOptions, build_report
-    from robosurvey.report.surveying import paper_areas
 
     started = time.perf_counter()
     options = ReportOptions(quick=args.quick, seed=args.seed, progress=progress_wanted(args.quiet))
-    build_report(args.out, options, [paper_areas])
+    build_report(args.out, options, SECTIONS)
     if not args.quiet:
         seconds = time.perf_counter() - started
         print(f"report written to {args.out / 'index.html'} in {seconds:.0f} s", file=sys.stderr)

@@ -34,7 +34,13 @@ from numpy.typing import NDArray
 from robosurvey.coverage.footprint import FirstSteps, first_steps
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
 
-__all__ = ["DEFAULT_ORIENTATIONS", "detection_cdf", "minkowski_octagons"]
+__all__ = [
+    "DEFAULT_ORIENTATIONS",
+    "detected_region",
+    "detection_cdf",
+    "detection_probabilities",
+    "minkowski_octagons",
+]
 
 DEFAULT_ORIENTATIONS = 128
 """Orientation samples of the midpoint rule over ``[0, pi)``."""
@@ -433,3 +439,56 @@ def detection_cdf(
             cells, grid, target, sensor_range=sensor_range, orientations=orientations
         )
     )
+
+
+def detected_region(
+    cells: NDArray[np.int64],
+    grid: Grid,
+    target: Target,
+    step: int,
+    angle: float,
+    *,
+    sensor_range: float | None = None,
+) -> list[NDArray[np.float64]]:
+    """Centres of objects at ``angle`` already detected by ``step``, inside the area.
+
+    The union of the Minkowski octagons of every node square visited (and edge rectangle
+    traversed) up to ``step``, clipped to the area: the region whose area the exact CDF
+    integrates. Returns its exterior rings, ``(K, 2)`` arrays in metres.
+    """
+    cells = check_cells(cells, grid)
+    r = sensor_range_of(grid, sensor_range)
+    boxes: list[Box] = []
+    for k in range(min(step, len(cells) - 1) + 1):
+        (r0, c0), (r1, c1) = cells[max(k - 1, 0)], cells[k]
+        lo, hi = (min(c0, c1), min(r0, r1)), (max(c0, c1), max(r0, r1))
+        s = grid.cell_size
+        boxes.append(
+            (
+                (lo[0] + 0.5) * s - r,
+                (lo[1] + 0.5) * s - r,
+                (hi[0] + 0.5) * s + r,
+                (hi[1] + 0.5) * s + r,
+            )
+        )
+    rings = np.stack(
+        [
+            minkowski_octagons(b, target.dx, target.dy, np.array([angle]))[0]
+            for b in _merge_boxes(boxes)
+        ]
+    )
+    union = shapely.union_all(shapely.polygons(rings))
+    area = shapely.union_all(
+        [
+            shapely.box(
+                c * grid.cell_size,
+                r_ * grid.cell_size,
+                (c + 1) * grid.cell_size,
+                (r_ + 1) * grid.cell_size,
+            )
+            for r_, c in np.argwhere(grid.free_mask()).tolist()
+        ]
+    )
+    clipped = shapely.intersection(union, area)
+    parts = getattr(clipped, "geoms", [clipped])
+    return [np.asarray(part.exterior.coords) for part in parts if not part.is_empty]

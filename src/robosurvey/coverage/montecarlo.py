@@ -20,7 +20,7 @@ from robosurvey.coverage.footprint import NEVER, first_steps
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
 from robosurvey.errors import InputError
 
-__all__ = ["MonteCarloResult", "empirical_cdf", "simulate_detections"]
+__all__ = ["MonteCarloResult", "empirical_cdf", "objects_meet_box", "simulate_detections"]
 
 Rng = np.random.Generator | int | None
 _CHUNK = 1 << 16  # objects tested at once (about 0.5 kB each)
@@ -95,6 +95,26 @@ def _hits(
     ok &= np.abs(d[..., 0] * cos + d[..., 1] * sin) <= object_half[0] + bx * c + by * s
     ok &= np.abs(d[..., 1] * cos - d[..., 0] * sin) <= object_half[1] + bx * s + by * c
     return ok
+
+
+def objects_meet_box(
+    centres: NDArray[np.float64],
+    angles: NDArray[np.float64],
+    target: Target,
+    box_centre: tuple[float, float],
+    box_half: tuple[float, float],
+) -> NDArray[np.bool_]:
+    """Whether each object (``(N, 2)`` centres [m], ``(N,)`` angles [rad]) meets an
+    axis-aligned box (centre and half sides [m]): the test the Monte Carlo uses."""
+    cos, sin = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    half = (target.dx / 2, target.dy / 2)
+    extent = (
+        half[0] * np.abs(cos) + half[1] * np.abs(sin),
+        half[0] * np.abs(sin) + half[1] * np.abs(cos),
+    )
+    d = (np.asarray(centres, dtype=np.float64) - np.asarray(box_centre))[:, None, :]
+    hit: NDArray[np.bool_] = _hits(d, cos, sin, extent, half, box_half)[:, 0]
+    return hit
 
 
 def simulate_detections(

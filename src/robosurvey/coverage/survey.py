@@ -33,8 +33,10 @@ __all__ = [
     "MonteCarloSummary",
     "PathEvaluation",
     "SurveyComparison",
+    "SweepResult",
     "compare_planners",
     "evaluate_path",
+    "sweep_grids",
 ]
 
 
@@ -321,3 +323,59 @@ def compare_planners(
         limit_s=koopman_expected_time(grid, target, r, robot.straight_speed),
         evaluations=evaluations,
     )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SweepResult:
+    """The probabilistic planner against the better of lawn mower and flood fill on many grids.
+
+    ``margins`` maps ``(rows, cols)`` to ``(best baseline - probabilistic) / best baseline`` of
+    the exact expected detection step; ``not_better`` counts grids where it is not positive
+    (for a point object, where the planners tie, grids where it is negative).
+    """
+
+    target: Target
+    margins: dict[tuple[int, int], float]
+
+    @property
+    def not_better(self) -> int:
+        """Grids where the probabilistic planner does not win (point object: loses)."""
+        if self.target.is_point:
+            return sum(m < -1e-12 for m in self.margins.values())
+        return sum(m <= 1e-12 for m in self.margins.values())
+
+    @property
+    def smallest(self) -> tuple[float, tuple[int, int]]:
+        """The smallest margin and the grid where it occurs."""
+        grid = min(self.margins, key=lambda k: self.margins[k])
+        return self.margins[grid], grid
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary."""
+        margin, (rows, cols) = self.smallest
+        return {
+            "object_m": [self.target.dx, self.target.dy],
+            "grids": len(self.margins),
+            "not_better": self.not_better,
+            "smallest_margin": margin,
+            "smallest_at": [rows, cols],
+        }
+
+
+def sweep_grids(target: Target, sides: range, *, cell_size: float = 1.0) -> SweepResult:
+    """Every grid ``rows x cols`` with ``rows <= cols`` taken from ``sides`` (planners plan a
+    transposed grid as the transpose, so the rest is the same). ``target`` is in metres."""
+    margins = {}
+    for rows in sides:
+        for cols in sides:
+            if cols < rows:
+                continue
+            grid = Grid(rows=rows, cols=cols, cell_size=cell_size)
+            e = {}
+            for name in ("lawnmower", "floodfill", "probabilistic"):
+                cells = plan(name, grid, target)
+                p = detection_probabilities(cells, grid, target)
+                e[name] = expected_value(p, np.arange(len(p), dtype=np.float64))
+            base = min(e["lawnmower"], e["floodfill"])
+            margins[(rows, cols)] = (base - e["probabilistic"]) / base
+    return SweepResult(target=target, margins=margins)

@@ -1,0 +1,194 @@
+"""Report sections on UMBmark: simulated and real, before and after calibration."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from robosurvey.io.optiodom import read_optiodom
+from robosurvey.odometry.calibration import calibrate_lsq
+from robosurvey.odometry.simulator import RobotErrors
+from robosurvey.odometry.umbmark import (
+    UmbmarkCalibration,
+    calibrate_recorded,
+    calibrate_simulated,
+    simulate_umbmark,
+    umbmark_from_runs,
+)
+from robosurvey.plot.umbmark import umbmark_figure
+from robosurvey.report.build import Report
+from robosurvey.report.html import table
+from robosurvey.robot import PAPER_ROBOT, TurnKind
+
+__all__ = ["REAL_SIZE", "SLIP", "umbmark_sections"]
+
+REAL_SIZE = RobotErrors(ed=1.001, eb=0.995)
+"""Systematic errors of real-robot size: a few decimetres of E_max,syst on a 4 m square."""
+SLIP = 0.002
+"""Each wheel's travel off by N(0, 0.2 %) every interval: a lab floor."""
+DATA = Path(__file__).resolve().parents[3] / "tests" / "data" / "optiodom-square-230620202317"
+
+
+def _row(name: str, r: UmbmarkCalibration) -> list[object]:
+    return [
+        name,
+        r.before.emax_syst * 100,
+        r.after.emax_syst * 100,
+        r.improvement,
+        r.corrected.right_scale / r.corrected.left_scale,
+        r.corrected.wheel_separation / PAPER_ROBOT.wheel_separation,
+    ]
+
+
+def umbmark_sections(report: Report) -> None:
+    """UMBmark in simulation (with the cancelling robot), on real runs, and least squares."""
+    page = report.page
+    opts = report.options
+    page.section("umbmark", "UMBmark and calibration (beyond the paper)")
+    page.text(
+        "The paper runs only the unidirectional square path. Borenstein and Feng's UMBmark runs "
+        "it clockwise and counter-clockwise and derives the wheel-diameter ratio E_d and the "
+        "wheelbase error E_b from the two centres of gravity of the return errors. The "
+        "simulated robot drives by its own odometry (each move ends at the encoder pulse "
+        "nearest its goal), so a calibrated robot really drives a better square."
+    )
+    results = report.results.setdefault("umbmark", {})
+    runs = []
+    cases: tuple[tuple[str, RobotErrors, TurnKind, int], ...] = (
+        ("one wheel, no noise", REAL_SIZE, "pivot", 1),
+        ("one wheel, no noise, 3 iterations", REAL_SIZE, "pivot", 3),
+        ("on the spot, no noise", REAL_SIZE, "spin", 1),
+        (
+            "one wheel, slip 0.2 %",
+            RobotErrors(ed=REAL_SIZE.ed, eb=REAL_SIZE.eb, slip=SLIP),
+            "pivot",
+            1,
+        ),
+    )
+    for label, errors, turns, iterations in cases:
+        result = calibrate_simulated(
+            PAPER_ROBOT, errors=errors, turns=turns, iterations=iterations, rng=opts.seed
+        )
+        results[label] = result.to_dict()
+        runs.append((label, result))
+    floor = simulate_umbmark(PAPER_ROBOT, errors=RobotErrors(), turns="pivot")
+    results["quantization_floor_m"] = floor.emax_syst
+    page.raw(
+        table(
+            [
+                "simulation (paper's robot, E_d = 1.001, E_b = 0.995, 4 m, 5 runs each way)",
+                "E_max,syst before (cm)",
+                "after (cm)",
+                "improvement",
+                "E_d found",
+                "E_b found",
+            ],
+            [_row(label, r) for label, r in runs],
+        )
+    )
+    page.text(
+        "The encoder quantization of the paper's robot (0.544 cm per pulse, a heading step of "
+        f"R/W = {math.degrees(PAPER_ROBOT.resolution / PAPER_ROBOT.wheel_separation):.1f} "
+        f"degrees) sets a floor: with no error at all E_max,syst = {floor.emax_syst * 1000:.1f} "
+        "mm. Turning "
+        "on the spot, a turn ends at a pulse of one wheel while the other is midway through one, "
+        "a heading error of up to that step that changes from turn to turn, as large as the "
+        "errors under test; turning on one wheel keeps the stopped wheel exact."
+    )
+    first = runs[0][1]
+    report.figure(
+        "umbmark_simulated",
+        umbmark_figure(
+            [("before calibration", first.before), ("after one calibration", first.after)]
+        ),
+        "UMBmark in simulation (the classic figure): return errors of five clockwise "
+        "and five counter-clockwise runs, their centres of gravity marked, before and "
+        "after one calibration.",
+    )
+    # the robot whose errors cancel clockwise
+    side, b, ed = 4.0, PAPER_ROBOT.wheel_separation, 1.001
+    beta = 2 * side * (ed - 1) / ((ed + 1) * b)
+    eb = (math.pi / 2) / (math.pi / 2 + beta)
+    hidden = simulate_umbmark(PAPER_ROBOT, errors=RobotErrors(ed=ed, eb=eb), turns="pivot")
+    r_cw, r_ccw = float(np.hypot(*hidden.cg_cw)), float(np.hypot(*hidden.cg_ccw))
+    results["cancelling_robot"] = {
+        "ed": ed,
+        "eb": eb,
+        "r_cw_m": r_cw,
+        "r_ccw_m": r_ccw,
+        "emax_syst_m": hidden.emax_syst,
+    }
+    report.figure(
+        "umbmark_cancelling",
+        umbmark_figure([(f"E_d = 1.001, E_b = {eb:.4f}", hidden)]),
+        f"Why the unidirectional test is not enough: with E_d = 1.001 and E_b = {eb:.4f} "
+        "the turn error cancels the leg curvature clockwise: the paper's test "
+        f"returns within {r_cw * 100:.1f} cm, while counter-clockwise the robot misses "
+        f"by {r_ccw * 100:.0f} cm.",
+    )
+    # real runs
+    page.heading("Real runs: OptiOdom (Sousa et al. 2022)")
+    paths = sorted(DATA.glob("*_run-*.csv"))
+    spec, side_real, recorded = read_optiodom(paths)
+    assert side_real is not None
+    real = calibrate_recorded(recorded, spec, side=side_real)
+    lsq = calibrate_lsq([p for r in recorded for p in r.pieces(4)], spec)
+    lsq_after = umbmark_from_runs(recorded, lsq.corrected, side=side_real)
+    results["real"] = {
+        **real.to_dict(),
+        "side_m": side_real,
+        "lsq": {**lsq.to_dict(spec), "emax_syst_after_m": lsq_after.emax_syst},
+    }
+    report.figure(
+        "umbmark_real",
+        umbmark_figure([("nominal parameters", real.before), ("UMBmark-corrected", real.after)]),
+        "Ten real runs (0.75 m square, motion-capture truth) of a differential-drive "
+        "robot: the recorded ticks integrated with the nominal parameters and again "
+        "with UMBmark's corrections (in sample).",
+    )
+    est, lsq_doc = real.to_dict()["estimate"], lsq.to_dict(spec)
+    page.raw(
+        table(
+            [
+                "method",
+                "E_d",
+                "E_b",
+                "left D (mm)",
+                "right D (mm)",
+                "wheelbase (mm)",
+                "E_max,syst after (cm)",
+            ],
+            [
+                [
+                    "nominal",
+                    1.0,
+                    1.0,
+                    spec.wheel_diameters[0] * 1000,
+                    spec.wheel_diameters[1] * 1000,
+                    spec.wheel_separation * 1000,
+                    real.before.emax_syst * 100,
+                ],
+                [
+                    "UMBmark (Borenstein & Feng)",
+                    est["ed"],
+                    est["eb"],
+                    est["wheel_diameters_m"][0] * 1000,
+                    est["wheel_diameters_m"][1] * 1000,
+                    est["wheelbase_m"] * 1000,
+                    real.after.emax_syst * 100,
+                ],
+                [
+                    "least squares (Antonelli et al.), 40 pieces",
+                    lsq_doc["ed"],
+                    lsq_doc["eb"],
+                    lsq_doc["wheel_diameters_m"][0] * 1000,
+                    lsq_doc["wheel_diameters_m"][1] * 1000,
+                    lsq_doc["wheelbase_m"] * 1000,
+                    lsq_after.emax_syst * 100,
+                ],
+            ],
+            caption="calibration of the real robot from its ten runs",
+        )
+    )

@@ -1,0 +1,127 @@
+import json
+import re
+import shutil
+import subprocess
+
+import pytest
+
+from robosurvey.cli import main
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    (out / "notes.txt").write_text("mine")  # a user's file in the folder must survive
+    assert main(["report", "--quick", "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def results(report_dir):
+    return json.loads((report_dir / "results.json").read_text())
+
+
+def cli_json(capsys, *argv):
+    assert main([*argv, "--json", "-"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_report_writes_its_files_and_leaves_others(report_dir, results):
+    assert (report_dir / "notes.txt").read_text() == "mine"
+    html = (report_dir / "index.html").read_text()
+    names = re.findall(r'<figure id="([^"]+)">', html)
+    for expected in (
+        "fig1_3_paths_5x6",
+        "fig4_grid",
+        "fig5_objects",
+        "fig6_strips",
+        "fig7_traversal",
+        "fig8_chassis",
+        "fig9_left_turn",
+        "fig10_flowchart",
+        "fig11_probability_5x6",
+        "fig12_probability_8x8",
+        "bound",
+        "umbmark_real",
+        "umbmark_simulated",
+    ):
+        assert expected in names
+    for name in names:
+        assert (report_dir / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+    assert "Table 1 (regenerated)" in html and "Table 2 (regenerated)" in html
+    assert not list(report_dir.glob(".*.tmp"))
+    verdicts = {c["verdict"] for c in results["claims"]}
+    assert verdicts <= {"holds", "fails", "partly"} and len(results["claims"]) >= 10
+
+
+def test_report_numbers_equal_the_commands(capsys, results):
+    survey = cli_json(
+        capsys, "survey", "--rows", "5", "--cols", "6", "--trials", "4000", "--seed", "1"
+    )
+    assert results["surveying"]["5x6"] == survey
+    bound = cli_json(capsys, "odometry", "bound")
+    for key in ("paper_constants", "corrected"):
+        assert results["bound"][key]["emax_m"] == bound[key]["emax_m"]
+    square = cli_json(capsys, "odometry", "square")
+    assert results["square"]["methods"] == square["methods"]
+    umbmark = cli_json(
+        capsys,
+        "umbmark",
+        "simulate",
+        "--ed",
+        "1.001",
+        "--eb",
+        "0.995",
+        "--turns",
+        "pivot",
+        "--seed",
+        "1",
+    )
+    mine = results["umbmark"]["one wheel, no noise"]
+    assert mine["before"] == umbmark["before"] and mine["after"] == umbmark["after"]
+    mission = cli_json(
+        capsys, "mission", "--ed", "1.001", "--eb", "0.995", "--objects", "20", "--seed", "1"
+    )
+    mine = results["mission"]["E_d = 1.001, E_b = 0.995"]
+    assert mine["objects"] == mission["objects"] and mine["drift"] == mission["drift"]
+
+
+def _browser():
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def test_report_renders_in_a_headless_browser(report_dir):
+    browser = _browser()
+    if browser is None:
+        pytest.skip("no Chromium on this machine (.ci/run installs Debian's chromium package)")
+    page = (report_dir / "index.html").resolve().as_uri()
+    flags = [
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--no-first-run",
+        f"--user-data-dir={report_dir / '.chromium'}",
+        "--virtual-time-budget=10000",
+    ]
+    dom = subprocess.run(
+        [browser, *flags, "--dump-dom", page],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    ).stdout
+    body = re.search(r"<body([^>]*)>", dom)
+    assert body, "the page did not render"
+    attributes = dict(re.findall(r'data-(\w+)="([^"]*)"', body.group(1)))
+    html = (report_dir / "index.html").read_text()
+    assert int(attributes["figures"]) == html.count("<figure ")
+    assert attributes["broken"] == "0"
+    assert "errors" not in attributes
+    shutil.rmtree(report_dir / ".chromium", ignore_errors=True)
