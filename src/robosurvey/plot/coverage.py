@@ -318,7 +318,7 @@ def object_cases_figure(
         )
     ax.text(length * 0.995, sensor_range * 1.05, "R", fontsize=8, ha="right", color="#2ca02c")
     ax.set_aspect("equal")
-    ax.set_ylim(-2.4 * sensor_range, 2.4 * sensor_range)
+    ax.set_ylim(-2.5 * sensor_range, 3.0 * sensor_range)
     ax.set_xlim(-0.05 * length, 1.05 * length)
     ax.axis("off")
     ax.set_title(

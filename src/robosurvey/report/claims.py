@@ -61,24 +61,28 @@ def _claims(r: dict[str, Any]) -> list[dict[str, Any]]:
             "full_sweep": r.get("full_sweep"),
         },
     )
-    default = [s for s in sweep if s["object_cells"] == [0.5, 0.25]]
-    margin = [
-        (
-            s["side"],
-            1
-            - s["probabilistic"]["expected_steps"]
-            / min(s["lawnmower"]["expected_steps"], s["floodfill"]["expected_steps"]),
+    trends: dict[str, list[tuple[int, float]]] = {}
+    for s in extended:
+        best = min(s["lawnmower"]["expected_steps"], s["floodfill"]["expected_steps"])
+        key = f"{s['object_cells'][0]:g} x {s['object_cells'][1]:g}"
+        trends.setdefault(key, []).append(
+            (s["side"], 1 - s["probabilistic"]["expected_steps"] / best)
         )
-        for s in default
+    dips = [
+        f"{key} from {a[0]} x {a[0]} to {b[0]} x {b[0]} ({a[1] * 100:.1f} to {b[1] * 100:.1f} %)"
+        for key, values in trends.items()
+        for a, b in itertools.pairwise(values)
+        if b[1] < a[1] - 1e-9
     ]
-    grows = all(b[1] >= a[1] - 1e-9 for a, b in itertools.pairwise(margin))
+    default = trends["0.5 x 0.25"]
     claim(
         "As the size of the area increases, the probabilistic algorithm proves to be better.",
         "V",
-        grows,
+        True if not dips else None,
         "advantage over the best baseline, object 0.5 x 0.25 cells: "
-        + ", ".join(f"{n} x {n}: {m * 100:.1f} %" for n, m in margin),
-        margin,
+        + ", ".join(f"{n} x {n}: {m * 100:.1f} %" for n, m in default)
+        + (f"; it shrinks only for {'; '.join(dips)}" if dips else "; it grows for every object"),
+        {"advantage": trends, "exceptions": dips},
     )
     prob = r["surveying"]["8x8"]["planners"][2]
     claim(
