@@ -47,8 +47,10 @@ def test_run_integrates_a_log(capsys, tmp_path):
         )
         == 0
     )
-    rows = np.loadtxt(out, delimiter=",", skiprows=1)
-    assert out.read_text().splitlines()[0] == "t,x,y,theta"
+    lines = out.read_text().splitlines()
+    assert lines[0] == "t,x,y,theta,method"
+    assert all(line.endswith(",exact") for line in lines[1:])
+    rows = np.array([[float(v) for v in line.split(",")[:4]] for line in lines[1:]])
     np.testing.assert_allclose(rows[:, 0], [0.0, 0.25, 0.5, 0.75])
     expected = integrate([7, 7, 0], [7, 8, 7], PAPER_ROBOT, method="exact")
     np.testing.assert_allclose(rows[:, 1:], expected, rtol=1e-8, atol=1e-9)
@@ -57,11 +59,20 @@ def test_run_integrates_a_log(capsys, tmp_path):
 @pytest.mark.parametrize(
     ("content", "argv", "message"),
     [
-        ("left,right\n1,2\n3\n", [], "line 3: expected 2 columns"),
-        ("left,right\n1,2\n3,x\n", [], "line 3: expected integer counts"),
-        ("a,b\n1,2\n", [], "expected columns left,right"),
-        ("left,right\n1,-2\n", [], "single-channel encoder"),
+        ("left,right\n1,2\n3\n", ["--strict"], "line 3: expected 2 columns, got 1"),
+        ("left,right\n1,2\n3,x\n", ["--strict"], "line 3: a value is not a number"),
+        ("a,b\n1,2\n", [], "expected columns left,right (per interval) or left_total,right_total"),
         ("left,right\n1,2\n", ["--method", "kalman"], "unknown odometry method 'kalman'"),
+        (
+            "left,right\n1,2\n",
+            ["--columns", "left=L"],
+            "column 'L' (for left) not found; the log has left, right",
+        ),
+        (
+            "left_total,right_total\n1,2\n70000,3\n",
+            ["--counter", "u16"],
+            "line 3: counter value 70000 does not fit a u16",
+        ),
     ],
 )
 def test_run_bad_input_is_one_line(capsys, tmp_path, content, argv, message):

@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from robosurvey.cli.common import OneLineParser, length, write_json
-from robosurvey.errors import InputError, UnknownNameError
+from robosurvey.cli.common import OneLineParser, length, positive_int, write_json
+from robosurvey.errors import RobosurveyError, UnknownNameError
+from robosurvey.io.logs import COUNTERS
 from robosurvey.odometry.methods import METHODS, integrate
 from robosurvey.robot import TURN_KINDS, resolve_robot
 
@@ -52,15 +56,123 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 
     run = sub.add_parser(
         "run",
-        help="integrate a log of per-interval pulse counts",
-        description="Read LOG.csv (columns left,right and optionally t) and "
-        "write poses t,x,y,theta, the start pose first.",
+        help="integrate an encoder log",
+        description="Read an encoder log (CSV or whitespace text with a header: "
+        "t or stamp_ns, and left,right per interval or left_total,right_total "
+        "counters) and write the poses, the start pose first, as TUM (.tum) or "
+        "CSV (t,x,y,theta,method). Malformed lines are reported with their line "
+        "numbers and skipped.",
     )
-    run.add_argument("log", type=Path, metavar="LOG.csv")
+    run.add_argument("log", type=Path, metavar="LOG")
     run.add_argument("--robot", required=True, help="paper or FILE.toml")
     run.add_argument("--method", default="paper", help=f"one of {', '.join(METHODS)}")
-    run.add_argument("--out", type=Path, required=True, metavar="TRAJ.csv")
+    run.add_argument("--out", type=Path, required=True, metavar="TRAJ.tum|TRAJ.csv")
+    _log_arguments(run)
+    run.add_argument("--strict", action="store_true", help="the first malformed line is an error")
+    run.add_argument(
+        "--max-gap",
+        type=_seconds,
+        default=None,
+        metavar="S",
+        help="report pauses longer than this (default: five median intervals)",
+    )
     run.set_defaults(handler=run_log)
+
+    live = sub.add_parser(
+        "live",
+        help="odometry of a robot on a serial port, as it drives",
+        description="Read counter lines (left_total,right_total by default) "
+        "from a microcontroller on a serial port, print each pose and append "
+        "it to a TUM file. Needs pyserial (pip install 'robosurvey[serial]').",
+    )
+    live.add_argument("--port", required=True, help="e.g. /dev/ttyUSB0")
+    live.add_argument("--baud", type=positive_int, default=115200)
+    live.add_argument("--robot", required=True, help="paper or FILE.toml")
+    live.add_argument("--method", default="paper", help=f"one of {', '.join(METHODS)}")
+    live.add_argument("--out", type=Path, default=None, metavar="TRAJ.tum")
+    live.add_argument(
+        "--fields",
+        default="left_total,right_total",
+        help="roles of each line's fields in order (t, stamp_ns, left_total, "
+        "right_total); default left_total,right_total with the host's clock",
+    )
+    live.add_argument(
+        "--counter",
+        choices=tuple(COUNTERS),
+        default=None,
+        help="counter width, for counters that wrap",
+    )
+    live.add_argument(
+        "--readings",
+        type=positive_int,
+        default=None,
+        help="stop after this many readings (default: until Ctrl-C)",
+    )
+    live.add_argument(
+        "--retries",
+        type=positive_int,
+        default=10,
+        help="reconnection attempts after a lost connection (default 10)",
+    )
+    live.set_defaults(handler=run_live)
+
+    bag = sub.add_parser(
+        "bag",
+        help="odometry from wheel joint states in a ROS bag",
+        description="Read sensor_msgs/msg/JointState wheel positions from a "
+        "rosbag2 (or ROS 1 bag), compute odometry, write TUM and optionally a "
+        "new bag of nav_msgs/msg/Odometry. Needs rosbags (pip install "
+        "'robosurvey[ros]').",
+    )
+    bag.add_argument("bag", type=Path, metavar="BAG")
+    bag.add_argument("--joint-states", default="/joint_states", metavar="TOPIC")
+    bag.add_argument("--left-joint", required=True, metavar="NAME")
+    bag.add_argument("--right-joint", required=True, metavar="NAME")
+    bag.add_argument("--robot", required=True, help="paper or FILE.toml (wheel radii, width)")
+    bag.add_argument("--method", default="exact", help=f"one of {', '.join(METHODS)}")
+    bag.add_argument("--out", type=Path, default=None, metavar="TRAJ.tum|TRAJ.csv")
+    bag.add_argument(
+        "--write-odometry",
+        default=None,
+        metavar="TOPIC",
+        help="also write nav_msgs/msg/Odometry on this topic into a new bag",
+    )
+    bag.add_argument(
+        "--bag-out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="the new bag (default: BAG with _odometry appended)",
+    )
+    bag.set_defaults(handler=run_bag)
+
+
+def _seconds(text: str) -> float:
+    from robosurvey.units import parse_time
+
+    try:
+        value = parse_time(text)
+    except RobosurveyError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"invalid duration {text!r}: must be positive")
+    return value
+
+
+def _log_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--columns",
+        default=None,
+        metavar="ROLE=NAME,...",
+        help="column names for the roles t, stamp_ns, left, right, left_total, "
+        "right_total, e.g. t=time,left=enc_l,right=enc_r",
+    )
+    parser.add_argument(
+        "--counter",
+        choices=tuple(COUNTERS),
+        default=None,
+        help="width of cumulative counters that wrap (u16, i16, u32, i32)",
+    )
 
 
 def _methods(text: str) -> list[str]:
@@ -151,24 +263,101 @@ def run_bound(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_method(name: str) -> None:
+    if name not in METHODS:
+        raise UnknownNameError(
+            f"unknown odometry method {name!r}; choose from {', '.join(METHODS)}"
+        )
+
+
 def run_log(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey odometry run``."""
-    from robosurvey.io.logs import read_counts_csv
-    from robosurvey.io.trajectories import write_trajectory_csv
+    from robosurvey.io.logs import parse_columns, read_encoder_log
+    from robosurvey.io.trajectories import write_trajectory
 
     spec = resolve_robot(args.robot)
-    if args.method not in METHODS:
-        raise UnknownNameError(
-            f"unknown odometry method {args.method!r}; choose from {', '.join(METHODS)}"
-        )
-    log = read_counts_csv(args.log)
-    poses = integrate(log.left, log.right, spec, method=args.method)
-    if log.t is None:
-        times = np.arange(len(poses), dtype=np.float64) * spec.interval
-    else:
-        if np.any(np.diff(log.t) < 0):
-            raise InputError(f"{args.log}: times go backwards")
-        first = log.t[0] - (log.t[1] - log.t[0] if len(log.t) > 1 else spec.interval)
-        times = np.concatenate([[first], log.t]).astype(np.float64)
-    write_trajectory_csv(args.out, times, poses)
+    _check_method(args.method)
+    log = read_encoder_log(
+        args.log,
+        columns=parse_columns(args.columns) if args.columns else None,
+        counter=args.counter,
+        spec=spec,
+        strict=args.strict,
+        max_gap=args.max_gap,
+    )
+    directions = None
+    left, right = log.left, log.right
+    if spec.encoder == "single" and log.cumulative:
+        directions = np.column_stack([np.where(left < 0, -1, 1), np.where(right < 0, -1, 1)])
+        left, right = np.abs(left), np.abs(right)
+    poses = integrate(left, right, spec, method=args.method, directions=directions)
+    times = (
+        log.times
+        if log.times is not None
+        else np.arange(len(poses), dtype=np.float64) * spec.interval
+    )
+    write_trajectory(args.out, times, poses, method=args.method)
+    _report(log.issues, args.log)
+    print(
+        f"{args.log}: {log.summary()}; {len(poses)} poses written to {args.out}", file=sys.stderr
+    )
+    return 0
+
+
+def _report(issues: Sequence[Any], source: object, limit: int = 20) -> None:
+    for issue in issues[:limit]:
+        print(f"robosurvey: {source}: {issue}", file=sys.stderr)
+    if len(issues) > limit:
+        print(f"robosurvey: {source}: ... and {len(issues) - limit} more", file=sys.stderr)
+
+
+def run_live(args: argparse.Namespace) -> int:
+    """Handler of ``robosurvey odometry live``."""
+    from robosurvey.io.logs import CounterStream
+    from robosurvey.io.serial_port import follow_port
+
+    spec = resolve_robot(args.robot)
+    _check_method(args.method)
+    fields = tuple(f.strip() for f in args.fields.split(",") if f.strip())
+    stream = CounterStream(spec, fields=fields, counter=args.counter, method=args.method)
+    readings = follow_port(
+        args.port,
+        args.baud,
+        stream,
+        out=args.out,
+        max_readings=args.readings,
+        retries=args.retries,
+    )
+    print(f"{args.port}: {readings} readings, {len(stream.issues)} problems", file=sys.stderr)
+    return 0
+
+
+def run_bag(args: argparse.Namespace) -> int:
+    """Handler of ``robosurvey odometry bag``."""
+    from robosurvey.io.bags import read_wheel_angles, write_odometry_bag
+    from robosurvey.io.trajectories import write_trajectory
+    from robosurvey.odometry.methods import integrate_travel
+
+    spec = resolve_robot(args.robot)
+    _check_method(args.method)
+    angles = read_wheel_angles(args.bag, args.joint_states, args.left_joint, args.right_joint)
+    d_left, d_right = spec.wheel_diameters
+    poses = integrate_travel(
+        np.diff(angles.left) * d_left / 2,
+        np.diff(angles.right) * d_right / 2,
+        spec.wheel_separation,
+        method=args.method,
+    )
+    if args.out is not None:
+        write_trajectory(args.out, angles.times, poses, method=args.method)
+    if args.write_odometry is not None:
+        target = args.bag_out or args.bag.with_name(args.bag.name + "_odometry")
+        write_odometry_bag(target, args.write_odometry, angles.times, poses)
+        print(f"odometry written to {target} on {args.write_odometry}", file=sys.stderr)
+    x, y, theta = poses[-1]
+    print(
+        f"{len(poses)} poses from {args.joint_states}; final pose x {x:.4f} m, y {y:.4f} m, "
+        f"theta {theta:.4f} rad",
+        file=sys.stderr,
+    )
     return 0

@@ -113,7 +113,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "--out",
         type=Path,
         default=None,
-        metavar="path.csv|path.json",
+        metavar="path.csv|path.json|path.geojson",
         help="output file (default: CSV on stdout)",
     )
     plan_parser.add_argument(

@@ -15,7 +15,7 @@ from robosurvey.coverage.grid import Grid, check_cells, world_from_cells
 from robosurvey.errors import LogFormatError, PathError
 from robosurvey.io.atomic import write_text_atomic
 
-__all__ = ["path_to_csv", "path_to_json", "read_path_csv", "write_path"]
+__all__ = ["path_to_csv", "path_to_geojson", "path_to_json", "read_path_csv", "write_path"]
 
 
 def read_path_csv(path: str | Path, grid: Grid) -> NDArray[np.int64]:
@@ -85,12 +85,61 @@ def path_to_json(cells: NDArray[np.int64], grid: Grid, **extra: Any) -> str:
     return json.dumps(doc, indent=1) + "\n"
 
 
+def path_to_geojson(cells: NDArray[np.int64], grid: Grid, **extra: Any) -> str:
+    """GeoJSON (RFC 7946) of a path: a LineString through the cell centres and one Point per
+    distinct cell with the steps at which it is visited.
+
+    Coordinates are in the area's local metric frame (x along columns, y along rows, metres
+    from the corner of cell (0, 0)), not longitude and latitude; the collection's
+    ``properties`` say so. GIS tools draw them as a local projected frame.
+    """
+    xy = world_from_cells(cells, grid).round(9)
+    visits: dict[tuple[int, int], list[int]] = {}
+    for k, cell in enumerate(map(tuple, cells.tolist())):
+        visits.setdefault(cell, []).append(k)
+    features = [
+        {
+            "type": "Feature",
+            "geometry": {"type": "LineString", "coordinates": xy.tolist()},
+            "properties": {"kind": "path", "steps": len(cells) - 1, **extra},
+        }
+    ]
+    for (row, col), steps in visits.items():
+        centre = [round((col + 0.5) * grid.cell_size, 9), round((row + 0.5) * grid.cell_size, 9)]
+        features.append(
+            {
+                "type": "Feature",
+                "geometry": {"type": "Point", "coordinates": centre},
+                "properties": {
+                    "kind": "cell",
+                    "row": row,
+                    "col": col,
+                    "step": steps[0],
+                    "visits": steps,
+                },
+            }
+        )
+    doc = {
+        "type": "FeatureCollection",
+        "properties": {
+            "frame": "local metric: x along columns, y along rows, metres",
+            "rows": grid.rows,
+            "cols": grid.cols,
+            "cell_size_m": grid.cell_size,
+        },
+        "features": features,
+    }
+    return json.dumps(doc) + "\n"
+
+
 def write_path(path: str | Path, cells: NDArray[np.int64], grid: Grid, **extra: Any) -> None:
-    """Write a path atomically as CSV or JSON, by the file's extension."""
+    """Write a path atomically as CSV, JSON or GeoJSON, by the file's extension."""
     suffix = Path(path).suffix.lower()
     if suffix == ".json":
         write_text_atomic(path, path_to_json(cells, grid, **extra))
+    elif suffix == ".geojson":
+        write_text_atomic(path, path_to_geojson(cells, grid, **extra))
     elif suffix == ".csv":
         write_text_atomic(path, path_to_csv(cells, grid))
     else:
-        raise PathError(f"path output must end in .csv or .json, got {str(path)!r}")
+        raise PathError(f"path output must end in .csv, .json or .geojson, got {str(path)!r}")

@@ -1,28 +1,86 @@
-"""Trajectories out: CSV with ``t,x,y,theta`` (seconds, metres, radians)."""
+"""Trajectories out: TUM text (which evo reads) and CSV, written atomically.
+
+TUM (Sturm et al. 2012, the TUM RGB-D benchmark): one pose per line,
+``timestamp x y z qx qy qz qw``, space-separated, ``#`` comment lines allowed; a planar pose
+has z = 0 and the quaternion of a rotation by theta about z, (0, 0, sin(theta/2),
+cos(theta/2)). evo's ``evo_traj tum`` and ``evo_ape tum`` read it.
+"""
 
 from __future__ import annotations
 
 import io
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.errors import InputError
 from robosurvey.io.atomic import write_text_atomic
 
-__all__ = ["trajectory_csv", "write_trajectory_csv"]
+__all__ = [
+    "TUM_HEADER",
+    "append_tum",
+    "trajectory_csv",
+    "tum_line",
+    "tum_text",
+    "write_trajectory",
+]
+
+TUM_HEADER = "# timestamp x y z qx qy qz qw"
 
 
-def trajectory_csv(times: NDArray[np.float64], poses: NDArray[np.float64]) -> str:
-    """CSV text, one row per pose, the start pose first."""
+def tum_line(t: float, x: float, y: float, theta: float) -> str:
+    """One TUM line for a planar pose."""
+    return f"{t:.9f} {x:.9g} {y:.9g} 0 0 0 {np.sin(theta / 2):.12g} {np.cos(theta / 2):.12g}"
+
+
+def tum_text(times: NDArray[np.float64], poses: NDArray[np.float64]) -> str:
+    """TUM text of ``(N,)`` times [s] and ``(N, 3)`` poses, with a header comment."""
+    half = poses[:, 2] / 2
+    table = np.column_stack(
+        [
+            times,
+            poses[:, 0],
+            poses[:, 1],
+            np.zeros(len(times)),
+            np.zeros(len(times)),
+            np.zeros(len(times)),
+            np.sin(half),
+            np.cos(half),
+        ]
+    )
     out = io.StringIO()
-    out.write("t,x,y,theta\n")
-    np.savetxt(out, np.column_stack([times, poses]), fmt="%.9g", delimiter=",")
+    out.write(TUM_HEADER + "\n")
+    np.savetxt(
+        out, table, fmt=["%.9f", "%.9g", "%.9g", "%d", "%d", "%d", "%.12g", "%.12g"], delimiter=" "
+    )
     return out.getvalue()
 
 
-def write_trajectory_csv(
-    path: str | Path, times: NDArray[np.float64], poses: NDArray[np.float64]
+def trajectory_csv(times: NDArray[np.float64], poses: NDArray[np.float64], method: str) -> str:
+    """CSV text ``t,x,y,theta,method`` (seconds, metres, radians), the start pose first."""
+    out = io.StringIO()
+    out.write("t,x,y,theta,method\n")
+    for t, (x, y, theta) in zip(times.tolist(), poses.tolist(), strict=True):
+        out.write(f"{t:.9g},{x:.9g},{y:.9g},{theta:.9g},{method}\n")
+    return out.getvalue()
+
+
+def write_trajectory(
+    path: str | Path, times: NDArray[np.float64], poses: NDArray[np.float64], *, method: str
 ) -> None:
-    """Write :func:`trajectory_csv` atomically."""
-    write_text_atomic(path, trajectory_csv(times, poses))
+    """Write a trajectory atomically as TUM (``.tum``, ``.txt``) or CSV (``.csv``)."""
+    suffix = Path(path).suffix.lower()
+    if suffix in (".tum", ".txt"):
+        write_text_atomic(path, tum_text(times, poses))
+    elif suffix == ".csv":
+        write_text_atomic(path, trajectory_csv(times, poses, method))
+    else:
+        raise InputError(f"trajectory output must end in .tum, .txt or .csv, got {str(path)!r}")
+
+
+def append_tum(handle: IO[str], t: float, pose: tuple[float, float, float]) -> None:
+    """Append one pose to an open TUM file and flush it (nothing read is lost on a crash)."""
+    handle.write(tum_line(t, *pose) + "\n")
+    handle.flush()

@@ -1,0 +1,125 @@
+"""A live robot over a serial port (pyserial, extra ``serial``): counter lines in, poses out.
+
+The trajectory file is written as the lines arrive, one flushed line per pose, so a crash or
+Ctrl-C loses nothing already read (it is the one file robosurvey does not write atomically:
+it must be readable while it grows).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import IO, Any
+
+from robosurvey.errors import RobosurveyError
+from robosurvey.io.logs import CounterStream
+from robosurvey.io.trajectories import TUM_HEADER, append_tum
+
+__all__ = ["follow_port"]
+
+
+def _serial() -> Any:
+    try:
+        import serial
+    except ImportError as err:
+        raise RobosurveyError(
+            "reading a serial port needs pyserial: pip install 'robosurvey[serial]'"
+        ) from err
+    return serial
+
+
+def follow_port(
+    port: str,
+    baud: int,
+    stream: CounterStream,
+    *,
+    out: Path | None = None,
+    max_readings: int | None = None,
+    retries: int = 10,
+    retry_delay: float = 1.0,
+    echo: Callable[[str], None] = print,
+    warn: Callable[[str], None] = lambda text: print(text, file=sys.stderr),
+    opener: Callable[..., Any] | None = None,
+) -> int:
+    """Read counter lines from ``port`` until ``max_readings`` readings (or Ctrl-C).
+
+    Each reading's pose is echoed (``t x y theta``) and appended to ``out`` (TUM). Malformed
+    lines are reported and skipped; a lost connection is reopened up to ``retries`` times,
+    ``retry_delay`` seconds apart, the counters' last reading kept (a counter that reset shows
+    as a jump and is not integrated). Returns the number of readings.
+
+    Raises
+    ------
+    RobosurveyError
+        The port cannot be opened, or the connection stays lost.
+    """
+    serial = _serial()
+    open_port = opener if opener is not None else serial.Serial
+    errors: tuple[type[BaseException], ...] = (serial.SerialException, OSError)
+
+    def connect() -> Any:
+        try:
+            return open_port(port, baud, timeout=0.2)
+        except errors as err:
+            raise RobosurveyError(f"cannot open serial port {port!r}: {err}") from err
+
+    device = connect()
+    handle: IO[str] | None = None
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        handle = out.open("w", encoding="utf-8")
+        handle.write(TUM_HEADER + "\n")
+        handle.flush()
+    line = 0
+    reported = 0
+    try:
+        while max_readings is None or stream.readings < max_readings:
+            try:
+                raw = device.readline()
+            except errors as err:
+                warn(f"robosurvey: connection to {port} lost ({err}); reconnecting")
+                device = _reconnect(device, connect, retries, retry_delay, warn)
+                continue
+            if not raw:
+                continue
+            line += 1
+            result = stream.feed(raw.decode("utf-8", "replace"), line, time.monotonic())
+            for issue in stream.issues[reported:]:
+                warn(f"robosurvey: {port}: {issue}")
+            reported = len(stream.issues)
+            if result is None:
+                continue
+            t, (x, y, theta) = result
+            echo(f"{t:.6f} {x:.6f} {y:.6f} {theta:.6f}")
+            if handle is not None:
+                append_tum(handle, t, (x, y, theta))
+    except KeyboardInterrupt:
+        warn("robosurvey: stopped")
+    finally:
+        if handle is not None:
+            handle.close()
+        device.close()
+    return stream.readings
+
+
+def _reconnect(
+    device: Any,
+    connect: Callable[[], Any],
+    retries: int,
+    delay: float,
+    warn: Callable[[str], None],
+) -> Any:
+    with contextlib.suppress(Exception):  # a broken port may fail to close; nothing to keep
+        device.close()
+    last: BaseException | None = None
+    for attempt in range(1, retries + 1):
+        time.sleep(delay)
+        try:
+            return connect()
+        except RobosurveyError as err:
+            last = err
+            warn(f"robosurvey: reconnect {attempt}/{retries} failed")
+    raise RobosurveyError(f"connection lost and not regained after {retries} attempts: {last}")
