@@ -109,6 +109,13 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="stop after this many readings (default: until Ctrl-C)",
     )
     live.add_argument(
+        "--idle",
+        type=_seconds,
+        default=None,
+        metavar="S",
+        help="stop after this long without a line (default: never)",
+    )
+    live.add_argument(
         "--retries",
         type=positive_int,
         default=10,
@@ -326,6 +333,7 @@ def run_live(args: argparse.Namespace) -> int:
         stream,
         out=args.out,
         max_readings=args.readings,
+        idle=args.idle,
         retries=args.retries,
     )
     print(f"{args.port}: {readings} readings, {len(stream.issues)} problems", file=sys.stderr)

@@ -140,26 +140,135 @@ def parse_columns(text: str) -> dict[str, str]:
     return mapping
 
 
-def _line_structure(buf: NDArray[np.uint8], whitespace: bool) -> tuple[NDArray[np.int64], ...]:
-    """Start, end (exclusive, without the newline) and field count of every line."""
-    newlines = np.flatnonzero(buf == 10)
-    starts = np.concatenate([[0], newlines + 1])
-    ends = np.concatenate([newlines, [len(buf)]])
-    if len(buf) and buf[-1] == 10:  # no empty line after the final newline
-        starts, ends = starts[:-1], ends[:-1]
+_CHUNK_BYTES: Final = 1 << 25  # 32 MiB of the file at a time
+
+
+@dataclass
+class _Scan:
+    """The rows of a log that have the right number of columns, by role, with their lines."""
+
+    lines: list[NDArray[np.int64]] = field(default_factory=list)
+    values: dict[str, list[NDArray[Any]]] = field(default_factory=dict)
+    issues: list[LogIssue] = field(default_factory=list)
+
+
+def _header(data: bytes, path: str | Path) -> tuple[int, int, str]:
+    """The header line: its 1-based number, the offset after it, its text."""
+    offset, number = 0, 0
+    while offset < len(data):
+        end = data.find(b"\n", offset)
+        end = len(data) if end < 0 else end
+        number += 1
+        text = data[offset:end].decode("utf-8", "replace").strip()
+        if text and not text.startswith("#"):
+            return number, end + 1, text
+        offset = end + 1
+    raise LogFormatError(f"{path}: empty log, expected a header line naming the columns")
+
+
+def _scan_chunk(
+    chunk: bytes,
+    first_line: int,
+    names: list[str],
+    whitespace: bool,
+    roles: Mapping[str, str],
+    scan: _Scan,
+) -> int:
+    """Find the lines of ``chunk`` (which ends with a newline) with the right number of fields,
+    parse them with pandas, and add their values and line numbers to ``scan``.
+
+    A chunk whose every line is a good reading (the usual case) is parsed in one go; any
+    surprise (a parser error, a missing value, a blank or comment line) sends it through the
+    line-by-line structure check, which finds and reports the lines at fault."""
+    count = chunk.count(b"\n")
+    frame = _read_frame(chunk, names, whitespace, roles, strict_rows=True)
+    if frame is not None and len(frame) == count and not frame.isna().to_numpy().any():
+        _add_frame(scan, frame, first_line + np.arange(count), roles)
+        return count
+    buf = np.frombuffer(chunk, dtype=np.uint8)
+    newline = buf == 10
     if whitespace:
-        blank = (buf == 32) | (buf == 9) | (buf == 13) | (buf == 10)
-        token = ~blank
-        token_start = np.flatnonzero(token & np.concatenate([[True], blank[:-1]]))
+        blank = newline | (buf == 32) | (buf == 9) | (buf == 13)
+        marks = ~blank
+        marks[1:] &= blank[:-1]  # the first character of each field
     else:
-        content = ~((buf == 32) | (buf == 9) | (buf == 13) | (buf == 10))
-        token_start = np.flatnonzero(buf == 44)  # commas: fields = commas + 1 on non-blank lines
-        has_content = np.add.reduceat(content.astype(np.int64), starts) if len(starts) else starts
-        has_content = np.where(ends > starts, has_content, 0)
-    counts = np.searchsorted(token_start, ends) - np.searchsorted(token_start, starts)
-    if not whitespace:
-        counts = np.where((has_content > 0) | (counts > 0), counts + 1, 0)
-    return starts, ends, counts.astype(np.int64)
+        marks = buf == 44  # commas
+    events = np.flatnonzero(marks | newline)
+    is_newline = newline[events]
+    ends = events[is_newline]  # newline positions, one per line
+    per_line = np.diff(np.concatenate([[-1], np.flatnonzero(is_newline)])) - 1
+    starts = np.concatenate([[0], ends[:-1] + 1])
+    fields = per_line if whitespace else per_line + 1
+    length = ends - starts
+    first = buf[np.minimum(starts, len(buf) - 1)]
+    comment = (length > 0) & (first == 35)
+    good = (fields == len(names)) & (length > 0) & ~comment
+    lines = first_line + np.arange(len(ends))
+    for i in np.flatnonzero(~good & ~comment):  # rare: wrong column count, or blank
+        text = chunk[starts[i] : ends[i]].strip()
+        if text and not text.startswith(b"#"):
+            scan.issues.append(
+                LogIssue(
+                    line=int(lines[i]),
+                    kind="columns",
+                    message=f"expected {len(names)} columns, got {int(fields[i])}",
+                )
+            )
+    rows = np.flatnonzero(good)
+    if rows.size == 0:
+        return count
+    if rows.size == len(ends):
+        body = chunk
+    else:  # join the runs of consecutive good lines
+        breaks = np.flatnonzero(np.diff(rows) != 1)
+        run_starts = np.concatenate([[rows[0]], rows[breaks + 1]])
+        run_ends = np.concatenate([rows[breaks], [rows[-1]]])
+        body = b"".join(
+            chunk[starts[a] : ends[b] + 1] for a, b in zip(run_starts, run_ends, strict=True)
+        )
+    frame = _read_frame(body, names, whitespace, roles, strict_rows=False)
+    assert frame is not None
+    if len(frame) != rows.size:  # pragma: no cover - the line structure guarantees it
+        raise LogFormatError("internal error: parsed rows do not match the lines")
+    _add_frame(scan, frame, lines[rows], roles)
+    return count
+
+
+def _read_frame(
+    body: bytes, names: list[str], whitespace: bool, roles: Mapping[str, str], *, strict_rows: bool
+) -> pd.DataFrame | None:
+    """Parse lines with pandas' C reader: typed as numbers when every value is one, else as
+    found. With ``strict_rows``, None when a line does not parse (the caller looks closer)."""
+    options: dict[str, Any] = {
+        "sep": r"\s+" if whitespace else ",",
+        "header": None,
+        "names": names,
+        "engine": "c",
+        "skip_blank_lines": False,
+        "skipinitialspace": True,
+        "usecols": list(roles.values()),
+    }
+    typed = {name: np.int64 if role == "stamp_ns" else np.float64 for role, name in roles.items()}
+    try:
+        return pd.read_csv(io.BytesIO(body), dtype=typed, **options)
+    except (ValueError, OverflowError, pd.errors.ParserError):
+        if strict_rows:
+            return None
+    return pd.read_csv(io.BytesIO(body), **options)
+
+
+def _add_frame(
+    scan: _Scan, frame: pd.DataFrame, lines: NDArray[np.int64], roles: Mapping[str, str]
+) -> None:
+    scan.lines.append(lines)
+    for role, name in roles.items():
+        column = frame[name]
+        if role == "stamp_ns" and column.dtype.kind in "iu":
+            scan.values.setdefault(role, []).append(column.to_numpy(dtype=np.int64))
+        else:
+            scan.values.setdefault(role, []).append(
+                pd.to_numeric(column, errors="coerce").to_numpy(dtype=np.float64)
+            )
 
 
 def read_encoder_log(
@@ -202,64 +311,48 @@ def read_encoder_log(
         data = Path(path).read_bytes()
     except OSError as err:
         raise LogFormatError(f"cannot read log {str(path)!r}: {err.strerror}") from err
-    buf = np.frombuffer(data, dtype=np.uint8)
-    # the header: the first line that is neither blank nor a comment
-    starts0, ends0, _ = _line_structure(buf, whitespace=False)
-    header_index = next(
-        (
-            i
-            for i, (a, b) in enumerate(zip(starts0, ends0, strict=True))
-            if data[a:b].strip() and not data[a:b].lstrip().startswith(b"#")
-        ),
-        None,
-    )
-    if header_index is None:
-        raise LogFormatError(f"{path}: empty log, expected a header line naming the columns")
-    header_text = data[starts0[header_index] : ends0[header_index]].decode("utf-8", "replace")
+    header_line, offset, header_text = _header(data, path)
     whitespace = "," not in header_text
     names = header_text.split() if whitespace else [h.strip() for h in header_text.split(",")]
     roles = _roles(names, columns or {}, path)
-    starts, ends, counts = _line_structure(buf, whitespace)
-    line_numbers = np.arange(1, len(starts) + 1)
-    after_header = line_numbers > header_index + 1
-    comment = _comment_lines(buf, starts, ends)
-    candidate = after_header & (counts > 0) & ~comment
-    good = candidate & (counts == len(names))
-    issues: list[LogIssue] = [
-        LogIssue(
-            line=int(n), kind="columns", message=f"expected {len(names)} columns, got {int(c)}"
-        )
-        for n, c in zip(line_numbers[candidate & ~good], counts[candidate & ~good], strict=True)
-    ]
-    frame = _parse_numbers(data, starts, ends, good, header_text, whitespace)
-    kept_lines = line_numbers[good]
-    table: dict[str, NDArray[Any]] = {}
-    bad = np.zeros(len(frame), dtype=bool)
-    for role, name in roles.items():
-        values = pd.to_numeric(frame[name], errors="coerce").to_numpy(dtype=np.float64)
+    scan = _Scan()
+    line = header_line + 1
+    while offset < len(data):
+        cut = data.rfind(b"\n", offset, offset + _CHUNK_BYTES)
+        end = len(data) if offset + _CHUNK_BYTES >= len(data) or cut < 0 else cut + 1
+        chunk = data[offset:end]
+        if not chunk.endswith(b"\n"):
+            chunk += b"\n"
+        line += _scan_chunk(chunk, line, names, whitespace, roles, scan)
+        offset = end
+    issues = scan.issues
+    if not scan.lines:
+        raise LogFormatError(f"{path}: no usable readings" + (f" ({issues[0]})" if issues else ""))
+    kept_lines = np.concatenate(scan.lines)
+    table = {role: np.concatenate(parts) for role, parts in scan.values.items()}
+    bad = np.zeros(len(kept_lines), dtype=bool)
+    for role, values in table.items():
+        if role == "stamp_ns" and values.dtype.kind in "iu":
+            continue
         wrong = ~np.isfinite(values)
         if role != "t":
             wrong |= values != np.round(values)
         bad |= wrong
-        table[role] = values
     for n in kept_lines[bad]:
         issues.append(LogIssue(line=int(n), kind="number", message="a value is not a number"))
     keep = ~bad
     lines = kept_lines[keep]
     times = None
     if "stamp_ns" in roles:
-        stamps = frame[roles["stamp_ns"]].to_numpy()[keep]
-        times = _stamp_seconds(stamps)
+        times = _stamp_seconds(table["stamp_ns"][keep])
     elif "t" in roles:
         times = table["t"][keep]
+    keep_idx = np.flatnonzero(keep)
     if times is not None and len(times):
         backwards = times < np.concatenate([[-np.inf], np.maximum.accumulate(times)[:-1]])
         for n in lines[backwards]:
             issues.append(LogIssue(line=int(n), kind="time", message="the time goes backwards"))
-        times, lines = times[~backwards], lines[~backwards]
-        keep_idx = np.flatnonzero(keep)[~backwards]
-    else:
-        keep_idx = np.flatnonzero(keep)
+        times, lines, keep_idx = times[~backwards], lines[~backwards], keep_idx[~backwards]
     cumulative = "left_total" in roles
     if cumulative:
         raw_left = table["left_total"][keep_idx].astype(np.int64)
@@ -329,63 +422,6 @@ def _roles(names: list[str], columns: Mapping[str, str], path: str | Path) -> di
     if "stamp_ns" in roles:
         roles.pop("t", None)
     return roles
-
-
-def _comment_lines(
-    buf: NDArray[np.uint8], starts: NDArray[np.int64], ends: NDArray[np.int64]
-) -> NDArray[np.bool_]:
-    """Lines whose first character that is not a space is ``#``."""
-    if len(buf) == 0:
-        return np.zeros(len(starts), dtype=bool)
-    marks = np.flatnonzero(buf == 35)
-    if marks.size == 0:
-        return np.zeros(len(starts), dtype=bool)
-    first_mark = np.searchsorted(marks, starts)
-    has = first_mark < marks.size
-    position = np.where(has, marks[np.minimum(first_mark, marks.size - 1)], -1)
-    within = has & (position < ends)
-    out = np.zeros(len(starts), dtype=bool)
-    for i in np.flatnonzero(within):  # few candidates: lines holding a '#'
-        out[i] = not bytes(buf[starts[i] : position[i]]).strip()
-    return out
-
-
-def _parse_numbers(
-    data: bytes,
-    starts: NDArray[np.int64],
-    ends: NDArray[np.int64],
-    good: NDArray[np.bool_],
-    header: str,
-    whitespace: bool,
-) -> pd.DataFrame:
-    """The good lines parsed by pandas' C reader, every column as read (numbers or text)."""
-    rows = np.flatnonzero(good)
-    if rows.size == 0:
-        body = b""
-    elif rows.size == rows[-1] - rows[0] + 1 and bool(np.all(good[rows[0] : rows[-1] + 1])):
-        body = data[starts[rows[0]] : ends[rows[-1]]]
-    else:  # join the runs of consecutive good lines
-        breaks = np.flatnonzero(np.diff(rows) != 1)
-        run_starts = np.concatenate([[rows[0]], rows[breaks + 1]])
-        run_ends = np.concatenate([rows[breaks], [rows[-1]]])
-        body = b"\n".join(
-            data[starts[a] : ends[b]] for a, b in zip(run_starts, run_ends, strict=True)
-        )
-    text = header.encode() + b"\n" + body + b"\n"
-    sep = r"\s+" if whitespace else ","
-    frame = pd.read_csv(
-        io.BytesIO(text),
-        sep=sep,
-        engine="c",
-        skip_blank_lines=False,
-        dtype=str if rows.size == 0 else None,
-        comment=None,
-        skipinitialspace=True,
-    )
-    frame.columns = [str(c).strip() for c in frame.columns]
-    if len(frame) != rows.size:  # pragma: no cover - the line structure guarantees it
-        raise LogFormatError("internal error: parsed rows do not match the lines")
-    return frame
 
 
 def _stamp_seconds(stamps: NDArray[Any]) -> NDArray[np.float64]:
@@ -567,6 +603,7 @@ class CounterStream:
                 f"counts ({dl}, {dr}) exceed the {limit:.0f} pulses the robot "
                 "can make in the interval (a wrapping counter? see --counter)",
             )
+            self.readings += 1
             return (t, self.odometry.pose)
         directions = (1, 1)
         if self.spec.encoder == "single":

@@ -38,13 +38,15 @@ def follow_port(
     *,
     out: Path | None = None,
     max_readings: int | None = None,
+    idle: float | None = None,
     retries: int = 10,
     retry_delay: float = 1.0,
     echo: Callable[[str], None] = print,
     warn: Callable[[str], None] = lambda text: print(text, file=sys.stderr),
     opener: Callable[..., Any] | None = None,
 ) -> int:
-    """Read counter lines from ``port`` until ``max_readings`` readings (or Ctrl-C).
+    """Read counter lines from ``port`` until ``max_readings`` readings, ``idle`` seconds
+    without a line, or Ctrl-C.
 
     Each reading's pose is echoed (``t x y theta``) and appended to ``out`` (TUM). Malformed
     lines are reported and skipped; a lost connection is reopened up to ``retries`` times,
@@ -75,8 +77,12 @@ def follow_port(
         handle.flush()
     line = 0
     reported = 0
+    last_data = time.monotonic()
     try:
         while max_readings is None or stream.readings < max_readings:
+            if idle is not None and time.monotonic() - last_data > idle:
+                warn(f"robosurvey: no data from {port} for {idle:g} s; stopping")
+                break
             try:
                 raw = device.readline()
             except errors as err:
@@ -85,6 +91,7 @@ def follow_port(
                 continue
             if not raw:
                 continue
+            last_data = time.monotonic()
             line += 1
             result = stream.feed(raw.decode("utf-8", "replace"), line, time.monotonic())
             for issue in stream.issues[reported:]:

@@ -1,0 +1,159 @@
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from robosurvey.errors import LogFormatError
+from robosurvey.io.logs import COUNTERS, CounterStream, parse_columns, read_encoder_log
+from robosurvey.odometry.methods import integrate
+from robosurvey.odometry.simulator import arc, pivot, simulate, straight
+from robosurvey.robot import PAPER_ROBOT
+
+QUAD = dataclasses.replace(PAPER_ROBOT, encoder="quadrature")
+
+
+def simulated_counts():
+    program = [straight(QUAD, 1.0), pivot(QUAD, 1.5), arc(QUAD, 0.4, -3.0), straight(QUAD, -0.5)]
+    return simulate(program, QUAD)
+
+
+def counter_log(path, sim, kind, offset, *, whitespace=False, stamp_ns=False):
+    bits, low = COUNTERS[kind]
+    totals = np.vstack([[0, 0], np.cumsum(sim.counts, axis=0)]) + offset
+    wrapped = (totals - low) % 2**bits + low
+    sep = " " if whitespace else ","
+    time_name = "stamp_ns" if stamp_ns else "t"
+    lines = [sep.join([time_name, "left_total", "right_total"])]
+    for t, (a, b) in zip(sim.times, wrapped.tolist(), strict=True):
+        stamp = str(1_700_000_000_000_000_000 + round(t * 1e9)) if stamp_ns else f"{t:.3f}"
+        lines.append(sep.join([stamp, str(a), str(b)]))
+    path.write_text("\n".join(lines) + "\n")
+
+
+@settings(max_examples=16, deadline=None)
+@given(
+    kind=st.sampled_from(sorted(COUNTERS)),
+    offset=st.integers(-(2**33), 2**33),
+    whitespace=st.booleans(),
+)
+def test_wrapping_counters_unwrap_to_the_simulators_pulses(
+    tmp_path_factory, kind, offset, whitespace
+):
+    sim = simulated_counts()
+    path = tmp_path_factory.mktemp("log") / "log.txt"
+    counter_log(path, sim, kind, offset, whitespace=whitespace)
+    log = read_encoder_log(path, counter=kind, spec=QUAD)
+    assert log.issues == ()
+    np.testing.assert_array_equal(log.left, sim.counts[:, 0])
+    np.testing.assert_array_equal(log.right, sim.counts[:, 1])
+    np.testing.assert_allclose(log.times, sim.times, atol=5e-4)
+    poses = integrate(log.left, log.right, QUAD)
+    np.testing.assert_array_equal(poses, integrate(sim.counts[:, 0], sim.counts[:, 1], QUAD))
+
+
+def test_nanosecond_stamps_and_renamed_columns(tmp_path):
+    sim = simulated_counts()
+    path = tmp_path / "log.csv"
+    counter_log(path, sim, "u32", 5, stamp_ns=True)
+    text = path.read_text().replace("left_total", "enc_l").replace("right_total", "enc_r")
+    path.write_text(text)
+    log = read_encoder_log(
+        path, columns=parse_columns("left_total=enc_l,right_total=enc_r"), counter="u32"
+    )
+    np.testing.assert_array_equal(log.left, sim.counts[:, 0])
+    np.testing.assert_allclose(log.times - 1.7e9, sim.times, atol=1e-6)
+
+
+LOG = """\
+# a microcontroller log
+t,left_total,right_total
+0.00,65530,100
+0.25,65534,104
+0.50,2,108
+0.75,6,112,9
+1.00,x,116
+0.90,10,116
+1.25,14,120
+2.25,18,124
+2.50,4000,128
+2.75,4004,132
+"""
+
+
+def test_malformed_lines_are_reported_and_skipped_and_nothing_after_is_lost(tmp_path):
+    path = tmp_path / "log.csv"
+    path.write_text(LOG)
+    log = read_encoder_log(path, counter="u16", spec=PAPER_ROBOT, max_gap=0.5)
+    issues = [(i.line, i.kind) for i in log.issues]
+    assert issues == [(6, "columns"), (7, "number"), (10, "gap"), (11, "jump")]
+    # the readings of lines 3, 4, 5, 8, 9, 10, 11, 12 give 7 intervals; line 8 (t = 0.90)
+    # is after line 5 (0.50) once lines 6 and 7 are gone, so time does not go backwards
+    np.testing.assert_array_equal(log.lines, [4, 5, 8, 9, 10, 11, 12])
+    np.testing.assert_array_equal(log.left, [4, 4, 8, 4, 4, 0, 4])  # the jump is not integrated
+    np.testing.assert_array_equal(log.right, [4, 4, 8, 4, 4, 0, 4])
+    assert log.skipped == 2
+    assert log.summary() == (
+        "7 intervals read; 1 wrong column count, 1 not a number, "
+        "1 impossible jump (not integrated), 1 gap"
+    )
+    with pytest.raises(LogFormatError, match="line 6: expected 3 columns, got 4"):
+        read_encoder_log(path, counter="u16", spec=PAPER_ROBOT, strict=True)
+
+
+def test_time_going_backwards_is_skipped(tmp_path):
+    path = tmp_path / "log.csv"
+    path.write_text("t,left,right\n0.25,1,1\n0.5,2,2\n0.4,3,3\n0.75,4,4\n")
+    log = read_encoder_log(path)
+    assert [(i.line, i.kind) for i in log.issues] == [(4, "time")]
+    np.testing.assert_array_equal(log.left, [1, 2, 4])
+    np.testing.assert_allclose(log.times, [0.0, 0.25, 0.5, 0.75])
+
+
+def test_an_unwrapped_counter_shows_as_a_jump(tmp_path):
+    path = tmp_path / "log.csv"
+    path.write_text("left_total,right_total\n65534,0\n65535,1\n0,2\n1,3\n")
+    log = read_encoder_log(path, spec=PAPER_ROBOT)  # no --counter given
+    assert [i.kind for i in log.issues] == ["jump"]
+    assert "wrapping counter" in log.issues[0].message
+    fixed = read_encoder_log(path, spec=PAPER_ROBOT, counter="u16")
+    np.testing.assert_array_equal(fixed.left, [1, 1, 1])
+
+
+def test_streaming_reader_agrees_with_the_batch_reader(tmp_path):
+    sim = simulated_counts()
+    path = tmp_path / "log.csv"
+    counter_log(path, sim, "i16", 30_000)
+    text = path.read_text().splitlines()
+    text.insert(5, "not,a,reading")
+    path.write_text("\n".join(text) + "\n")
+    batch = read_encoder_log(path, counter="i16", spec=QUAD)
+    poses = integrate(batch.left, batch.right, QUAD)
+    stream = CounterStream(QUAD, fields=("t", "left_total", "right_total"), counter="i16")
+    streamed = [stream.feed(line, n, 0.0) for n, line in enumerate(text, start=1)]
+    got = np.array([pose for item in streamed if item is not None for pose in [item[1]]])
+    np.testing.assert_allclose(got, poses, atol=1e-12)
+    assert [(i.line, i.kind) for i in stream.issues] == [(6, "number")]
+    assert [(i.line, i.kind) for i in batch.issues] == [(6, "number")]
+
+
+@pytest.mark.parametrize(
+    ("content", "kwargs", "message"),
+    [
+        ("", {}, "empty log"),
+        ("a,b\n1,2\n", {}, "expected columns left,right"),
+        ("left,right\n", {}, "no usable readings"),
+        ("left,right\n1,2\n", {"columns": {"left": "L"}}, "column 'L' (for left) not found"),
+        ("left,right\n1,2\n", {"counter": "u64"}, "counter must be one of"),
+    ],
+)
+def test_bad_logs(tmp_path, content, kwargs, message):
+    path = tmp_path / "log.csv"
+    path.write_text(content)
+    with pytest.raises(LogFormatError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        read_encoder_log(path, **kwargs)
+    with pytest.raises(LogFormatError, match="cannot read log"):
+        read_encoder_log(tmp_path / "missing.csv")
+    with pytest.raises(LogFormatError, match="role=name"):
+        parse_columns("left")
