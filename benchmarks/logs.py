@@ -14,8 +14,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _measure import max_rss_mib
 
+from _measure import max_rss_mib
 from robosurvey.io.logs import read_encoder_log
 from robosurvey.robot import robot_from_toml
 

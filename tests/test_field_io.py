@@ -200,9 +200,9 @@ def test_ros2_bag_in_and_odometry_out(tmp_path, capsys):
             1,
             store.serialize_cdr(t["std_msgs/msg/String"](data="hi"), "std_msgs/msg/String"),
         )
-        for k, (time, (left, right)) in enumerate(zip(sim.times, angles, strict=True)):
+        for k, (stamp_s, (left, right)) in enumerate(zip(sim.times, angles, strict=True)):
             stamp = t["builtin_interfaces/msg/Time"](
-                sec=int(time), nanosec=round((time % 1) * 1e9)
+                sec=int(stamp_s), nanosec=round((stamp_s % 1) * 1e9)
             )
             msg = t["sensor_msgs/msg/JointState"](
                 header=t["std_msgs/msg/Header"](stamp=stamp, frame_id=""),
