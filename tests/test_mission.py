@@ -9,8 +9,7 @@ from robosurvey.coverage.grid import Grid, world_from_cells
 from robosurvey.coverage.planners import plan
 from robosurvey.mission import path_moves, run_mission
 from robosurvey.odometry.bounds import interval_error_bound
-from robosurvey.odometry.simulator import RobotErrors, simulate
-from robosurvey.odometry.umbmark import odometry_driven_program
+from robosurvey.odometry.simulator import RobotErrors, odometry_driven_program, simulate
 from robosurvey.robot import PAPER_ROBOT
 
 GRID = Grid(rows=8, cols=8, cell_size=0.3)
@@ -139,3 +138,18 @@ def test_mission_bad_input(capsys, argv, message):
     assert main(["mission", *argv]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_umbmark_calibrated_robot_reports_objects_better():
+    from robosurvey.odometry.umbmark import calibrate_simulated
+
+    errors = RobotErrors(ed=1.001, eb=0.995)
+    calibrated = calibrate_simulated(
+        PAPER_ROBOT, errors=errors, turns="pivot", iterations=3
+    ).corrected
+    raw = run_mission(GRID, PAPER_ROBOT, errors=errors, objects=40, rng=2).to_dict()
+    fixed = run_mission(
+        GRID, calibrated, truth=PAPER_ROBOT, errors=errors, objects=40, rng=2
+    ).to_dict()
+    assert fixed["reporting_error_m"]["mean"] < raw["reporting_error_m"]["mean"] / 4
+    assert fixed["drift"]["max_m"] < raw["drift"]["max_m"] / 4

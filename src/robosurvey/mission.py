@@ -18,7 +18,7 @@ on one wheel is pivot, back up W, pivot. Turns on the spot need no compensation.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -30,8 +30,14 @@ from robosurvey.coverage.metrics import step_times
 from robosurvey.coverage.planners import plan
 from robosurvey.errors import InputError
 from robosurvey.odometry.methods import integrate
-from robosurvey.odometry.simulator import NO_ERRORS, RobotErrors, Simulation, simulate
-from robosurvey.odometry.umbmark import Move, odometry_driven_program
+from robosurvey.odometry.simulator import (
+    NO_ERRORS,
+    Move,
+    RobotErrors,
+    Simulation,
+    odometry_driven_program,
+    simulate,
+)
 from robosurvey.robot import RobotSpec, TurnKind
 
 __all__ = ["MissionResult", "ObjectReport", "path_moves", "run_mission"]
@@ -305,6 +311,7 @@ def run_mission(
     target: Target | None = None,
     sensor_range: float | None = None,
     turns: TurnKind = "pivot",
+    truth: RobotSpec | None = None,
     errors: RobotErrors = NO_ERRORS,
     method: str = "exact",
     objects: int = 10,
@@ -316,8 +323,10 @@ def run_mission(
     Parameters
     ----------
     grid, spec
-        The area and the robot as it believes itself to be (calibration included); the true
-        robot is ``spec`` without calibration, with ``errors``.
+        The area and the robot as it believes itself to be (calibration included).
+    truth
+        The robot as built, before ``errors`` (default: ``spec`` with its wheel-diameter
+        multipliers reset; give the nominal spec when ``spec`` carries a calibrated wheelbase).
     planner, target, sensor_range
         As for :func:`robosurvey.coverage.planners.plan`; ``target`` defaults to half a cell by
         a quarter cell.
@@ -344,7 +353,7 @@ def run_mission(
     heading = math.atan2(*(cells[1] - cells[0])) if len(cells) > 1 else 0.0  # (drow, dcol)
     pose = (float(start_xy[0]), float(start_xy[1]), heading)
     program = odometry_driven_program(moves, spec) if moves else []
-    truth_spec = _built(spec)
+    truth_spec = truth if truth is not None else replace(spec, left_scale=1.0, right_scale=1.0)
     if not program:
         raise InputError("a one-cell area needs no mission")
     sim = simulate(program, truth_spec, errors=errors, pose=pose, rng=generator)
@@ -410,13 +419,6 @@ def run_mission(
         plan_curve=(plan_times, np.cumsum(p)),
         true_curve=(grid_times, true_cdf),
     )
-
-
-def _built(spec: RobotSpec) -> RobotSpec:
-    """The hardware of a robot: its spec without calibration factors (those are beliefs)."""
-    from dataclasses import replace
-
-    return replace(spec, left_scale=1.0, right_scale=1.0)
 
 
 def _to_robot(v: NDArray[np.float64], theta: float) -> NDArray[np.float64]:

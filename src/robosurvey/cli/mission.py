@@ -51,7 +51,14 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     p.add_argument("--object", default="0.5x0.25", metavar="DXxDY", help="in cells when unitless")
     p.add_argument("--range", type=length, default=None, dest="sensor_range", metavar="R")
     p.add_argument("--planner", default="probabilistic", help=f"one of {', '.join(PLANNERS)}")
-    p.add_argument("--robot", default="paper", help="paper or FILE.toml")
+    p.add_argument("--robot", default="paper", help="paper or FILE.toml: what the robot believes")
+    p.add_argument(
+        "--built",
+        default=None,
+        metavar="ROBOT",
+        help="the robot as built, before --ed/--eb (default: --robot without its "
+        "calibration multipliers); give the nominal spec with a calibrated --robot",
+    )
     p.add_argument("--turns", choices=("pivot", "spin"), default="pivot")
     p.add_argument("--method", default="exact", help=f"odometry: one of {', '.join(METHODS)}")
     p.add_argument("--ed", type=_number, default=1.0, help="true D_R / D_L")
@@ -90,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
     result = run_mission(
         grid,
         resolve_robot(args.robot),
+        truth=resolve_robot(args.built) if args.built else None,
         planner=args.planner,
         target=target,
         sensor_range=args.sensor_range,

@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Final
+from dataclasses import dataclass, replace
+from typing import Final, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,10 +29,13 @@ from robosurvey.errors import InputError
 from robosurvey.robot import RobotSpec
 
 __all__ = [
+    "Move",
     "RobotErrors",
     "Segment",
     "Simulation",
+    "Stopping",
     "arc",
+    "odometry_driven_program",
     "pivot",
     "pulse_count",
     "pulses_per_radian",
@@ -391,3 +394,112 @@ def _movements(kinds: NDArray[np.int64], interval: NDArray[np.int64], n: int) ->
         MIXED,
         np.where(has_turn, TURN, np.where(has_straight, STRAIGHT, STOP)),
     ).astype(np.int64)
+
+
+# --- the robot drives by its own odometry ---------------------------------------------
+
+Move = tuple[str, float]  # ("straight", m), ("spin" | "pivot", rad) or ("wait", intervals)
+
+
+# --- the robot drives by its own odometry ----------------------------------------------------
+
+
+def _wheel_events(
+    rate: float, phase: float, per_radian: float, signed: bool, count: int
+) -> tuple[NDArray[np.float64], int]:
+    """Times of the next ``count`` pulses of a wheel turning at ``rate`` [rad/s] from encoder
+    ``phase`` [pulses], and the sign each pulse adds to the count."""
+    if rate == 0:
+        return np.full(count, np.inf), 0
+    speed = abs(rate) * per_radian  # pulses per second
+    rising = rate > 0 or not signed
+    now = int(pulse_count(np.array(phase)))
+    k = np.arange(1, count + 1)
+    if rising:
+        times = (now + k - 1e-9 - phase) / speed
+    else:
+        times = (phase + 1e-9 - (now - k + 1)) / speed
+    sign = 1 if rate > 0 else -1  # believed direction of the wheel
+    return np.maximum(times, 0.0), sign
+
+
+Stopping = Literal["interpolated", "pulse"]
+
+
+def odometry_driven_program(
+    moves: Sequence[Move], belief: RobotSpec, *, stopping: Stopping = "pulse"
+) -> list[Segment]:
+    """Motion segments that end when the robot's own odometry says each move is done.
+
+    With ``stopping="interpolated"`` the controller stops each wheel at the rotation its
+    odometry model (``belief``, calibration included) says completes the move, interpolating
+    between encoder pulses as a motor controller that integrates wheel speed does. With
+    ``"pulse"`` it stops at the encoder pulse whose odometry reading is nearest the goal, the
+    encoders' fractional phase carried from move to move: on a coarse encoder (the paper's
+    robot turns 2.1 degrees per pulse on the spot) this adds a turn error of up to half a
+    pulse that changes with the phase, as large as the systematic errors UMBmark measures.
+
+    Parameters
+    ----------
+    moves
+        ``("straight", metres)``, ``("spin", radians)``, ``("pivot", radians)`` or
+        ``("wait", intervals)``: a stop of that many estimation intervals.
+    belief
+        What the robot believes about itself (calibration included).
+    """
+    per_radian = pulses_per_radian(belief)
+    signed = belief.encoder == "quadrature"
+    per_left, per_right = belief.meters_per_pulse
+    phase = np.zeros(2)  # encoder phase of each wheel [pulses]
+    program: list[Segment] = []
+    builders = {"straight": straight, "spin": spin, "pivot": pivot}
+    if stopping not in ("interpolated", "pulse"):
+        raise InputError(f"stopping must be 'interpolated' or 'pulse', got {stopping!r}")
+    for kind, goal in moves:
+        if kind == "wait":
+            program.append(wait(goal * belief.interval))
+            continue
+        if kind not in builders:
+            raise InputError(f"unknown move {kind!r}; use straight, spin, pivot or wait")
+        nominal = builders[kind](belief, goal)
+        if stopping == "interpolated":
+            program.append(nominal)
+            continue
+        rates = (nominal.left, nominal.right)
+        need = (
+            int(
+                abs(goal)
+                / min(per_left, per_right)
+                * (1 if kind == "straight" else belief.wheel_separation)
+                * 1.5
+            )
+            + 8
+        )
+        events = [
+            _wheel_events(r, p, per_radian, signed, need)
+            for r, p in zip(rates, phase, strict=True)
+        ]
+        times = np.concatenate([e[0] for e in events])
+        wheel = np.repeat([0, 1], need)
+        order = np.argsort(times, kind="stable")
+        times, wheel = times[order], wheel[order]
+        finite = np.isfinite(times)
+        times, wheel = times[finite], wheel[finite]
+        d_left = np.cumsum(np.where(wheel == 0, events[0][1] * per_left, 0.0))
+        d_right = np.cumsum(np.where(wheel == 1, events[1][1] * per_right, 0.0))
+        if kind == "straight":
+            progress = np.sign(goal) * 0.5 * (d_left + d_right)
+        else:
+            progress = np.sign(goal) * (d_right - d_left) / belief.wheel_separation
+        # stop at the pulse whose reading is nearest the goal (the robot brakes in time)
+        past = np.flatnonzero(progress >= abs(goal) - 1e-12)
+        if past.size == 0:  # pragma: no cover - the event budget always suffices
+            raise RuntimeError("odometry never reached the goal")
+        stop = int(past[0])
+        if stop > 0 and abs(goal) - progress[stop - 1] < progress[stop] - abs(goal):
+            stop -= 1
+        duration = float(times[stop])
+        program.append(replace(nominal, duration=duration))
+        turned = np.array(rates) * duration * per_radian
+        phase += turned if signed else np.abs(turned)
+    return program

@@ -21,25 +21,26 @@ from robosurvey.errors import InputError
 from robosurvey.odometry.methods import METHODS, get_method, integrate
 from robosurvey.odometry.simulator import (
     NO_ERRORS,
+    Move,
     RobotErrors,
     Segment,
     Simulation,
-    pivot,
+    odometry_driven_program,
     simulate,
-    spin,
-    straight,
 )
 from robosurvey.robot import RobotSpec, TurnKind
 
-__all__ = ["SquareResult", "run_square", "square_program"]
+__all__ = ["Direction", "SquareResult", "run_square", "square_moves", "square_program"]
 
 Direction = Literal["cw", "ccw"]
 
 
-def square_program(
-    spec: RobotSpec, side: float, *, direction: Direction = "cw", turns: TurnKind = "pivot"
-) -> list[Segment]:
-    """Four legs of ``side`` metres, each followed by a 90-degree turn (right for ``cw``)."""
+def square_moves(
+    side: float, direction: Direction, turns: TurnKind, *, stops: bool = False
+) -> list[Move]:
+    """The four legs of ``side`` metres and four 90-degree turns (right for ``cw``) of a
+    square path; with ``stops``, a stop of one estimation interval after each move (UMBmark's
+    procedure; it also keeps any interval from mixing two moves)."""
     if not (math.isfinite(side) and side > 0):
         raise InputError(f"side must be a positive length, got {side!r}")
     if direction not in ("cw", "ccw"):
@@ -47,11 +48,18 @@ def square_program(
     if turns not in ("pivot", "spin"):
         raise InputError(f"turns must be 'pivot' or 'spin', got {turns!r}")
     angle = -math.pi / 2 if direction == "cw" else math.pi / 2
-    turn = pivot if turns == "pivot" else spin
-    program: list[Segment] = []
-    for _ in range(4):
-        program += [straight(spec, side), turn(spec, angle)]
-    return program
+    leg: list[Move] = [("straight", side), (turns, angle)]
+    if stops:
+        leg = [leg[0], ("wait", 1.0), leg[1], ("wait", 1.0)]
+    return leg * 4
+
+
+def square_program(
+    spec: RobotSpec, side: float, *, direction: Direction = "cw", turns: TurnKind = "pivot"
+) -> list[Segment]:
+    """The paper's theoretical square: each move exactly as the robot believes it."""
+    moves = square_moves(side, direction, turns)
+    return odometry_driven_program(moves, spec, stopping="interpolated")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,15 +36,11 @@ from robosurvey.odometry.runs import TruthRun
 from robosurvey.odometry.simulator import (
     NO_ERRORS,
     RobotErrors,
-    Segment,
-    pivot,
-    pulse_count,
-    pulses_per_radian,
+    Stopping,
+    odometry_driven_program,
     simulate,
-    spin,
-    straight,
-    wait,
 )
+from robosurvey.odometry.square import square_moves
 from robosurvey.robot import RobotSpec, TurnKind
 
 __all__ = [
@@ -60,131 +56,6 @@ __all__ = [
     "umbmark_from_runs",
     "umbmark_result",
 ]
-
-Direction = Literal["cw", "ccw"]
-Move = tuple[str, float]  # ("straight", m), ("spin" | "pivot", rad) or ("wait", intervals)
-
-
-# --- the robot drives by its own odometry ----------------------------------------------------
-
-
-def _wheel_events(
-    rate: float, phase: float, per_radian: float, signed: bool, count: int
-) -> tuple[NDArray[np.float64], int]:
-    """Times of the next ``count`` pulses of a wheel turning at ``rate`` [rad/s] from encoder
-    ``phase`` [pulses], and the sign each pulse adds to the count."""
-    if rate == 0:
-        return np.full(count, np.inf), 0
-    speed = abs(rate) * per_radian  # pulses per second
-    rising = rate > 0 or not signed
-    now = int(pulse_count(np.array(phase)))
-    k = np.arange(1, count + 1)
-    if rising:
-        times = (now + k - 1e-9 - phase) / speed
-    else:
-        times = (phase + 1e-9 - (now - k + 1)) / speed
-    sign = 1 if rate > 0 else -1  # believed direction of the wheel
-    return np.maximum(times, 0.0), sign
-
-
-Stopping = Literal["interpolated", "pulse"]
-
-
-def odometry_driven_program(
-    moves: Sequence[Move], belief: RobotSpec, *, stopping: Stopping = "pulse"
-) -> list[Segment]:
-    """Motion segments that end when the robot's own odometry says each move is done.
-
-    With ``stopping="interpolated"`` the controller stops each wheel at the rotation its
-    odometry model (``belief``, calibration included) says completes the move, interpolating
-    between encoder pulses as a motor controller that integrates wheel speed does. With
-    ``"pulse"`` it stops at the encoder pulse whose odometry reading is nearest the goal, the
-    encoders' fractional phase carried from move to move: on a coarse encoder (the paper's
-    robot turns 2.1 degrees per pulse on the spot) this adds a turn error of up to half a
-    pulse that changes with the phase, as large as the systematic errors UMBmark measures.
-
-    Parameters
-    ----------
-    moves
-        ``("straight", metres)``, ``("spin", radians)``, ``("pivot", radians)`` or
-        ``("wait", intervals)``: a stop of that many estimation intervals.
-    belief
-        What the robot believes about itself (calibration included).
-    """
-    per_radian = pulses_per_radian(belief)
-    signed = belief.encoder == "quadrature"
-    per_left, per_right = belief.meters_per_pulse
-    phase = np.zeros(2)  # encoder phase of each wheel [pulses]
-    program: list[Segment] = []
-    builders = {"straight": straight, "spin": spin, "pivot": pivot}
-    if stopping not in ("interpolated", "pulse"):
-        raise InputError(f"stopping must be 'interpolated' or 'pulse', got {stopping!r}")
-    for kind, goal in moves:
-        if kind == "wait":
-            program.append(wait(goal * belief.interval))
-            continue
-        if kind not in builders:
-            raise InputError(f"unknown move {kind!r}; use straight, spin, pivot or wait")
-        nominal = builders[kind](belief, goal)
-        if stopping == "interpolated":
-            program.append(nominal)
-            continue
-        rates = (nominal.left, nominal.right)
-        need = (
-            int(
-                abs(goal)
-                / min(per_left, per_right)
-                * (1 if kind == "straight" else belief.wheel_separation)
-                * 1.5
-            )
-            + 8
-        )
-        events = [
-            _wheel_events(r, p, per_radian, signed, need)
-            for r, p in zip(rates, phase, strict=True)
-        ]
-        times = np.concatenate([e[0] for e in events])
-        wheel = np.repeat([0, 1], need)
-        order = np.argsort(times, kind="stable")
-        times, wheel = times[order], wheel[order]
-        finite = np.isfinite(times)
-        times, wheel = times[finite], wheel[finite]
-        d_left = np.cumsum(np.where(wheel == 0, events[0][1] * per_left, 0.0))
-        d_right = np.cumsum(np.where(wheel == 1, events[1][1] * per_right, 0.0))
-        if kind == "straight":
-            progress = np.sign(goal) * 0.5 * (d_left + d_right)
-        else:
-            progress = np.sign(goal) * (d_right - d_left) / belief.wheel_separation
-        # stop at the pulse whose reading is nearest the goal (the robot brakes in time)
-        past = np.flatnonzero(progress >= abs(goal) - 1e-12)
-        if past.size == 0:  # pragma: no cover - the event budget always suffices
-            raise RuntimeError("odometry never reached the goal")
-        stop = int(past[0])
-        if stop > 0 and abs(goal) - progress[stop - 1] < progress[stop] - abs(goal):
-            stop -= 1
-        duration = float(times[stop])
-        program.append(replace(nominal, duration=duration))
-        turned = np.array(rates) * duration * per_radian
-        phase += turned if signed else np.abs(turned)
-    return program
-
-
-def square_moves(side: float, direction: Direction, turns: TurnKind) -> list[Move]:
-    """The four legs and four 90-degree turns of a UMBmark square, with a stop of one
-    estimation interval after each (``("wait", 1.0)``) so that no interval mixes two moves."""
-    if not (math.isfinite(side) and side > 0):
-        raise InputError(f"side must be a positive length, got {side!r}")
-    if direction not in ("cw", "ccw"):
-        raise InputError(f"direction must be 'cw' or 'ccw', got {direction!r}")
-    if turns not in ("spin", "pivot"):
-        raise InputError(f"turns must be 'spin' or 'pivot', got {turns!r}")
-    angle = -math.pi / 2 if direction == "cw" else math.pi / 2
-    return [
-        move
-        for _ in range(4)
-        for move in (("straight", side), ("wait", 1.0), (turns, angle), ("wait", 1.0))
-    ]
-
 
 # --- results and the correction ----------------------------------------------------------------
 
@@ -395,7 +266,7 @@ def simulate_runs(
     out = []
     for direction in ("cw", "ccw"):
         program = odometry_driven_program(
-            square_moves(side, direction, turns), belief, stopping=stopping
+            square_moves(side, direction, turns, stops=True), belief, stopping=stopping
         )
         for k in range(runs):
             sim = simulate(program, built, errors=errors, rng=generator)

@@ -49,6 +49,7 @@ def mission_section(report: Report) -> None:
         mission = run_mission(
             grid,
             spec,
+            truth=PAPER_ROBOT,
             errors=errors,
             objects=n_objects,
             curve_objects=1000 if opts.quick else 5000,
