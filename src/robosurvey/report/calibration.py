@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robosurvey.errors import InputError
 from robosurvey.io.optiodom import read_optiodom
 from robosurvey.odometry.calibration import calibrate_lsq
 from robosurvey.odometry.simulator import RobotErrors
@@ -29,6 +30,7 @@ REAL_SIZE = RobotErrors(ed=1.001, eb=0.995)
 SLIP = 0.002
 """Each wheel's travel off by N(0, 0.2 %) every interval: a lab floor."""
 DATA = Path(__file__).resolve().parents[3] / "tests" / "data" / "optiodom-square-230620202317"
+"""The real runs (the repository's test fixture); ``ReportOptions.data_dir`` overrides."""
 
 
 def _row(name: str, r: UmbmarkCalibration) -> list[object]:
@@ -130,9 +132,17 @@ def umbmark_sections(report: Report) -> None:
     )
     # real runs
     page.heading("Real runs: OptiOdom (Sousa et al. 2022)")
-    paths = sorted(DATA.glob("*_run-*.csv"))
+    paths = sorted((opts.data_dir or DATA).glob("*_run-*.csv"))
+    if not paths:
+        page.text(
+            f"The real runs were not found in {opts.data_dir or DATA} (they ship in the "
+            "repository's tests/data); this part is left out."
+        )
+        results["real"] = None
+        return
     spec, side_real, recorded = read_optiodom(paths)
-    assert side_real is not None
+    if side_real is None:
+        raise InputError("the OptiOdom metadata of the report's data set has no side L")
     real = calibrate_recorded(recorded, spec, side=side_real)
     lsq = calibrate_lsq([p for r in recorded for p in r.pieces(4)], spec)
     lsq_after = umbmark_from_runs(recorded, lsq.corrected, side=side_real)
