@@ -49,6 +49,7 @@ __all__ = [
     "check_counts",
     "classify_movements",
     "get_method",
+    "half_rotation",
     "integrate",
     "integrate_travel",
     "wheel_travel",
@@ -58,188 +59,230 @@ MethodName = Literal["paper", "midpoint", "euler", "exact", "recursive-half"]
 METHOD_NAMES: Final[tuple[str, ...]] = get_args(MethodName)
 
 Pose = tuple[float, float, float]
-# streaming state: x, y, theta, phi (computation angle), previous dtheta
-State = tuple[float, float, float, float, float]
 Array = NDArray[np.float64]
+Complexes = NDArray[np.complex128]
+# streaming state: x, y, theta, heading e^(i theta), the method's own angle as e^(i phi), and
+# the previous interval's half rotation e^(i dtheta / 2) (eq. 9 needs it)
+State = tuple[float, float, float, complex, complex, complex]
 
-
-_CHUNK = 1 << 14  # intervals per block, small enough for every intermediate to stay in cache
+_CHUNK = 1 << 13  # intervals per block, small enough for every intermediate to stay in cache
 
 
 @dataclass(frozen=True, slots=True)
-class _Block:
-    """Slices of one block of intervals, as a method's direction function sees them."""
+class _Increments:
+    """What one block of intervals contributes, each entry a function of its interval only.
 
-    d: Array  # axle-centre travel D [m]
-    dtheta: Array  # heading change [rad]
-    theta_before: Array  # theta(k-1)
-    theta_after: Array  # theta(k)
-    phi: Array | None  # the method's accumulated angle, when it has one
-
-
-def _q_euler(b: _Block) -> tuple[Array, Array]:
-    return b.theta_before, b.d
-
-
-def _q_midpoint(b: _Block) -> tuple[Array, Array]:
-    return b.theta_before + 0.5 * b.dtheta, b.d
-
-
-def _q_exact(b: _Block) -> tuple[Array, Array]:
-    # the chord 2 (D / dtheta) sin(dtheta / 2), and D where dtheta = 0
-    half = 0.5 * b.dtheta
-    ratio = np.ones_like(half)
-    np.divide(np.sin(half), half, out=ratio, where=half != 0)
-    return b.theta_before + half, b.d * ratio
-
-
-def _q_recursive_half(b: _Block) -> tuple[Array, Array]:
-    assert b.phi is not None
-    return b.phi, b.d
-
-
-def _q_paper(b: _Block) -> tuple[Array, Array]:
-    assert b.phi is not None
-    straight = b.dtheta == 0  # movement 1: P_diff = 0, Q = theta (eq. 10-11); else Q = phi
-    return np.where(straight, b.theta_after, b.phi), b.d
-
-
-def _phi_half(dtheta: Array, previous: float) -> Array:
-    """Increments of phi(k) = phi(k-1) + dtheta(k) / 2 (``previous`` unused)."""
-    return 0.5 * dtheta
-
-
-def _phi_paper(dtheta: Array, previous: float) -> Array:
-    """Increments of eq. 9, phi(k) = phi(k-1) + dtheta(k) / 2 + dtheta(k-1) / 2, for a block
-    whose interval before it turned by ``previous`` (0 before the first interval)."""
-    increments = 0.5 * dtheta
-    increments[0] += 0.5 * previous
-    increments[1:] += 0.5 * dtheta[:-1]
-    return increments
-
-
-TravelSource = Callable[[int, int], tuple[Array, Array]]
-
-
-def _running_sum(start: float | complex, increments: NDArray[Any], out: NDArray[Any]) -> None:
-    """``out[i] = start + increments[0] + ... + increments[i]``, added one by one from ``start``
-    exactly as the streaming estimator adds them (so both round alike)."""
-    buffer = np.empty(len(increments) + 1, dtype=increments.dtype)
-    buffer[0] = start
-    buffer[1:] = increments
-    np.cumsum(buffer, out=buffer)
-    out[...] = buffer[1:]
-
-
-def _integrate_blocks(
-    m: Method, travel: TravelSource, n: int, separation: float, pose0: Pose
-) -> Array:
-    """Poses ``(N + 1, 3)`` from wheel travel, block by block.
-
-    Blocks of :data:`_CHUNK` intervals keep every intermediate array in cache; the heading,
-    the method's accumulated angle and the position are carried from block to block.
+    ``d`` the axle-centre travel D [m], ``dtheta`` the heading change [rad], ``half`` the half
+    rotation e^(i dtheta / 2), ``chord`` the chord of the constant-curvature arc [m].
     """
+
+    d: Array
+    dtheta: Array
+    half: Complexes
+    chords: Callable[[], Array]  # computed only for the method that needs them
+
+    @property
+    def chord(self) -> Array:
+        """The chord of each interval's constant-curvature arc [m]."""
+        return self.chords()
+
+
+def _chords(d: Array, dtheta: Array, half: Complexes) -> Array:
+    """``2 (D / dtheta) sin(dtheta / 2)``, and D where dtheta = 0."""
+    h = 0.5 * dtheta
+    ratio = np.ones_like(h)
+    np.divide(half.imag, h, out=ratio, where=h != 0)
+    chord: Array = d * ratio
+    return chord
+
+
+def _increments(dl: NDArray[Any], dr: NDArray[Any], separation: float) -> _Increments:
+    d = 0.5 * (dl + dr)
+    dtheta = (dr - dl) / separation
+    half = np.empty(len(d), dtype=np.complex128)
+    np.cos(0.5 * dtheta, out=half.real)
+    np.sin(0.5 * dtheta, out=half.imag)
+    return _Increments(d=d, dtheta=dtheta, half=half, chords=lambda: _chords(d, dtheta, half))
+
+
+# Every method moves the axle centre by ``distance * direction`` in an interval, ``direction`` a
+# unit complex number. The heading is carried as z = e^(i theta) and turned by the half
+# rotation h = e^(i dtheta / 2) twice an interval: z(k-1) h is the midpoint direction and
+# z(k-1) h h the new heading. No cosine of an accumulated angle is ever taken, only of the
+# per-interval half angles, which integer pulse counts make few. The batch form multiplies
+# in exactly the order of the streaming one (``numpy.multiply.accumulate`` rounds as Python
+# does), so the two agree to the last bit.
+Memory = tuple[complex, complex]  # the method's e^(i phi), and the previous half rotation
+
+
+@dataclass(frozen=True, slots=True)
+class _Headings:
+    """Heading products of a block: ``before`` z(k-1), ``middle`` z(k-1) h(k), ``after`` z(k)."""
+
+    before: Complexes
+    middle: Complexes
+    after: Complexes
+
+
+Direction = Callable[[_Increments, _Headings, Memory], tuple[Complexes, Array, Memory]]
+
+
+def _dir_euler(inc: _Increments, z: _Headings, memory: Memory) -> tuple[Complexes, Array, Memory]:
+    return z.before, inc.d, memory
+
+
+def _dir_midpoint(
+    inc: _Increments, z: _Headings, memory: Memory
+) -> tuple[Complexes, Array, Memory]:
+    return z.middle, inc.d, memory
+
+
+def _dir_exact(inc: _Increments, z: _Headings, memory: Memory) -> tuple[Complexes, Array, Memory]:
+    return z.middle, inc.chord, memory
+
+
+def _dir_recursive_half(
+    inc: _Increments, z: _Headings, memory: Memory
+) -> tuple[Complexes, Array, Memory]:
+    phi = _running_product(memory[0], inc.half)  # phi(k) = phi(k-1) + dtheta(k) / 2
+    return phi, inc.d, (complex(phi[-1]), memory[1])
+
+
+def _dir_paper(inc: _Increments, z: _Headings, memory: Memory) -> tuple[Complexes, Array, Memory]:
+    # eq. 9: phi(k) = phi(k-1) + dtheta(k) / 2 + dtheta(k-1) / 2, added in that order
+    pairs = np.empty(2 * len(inc.half), dtype=np.complex128)
+    pairs[0::2] = inc.half
+    pairs[1] = memory[1]
+    pairs[3::2] = inc.half[:-1]
+    phi = _running_product(memory[0], pairs)[1::2]
+    straight = inc.dtheta == 0  # movement 1: P_diff = 0, Q = theta (eq. 10-11); else Q = phi
+    return np.where(straight, z.after, phi), inc.d, (complex(phi[-1]), complex(inc.half[-1]))
+
+
+def _running_product(start: complex, factors: Complexes) -> Complexes:
+    """``start * factors[0] * ... * factors[i]``, multiplied in the streaming order."""
+    buffer = np.empty(len(factors) + 1, dtype=np.complex128)
+    buffer[0] = start
+    buffer[1:] = factors
+    np.multiply.accumulate(buffer, out=buffer)
+    return buffer[1:]
+
+
+IncrementSource = Callable[[int, int], _Increments]
+
+
+def _integrate_blocks(m: Method, source: IncrementSource, n: int, pose0: Pose) -> Array:
+    """Poses ``(N + 1, 3)``, block by block, the running state carried between blocks."""
     x0, y0, theta0 = pose0
-    poses = np.empty((n + 1, 3))
-    poses[0] = pose0
-    theta_carry, phi_carry, xy_carry = theta0, theta0, complex(x0, y0)
-    previous = 0.0  # heading change of the interval before the block (eq. 9)
+    columns = np.empty((3, n + 1))  # x, y, theta each contiguous; returned transposed
+    columns[:, 0] = pose0
+    heading = complex(math.cos(theta0), math.sin(theta0))
+    xy_carry = complex(x0, y0)
+    memory: Memory = (heading, 1.0 + 0.0j)
     for lo in range(0, n, _CHUNK):
         hi = min(n, lo + _CHUNK)
-        dl, dr = travel(lo, hi)
-        d = 0.5 * (dl + dr)
-        dtheta = (dr - dl) / separation
-        before = np.empty(hi - lo)
-        before[0] = theta_carry
-        _running_sum(theta_carry, dtheta, poses[lo + 1 : hi + 1, 2])
-        after = poses[lo + 1 : hi + 1, 2]
-        before[1:] = after[:-1]
-        phi = None
-        if m.phi is not None:
-            phi = np.empty(hi - lo)
-            _running_sum(phi_carry, m.phi(dtheta, previous), phi)
-            phi_carry = float(phi[-1])
-        q, distance = m.direction(_Block(d, dtheta, before, after, phi))
-        z = np.empty(hi - lo, dtype=np.complex128)
-        np.cos(q, out=z.real)
-        np.sin(q, out=z.imag)
-        z.real *= distance
-        z.imag *= distance
-        _running_sum(xy_carry, z, z)
-        poses[lo + 1 : hi + 1, 0] = z.real
-        poses[lo + 1 : hi + 1, 1] = z.imag
-        theta_carry, xy_carry, previous = float(after[-1]), complex(z[-1]), float(dtheta[-1])
+        inc = source(lo, hi)
+        theta = columns[2, lo : hi + 1]  # theta[0] is the carried heading, added to first
+        theta[1:] = inc.dtheta
+        np.cumsum(theta, out=theta)
+        halves = np.empty(2 * (hi - lo) + 1, dtype=np.complex128)
+        halves[0] = heading
+        halves[1::2] = inc.half
+        halves[2::2] = inc.half
+        np.multiply.accumulate(halves, out=halves)
+        headings = _Headings(before=halves[0:-1:2], middle=halves[1::2], after=halves[2::2])
+        direction, distance, memory = m.direction(inc, headings, memory)
+        xy = np.empty(len(distance) + 1, dtype=np.complex128)  # xy[0]: the carried position
+        xy[0] = xy_carry
+        np.multiply(direction.real, distance, out=xy.real[1:])
+        np.multiply(direction.imag, distance, out=xy.imag[1:])
+        np.cumsum(xy, out=xy)
+        columns[0, lo + 1 : hi + 1] = xy.real[1:]
+        columns[1, lo + 1 : hi + 1] = xy.imag[1:]
+        heading, xy_carry = complex(halves[-1]), complex(xy[-1])
+    poses: Array = columns.T
     return poses
 
 
-def _step_euler(s: State, d: float, dtheta: float) -> State:
-    x, y, theta, phi, _ = s
-    return (x + d * math.cos(theta), y + d * math.sin(theta), theta + dtheta, phi, dtheta)
+def half_rotation(dtheta: float) -> tuple[complex, float]:
+    """e^(i dtheta / 2) and sin(h) / h for one interval, as :func:`_increments` computes them."""
+    h = 0.5 * dtheta
+    half = complex(math.cos(h), math.sin(h))
+    return half, (half.imag / h if h != 0 else 1.0)
 
 
-def _step_midpoint(s: State, d: float, dtheta: float) -> State:
-    x, y, theta, phi, _ = s
-    q = theta + 0.5 * dtheta
-    return (x + d * math.cos(q), y + d * math.sin(q), theta + dtheta, phi, dtheta)
+# The streaming forms: the same products and sums as the batch forms, one interval at a time.
+# Each takes the state, D, dtheta, the half rotation and the chord ratio of the interval.
+Step = Callable[[State, float, float, complex, float], State]
 
 
-def _step_exact(s: State, d: float, dtheta: float) -> State:
-    x, y, theta, phi, _ = s
-    half = 0.5 * dtheta
-    chord = d if dtheta == 0 else d * math.sin(half) / half
-    q = theta + half
-    return (x + chord * math.cos(q), y + chord * math.sin(q), theta + dtheta, phi, dtheta)
+def _step_euler(s: State, d: float, dtheta: float, half: complex, ratio: float) -> State:
+    x, y, theta, z, phi, _ = s
+    after = (z * half) * half
+    return (x + z.real * d, y + z.imag * d, theta + dtheta, after, phi, half)
 
 
-def _step_recursive_half(s: State, d: float, dtheta: float) -> State:
-    x, y, theta, phi, _ = s
-    phi = phi + 0.5 * dtheta
-    return (x + d * math.cos(phi), y + d * math.sin(phi), theta + dtheta, phi, dtheta)
+def _step_midpoint(s: State, d: float, dtheta: float, half: complex, ratio: float) -> State:
+    x, y, theta, z, phi, _ = s
+    middle = z * half
+    return (x + middle.real * d, y + middle.imag * d, theta + dtheta, middle * half, phi, half)
 
 
-def _step_paper(s: State, d: float, dtheta: float) -> State:
-    x, y, theta, phi, previous = s
-    theta = theta + dtheta
-    phi = phi + (0.5 * dtheta + 0.5 * previous)
-    q = theta if dtheta == 0 else phi
-    return (x + d * math.cos(q), y + d * math.sin(q), theta, phi, dtheta)
+def _step_exact(s: State, d: float, dtheta: float, half: complex, ratio: float) -> State:
+    x, y, theta, z, phi, _ = s
+    middle = z * half
+    length = d * ratio
+    return (
+        x + middle.real * length,
+        y + middle.imag * length,
+        theta + dtheta,
+        middle * half,
+        phi,
+        half,
+    )
+
+
+def _step_recursive_half(s: State, d: float, dtheta: float, half: complex, ratio: float) -> State:
+    x, y, theta, z, phi, _ = s
+    phi = phi * half
+    return (x + phi.real * d, y + phi.imag * d, theta + dtheta, (z * half) * half, phi, half)
+
+
+def _step_paper(s: State, d: float, dtheta: float, half: complex, ratio: float) -> State:
+    x, y, theta, z, phi, previous = s
+    after = (z * half) * half
+    phi = (phi * half) * previous  # eq. 9
+    q = after if dtheta == 0 else phi
+    return (x + q.real * d, y + q.imag * d, theta + dtheta, after, phi, half)
 
 
 @dataclass(frozen=True, slots=True)
 class Method:
-    """One odometry method.
-
-    ``direction`` gives, for a block of intervals, the angle Q along which the axle centre
-    moves and the distance it moves; ``phi`` the accumulated angle the method needs (if any);
-    ``step`` the same method for one interval, for the streaming estimator.
-    """
+    """One odometry method: the direction (and distance) it moves the axle centre each
+    interval, and the same for one interval at a time (``step``, for streaming)."""
 
     name: str
-    direction: Callable[[_Block], tuple[Array, Array]]
-    step: Callable[[State, float, float], State]
+    direction: Direction
     summary: str
-    phi: Callable[[Array, float], Array] | None = None
+    step: Step
 
-    def batch(self, travel: TravelSource, n: int, separation: float, pose: Pose) -> Array:
-        """``(N + 1, 3)`` poses from ``travel(lo, hi)``, the wheel travel of intervals lo..hi."""
-        return _integrate_blocks(self, travel, n, separation, pose)
+    def batch(self, source: IncrementSource, n: int, pose: Pose) -> Array:
+        """``(N + 1, 3)`` poses from ``source(lo, hi)``, the increments of intervals lo..hi."""
+        return _integrate_blocks(self, source, n, pose)
 
 
 METHODS: Final[dict[str, Method]] = {
     m.name: m
     for m in (
-        Method(
-            "paper", _q_paper, _step_paper, "eq. 1-11 as written (equals midpoint)", _phi_paper
-        ),
-        Method("midpoint", _q_midpoint, _step_midpoint, "heading theta(k-1) + dtheta/2"),
-        Method("euler", _q_euler, _step_euler, "heading theta(k-1)"),
-        Method("exact", _q_exact, _step_exact, "constant-curvature arc (chord)"),
+        Method("paper", _dir_paper, "eq. 1-11 as written (equals midpoint)", _step_paper),
+        Method("midpoint", _dir_midpoint, "heading theta(k-1) + dtheta/2", _step_midpoint),
+        Method("euler", _dir_euler, "heading theta(k-1)", _step_euler),
+        Method("exact", _dir_exact, "constant-curvature arc (chord)", _step_exact),
         Method(
             "recursive-half",
-            _q_recursive_half,
-            _step_recursive_half,
+            _dir_recursive_half,
             "phi(k) = phi(k-1) + dtheta/2, the paper's 'Crowley' error",
-            _phi_half,
+            _step_recursive_half,
         ),
     )
 }
@@ -367,10 +410,7 @@ def integrate_travel(
         )
     x0, y0, t0 = (float(v) for v in pose)
     return chosen.batch(
-        lambda lo, hi: (dl[lo:hi].copy(), dr[lo:hi].copy()),
-        dl.size,
-        wheel_separation,
-        (x0, y0, t0),
+        lambda lo, hi: _increments(dl[lo:hi], dr[lo:hi], wheel_separation), dl.size, (x0, y0, t0)
     )
 
 
@@ -414,17 +454,50 @@ def integrate(
     chosen = get_method(method)
     left, right = _checked_pair(counts_left, counts_right, spec)
     sign = _check_directions(directions, left.size, spec.encoder == "quadrature")
-    per_left, per_right = spec.meters_per_pulse
-
-    def travel(lo: int, hi: int) -> tuple[Array, Array]:
-        dl, dr = left[lo:hi] * per_left, right[lo:hi] * per_right
-        if sign is not None:
-            dl *= sign[lo:hi, 0]
-            dr *= sign[lo:hi, 1]
-        return dl, dr
-
+    if sign is not None:
+        left, right = left * sign[:, 0], right * sign[:, 1]
     x0, y0, t0 = (float(v) for v in pose)
-    return chosen.batch(travel, left.size, spec.wheel_separation, (x0, y0, t0))
+    source = _count_increments(
+        left.astype(np.int64, copy=False), right.astype(np.int64, copy=False), spec
+    )
+    return chosen.batch(source, left.size, (x0, y0, t0))
+
+
+_TABLE_LIMIT: Final = 1 << 20
+
+
+def _count_increments(
+    left: NDArray[np.int64], right: NDArray[np.int64], spec: RobotSpec
+) -> IncrementSource:
+    """Increments of integer pulse counts, looked up in a table of every (left, right) pair
+    that occurs between the extremes when that table is small: pulse counts take few values,
+    so each half angle's cosine and sine are computed once, not once an interval."""
+    per_left, per_right = spec.meters_per_pulse
+    separation = spec.wheel_separation
+    if left.size == 0:
+        return lambda lo, hi: _increments(np.zeros(0), np.zeros(0), separation)
+    lo_l, lo_r = int(left.min()), int(right.min())
+    span_l, span_r = int(left.max()) - lo_l + 1, int(right.max()) - lo_r + 1
+    if span_l * span_r > min(_TABLE_LIMIT, max(4096, left.size // 4)):
+        return lambda lo, hi: _increments(
+            left[lo:hi] * per_left, right[lo:hi] * per_right, separation
+        )
+    grid_l, grid_r = np.meshgrid(
+        np.arange(lo_l, lo_l + span_l), np.arange(lo_r, lo_r + span_r), indexing="ij"
+    )
+    table = _increments(grid_l.ravel() * per_left, grid_r.ravel() * per_right, separation)
+    chords = table.chord
+
+    def lookup(lo: int, hi: int) -> _Increments:
+        index = (left[lo:hi] - lo_l) * span_r + (right[lo:hi] - lo_r)
+        return _Increments(
+            d=table.d.take(index),
+            dtheta=table.dtheta.take(index),
+            half=table.half.take(index),
+            chords=lambda: chords.take(index),
+        )
+
+    return lookup
 
 
 def classify_movements(

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 from robosurvey.errors import InputError
-from robosurvey.odometry.methods import Pose, State, get_method
+from robosurvey.odometry.methods import Pose, State, get_method, half_rotation
 from robosurvey.robot import RobotSpec
 
 __all__ = ["Odometry"]
@@ -38,6 +38,7 @@ class Odometry:
     """
 
     __slots__ = (
+        "_halves",
         "_per_left",
         "_per_right",
         "_separation",
@@ -56,13 +57,15 @@ class Odometry:
         self._per_left, self._per_right = spec.meters_per_pulse
         self._separation = spec.wheel_separation
         self._signed = spec.encoder == "quadrature"
+        self._halves: dict[float, tuple[complex, float]] = {}
         x, y, theta = (float(v) for v in pose)
-        self._state: State = (x, y, theta, theta, 0.0)
+        heading = complex(math.cos(theta), math.sin(theta))
+        self._state: State = (x, y, theta, heading, heading, 1.0 + 0.0j)
 
     @property
     def pose(self) -> Pose:
         """The current ``(x, y, theta)``."""
-        x, y, theta, _, _ = self._state
+        x, y, theta, *_ = self._state
         return (x, y, theta)
 
     def update(
@@ -89,8 +92,14 @@ class Odometry:
             p_right *= directions[1]
         dl = p_left * self._per_left
         dr = p_right * self._per_right
-        self._state = self._step(self._state, 0.5 * (dl + dr), (dr - dl) / self._separation)
-        x, y, theta, _, _ = self._state
+        dtheta = (dr - dl) / self._separation
+        halves = self._halves.get(dtheta)
+        if halves is None:  # pulse counts repeat: each half angle's trigonometry once
+            if len(self._halves) > 1 << 16:
+                self._halves.clear()
+            halves = self._halves[dtheta] = half_rotation(dtheta)
+        self._state = self._step(self._state, 0.5 * (dl + dr), dtheta, *halves)
+        x, y, theta, *_ = self._state
         return (x, y, theta)
 
 
