@@ -7,7 +7,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from robosurvey.cli.common import OneLineParser, length, positive_int, write_json
+from robosurvey.cli.common import OneLineParser, emit, length, positive_int
 from robosurvey.errors import InputError
 from robosurvey.io.atomic import write_text_atomic
 from robosurvey.odometry.simulator import RobotErrors
@@ -153,17 +153,9 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 def _finish(
     args: argparse.Namespace, doc: dict[str, Any], corrected: RobotSpec, figure: Any, summary: str
 ) -> int:
-    if args.json is not None:
-        write_json(doc, args.json)
-    if getattr(args, "plot", None) is not None and figure is not None:
-        from robosurvey.plot import save_figure
-
-        save_figure(figure(), args.plot)
     if args.write_spec is not None:
         write_text_atomic(args.write_spec, robot_to_toml(corrected))
-    if args.json != "-":
-        print(summary)
-    return 0
+    return emit(args, doc, summary, figure)
 
 
 def _summary(doc: dict[str, Any]) -> str:

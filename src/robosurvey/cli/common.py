@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -15,6 +16,7 @@ from robosurvey.units import parse_length
 
 __all__ = [
     "OneLineParser",
+    "emit",
     "length",
     "positive_int",
     "progress_wanted",
@@ -102,3 +104,19 @@ def write_json(doc: Any, destination: str) -> None:
         sys.stdout.write(text)
     else:
         write_text_atomic(Path(destination), text)
+
+
+def emit(
+    args: argparse.Namespace, doc: Any, summary: str, figure: Callable[[], Any] | None = None
+) -> int:
+    """Finish a command: JSON to ``--json`` (file or ``-``), the figure to ``--plot`` (built
+    only when asked for), and the text summary on stdout unless the JSON went there."""
+    if getattr(args, "json", None) is not None:
+        write_json(doc, args.json)
+    if getattr(args, "plot", None) is not None and figure is not None:
+        from robosurvey.plot import save_figure
+
+        save_figure(figure(), args.plot)
+    if getattr(args, "json", None) != "-":
+        print(summary)
+    return 0

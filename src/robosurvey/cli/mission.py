@@ -5,14 +5,15 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
+from typing import Any
 
 from robosurvey.cli.common import (
     OneLineParser,
+    emit,
     length,
     non_negative_int,
     positive_int,
     target_from_text,
-    write_json,
 )
 from robosurvey.coverage.grid import Grid
 from robosurvey.coverage.planners import PLANNERS
@@ -108,26 +109,23 @@ def run(args: argparse.Namespace) -> int:
         rng=args.seed,
     )
     doc = result.to_dict()
-    if args.json is not None:
-        write_json(doc, args.json)
-    if args.plot is not None:
-        from robosurvey.plot import save_figure
+    found = sum(o["detected"] for o in doc["objects"])
+    err, drift, explored = doc["reporting_error_m"], doc["drift"], doc["explored"]
+    summary = "\n".join(
+        [
+            f"mission: {args.planner} on {args.rows} x {args.cols}, {doc['duration_s']:.0f} s",
+            f"objects found: {found} of {len(doc['objects'])}; reporting error mean "
+            f"{(err['mean'] or 0) * 100:.2f} cm, max {(err['max'] or 0) * 100:.2f} cm",
+            f"drift: final {drift['final_m'] * 100:.2f} cm, max {drift['max_m'] * 100:.2f} cm",
+            f"explored: {explored['true_fraction'] * 100:.1f} % of the area (planned motion "
+            f"without errors: {explored['plan_fraction'] * 100:.1f} %), "
+            f"{len(explored['missed_cells'])} cells missed because of drift",
+        ]
+    )
+
+    def figure() -> Any:
         from robosurvey.plot.mission import mission_figure
 
-        save_figure(mission_figure(result), args.plot)
-    if args.json != "-":
-        found = sum(o["detected"] for o in doc["objects"])
-        err = doc["reporting_error_m"]
-        print(f"mission: {args.planner} on {args.rows} x {args.cols}, {doc['duration_s']:.0f} s")
-        print(
-            f"objects found: {found} of {len(doc['objects'])}; reporting error mean "
-            f"{(err['mean'] or 0) * 100:.2f} cm, max {(err['max'] or 0) * 100:.2f} cm"
-        )
-        drift = doc["drift"]
-        print(f"drift: final {drift['final_m'] * 100:.2f} cm, max {drift['max_m'] * 100:.2f} cm")
-        print(
-            f"explored: {doc['explored']['true_fraction'] * 100:.1f} % of the area "
-            f"(planned motion without errors: {doc['explored']['plan_fraction'] * 100:.1f} %), "
-            f"{len(doc['explored']['missed_cells'])} cells missed because of drift"
-        )
-    return 0
+        return mission_figure(result)
+
+    return emit(args, doc, summary, figure)

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from robosurvey.cli.common import OneLineParser, length, positive_int, write_json
+from robosurvey.cli.common import OneLineParser, emit, length, positive_int
 from robosurvey.errors import RobosurveyError, UnknownNameError
 from robosurvey.io.logs import COUNTERS
 from robosurvey.odometry.methods import METHODS, integrate
@@ -206,21 +206,18 @@ def run_square_cmd(args: argparse.Namespace) -> int:
         turns=args.turns,
         methods=_methods(args.methods),
     )
-    if args.json is not None:
-        write_json(result.to_dict(), args.json)
-    if args.plot is not None:
-        from robosurvey.plot import save_figure
+    lines = [
+        f"square of {args.side:g} m, {args.direction}, {args.turns} turns, robot {spec.name}",
+        f"{'method':<16}{'final error [m]':>16}",
+    ]
+    lines += [f"{name:<16}{err:>16.4f}" for name, err in result.final_errors.items()]
+
+    def figure() -> Any:
         from robosurvey.plot.odometry import square_figure
 
-        save_figure(square_figure(result), args.plot)
-    if args.json != "-":
-        print(
-            f"square of {args.side:g} m, {args.direction}, {args.turns} turns, robot {spec.name}"
-        )
-        print(f"{'method':<16}{'final error [m]':>16}")
-        for name, err in result.final_errors.items():
-            print(f"{name:<16}{err:>16.4f}")
-    return 0
+        return square_figure(result)
+
+    return emit(args, result.to_dict(), "\n".join(lines), figure)
 
 
 def run_bound(args: argparse.Namespace) -> int:
@@ -255,19 +252,16 @@ def run_bound(args: argparse.Namespace) -> int:
             for row in table
         ],
     }
-    if args.json is not None:
-        write_json(doc, args.json)
-    if args.json != "-":
-        print(f"robot {spec.name}: error inside one interval of {spec.interval:g} s")
-        print(
+    summary = "\n".join(
+        [
+            f"robot {spec.name}: error inside one interval of {spec.interval:g} s",
             f"  paper's constants (eq. 4): E_max {paper.emax * 100:.3f} cm, "
-            f"midpoint (eq. 17) {paper.emax_mid * 100:.3f} cm"
-        )
-        print(
+            f"midpoint (eq. 17) {paper.emax_mid * 100:.3f} cm",
             f"  correct kinematics:        E_max {correct.emax * 100:.3f} cm, "
-            f"midpoint (eq. 17) {correct.emax_mid * 100:.3f} cm"
-        )
-    return 0
+            f"midpoint (eq. 17) {correct.emax_mid * 100:.3f} cm",
+        ]
+    )
+    return emit(args, doc, summary)
 
 
 def _check_method(name: str) -> None:

@@ -5,15 +5,16 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 from robosurvey.cli.common import (
     OneLineParser,
+    emit,
     length,
     non_negative_int,
     positive_int,
     progress_wanted,
     target_from_text,
-    write_json,
 )
 from robosurvey.coverage.grid import Grid, sensor_range_of
 from robosurvey.coverage.planners import PLANNERS, plan
@@ -154,16 +155,13 @@ def run_survey(args: argparse.Namespace) -> int:
         rng=args.seed,
         progress=progress_wanted(args.quiet),
     )
-    if args.json is not None:
-        write_json(comparison.to_dict(), args.json)
-    if args.plot is not None:
-        from robosurvey.plot import save_figure
+
+    def figure() -> Any:
         from robosurvey.plot.coverage import comparison_figure
 
-        save_figure(comparison_figure(comparison), args.plot)
-    if args.json != "-":
-        print(format_comparison(comparison))
-    return 0
+        return comparison_figure(comparison)
+
+    return emit(args, comparison.to_dict(), format_comparison(comparison), figure)
 
 
 def format_comparison(comparison: SurveyComparison) -> str:
