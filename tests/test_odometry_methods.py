@@ -82,7 +82,7 @@ def test_paper_method_is_the_midpoint_method(seed, quadrature):
     right[same] = left[same]
     paper = integrate(left, right, spec, method="paper")
     midpoint = integrate(left, right, spec, method="midpoint")
-    np.testing.assert_allclose(paper, midpoint, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(paper, midpoint, rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("name", list(METHODS))
@@ -105,7 +105,7 @@ def test_streaming_and_batch_agree(name, spec):
     for k in range(n):
         d = (1, 1) if directions is None else (int(directions[k, 0]), int(directions[k, 1]))
         stream.append(odo.update(int(left[k]), int(right[k]), directions=d))
-    np.testing.assert_allclose(batch, np.array(stream), rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(batch, np.array(stream))  # same order of operations
 
 
 def test_recursive_half_accumulates_half_the_heading():
