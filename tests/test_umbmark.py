@@ -166,3 +166,12 @@ def test_bad_runs_are_named():
         umbmark_from_runs([open_run, *runs[1:]], spec, side=side)
     with pytest.raises(InputError, match="at least 2 runs"):
         calibrate_lsq(runs[:1], spec)
+
+
+@pytest.mark.parametrize(
+    ("runs", "message"),
+    [(1, "at least 2 clockwise runs, got 1"), (0, "positive integer"), (2.5, "got 2.5")],
+)
+def test_simulated_umbmark_rejects_too_few_runs(runs, message):
+    with pytest.raises(InputError, match=message):
+        simulate_umbmark(PAPER_ROBOT, runs=runs, side=0.5)

@@ -230,8 +230,6 @@ def simulate_umbmark(
     rng
         Seed or Generator for slip and bumps; each run draws its own.
     """
-    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 2:
-        raise InputError(f"runs must be an integer of at least 2 per direction, got {runs!r}")
     return umbmark_from_runs(
         simulate_runs(
             belief,
@@ -261,6 +259,8 @@ def simulate_runs(
     rng: np.random.Generator | int | None = None,
 ) -> list[TruthRun]:
     """The simulated UMBmark runs (clockwise first), as runs with ground truth."""
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise InputError(f"runs must be a positive integer per direction, got {runs!r}")
     built = truth if truth is not None else replace(belief, left_scale=1.0, right_scale=1.0)
     generator = np.random.default_rng(rng)
     out = []
