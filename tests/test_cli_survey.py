@@ -108,6 +108,15 @@ def test_survey_evaluates_a_users_path(capsys, tmp_path):
         (["survey", "--planners", "lawnmower,zigzag"], "unknown planner 'zigzag'"),
         (["plan", "--planner", "zigzag"], "unknown planner 'zigzag'"),
         (["survey", "--robot", "nosuch"], "preset"),
+        (["umbmark", "simulate", "--eb", "nan"], "invalid ratio 'nan': must be finite"),
+        (["umbmark", "simulate", "--slip", "0.5"], "invalid slip '0.5': must be in [0, 0.5)"),
+        (["mission", "--ed", "0"], "invalid ratio '0': must be positive"),
+        (["mission", "--slip", "lots"], "invalid slip 'lots': expected a number"),
+        (["mission", "--bump-rate", "-1"], "invalid number '-1': must be at least 0"),
+        (
+            ["odometry", "run", "x.csv", "--robot", "paper", "--out", "y.tum", "--max-gap", "0s"],
+            "invalid duration '0s': must be positive",
+        ),
     ],
 )
 def test_bad_input_is_one_line_and_exit_code_2(capsys, argv, message):

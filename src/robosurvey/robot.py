@@ -168,6 +168,14 @@ class RobotSpec:
         """Effective (left, right) wheel diameters [m], calibration included."""
         return (self.wheel_diameter * self.left_scale, self.wheel_diameter * self.right_scale)
 
+    def ros_multipliers(self, nominal: RobotSpec) -> dict[str, float]:
+        """This spec's calibration as ROS ``diff_drive_controller`` multipliers of ``nominal``."""
+        return {
+            "left_wheel_radius_multiplier": self.left_scale / nominal.left_scale,
+            "right_wheel_radius_multiplier": self.right_scale / nominal.right_scale,
+            "wheel_separation_multiplier": self.wheel_separation / nominal.wheel_separation,
+        }
+
     def turn_time(self, kind: TurnKind = "pivot", angle: float = math.pi / 2) -> float:
         """Time of a turn by ``angle`` [rad] at wheel speed [s].
 

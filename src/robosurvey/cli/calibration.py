@@ -3,41 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 from typing import Any
 
-from robosurvey.cli.common import OneLineParser, emit, length, positive_int
+from robosurvey.cli.common import OneLineParser, emit, length, positive_int, ratio, slip
 from robosurvey.errors import InputError
 from robosurvey.io.atomic import write_text_atomic
 from robosurvey.odometry.simulator import RobotErrors
 from robosurvey.robot import PAPER_ROBOT, RobotSpec, resolve_robot, robot_to_toml
 
 __all__ = ["add_parsers"]
-
-
-def _ratio(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"invalid ratio {text!r}: expected a number like 1.001"
-        ) from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"invalid ratio {text!r}: must be positive")
-    return value
-
-
-def _fraction(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"invalid slip {text!r}: expected a number like 0.002"
-        ) from None
-    if not (math.isfinite(value) and 0 <= value < 0.5):
-        raise argparse.ArgumentTypeError(f"invalid slip {text!r}: must be in [0, 0.5)")
-    return value
 
 
 def _output_arguments(parser: argparse.ArgumentParser) -> None:
@@ -76,11 +51,11 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     sim.add_argument("--robot", default="paper", help="paper or FILE.toml")
     sim.add_argument("--side", type=length, default=4.0, help="square side (default 4m)")
     sim.add_argument("--runs", type=positive_int, default=5, help="runs per direction (default 5)")
-    sim.add_argument("--ed", type=_ratio, default=1.0, help="true D_R / D_L (default 1)")
-    sim.add_argument("--eb", type=_ratio, default=1.0, help="true / nominal wheelbase (default 1)")
+    sim.add_argument("--ed", type=ratio, default=1.0, help="true D_R / D_L (default 1)")
+    sim.add_argument("--eb", type=ratio, default=1.0, help="true / nominal wheelbase (default 1)")
     sim.add_argument(
         "--slip",
-        type=_fraction,
+        type=slip,
         default=0.0,
         help="std of each wheel's relative slip per interval (0.002 is a lab floor)",
     )

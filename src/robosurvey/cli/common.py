@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -12,14 +13,20 @@ from robosurvey.coverage.grid import Grid, Target
 from robosurvey.errors import InputError, RobosurveyError
 from robosurvey.io.atomic import write_text_atomic
 from robosurvey.io.results import dumps
-from robosurvey.units import parse_length
+from robosurvey.units import parse_length, parse_time
 
 __all__ = [
     "OneLineParser",
+    "checked",
+    "duration",
     "emit",
     "length",
+    "non_negative",
+    "non_negative_int",
     "positive_int",
     "progress_wanted",
+    "ratio",
+    "slip",
     "target_from_text",
     "write_json",
 ]
@@ -32,44 +39,51 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-def _argtype(parse: Any, what: str) -> Any:
+def checked(
+    what: str, parse: Callable[[str], Any], allowed: Callable[[Any], bool], rule: str
+) -> Callable[[str], Any]:
+    """An argparse type: ``parse`` the text, then require ``allowed(value)`` (``rule`` says how).
+
+    Errors read ``invalid <what> '<text>': <reason>``; argparse prints them on one line.
+    """
+
     def convert(text: str) -> Any:
         try:
-            return parse(text)
+            value = parse(text)
+            if not allowed(value):
+                raise InputError(rule)
         except (RobosurveyError, ValueError) as err:
             raise argparse.ArgumentTypeError(f"invalid {what} {text!r}: {err}") from None
+        return value
 
     convert.__name__ = what
     return convert
 
 
-def _positive_int(text: str) -> int:
+def _whole(text: str) -> int:
     try:
-        value = int(text)
+        return int(text)
     except ValueError:
         raise InputError("expected a whole number") from None
-    if value < 1:
-        raise InputError("must be at least 1")
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError("expected a number") from None
+    if not math.isfinite(value):
+        raise InputError("must be finite")
     return value
 
 
-def _non_negative_int(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise InputError("must be at least 0")
-    return value
-
-
-def _length(text: str) -> float:
-    value = parse_length(text)
-    if value <= 0:
-        raise InputError("must be positive")
-    return value
-
-
-positive_int = _argtype(_positive_int, "positive integer")
-non_negative_int = _argtype(_non_negative_int, "count")
-length = _argtype(_length, "length")
+positive_int = checked("positive integer", _whole, lambda v: v >= 1, "must be at least 1")
+non_negative_int = checked("count", _whole, lambda v: v >= 0, "must be at least 0")
+length = checked("length", parse_length, lambda v: v > 0, "must be positive")
+duration = checked("duration", parse_time, lambda v: v > 0, "must be positive")
+ratio = checked("ratio", _finite, lambda v: v > 0, "must be positive")
+non_negative = checked("number", _finite, lambda v: v >= 0, "must be at least 0")
+slip = checked("slip", _finite, lambda v: 0 <= v < 0.5, "must be in [0, 0.5)")
 
 
 def target_from_text(text: str, grid: Grid) -> Target:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 from typing import Any
 
@@ -11,8 +10,11 @@ from robosurvey.cli.common import (
     OneLineParser,
     emit,
     length,
+    non_negative,
     non_negative_int,
     positive_int,
+    ratio,
+    slip,
     target_from_text,
 )
 from robosurvey.coverage.grid import Grid
@@ -23,16 +25,6 @@ from robosurvey.odometry.simulator import RobotErrors
 from robosurvey.robot import resolve_robot
 
 __all__ = ["add_parsers"]
-
-
-def _number(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid number {text!r}") from None
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"invalid number {text!r}: must be finite and >= 0")
-    return value
 
 
 def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
@@ -62,11 +54,11 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     )
     p.add_argument("--turns", choices=("pivot", "spin"), default="pivot")
     p.add_argument("--method", default="exact", help=f"odometry: one of {', '.join(METHODS)}")
-    p.add_argument("--ed", type=_number, default=1.0, help="true D_R / D_L")
-    p.add_argument("--eb", type=_number, default=1.0, help="true / nominal wheelbase")
-    p.add_argument("--slip", type=_number, default=0.0, help="relative slip std per interval")
-    p.add_argument("--bump-rate", type=_number, default=0.0, help="bumps per interval")
-    p.add_argument("--bump-heading", type=_number, default=0.0, help="bump heading std [rad]")
+    p.add_argument("--ed", type=ratio, default=1.0, help="true D_R / D_L")
+    p.add_argument("--eb", type=ratio, default=1.0, help="true / nominal wheelbase")
+    p.add_argument("--slip", type=slip, default=0.0, help="relative slip std per interval")
+    p.add_argument("--bump-rate", type=non_negative, default=0.0, help="bumps per interval")
+    p.add_argument("--bump-heading", type=non_negative, default=0.0, help="bump heading std [rad]")
     p.add_argument("--objects", type=non_negative_int, default=10)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--json", default=None, metavar="FILE|-")

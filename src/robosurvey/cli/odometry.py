@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from robosurvey.cli.common import OneLineParser, emit, length, positive_int
-from robosurvey.errors import RobosurveyError, UnknownNameError
+from robosurvey.cli.common import OneLineParser, duration, emit, length, positive_int
+from robosurvey.errors import UnknownNameError
 from robosurvey.io.logs import COUNTERS
 from robosurvey.odometry.methods import METHODS, integrate
 from robosurvey.robot import TURN_KINDS, resolve_robot
@@ -71,7 +71,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     run.add_argument("--strict", action="store_true", help="the first malformed line is an error")
     run.add_argument(
         "--max-gap",
-        type=_seconds,
+        type=duration,
         default=None,
         metavar="S",
         help="report pauses longer than this (default: five median intervals)",
@@ -110,7 +110,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     )
     live.add_argument(
         "--idle",
-        type=_seconds,
+        type=duration,
         default=None,
         metavar="S",
         help="stop after this long without a line (default: never)",
@@ -152,18 +152,6 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="the new bag (default: BAG with _odometry appended)",
     )
     bag.set_defaults(handler=run_bag)
-
-
-def _seconds(text: str) -> float:
-    from robosurvey.units import parse_time
-
-    try:
-        value = parse_time(text)
-    except RobosurveyError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"invalid duration {text!r}: must be positive")
-    return value
 
 
 def _log_arguments(parser: argparse.ArgumentParser) -> None:

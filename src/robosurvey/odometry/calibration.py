@@ -60,7 +60,6 @@ class LsqCalibration:
 
     def to_dict(self, nominal: RobotSpec) -> dict[str, Any]:
         """JSON-ready mapping; multipliers relative to ``nominal``."""
-        c = self.corrected
         return {
             "wheel_radii_m": list(self.wheel_radii),
             "wheel_diameters_m": [2 * r for r in self.wheel_radii],
@@ -68,11 +67,7 @@ class LsqCalibration:
             "marker_offset_m": list(self.marker_offset),
             "ed": self.wheel_radii[1] / self.wheel_radii[0],
             "eb": self.wheelbase / nominal.wheel_separation,
-            "ros": {
-                "left_wheel_radius_multiplier": c.left_scale / nominal.left_scale,
-                "right_wheel_radius_multiplier": c.right_scale / nominal.right_scale,
-                "wheel_separation_multiplier": c.wheel_separation / nominal.wheel_separation,
-            },
+            "ros": self.corrected.ros_multipliers(nominal),
             "heading_rms_rad": float(np.sqrt(np.mean(self.heading_residuals**2))),
             "position_rms_m": float(np.sqrt(np.mean(self.position_residuals**2))),
         }

@@ -141,17 +141,8 @@ class UmbmarkEstimate:
             "eb_this_step": self.eb,
             "wheel_diameters_m": list(c.wheel_diameters),
             "wheelbase_m": c.wheel_separation,
-            "ros": ros_multipliers(c, nominal),
+            "ros": c.ros_multipliers(nominal),
         }
-
-
-def ros_multipliers(spec: RobotSpec, nominal: RobotSpec) -> dict[str, float]:
-    """The corrections as ROS ``diff_drive_controller`` parameters, relative to ``nominal``."""
-    return {
-        "left_wheel_radius_multiplier": spec.left_scale / nominal.left_scale,
-        "right_wheel_radius_multiplier": spec.right_scale / nominal.right_scale,
-        "wheel_separation_multiplier": spec.wheel_separation / nominal.wheel_separation,
-    }
 
 
 def estimate_corrections(result: UmbmarkResult, side: float, spec: RobotSpec) -> UmbmarkEstimate:

@@ -144,7 +144,8 @@ def umbmark_sections(report: Report) -> None:
     if side_real is None:
         raise InputError("the OptiOdom metadata of the report's data set has no side L")
     real = calibrate_recorded(recorded, spec, side=side_real)
-    lsq = calibrate_lsq([p for r in recorded for p in r.pieces(4)], spec)
+    pieces = [piece for run in recorded for piece in run.pieces(4)]
+    lsq = calibrate_lsq(pieces, spec)
     lsq_after = umbmark_from_runs(recorded, lsq.corrected, side=side_real)
     results["real"] = {
         **real.to_dict(),
@@ -158,7 +159,24 @@ def umbmark_sections(report: Report) -> None:
         "robot: the recorded ticks integrated with the nominal parameters and again "
         "with UMBmark's corrections (in sample).",
     )
-    est, lsq_doc = real.to_dict()["estimate"], lsq.to_dict(spec)
+    umbmark_doc, lsq_doc = results["real"]["estimate"], results["real"]["lsq"]
+    rows = [
+        ("nominal", 1.0, 1.0, spec, real.before),
+        (
+            "UMBmark (Borenstein & Feng)",
+            umbmark_doc["ed"],
+            umbmark_doc["eb"],
+            real.corrected,
+            real.after,
+        ),
+        (
+            f"least squares (Antonelli et al.), {len(pieces)} pieces",
+            lsq_doc["ed"],
+            lsq_doc["eb"],
+            lsq.corrected,
+            lsq_after,
+        ),
+    ]
     page.raw(
         table(
             [
@@ -172,32 +190,14 @@ def umbmark_sections(report: Report) -> None:
             ],
             [
                 [
-                    "nominal",
-                    1.0,
-                    1.0,
-                    spec.wheel_diameters[0] * 1000,
-                    spec.wheel_diameters[1] * 1000,
-                    spec.wheel_separation * 1000,
-                    real.before.emax_syst * 100,
-                ],
-                [
-                    "UMBmark (Borenstein & Feng)",
-                    est["ed"],
-                    est["eb"],
-                    est["wheel_diameters_m"][0] * 1000,
-                    est["wheel_diameters_m"][1] * 1000,
-                    est["wheelbase_m"] * 1000,
-                    real.after.emax_syst * 100,
-                ],
-                [
-                    "least squares (Antonelli et al.), 40 pieces",
-                    lsq_doc["ed"],
-                    lsq_doc["eb"],
-                    lsq_doc["wheel_diameters_m"][0] * 1000,
-                    lsq_doc["wheel_diameters_m"][1] * 1000,
-                    lsq_doc["wheelbase_m"] * 1000,
-                    lsq_after.emax_syst * 100,
-                ],
+                    label,
+                    ed,
+                    eb,
+                    *(d * 1000 for d in corrected.wheel_diameters),
+                    corrected.wheel_separation * 1000,
+                    after.emax_syst * 100,
+                ]
+                for label, ed, eb, corrected, after in rows
             ],
             caption="calibration of the real robot from its ten runs",
         )
