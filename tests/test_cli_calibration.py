@@ -3,17 +3,10 @@ from pathlib import Path
 
 import pytest
 
-from robosurvey.cli import main
 from robosurvey.robot import load_robot
 
 DATA = Path(__file__).parent / "data" / "optiodom-square-230620202317"
 RUNS = [str(p) for p in sorted(DATA.glob("*_run-*.csv"))]
-
-
-def run(capsys, *argv):
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
 
 
 def check_umbmark_json(doc):
@@ -32,9 +25,8 @@ def check_umbmark_json(doc):
     )
 
 
-def test_simulate_json_plot_and_spec(capsys, tmp_path):
-    status, out, _ = run(
-        capsys,
+def test_simulate_json_plot_and_spec(cli, tmp_path, assert_figure):
+    status, out, _ = cli(
         "umbmark",
         "simulate",
         "--ed",
@@ -59,13 +51,12 @@ def test_simulate_json_plot_and_spec(capsys, tmp_path):
     assert doc["improvement"] > 8
     spec = load_robot(tmp_path / "c.toml")
     assert spec.right_scale / spec.left_scale == pytest.approx(doc["estimate"]["ed"])
-    assert (tmp_path / "u.png").stat().st_size > 1000
+    assert_figure(tmp_path / "u.png")
 
 
-def test_calibrate_real_runs_and_check_the_written_spec_on_them(capsys, tmp_path):
+def test_calibrate_real_runs_and_check_the_written_spec_on_them(cli, tmp_path):
     spec_file = tmp_path / "robot.toml"
-    status, out, _ = run(
-        capsys,
+    status, out, _ = cli(
         "umbmark",
         "calibrate",
         "--runs",
@@ -81,8 +72,7 @@ def test_calibrate_real_runs_and_check_the_written_spec_on_them(capsys, tmp_path
     doc = json.loads(out)
     check_umbmark_json(doc)
     assert doc["side_m"] == 0.75
-    status, out, _ = run(
-        capsys,
+    status, out, _ = cli(
         "umbmark",
         "calibrate",
         "--runs",
@@ -98,9 +88,9 @@ def test_calibrate_real_runs_and_check_the_written_spec_on_them(capsys, tmp_path
     assert again["before"]["emax_syst_m"] == pytest.approx(doc["after"]["emax_syst_m"], rel=1e-6)
 
 
-def test_lsq_on_real_runs(capsys):
-    status, out, _ = run(
-        capsys, "calibrate", "lsq", "--runs", *RUNS, "--format", "optiodom", "--json", "-"
+def test_lsq_on_real_runs(cli):
+    status, out, _ = cli(
+        "calibrate", "lsq", "--runs", *RUNS, "--format", "optiodom", "--json", "-"
     )
     assert status == 0
     doc = json.loads(out)
@@ -109,13 +99,13 @@ def test_lsq_on_real_runs(capsys):
     assert doc["estimate"]["wheelbase_m"] == pytest.approx(0.2013, abs=5e-4)
 
 
-def test_hand_measured_errors(capsys, tmp_path):
+def test_hand_measured_errors(cli, tmp_path):
     errors = tmp_path / "e.csv"
     errors.write_text(
         "direction,x_error_m,y_error_m\ncw,-0.10,0.01\ncw,-0.11,0.0\nccw,-0.08,0.0\nCCW,-0.07,0.01\n"
     )
-    status, out, _ = run(
-        capsys, "umbmark", "calibrate", "--errors", str(errors), "--side", "4m", "--json", "-"
+    status, out, _ = cli(
+        "umbmark", "calibrate", "--errors", str(errors), "--side", "4m", "--json", "-"
     )
     assert status == 0
     doc = json.loads(out)
@@ -146,25 +136,23 @@ def test_hand_measured_errors(capsys, tmp_path):
         ),
     ],
 )
-def test_bad_error_files(capsys, tmp_path, argv, content, message):
+def test_bad_error_files(cli, tmp_path, argv, content, message):
     errors = tmp_path / "e.csv"
     errors.write_text(content)
-    status, _, err = run(capsys, "umbmark", "calibrate", "--errors", str(errors), *argv)
+    status, _, err = cli("umbmark", "calibrate", "--errors", str(errors), *argv)
     assert status == 2
     assert message in err
     assert len(err.strip().splitlines()) == 1
 
 
-def test_bad_run_inputs(capsys, tmp_path):
-    status, _, err = run(capsys, "umbmark", "calibrate", "--runs", RUNS[0], "--format", "optiodom")
+def test_bad_run_inputs(cli, tmp_path):
+    status, _, err = cli("umbmark", "calibrate", "--runs", RUNS[0], "--format", "optiodom")
     assert status == 2 and "at least 2" in err
     lonely = tmp_path / "x_run-01.csv"
     lonely.write_text("0,0,0,0,0,0\n")
-    status, _, err = run(
-        capsys, "umbmark", "calibrate", "--runs", str(lonely), "--format", "optiodom"
-    )
+    status, _, err = cli("umbmark", "calibrate", "--runs", str(lonely), "--format", "optiodom")
     assert status == 2 and "metadata" in err
-    status, _, err = run(capsys, "umbmark", "calibrate", "--runs", RUNS[0])
+    status, _, err = cli("umbmark", "calibrate", "--runs", RUNS[0])
     assert status == 2 and "--format" in err
-    status, _, err = run(capsys, "umbmark", "simulate", "--ed", "0")
+    status, _, err = cli("umbmark", "simulate", "--ed", "0")
     assert status == 2 and "must be positive" in err

@@ -8,7 +8,7 @@ from robosurvey.odometry.methods import integrate
 from robosurvey.robot import PAPER_ROBOT
 
 
-def test_square_json(capsys, tmp_path):
+def test_square_json(capsys, tmp_path, assert_figure):
     assert main(["odometry", "square", "--json", "-", "--plot", str(tmp_path / "sq.png")]) == 0
     doc = json.loads(capsys.readouterr().out)
     names = [m["name"] for m in doc["methods"]]
@@ -16,7 +16,7 @@ def test_square_json(capsys, tmp_path):
     assert len(doc["truth"]["corners"]) == 8
     by_name = {m["name"]: m for m in doc["methods"]}
     assert by_name["paper"]["final_error_m"] == pytest.approx(by_name["midpoint"]["final_error_m"])
-    assert (tmp_path / "sq.png").stat().st_size > 1000
+    assert_figure(tmp_path / "sq.png")
 
 
 def test_bound_json(capsys):

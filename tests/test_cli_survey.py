@@ -10,15 +10,8 @@ import pytest
 from robosurvey.cli import main
 
 
-def run(capsys, *argv):
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def test_survey_json_has_the_documented_fields(capsys, tmp_path):
-    status, out, _ = run(
-        capsys,
+def test_survey_json_has_the_documented_fields(cli, tmp_path):
+    status, out, _ = cli(
         "survey",
         "--rows",
         "5",
@@ -53,9 +46,8 @@ def test_survey_json_has_the_documented_fields(capsys, tmp_path):
     assert doc["planners"][0]["turns"] == 8 and doc["planners"][0]["revisits"] == 0
 
 
-def test_survey_writes_json_file_and_plot_and_prints_a_table(capsys, tmp_path):
-    status, out, _ = run(
-        capsys,
+def test_survey_writes_json_file_and_plot_and_prints_a_table(cli, tmp_path):
+    status, out, _ = cli(
         "survey",
         "--trials",
         "0",
@@ -70,11 +62,10 @@ def test_survey_writes_json_file_and_plot_and_prints_a_table(capsys, tmp_path):
     assert (tmp_path / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_survey_evaluates_a_users_path(capsys, tmp_path):
+def test_survey_evaluates_a_users_path(cli, tmp_path):
     path = tmp_path / "mine.csv"
     path.write_text("row,col\n0,0\n0,1\n1,1\n1,0\n")
-    status, out, _ = run(
-        capsys,
+    status, out, _ = cli(
         "survey",
         "--rows",
         "2",
@@ -119,8 +110,8 @@ def test_survey_evaluates_a_users_path(capsys, tmp_path):
         ),
     ],
 )
-def test_bad_input_is_one_line_and_exit_code_2(capsys, argv, message):
-    status, _, err = run(capsys, *argv)
+def test_bad_input_is_one_line_and_exit_code_2(cli, argv, message):
+    status, _, err = cli(*argv)
     assert status == 2
     assert message in err
     assert len(err.strip().splitlines()) == 1
@@ -136,20 +127,19 @@ def test_bad_input_is_one_line_and_exit_code_2(capsys, argv, message):
         ("row,col\n0,0\n1,0\n2,0\n", "line 4: cell (2, 0) is outside"),
     ],
 )
-def test_bad_path_files_name_the_line(capsys, tmp_path, content, message):
+def test_bad_path_files_name_the_line(cli, tmp_path, content, message):
     path = tmp_path / "p.csv"
     path.write_text(content)
-    status, _, err = run(
-        capsys, "survey", "--rows", "2", "--cols", "3", "--path", str(path), "--trials", "0"
+    status, _, err = cli(
+        "survey", "--rows", "2", "--cols", "3", "--path", str(path), "--trials", "0"
     )
     assert status == 2
     assert message in err
     assert len(err.strip().splitlines()) == 1
 
 
-def test_plan_writes_csv_and_json_that_read_back(capsys, tmp_path):
-    status, _, _ = run(
-        capsys,
+def test_plan_writes_csv_and_json_that_read_back(cli, tmp_path, assert_figure):
+    status, _, _ = cli(
         "plan",
         "--rows",
         "3",
@@ -167,10 +157,9 @@ def test_plan_writes_csv_and_json_that_read_back(capsys, tmp_path):
     assert lines[0] == "step,row,col,x_m,y_m"
     assert lines[1] == "0,0,0,0.15,0.15"
     assert len(lines) == 13
-    assert (tmp_path / "p.png").stat().st_size > 1000
+    assert_figure(tmp_path / "p.png")
     # the CSV is a valid --path input
-    status, out, _ = run(
-        capsys,
+    status, out, _ = cli(
         "survey",
         "--rows",
         "3",
@@ -184,9 +173,7 @@ def test_plan_writes_csv_and_json_that_read_back(capsys, tmp_path):
         "-",
     )
     assert status == 0 and json.loads(out)["planners"][0]["steps"] == 11
-    status, _, _ = run(
-        capsys, "plan", "--rows", "3", "--cols", "4", "--out", str(tmp_path / "p.json")
-    )
+    status, _, _ = cli("plan", "--rows", "3", "--cols", "4", "--out", str(tmp_path / "p.json"))
     doc = json.loads((tmp_path / "p.json").read_text())
     assert doc["planner"] == "probabilistic"
     np.testing.assert_allclose(doc["xy_m"][0], [0.15, 0.15])
@@ -211,10 +198,8 @@ def test_installed_entry_point_runs():
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
 
 
-def test_a_single_cell_area_has_no_efficiency_and_still_writes_valid_json(capsys):
-    status, out, _ = run(
-        capsys, "survey", "--rows", "1", "--cols", "1", "--trials", "10", "--json", "-"
-    )
+def test_a_single_cell_area_has_no_efficiency_and_still_writes_valid_json(cli):
+    status, out, _ = cli("survey", "--rows", "1", "--cols", "1", "--trials", "10", "--json", "-")
     assert status == 0
     (first, *_) = json.loads(out)["planners"]
     assert first["expected_detection_steps"] == 0.0

@@ -95,7 +95,7 @@ def test_unequal_wheels_make_the_reporting_error_grow_with_distance():
     assert d["explored"]["true_fraction"] < d["explored"]["plan_fraction"]
 
 
-def test_mission_json(capsys, tmp_path):
+def test_mission_json(capsys, tmp_path, assert_figure):
     status = main(
         [
             "mission",
@@ -122,7 +122,7 @@ def test_mission_json(capsys, tmp_path):
     assert {"final_m", "max_m"} == set(doc["drift"])
     assert len(doc["curves"]["plan"]["cdf"]) == len(doc["curves"]["plan"]["time_s"])
     assert doc["curves"]["true"]["cdf"][-1] <= 1
-    assert (tmp_path / "m.png").stat().st_size > 1000
+    assert_figure(tmp_path / "m.png")
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,34 @@
+"""Fixtures shared by the command-line tests."""
+
+from collections.abc import Callable
+from pathlib import Path
+
+import matplotlib.image
+import numpy as np
+import pytest
+
+from robosurvey.cli import main
+
+
+@pytest.fixture
+def cli(capsys: pytest.CaptureFixture[str]) -> Callable[..., tuple[int, str, str]]:
+    """Run ``robosurvey`` in this process: ``cli(*argv) -> (exit status, stdout, stderr)``."""
+
+    def run(*argv: str) -> tuple[int, str, str]:
+        status = main(list(argv))
+        out, err = capsys.readouterr()
+        return status, out, err
+
+    return run
+
+
+@pytest.fixture
+def assert_figure() -> Callable[[Path], None]:
+    """Check that a file is a PNG that decodes to a picture with something drawn on it."""
+
+    def check(path: Path) -> None:
+        image = matplotlib.image.imread(path)
+        assert image.ndim == 3 and min(image.shape[:2]) >= 200, image.shape
+        assert np.ptp(image[..., :3]) > 0.5, "the figure is blank"
+
+    return check
