@@ -1,11 +1,11 @@
 import json
-from pathlib import Path
 
 import pytest
 
+from robosurvey.data import optiodom_set
 from robosurvey.robot import load_robot
 
-DATA = Path(__file__).parent / "data" / "optiodom-square-230620202317"
+DATA = optiodom_set("square-230620202317")
 RUNS = [str(p) for p in sorted(DATA.glob("*_run-*.csv"))]
 
 

@@ -1,3 +1,5 @@
+import re
+
 import numpy as np
 import pytest
 
@@ -13,13 +15,42 @@ from robosurvey.errors import InputError, PathError
         ({"rows": 2, "cols": True}, "cols must be a positive integer"),
         ({"rows": 2, "cols": 3, "cell_size": -1.0}, "cell size must be positive"),
         ({"rows": 2, "cols": 3, "cell_size": float("nan")}, "cell size must be positive"),
-        ({"rows": 2, "cols": 3, "blocked": frozenset({(5, 5)})}, "outside"),
-        ({"rows": 2, "cols": 3, "blocked": frozenset({(0, 0)})}, "start cell"),
+        ({"rows": 2, "cols": 3, "free": np.ones((3, 2), bool)}, "shape (2, 3), got (3, 2)"),
+        ({"rows": 2, "cols": 3, "free": np.zeros((2, 3), bool)}, "no free cell"),
+        ({"rows": 1, "cols": 2, "prior": [[1.0, -0.5]]}, "-0.5 at cell (0, 1)"),
+        ({"rows": 1, "cols": 2, "prior": [[1.0, np.nan]]}, "nan at cell (0, 1)"),
+        ({"rows": 1, "cols": 2, "prior": [[0.0, 0.0]]}, "sums to zero"),
+        (
+            {"rows": 1, "cols": 2, "free": [[True, False]], "prior": [[0.0, 5.0]]},
+            "sums to zero",
+        ),
     ],
 )
 def test_bad_grids_are_value_errors_naming_the_value(kwargs, message):
-    with pytest.raises(InputError, match=message.replace("(", r"\(")):
+    with pytest.raises(InputError, match=re.escape(message)):
         Grid(**kwargs)
+
+
+def test_blocked_cells_and_priors():
+    grid = Grid.with_blocked(rows=2, cols=3, cell_size=1.0, blocked=[(0, 1), (1, 1)])
+    assert grid.n_free == 4
+    assert grid.area == 4.0
+    assert not grid.is_free((0, 1))
+    assert grid.is_free((1, 2))
+    assert not grid.is_free((2, 0))
+    np.testing.assert_allclose(grid.cell_weights(), [[0.25, 0, 0.25], [0.25, 0, 0.25]])
+    with pytest.raises(InputError, match=r"blocked cell \(5, 5\) lies outside"):
+        Grid.with_blocked(rows=2, cols=3, blocked=[(5, 5)])
+    prior = [[1.0, 9.0, 1.0], [2.0, 9.0, 4.0]]  # the 9s lie on blocked cells: ignored
+    weighted = Grid.with_blocked(
+        rows=2, cols=3, cell_size=1.0, blocked=[(0, 1), (1, 1)], prior=prior
+    )
+    np.testing.assert_allclose(weighted.cell_weights(), [[0.125, 0, 0.125], [0.25, 0, 0.5]])
+    assert not weighted.same_as(grid)
+    assert grid.same_as(Grid.with_blocked(rows=2, cols=3, cell_size=1.0, blocked=[(1, 1), (0, 1)]))
+    with pytest.raises(ValueError, match="read-only"):
+        grid.free_mask()[0, 0] = False
+    assert Grid(rows=2, cols=2, free=np.ones((2, 2), bool)).is_open
 
 
 def test_world_frame_puts_columns_on_x_and_rows_on_y():
@@ -48,7 +79,7 @@ def test_sensor_range_defaults_to_half_a_cell():
 @pytest.mark.parametrize(
     ("cells", "message"),
     [
-        ([(0, 1), (0, 0)], "step 0: the path must start at cell"),
+        ([(0, 1), (0, 0)], "step 0: the path must start at cell (0, 0), got (0, 1)"),
         ([(0, 0), (0, 2)], "step 1: cell (0, 2) is not a 4-neighbour"),
         ([(0, 0), (1, 1)], "step 1: cell (1, 1) is not a 4-neighbour"),
         ([(0, 0), (0, 0)], "step 1: cell (0, 0) is not a 4-neighbour"),
@@ -58,8 +89,15 @@ def test_sensor_range_defaults_to_half_a_cell():
 def test_bad_paths_name_the_step(cells, message):
     grid = Grid(rows=2, cols=3)
     with pytest.raises(PathError, match=message.replace("(", r"\(").replace(")", r"\)")) as info:
-        check_cells(cells, grid)
+        check_cells(cells, grid, start=(0, 0))
     assert info.value.index == int(message.split(":")[0].split()[1])
+
+
+def test_paths_may_start_at_any_free_cell():
+    grid = Grid.with_blocked(rows=2, cols=3, blocked=[(1, 1)])
+    assert check_cells([(1, 2), (0, 2), (0, 1)], grid).tolist() == [[1, 2], [0, 2], [0, 1]]
+    with pytest.raises(PathError, match=r"step 0: cell \(1, 1\) is blocked"):
+        check_cells([(1, 1), (0, 1)], grid)
 
 
 def test_bad_path_names_the_file_line():

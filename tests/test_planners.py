@@ -65,7 +65,7 @@ def test_floodfill_is_the_inward_spiral():
 
 
 def test_planners_reject_blocked_cells_and_unknown_names():
-    grid = Grid(rows=3, cols=3, blocked=frozenset({(1, 1)}))
+    grid = Grid.with_blocked(rows=3, cols=3, blocked=[(1, 1)])
     for name in PLANNERS:
         with pytest.raises(InputError, match="blocked"):
             plan(name, grid)

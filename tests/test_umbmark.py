@@ -1,10 +1,10 @@
 import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from robosurvey.data import optiodom_set
 from robosurvey.errors import InputError
 from robosurvey.io.optiodom import read_optiodom
 from robosurvey.odometry.calibration import calibrate_lsq
@@ -21,7 +21,7 @@ from robosurvey.odometry.umbmark import (
 )
 from robosurvey.robot import PAPER_ROBOT, robot_from_toml
 
-DATA = Path(__file__).parent / "data" / "optiodom-square-230620202317"
+DATA = optiodom_set("square-230620202317")
 RUNS = sorted(DATA.glob("*_run-*.csv"))
 REAL_SIZE = RobotErrors(ed=1.001, eb=0.995)  # a few decimetres on a 4 m square
 

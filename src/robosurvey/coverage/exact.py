@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 
 from robosurvey.coverage.footprint import FirstSteps, first_steps
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
+from robosurvey.errors import InputError
 
 __all__ = [
     "DEFAULT_ORIENTATIONS",
@@ -379,6 +380,8 @@ def detection_probabilities(
     (1 for a path that explores every free cell with R >= S / 2).
     """
     cells = check_cells(cells, grid)
+    if not grid.is_uniform:
+        raise InputError("the exact detection model does not take a prior yet")
     s = grid.cell_size
     r = sensor_range_of(grid, sensor_range) / s
     dx, dy = target.dx / s, target.dy / s

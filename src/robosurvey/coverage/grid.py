@@ -2,16 +2,16 @@
 
 Conventions (see ``docs/conventions.md``): cell ``(row, col)`` is the square
 ``[col S, (col + 1) S] x [row S, (row + 1) S]`` in the area's metric frame (x along columns,
-y along rows, metres); the robot starts at the centre of cell ``(0, 0)``. A path is an
-``(K, 2)`` integer array of ``(row, col)`` cells, one per step: step 0 is the start cell and
-step k the cell entered by the k-th move.
+y along rows, metres); the robot starts at the centre of its start cell (by default
+``(0, 0)``). A path is an ``(K, 2)`` integer array of ``(row, col)`` cells, one per step: step
+0 is the start cell and step k the cell entered by the k-th move.
 """
 
 from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -37,7 +37,7 @@ def _check_length(name: str, value: object, *, allow_zero: bool = False) -> floa
     return value
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
+@dataclass(frozen=True, slots=True, kw_only=True, eq=False)
 class Grid:
     """A ``rows x cols`` grid of square cells of side ``cell_size`` metres.
 
@@ -47,35 +47,89 @@ class Grid:
         Number of cells along y and along x.
     cell_size
         Side S of a cell [m].
-    blocked
-        Cells ``(row, col)`` the robot cannot enter and where no object lies. Planners do not
-        handle obstacles yet and reject a grid with blocked cells.
+    free
+        ``(rows, cols)`` boolean mask, True where a cell is free: the robot may enter it and
+        the object may lie in it. ``None`` (the default) is an open rectangle. At least one
+        cell must be free. Stored read-only.
+    prior
+        ``(rows, cols)`` relative density of the object's centre per cell (non-negative,
+        finite, positive somewhere on a free cell; the object's centre is uniform inside a
+        cell). ``None`` (the default) is uniform over the free cells. Values on blocked cells
+        are ignored. Stored read-only, as given; :meth:`cell_weights` normalises it.
+
+    Grids compare by identity (they hold arrays); use :meth:`same_as` to compare contents.
 
     Examples
     --------
     >>> grid = Grid(rows=5, cols=6, cell_size=0.3)
     >>> grid.n_free, round(grid.area, 2)
     (30, 2.7)
+    >>> walls = Grid.with_blocked(rows=3, cols=3, cell_size=1.0, blocked=[(1, 1)])
+    >>> walls.n_free, walls.is_open
+    (8, False)
     """
 
     rows: int
     cols: int
     cell_size: float = 0.3
-    blocked: frozenset[tuple[int, int]] = field(default_factory=frozenset)
+    free: NDArray[np.bool_] | None = None
+    prior: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rows", _check_count("rows", self.rows))
         object.__setattr__(self, "cols", _check_count("cols", self.cols))
         object.__setattr__(self, "cell_size", _check_length("cell size", self.cell_size))
-        blocked = frozenset((int(r), int(c)) for r, c in self.blocked)
-        for r, c in blocked:
-            if not (0 <= r < self.rows and 0 <= c < self.cols):
+        if self.free is not None:
+            free = np.array(self.free, dtype=bool, copy=True)
+            if free.shape != self.shape:
                 raise InputError(
-                    f"blocked cell {(r, c)} lies outside the {self.rows}x{self.cols} grid"
+                    f"the free mask must have the grid's shape {self.shape}, got {free.shape}"
                 )
-        if (0, 0) in blocked:
-            raise InputError("the start cell (0, 0) cannot be blocked")
-        object.__setattr__(self, "blocked", blocked)
+            if not free.any():
+                raise InputError("the free mask has no free cell")
+            free.setflags(write=False)
+            object.__setattr__(self, "free", None if free.all() else free)
+        if self.prior is not None:
+            prior = np.array(self.prior, dtype=np.float64, copy=True)
+            if prior.shape != self.shape:
+                raise InputError(
+                    f"the prior must have the grid's shape {self.shape}, got {prior.shape}"
+                )
+            mask = self.free_mask()
+            bad = ~np.isfinite(prior) | (prior < 0)
+            if np.any(bad & mask):
+                r, c = (int(v) for v in np.argwhere(bad & mask)[0])
+                raise InputError(
+                    f"the prior must be finite and non-negative on free cells, got "
+                    f"{float(prior[r, c])!r} at cell ({r}, {c})"
+                )
+            prior[~mask] = 0.0
+            if not prior.sum() > 0:
+                raise InputError("the prior sums to zero over the free cells")
+            prior.setflags(write=False)
+            object.__setattr__(self, "prior", prior)
+
+    @classmethod
+    def with_blocked(
+        cls,
+        *,
+        rows: int,
+        cols: int,
+        cell_size: float = 0.3,
+        blocked: ArrayLike,
+        prior: NDArray[np.float64] | None = None,
+    ) -> Grid:
+        """A grid with the ``(row, col)`` cells of ``blocked`` (``(M, 2)``) not free."""
+        cells = np.asarray(blocked, dtype=np.int64).reshape(-1, 2)
+        rows_, cols_ = _check_count("rows", rows), _check_count("cols", cols)
+        outside = (cells[:, 0] < 0) | (cells[:, 0] >= rows_) | (cells[:, 1] < 0)
+        outside |= cells[:, 1] >= cols_
+        if outside.any():
+            cell = tuple(int(v) for v in cells[np.flatnonzero(outside)[0]])
+            raise InputError(f"blocked cell {cell} lies outside the {rows_}x{cols_} grid")
+        free = np.ones((rows_, cols_), dtype=bool)
+        free[cells[:, 0], cells[:, 1]] = False
+        return cls(rows=rows_, cols=cols_, cell_size=cell_size, free=free, prior=prior)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -83,9 +137,19 @@ class Grid:
         return (self.rows, self.cols)
 
     @property
+    def is_open(self) -> bool:
+        """True when every cell is free."""
+        return self.free is None
+
+    @property
+    def is_uniform(self) -> bool:
+        """True when the object's centre is uniform over the free area (no prior)."""
+        return self.prior is None
+
+    @property
     def n_free(self) -> int:
-        """Number of cells that are not blocked."""
-        return self.rows * self.cols - len(self.blocked)
+        """Number of free cells."""
+        return self.rows * self.cols if self.free is None else int(self.free.sum())
 
     @property
     def area(self) -> float:
@@ -98,11 +162,37 @@ class Grid:
         return max(self.rows, self.cols) * self.cell_size
 
     def free_mask(self) -> NDArray[np.bool_]:
-        """``(rows, cols)`` boolean array, True where a cell is free."""
+        """``(rows, cols)`` boolean array, True where a cell is free (read-only)."""
+        if self.free is not None:
+            return self.free
         mask = np.ones(self.shape, dtype=bool)
-        for r, c in self.blocked:
-            mask[r, c] = False
+        mask.setflags(write=False)
         return mask
+
+    def cell_weights(self) -> NDArray[np.float64]:
+        """``(rows, cols)`` probability that the object's centre lies in each cell (sums to 1;
+        0 on blocked cells): the normalised prior, or ``1 / n_free`` on every free cell."""
+        if self.prior is None:
+            return self.free_mask() / float(self.n_free)
+        weights: NDArray[np.float64] = self.prior / self.prior.sum()
+        return weights
+
+    def is_free(self, cell: tuple[int, int]) -> bool:
+        """True when ``(row, col)`` lies inside the grid and is free."""
+        r, c = cell
+        if not (0 <= r < self.rows and 0 <= c < self.cols):
+            return False
+        return self.free is None or bool(self.free[r, c])
+
+    def same_as(self, other: Grid) -> bool:
+        """True when both grids have the same shape, cell size, free mask and prior."""
+        if (self.rows, self.cols, self.cell_size) != (other.rows, other.cols, other.cell_size):
+            return False
+        if not np.array_equal(self.free_mask(), other.free_mask()):
+            return False
+        if (self.prior is None) != (other.prior is None):
+            return False
+        return self.prior is None or np.array_equal(self.prior, other.prior)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -156,12 +246,17 @@ class Target:
 
 
 def check_cells(
-    cells: ArrayLike, grid: Grid, *, lines: NDArray[np.int64] | None = None
+    cells: ArrayLike,
+    grid: Grid,
+    *,
+    start: tuple[int, int] | None = None,
+    lines: NDArray[np.int64] | None = None,
 ) -> NDArray[np.int64]:
     """Validate a cell path and return it as an ``(K, 2)`` int64 array of ``(row, col)``.
 
-    The path must start at ``(0, 0)``, stay inside the grid, avoid blocked cells and move
-    between 4-neighbours. ``lines`` (one per cell) are file line numbers for the messages.
+    The path must stay inside the grid, avoid blocked cells and move between 4-neighbours; it
+    may start at any free cell, or must start at ``start`` when given. ``lines`` (one per
+    cell) are file line numbers for the messages.
 
     Raises
     ------
@@ -189,8 +284,10 @@ def check_cells(
             f"{where(i)}: {what}", index=i, line=None if lines is None else int(lines[i])
         )
 
-    if tuple(path[0]) != (0, 0):
-        raise fail(0, f"the path must start at cell (0, 0), got {tuple(int(v) for v in path[0])}")
+    if start is not None and tuple(int(v) for v in path[0]) != tuple(start):
+        raise fail(
+            0, f"the path must start at cell {tuple(start)}, got {tuple(int(v) for v in path[0])}"
+        )
     outside = np.flatnonzero(
         (path[:, 0] < 0) | (path[:, 0] >= grid.rows) | (path[:, 1] < 0) | (path[:, 1] >= grid.cols)
     )
@@ -199,7 +296,7 @@ def check_cells(
         raise fail(
             i, f"cell {tuple(int(v) for v in path[i])} is outside the {grid.rows}x{grid.cols} grid"
         )
-    if grid.blocked:
+    if not grid.is_open:
         free = grid.free_mask()
         bad = np.flatnonzero(~free[path[:, 0], path[:, 1]])
         if bad.size:

@@ -147,6 +147,8 @@ def simulate_detections(
     if isinstance(trials, bool) or not isinstance(trials, int | np.integer) or trials < 1:
         raise InputError(f"trials must be a positive integer, got {trials!r}")
     cells = check_cells(cells, grid)
+    if not grid.is_uniform:
+        raise InputError("the Monte Carlo model does not take a prior yet")
     generator = np.random.default_rng(rng)
     s = grid.cell_size
     r = sensor_range_of(grid, sensor_range)

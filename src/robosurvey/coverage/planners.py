@@ -32,10 +32,10 @@ Planner = Callable[[Grid, Target, float | None], NDArray[np.int64]]
 
 
 def _check_open(grid: Grid) -> None:
-    if grid.blocked:
+    if not grid.is_open:
         raise InputError(
-            f"the planners cover open rectangles only; this grid has {len(grid.blocked)} "
-            "blocked cell(s)"
+            f"the planners cover open rectangles only; this grid has "
+            f"{grid.rows * grid.cols - grid.n_free} blocked cell(s)"
         )
 
 

@@ -53,7 +53,7 @@ def plot_path(
         ax.plot([x, x], [0, height], color="0.85", lw=0.8, zorder=0)
     for y in np.arange(grid.rows + 1) * s:
         ax.plot([0, width], [y, y], color="0.85", lw=0.8, zorder=0)
-    for r, c in grid.blocked:
+    for r, c in np.argwhere(~grid.free_mask()).tolist():
         ax.add_patch(Rectangle((c * s, r * s), s, s, color="0.3"))
     xy = world_from_cells(cells, grid)
     ax.plot(xy[:, 0], xy[:, 1], color="#2b5d8a", lw=1.6, zorder=2)

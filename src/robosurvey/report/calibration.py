@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 
+from robosurvey.data import optiodom_set
 from robosurvey.errors import InputError
 from robosurvey.io.optiodom import read_optiodom
 from robosurvey.odometry.calibration import calibrate_lsq
@@ -29,8 +29,8 @@ REAL_SIZE = RobotErrors(ed=1.001, eb=0.995)
 """Systematic errors of real-robot size: a few decimetres of E_max,syst on a 4 m square."""
 SLIP = 0.002
 """Each wheel's travel off by N(0, 0.2 %) every interval: a lab floor."""
-DATA = Path(__file__).resolve().parents[3] / "tests" / "data" / "optiodom-square-230620202317"
-"""The real runs (the repository's test fixture); ``ReportOptions.data_dir`` overrides."""
+DATA = optiodom_set("square-230620202317")
+"""The real runs (shipped with the package); ``ReportOptions.data_dir`` overrides."""
 
 
 def _row(name: str, r: UmbmarkCalibration) -> list[object]:
@@ -136,7 +136,7 @@ def umbmark_sections(report: Report) -> None:
     if not paths:
         page.text(
             f"The real runs were not found in {opts.data_dir or DATA} (they ship in the "
-            "repository's tests/data); this part is left out."
+            "package's data folder); this part is left out."
         )
         results["real"] = None
         return
