@@ -190,9 +190,9 @@ class Grid:
             return False
         if not np.array_equal(self.free_mask(), other.free_mask()):
             return False
-        if (self.prior is None) != (other.prior is None):
-            return False
-        return self.prior is None or np.array_equal(self.prior, other.prior)
+        if self.prior is None or other.prior is None:
+            return self.prior is None and other.prior is None
+        return bool(np.array_equal(self.prior, other.prior))
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
