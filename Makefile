@@ -26,7 +26,7 @@ typecheck: $(STAMP)
 	$(BIN)/mypy
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/coverage.py
+	$(BIN)/python benchmarks/_run.py $(BENCH)
 
 clean:
 	rm -rf $(VENV) report .pytest_cache .mypy_cache .ruff_cache

@@ -1,28 +1,29 @@
-"""Speed and memory of the encoder-log reader; prints JSON.
+"""The encoder-log reader against polars' plain read of the same file, in time and memory.
 
-Target (issue 6): a 10-million-line counter log at least 2 million lines per second.
+Targets (issue 12): reading a 10,000,000-line counter log with every check at most 2x polars'
+plain ``read_csv`` of the same file; peak memory at most 3x the file's size.
 
 Run: ``.venv/bin/python benchmarks/logs.py [LINES]``
 """
 
 from __future__ import annotations
 
-import json
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
-from _measure import max_rss_mib
+from _bench import RUNS, Row, Target, main, peak_rss_mib, timed
 from robosurvey.io.logs import read_encoder_log
 from robosurvey.robot import robot_from_toml
 
-SPEC = robot_from_toml(
+SPEC_TOML = (
     'width = "20cm"\nwheel_diameter = "84mm"\npulses_per_revolution = 2796.8\n'
     'speed = "100rpm"\ninterval = "50ms"\nencoder = "quadrature"\n'
 )
+SPEC = robot_from_toml(SPEC_TOML)
+LINES = 10_000_000
 
 
 def write_log(path: Path, lines: int) -> None:
@@ -43,34 +44,38 @@ def write_log(path: Path, lines: int) -> None:
             )
 
 
-def main() -> None:
-    lines = int(sys.argv[1]) if len(sys.argv) > 1 else 10_000_000
+def rows(lines: int = LINES) -> list[Row]:
+    import polars as pl
+
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "counters.csv"
         write_log(path, lines)
-        size = path.stat().st_size
-        rss_before = max_rss_mib()
-        best = float("inf")
-        for _ in range(2):
-            start = time.perf_counter()
-            log = read_encoder_log(path, counter="u16", spec=SPEC)
-            best = min(best, time.perf_counter() - start)
-        print(
-            json.dumps(
-                {
-                    "lines": lines,
-                    "file_mib": round(size / 2**20),
-                    "seconds": round(best, 2),
-                    "lines_per_second": round(lines / best),
-                    "intervals": len(log.left),
-                    "issues": len(log.issues),
-                    "max_rss_mib_before_reading": round(rss_before),
-                    "max_rss_mib": round(max_rss_mib()),
-                },
-                indent=1,
-            )
+        size = path.stat().st_size / 2**20
+        label = f"{lines / 1e6:g}M lines, {size:.0f} MiB"
+        speed = timed(
+            f"log reader, {label}",
+            lambda: read_encoder_log(path, counter="u16", spec=SPEC),
+            "polars read_csv",
+            lambda: pl.read_csv(path),
+            targets=(Target(on="ratio", at_most=2.0),),
         )
+        code = (
+            "from robosurvey.io.logs import read_encoder_log\n"
+            "from robosurvey.robot import robot_from_toml\n"
+            f"log = read_encoder_log({str(path)!r}, counter='u16', "
+            f"spec=robot_from_toml({SPEC_TOML!r}))"
+        )
+        peaks = tuple(peak_rss_mib(code) for _ in range(RUNS))
+        memory = Row(
+            name=f"log reader peak memory, {label}",
+            unit="MiB",
+            figures=peaks,
+            reference="the file's size",
+            references=(size,) * RUNS,
+            targets=(Target(on="ratio", at_most=3.0),),
+        )
+    return [speed, memory]
 
 
 if __name__ == "__main__":
-    main()
+    main(lambda: rows(int(sys.argv[1]) if len(sys.argv) > 1 else LINES))
