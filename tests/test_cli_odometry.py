@@ -71,7 +71,7 @@ def test_run_integrates_a_log(capsys, tmp_path):
         (
             "left_total,right_total\n1,2\n70000,3\n",
             ["--counter", "u16"],
-            "line 3: counter value 70000 does not fit a u16",
+            "line 3: counter reading (70000, 3) does not fit a u16 counter (0 to 65535)",
         ),
     ],
 )

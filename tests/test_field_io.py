@@ -136,8 +136,9 @@ def test_live_odometry_over_a_pseudo_terminal(tmp_path, capsys):
 
 def test_live_reconnects_after_a_lost_connection(capsys):
     serial = pytest.importorskip("serial")
-    from robosurvey.io.logs import CounterStream
+    from robosurvey.io.logs import CounterStream, rules_for_robot
     from robosurvey.io.serial_port import follow_port
+    from robosurvey.odometry.streaming import Odometry
     from robosurvey.robot import PAPER_ROBOT
 
     class Flaky:
@@ -156,10 +157,13 @@ def test_live_reconnects_after_a_lost_connection(capsys):
         def close(self):
             pass
 
-    stream = CounterStream(PAPER_ROBOT, fields=("t", "left_total", "right_total"))
-    readings = follow_port("fake", 9600, stream, max_readings=4, retry_delay=0, opener=Flaky)
+    stream = CounterStream(rules_for_robot(PAPER_ROBOT), fields=("t", "left_total", "right_total"))
+    odometry = Odometry(PAPER_ROBOT)
+    readings = follow_port(
+        "fake", 9600, stream, odometry, max_readings=4, retry_delay=0, opener=Flaky
+    )
     assert readings == 4 and Flaky.opened == 2
-    assert stream.odometry.pose[0] == pytest.approx(21 * PAPER_ROBOT.resolution)
+    assert odometry.pose[0] == pytest.approx(21 * PAPER_ROBOT.resolution)
     assert "reconnecting" in capsys.readouterr().err
 
 

@@ -6,12 +6,23 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robosurvey.errors import LogFormatError
-from robosurvey.io.logs import COUNTERS, CounterStream, parse_columns, read_encoder_log
+from robosurvey.io.logs import (
+    COUNTERS,
+    CounterStream,
+    parse_columns,
+    read_encoder_log,
+    rules_for_robot,
+)
 from robosurvey.odometry.methods import integrate
 from robosurvey.odometry.simulator import arc, pivot, simulate, straight
+from robosurvey.odometry.streaming import Odometry
 from robosurvey.robot import PAPER_ROBOT
+from robosurvey.units import RPM
 
 QUAD = dataclasses.replace(PAPER_ROBOT, encoder="quadrature")
+LIMITED = dataclasses.replace(PAPER_ROBOT, max_wheel_speed=120 * RPM)
+"""The paper's robot with a stated top wheel speed: 120 rpm is 57.7 pulses/s, so at most
+15 pulses in a quarter second (14.4 + 1)."""
 
 
 def simulated_counts():
@@ -85,7 +96,7 @@ t,left_total,right_total
 def test_malformed_lines_are_reported_and_skipped_and_nothing_after_is_lost(tmp_path):
     path = tmp_path / "log.csv"
     path.write_text(LOG)
-    log = read_encoder_log(path, counter="u16", spec=PAPER_ROBOT, max_gap=0.5)
+    log = read_encoder_log(path, counter="u16", spec=LIMITED, max_gap=0.5)
     issues = [(i.line, i.kind) for i in log.issues]
     assert issues == [(6, "columns"), (7, "number"), (10, "gap"), (11, "jump")]
     # the readings of lines 3, 4, 5, 8, 9, 10, 11, 12 give 7 intervals; line 8 (t = 0.90)
@@ -99,7 +110,19 @@ def test_malformed_lines_are_reported_and_skipped_and_nothing_after_is_lost(tmp_
         "1 impossible jump (not integrated), 1 gap"
     )
     with pytest.raises(LogFormatError, match="line 6: expected 3 columns, got 4"):
-        read_encoder_log(path, counter="u16", spec=PAPER_ROBOT, strict=True)
+        read_encoder_log(path, counter="u16", spec=LIMITED, strict=True)
+
+
+def test_without_a_stated_top_speed_no_interval_is_rejected(tmp_path):
+    path = tmp_path / "log.csv"
+    path.write_text(LOG)
+    log = read_encoder_log(path, counter="u16", spec=PAPER_ROBOT, max_gap=0.5)
+    assert [(i.line, i.kind) for i in log.issues] == [(6, "columns"), (7, "number"), (10, "gap")]
+    np.testing.assert_array_equal(log.left, [4, 4, 8, 4, 4, 3982, 4])
+    # the nominal speed (60 rpm, 7.2 pulses an interval) is not a limit; a stated one is
+    assert PAPER_ROBOT.p_max < 8 and LIMITED.max_pulse_rate * 0.25 + 1 == pytest.approx(
+        15.43, abs=0.01
+    )
 
 
 def test_time_going_backwards_is_skipped(tmp_path):
@@ -114,11 +137,24 @@ def test_time_going_backwards_is_skipped(tmp_path):
 def test_an_unwrapped_counter_shows_as_a_jump(tmp_path):
     path = tmp_path / "log.csv"
     path.write_text("left_total,right_total\n65534,0\n65535,1\n0,2\n1,3\n")
-    log = read_encoder_log(path, spec=PAPER_ROBOT)  # no --counter given
-    assert [i.kind for i in log.issues] == ["jump"]
-    assert "wrapping counter" in log.issues[0].message
-    fixed = read_encoder_log(path, spec=PAPER_ROBOT, counter="u16")
+    log = read_encoder_log(path, spec=LIMITED)  # no --counter given
+    assert [(i.line, i.kind) for i in log.issues] == [(4, "jump")]
+    assert "counter that wrapped" in log.issues[0].message
+    assert "max_wheel_speed 120 rpm" in log.issues[0].message
+    np.testing.assert_array_equal(log.left, [1, 0, 1])  # rejected, not integrated
+    fixed = read_encoder_log(path, spec=LIMITED, counter="u16")
     np.testing.assert_array_equal(fixed.left, [1, 1, 1])
+
+
+def test_counter_values_outside_the_counter_are_skipped_and_reported(tmp_path):
+    path = tmp_path / "log.csv"
+    path.write_text("left_total,right_total\n1,1\n70000,2\n3,3\n")
+    log = read_encoder_log(path, counter="u16")
+    assert [(i.line, i.kind) for i in log.issues] == [(3, "range")]
+    assert "does not fit a u16 counter (0 to 65535)" in log.issues[0].message
+    np.testing.assert_array_equal(log.left, [2])
+    with pytest.raises(LogFormatError, match="line 3: counter reading"):
+        read_encoder_log(path, counter="u16", strict=True)
 
 
 def test_streaming_reader_agrees_with_the_batch_reader(tmp_path):
@@ -130,10 +166,16 @@ def test_streaming_reader_agrees_with_the_batch_reader(tmp_path):
     path.write_text("\n".join(text) + "\n")
     batch = read_encoder_log(path, counter="i16", spec=QUAD)
     poses = integrate(batch.left, batch.right, QUAD)
-    stream = CounterStream(QUAD, fields=("t", "left_total", "right_total"), counter="i16")
+    rules = rules_for_robot(QUAD, counter="i16")
+    stream = CounterStream(rules, fields=("t", "left_total", "right_total"))
     streamed = [stream.feed(line, n, 0.0) for n, line in enumerate(text, start=1)]
-    got = np.array([pose for item in streamed if item is not None for pose in [item[1]]])
-    np.testing.assert_allclose(got, poses, atol=1e-12)
+    readings = [item for item in streamed if item is not None]
+    np.testing.assert_array_equal([r[1] for r in readings[1:]], batch.left)
+    np.testing.assert_array_equal([r[2] for r in readings[1:]], batch.right)
+    np.testing.assert_array_equal([r[0] for r in readings], batch.times)
+    odometry = Odometry(QUAD)
+    got = [odometry.pose] + [odometry.update_signed(a, b) for _, a, b in readings[1:]]
+    np.testing.assert_array_equal(got, poses)  # the streaming odometry agrees bitwise
     assert [(i.line, i.kind) for i in stream.issues] == [(6, "number")]
     assert [(i.line, i.kind) for i in batch.issues] == [(6, "number")]
 

@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import pytest
@@ -89,3 +90,16 @@ def test_resolve_robot_by_name_and_file(tmp_path):
         resolve_robot("no-such-robot")
     with pytest.raises(SpecError, match="cannot read"):
         resolve_robot(str(tmp_path / "missing.toml"))
+
+
+def test_a_stated_top_wheel_speed_is_read_kept_and_turned_into_a_pulse_rate():
+    spec = dataclasses.replace(PAPER_ROBOT, max_wheel_speed=2 * math.pi)  # one turn a second
+    assert spec.max_pulse_rate == pytest.approx(PAPER_ROBOT.pulses_per_revolution)
+    assert robot_from_toml(robot_to_toml(spec)) == spec
+    assert PAPER_ROBOT.max_pulse_rate is None
+    text = robot_to_toml(PAPER_ROBOT).replace("\n", '\nmax_wheel_speed = "300rpm"\n', 1)
+    assert robot_from_toml(text).max_wheel_speed == pytest.approx(10 * math.pi)
+    with pytest.raises(SpecError, match="max_wheel_speed must be positive"):
+        dataclasses.replace(PAPER_ROBOT, max_wheel_speed=-1.0)
+    with pytest.raises(SpecError, match="needs a unit"):
+        robot_from_toml(robot_to_toml(PAPER_ROBOT) + "max_wheel_speed = 300\n")

@@ -17,6 +17,8 @@ TOML files state every quantity with its unit::
     encoder = "single"          # "single" (unsigned counts) or "quadrature" (signed counts)
     left_scale = 1.0            # calibrated wheel-diameter multipliers (optional)
     right_scale = 1.0
+    max_wheel_speed = "300rpm"  # the fastest a wheel can turn (optional): the log reader's
+                                # limit on the pulses of one interval
 """
 
 from __future__ import annotations
@@ -77,6 +79,11 @@ class RobotSpec:
         the wheel travel per pulse scales with them. They play the role of ROS
         ``diff_drive_controller``'s ``left_wheel_radius_multiplier`` and
         ``right_wheel_radius_multiplier``.
+    max_wheel_speed
+        The fastest either wheel can turn [rad/s] (the motors' no-load speed, say), or None
+        when not stated. It is a physical limit, not the driving speed: the log readers reject
+        an interval with more pulses than the wheel can make in it
+        (:mod:`robosurvey.io.logs`). ``wheel_speed`` is never used as that limit.
     name
         A label for reports.
 
@@ -97,6 +104,7 @@ class RobotSpec:
     encoder: EncoderKind = "single"
     left_scale: float = 1.0
     right_scale: float = 1.0
+    max_wheel_speed: float | None = None
     name: str = field(default="robot")
 
     def __post_init__(self) -> None:
@@ -104,6 +112,8 @@ class RobotSpec:
             _check_positive(f, getattr(self, f))
         for f in ("left_scale", "right_scale"):
             _check_positive(f, getattr(self, f))
+        if self.max_wheel_speed is not None:
+            _check_positive("max_wheel_speed", self.max_wheel_speed)
         if self.encoder not in ENCODER_KINDS:
             raise SpecError(
                 f"encoder must be one of {', '.join(ENCODER_KINDS)}, got {self.encoder!r}"
@@ -157,6 +167,15 @@ class RobotSpec:
     def pulses_per_revolution(self) -> float:
         """Encoder pulses per wheel revolution, C_w / R."""
         return self.circumference / self.resolution
+
+    @property
+    def max_pulse_rate(self) -> float | None:
+        """Most pulses per second one encoder can count, from :attr:`max_wheel_speed`
+        (``max_wheel_speed / 2 pi`` revolutions per second times the pulses per revolution);
+        None when the spec states no maximum wheel speed."""
+        if self.max_wheel_speed is None:
+            return None
+        return self.max_wheel_speed / (2.0 * math.pi) * self.pulses_per_revolution
 
     @property
     def meters_per_pulse(self) -> tuple[float, float]:
@@ -227,6 +246,7 @@ _TOML_KEYS: Final = (
     "encoder",
     "left_scale",
     "right_scale",
+    "max_wheel_speed",
 )
 
 
@@ -235,7 +255,8 @@ def robot_from_toml(text: str, *, source: str = "robot file") -> RobotSpec:
 
     Required: ``width``, ``wheel_diameter``, ``speed``, ``interval`` and one of
     ``resolution`` (a length per pulse) or ``pulses_per_revolution`` (a number). Optional:
-    ``name``, ``encoder``, ``left_scale``, ``right_scale``.
+    ``name``, ``encoder``, ``left_scale``, ``right_scale``, ``max_wheel_speed`` (an angular
+    speed with its unit, e.g. ``"300rpm"``).
 
     Raises
     ------
@@ -281,6 +302,10 @@ def _robot_from_mapping(data: dict[str, Any], *, source: str) -> RobotSpec:
         }
         values["wheel_speed"] = parse_angular_speed(data["speed"], default_unit=None)
         values["interval"] = parse_time(data["interval"], default_unit=None)
+        if "max_wheel_speed" in data:
+            values["max_wheel_speed"] = parse_angular_speed(
+                data["max_wheel_speed"], default_unit=None
+            )
     except UnitError as err:
         raise SpecError(f"{source}: {err}") from err
     if "pulses_per_revolution" in data:
@@ -337,7 +362,9 @@ def robot_to_toml(spec: RobotSpec) -> str:
         f"left_scale = {values['left_scale']!r}",
         f"right_scale = {values['right_scale']!r}",
     ]
-    assert len(lines) == len(fields(spec))
+    if spec.max_wheel_speed is not None:
+        lines.append(f'max_wheel_speed = "{values["max_wheel_speed"]!r}rad/s"')
+    assert len(lines) == len(fields(spec)) - (spec.max_wheel_speed is None)
     return "\n".join(lines) + "\n"
 
 

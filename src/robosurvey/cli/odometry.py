@@ -294,25 +294,36 @@ def run_log(args: argparse.Namespace) -> int:
 
 
 def _report(issues: Sequence[Any], source: object, limit: int = 20) -> None:
+    """Print the first ``limit`` issues, then (loudly) every interval rejected as a jump."""
     for issue in issues[:limit]:
         print(f"robosurvey: {source}: {issue}", file=sys.stderr)
     if len(issues) > limit:
         print(f"robosurvey: {source}: ... and {len(issues) - limit} more", file=sys.stderr)
+    jumps = [i.line for i in issues if i.kind == "jump"]
+    if jumps:
+        shown = ", ".join(str(n) for n in jumps[:limit]) + (", ..." if len(jumps) > limit else "")
+        print(
+            f"robosurvey: warning: {source}: {len(jumps)} interval(s) REJECTED as impossible "
+            f"jumps and not integrated (the trajectory holds still over them), lines {shown}",
+            file=sys.stderr,
+        )
 
 
 def run_live(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey odometry live``."""
-    from robosurvey.io.logs import CounterStream
+    from robosurvey.io.logs import CounterStream, rules_for_robot
     from robosurvey.io.serial_port import follow_port
+    from robosurvey.odometry.streaming import Odometry
 
     spec = resolve_robot(args.robot)
     _check_method(args.method)
     fields = tuple(f.strip() for f in args.fields.split(",") if f.strip())
-    stream = CounterStream(spec, fields=fields, counter=args.counter, method=args.method)
+    stream = CounterStream(rules_for_robot(spec, counter=args.counter), fields=fields)
     readings = follow_port(
         args.port,
         args.baud,
         stream,
+        Odometry(spec, method=args.method),
         out=args.out,
         max_readings=args.readings,
         idle=args.idle,

@@ -17,6 +17,7 @@ from typing import IO, Any
 from robosurvey.errors import RobosurveyError
 from robosurvey.io.logs import CounterStream
 from robosurvey.io.trajectories import TUM_HEADER, append_tum
+from robosurvey.odometry.streaming import Odometry
 
 __all__ = ["follow_port"]
 
@@ -35,6 +36,7 @@ def follow_port(
     port: str,
     baud: int,
     stream: CounterStream,
+    odometry: Odometry,
     *,
     out: Path | None = None,
     max_readings: int | None = None,
@@ -46,9 +48,10 @@ def follow_port(
     opener: Callable[..., Any] | None = None,
 ) -> int:
     """Read counter lines from ``port`` until ``max_readings`` readings, ``idle`` seconds
-    without a line, or Ctrl-C.
+    without a line, or Ctrl-C, and integrate them with ``odometry``.
 
-    Each reading's pose is echoed (``t x y theta``) and appended to ``out`` (TUM). Malformed
+    ``stream`` checks each line (the log reader's rules) and gives its interval's counts;
+    each reading's pose is echoed (``t x y theta``) and appended to ``out`` (TUM). Malformed
     lines are reported and skipped; a lost connection is reopened up to ``retries`` times,
     ``retry_delay`` seconds apart, the counters' last reading kept (a counter that reset shows
     as a jump and is not integrated). Returns the number of readings.
@@ -99,13 +102,16 @@ def follow_port(
             reported = len(stream.issues)
             if result is None:
                 continue
-            t, (x, y, theta) = result
+            t, left, right = result
+            x, y, theta = odometry.update_signed(left, right)
             echo(f"{t:.6f} {x:.6f} {y:.6f} {theta:.6f}")
             if handle is not None:
                 append_tum(handle, t, (x, y, theta))
     except KeyboardInterrupt:
         warn("robosurvey: stopped")
     finally:
+        for issue in stream.finish():
+            warn(f"robosurvey: {port}: {issue}")
         if handle is not None:
             handle.close()
         device.close()

@@ -102,6 +102,18 @@ class Odometry:
         x, y, theta, *_ = self._state
         return (x, y, theta)
 
+    def update_signed(self, p_left: int, p_right: int) -> Pose:
+        """Add one interval's signed counts (differences of counter readings): for a
+        single-channel encoder the sign is taken as the wheel's direction (the counter
+        counted down), for a quadrature encoder the counts are used as they are."""
+        if self._signed:
+            return self.update(p_left, p_right)
+        return self.update(
+            abs(p_left),
+            abs(p_right),
+            directions=(1 if p_left >= 0 else -1, 1 if p_right >= 0 else -1),
+        )
+
 
 def _as_count(value: object, name: str) -> int:
     if isinstance(value, bool) or not isinstance(value, int | float):

@@ -1,0 +1,248 @@
+"""A log file in bounded chunks: line-aligned blocks of bytes, parsed into readings.
+
+Each block (:data:`CHUNK_BYTES` of the file, cut after its last newline) is parsed in one go
+by polars' CSV reader with the role columns typed; a block in which every line is a good
+reading (the usual case) costs that parse and a newline count. Any surprise (a parse error, a
+missing value, a blank or comment line, a whitespace-separated log) sends the block through a
+line-structure check in numpy that finds and reports the lines at fault, and the good lines
+are parsed as text and converted, so a bad value costs only its line.
+"""
+
+from __future__ import annotations
+
+import io
+import itertools
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import IO, Any, Final
+
+import numpy as np
+import polars as pl
+from numpy.typing import NDArray
+
+from robosurvey.errors import LogFormatError
+from robosurvey.io.logs.layout import Layout, LogIssue, find_header, layout_from_header
+from robosurvey.io.logs.rules import Readings
+
+__all__ = ["CHUNK_BYTES", "open_log", "parse_block"]
+
+CHUNK_BYTES: Final = 1 << 24
+"""Bytes of the file read at a time (16 MiB): the reader's memory does not grow with the
+file beyond a few times this."""
+
+NEWLINE, COMMA, HASH = 10, 44, 35
+BLANKS: Final = (32, 9, 13)  # space, tab, carriage return
+
+
+def open_log(
+    path: str | Path, columns: Mapping[str, str], *, chunk_bytes: int = CHUNK_BYTES
+) -> tuple[Layout, Iterator[bytes]]:
+    """The log's layout, and its body as blocks of bytes, each
+    whole number of lines ending with a newline (:func:`parse_block` says how many).
+
+    Raises
+    ------
+    LogFormatError
+        The file cannot be opened, has no header, or its header lacks the columns asked for.
+    """
+    try:
+        handle = Path(path).open("rb")  # noqa: SIM115 - closed by _blocks when it ends
+    except OSError as err:
+        raise LogFormatError(f"cannot read log {str(path)!r}: {err.strerror}") from err
+    blocks = _blocks(handle, chunk_bytes, path)
+    line = 1  # of the first line of the block at hand
+    for block in blocks:
+        found = find_header(block)
+        if found is None:  # only blank and comment lines so far
+            line += _newlines(block)
+            continue
+        index, offset, text = found
+        layout = layout_from_header(text, line + index, columns, path)
+        rest = block[offset:]
+        return layout, itertools.chain([rest] if rest else [], blocks)
+    raise LogFormatError(f"{path}: empty log, expected a header line naming the columns")
+
+
+def _blocks(handle: IO[bytes], chunk_bytes: int, path: str | Path) -> Iterator[bytes]:
+    """Line-aligned blocks of about ``chunk_bytes``; the last one gets a newline if the file
+    lacks it. Closes ``handle`` when done."""
+    with handle:
+        rest = b""
+        while True:
+            try:
+                data = handle.read(chunk_bytes)
+            except OSError as err:
+                raise LogFormatError(f"cannot read log {str(path)!r}: {err.strerror}") from err
+            if not data:
+                if rest:
+                    yield rest + b"\n"
+                return
+            data = rest + data if rest else data
+            cut = data.rfind(b"\n") + 1
+            if cut == 0:  # a line longer than a block: read on
+                rest = data
+                continue
+            rest = data[cut:]
+            yield data[:cut] if rest else data
+
+
+def _newlines(block: bytes) -> int:
+    return int(np.count_nonzero(np.frombuffer(block, dtype=np.uint8) == NEWLINE))
+
+
+def parse_block(
+    block: bytes, first_line: int, layout: Layout
+) -> tuple[Readings, list[LogIssue], int]:
+    """The readings of a block's good lines, the issues of the others (wrong column counts;
+    blank and ``#`` lines are skipped silently), and the number of lines in the block."""
+    body = _commas(block) if layout.whitespace else block
+    count = _newlines(body)
+    if body.find(b"#") < 0:
+        frame = _typed(body, layout)
+        # polars refuses a line with too many fields and reads a missing field or a blank
+        # line as null: with no null, and a row for every line, every line is a reading
+        if frame is not None and frame.height == count and not any(frame.null_count().row(0)):
+            lines = np.arange(first_line, first_line + count, dtype=np.int64)
+            return _readings(frame, lines, layout, None), [], count
+    good, lines, issues = _structure(body, first_line, len(layout.names))
+    if not good.size:
+        empty = pl.DataFrame(schema=dict.fromkeys(layout.roles.values(), pl.String))
+        return _converted(empty, lines, layout), issues, count
+    text = _text_frame(_join_lines(body, good), layout)
+    if text.height != lines.size:  # pragma: no cover - the line structure guarantees it
+        raise LogFormatError("internal error: parsed rows do not match the lines")
+    return _converted(text, lines, layout), issues, count
+
+
+def _typed(block: bytes, layout: Layout) -> pl.DataFrame | None:
+    """The block parsed with the role columns typed; None when any value does not parse."""
+    types = {name: _dtype(role) for role, name in layout.roles.items()}
+    schema = {name: types.get(name, pl.String) for name in layout.names}
+    try:
+        return pl.read_csv(block, has_header=False, schema=schema, quote_char=None)
+    except (pl.exceptions.PolarsError, ValueError, OverflowError):
+        return None
+
+
+def _indices(layout: Layout) -> list[int]:
+    """Positions of the role columns (polars selects unnamed columns by position)."""
+    return sorted(layout.names.index(name) for name in layout.roles.values())
+
+
+def _dtype(role: str) -> Any:
+    if role == "t":
+        return pl.Float64
+    return pl.Int64
+
+
+def _text_frame(body: bytes, layout: Layout) -> pl.DataFrame:
+    return pl.read_csv(
+        body,
+        has_header=False,
+        new_columns=list(layout.names),
+        columns=_indices(layout),
+        infer_schema=False,
+        quote_char=None,
+    )
+
+
+def _readings(
+    frame: pl.DataFrame,
+    lines: NDArray[np.int64],
+    layout: Layout,
+    unreadable: NDArray[np.bool_] | None,
+) -> Readings:
+    roles = layout.roles
+    left_role, right_role = layout.count_roles
+    time_role = layout.time_role
+    return Readings(
+        lines=lines,
+        time=frame[roles[time_role]].to_numpy() if time_role is not None else None,
+        left=frame[roles[left_role]].to_numpy(),
+        right=frame[roles[right_role]].to_numpy(),
+        unreadable=unreadable,
+        stamps_ns=time_role == "stamp_ns",
+    )
+
+
+def _converted(text: pl.DataFrame, lines: NDArray[np.int64], layout: Layout) -> Readings:
+    """Text columns to numbers: floats for ``t`` and counts (NaN where a value is not a
+    number; the rules check integers), integers for ``stamp_ns``."""
+    exprs = []
+    for role, name in layout.roles.items():
+        column = pl.col(name).str.strip_chars(" \t\r")
+        if role == "stamp_ns":
+            exprs.append(column.cast(pl.Int64, strict=False))
+        else:
+            exprs.append(column.cast(pl.Float64, strict=False).fill_null(float("nan")))
+    frame = text.select(exprs)
+    unreadable = None
+    if "stamp_ns" in layout.roles:
+        stamps = frame[layout.roles["stamp_ns"]]
+        if stamps.null_count():
+            unreadable = stamps.is_null().to_numpy()
+            frame = frame.with_columns(stamps.fill_null(0))
+    return _readings(frame, lines, layout, unreadable)
+
+
+def _structure(
+    block: bytes, first_line: int, fields: int
+) -> tuple[NDArray[np.int64], NDArray[np.int64], list[LogIssue]]:
+    """Which lines of a comma-separated block have ``fields`` fields: their indices, their
+    line numbers, and an issue for every other line that is neither blank nor a comment."""
+    buf = np.frombuffer(block, dtype=np.uint8)
+    newline = buf == NEWLINE
+    events = np.flatnonzero((buf == COMMA) | newline)
+    is_newline = newline[events]
+    ends = events[is_newline]
+    per_line = np.diff(np.concatenate([[-1], np.flatnonzero(is_newline)]))  # commas + 1
+    starts = np.concatenate([[0], ends[:-1] + 1])
+    length = ends - starts
+    first = buf[np.minimum(starts, len(buf) - 1)]
+    comment = (length > 0) & (first == HASH)
+    good = (per_line == fields) & (length > 0) & ~comment
+    lines = first_line + np.arange(len(ends), dtype=np.int64)
+    issues = []
+    for i in np.flatnonzero(~good & ~comment):  # rare: wrong column count, or blank
+        if block[starts[i] : ends[i]].strip():
+            issues.append(
+                LogIssue(
+                    line=int(lines[i]),
+                    kind="columns",
+                    message=f"expected {fields} columns, got {int(per_line[i])}",
+                )
+            )
+    rows = np.flatnonzero(good)
+    return rows, lines[rows], issues
+
+
+def _join_lines(block: bytes, rows: NDArray[np.int64]) -> bytes:
+    """The lines ``rows`` of ``block``, joined (runs of consecutive lines in one slice)."""
+    ends = np.flatnonzero(np.frombuffer(block, dtype=np.uint8) == NEWLINE)
+    starts = np.concatenate([[0], ends[:-1] + 1])
+    if rows.size == len(ends):
+        return block
+    breaks = np.flatnonzero(np.diff(rows) != 1)
+    run_starts = np.concatenate([[rows[0]], rows[breaks + 1]])
+    run_ends = np.concatenate([rows[breaks], [rows[-1]]])
+    out = io.BytesIO()
+    for a, b in zip(run_starts.tolist(), run_ends.tolist(), strict=True):
+        out.write(block[starts[a] : ends[b] + 1])
+    return out.getvalue()
+
+
+def _commas(block: bytes) -> bytes:
+    """A whitespace-separated block as comma-separated: each run of blanks between two
+    fields becomes one comma, blanks at the start and end of a line go."""
+    buf = np.frombuffer(block, dtype=np.uint8)
+    blank = np.isin(buf, BLANKS)
+    content = ~blank & (buf != NEWLINE)
+    run_start = np.flatnonzero(blank & ~np.concatenate([[False], blank[:-1]]))
+    run_end = np.flatnonzero(blank & ~np.concatenate([blank[1:], [False]]))
+    inner = (run_start > 0) & (run_end < len(buf) - 1)
+    inner[inner] = content[run_start[inner] - 1] & content[run_end[inner] + 1]
+    keep = ~blank
+    keep[run_start[inner]] = True
+    out = buf.copy()
+    out[run_start[inner]] = COMMA
+    return out[keep].tobytes()

@@ -1,0 +1,169 @@
+"""What a log's lines hold: its header, the role of each column, and the issues found in it."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Final, Literal
+
+from robosurvey.errors import LogFormatError
+
+__all__ = [
+    "ROLES",
+    "IssueKind",
+    "Layout",
+    "LogIssue",
+    "find_header",
+    "layout_from_header",
+    "parse_columns",
+]
+
+ROLES: Final = ("t", "stamp_ns", "left", "right", "left_total", "right_total")
+"""The column roles: a time (``t`` seconds or ``stamp_ns`` integer nanoseconds), and counts
+per interval (``left``, ``right``) or cumulative counter readings (``left_total``,
+``right_total``)."""
+
+IssueKind = Literal["columns", "number", "range", "time", "jump", "gap"]
+ISSUE_NAMES: Final[dict[str, str]] = {
+    "columns": "wrong column count",
+    "number": "not a number",
+    "range": "counter value out of range",
+    "time": "time going backwards",
+    "jump": "impossible jump (not integrated)",
+    "gap": "gap",
+}
+"""Each kind of issue as the summaries name it, in the order they list them."""
+SKIPPED: Final = frozenset({"columns", "number", "range", "time"})
+"""Issues whose line is skipped (its reading is not used)."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LogIssue:
+    """One problem in a log: its 1-based line, its kind and a sentence about it."""
+
+    line: int
+    kind: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"line {self.line}: {self.message}"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Layout:
+    """How a log's lines are laid out.
+
+    ``names`` are the header's column names in order, ``roles`` maps each role used to its
+    column name, ``whitespace`` says the fields are separated by blanks (else by commas) and
+    ``header_line`` is the header's 1-based line number.
+    """
+
+    names: tuple[str, ...]
+    roles: Mapping[str, str]
+    whitespace: bool
+    header_line: int
+
+    @property
+    def cumulative(self) -> bool:
+        """Whether the lines hold counter readings (else counts per interval)."""
+        return "left_total" in self.roles
+
+    @property
+    def time_role(self) -> str | None:
+        """``t``, ``stamp_ns`` or None (a log without timestamps)."""
+        return next((r for r in ("stamp_ns", "t") if r in self.roles), None)
+
+    @property
+    def count_roles(self) -> tuple[str, str]:
+        """The roles of the left and right counts."""
+        return ("left_total", "right_total") if self.cumulative else ("left", "right")
+
+
+def parse_columns(text: str) -> dict[str, str]:
+    """Read ``--columns t=time,left=enc_l,right=enc_r`` into ``{role: column name}``.
+
+    >>> parse_columns("t=time, left_total=L")
+    {'t': 'time', 'left_total': 'L'}
+    """
+    mapping = {}
+    for item in text.split(","):
+        if not item.strip():
+            continue
+        role, sep, name = item.partition("=")
+        role, name = role.strip(), name.strip()
+        if not sep or not name:
+            raise LogFormatError(f"--columns entries look like role=name, got {item.strip()!r}")
+        if role not in ROLES:
+            raise LogFormatError(f"unknown column role {role!r}; roles are {', '.join(ROLES)}")
+        mapping[role] = name
+    return mapping
+
+
+def find_header(block: bytes) -> tuple[int, int, str] | None:
+    """The first line of ``block`` that is neither blank nor a ``#`` comment: its 0-based
+    index among the block's lines, the offset just after it, and its text; None if none."""
+    offset, index = 0, 0
+    while offset < len(block):
+        end = block.find(b"\n", offset)
+        if end < 0:
+            end = len(block)
+        text = block[offset:end].decode("utf-8", "replace").strip()
+        if text and not text.startswith("#"):
+            return index, end + 1, text
+        offset, index = end + 1, index + 1
+    return None
+
+
+def layout_from_header(
+    text: str, line: int, columns: Mapping[str, str], source: str | Path
+) -> Layout:
+    """The layout a header line announces: commas or blanks, and each role's column.
+
+    Raises
+    ------
+    LogFormatError
+        The header lacks the columns asked for.
+    """
+    whitespace = "," not in text
+    names = text.split() if whitespace else [h.strip() for h in text.split(",")]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise LogFormatError(
+            f"{source}: line {line}: column names must differ; {', '.join(twice)} "
+            "appear more than once",
+            line=line,
+        )
+    roles = _roles(names, columns, source, line)
+    return Layout(names=tuple(names), roles=roles, whitespace=whitespace, header_line=line)
+
+
+def _roles(
+    names: list[str], columns: Mapping[str, str], source: str | Path, line: int
+) -> dict[str, str]:
+    """Which column plays which role; the error lists what was expected and what was found."""
+    found = ", ".join(names)
+    for role, name in columns.items():
+        if name not in names:
+            raise LogFormatError(
+                f"{source}: line {line}: column {name!r} (for {role}) not found; "
+                f"the log has {found}",
+                line=line,
+            )
+    lookup = {role: columns.get(role, role) for role in ROLES}
+    roles = {role: name for role, name in lookup.items() if name in names}
+    if {"left", "right"} <= roles.keys():
+        roles.pop("left_total", None)
+        roles.pop("right_total", None)
+    elif {"left_total", "right_total"} <= roles.keys():
+        roles.pop("left", None)
+        roles.pop("right", None)
+    else:
+        raise LogFormatError(
+            f"{source}: line {line}: expected columns left,right (per interval) or "
+            f"left_total,right_total (counters), found {found}",
+            line=line,
+        )
+    if "stamp_ns" in roles:
+        roles.pop("t", None)
+    return roles

@@ -1,0 +1,259 @@
+"""Encoder log files in: chunks of counts and issues (bounded memory), or the whole log."""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robosurvey.errors import LogFormatError
+from robosurvey.io.logs.chunks import CHUNK_BYTES, open_log, parse_block
+from robosurvey.io.logs.layout import ISSUE_NAMES, SKIPPED, Layout, LogIssue
+from robosurvey.io.logs.rules import (
+    CountChunk,
+    LogRules,
+    Readings,
+    RuleState,
+    apply_rules,
+    rules_for_robot,
+)
+from robosurvey.robot import RobotSpec
+
+__all__ = ["EncoderLog", "LogReader", "iter_encoder_log", "read_counts_csv", "read_encoder_log"]
+
+
+def summarize(intervals: int, kinds: Mapping[str, int]) -> str:
+    """One line: intervals read, and how many of each kind of issue."""
+    parts = [f"{kinds[k]} {name}" for k, name in ISSUE_NAMES.items() if kinds.get(k)]
+    return f"{intervals} intervals read" + (f"; {', '.join(parts)}" if parts else "")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class EncoderLog:
+    """Pulse counts per interval read from a log.
+
+    Attributes
+    ----------
+    left, right
+        ``(N,)`` pulses per interval (unwrapped differences of cumulative counters; zero
+        where an interval was rejected as a jump).
+    times
+        ``(N + 1,)`` time at the start of the first interval and at the end of each [s], or
+        None when the log has no timestamps. For per-interval logs the first interval lasts
+        the median step.
+    lines
+        ``(N,)`` the line that ends each interval.
+    issues
+        Everything reported, in line order.
+    cumulative
+        Whether the log held counter readings (True) or per-interval counts.
+    """
+
+    left: NDArray[np.int64]
+    right: NDArray[np.int64]
+    times: NDArray[np.float64] | None
+    lines: NDArray[np.int64]
+    issues: tuple[LogIssue, ...] = field(default=())
+    cumulative: bool = False
+
+    @property
+    def skipped(self) -> int:
+        """Lines skipped (wrong columns, not numbers, out of range, time going backwards)."""
+        return sum(i.kind in SKIPPED for i in self.issues)
+
+    @property
+    def rejected(self) -> int:
+        """Intervals rejected as impossible jumps (not integrated)."""
+        return sum(i.kind == "jump" for i in self.issues)
+
+    def summary(self) -> str:
+        """One line: intervals, and how many of each kind of issue."""
+        return summarize(len(self.left), Counter(i.kind for i in self.issues))
+
+
+class LogReader:
+    """A log file read chunk by chunk: iterate it for :class:`CountChunk` values (counts,
+    times, lines and the issues they settle), in bounded memory whatever the file's size.
+
+    ``layout`` says what the log holds (known once the reader is made: the header is read
+    then); ``issue_counts`` counts the issues of each kind seen so far. Integration is left to
+    the caller.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        rules: LogRules,
+        *,
+        columns: Mapping[str, str] | None = None,
+        chunk_bytes: int = CHUNK_BYTES,
+    ) -> None:
+        self.path = path
+        self.rules = rules
+        self.layout: Layout
+        self.layout, self._blocks = open_log(path, columns or {}, chunk_bytes=chunk_bytes)
+        self._first_line = self.layout.header_line + 1
+        self.size = Path(path).stat().st_size
+        self.bytes_done = 0
+        self.issue_counts: Counter[str] = Counter()
+        self.intervals = 0
+
+    @property
+    def cumulative(self) -> bool:
+        """Whether the log holds counter readings (else counts per interval)."""
+        return self.layout.cumulative
+
+    def __iter__(self) -> Iterator[CountChunk]:
+        state = RuleState(cumulative=self.layout.cumulative)
+        pending: tuple[Readings, list[LogIssue], int] | None = None
+        line = self._first_line
+        try:
+            for block in self._blocks:
+                readings, found, count = parse_block(block, line, self.layout)
+                line += count
+                if pending is not None:  # a block is settled once the next one is parsed
+                    yield self._apply(state, *pending, final=False)
+                pending = (readings, found, len(block))
+            if pending is not None:
+                yield self._apply(state, *pending, final=True)
+        except LogFormatError as err:
+            raise LogFormatError(f"{self.path}: {err}", line=err.line) from err
+
+    def _apply(
+        self,
+        state: RuleState,
+        readings: Readings,
+        found: list[LogIssue],
+        size: int,
+        *,
+        final: bool,
+    ) -> CountChunk:
+        chunk = apply_rules(self.rules, state, readings, found, final=final)
+        self.bytes_done += size
+        self.issue_counts.update(i.kind for i in chunk.issues)
+        self.intervals += len(chunk)
+        return chunk
+
+    def summary(self) -> str:
+        """One line: intervals read so far, and how many of each kind of issue."""
+        return summarize(self.intervals, self.issue_counts)
+
+
+def iter_encoder_log(
+    path: str | Path,
+    *,
+    columns: Mapping[str, str] | None = None,
+    counter: str | None = None,
+    spec: RobotSpec | None = None,
+    strict: bool = False,
+    max_gap: float | None = None,
+) -> LogReader:
+    """A :class:`LogReader` of ``path`` with the rules for ``spec`` (see
+    :func:`read_encoder_log` for the parameters)."""
+    rules = rules_for_robot(spec, counter=counter, max_gap=max_gap, strict=strict)
+    return LogReader(path, rules, columns=columns)
+
+
+def read_encoder_log(
+    path: str | Path,
+    *,
+    columns: Mapping[str, str] | None = None,
+    counter: str | None = None,
+    spec: RobotSpec | None = None,
+    strict: bool = False,
+    max_gap: float | None = None,
+) -> EncoderLog:
+    """Read a whole encoder log (see :mod:`robosurvey.io.logs`).
+
+    Parameters
+    ----------
+    path
+        The log file; CSV when its header has commas, else whitespace-separated.
+    columns
+        Role to column name, for logs whose columns are not named ``t``, ``stamp_ns``,
+        ``left``, ``right``, ``left_total`` or ``right_total``.
+    counter
+        Width and sign of cumulative counters (``u16``, ``i16``, ``u32``, ``i32``); None for
+        counters that do not wrap.
+    spec
+        The robot: its ``max_wheel_speed`` (when stated) rejects intervals with more pulses
+        than a wheel can make, its ``interval`` is the sample period of a log without
+        timestamps. None for neither.
+    strict
+        Raise at the first problem instead of reporting and skipping.
+    max_gap
+        Report pauses longer than this [s] (default: five median steps of the first
+        readings).
+
+    Raises
+    ------
+    LogFormatError
+        The file cannot be read, lacks the columns asked for, has no usable reading, or (with
+        ``strict``) has any problem; the message names the line.
+    """
+    reader = iter_encoder_log(
+        path, columns=columns, counter=counter, spec=spec, strict=strict, max_gap=max_gap
+    )
+    columns_out: dict[str, _Growing] = {}
+    issues: list[LogIssue] = []
+    start = None
+    for chunk in reader:
+        issues += chunk.issues
+        if not len(chunk):
+            continue
+        if not columns_out:  # size the arrays once, from the first chunk's density
+            start = chunk.start
+            room = math.ceil(len(chunk) * 1.02 * reader.size / max(reader.bytes_done, 1)) + 64
+            columns_out = {
+                "left": _Growing(np.int64, room),
+                "right": _Growing(np.int64, room),
+                "lines": _Growing(np.int64, room),
+            }
+            if chunk.times is not None:
+                columns_out["times"] = _Growing(np.float64, room + 1)
+                columns_out["times"].add(np.array([start], dtype=np.float64))
+        for name, column in columns_out.items():
+            column.add(getattr(chunk, name))
+    if not columns_out:
+        raise LogFormatError(f"{path}: no usable readings" + (f" ({issues[0]})" if issues else ""))
+    issues.sort(key=lambda i: i.line)  # a gap among the first readings is settled late
+    times = columns_out["times"].result() if "times" in columns_out else None
+    return EncoderLog(
+        left=columns_out["left"].result(),
+        right=columns_out["right"].result(),
+        times=times,
+        lines=columns_out["lines"].result(),
+        issues=tuple(issues),
+        cumulative=reader.cumulative,
+    )
+
+
+class _Growing:
+    """An array filled chunk by chunk, allocated once at its expected size (grown by half
+    when that was short, trimmed in place at the end)."""
+
+    def __init__(self, dtype: type[np.generic], room: int) -> None:
+        self.data: NDArray[Any] = np.empty(room, dtype=dtype)
+        self.size = 0
+
+    def add(self, values: NDArray[Any]) -> None:
+        end = self.size + len(values)
+        if end > len(self.data):
+            self.data.resize(max(end, len(self.data) * 3 // 2), refcheck=False)
+        self.data[self.size : end] = values
+        self.size = end
+
+    def result(self) -> NDArray[Any]:
+        self.data.resize(self.size, refcheck=False)
+        return self.data
+
+
+def read_counts_csv(path: str | Path, *, spec: RobotSpec | None = None) -> EncoderLog:
+    """A per-interval or cumulative log with the default column names (strict)."""
+    return read_encoder_log(path, spec=spec, strict=True)

@@ -1,0 +1,565 @@
+"""The rules an encoder log's readings are held to, one set for the file reader and the live
+stream alike.
+
+Readings arrive in batches (a chunk of a file, or one line of a serial port) and are checked
+in this order; a reading that fails a check is skipped and reported with its line:
+
+1. **number**: every value is a finite number, counts integers of magnitude below 2^53
+   (exact in float64), ``stamp_ns`` 64-bit integers;
+2. **range**: with a wrapping counter (``u16``, ``i16``, ``u32``, ``i32``), a counter reading
+   lies in the counter's range;
+3. **time**: a time is not earlier than one already accepted (``stamp_ns`` nanoseconds are
+   converted to seconds exactly: whole seconds, then the remainder);
+
+then the accepted readings become intervals:
+
+4. **wrap**: cumulative counters are differenced, each step the shortest way round a
+   wrapping counter (so a step is at most half the counter's range);
+5. **jump limit**: an interval with more pulses on a wheel than ``max_pulse_rate * dt + 1``
+   (the robot spec's ``max_wheel_speed`` over the interval, plus one pulse of quantization)
+   is reported and not integrated (its counts are set to zero). Without a stated maximum
+   wheel speed no interval is rejected: the counter's range (rule 4) is then the only
+   limit. A robot's driving speed is never taken as its limit;
+6. **gap**: an interval longer than ``max_gap`` is reported and integrated (the counters kept
+   counting); the default is five times the median step between the first
+   :data:`MEDIAN_WINDOW` + 1 accepted readings (all of them in a shorter log).
+
+Logs without timestamps are taken as sampled every ``interval`` [s] (the robot spec's
+estimation interval). In a log of counts per interval the first interval is taken to last the
+median step.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Final, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robosurvey.errors import LogFormatError
+from robosurvey.io.logs.layout import LogIssue
+from robosurvey.robot import RobotSpec
+from robosurvey.units import RPM
+
+__all__ = [
+    "COUNTERS",
+    "MEDIAN_WINDOW",
+    "CountChunk",
+    "CounterKind",
+    "LogRules",
+    "Readings",
+    "RuleState",
+    "apply_rules",
+    "rules_for_robot",
+]
+
+CounterKind = Literal["u16", "i16", "u32", "i32"]
+COUNTERS: Final[dict[str, tuple[int, int]]] = {  # kind -> (bits, lowest value)
+    "u16": (16, 0),
+    "i16": (16, -(2**15)),
+    "u32": (32, 0),
+    "i32": (32, -(2**31)),
+}
+MEDIAN_WINDOW: Final = 1000
+"""Steps between readings whose median sets the default gap limit and, in a log of counts per
+interval, the length of the first interval."""
+GAP_FACTOR: Final = 5.0
+EXACT: Final = 2**53
+"""Counts and counter readings must be smaller than this in magnitude (exact in float64)."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LogRules:
+    """The limits a log is read with (see the module's description).
+
+    Parameters
+    ----------
+    counter
+        Width and sign of wrapping cumulative counters; None for counters that do not wrap.
+    max_pulse_rate
+        Most pulses per second one encoder can count; None for no jump limit.
+    limit_source
+        Where ``max_pulse_rate`` comes from, for messages (``"max_wheel_speed 300 rpm"``).
+    interval
+        Sample period of a log without timestamps [s]; None when unknown (no jump limit then).
+    max_gap
+        Report steps longer than this [s]; None for five median steps.
+    strict
+        Raise :class:`LogFormatError` at the first issue other than a gap.
+    """
+
+    counter: CounterKind | None = None
+    max_pulse_rate: float | None = None
+    limit_source: str = "the stated limit"
+    interval: float | None = None
+    max_gap: float | None = None
+    strict: bool = False
+
+    def __post_init__(self) -> None:
+        if self.counter is not None and self.counter not in COUNTERS:
+            raise LogFormatError(
+                f"counter must be one of {', '.join(COUNTERS)}, got {self.counter!r}"
+            )
+        for name in ("max_pulse_rate", "interval", "max_gap"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise LogFormatError(f"{name} must be positive and finite, got {value!r}")
+
+
+def rules_for_robot(
+    spec: RobotSpec | None,
+    *,
+    counter: str | None = None,
+    max_gap: float | None = None,
+    strict: bool = False,
+) -> LogRules:
+    """The rules for a log of the robot ``spec``: its ``max_wheel_speed`` (if stated) as the
+    jump limit, its estimation interval as the sample period of logs without timestamps."""
+    if counter is not None and counter not in COUNTERS:
+        raise LogFormatError(f"counter must be one of {', '.join(COUNTERS)}, got {counter!r}")
+    if spec is None:
+        return LogRules(counter=counter, max_gap=max_gap, strict=strict)  # type: ignore[arg-type]
+    source = "the stated limit"
+    if spec.max_wheel_speed is not None:
+        source = f"max_wheel_speed {spec.max_wheel_speed / RPM:.4g} rpm"
+    return LogRules(
+        counter=counter,  # type: ignore[arg-type]
+        max_pulse_rate=spec.max_pulse_rate,
+        limit_source=source,
+        interval=spec.interval,
+        max_gap=max_gap,
+        strict=strict,
+    )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Readings:
+    """A batch of parsed lines, in line order.
+
+    ``lines`` ``(M,)`` 1-based line numbers; ``time`` ``(M,)`` the time column as parsed
+    (``t`` float seconds or ``stamp_ns`` integer nanoseconds; None without timestamps);
+    ``left``, ``right`` ``(M,)`` counts or counter readings, int64 or float64 (NaN where a
+    value did not parse); ``unreadable`` ``(M,)`` True where some value did not parse (None:
+    every value did).
+    """
+
+    lines: NDArray[np.int64]
+    time: NDArray[Any] | None
+    left: NDArray[Any]
+    right: NDArray[Any]
+    unreadable: NDArray[np.bool_] | None = None
+    stamps_ns: bool = False
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CountChunk:
+    """Intervals read from a batch of lines, and the issues settled by it.
+
+    Attributes
+    ----------
+    left, right
+        ``(N,)`` pulses per interval (zero where the interval was rejected as a jump).
+    start
+        Time the first interval starts [s]; None without timestamps.
+    times
+        ``(N,)`` time each interval ends [s]; None without timestamps.
+    lines
+        ``(N,)`` the line that ends each interval.
+    issues
+        Issues in line order (a gap among the first readings is settled, and reported, once
+        the median step is known).
+    """
+
+    left: NDArray[np.int64]
+    right: NDArray[np.int64]
+    start: float | None
+    times: NDArray[np.float64] | None
+    lines: NDArray[np.int64]
+    issues: tuple[LogIssue, ...] = ()
+
+    def __len__(self) -> int:
+        return len(self.left)
+
+
+@dataclass(slots=True)
+class _Held:
+    """Accepted readings of a log of counts per interval held back until the median step
+    (the length of its first interval) is known."""
+
+    lines: list[NDArray[np.int64]] = field(default_factory=list)
+    times: list[NDArray[np.float64]] = field(default_factory=list)
+    left: list[NDArray[np.int64]] = field(default_factory=list)
+    right: list[NDArray[np.int64]] = field(default_factory=list)
+
+
+@dataclass(slots=True)
+class RuleState:
+    """What the rules carry from one batch to the next."""
+
+    cumulative: bool
+    readings: int = 0
+    last_time: float = -math.inf
+    last_left: int = 0
+    last_right: int = 0
+    window: list[float] = field(default_factory=list)
+    median: float | None = None
+    unsettled: list[tuple[int, float]] = field(default_factory=list)  # (line, dt) before median
+    held: _Held = field(default_factory=_Held)
+
+
+def apply_rules(
+    rules: LogRules,
+    state: RuleState,
+    readings: Readings,
+    found: Sequence[LogIssue] = (),
+    *,
+    final: bool = False,
+) -> CountChunk:
+    """Check a batch of readings, turn the accepted ones into intervals and update ``state``.
+
+    ``found`` are issues the parser found in the same lines (wrong column counts), merged in
+    line order; ``final`` says no batch follows (everything held back is settled).
+
+    Raises
+    ------
+    LogFormatError
+        With ``rules.strict``, at the first issue that is not a gap.
+    """
+    issues = list(found)
+    lines, times, left, right = _accepted(rules, state, readings, issues)
+    if state.cumulative:
+        chunk = _counter_intervals(rules, state, lines, times, left, right, issues, final)
+    else:
+        chunk = _count_intervals(rules, state, lines, times, left, right, issues, final)
+    if rules.strict:
+        serious = next((i for i in chunk.issues if i.kind != "gap"), None)
+        if serious is not None:
+            raise LogFormatError(str(serious), line=serious.line)
+    return chunk
+
+
+def _report(issues: list[LogIssue], lines: NDArray[np.int64], kind: str, message: str) -> None:
+    issues.extend(LogIssue(line=int(n), kind=kind, message=message) for n in lines)
+
+
+def _accepted(
+    rules: LogRules, state: RuleState, readings: Readings, issues: list[LogIssue]
+) -> tuple[NDArray[np.int64], NDArray[np.float64] | None, NDArray[np.int64], NDArray[np.int64]]:
+    """Rules 1-3: the lines, times [s] and integer counts of the readings that pass."""
+    lines, left, right = readings.lines, readings.left, readings.right
+    bad = _not_numbers(readings)
+    if bad is not None:
+        _report(issues, lines[bad], "number", "a value is not a number")
+    if rules.counter is not None and state.cumulative:
+        bits, low = COUNTERS[rules.counter]
+        high = low + 2**bits - 1
+        if _outside(left, low, high) or _outside(right, low, high):
+            outside = (left < low) | (left > high) | (right < low) | (right > high)
+            if bad is not None:
+                outside &= ~bad
+            for k in np.flatnonzero(outside):
+                issues.append(
+                    LogIssue(
+                        line=int(lines[k]),
+                        kind="range",
+                        message=f"counter reading ({_text(left[k])}, {_text(right[k])}) does "
+                        f"not fit a {rules.counter} counter ({low} to {high}); choose the "
+                        "counter width the device uses",
+                    )
+                )
+            bad = outside if bad is None else bad | outside
+    times = None
+    if readings.time is not None:
+        raw = readings.time
+        if bad is not None:  # a skipped line's time must not raise the running maximum
+            lowest = -np.inf if raw.dtype.kind == "f" else np.iinfo(np.int64).min
+            raw = np.where(bad, lowest, raw)
+        times = _seconds(raw) if readings.stamps_ns else raw.astype(np.float64, copy=False)
+        backwards = _backwards(times, state.last_time)
+        if backwards is not None:
+            if bad is not None:
+                backwards &= ~bad
+            _report(issues, lines[backwards], "time", "the time goes backwards")
+            bad = backwards if bad is None else bad | backwards
+    if bad is not None:
+        keep = ~bad
+        lines, left, right = lines[keep], left[keep], right[keep]
+        times = times[keep] if times is not None else None
+    return lines, times, _integers(left), _integers(right)
+
+
+def _not_numbers(readings: Readings) -> NDArray[np.bool_] | None:
+    """Lines with a value that did not parse, is not finite or (for counts) not an exact
+    integer; None when there is none."""
+    bad = readings.unreadable
+    for values, count in ((readings.time, False), (readings.left, True), (readings.right, True)):
+        if values is None:
+            continue
+        if values.dtype.kind in "iu":
+            if count and values.size and (values.min() <= -EXACT or values.max() >= EXACT):
+                wrong = np.abs(values) >= EXACT
+                bad = wrong if bad is None else bad | wrong
+            continue
+        finite = np.isfinite(values)
+        if count:
+            finite &= np.abs(values) < EXACT
+            finite &= values == np.round(values)
+        if not finite.all():
+            bad = ~finite if bad is None else bad | ~finite
+    if bad is not None and not bad.any():
+        return None
+    return bad
+
+
+def _outside(values: NDArray[Any], low: int, high: int) -> bool:
+    finite = values[np.isfinite(values)] if values.dtype.kind == "f" else values
+    return bool(finite.size) and (finite.min() < low or finite.max() > high)
+
+
+def _text(value: Any) -> str:
+    number = float(value)
+    return str(int(number)) if number.is_integer() else repr(number)
+
+
+def _seconds(stamps: NDArray[Any]) -> NDArray[np.float64]:
+    """Integer nanoseconds to seconds: whole seconds, then the remainder (exact to 1 ns
+    before the final rounding to float64)."""
+    exact = stamps.astype(np.int64, copy=False)
+    seconds: NDArray[np.float64] = (exact // 1_000_000_000).astype(np.float64)
+    seconds += (exact % 1_000_000_000) * 1e-9
+    return seconds
+
+
+def _backwards(times: NDArray[np.float64], last: float) -> NDArray[np.bool_] | None:
+    """Times earlier than one before them (or than ``last``); None when there is none."""
+    if times.size == 0 or (times[0] >= last and bool(np.all(times[1:] >= times[:-1]))):
+        return None
+    running = np.maximum.accumulate(times)
+    before = np.empty_like(running)
+    before[0] = last
+    before[1:] = np.maximum(running[:-1], last)
+    result: NDArray[np.bool_] = times < before
+    return result
+
+
+def _integers(values: NDArray[Any]) -> NDArray[np.int64]:
+    return values.astype(np.int64, copy=False)
+
+
+def _unwrap(steps: NDArray[np.int64], counter: str | None) -> NDArray[np.int64]:
+    """Each step the shortest way round a wrapping counter, in [-half, half)."""
+    if counter is None:
+        return steps
+    bits, _ = COUNTERS[counter]
+    half = 1 << (bits - 1)
+    steps += half
+    steps &= (1 << bits) - 1  # two's complement: the step modulo 2**bits
+    steps -= half
+    return steps
+
+
+def _extend(state: RuleState, times: NDArray[np.float64] | None, previous: float | None) -> None:
+    """Rule 6's window: the first steps between accepted readings (``previous`` the time of
+    the reading before ``times``, None at the first); the median once the window is full."""
+    if state.median is not None or times is None or times.size == 0:
+        return
+    steps = np.diff(times) if previous is None else np.diff(times, prepend=previous)
+    room = MEDIAN_WINDOW - len(state.window)
+    state.window.extend(steps[:room].tolist())
+    if len(state.window) >= MEDIAN_WINDOW:
+        state.median = float(np.median(state.window))
+
+
+def _settle(state: RuleState, final: bool) -> None:
+    if state.median is None and final and state.window:
+        state.median = float(np.median(state.window))
+
+
+def _gap_limit(rules: LogRules, state: RuleState) -> float | None:
+    if rules.max_gap is not None:
+        return rules.max_gap
+    return None if state.median is None else GAP_FACTOR * state.median
+
+
+def _check_intervals(
+    rules: LogRules,
+    state: RuleState,
+    left: NDArray[np.int64],
+    right: NDArray[np.int64],
+    dt: NDArray[np.float64] | None,
+    lines: NDArray[np.int64],
+    issues: list[LogIssue],
+) -> None:
+    """Rules 5 and 6 on intervals of durations ``dt`` [s] (None: without timestamps);
+    rejected intervals get zero counts in place."""
+    if left.size == 0:
+        return
+    if rules.max_pulse_rate is not None and (dt is not None or rules.interval is not None):
+        span = dt if dt is not None else np.full(left.size, rules.interval)
+        most = max(int(left.max()), -int(left.min()), int(right.max()), -int(right.min()))
+        if most > rules.max_pulse_rate * float(span.min()) + 1:
+            limit = rules.max_pulse_rate * np.maximum(span, 0.0) + 1.0
+            jumps = np.flatnonzero((np.abs(left) > limit) | (np.abs(right) > limit))
+            for k in jumps:
+                issues.append(
+                    LogIssue(
+                        line=int(lines[k]),
+                        kind="jump",
+                        message=f"counts ({int(left[k])}, {int(right[k])}) exceed the "
+                        f"{math.floor(limit[k])} pulses a wheel can make in "
+                        f"{float(span[k]):.4g} s ({rules.limit_source}); not integrated "
+                        "(a counter that wrapped or reset? see --counter)",
+                    )
+                )
+            left[jumps] = 0
+            right[jumps] = 0
+    if dt is None:
+        return
+    gap = _gap_limit(rules, state)
+    if gap is None:
+        state.unsettled.extend(zip(lines.tolist(), dt.tolist(), strict=True))
+        return
+    _gaps(issues, lines, dt, gap)
+
+
+def _gaps(
+    issues: list[LogIssue], lines: NDArray[np.int64], dt: NDArray[np.float64], gap: float
+) -> None:
+    for k in np.flatnonzero(dt > gap):
+        issues.append(
+            LogIssue(
+                line=int(lines[k]), kind="gap", message=f"{dt[k]:.3g} s since the previous reading"
+            )
+        )
+
+
+def _settle_gaps(rules: LogRules, state: RuleState, issues: list[LogIssue]) -> None:
+    gap = _gap_limit(rules, state)
+    if gap is None or not state.unsettled:
+        return
+    pending = np.array(state.unsettled, dtype=np.float64).reshape(-1, 2)
+    state.unsettled.clear()
+    _gaps(issues, pending[:, 0].astype(np.int64), pending[:, 1], gap)
+
+
+def _counter_intervals(
+    rules: LogRules,
+    state: RuleState,
+    lines: NDArray[np.int64],
+    times: NDArray[np.float64] | None,
+    left: NDArray[np.int64],
+    right: NDArray[np.int64],
+    issues: list[LogIssue],
+    final: bool,
+) -> CountChunk:
+    """Rules 4-6 for cumulative counter readings: intervals between accepted readings."""
+    n = len(lines)
+    start = None
+    if times is not None and (state.readings or n):
+        start = state.last_time if state.readings else float(times[0])
+    _extend(state, times, state.last_time if state.readings else None)
+    _settle(state, final)
+    _settle_gaps(rules, state, issues)
+    if n == 0:
+        pass
+    elif state.readings == 0:
+        steps_l, steps_r = np.diff(left), np.diff(right)
+        dt = np.diff(times) if times is not None else None
+        lines_out, ends = lines[1:], (times[1:] if times is not None else None)
+    else:
+        steps_l = np.diff(left, prepend=state.last_left)
+        steps_r = np.diff(right, prepend=state.last_right)
+        dt = np.diff(times, prepend=state.last_time) if times is not None else None
+        lines_out, ends = lines, times
+    if n == 0:
+        empty = np.zeros(0, dtype=np.int64)
+        chunk_left, chunk_right, lines_out, ends = empty, empty.copy(), empty, None
+        if times is not None:
+            ends = np.zeros(0)
+    else:
+        chunk_left = _unwrap(steps_l, rules.counter)
+        chunk_right = _unwrap(steps_r, rules.counter)
+        _check_intervals(rules, state, chunk_left, chunk_right, dt, lines_out, issues)
+        state.last_left, state.last_right = int(left[-1]), int(right[-1])
+        if times is not None:
+            state.last_time = float(times[-1])
+        state.readings += n
+    issues.sort(key=lambda i: i.line)
+    return CountChunk(
+        left=chunk_left,
+        right=chunk_right,
+        start=start,
+        times=ends,
+        lines=lines_out,
+        issues=tuple(issues),
+    )
+
+
+def _count_intervals(
+    rules: LogRules,
+    state: RuleState,
+    lines: NDArray[np.int64],
+    times: NDArray[np.float64] | None,
+    left: NDArray[np.int64],
+    right: NDArray[np.int64],
+    issues: list[LogIssue],
+    final: bool,
+) -> CountChunk:
+    """Rules 5-6 for counts per interval: each accepted line ends an interval. The first
+    interval lasts the median step, so the readings are held back until it is known."""
+    if times is not None and state.readings == 0:
+        held = state.held
+        _extend(state, times, state.last_time if held.lines else None)
+        if len(lines):
+            held.lines.append(lines)
+            held.times.append(times)
+            held.left.append(left)
+            held.right.append(right)
+            state.last_time = float(times[-1])
+        _settle(state, final)
+        if state.median is None and not final:
+            issues.sort(key=lambda i: i.line)
+            return _empty_chunk(times is not None, tuple(issues))
+        if not held.lines:
+            issues.sort(key=lambda i: i.line)
+            return _empty_chunk(True, tuple(issues))
+        lines = np.concatenate(held.lines)
+        times = np.concatenate(held.times)
+        left, right = np.concatenate(held.left), np.concatenate(held.right)
+        state.held = _Held()
+        first = state.median if state.median is not None else (rules.interval or 0.0)
+        start = float(times[0]) - first
+        dt = np.diff(times, prepend=start)
+    elif times is not None:
+        start = state.last_time
+        _extend(state, times, start)
+        _settle(state, final)
+        dt = np.diff(times, prepend=start) if len(lines) else np.zeros(0)
+    else:
+        start, dt = None, None
+    left, right = left.copy(), right.copy()  # the jump rule writes zeros
+    _check_intervals(rules, state, left, right, dt, lines, issues)
+    _settle_gaps(rules, state, issues)
+    if len(lines):
+        state.readings += len(lines)
+        if times is not None:
+            state.last_time = float(times[-1])
+    issues.sort(key=lambda i: i.line)
+    return CountChunk(
+        left=left, right=right, start=start, times=times, lines=lines, issues=tuple(issues)
+    )
+
+
+def _empty_chunk(timed: bool, issues: tuple[LogIssue, ...]) -> CountChunk:
+    empty = np.zeros(0, dtype=np.int64)
+    return CountChunk(
+        left=empty,
+        right=empty.copy(),
+        start=None,
+        times=np.zeros(0) if timed else None,
+        lines=empty.copy(),
+        issues=issues,
+    )

@@ -1,0 +1,223 @@
+"""The log reader against a plain line-by-line reading of the documented rules, on random logs
+with random faults; the chunked reader against itself at any chunk size; the live stream
+against the file reader."""
+
+import itertools
+import math
+import statistics
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from robosurvey.io.logs import COUNTERS, MEDIAN_WINDOW, CounterStream, LogReader, LogRules
+from robosurvey.io.logs.rules import EXACT
+
+
+def reference(text, rules, cumulative, time_role):
+    """The rules of ``robosurvey.io.logs.rules``, one line at a time in plain Python."""
+    lines = text.split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    header = next(i for i, s in enumerate(lines) if s.strip() and not s.strip().startswith("#"))
+    names = [h.strip() for h in lines[header].split(",")]
+    count_names = ("left_total", "right_total") if cumulative else ("left", "right")
+    accepted, issues, last = [], [], -math.inf
+    for number, line in enumerate(lines[header + 1 :], start=header + 2):
+        if not line.strip() or line.startswith("#"):
+            continue
+        fields = line.split(",")
+        if len(fields) != len(names):
+            issues.append((number, "columns"))
+            continue
+        values = dict(zip(names, (f.strip(" \t\r") for f in fields), strict=True))
+        try:
+            left, right = (_count(values[name]) for name in count_names)
+            t = _time(values[time_role], time_role) if time_role else None
+        except ValueError:
+            issues.append((number, "number"))
+            continue
+        if rules.counter is not None and cumulative:
+            bits, low = COUNTERS[rules.counter]
+            if not (low <= left < low + 2**bits and low <= right < low + 2**bits):
+                issues.append((number, "range"))
+                continue
+        if t is not None:
+            if t < last:
+                issues.append((number, "time"))
+                continue
+            last = t
+        accepted.append((number, t, left, right))
+    times = [a[1] for a in accepted] if time_role else None
+    steps = [b - a for a, b in itertools.pairwise(times)] if times else []
+    median = statistics.median(steps[:MEDIAN_WINDOW]) if steps else None
+    gap = rules.max_gap if rules.max_gap is not None else (None if median is None else 5 * median)
+    out = []  # (line, left, right, end time, duration)
+    if cumulative:
+        for (_, t0, l0, r0), (n, t1, l1, r1) in itertools.pairwise(accepted):
+            out.append((n, _wrap(l1 - l0, rules), _wrap(r1 - r0, rules), t1, _dt(t0, t1)))
+    else:
+        previous = None
+        for n, t, left, right in accepted:
+            if t is not None and previous is None:
+                previous = t - (median if median is not None else (rules.interval or 0.0))
+            out.append((n, left, right, t, _dt(previous, t)))
+            previous = t
+    result = []
+    for n, left, right, t, dt in out:
+        span = dt if dt is not None else rules.interval
+        if rules.max_pulse_rate is not None and span is not None:
+            limit = rules.max_pulse_rate * max(span, 0.0) + 1.0
+            if abs(left) > limit or abs(right) > limit:
+                issues.append((n, "jump"))
+                left = right = 0
+        if dt is not None and gap is not None and dt > gap:
+            issues.append((n, "gap"))
+        result.append((n, left, right, t))
+    start = None
+    if time_role and accepted:
+        first = 0.0 if cumulative else (median if median is not None else rules.interval or 0.0)
+        start = accepted[0][1] - first
+    return result, sorted(issues), start
+
+
+def _count(text):
+    if "_" in text:
+        raise ValueError(text)
+    value = float(text)
+    if not (math.isfinite(value) and value == round(value) and abs(value) < EXACT):
+        raise ValueError(text)
+    return int(value)
+
+
+def _time(text, role):
+    if "_" in text:  # Python's int() and float() take 1_000, a CSV parser does not
+        raise ValueError(text)
+    if role == "stamp_ns":
+        stamp = int(text)
+        if not -(2**63) <= stamp < 2**63:  # stamps are 64-bit integers
+            raise ValueError(text)
+        return float(stamp // 10**9) + (stamp % 10**9) * 1e-9
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(text)
+    return value
+
+
+def _wrap(step, rules):
+    if rules.counter is None:
+        return step
+    bits, _ = COUNTERS[rules.counter]
+    return (step + 2 ** (bits - 1)) % 2**bits - 2 ** (bits - 1)
+
+
+def _dt(t0, t1):
+    return None if t0 is None or t1 is None else t1 - t0
+
+
+def read_all(path, rules, chunk_bytes=1 << 24):
+    reader = LogReader(path, rules, chunk_bytes=chunk_bytes)
+    chunks = list(reader)
+    issues = sorted((i.line, i.kind) for c in chunks for i in c.issues)
+    rows = []
+    for c in chunks:
+        times = c.times if c.times is not None else [None] * len(c)
+        rows += zip(c.lines.tolist(), c.left.tolist(), c.right.tolist(), list(times), strict=True)
+    start = next((c.start for c in chunks if len(c)), None)
+    return rows, issues, start
+
+
+FAULTS = ["x", "", "nan", "inf", "1.5", "1_0", " 7 ", "1e3", "+4", "-0", "99999999999999999999"]
+
+
+@st.composite
+def logs(draw):
+    cumulative = draw(st.booleans())
+    time_role = draw(st.sampled_from([None, "t", "stamp_ns"]))
+    counter = draw(st.sampled_from([None, "u16", "i16"])) if cumulative else None
+    n = draw(st.integers(0, 30))
+    names = ([time_role] if time_role else []) + (
+        ["left_total", "right_total"] if cumulative else ["left", "right"]
+    )
+    lines = ["# a log", ",".join(names)]
+    t, total = 0.0, [draw(st.integers(-40_000, 40_000)), 0]
+    for _ in range(n):
+        t += draw(st.sampled_from([0.05, 0.05, 0.05, 0.1, 0.5, -0.2]))
+        steps = [draw(st.integers(-30, 30)), draw(st.integers(-30, 30))]
+        if draw(st.integers(0, 20)) == 0:
+            steps[0] = draw(st.integers(-40_000, 40_000))  # a jump
+        total = [a + b for a, b in zip(total, steps, strict=True)]
+        if counter is not None and draw(st.integers(0, 3)):
+            bits, low = COUNTERS[counter]
+            shown = [(v - low) % 2**bits + low for v in total]
+        else:
+            shown = total if cumulative else steps
+        stamp = str(round(t * 1e9) + 10**18) if time_role == "stamp_ns" else f"{t:.3f}"
+        fields = ([stamp] if time_role else []) + [str(v) for v in shown]
+        fault = draw(st.integers(0, 12))
+        if fault == 0:
+            fields[draw(st.integers(0, len(fields) - 1))] = draw(st.sampled_from(FAULTS))
+        elif fault == 1:
+            fields = fields[:-1]
+        elif fault == 2:
+            lines.append(draw(st.sampled_from(["", "# note", "   "])))
+        lines.append(",".join(fields))
+    rules = LogRules(
+        counter=counter,
+        max_pulse_rate=draw(st.sampled_from([None, 200.0, 900.0])),
+        interval=draw(st.sampled_from([None, 0.0625])),  # exact in binary: see the live test
+        max_gap=draw(st.sampled_from([None, 0.3])),
+    )
+    return "\n".join(lines) + draw(st.sampled_from(["\n", ""])), rules, cumulative, time_role
+
+
+@settings(max_examples=60, deadline=None)
+@given(case=logs(), chunk=st.sampled_from([48, 1 << 24]))
+def test_the_reader_follows_the_rules_line_by_line(tmp_path_factory, case, chunk):
+    text, rules, cumulative, time_role = case
+    path = tmp_path_factory.mktemp("log") / "log.csv"
+    path.write_text(text)
+    want_rows, want_issues, want_start = reference(text, rules, cumulative, time_role)
+    rows, issues, start = read_all(path, rules, chunk_bytes=chunk)
+    assert issues == want_issues
+    assert rows == want_rows  # counts, lines and times exactly
+    if rows:
+        assert start == want_start
+
+
+@settings(max_examples=40, deadline=None)
+@given(case=logs())
+def test_the_live_stream_gives_the_file_readers_counts_and_issues(tmp_path_factory, case):
+    text, rules, cumulative, time_role = case
+    step = rules.interval if time_role is None else 0.0  # the host's clock, without a time
+    if not cumulative or (step is None and rules.max_pulse_rate is not None):
+        return  # a live robot sends counter readings; a file without times has no clock
+    path = tmp_path_factory.mktemp("log") / "log.csv"
+    path.write_text(text)
+    rows, issues, _ = read_all(path, rules)
+    names = text.split("\n")[1].split(",")
+    stream = CounterStream(rules, fields=tuple(names))
+    got = []
+    for number, line in enumerate(text.split("\n"), start=1):
+        reading = stream.feed(line, number, now=(step or 0.0) * stream.readings)
+        if reading is not None:
+            got.append((number, *reading))
+    stream.finish()
+    assert sorted((i.line, i.kind) for i in stream.issues) == issues
+    assert [(n, a, b) for n, _, a, b in got[1:]] == [r[:3] for r in rows]
+    if time_role:
+        assert [t for _, t, _, _ in got[1:]] == [r[3] for r in rows]
+
+
+def test_a_gap_among_the_first_readings_waits_for_the_median(tmp_path):
+    times = np.concatenate([[0.0, 2.0], 2.0 + 0.05 * np.arange(1, MEDIAN_WINDOW + 10)])
+    text = "t,left_total,right_total\n" + "".join(f"{t:.2f},0,0\n" for t in times)
+    path = tmp_path / "log.csv"
+    path.write_text(text)
+    _rows, issues, _ = read_all(path, LogRules(), chunk_bytes=64)
+    assert issues == [(3, "gap")]  # found once 1000 steps gave the median, 0.05 s
+    stream = CounterStream(LogRules(), fields=("t", "left_total", "right_total"))
+    for number, line in enumerate(text.splitlines()[:50], start=1):
+        stream.feed(line, number, 0.0)
+    assert stream.issues == []  # not yet known
+    assert [(i.line, i.kind) for i in stream.finish()] == [(3, "gap")]  # median of 48 steps
