@@ -6,6 +6,7 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from robosurvey.coverage import exact as exact_module
 from robosurvey.coverage.exact import detection_cdf, detection_probabilities, minkowski_octagons
 from robosurvey.coverage.grid import Grid, Target
 from robosurvey.coverage.planners import PLANNERS, lawnmower, plan
@@ -105,3 +106,46 @@ def test_scale_invariance_in_cell_units():
         target = Target.in_cells(*target_cells, cell_size=s)
         cdfs.append(detection_cdf(lawnmower(grid), grid, target, sensor_range=0.4 * s))
     np.testing.assert_allclose(cdfs[0], cdfs[1], atol=1e-12)
+
+
+def test_a_prior_that_is_the_same_everywhere_gives_the_uniform_numbers():
+    grid = Grid(rows=5, cols=6, cell_size=0.3)
+    flat = Grid(rows=5, cols=6, cell_size=0.3, prior=np.full((5, 6), 3.7))
+    target = Target.in_cells(0.9, 0.4, cell_size=0.3)
+    for name in PLANNERS:
+        for r in (0.15, 0.09, 0.24):
+            cells = plan(name, grid, target, sensor_range=r)
+            np.testing.assert_allclose(
+                detection_probabilities(cells, flat, target, sensor_range=r),
+                detection_probabilities(cells, grid, target, sensor_range=r),
+                rtol=0,
+                atol=1e-15,
+            )
+
+
+def test_a_prior_weights_each_cell_by_its_share_for_a_point_object():
+    # with R = S / 2 a point object is found exactly when its cell is entered, so the
+    # detection probabilities are the normalised prior in visiting order
+    prior = np.arange(1.0, 7.0).reshape(2, 3)
+    grid = Grid(rows=2, cols=3, cell_size=1.0, prior=prior)
+    cells = lawnmower(Grid(rows=2, cols=3, cell_size=1.0))
+    p = detection_probabilities(cells, grid, Target(dx=0, dy=0))
+    np.testing.assert_allclose(p, prior[cells[:, 0], cells[:, 1]] / prior.sum(), atol=1e-15)
+
+
+def test_prior_pieces_add_up_to_the_whole_detected_area():
+    # the per-cell pieces of one pattern sum to the area the uniform model clips in one piece
+    grid = Grid(rows=6, cols=6, cell_size=1.0)
+    target = Target(dx=0.9, dy=0.4)
+    cells = plan("floodfill", grid, target)
+    window = exact_module._window(False, 0.5, 0.9, 0.4, 128)
+    reached = exact_module.first_steps(cells, grid)
+    padded = exact_module._Padded.build(grid.free_mask(), reached, window.reach + 1)
+    keys = exact_module._pattern_keys(
+        window, np.arange(1, 20), cells, exact_module._ROTATIONS[(0, 1)], padded
+    )
+    for row in keys:
+        key = tuple(int(v) for v in row)
+        assert exact_module._pattern_cell_areas(window, key).sum() == pytest.approx(
+            exact_module._pattern_probability(window, key), abs=1e-13
+        )

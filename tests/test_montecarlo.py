@@ -4,6 +4,7 @@ import pytest
 from robosurvey.coverage.exact import detection_cdf, detection_probabilities
 from robosurvey.coverage.grid import Grid, Target
 from robosurvey.coverage.montecarlo import empirical_cdf, simulate_detections
+from robosurvey.coverage.objects import random_objects
 from robosurvey.coverage.planners import plan
 from robosurvey.errors import InputError
 
@@ -53,3 +54,40 @@ def test_trials_must_be_positive():
     grid = Grid(rows=2, cols=2)
     with pytest.raises(InputError, match="trials must be a positive integer, got 0"):
         simulate_detections(plan("lawnmower", grid), grid, Target(dx=0, dy=0), trials=0)
+
+
+# a 5 x 6 field with three blocked cells and a prior that varies 1000-fold, and a walk over
+# it with revisits; sensor ranges below, at and above S / 2
+MASK = np.ones((5, 6), dtype=bool)
+MASK[2, 2] = MASK[2, 3] = MASK[0, 5] = False
+PRIOR = np.random.default_rng(0).random((5, 6)) ** 3
+WALK = [(0, 0), (0, 1), (0, 2), (0, 3), (0, 4), (1, 4), (1, 5), (2, 5), (2, 4), (3, 4), (3, 3)]
+WALK += [(3, 2), (3, 1), (2, 1), (1, 1), (1, 2), (1, 3), (1, 2), (1, 1), (1, 0), (2, 0), (3, 0)]
+WALK += [(4, 0), (4, 1), (4, 2), (4, 3), (4, 4), (4, 5), (3, 5)]
+
+
+@pytest.mark.parametrize(("dx", "dy", "r"), [(0.5, 0.25, 0.5), (1.0, 1.0, 0.5), (0.5, 0.25, 0.3)])
+def test_exact_and_monte_carlo_agree_with_a_prior_and_obstacles(dx, dy, r):
+    s = 0.3
+    grid = Grid(rows=5, cols=6, cell_size=s, free=MASK, prior=PRIOR)
+    target = Target.in_cells(dx, dy, cell_size=s)
+    cells = np.array(WALK)
+    exact = detection_cdf(cells, grid, target, sensor_range=r * s)
+    result = simulate_detections(cells, grid, target, trials=TRIALS, sensor_range=r * s, rng=11)
+    empirical = empirical_cdf(result, len(cells))
+    sigma = np.sqrt(exact * (1 - exact) / TRIALS) + 1e-12
+    assert np.all(np.abs(empirical - exact) <= 4 * sigma + 1e-9)
+    # the prior matters: the uniform model's curve is far outside the same band
+    uniform = detection_cdf(cells, Grid(rows=5, cols=6, cell_size=s, free=MASK), target)
+    assert np.max(np.abs(empirical - uniform) / sigma) > 20
+
+
+def test_objects_are_drawn_from_the_prior():
+    grid = Grid(rows=5, cols=6, cell_size=1.0, free=MASK, prior=PRIOR)
+    objects = random_objects(grid, 200_000, np.random.default_rng(5))
+    counts = np.zeros((5, 6))
+    np.add.at(counts, (objects[:, 1].astype(int), objects[:, 0].astype(int)), 1)
+    w = grid.cell_weights()
+    sigma = np.sqrt(w * (1 - w) / len(objects))
+    assert np.all(np.abs(counts / len(objects) - w) <= 4 * sigma + 1e-12)
+    assert counts[~MASK].sum() == 0

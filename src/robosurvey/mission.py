@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from robosurvey.coverage.exact import detection_probabilities
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of, world_from_cells
 from robosurvey.coverage.metrics import step_times
+from robosurvey.coverage.objects import first_contacts, nearest_points, random_objects
 from robosurvey.coverage.planners import plan
 from robosurvey.errors import InputError
 from robosurvey.odometry.methods import integrate
@@ -113,89 +114,6 @@ def _turn(a: tuple[int, int], b: tuple[int, int]) -> int:
 
 def _paused(moves: list[Move], pause: bool) -> list[Move]:
     return [("wait", 1.0), *moves, ("wait", 1.0)] if pause else moves
-
-
-def _oriented_hits(
-    objects: NDArray[np.float64],
-    half: tuple[float, float],
-    poses: NDArray[np.float64],
-    reach: float,
-) -> NDArray[np.bool_]:
-    """``(N, M)`` True where object n (x, y, angle) meets the footprint square of half-side
-    ``reach`` centred on pose m and turned with it (separating axes of two rectangles)."""
-    d = objects[:, None, :2] - poses[None, :, :2]
-    a, t = objects[:, None, 2], poses[None, :, 2]
-    ca, sa, ct, st = np.cos(a), np.sin(a), np.cos(t), np.sin(t)
-    hx, hy = half
-    cross_c = np.abs(ca * ct + sa * st)  # |cos(a - t)|
-    cross_s = np.abs(sa * ct - ca * st)  # |sin(a - t)|
-    # footprint axes
-    along = np.abs(d[..., 0] * ct + d[..., 1] * st)
-    side = np.abs(-d[..., 0] * st + d[..., 1] * ct)
-    ok: NDArray[np.bool_] = along <= reach + hx * cross_c + hy * cross_s
-    ok &= side <= reach + hx * cross_s + hy * cross_c
-    # object axes
-    u = np.abs(d[..., 0] * ca + d[..., 1] * sa)
-    v = np.abs(-d[..., 0] * sa + d[..., 1] * ca)
-    ok &= u <= hx + reach * (cross_c + cross_s)
-    ok &= v <= hy + reach * (cross_s + cross_c)
-    return ok
-
-
-def first_contacts(
-    objects: NDArray[np.float64],
-    target: Target,
-    poses: NDArray[np.float64],
-    reach: float,
-    cell: float,
-) -> NDArray[np.int64]:
-    """Index of the first pose whose footprint meets each object, -1 if none.
-
-    Objects are ``(N, 3)`` (x, y, angle); poses ``(M, 3)``. Poses and objects are binned by
-    cells of side ``cell`` so that each object is tested only against poses near it.
-    """
-    out = np.full(len(objects), -1, dtype=np.int64)
-    if len(objects) == 0 or len(poses) == 0:
-        return out
-    half = (target.dx / 2, target.dy / 2)
-    near = reach * math.sqrt(2) + target.circumradius
-    span = math.ceil(near / cell)
-    pose_bins = np.floor(poses[:, :2] / cell).astype(np.int64)
-    object_bins = np.floor(objects[:, :2] / cell).astype(np.int64)
-    keys, inverse = np.unique(object_bins, axis=0, return_inverse=True)
-    for g, (bx, by) in enumerate(keys.tolist()):
-        members = np.flatnonzero(inverse.ravel() == g)
-        close = np.flatnonzero(
-            (np.abs(pose_bins[:, 0] - bx) <= span) & (np.abs(pose_bins[:, 1] - by) <= span)
-        )
-        if close.size == 0:
-            continue
-        hits = _oriented_hits(objects[members], half, poses[close], reach)
-        any_hit = hits.any(axis=1)
-        first = np.argmax(hits, axis=1)
-        out[members[any_hit]] = close[first[any_hit]]
-    return out
-
-
-def nearest_points(
-    objects: NDArray[np.float64], target: Target, positions: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """The point of each object (x, y, angle) nearest to the matching position ``(N, 2)``."""
-    c, s = np.cos(objects[:, 2]), np.sin(objects[:, 2])
-    d = positions - objects[:, :2]
-    local = np.stack([d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c], axis=1)
-    local = np.clip(local, [-target.dx / 2, -target.dy / 2], [target.dx / 2, target.dy / 2])
-    return objects[:, :2] + np.stack(
-        [local[:, 0] * c - local[:, 1] * s, local[:, 0] * s + local[:, 1] * c], axis=1
-    )
-
-
-def random_objects(grid: Grid, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
-    """``(n, 3)`` objects (x, y, angle): centres uniform over the free cells, angles in [0, pi)."""
-    free = np.argwhere(grid.free_mask())
-    cells = free[rng.integers(len(free), size=n)]
-    xy = (cells[:, ::-1] + rng.random((n, 2))) * grid.cell_size
-    return np.column_stack([xy, rng.random(n) * np.pi])
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

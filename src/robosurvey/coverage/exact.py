@@ -1,24 +1,29 @@
-"""The exact cumulative probability of detection of a path (NOTES.md section 1).
+"""The exact cumulative probability of detection of a path (``docs/surveying.md``).
 
-An object (a ``dx x dy`` rectangle, centre uniform over the free area, orientation ``a``
-uniform in ``[0, pi)``) is detected at step k when the footprint of step k (see
-:mod:`robosurvey.coverage.footprint`) is the first to intersect it. For a fixed orientation
-the object meets a rectangle F exactly when its centre lies in the Minkowski sum F + O(a), an
-octagon, so the probability that step k detects it is::
+An object (a ``dx x dy`` rectangle, orientation ``a`` uniform in ``[0, pi)``, centre uniform
+inside a free cell, the cell drawn with the grid's prior) is detected at step k when the
+footprint of step k (see :mod:`robosurvey.coverage.footprint`) is the first to intersect it.
+For a fixed orientation the object meets a rectangle F exactly when its centre lies in the
+Minkowski sum F + O(a), an octagon, so the probability that step k detects it is::
 
-    P_k = E_a[ area((B_k + O(a)) n Area \\ U_j<k (F_j + O(a))) ] / area(Area)
+    P_k = E_a[ sum_c w_c area((B_k + O(a)) n C_c \\ U_j<k (F_j + O(a))) ]
 
-where B_k is the part of step k's footprint not covered by the cell it came from. The
-octagon areas are computed exactly with polygon clipping (shapely/GEOS) and the mean over
-orientations by the midpoint rule on ``orientations`` equally spaced angles, whose error is
-second order in their spacing (about 1e-5 on the CDF for 128 angles; measured in the tests).
+where B_k is the part of step k's footprint not covered by the cell it came from, C_c the
+square of free cell c and w_c its prior weight per unit area (``1 / area`` without a prior,
+when the sum is one clipped area over the area's size). Each octagon piece is weighted by the
+prior of the cell it lies in. The octagon areas are computed exactly with polygon clipping
+(shapely/GEOS) and the mean over orientations by the midpoint rule on ``orientations`` equally
+spaced angles, whose error is second order in their spacing (about 1e-5 on the CDF for 128
+angles; measured in the tests).
 
 Speed comes from locality. Only footprints within two object radii of B_k can overlap its
 octagon, and only cells within one radius hold centres it can detect, so P_k depends only on
 a small *pattern*: which nearby cells and edges were explored before step k, and which nearby
 cells are inside the area. Patterns are rotated so that every move arrives from the west
 (the orientation average is invariant under the rotation), gathered for all steps at once
-with numpy, and the geometry is computed once per distinct pattern.
+with numpy, and the geometry is computed once per distinct pattern. With a prior, a pattern
+stores the area it detects in each cell of its window, and each step weights those areas by
+the prior of the cells they lie in, so patterns are shared by every prior.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import shapely
@@ -33,7 +39,6 @@ from numpy.typing import NDArray
 
 from robosurvey.coverage.footprint import FirstSteps, first_steps
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
-from robosurvey.errors import InputError
 
 __all__ = [
     "DEFAULT_ORIENTATIONS",
@@ -47,6 +52,7 @@ DEFAULT_ORIENTATIONS = 128
 """Orientation samples of the midpoint rule over ``[0, pi)``."""
 
 _TOL = 1e-9
+_CHUNK = 1 << 15  # steps weighted at once (about 16 kB each)
 Box = tuple[float, float, float, float]  # x0, y0, x1, y1 in cell units
 
 
@@ -187,9 +193,9 @@ def _merge_boxes(boxes: list[Box]) -> list[Box]:
     return boxes
 
 
-@functools.lru_cache(maxsize=1 << 16)
-def _pattern_probability(window: _Window, key: tuple[int, ...]) -> float:
-    """Mean over orientations of the area (in cell areas) newly detected in one pattern."""
+def _newly_detected(window: _Window, key: tuple[int, ...]) -> tuple[Any, list[Box]]:
+    """Per orientation, the centres the step newly detects (before clipping to the area), and
+    the boxes of the window's cells that are inside the area (empty when none is)."""
     n_area, n_nodes = len(window.area_cells), len(window.prior_nodes)
     bits = _key_bits(key, n_area + n_nodes + len(window.prior_edges))
     in_area = bits[:n_area].astype(bool)
@@ -197,16 +203,14 @@ def _pattern_probability(window: _Window, key: tuple[int, ...]) -> float:
     explored_edges = bits[n_area + n_nodes : n_area + n_nodes + len(window.prior_edges)].astype(
         bool
     )
-    if not in_area.any():
-        return 0.0
+    cells = [
+        (j - 0.5, i - 0.5, j + 0.5, i + 0.5)
+        for (i, j), inside in zip(window.area_cells, in_area, strict=True)
+        if inside
+    ]
+    if not cells:
+        return None, []
     r = window.r
-    area = shapely.union_all(
-        [
-            shapely.box(j - 0.5, i - 0.5, j + 0.5, i + 0.5)
-            for (i, j), inside in zip(window.area_cells, in_area, strict=True)
-            if inside
-        ]
-    )
     priors = [
         _node_box(i, j, r)
         for (i, j), e in zip(window.prior_nodes, explored_nodes, strict=True)
@@ -225,7 +229,32 @@ def _pattern_probability(window: _Window, key: tuple[int, ...]) -> float:
             [minkowski_octagons(b, window.dx, window.dy, angles) for b in _merge_boxes(priors)]
         )
         new = shapely.difference(new, shapely.union_all(shapely.polygons(rings), axis=0))
+    return new, cells
+
+
+@functools.lru_cache(maxsize=1 << 16)
+def _pattern_probability(window: _Window, key: tuple[int, ...]) -> float:
+    """Mean over orientations of the area (in cell areas) newly detected in one pattern."""
+    new, cells = _newly_detected(window, key)
+    if not cells:
+        return 0.0
+    area = shapely.union_all([shapely.box(*cell) for cell in cells])
     return float(np.mean(shapely.area(shapely.intersection(new, area))))
+
+
+@functools.lru_cache(maxsize=1 << 14)
+def _pattern_cell_areas(window: _Window, key: tuple[int, ...]) -> NDArray[np.float64]:
+    """``(len(window.area_cells),)`` mean over orientations of the area (in cell areas)
+    newly detected inside each of the window's cells (0 for cells outside the area)."""
+    out = np.zeros(len(window.area_cells))
+    new, cells = _newly_detected(window, key)
+    if not cells:
+        return out
+    inside = _key_bits(key, len(window.area_cells))
+    pieces = np.stack([shapely.area(shapely.clip_by_rect(new, *cell)) for cell in cells])
+    out[np.flatnonzero(inside)] = pieces.mean(axis=1)
+    out.setflags(write=False)
+    return out
 
 
 # Canonical offsets (row, col), move arriving from the west, to actual offsets for each move
@@ -380,8 +409,6 @@ def detection_probabilities(
     (1 for a path that explores every free cell with R >= S / 2).
     """
     cells = check_cells(cells, grid)
-    if not grid.is_uniform:
-        raise InputError("the exact detection model does not take a prior yet")
     s = grid.cell_size
     r = sensor_range_of(grid, sensor_range) / s
     dx, dy = target.dx / s, target.dy / s
@@ -390,8 +417,12 @@ def detection_probabilities(
     first = _window(True, r, dx, dy, orientations)
     window = _window(False, r, dx, dy, orientations)
     padded = _Padded.build(grid.free_mask(), reached, max(first.reach, window.reach) + 1)
-    bits0 = _pattern_keys(first, np.array([0]), cells, _ROTATIONS[(0, 1)], padded)
-    out[0] = _pattern_probability(first, tuple(int(v) for v in bits0[0]))
+    weights = (
+        None
+        if grid.is_uniform
+        else np.pad(grid.cell_weights(), padded.pad, constant_values=0.0).ravel()
+    )
+    groups = [(first, np.array([0]), _ROTATIONS[(0, 1)])]
     if len(cells) > 1:
         moves = np.diff(cells, axis=0)
         active = ~_already_covered(cells, reached, r)
@@ -400,18 +431,45 @@ def detection_probabilities(
                 (moves[:, 0] == direction[0]) & (moves[:, 1] == direction[1])
             )
             steps = steps[active[steps]]
-            if steps.size == 0:
-                continue
-            keys = _pattern_keys(window, steps, cells, rotation, padded)
-            representatives, group = _unique_rows(keys)
-            values = np.array(
-                [
-                    _pattern_probability(window, tuple(int(v) for v in keys[i]))
-                    for i in representatives
-                ]
-            )
+            if steps.size:
+                groups.append((window, steps, rotation))
+    for win, steps, rotation in groups:
+        keys = _pattern_keys(win, steps, cells, rotation, padded)
+        representatives, group = _unique_rows(keys)
+        patterns = [tuple(int(v) for v in keys[i]) for i in representatives]
+        if weights is None:
+            values = np.array([_pattern_probability(win, key) for key in patterns])
             out[steps] = values[group]
-    return out / grid.n_free
+        else:
+            areas = np.stack([_pattern_cell_areas(win, key) for key in patterns])
+            out[steps] = _weighted(areas, group, win, steps, cells, rotation, padded, weights)
+    if weights is None:
+        out /= grid.n_free
+    return out
+
+
+def _weighted(
+    areas: NDArray[np.float64],
+    group: NDArray[np.int64],
+    window: _Window,
+    steps: NDArray[np.int64],
+    cells: NDArray[np.int64],
+    rotation: NDArray[np.int64],
+    padded: _Padded,
+    weights: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Detection probability of each step: the areas its pattern detects in each window cell
+    (``areas[group]``, in cell areas) times the prior weight of those cells."""
+    w = padded.width
+    base = (cells[steps, 0] + padded.pad) * w + cells[steps, 1] + padded.pad
+    off = np.array(window.area_cells) @ rotation.T
+    flat = off[:, 0] * w + off[:, 1]
+    out = np.empty(len(steps))
+    for i in range(0, len(steps), _CHUNK):
+        part = slice(i, i + _CHUNK)
+        cell_weights = np.take(weights, base[part, None] + flat[None, :])
+        out[part] = np.einsum("ij,ij->i", areas[group[part]], cell_weights)
+    return out
 
 
 def detection_cdf(

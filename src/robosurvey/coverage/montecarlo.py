@@ -1,9 +1,10 @@
 """Monte Carlo check of the detection model: random objects tested against the path.
 
-An implementation independent of :mod:`robosurvey.coverage.exact`: it draws objects (centre
-uniform over the free area, orientation uniform in ``[0, pi)``) and tests each against the
-node squares and edge rectangles of the path by the separating-axis theorem, with no polygon
-clipping and no patterns. The first step at which any footprint touching the object was
+An implementation independent of :mod:`robosurvey.coverage.exact`: it draws objects from the
+grid's object model (:func:`~robosurvey.coverage.objects.random_objects`: the cell from the
+prior, the centre uniform inside it, the orientation uniform in ``[0, pi)``) and tests each
+against the node squares and edge rectangles of the path by the separating-axis theorem, with
+no polygon clipping and no patterns. The first step at which any footprint touching the object was
 reached is its detection step.
 """
 
@@ -18,9 +19,10 @@ from tqdm import tqdm
 
 from robosurvey.coverage.footprint import NEVER, first_steps
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
+from robosurvey.coverage.objects import objects_meet_boxes, random_objects
 from robosurvey.errors import InputError
 
-__all__ = ["MonteCarloResult", "empirical_cdf", "objects_meet_box", "simulate_detections"]
+__all__ = ["MonteCarloResult", "empirical_cdf", "simulate_detections"]
 
 Rng = np.random.Generator | int | None
 _CHUNK = 1 << 16  # objects tested at once (about 0.5 kB each)
@@ -74,49 +76,6 @@ def empirical_cdf(result: MonteCarloResult, n_steps: int) -> NDArray[np.float64]
     return np.cumsum(counts) / result.trials
 
 
-def _hits(
-    d: NDArray[np.float64],
-    cos: NDArray[np.float64],
-    sin: NDArray[np.float64],
-    object_extent: tuple[NDArray[np.float64], NDArray[np.float64]],
-    object_half: tuple[float, float],
-    box_half: tuple[float, float],
-) -> NDArray[np.bool_]:
-    """Separating-axis test of rotated rectangles against axis-aligned boxes.
-
-    ``d`` ``(N, m, 2)`` is the object centre minus the box centre; ``cos``/``sin`` ``(N, 1)``
-    the object's orientation; ``object_extent`` its half extents along x and y ``(N, 1)``;
-    ``object_half`` and ``box_half`` the half sides. Returns ``(N, m)``, True where they meet.
-    """
-    c, s = np.abs(cos), np.abs(sin)
-    bx, by = box_half
-    ok = np.abs(d[..., 0]) <= bx + object_extent[0]
-    ok &= np.abs(d[..., 1]) <= by + object_extent[1]
-    ok &= np.abs(d[..., 0] * cos + d[..., 1] * sin) <= object_half[0] + bx * c + by * s
-    ok &= np.abs(d[..., 1] * cos - d[..., 0] * sin) <= object_half[1] + bx * s + by * c
-    return ok
-
-
-def objects_meet_box(
-    centres: NDArray[np.float64],
-    angles: NDArray[np.float64],
-    target: Target,
-    box_centre: tuple[float, float],
-    box_half: tuple[float, float],
-) -> NDArray[np.bool_]:
-    """Whether each object (``(N, 2)`` centres [m], ``(N,)`` angles [rad]) meets an
-    axis-aligned box (centre and half sides [m]): the test the Monte Carlo uses."""
-    cos, sin = np.cos(angles)[:, None], np.sin(angles)[:, None]
-    half = (target.dx / 2, target.dy / 2)
-    extent = (
-        half[0] * np.abs(cos) + half[1] * np.abs(sin),
-        half[0] * np.abs(sin) + half[1] * np.abs(cos),
-    )
-    d = (np.asarray(centres, dtype=np.float64) - np.asarray(box_centre))[:, None, :]
-    hit: NDArray[np.bool_] = _hits(d, cos, sin, extent, half, box_half)[:, 0]
-    return hit
-
-
 def simulate_detections(
     cells: NDArray[np.int64],
     grid: Grid,
@@ -147,12 +106,9 @@ def simulate_detections(
     if isinstance(trials, bool) or not isinstance(trials, int | np.integer) or trials < 1:
         raise InputError(f"trials must be a positive integer, got {trials!r}")
     cells = check_cells(cells, grid)
-    if not grid.is_uniform:
-        raise InputError("the Monte Carlo model does not take a prior yet")
     generator = np.random.default_rng(rng)
     s = grid.cell_size
     r = sensor_range_of(grid, sensor_range)
-    half = (target.dx / 2, target.dy / 2)
     reached = first_steps(cells, grid)
     reach = math.floor(0.5 + (r + target.circumradius) / s)
     pad = reach + 2
@@ -167,19 +123,12 @@ def simulate_detections(
         span = range(-reach - 1, reach + 1)
         edge_offsets = np.array([(i, j) for i in span for j in span])
         boxes += [("h", edge_offsets, (s / 2 + r, r)), ("v", edge_offsets, (r, s / 2 + r))]
-    free_cells = np.argwhere(grid.free_mask())
     out = np.empty(trials, dtype=np.int64)
     with tqdm(total=trials, disable=not progress, unit="obj", unit_scale=True, leave=False) as bar:
         for start in range(0, trials, _CHUNK):
             n = min(_CHUNK, trials - start)
-            cell = free_cells[generator.integers(len(free_cells), size=n)]
-            centre = (cell[:, ::-1] + generator.random((n, 2))) * s
-            angle = generator.random(n) * np.pi
-            cos, sin = np.cos(angle)[:, None], np.sin(angle)[:, None]
-            extent = (
-                half[0] * np.abs(cos) + half[1] * np.abs(sin),
-                half[0] * np.abs(sin) + half[1] * np.abs(cos),
-            )
+            objects = random_objects(grid, n, generator)
+            centre, angle = objects[:, :2], objects[:, 2]
             row = np.floor(centre[:, 1] / s).astype(np.int64)[:, None]
             col = np.floor(centre[:, 0] / s).astype(np.int64)[:, None]
             best = np.full(n, NEVER, dtype=np.int64)
@@ -194,7 +143,7 @@ def simulate_detections(
                 else:
                     first = vedges[rr + pad, cc + pad]
                     box_centre = np.stack([(cc + 0.5) * s, (rr + 1.0) * s], axis=-1)
-                hit = _hits(centre[:, None, :] - box_centre, cos, sin, extent, half, box_half)
+                hit = objects_meet_boxes(centre[:, None, :] - box_centre, angle, target, box_half)
                 best = np.minimum(best, np.where(hit, first, NEVER).min(axis=1))
             out[start : start + n] = np.where(best == NEVER, -1, best)
             bar.update(n)

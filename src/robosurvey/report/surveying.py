@@ -8,7 +8,7 @@ import numpy as np
 
 from robosurvey.coverage.exact import detected_region
 from robosurvey.coverage.grid import Grid, Target
-from robosurvey.coverage.montecarlo import objects_meet_box
+from robosurvey.coverage.objects import objects_meet_box
 from robosurvey.coverage.planners import PLANNERS, plan
 from robosurvey.coverage.strips import strip_widths
 from robosurvey.coverage.survey import SurveyComparison, compare_planners, sweep_grids

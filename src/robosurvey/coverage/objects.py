@@ -1,0 +1,177 @@
+"""Hidden objects against sensor footprints: random objects and separating-axis contact tests.
+
+The object model (``docs/surveying.md``): a ``dx x dy`` rectangle whose centre follows the
+grid's prior (uniform inside each free cell, cells weighted by
+:meth:`~robosurvey.coverage.grid.Grid.cell_weights`) and whose orientation is uniform in
+``[0, pi)``. Two rectangles are disjoint exactly when one of their four side directions
+separates them (the separating-axis theorem for convex polygons; Gottschalk, Lin and Manocha
+1996), which is how every contact below is decided, with no polygon clipping:
+
+- :func:`objects_meet_boxes`: objects against axis-aligned boxes, the footprints of the
+  grid model (node squares and edge rectangles), used by the Monte Carlo check;
+- :func:`first_contacts`: objects against square footprints turned with the robot's heading,
+  the footprints of a simulated mission.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robosurvey.coverage.grid import Grid, Target
+
+__all__ = [
+    "first_contacts",
+    "nearest_points",
+    "objects_meet_box",
+    "objects_meet_boxes",
+    "random_objects",
+]
+
+
+def random_objects(grid: Grid, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
+    """``(n, 3)`` objects ``(x [m], y [m], angle [rad])`` drawn from the grid's object model.
+
+    The cell is drawn first (uniformly among the free cells when the grid has no prior, else
+    with the probabilities of :meth:`~robosurvey.coverage.grid.Grid.cell_weights`), then the
+    position inside it, then the angle in ``[0, pi)``: the same draws, in the same order, for
+    the Monte Carlo check and for missions, so a seed fixes both.
+    """
+    free = np.argwhere(grid.free_mask())
+    if grid.is_uniform:
+        cells = free[rng.integers(len(free), size=n)]
+    else:
+        cumulative = np.cumsum(grid.cell_weights()[free[:, 0], free[:, 1]])
+        u = rng.random(n) * cumulative[-1]
+        cells = free[np.minimum(np.searchsorted(cumulative, u, side="right"), len(free) - 1)]
+    xy = (cells[:, ::-1] + rng.random((n, 2))) * grid.cell_size
+    return np.column_stack([xy, rng.random(n) * np.pi])
+
+
+def objects_meet_boxes(
+    offsets: NDArray[np.float64],
+    angles: NDArray[np.float64],
+    target: Target,
+    box_half: tuple[float, float],
+) -> NDArray[np.bool_]:
+    """Separating-axis test of objects against axis-aligned boxes of one size.
+
+    Parameters
+    ----------
+    offsets
+        ``(N, M, 2)`` object centre minus box centre [m], ``M`` boxes per object.
+    angles
+        ``(N,)`` object orientations [rad].
+    target
+        The object's sides.
+    box_half
+        Half sides of the boxes along x and y [m].
+
+    Returns
+    -------
+    ``(N, M)`` True where object n meets box m (touching counts).
+    """
+    cos, sin = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    c, s = np.abs(cos), np.abs(sin)
+    hx, hy = target.dx / 2, target.dy / 2
+    bx, by = box_half
+    ex, ey = hx * c + hy * s, hx * s + hy * c
+    d = offsets
+    ok: NDArray[np.bool_] = np.abs(d[..., 0]) <= bx + ex
+    ok &= np.abs(d[..., 1]) <= by + ey
+    ok &= np.abs(d[..., 0] * cos + d[..., 1] * sin) <= hx + bx * c + by * s
+    ok &= np.abs(d[..., 1] * cos - d[..., 0] * sin) <= hy + bx * s + by * c
+    return ok
+
+
+def objects_meet_box(
+    centres: NDArray[np.float64],
+    angles: NDArray[np.float64],
+    target: Target,
+    box_centre: tuple[float, float],
+    box_half: tuple[float, float],
+) -> NDArray[np.bool_]:
+    """Whether each object (``(N, 2)`` centres [m], ``(N,)`` angles [rad]) meets one
+    axis-aligned box (centre and half sides [m]): :func:`objects_meet_boxes` for one box."""
+    d = (np.asarray(centres, dtype=np.float64) - np.asarray(box_centre))[:, None, :]
+    hit: NDArray[np.bool_] = objects_meet_boxes(d, np.asarray(angles), target, box_half)[:, 0]
+    return hit
+
+
+def _oriented_hits(
+    objects: NDArray[np.float64],
+    half: tuple[float, float],
+    poses: NDArray[np.float64],
+    reach: float,
+) -> NDArray[np.bool_]:
+    """``(N, M)`` True where object n (x, y, angle) meets the footprint square of half-side
+    ``reach`` centred on pose m and turned with it (separating axes of two rectangles)."""
+    d = objects[:, None, :2] - poses[None, :, :2]
+    a, t = objects[:, None, 2], poses[None, :, 2]
+    ca, sa, ct, st = np.cos(a), np.sin(a), np.cos(t), np.sin(t)
+    hx, hy = half
+    cross_c = np.abs(ca * ct + sa * st)  # |cos(a - t)|
+    cross_s = np.abs(sa * ct - ca * st)  # |sin(a - t)|
+    # footprint axes
+    along = np.abs(d[..., 0] * ct + d[..., 1] * st)
+    side = np.abs(-d[..., 0] * st + d[..., 1] * ct)
+    ok: NDArray[np.bool_] = along <= reach + hx * cross_c + hy * cross_s
+    ok &= side <= reach + hx * cross_s + hy * cross_c
+    # object axes
+    u = np.abs(d[..., 0] * ca + d[..., 1] * sa)
+    v = np.abs(-d[..., 0] * sa + d[..., 1] * ca)
+    ok &= u <= hx + reach * (cross_c + cross_s)
+    ok &= v <= hy + reach * (cross_s + cross_c)
+    return ok
+
+
+def first_contacts(
+    objects: NDArray[np.float64],
+    target: Target,
+    poses: NDArray[np.float64],
+    reach: float,
+    cell: float,
+) -> NDArray[np.int64]:
+    """Index of the first pose whose footprint meets each object, -1 if none.
+
+    Objects are ``(N, 3)`` (x, y, angle); poses ``(M, 3)`` (x, y, heading); each footprint is
+    the square of half side ``reach`` [m] centred on the pose and turned with its heading.
+    Poses and objects are binned by cells of side ``cell`` so that each object is tested only
+    against poses near it.
+    """
+    out = np.full(len(objects), -1, dtype=np.int64)
+    if len(objects) == 0 or len(poses) == 0:
+        return out
+    half = (target.dx / 2, target.dy / 2)
+    near = reach * math.sqrt(2) + target.circumradius
+    span = math.ceil(near / cell)
+    pose_bins = np.floor(poses[:, :2] / cell).astype(np.int64)
+    object_bins = np.floor(objects[:, :2] / cell).astype(np.int64)
+    keys, inverse = np.unique(object_bins, axis=0, return_inverse=True)
+    for g, (bx, by) in enumerate(keys.tolist()):
+        members = np.flatnonzero(inverse.ravel() == g)
+        close = np.flatnonzero(
+            (np.abs(pose_bins[:, 0] - bx) <= span) & (np.abs(pose_bins[:, 1] - by) <= span)
+        )
+        if close.size == 0:
+            continue
+        hits = _oriented_hits(objects[members], half, poses[close], reach)
+        any_hit = hits.any(axis=1)
+        first = np.argmax(hits, axis=1)
+        out[members[any_hit]] = close[first[any_hit]]
+    return out
+
+
+def nearest_points(
+    objects: NDArray[np.float64], target: Target, positions: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """The point of each object (x, y, angle) nearest to the matching position ``(N, 2)``."""
+    c, s = np.cos(objects[:, 2]), np.sin(objects[:, 2])
+    d = positions - objects[:, :2]
+    local = np.stack([d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c], axis=1)
+    local = np.clip(local, [-target.dx / 2, -target.dy / 2], [target.dx / 2, target.dy / 2])
+    return objects[:, :2] + np.stack(
+        [local[:, 0] * c - local[:, 1] * s, local[:, 0] * s + local[:, 1] * c], axis=1
+    )
