@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from robosurvey.coverage import exact as exact_module
 from robosurvey.coverage.exact import detection_cdf, detection_probabilities, minkowski_octagons
 from robosurvey.coverage.grid import Grid, Target
-from robosurvey.coverage.planners import PLANNERS, lawnmower, plan
+from robosurvey.coverage.planners import PLANNERS, plan
 
 
 def test_minkowski_octagon_has_the_area_of_steiners_formula():
@@ -26,7 +26,7 @@ def test_minkowski_octagon_has_the_area_of_steiners_formula():
 def test_point_object_on_narrow_footprint_counts_rectangles_exactly():
     # R = 0.3 S: step 0 explores a 0.6 x 0.6 square, each move a 1.0 x 0.6 rectangle more
     grid = Grid(rows=2, cols=3, cell_size=1.0)
-    cells = lawnmower(grid)
+    cells = plan("lawnmower", grid)
     cdf = detection_cdf(cells, grid, Target(dx=0, dy=0), sensor_range=0.3)
     np.testing.assert_allclose(cdf, (0.36 + 0.6 * np.arange(6)) / 6, rtol=1e-12)
 
@@ -104,7 +104,7 @@ def test_scale_invariance_in_cell_units():
     for s in (1.0, 0.3):
         grid = Grid(rows=4, cols=5, cell_size=s)
         target = Target.in_cells(*target_cells, cell_size=s)
-        cdfs.append(detection_cdf(lawnmower(grid), grid, target, sensor_range=0.4 * s))
+        cdfs.append(detection_cdf(plan("lawnmower", grid), grid, target, sensor_range=0.4 * s))
     np.testing.assert_allclose(cdfs[0], cdfs[1], atol=1e-12)
 
 
@@ -128,7 +128,7 @@ def test_a_prior_weights_each_cell_by_its_share_for_a_point_object():
     # detection probabilities are the normalised prior in visiting order
     prior = np.arange(1.0, 7.0).reshape(2, 3)
     grid = Grid(rows=2, cols=3, cell_size=1.0, prior=prior)
-    cells = lawnmower(Grid(rows=2, cols=3, cell_size=1.0))
+    cells = plan("lawnmower", Grid(rows=2, cols=3, cell_size=1.0))
     p = detection_probabilities(cells, grid, Target(dx=0, dy=0))
     np.testing.assert_allclose(p, prior[cells[:, 0], cells[:, 1]] / prior.sum(), atol=1e-15)
 

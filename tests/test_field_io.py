@@ -57,14 +57,12 @@ def test_geojson_path_has_the_line_and_every_cell(tmp_path):
     assert len(points) == 30
     first = {(p["properties"]["row"], p["properties"]["col"]): p for p in points}
     assert first[(0, 0)]["geometry"]["coordinates"] == [0.15, 0.15]
-    revisited = [p for p in points if len(p["properties"]["visits"]) > 1]
-    assert len(revisited) == len(cells) - 30
+    revisits = sum(len(p["properties"]["visits"]) - 1 for p in points)
+    assert revisits == len(cells) - 30
     status = main(["plan", "--rows", "5", "--cols", "6", "--out", str(tmp_path / "p.geojson")])
     assert status == 0
-    assert (
-        json.loads((tmp_path / "p.geojson").read_text())["features"][0]["properties"]["steps"]
-        == 31
-    )
+    written = json.loads((tmp_path / "p.geojson").read_text())["features"][0]["properties"]
+    assert written["steps"] == len(cells) - 1
 
 
 def test_run_writes_tum(tmp_path, capsys):

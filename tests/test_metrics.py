@@ -11,7 +11,7 @@ from robosurvey.coverage.metrics import (
     step_times,
     turns_per_step,
 )
-from robosurvey.coverage.planners import lawnmower
+from robosurvey.coverage.planners import plan
 from robosurvey.robot import PAPER_ROBOT
 
 U_PATH = np.array([(0, 0), (0, 1), (0, 2), (1, 2), (1, 1), (1, 0)])
@@ -47,7 +47,7 @@ def test_paper_pn_matches_the_hand_computed_2x3_case():
 
 def test_paper_pn_of_a_point_object_is_the_conditional_probability_one_over_remaining_cells():
     grid = Grid(rows=5, cols=6, cell_size=0.3)
-    pn = paper_pn(lawnmower(grid), grid, Target(dx=0, dy=0))
+    pn = paper_pn(plan("lawnmower", grid), grid, Target(dx=0, dy=0))
     np.testing.assert_allclose(pn, 1 / (30 - np.arange(30)))
 
 

@@ -11,13 +11,14 @@ from robosurvey.cli.common import (
     OneLineParser,
     emit,
     length,
+    non_negative,
     non_negative_int,
     positive_int,
     progress_wanted,
     target_from_text,
 )
 from robosurvey.coverage.grid import Grid, sensor_range_of
-from robosurvey.coverage.planners import PLANNERS, plan
+from robosurvey.coverage.planners import PLANNERS, Start, plan
 from robosurvey.coverage.survey import SurveyComparison, compare_planners
 from robosurvey.errors import UnknownNameError
 from robosurvey.io.paths import read_path_csv, write_path
@@ -52,6 +53,39 @@ def _area_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _start_cell(text: str) -> Start:
+    """``--start``: ``ROW,COL`` or ``auto``."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    parts = text.split(",")
+    try:
+        row, col = (int(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"invalid start {text!r}: expected ROW,COL (e.g. 0,0) or auto"
+        ) from None
+    return (row, col)
+
+
+def _planning_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--start",
+        type=_start_cell,
+        default=None,
+        metavar="ROW,COL|auto",
+        help="start cell, or auto to let each planner choose (default: 0,0, or the first "
+        "free cell row by row)",
+    )
+    parser.add_argument(
+        "--budget",
+        type=non_negative,
+        default=None,
+        metavar="SECONDS",
+        help="time the probabilistic planner's improvement step may take (default: its own "
+        "choice, by the size of the area)",
+    )
+
+
 def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     """Register ``survey`` and ``plan``."""
     survey = subparsers.add_parser(
@@ -62,6 +96,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "and check them by Monte Carlo.",
     )
     _area_arguments(survey)
+    _planning_arguments(survey)
     survey.add_argument(
         "--planners",
         default=None,
@@ -105,6 +140,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         description="Plan a coverage path and write it as CSV (step,row,col,x_m,y_m) or JSON.",
     )
     _area_arguments(plan_parser)
+    _planning_arguments(plan_parser)
     plan_parser.add_argument(
         "--planner",
         default="probabilistic",
@@ -154,6 +190,8 @@ def run_survey(args: argparse.Namespace) -> int:
         trials=args.trials,
         rng=args.seed,
         progress=progress_wanted(args.quiet),
+        start=args.start,
+        budget=args.budget,
     )
 
     def figure() -> Any:
@@ -196,7 +234,14 @@ def run_plan(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey plan``."""
     grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
     target = target_from_text(args.object, grid)
-    cells = plan(args.planner, grid, target, sensor_range=sensor_range_of(grid, args.sensor_range))
+    cells = plan(
+        args.planner,
+        grid,
+        target,
+        sensor_range=sensor_range_of(grid, args.sensor_range),
+        start=args.start,
+        budget=args.budget,
+    )
     if args.out is not None:
         write_path(args.out, cells, grid, planner=args.planner)
     else:

@@ -26,7 +26,7 @@ from robosurvey.coverage.montecarlo import (
     empirical_cdf,
     simulate_detections,
 )
-from robosurvey.coverage.planners import plan
+from robosurvey.coverage.planners import PLANNERS, Start, plan
 from robosurvey.robot import PAPER_ROBOT, RobotSpec, TurnKind
 
 __all__ = [
@@ -181,7 +181,7 @@ def evaluate_path(
     Parameters
     ----------
     cells
-        ``(K, 2)`` path of ``(row, col)``, starting at ``(0, 0)``.
+        ``(K, 2)`` path of ``(row, col)``, starting at any free cell.
     grid, target
         The area and the hidden object.
     name
@@ -281,7 +281,7 @@ def compare_planners(
     grid: Grid,
     target: Target,
     *,
-    planners: Sequence[str] = ("lawnmower", "floodfill", "probabilistic"),
+    planners: Sequence[str] = PLANNERS,
     paths: Sequence[tuple[str, NDArray[np.int64]]] = (),
     sensor_range: float | None = None,
     robot: RobotSpec = PAPER_ROBOT,
@@ -289,16 +289,22 @@ def compare_planners(
     trials: int = 0,
     rng: Rng = None,
     progress: bool = False,
+    start: Start | None = None,
+    budget: float | None = None,
 ) -> SurveyComparison:
     """Plan with each named planner, add the given ``(name, cells)`` paths, evaluate them all.
 
-    The Monte Carlo runs share one generator, seeded once from ``rng``, so a seed gives the
-    same numbers on every run.
+    ``start`` and ``budget`` go to :func:`~robosurvey.coverage.planners.plan`. The Monte
+    Carlo runs share one generator, seeded once from ``rng``, so a seed gives the same
+    numbers on every run.
     """
     target.check_fits(grid)
     r = sensor_range_of(grid, sensor_range)
     generator = np.random.default_rng(rng)
-    items = [(name, plan(name, grid, target, sensor_range=r)) for name in planners]
+    items = [
+        (name, plan(name, grid, target, sensor_range=r, start=start, budget=budget))
+        for name in planners
+    ]
     items += list(paths)
     evaluations = tuple(
         evaluate_path(
@@ -372,7 +378,7 @@ def sweep_grids(target: Target, sides: range, *, cell_size: float = 1.0) -> Swee
                 continue
             grid = Grid(rows=rows, cols=cols, cell_size=cell_size)
             e = {}
-            for name in ("lawnmower", "floodfill", "probabilistic"):
+            for name in PLANNERS:
                 cells = plan(name, grid, target)
                 p = detection_probabilities(cells, grid, target)
                 e[name] = expected_value(p, np.arange(len(p), dtype=np.float64))

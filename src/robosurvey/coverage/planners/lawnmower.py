@@ -1,0 +1,141 @@
+"""The lawn mower: boustrophedon sweeps over a cell decomposition of the free space.
+
+On an open rectangle the path is the paper's figure 1: straight sweeps along the longer side
+joined by U-turns. On any free mask the free space is cut into *boustrophedon cells* (Choset
+and Pignon 1997; Choset 2000): consecutive rows' free runs stay in one cell while each run
+overlaps exactly one run of the row before and that run only this one; a split or a merge of
+runs (an obstacle's top or bottom) starts new cells. Each cell is swept row by row, each run
+from its end nearer the robot; the cells are taken nearest first and joined by shortest
+transfers through free space.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robosurvey.coverage.planners.registry import PlanRequest, register
+from robosurvey.coverage.planners.starts import best_of_starts, corner_flip, strip_frame
+from robosurvey.coverage.planners.walks import Run, Walk, row_runs
+from robosurvey.errors import InputError
+
+__all__ = ["boustrophedon", "decompose", "lawnmower", "sweep_runs"]
+
+Cell = tuple[int, int]
+
+
+def boustrophedon(rows: int, cols: int) -> NDArray[np.int64]:
+    """Rows swept alternately east and west from ``(0, 0)`` on an open ``rows x cols`` grid."""
+    r = np.repeat(np.arange(rows, dtype=np.int64), cols)
+    c = np.tile(np.arange(cols, dtype=np.int64), rows)
+    odd = (r % 2) == 1
+    c[odd] = cols - 1 - c[odd]
+    return np.stack([r, c], axis=1)
+
+
+def decompose(mask: NDArray[np.bool_]) -> list[list[Run]]:
+    """The boustrophedon cells of ``mask`` ``(rows, cols)`` as lists of runs, one per row,
+    top to bottom; cells in the order their first row appears."""
+    runs = row_runs(mask)
+    by_row: dict[int, list[int]] = {}
+    for i, (row, _, _) in enumerate(runs):
+        by_row.setdefault(row, []).append(i)
+
+    def overlapping(i: int, row: int) -> list[int]:
+        _, a, b = runs[i]
+        return [j for j in by_row.get(row, []) if runs[j][1] <= b and a <= runs[j][2]]
+
+    cell_of: dict[int, int] = {}
+    cells: list[list[Run]] = []
+    for i, (row, _, _) in enumerate(runs):
+        above = overlapping(i, row - 1)
+        if len(above) == 1 and len(overlapping(above[0], row)) == 1:
+            cell_of[i] = cell_of[above[0]]
+            cells[cell_of[i]].append(runs[i])
+        else:
+            cell_of[i] = len(cells)
+            cells.append([runs[i]])
+    return cells
+
+
+def sweep_runs(walk: Walk, cells: list[list[Run]]) -> None:
+    """Sweep boustrophedon cells (lists of runs in consecutive rows), nearest cell first: each
+    cell entered at the corner nearest the robot (by Manhattan distance) and swept row by row
+    from there, each run from its end nearer the robot; transfers are shortest paths."""
+    todo = list(range(len(cells)))
+    while todo:
+
+        def entry(
+            k: int, r0: int = walk.position[0], c0: int = walk.position[1]
+        ) -> tuple[int, int, bool]:
+            first, last = cells[k][0], cells[k][-1]
+            d_top = abs(first[0] - r0) + min(abs(first[1] - c0), abs(first[2] - c0))
+            d_bottom = abs(last[0] - r0) + min(abs(last[1] - c0), abs(last[2] - c0))
+            return (min(d_top, d_bottom), k, d_bottom < d_top)
+
+        _, k, upward = min(entry(k) for k in todo)
+        todo.remove(k)
+        for run in reversed(cells[k]) if upward else cells[k]:
+            row, a, b = run
+            if walk.visited[row, a : b + 1].all():
+                continue
+            other = walk.go_to_run(run)
+            walk.sweep(row, walk.position[1], other)
+
+
+def _lawnmower_from(free: NDArray[np.bool_], start: Cell) -> NDArray[np.int64]:
+    """The lawn mower from ``start`` on a free mask in the strip frame (strips are rows)."""
+    rows, cols = free.shape
+    flip = corner_flip(start, rows, cols)
+    if free.all() and flip is not None:
+        return flip(boustrophedon(rows, cols))
+    walk = Walk(free, start)
+    cells = decompose(free)
+    # begin with the decomposition cell holding the start, from its nearest corner
+    home = next(k for k, runs in enumerate(cells) for run in runs if _in_run(start, run))
+    first = cells.pop(home)
+    top, bottom = first[0], first[-1]
+    corners = [(top[0], top[1]), (top[0], top[2]), (bottom[0], bottom[1]), (bottom[0], bottom[2])]
+    nearest = min(corners, key=lambda c: abs(c[0] - start[0]) + abs(c[1] - start[1]))
+    if nearest[0] == bottom[0] and bottom[0] != top[0]:
+        first = first[::-1]
+    walk.transfer(lambda cell: cell == nearest)
+    sweep_runs(walk, [first])
+    sweep_runs(walk, cells)
+    return walk.cells()
+
+
+def _in_run(cell: Cell, run: Run) -> bool:
+    return cell[0] == run[0] and run[1] <= cell[1] <= run[2]
+
+
+@register("lawnmower")
+def lawnmower(request: PlanRequest) -> NDArray[np.int64]:
+    """Boustrophedon sweeps along the longer side over the free space's cell decomposition.
+
+    The robot first goes to the nearest corner of the decomposition cell it starts in (no
+    move when it starts in a corner). ``start="auto"`` tries the corners of the free space
+    and keeps the path with the lowest expected detection time.
+
+    Examples
+    --------
+    >>> from robosurvey.coverage.grid import Grid
+    >>> from robosurvey.coverage.planners import plan
+    >>> plan("lawnmower", Grid(rows=3, cols=2)).tolist()
+    [[0, 0], [1, 0], [2, 0], [2, 1], [1, 1], [0, 1]]
+    """
+    return sweeps(request, along="long")
+
+
+def sweeps(request: PlanRequest, *, along: Literal["long", "short"]) -> NDArray[np.int64]:
+    """The lawn mower with its sweeps along the ``long`` or the ``short`` side of the grid."""
+    if along not in ("long", "short"):
+        raise InputError(f"along must be 'long' or 'short', got {along!r}")
+    grid = request.grid
+    rows_first = (grid.cols >= grid.rows) == (along == "long")
+    frame = strip_frame(grid, rows_first)
+    return best_of_starts(
+        request, lambda start: frame.back(_lawnmower_from(frame.free, frame.to(start)))
+    )

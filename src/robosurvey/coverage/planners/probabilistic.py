@@ -1,0 +1,173 @@
+"""The probabilistic surveying planner: strips worth most first, then an exact improvement.
+
+The paper (section III.A) traverses first the strips worth most: a strip whose neighbours are
+unexplored also detects the objects protruding into it from both sides (2R + 2dz), one with an
+explored neighbour 2R, one between explored strips 2R - 2dz. A cell's worth therefore grows
+with the number of its free, unexplored neighbours, and cells on the border of the free space
+are worth less: no object centre lies outside the area, so nothing protrudes into them from
+beyond it. The exact optimum on small grids (:mod:`robosurvey.coverage.optimum`) shows the
+order that follows (13 of the 15 optimal walks on 4x5 .. 5x6 have it):
+
+1. every second strip of the *inner* free space (ring 1 and inwards, see
+   :func:`~robosurvey.coverage.planners.walks.ring_depth`), each stopping one cell short of the
+   border, consecutive strips joined through one cell of the strip between;
+2. from the end of the last inner strip out to the border, and the whole border ring in one
+   loop;
+3. the strips between, by short hops through visited cells (revisits are cheap by then).
+
+The planner builds this layout on any free mask (strips along either side, phase one on
+either parity of rows, the ring in either sense) beside the lawn mower and flood fill paths
+and the paper-style interleaved layout, keeps the one with the lowest exact expected
+detection time, and improves it (:mod:`robosurvey.coverage.planners.improve`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robosurvey.coverage.planners.floodfill import floodfill, peel
+from robosurvey.coverage.planners.lawnmower import (
+    boustrophedon,
+    decompose,
+    lawnmower,
+    sweep_runs,
+    sweeps,
+)
+from robosurvey.coverage.planners.registry import PlanRequest, register
+from robosurvey.coverage.planners.scoring import expected_time
+from robosurvey.coverage.planners.starts import StripFrame, corner_flip, free_corners, strip_frame
+from robosurvey.coverage.planners.walks import Run, Walk, ring_depth
+
+__all__ = ["layouts", "probabilistic", "strip_layout"]
+
+Cell = tuple[int, int]
+
+
+def _every_second_row(mask: NDArray[np.bool_], parity: int) -> list[list[Run]]:
+    """Boustrophedon cells of the rows ``parity, parity + 2, ...`` of ``mask``, as if those
+    rows were consecutive (runs in rows two apart that overlap continue one cell)."""
+    cells = decompose(mask[parity::2])
+    return [[(parity + 2 * row, a, b) for row, a, b in cell] for cell in cells]
+
+
+def strip_layout(
+    free: NDArray[np.bool_], start: Cell, *, parity: int, sense: int
+) -> NDArray[np.int64]:
+    """The three-phase layout of the module docstring, in the strip frame (strips are rows).
+
+    Parameters
+    ----------
+    free
+        ``(rows, cols)`` free mask.
+    start
+        Start cell.
+    parity
+        Phase one sweeps the inner runs of the rows of this parity (0 or 1).
+    sense
+        +1 or -1: the ring is entered turning left or right.
+    """
+    depth = ring_depth(free)
+    walk = Walk(free, start)
+    sweep_runs(walk, _every_second_row(depth >= 1, parity))
+    peel(walk, depth, range(1), sense=sense)
+    rest = free & ~walk.visited
+    sweep_runs(walk, _every_second_row(rest, 0) + _every_second_row(rest, 1))
+    if walk.remaining:  # cells of the inner space off the strips (masks): peel the rest
+        peel(walk, np.where(walk.visited, -1, depth))
+    return walk.cells()
+
+
+def _interleaved(strips: int, length: int, first: int) -> NDArray[np.int64]:
+    """The paper-style layout on an open rectangle from ``(0, 0)``: strips ``first,
+    first + 2, ...`` out, then the others back (the planner of robosurvey 0.x)."""
+    if strips < 2 or length < 2:
+        return boustrophedon(strips, length)
+    last = length - 1
+    pieces = [np.zeros((1, 2), dtype=np.int64)] if first == 1 else []
+    taken = {0: 0} if first == 1 else {}  # strip -> column visited in phase one
+    for n, strip in enumerate(range(first, strips, 2)):
+        end = last if n % 2 == 0 else 0
+        pieces.append(_segment(strip, last - end, end))
+        if strip + 2 < strips:
+            taken[strip + 1] = end
+            pieces.append(np.array([[strip + 1, end]], dtype=np.int64))
+    row, col = (int(v) for v in pieces[-1][-1])
+    for strip in reversed(range(1 - first, strips, 2)):
+        lo = 1 if taken.get(strip) == 0 else 0
+        hi = last - 1 if taken.get(strip) == last else last
+        entry, exit_ = (lo, hi) if abs(col - lo) <= abs(col - hi) else (hi, lo)
+        beside = strip + 1 if row > strip else strip - 1
+        if row != beside:
+            pieces.append(np.array([[beside, col]], dtype=np.int64))
+        if entry != col:
+            pieces.append(_segment(beside, col + (1 if entry > col else -1), entry))
+        pieces.append(_segment(strip, entry, exit_))
+        row, col = strip, exit_
+    return np.concatenate(pieces)
+
+
+def _segment(row: int, start: int, stop: int) -> NDArray[np.int64]:
+    step = 1 if stop >= start else -1
+    cols = np.arange(start, stop + step, step, dtype=np.int64)
+    return np.stack([np.full(len(cols), row, dtype=np.int64), cols], axis=1)
+
+
+def layouts(request: PlanRequest, start: Cell) -> list[NDArray[np.int64]]:
+    """Every candidate layout from ``start``: the strip layouts (both strip directions, both
+    parities, both senses), the interleaved layouts when ``start`` is a corner of an open
+    rectangle, and the lawn mower and flood fill paths."""
+    grid = request.grid
+    out = []
+    fixed = replace(request, start=start)
+    for rows_first in (grid.cols >= grid.rows, grid.cols < grid.rows):
+        frame = strip_frame(grid, rows_first)
+        s = frame.to(start)
+        for parity in (1, 0):
+            for sense in (1, -1):
+                out.append(frame.back(strip_layout(frame.free, s, parity=parity, sense=sense)))
+        if grid.is_open:
+            out += _corner_interleaved(frame, s)
+    out += [lawnmower(fixed), sweeps(fixed, along="short"), floodfill(fixed)]
+    return out
+
+
+def _corner_interleaved(frame: StripFrame, start: Cell) -> list[NDArray[np.int64]]:
+    rows, cols = frame.free.shape
+    flip = corner_flip(start, rows, cols)
+    if flip is None:
+        return []
+    return [frame.back(flip(_interleaved(rows, cols, first))) for first in (0, 1)]
+
+
+@register("probabilistic")
+def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
+    """The probabilistic surveying planner (see the module docstring).
+
+    Among the candidate layouts (:func:`layouts`) it keeps the one with the lowest exact
+    expected detection time (in seconds when the request has a robot, so turns count), the
+    first among equals; ``start="auto"`` tries the corners of the free space. For a point
+    object on an open rectangle every path that enters each cell once has the same curve,
+    so it is the lawn mower path.
+
+    Examples
+    --------
+    >>> from robosurvey.coverage.grid import Grid, Target
+    >>> from robosurvey.coverage.planners import plan
+    >>> grid = Grid(rows=5, cols=6, cell_size=1.0)
+    >>> path = plan("probabilistic", grid, Target(dx=1.0, dy=1.0))
+    >>> len(path) - grid.n_free  # revisits
+    4
+    """
+    starts = free_corners(request.grid) if request.start == "auto" else [request.start]
+    best: NDArray[np.int64] | None = None
+    best_score = np.inf
+    for start in starts:
+        for cells in layouts(request, start):
+            score = expected_time(cells, request)
+            if score < best_score - 1e-12:
+                best, best_score = cells, score
+    assert best is not None
+    return best

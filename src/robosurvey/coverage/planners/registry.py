@@ -1,0 +1,200 @@
+"""The planner registry: one name per planner, one request type, one lookup function."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Final, Literal, get_args
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
+from robosurvey.coverage.planners.walks import components
+from robosurvey.errors import InputError, UnknownNameError
+from robosurvey.robot import TURN_KINDS, RobotSpec, TurnKind
+
+__all__ = [
+    "PLANNERS",
+    "PlanRequest",
+    "Planner",
+    "PlannerName",
+    "Start",
+    "check_connected",
+    "check_registry",
+    "default_start",
+    "plan",
+    "register",
+]
+
+PlannerName = Literal["lawnmower", "floodfill", "probabilistic"]
+PLANNERS: Final[tuple[PlannerName, ...]] = get_args(PlannerName)
+"""The planners' names, in the order the command line and the report list them."""
+
+Start = tuple[int, int] | Literal["auto"]
+"""A start cell ``(row, col)``, or ``"auto"``: the planner picks the start."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PlanRequest:
+    """Everything a planner is asked, checked by :func:`plan`.
+
+    Attributes
+    ----------
+    grid
+        The area: free mask and prior.
+    target
+        The object the path is optimised for.
+    sensor_range
+        R [m].
+    start
+        The start cell, or ``"auto"``.
+    robot, turn
+        When ``robot`` is given, planners that optimise the detection time do so in seconds
+        (moves at the robot's straight speed, turns of the given kind), else in steps.
+    budget
+        Seconds the improvement step may take; ``None`` for the planner's default.
+    """
+
+    grid: Grid
+    target: Target
+    sensor_range: float
+    start: Start
+    robot: RobotSpec | None = None
+    turn: TurnKind = "pivot"
+    budget: float | None = None
+
+
+Planner = Callable[[PlanRequest], NDArray[np.int64]]
+_REGISTRY: dict[str, Planner] = {}
+
+
+def register(name: PlannerName) -> Callable[[Planner], Planner]:
+    """Register a planner function under ``name`` (which :data:`PlannerName` must list)."""
+
+    def decorate(func: Planner) -> Planner:
+        if name in _REGISTRY:
+            raise RuntimeError(f"planner {name!r} registered twice")
+        _REGISTRY[name] = func
+        return func
+
+    return decorate
+
+
+def check_registry() -> None:
+    """Every listed name has exactly one registered function (run once at import)."""
+    if set(_REGISTRY) != set(PLANNERS):
+        raise RuntimeError(f"planners registered {sorted(_REGISTRY)} but listed {PLANNERS}")
+
+
+def default_start(grid: Grid) -> tuple[int, int]:
+    """The default start cell: ``(0, 0)`` when free, else the first free cell row by row."""
+    r, c = np.argwhere(grid.free_mask())[0]
+    return (int(r), int(c))
+
+
+def _check_start(start: object, grid: Grid) -> Start:
+    if start is None:
+        return default_start(grid)
+    if isinstance(start, str):
+        if start != "auto":
+            raise InputError(f"start must be a (row, col) cell or 'auto', got {start!r}")
+        return "auto"
+    try:
+        row, col = (int(v) for v in start)  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        raise InputError(f"start must be a (row, col) cell or 'auto', got {start!r}") from None
+    if not (0 <= row < grid.rows and 0 <= col < grid.cols):
+        raise InputError(f"start cell ({row}, {col}) is outside the {grid.rows}x{grid.cols} grid")
+    if not grid.is_free((row, col)):
+        raise InputError(f"start cell ({row}, {col}) is blocked")
+    return (row, col)
+
+
+def check_connected(grid: Grid) -> None:
+    """Raise :class:`InputError` naming the parts when the free cells are not 4-connected
+    (a walk cannot reach every free cell)."""
+    if grid.is_open:
+        return
+    parts = components(grid.free_mask())
+    if len(parts) > 1:
+        shown = ", ".join(
+            f"{sum(b - a + 1 for _, a, b in part)} cells at ({part[0][0]}, {part[0][1]})"
+            for part in parts[:4]
+        )
+        more = f" and {len(parts) - 4} more" if len(parts) > 4 else ""
+        raise InputError(
+            f"the free cells form {len(parts)} separate areas ({shown}{more}); "
+            "a walk covers one 4-connected area"
+        )
+
+
+def plan(
+    name: str,
+    grid: Grid,
+    target: Target | None = None,
+    *,
+    sensor_range: float | None = None,
+    start: Start | None = None,
+    robot: RobotSpec | None = None,
+    turn: TurnKind = "pivot",
+    budget: float | None = None,
+) -> NDArray[np.int64]:
+    """Plan a path with the planner registered as ``name`` (one of :data:`PLANNERS`).
+
+    Parameters
+    ----------
+    name
+        The planner.
+    grid
+        The area (any free mask whose free cells are 4-connected; any prior).
+    target
+        The object the path is optimised for; default half a cell by a quarter cell.
+    sensor_range
+        R [m]; ``None`` for S / 2.
+    start
+        Start cell ``(row, col)``; ``None`` for :func:`default_start`; ``"auto"`` lets the
+        planner choose.
+    robot, turn
+        Optimise the expected detection time in seconds for this robot and turn kind.
+    budget
+        Seconds the improvement step may take (``None``: the planner's default).
+
+    Returns
+    -------
+    ``(K, 2)`` int64 path, checked: it starts at the start cell, moves between 4-neighbours,
+    never enters a blocked cell and visits every free cell.
+
+    Raises
+    ------
+    UnknownNameError
+        ``name`` is not a planner.
+    InputError
+        The start cell is outside the grid or blocked, the budget is not a non-negative
+        number of seconds, or the free cells are not 4-connected.
+    """
+    if name not in _REGISTRY:
+        raise UnknownNameError(f"unknown planner {name!r}; choose from {', '.join(PLANNERS)}")
+    target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size) if target is None else target
+    if budget is not None and not (isinstance(budget, int | float) and 0 <= budget < 1e9):
+        raise InputError(f"budget must be a non-negative number of seconds, got {budget!r}")
+    if turn not in TURN_KINDS:
+        raise InputError(f"turn must be one of {', '.join(TURN_KINDS)}, got {turn!r}")
+    check_connected(grid)
+    request = PlanRequest(
+        grid=grid,
+        target=target,
+        sensor_range=sensor_range_of(grid, sensor_range),
+        start=_check_start(start, grid),
+        robot=robot,
+        turn=turn,
+        budget=None if budget is None else float(budget),
+    )
+    cells = check_cells(
+        _REGISTRY[name](request), grid, start=None if request.start == "auto" else request.start
+    )
+    seen = np.zeros(grid.shape, dtype=bool)
+    seen[cells[:, 0], cells[:, 1]] = True
+    if not np.array_equal(seen, grid.free_mask()):  # a planner's defect, not the user's
+        raise RuntimeError(f"planner {name!r} left {int((grid.free_mask() & ~seen).sum())} cells")
+    return cells
