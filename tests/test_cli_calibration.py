@@ -2,7 +2,7 @@ import json
 
 import pytest
 
-from robosurvey.data import optiodom_set
+from robosurvey.data import optiodom_runs, optiodom_set
 from robosurvey.robot import load_robot
 
 DATA = optiodom_set("square-230620202317")
@@ -90,11 +90,11 @@ def test_calibrate_real_runs_and_check_the_written_spec_on_them(cli, tmp_path):
 
 def test_lsq_on_real_runs(cli):
     status, out, _ = cli(
-        "calibrate", "lsq", "--runs", *RUNS, "--format", "optiodom", "--json", "-"
+        "calibrate", "lsq", "--runs", *RUNS, "--format", "optiodom", "--pieces", "4", "--json", "-"
     )
     assert status == 0
     doc = json.loads(out)
-    assert doc["pieces"] == 40
+    assert doc["pieces"] == 40 and doc["cut"] == 4
     assert doc["emax_syst_after_m"] < doc["emax_syst_before_m"] / 5
     assert doc["estimate"]["wheelbase_m"] == pytest.approx(0.2013, abs=5e-4)
 
@@ -124,8 +124,8 @@ def test_hand_measured_errors(cli, tmp_path):
         ),
         (
             ["--side", "4"],
-            "direction,x_error_m,y_error_m\ncw,0,0\nccw,0,0\nccw,0,0\n",
-            "at least 2 clockwise runs",
+            "direction,x_error_m,y_error_m\nccw,0,0\nccw,0,0\n",
+            "at least 1 clockwise run",
         ),
         ([], "direction,x_error_m,y_error_m\ncw,0,0\n", "--side is needed"),
         (["--side", "4"], "dir,x,y\n", "expected columns direction,x_error_m,y_error_m"),
@@ -147,7 +147,7 @@ def test_bad_error_files(cli, tmp_path, argv, content, message):
 
 def test_bad_run_inputs(cli, tmp_path):
     status, _, err = cli("umbmark", "calibrate", "--runs", RUNS[0], "--format", "optiodom")
-    assert status == 2 and "at least 2" in err
+    assert status == 2 and "at least 1 counter-clockwise run" in err
     lonely = tmp_path / "x_run-01.csv"
     lonely.write_text("0,0,0,0,0,0\n")
     status, _, err = cli("umbmark", "calibrate", "--runs", str(lonely), "--format", "optiodom")
@@ -156,3 +156,70 @@ def test_bad_run_inputs(cli, tmp_path):
     assert status == 2 and "--format" in err
     status, _, err = cli("umbmark", "simulate", "--ed", "0")
     assert status == 2 and "must be positive" in err
+
+
+DECEMBER = [
+    str(p) for name in ("square-231220200045", "square-231220200048") for p in optiodom_runs(name)
+]
+
+
+def test_lsq_cut_at_the_motion_breaks_fits_december_squares_as_well_as_umbmark(cli):
+    # each December square is 4 legs and 4 turns on the spot without stops: 8 pieces a run
+    status, out, _ = cli(
+        "calibrate", "lsq", "--runs", *DECEMBER, "--format", "optiodom", "--json", "-"
+    )
+    assert status == 0
+    lsq = json.loads(out)
+    assert lsq["pieces"] == 32 and lsq["cut"] == "breaks"
+    assert lsq["data_sets"] == ["square-231220200045", "square-231220200048"]
+    # the marker offset is not identifiable on these paths: not kept, and its standard error says why
+    assert not lsq["estimate"]["marker_offset_kept"]
+    assert min(lsq["estimate"]["marker_offset_std_m"]) > 0.002
+    status, out, err = cli(
+        "umbmark", "calibrate", "--runs", *DECEMBER, "--format", "optiodom", "--json", "-"
+    )
+    assert status == 0 and "warning" not in err  # two clockwise and two counter-clockwise runs
+    umbmark = json.loads(out)
+    assert lsq["emax_syst_after_m"] < 1.05 * umbmark["after"]["emax_syst_m"]
+    assert lsq["emax_syst_after_m"] < lsq["emax_syst_before_m"] / 5
+
+
+def test_one_run_per_direction_calibrates_with_a_warning(cli):
+    runs = [str(p) for p in optiodom_runs("square-231220200045")]
+    status, out, err = cli(
+        "umbmark", "calibrate", "--runs", *runs, "--format", "optiodom", "--json", "-"
+    )
+    assert status == 0
+    assert err.count("warning: only one") == 2
+    assert json.loads(out)["before"]["warnings"]
+    status, _, err = cli(
+        "calibrate", "lsq", "--runs", *runs, "--format", "optiodom", "--json", "-"
+    )
+    assert status == 0
+
+
+def test_runs_of_robots_that_differ_are_refused_naming_the_parameter(cli, tmp_path):
+    other = tmp_path / "square-999"
+    other.mkdir()
+    source = optiodom_set("square-231220200045")
+    for path in source.iterdir():
+        text = path.read_text()
+        if path.name.endswith("_metadata.csv"):
+            text = text.replace("Li,0.2", "Li,0.21")
+        (other / path.name.replace("231220200045", "999")).write_text(text)
+    status, _, err = cli(
+        "calibrate",
+        "lsq",
+        "--runs",
+        *RUNS[:2],
+        str(other / "999_run-01.csv"),
+        "--format",
+        "optiodom",
+    )
+    assert status == 2
+    assert "wheelbase Li is 0.2" in err and "0.21" in err and len(err.strip().splitlines()) == 1
+    # squares of different sides pool for least squares but not for UMBmark
+    status, _, err = cli(
+        "umbmark", "calibrate", "--runs", *RUNS, *DECEMBER, "--format", "optiodom"
+    )
+    assert status == 2 and "different sides (0.75 m" in err

@@ -155,8 +155,8 @@ def test_least_squares_recovers_simulated_radii_and_wheelbase():
 
 def test_bad_runs_are_named():
     spec, side, runs = read_optiodom(RUNS)
-    with pytest.raises(InputError, match="at least 2 counter-clockwise runs, got 1"):
-        umbmark_from_runs(runs[:6], spec, side=side)
+    with pytest.raises(InputError, match="at least 1 counter-clockwise run, got none"):
+        umbmark_from_runs(runs[:5], spec, side=side)
     open_run = dataclasses.replace(
         runs[0],
         truth=runs[0].truth[: len(runs[0].truth) // 2],
@@ -170,8 +170,17 @@ def test_bad_runs_are_named():
 
 @pytest.mark.parametrize(
     ("runs", "message"),
-    [(1, "at least 2 clockwise runs, got 1"), (0, "positive integer"), (2.5, "got 2.5")],
+    [(0, "positive integer"), (2.5, "got 2.5")],
 )
 def test_simulated_umbmark_rejects_too_few_runs(runs, message):
     with pytest.raises(InputError, match=message):
         simulate_umbmark(PAPER_ROBOT, runs=runs, side=0.5)
+
+
+def test_one_run_per_direction_is_a_measurement_with_a_warning():
+    spec, side, runs = read_optiodom(RUNS)
+    one_each = umbmark_from_runs([runs[0], runs[5]], spec, side=side)
+    assert len(one_each.warnings) == 2 and "one clockwise run" in one_each.warnings[0]
+    np.testing.assert_allclose(one_each.cg_cw, runs[0].return_error(spec), atol=1e-12)
+    assert umbmark_from_runs(runs, spec, side=side).warnings == ()
+    assert len(simulate_umbmark(PAPER_ROBOT, runs=1, side=0.5).warnings) == 2

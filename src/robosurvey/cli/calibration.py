@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -115,14 +116,36 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     lsq.add_argument("--robot", default=None, help="FILE.toml (default: the data set's robot)")
     lsq.add_argument(
         "--pieces",
-        type=positive_int,
-        default=4,
-        help="cut each run into this many pieces, each with its true start and "
-        "end (default 4: a leg and a turn)",
+        type=_pieces,
+        default="breaks",
+        metavar="breaks|N",
+        help="how to cut each run into pieces, each with its true start and end: 'breaks' "
+        "(default) at the motion's own breaks found in the ticks (the middle of each stop, "
+        "and each change between driving and turning on the spot: a square's legs and "
+        "turns); N: N equal time chunks",
+    )
+    lsq.add_argument(
+        "--offset",
+        choices=("auto", "yes", "no"),
+        default="auto",
+        help="estimate the truth's reference point on the robot: 'auto' (default) keeps it "
+        "only when it exceeds 3 standard errors",
     )
     lsq.add_argument("--json", default=None, metavar="FILE|-")
     lsq.add_argument("--write-spec", type=Path, default=None, metavar="FILE.toml")
     lsq.set_defaults(handler=run_lsq)
+
+
+def _pieces(text: str) -> str | int:
+    if text == "breaks":
+        return text
+    value: int = positive_int(text)
+    return value
+
+
+def _warn(messages: Any) -> None:
+    for message in messages:
+        print(f"robosurvey: warning: {message}", file=sys.stderr)
 
 
 def _finish(
@@ -220,14 +243,18 @@ def run_calibrate(args: argparse.Namespace) -> int:
             _summary(doc) + "\n(run UMBmark again with the corrected robot to measure the after)"
         )
         return _finish(args, doc, estimate.corrected, figure, summary)
-    spec, side, runs = _recorded(args)
-    side = args.side if args.side is not None else side
+    from robosurvey.io.optiodom import common_side
+
+    spec, _, runs = _recorded(args)
+    side = args.side if args.side is not None else common_side(runs)
     if side is None:
         raise InputError("--side is needed: the data set does not state the square side")
     result = calibrate_recorded(runs, spec, side=side, iterations=args.iterations)
     doc = result.to_dict()
     doc["side_m"] = side
     doc["runs"] = [r.name for r in runs]
+    doc["data_sets"] = sorted({r.data_set for r in runs})
+    _warn(result.before.warnings)
 
     def figure_recorded() -> Any:
         from robosurvey.plot.umbmark import umbmark_figure
@@ -248,12 +275,27 @@ def run_lsq(args: argparse.Namespace) -> int:
     from robosurvey.odometry.umbmark import umbmark_from_runs
 
     spec, side, runs = _recorded(args)
-    pieces = [piece for run in runs for piece in run.pieces(args.pieces)]
-    cal = calibrate_lsq(pieces, spec)
-    doc: dict[str, Any] = {"estimate": cal.to_dict(spec), "pieces": len(pieces)}
-    if side is not None:
-        doc["emax_syst_before_m"] = umbmark_from_runs(runs, spec, side=side).emax_syst
-        doc["emax_syst_after_m"] = umbmark_from_runs(runs, cal.corrected, side=side).emax_syst
+    pieces = [
+        piece
+        for run in runs
+        for piece in (run.motion_pieces() if args.pieces == "breaks" else run.pieces(args.pieces))
+    ]
+    cal = calibrate_lsq(pieces, spec, offset={"auto": None, "yes": True, "no": False}[args.offset])
+    doc: dict[str, Any] = {
+        "estimate": cal.to_dict(spec),
+        "pieces": len(pieces),
+        "cut": args.pieces,
+        "data_sets": sorted({r.data_set for r in runs}),
+    }
+    directions = {run.direction for run in runs if run.side is not None}
+    if side is not None and directions == {"cw", "ccw"}:  # UMBmark squares of one side
+        before = umbmark_from_runs([r for r in runs if r.side is not None], spec, side=side)
+        after = umbmark_from_runs(
+            [r for r in runs if r.side is not None], cal.corrected, side=side
+        )
+        doc["emax_syst_before_m"] = before.emax_syst
+        doc["emax_syst_after_m"] = after.emax_syst
+        _warn(before.warnings)
     est = doc["estimate"]
     summary = (
         f"least squares on {len(pieces)} pieces of {len(runs)} runs: wheel diameters "

@@ -49,6 +49,8 @@ class LsqCalibration:
 
     ``marker_offset`` is the estimated position of the truth's reference point in the robot
     frame (x forward, y left) relative to the axle centre [m]; zero when not estimated.
+    ``marker_offset_std`` its standard errors [m] from the position residuals (also when the
+    offset was not kept: then they say why), ``offset_kept`` whether it is in the solution.
     """
 
     wheel_radii: tuple[float, float]
@@ -57,6 +59,8 @@ class LsqCalibration:
     marker_offset: tuple[float, float]
     heading_residuals: NDArray[np.float64]
     position_residuals: NDArray[np.float64]
+    marker_offset_std: tuple[float, float] = (math.inf, math.inf)
+    offset_kept: bool = False
 
     def to_dict(self, nominal: RobotSpec) -> dict[str, Any]:
         """JSON-ready mapping; multipliers relative to ``nominal``."""
@@ -65,6 +69,10 @@ class LsqCalibration:
             "wheel_diameters_m": [2 * r for r in self.wheel_radii],
             "wheelbase_m": self.wheelbase,
             "marker_offset_m": list(self.marker_offset),
+            "marker_offset_std_m": [
+                v if math.isfinite(v) else None for v in self.marker_offset_std
+            ],
+            "marker_offset_kept": self.offset_kept,
             "ed": self.wheel_radii[1] / self.wheel_radii[0],
             "eb": self.wheelbase / nominal.wheel_separation,
             "ros": self.corrected.ros_multipliers(nominal),
@@ -73,8 +81,13 @@ class LsqCalibration:
         }
 
 
+OFFSET_SIGNIFICANCE = 3.0
+"""The marker offset is kept (``offset=None``) only where it exceeds this many standard errors
+on at least one axis: below that the runs do not tell it from the noise."""
+
+
 def calibrate_lsq(
-    runs: Sequence[TruthRun], spec: RobotSpec, *, offset: bool = True
+    runs: Sequence[TruthRun], spec: RobotSpec, *, offset: bool | None = None
 ) -> LsqCalibration:
     """Least-squares wheel radii and wheelbase from runs with known start and end poses.
 
@@ -89,7 +102,13 @@ def calibrate_lsq(
     offset
         Also estimate where the truth's reference point lies on the robot (a motion-capture
         marker is rarely on the axle centre). It enters the position equations linearly and
-        is identifiable when the runs' heading changes differ (not for whole squares only).
+        shows only in runs whose net turn is not a whole number of turns (not in whole
+        squares). ``None`` (default): estimate it, and keep it only when it exceeds
+        :data:`OFFSET_SIGNIFICANCE` standard errors; ``True``: keep it whenever it can be
+        estimated; ``False``: never. On the OptiOdom data, whose truth is already referred to
+        the axle centre (within about 1.5 mm, measured on turns on the spot), an offset fitted
+        freely to pieces cut in the middle of motion came out at 2-9 mm: the clocks of truth
+        and encoders differ by up to about a cycle, and that shows as an offset.
 
     Raises
     ------
@@ -133,11 +152,22 @@ def calibrate_lsq(
     net_turns = np.array(
         [abs(math.remainder(run.end[2] - run.start[2], 2 * math.pi)) for run in runs]
     )
-    with_offset = offset and int(np.sum(net_turns > 0.5)) >= 2
-    columns = 3 if with_offset else 1
+    estimable = offset is not False and int(np.sum(net_turns > 0.5)) >= 2
+    std: tuple[float, float] = (math.inf, math.inf)
+    keep = False
+    if estimable:
+        full, *_ = np.linalg.lstsq(a2, z2, rcond=None)
+        dof = max(len(z2) - 3, 1)
+        sigma2 = float(np.sum((a2 @ full - z2) ** 2)) / dof
+        cov = sigma2 * np.linalg.pinv(a2.T @ a2)
+        std = (float(np.sqrt(cov[1, 1])), float(np.sqrt(cov[2, 2])))
+        keep = offset is True or bool(
+            np.any(np.abs(full[1:]) > OFFSET_SIGNIFICANCE * np.array(std))
+        )
+    columns = 3 if keep else 1
     solution, *_ = np.linalg.lstsq(a2[:, :columns], z2, rcond=None)
     wheelbase = float(solution[0])
-    marker = (float(solution[1]), float(solution[2])) if with_offset else (0.0, 0.0)
+    marker = (float(solution[1]), float(solution[2])) if keep else (0.0, 0.0)
     r_right, r_left = wheelbase * c_right, wheelbase * c_left
     if not (wheelbase > 0 and c_right > 0 and c_left > 0):
         raise InputError(
@@ -158,6 +188,8 @@ def calibrate_lsq(
         marker_offset=marker,
         heading_residuals=a1 @ c - z1,
         position_residuals=a2[:, :columns] @ solution - z2,
+        marker_offset_std=std,
+        offset_kept=keep,
     )
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -13,7 +13,11 @@ from robosurvey.odometry.methods import integrate
 from robosurvey.odometry.simulator import Simulation
 from robosurvey.robot import RobotSpec
 
-__all__ = ["TruthRun"]
+__all__ = ["DRIVE", "SPIN", "STILL", "TruthRun", "motion_breaks", "motion_classes"]
+
+STILL, DRIVE, SPIN = 0, 1, 2
+"""Motion classes of an interval: both wheels still; both rolling the same way (lines and
+arcs); rolling opposite ways (turns on the spot)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -32,6 +36,13 @@ class TruthRun:
         ``(N + 1,)`` [s].
     directions
         ``(N, 2)`` commanded wheel directions for single-channel encoders, else None.
+    data_set
+        The data set the run belongs to ("" when unknown).
+    path_type
+        What the robot drove: ``square``, ``circular``, ``free``, ``ivanjko``, ... ("" when
+        unknown).
+    side
+        The square side [m] of a UMBmark run, None for other paths.
     """
 
     name: str
@@ -39,6 +50,9 @@ class TruthRun:
     truth: NDArray[np.float64]
     times: NDArray[np.float64]
     directions: NDArray[np.int64] | None = None
+    data_set: str = ""
+    path_type: str = ""
+    side: float | None = None
 
     @classmethod
     def from_simulation(cls, sim: Simulation, spec: RobotSpec, name: str) -> TruthRun:
@@ -77,20 +91,40 @@ class TruthRun:
 
     def pieces(self, count: int) -> list[TruthRun]:
         """The run cut into ``count`` consecutive runs of (nearly) equal length in intervals,
-        each with its own true start and end; for calibration from ground truth inside a run."""
+        each with its own true start and end.
+
+        Equal time chunks cut wherever the clock says, often in the middle of a leg or a turn,
+        where the truth's and the encoders' time bases disagree most (see
+        :meth:`motion_pieces`, which cuts where the motion changes)."""
         if isinstance(count, bool) or not isinstance(count, int) or count < 1:
             raise InputError(f"pieces must be a positive integer, got {count!r}")
-        n = len(self.ticks)
-        bounds = np.linspace(0, n, count + 1).round().astype(int)
+        bounds = np.linspace(0, len(self.ticks), count + 1).round().astype(int)
+        return self._cut(bounds)
+
+    def motion_pieces(self, *, min_intervals: int = 5) -> list[TruthRun]:
+        """The run cut at its motion's own breaks: in the middle of every stop and where it
+        changes between driving (both wheels one way: lines, arcs) and turning on the spot
+        (wheels opposite), as found in the ticks (:func:`motion_breaks`).
+
+        A UMBmark square becomes its four legs and four turns; a circle or a free path without
+        stops stays whole. Cutting where the robot stands still or changes motion keeps each
+        piece's true start and end pose clear of the motion, so a small offset between the
+        truth's and the encoders' clocks barely changes them.
+        """
+        return self._cut(np.array([0, *motion_breaks(self.ticks, min_intervals), len(self.ticks)]))
+
+    def _cut(self, bounds: NDArray[np.int64]) -> list[TruthRun]:
+        count = len(bounds) - 1
         return [
-            TruthRun(
+            replace(
+                self,
                 name=f"{self.name} [{k + 1}/{count}]",
                 ticks=self.ticks[lo:hi],
                 truth=self.truth[lo : hi + 1],
                 times=self.times[lo : hi + 1],
                 directions=None if self.directions is None else self.directions[lo:hi],
             )
-            for k, (lo, hi) in enumerate(itertools.pairwise(bounds))
+            for k, (lo, hi) in enumerate(itertools.pairwise(bounds.tolist()))
             if hi > lo
         ]
 
@@ -109,3 +143,84 @@ class TruthRun:
     def return_error(self, spec: RobotSpec, method: str = "midpoint") -> NDArray[np.float64]:
         """UMBmark's ``eps = true end position - odometry end position`` [m]."""
         return self.end[:2] - self.odometry(spec, method)[-1, :2]
+
+
+def motion_classes(ticks: NDArray[np.int64]) -> NDArray[np.int64]:
+    """:data:`STILL`, :data:`DRIVE` or :data:`SPIN` for each ``(left, right)`` tick pair.
+
+    An interval with one wheel still and the other turning (a start, a stop, a pivot) is
+    given the class of the motion nearest it in time, so that it never forms a piece alone.
+    """
+    ticks = np.asarray(ticks)
+    product = ticks[:, 0].astype(np.float64) * ticks[:, 1]
+    still = ~np.any(ticks != 0, axis=1)
+    classes = np.where(product > 0, DRIVE, np.where(product < 0, SPIN, -1))
+    classes[still] = STILL
+    known = np.flatnonzero(classes >= 0)
+    if known.size == 0:
+        return np.full(len(ticks), DRIVE, dtype=np.int64)
+    unknown = np.flatnonzero(classes < 0)
+    if unknown.size:  # one wheel moving: the nearest interval whose motion is clear
+        moving = known[classes[known] != STILL]
+        source = moving if moving.size else known
+        after = np.clip(np.searchsorted(source, unknown), 0, len(source) - 1)
+        before = np.clip(after - 1, 0, len(source) - 1)
+        nearer = np.where(
+            np.abs(source[before] - unknown) <= np.abs(source[after] - unknown), before, after
+        )
+        classes[unknown] = classes[source[nearer]]
+    return classes.astype(np.int64)
+
+
+def motion_breaks(ticks: NDArray[np.int64], min_intervals: int = 5) -> list[int]:
+    """Sample indices where a run's motion breaks: the middle of each stop between two
+    motions, and each change between driving and turning on the spot.
+
+    Parameters
+    ----------
+    ticks
+        ``(N, 2)`` signed (left, right) counts per interval.
+    min_intervals
+        A motion or stop shorter than this many intervals is part of its neighbours (a
+        controller's transition, not a move).
+
+    Examples
+    --------
+    A leg, a stop, a turn on the spot, a leg without a stop:
+
+    >>> leg, stop, turn = [[5, 5]] * 8, [[0, 0]] * 6, [[-5, 5]] * 6
+    >>> motion_breaks(np.array(leg + stop + turn + leg))
+    [11, 20]
+    """
+    if isinstance(min_intervals, bool) or not isinstance(min_intervals, int) or min_intervals < 1:
+        raise InputError(f"min_intervals must be a positive integer, got {min_intervals!r}")
+    classes = motion_classes(ticks)
+    n = len(classes)
+    # a stretch shorter than min_intervals (a stop inside a motion, a motion between stops)
+    # takes the class of the stretch before it (or after it, at the start)
+    stretches = _stretches(classes)
+    for _, lo, hi in stretches:
+        if hi - lo < min_intervals and lo > 0 and hi < n:
+            classes[lo:hi] = classes[lo - 1]
+    stretches = _stretches(classes)
+    candidates = []
+    for (a, _, end_a), (b, lo_b, hi_b) in itertools.pairwise(stretches):
+        if b == STILL and a != STILL and hi_b < n:
+            candidates.append((lo_b + hi_b) // 2)  # the middle of a stop between motions
+        elif STILL not in (a, b) and a != b:
+            candidates.append(end_a)  # driving to turning on the spot, or back
+    # every piece keeps at least min_intervals intervals of motion
+    moved = np.concatenate([[0], np.cumsum(classes != STILL)])
+    breaks: list[int] = []
+    for cut in candidates:
+        if moved[cut] - moved[breaks[-1] if breaks else 0] >= min_intervals:
+            breaks.append(cut)
+    if breaks and moved[n] - moved[breaks[-1]] < min_intervals:
+        breaks.pop()
+    return breaks
+
+
+def _stretches(classes: NDArray[np.int64]) -> list[tuple[int, int, int]]:
+    """(class, first interval, end) of each stretch of one class."""
+    starts = np.flatnonzero(np.diff(classes, prepend=-1)).tolist()
+    return [(int(classes[a]), a, b) for a, b in itertools.pairwise([*starts, len(classes)])]

@@ -3,8 +3,8 @@
 Borenstein & Feng (1995), "UMBmark: A benchmark test for measuring odometry errors in mobile
 robots", SPIE; and (1996), "Measurement and correction of systematic odometry errors in mobile
 robots", IEEE Trans. Robotics and Automation 12(6):869-880. NOTES.md section 3 states the
-procedure and formulas; the signs below are derived for this project's frames (x forward at
-the start, y left, a clockwise run turning right into y < 0).
+procedure and formulas (restated in ``docs/umbmark.md``); the signs below are derived for this
+project's frames (x forward at the start, y left, a clockwise run turning right into y < 0).
 
 The return-position error of a run is ``eps = true position - odometry position`` at the end.
 A heading error ``phi`` made at point ``p`` of a square that should return to the origin
@@ -84,6 +84,21 @@ class UmbmarkResult:
         return cg
 
     @property
+    def warnings(self) -> tuple[str, ...]:
+        """What the user should know about these errors: a direction with one run only has a
+        "centre of gravity" that is that run, so its systematic part cannot be told from the
+        run's random error (Borenstein and Feng run five each way)."""
+        return tuple(
+            f"only one {name} run: its centre of gravity is that one run, systematic and "
+            "random errors together (UMBmark asks for five)"
+            for name, errors in (
+                ("clockwise", self.errors_cw),
+                ("counter-clockwise", self.errors_ccw),
+            )
+            if len(errors) == 1
+        )
+
+    @property
     def emax_syst(self) -> float:
         """E_max,syst = max(r_cg,cw, r_cg,ccw) [m], the measure of systematic odometry error."""
         return float(max(np.hypot(*self.cg_cw), np.hypot(*self.cg_ccw)))
@@ -96,16 +111,18 @@ class UmbmarkResult:
             "cg_ccw": self.cg_ccw.tolist(),
             "errors_cw": self.errors_cw.tolist(),
             "errors_ccw": self.errors_ccw.tolist(),
+            "warnings": list(self.warnings),
         }
 
 
 def umbmark_result(errors_cw: Any, errors_ccw: Any) -> UmbmarkResult:
-    """Check and wrap return-position errors; at least two runs are needed in each direction."""
+    """Check and wrap return-position errors; at least one run is needed in each direction
+    (with one, :attr:`UmbmarkResult.warnings` says so)."""
     arrays = []
     for name, errors in (("clockwise", errors_cw), ("counter-clockwise", errors_ccw)):
         array = np.asarray(errors, dtype=np.float64).reshape(-1, 2)
-        if len(array) < 2:
-            raise InputError(f"UMBmark needs at least 2 {name} runs, got {len(array)}")
+        if len(array) < 1:
+            raise InputError(f"UMBmark needs at least 1 {name} run, got none")
         if not np.all(np.isfinite(array)):
             raise InputError(f"the {name} errors must be finite numbers")
         arrays.append(array)
@@ -274,7 +291,7 @@ def umbmark_from_runs(
     ------
     InputError
         A run that does not close its square (its true end is more than a quarter of the side
-        from its start), or fewer than 2 runs in a direction.
+        from its start), or no run in a direction.
     """
     errors: dict[str, list[NDArray[np.float64]]] = {"cw": [], "ccw": []}
     for run in runs:
