@@ -172,7 +172,7 @@ def test_lsq_cut_at_the_motion_breaks_fits_december_squares_as_well_as_umbmark(c
     lsq = json.loads(out)
     assert lsq["pieces"] == 32 and lsq["cut"] == "breaks"
     assert lsq["data_sets"] == ["square-231220200045", "square-231220200048"]
-    # the marker offset is not identifiable on these paths: not kept, and its standard error says why
+    # the marker offset is not identifiable on these paths: not kept, its standard error says why
     assert not lsq["estimate"]["marker_offset_kept"]
     assert min(lsq["estimate"]["marker_offset_std_m"]) > 0.002
     status, out, err = cli(

@@ -45,7 +45,7 @@ def test_runs_are_labelled_with_their_set_and_path_type_and_pooled():
 
 def test_bad_metadata_is_named(tmp_path):
     folder = _copy_set(tmp_path, "square-231220200045", ("Li,0.2", "Li,-0.2"))
-    with pytest.raises(LogFormatError, match="metadata Li must be positive, got -0.2"):
+    with pytest.raises(LogFormatError, match=r"metadata Li must be positive, got -0\.2"):
         read_optiodom(sorted(folder.glob("*_run-*.csv")))
 
 

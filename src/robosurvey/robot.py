@@ -17,6 +17,7 @@ TOML files state every quantity with its unit::
     encoder = "single"          # "single" (unsigned counts) or "quadrature" (signed counts)
     left_scale = 1.0            # calibrated wheel-diameter multipliers (optional)
     right_scale = 1.0
+    scrub = 0.0                 # effective wheelbase b (1 + scrub u) (optional, see RobotSpec)
 """
 
 from __future__ import annotations
@@ -77,6 +78,12 @@ class RobotSpec:
         the wheel travel per pulse scales with them. They play the role of ROS
         ``diff_drive_controller``'s ``left_wheel_radius_multiplier`` and
         ``right_wheel_radius_multiplier``.
+    scrub
+        Wheel scrub: the effective wheelbase is ``b (1 + scrub u)``, ``u = |d_r - d_l| /
+        (|d_l| + |d_r|)`` the interval's share of turning (0 driving straight, ``b / 2R`` on
+        an arc of radius R, 1 turning on the spot). 0 (default) is the rigid kinematics of
+        the paper's eq. 3; a calibration from whole trajectories may estimate it
+        (:mod:`robosurvey.odometry.trajectory_fit`). Must exceed -1.
     name
         A label for reports.
 
@@ -97,6 +104,7 @@ class RobotSpec:
     encoder: EncoderKind = "single"
     left_scale: float = 1.0
     right_scale: float = 1.0
+    scrub: float = 0.0
     name: str = field(default="robot")
 
     def __post_init__(self) -> None:
@@ -104,6 +112,10 @@ class RobotSpec:
             _check_positive(f, getattr(self, f))
         for f in ("left_scale", "right_scale"):
             _check_positive(f, getattr(self, f))
+        if isinstance(self.scrub, bool) or not isinstance(self.scrub, int | float):
+            raise SpecError(f"scrub must be a number, got {self.scrub!r}")
+        if not (math.isfinite(self.scrub) and self.scrub > -1):
+            raise SpecError(f"scrub must be a finite number above -1, got {self.scrub!r}")
         if self.encoder not in ENCODER_KINDS:
             raise SpecError(
                 f"encoder must be one of {', '.join(ENCODER_KINDS)}, got {self.encoder!r}"
@@ -227,6 +239,7 @@ _TOML_KEYS: Final = (
     "encoder",
     "left_scale",
     "right_scale",
+    "scrub",
 )
 
 
@@ -235,7 +248,7 @@ def robot_from_toml(text: str, *, source: str = "robot file") -> RobotSpec:
 
     Required: ``width``, ``wheel_diameter``, ``speed``, ``interval`` and one of
     ``resolution`` (a length per pulse) or ``pulses_per_revolution`` (a number). Optional:
-    ``name``, ``encoder``, ``left_scale``, ``right_scale``.
+    ``name``, ``encoder``, ``left_scale``, ``right_scale``, ``scrub``.
 
     Raises
     ------
@@ -287,7 +300,7 @@ def _robot_from_mapping(data: dict[str, Any], *, source: str) -> RobotSpec:
         ppr = data["pulses_per_revolution"]
         _check_positive("pulses_per_revolution", ppr)
         values["resolution"] = math.pi * values["wheel_diameter"] / float(ppr)
-    for key in ("name", "encoder", "left_scale", "right_scale"):
+    for key in ("name", "encoder", "left_scale", "right_scale", "scrub"):
         if key in data:
             values[key] = data[key]
     if not isinstance(values.get("name", ""), str):
@@ -336,6 +349,7 @@ def robot_to_toml(spec: RobotSpec) -> str:
         f"encoder = {_toml_string(spec.encoder)}",
         f"left_scale = {values['left_scale']!r}",
         f"right_scale = {values['right_scale']!r}",
+        f"scrub = {values['scrub']!r}",
     ]
     assert len(lines) == len(fields(spec))
     return "\n".join(lines) + "\n"

@@ -135,6 +135,59 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     lsq.add_argument("--write-spec", type=Path, default=None, metavar="FILE.toml")
     lsq.set_defaults(handler=run_lsq)
 
+    fit = csub.add_parser(
+        "fit",
+        help="wheel diameters and wheelbase fitted to whole trajectories of any runs "
+        "(OptiOdom's idea, Sousa et al. 2022)",
+        description="Integrate each run's odometry from its true start and fit the wheel "
+        "diameters and wheelbase (and, with --model scrub, a wheel-scrub constant) to "
+        "every true position: circles, free paths and squares together.",
+    )
+    _run_sources(fit)
+    fit.add_argument(
+        "--model",
+        choices=("constant", "scrub", "auto"),
+        default="auto",
+        help="constant wheelbase, wheel scrub, or 'auto' (default): the model with the lower "
+        "median leave-one-set-out APE (needs runs of 2 data sets; else constant)",
+    )
+    fit.add_argument("--json", default=None, metavar="FILE|-")
+    fit.add_argument("--write-spec", type=Path, default=None, metavar="FILE.toml")
+    fit.set_defaults(handler=run_fit)
+
+    val = csub.add_parser(
+        "validate",
+        help="leave-one-set-out: held-out APE, RPE and final error per path type and method",
+        description="Hold out each data set in turn, calibrate with every method on the "
+        "others, and measure the held-out runs: APE (Umeyama-aligned, as evo), RPE over "
+        "--delta frames and the final-position error, per path type, beside the nominal spec.",
+    )
+    _run_sources(val)
+    val.add_argument(
+        "--methods",
+        default="nominal,umbmark,lsq,fit,fit-scrub",
+        help="comma-separated (default nominal,umbmark,lsq,fit,fit-scrub)",
+    )
+    val.add_argument(
+        "--delta", type=positive_int, default=20, help="RPE pair distance in frames (default 20)"
+    )
+    val.add_argument("--json", default=None, metavar="FILE|-")
+    val.add_argument("--plot", type=Path, default=None, metavar="FILE.png")
+    val.set_defaults(handler=run_validate)
+
+
+def _run_sources(parser: argparse.ArgumentParser) -> None:
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument(
+        "--sets",
+        nargs="+",
+        metavar="NAME",
+        help="shipped OptiOdom data sets by name (robosurvey.data.OPTIODOM_SETS), or 'all'",
+    )
+    source.add_argument("--runs", type=Path, nargs="+", metavar="FILE", help="OptiOdom run files")
+    parser.add_argument("--format", choices=("optiodom",), default="optiodom", help="of --runs")
+    parser.add_argument("--robot", default=None, help="FILE.toml (default: the data sets' robot)")
+
 
 def _pieces(text: str) -> str | int:
     if text == "breaks":
@@ -201,12 +254,18 @@ def run_simulate(args: argparse.Namespace) -> int:
 
 
 def _recorded(args: argparse.Namespace) -> tuple[RobotSpec, float | None, list[Any]]:
+    from robosurvey.data import OPTIODOM_SETS, optiodom_runs
     from robosurvey.io.optiodom import read_optiodom
 
-    if args.format is None:
-        raise InputError("--runs needs --format (optiodom)")
+    if getattr(args, "sets", None):
+        names = list(OPTIODOM_SETS) if args.sets == ["all"] else list(dict.fromkeys(args.sets))
+        paths = [path for name in names for path in optiodom_runs(name)]
+    else:
+        if args.format is None:
+            raise InputError("--runs needs --format (optiodom)")
+        paths = list(args.runs)
     robot = resolve_robot(args.robot) if args.robot else None
-    return read_optiodom(list(args.runs), robot=robot)
+    return read_optiodom(paths, robot=robot)
 
 
 def run_calibrate(args: argparse.Namespace) -> int:
@@ -310,3 +369,85 @@ def run_lsq(args: argparse.Namespace) -> int:
         )
     args.plot = None
     return _finish(args, doc, cal.corrected, None, summary)
+
+
+def run_fit(args: argparse.Namespace) -> int:
+    """Handler of ``robosurvey calibrate fit``."""
+    from robosurvey.odometry.trajectory_fit import fit_trajectories
+    from robosurvey.odometry.validation import validate
+
+    spec, _, runs = _recorded(args)
+    model, chosen_by = args.model, "given"
+    validation = None
+    if model == "auto":
+        if len({r.data_set for r in runs}) >= 2:
+            validation = validate(runs, spec, methods=("fit", "fit-scrub"))
+            types = validation.path_types
+            model = "scrub" if validation.best(types) == "fit-scrub" else "constant"
+            chosen_by = "lower median leave-one-set-out APE"
+        else:
+            model, chosen_by = "constant", "one data set: no held-out choice, constant"
+    fit = fit_trajectories(runs, spec, model=model)
+    doc: dict[str, Any] = {
+        "estimate": fit.to_dict(spec),
+        "model_chosen_by": chosen_by,
+        "data_sets": sorted({r.data_set for r in runs}),
+    }
+    if validation is not None:
+        doc["held_out_ape_median_m"] = {
+            m: validation.pooled_median(m, validation.path_types) for m in validation.methods
+        }
+    est = doc["estimate"]
+    summary = (
+        f"trajectory fit ({model}; {chosen_by}) on {len(runs)} runs of "
+        f"{len(doc['data_sets'])} data sets: wheel diameters {est['wheel_diameters_m'][0]:.6f} m "
+        f"(left), {est['wheel_diameters_m'][1]:.6f} m (right), wheelbase "
+        f"{est['wheelbase_m']:.6f} m, scrub {est['scrub']:.5f}; position RMS "
+        f"{est['rms_before_m'] * 100:.2f} cm before, {est['rms_m'] * 100:.2f} cm after"
+    )
+    args.plot = None
+    return _finish(args, doc, fit.corrected, None, summary)
+
+
+def run_validate(args: argparse.Namespace) -> int:
+    """Handler of ``robosurvey calibrate validate``."""
+    from robosurvey.odometry.validation import VALIDATION_METHODS, validate
+
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    for name in methods:
+        if name not in VALIDATION_METHODS:
+            raise InputError(
+                f"unknown method {name!r} in --methods; choose from "
+                + ", ".join(VALIDATION_METHODS)
+            )
+    if "nominal" not in methods:
+        methods.insert(0, "nominal")
+    spec, _, runs = _recorded(args)
+    result = validate(runs, spec, methods=methods, delta=args.delta)
+    doc = result.to_dict()
+    width = max(len(p) for p in result.path_types) + 2
+    lines = [
+        "median held-out APE / RPE / final-position error [cm], leave-one-set-out over "
+        f"{len({r.data_set for r in runs})} data sets",
+        f"{'method':<11}" + "".join(f"{p:>{max(width, 22)}}" for p in result.path_types),
+    ]
+    for method in result.methods:
+        cells = [
+            f"{result.median(method, p) * 100:.2f} / {result.median(method, p, 'rpe') * 100:.2f}"
+            f" / {result.median(method, p, 'final') * 100:.2f}"
+            for p in result.path_types
+        ]
+        lines.append(f"{method:<11}" + "".join(f"{c:>{max(width, 22)}}" for c in cells))
+    for method, worse in doc["made_worse"].items():
+        lines.append(
+            f"{method}: "
+            + (f"worse than nominal on {', '.join(worse)}" if worse else "no path type made worse")
+            + " (rule: median held-out APE above the nominal spec's)"
+        )
+
+    def figure() -> Any:
+        from robosurvey.plot.validation import validation_figure
+
+        return validation_figure(result)
+
+    return emit(args, doc, "\n".join(lines), figure)

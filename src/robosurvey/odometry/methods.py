@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robosurvey.errors import InputError, UnknownNameError
+from robosurvey.odometry.scrub import scrubbed_travel
 from robosurvey.robot import RobotSpec
 
 __all__ = [
@@ -452,6 +453,11 @@ def integrate(
     [0.3808, 0.0, 0.0]
     """
     chosen = get_method(method)
+    if spec.scrub:  # an effective wheelbase that depends on the turn (odometry/scrub.py)
+        travel = scrubbed_travel(
+            *wheel_travel(counts_left, counts_right, spec, directions=directions), spec.scrub
+        )
+        return integrate_travel(*travel, spec.wheel_separation, method=method, pose=pose)
     left, right = _checked_pair(counts_left, counts_right, spec)
     sign = _check_directions(directions, left.size, spec.encoder == "quadrature")
     if sign is not None:

@@ -41,6 +41,7 @@ class Odometry:
         "_halves",
         "_per_left",
         "_per_right",
+        "_scrub",
         "_separation",
         "_signed",
         "_state",
@@ -56,6 +57,7 @@ class Odometry:
         self._step = chosen.step
         self._per_left, self._per_right = spec.meters_per_pulse
         self._separation = spec.wheel_separation
+        self._scrub = spec.scrub
         self._signed = spec.encoder == "quadrature"
         self._halves: dict[float, tuple[complex, float]] = {}
         x, y, theta = (float(v) for v in pose)
@@ -93,6 +95,8 @@ class Odometry:
         dl = p_left * self._per_left
         dr = p_right * self._per_right
         dtheta = (dr - dl) / self._separation
+        if self._scrub and dtheta:  # the effective wheelbase (odometry/scrub.py)
+            dtheta /= 1.0 + self._scrub * abs(dr - dl) / (abs(dl) + abs(dr))
         halves = self._halves.get(dtheta)
         if halves is None:  # pulse counts repeat: each half angle's trigonometry once
             if len(self._halves) > 1 << 16:

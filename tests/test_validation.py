@@ -1,0 +1,189 @@
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from robosurvey.data import optiodom_runs
+from robosurvey.io.optiodom import read_optiodom
+from robosurvey.odometry.evaluation import (
+    TrajectoryErrors,
+    ape,
+    final_position_error,
+    rpe,
+    umeyama,
+)
+from robosurvey.odometry.runs import TruthRun
+from robosurvey.odometry.simulator import RobotErrors, arc, simulate, spin, straight, wait
+from robosurvey.odometry.streaming import Odometry
+from robosurvey.odometry.trajectory_fit import fit_trajectories
+from robosurvey.odometry.validation import Validation, ValidationRow, validate
+from robosurvey.robot import robot_from_toml
+
+SPEC = robot_from_toml(
+    'width = "20cm"\nwheel_diameter = "84mm"\npulses_per_revolution = 2796.8\n'
+    'speed = "40rpm"\ninterval = "50ms"\nencoder = "quadrature"\n'
+)
+SETS = ("square-231220200045", "circular-250620202104", "free-030120210001")
+
+
+def _se3(poses):
+    from evo.core.trajectory import PoseTrajectory3D
+
+    xyz = np.column_stack([poses[:, :2], np.zeros(len(poses))])
+    quat = np.column_stack(
+        [
+            np.cos(poses[:, 2] / 2),
+            np.zeros(len(poses)),
+            np.zeros(len(poses)),
+            np.sin(poses[:, 2] / 2),
+        ]
+    )  # evo: w x y z
+    return PoseTrajectory3D(xyz, quat, np.arange(len(poses), dtype=float))
+
+
+def test_ape_and_rpe_agree_with_evo_on_real_runs():
+    from evo.core import metrics
+
+    spec, _, runs = read_optiodom(optiodom_runs("free-030120210001"))
+    for run in runs:
+        est, ref = run.odometry(spec), run.truth.copy()
+        ref[:, 2] = np.unwrap(ref[:, 2])
+        traj_est, traj_ref = _se3(est), _se3(ref)
+        traj_est.align(traj_ref, correct_scale=False)
+        metric = metrics.APE(metrics.PoseRelation.translation_part)
+        metric.process_data((traj_ref, traj_est))
+        assert ape(est, ref) == pytest.approx(
+            metric.get_statistic(metrics.StatisticsType.rmse), rel=1e-9
+        )
+        relative = metrics.RPE(
+            metrics.PoseRelation.translation_part, delta=20, delta_unit=metrics.Unit.frames
+        )
+        relative.process_data((_se3(ref), _se3(est)))
+        assert rpe(est, ref, 20) == pytest.approx(
+            relative.get_statistic(metrics.StatisticsType.rmse), rel=1e-9
+        )
+        assert ape(est, ref) > 0.005  # nominal odometry is centimetres off: the check can fail
+
+
+def test_measures_by_hand():
+    ref = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, math.pi / 2]])
+    moved = ref.copy()
+    moved[:, :2] = ref[:, :2] @ np.array([[0.0, 1], [-1, 0]]) + [3, 4]  # rotated and shifted
+    moved[:, 2] += math.pi / 2  # (x, y) -> (-y, x): a quarter turn left
+    assert ape(moved, ref) == pytest.approx(0.0, abs=1e-12)
+    assert rpe(moved, ref, 1) == pytest.approx(0.0, abs=1e-12)  # frame-free
+    assert final_position_error(moved, ref) == pytest.approx(math.hypot(2 - 1, 5 - 1))
+    rotation, _ = umeyama(moved[:, :2], ref[:, :2])
+    assert np.linalg.det(rotation) == pytest.approx(1.0)
+    stretched = ref.copy()
+    stretched[:, 0] *= 1.1  # a shape change no rigid motion undoes
+    assert ape(stretched, ref) > 0.01
+
+
+def test_trajectory_fit_recovers_simulated_geometry_with_scrub():
+    t = SPEC.interval
+    truth = dataclasses.replace(SPEC, scrub=-0.02)
+    errors = RobotErrors(ed=1.002, eb=1.01, scale=0.997)
+    programs = [
+        [straight(SPEC, 2.0), wait(t), spin(SPEC, math.pi / 2), wait(t), straight(SPEC, 1.0)],
+        [arc(SPEC, 0.6, 4.0)],
+        [arc(SPEC, 1.2, -3.0), wait(t), spin(SPEC, -math.pi)],
+    ]
+    sims = [simulate(p, SPEC, errors=errors) for p in programs]
+    r_left, r_right, b = errors.true_geometry(SPEC)
+    # the simulator is rigid; scrub enters through the truth: integrate the true travel with it
+    runs = []
+    for k, sim in enumerate(sims):
+        travel = sim.rotation * np.array([r_left, r_right])
+        from robosurvey.odometry.methods import integrate_travel
+        from robosurvey.odometry.scrub import scrubbed_travel
+
+        poses = integrate_travel(
+            *scrubbed_travel(travel[:, 0], travel[:, 1], truth.scrub), b, method="exact"
+        )
+        runs.append(TruthRun(name=str(k), ticks=sim.counts, truth=poses, times=sim.times))
+    rigid = fit_trajectories(runs, SPEC, model="constant")
+    scrub = fit_trajectories(runs, SPEC, model="scrub")
+    assert scrub.rms < rigid.rms / 3
+    assert scrub.corrected.scrub == pytest.approx(-0.02, abs=2e-3)
+    np.testing.assert_allclose(
+        scrub.corrected.wheel_diameters, (2 * r_left, 2 * r_right), rtol=1e-3
+    )
+    assert scrub.corrected.wheel_separation == pytest.approx(b, rel=2e-3)
+
+
+def test_scrub_odometry_is_the_same_batch_and_streaming():
+    spec = dataclasses.replace(SPEC, scrub=0.05)
+    rng = np.random.default_rng(3)
+    left, right = rng.integers(-40, 60, 3000), rng.integers(-40, 60, 3000)
+    from robosurvey.odometry.methods import integrate
+
+    batch = integrate(left, right, spec)
+    odo = Odometry(spec)
+    for a, b in zip(left.tolist(), right.tolist(), strict=True):
+        pose = odo.update(a, b)
+    np.testing.assert_allclose(pose, batch[-1], atol=1e-9)
+    assert np.abs(batch[-1] - integrate(left, right, SPEC)[-1]).max() > 1e-3
+
+
+def test_leave_one_set_out_on_real_sets():
+    spec, _, runs = read_optiodom([p for name in SETS for p in optiodom_runs(name)])
+    result = validate(runs, spec, methods=("nominal", "umbmark", "fit", "fit-scrub"))
+    assert set(result.path_types) == {"square", "circular", "free"}
+    # UMBmark cannot be trained when the only squares are held out
+    assert result.specs["square-231220200045"]["umbmark"] is None
+    for method in ("fit", "fit-scrub"):
+        for path in ("circular", "free"):
+            assert result.median(method, path) < 0.6 * result.median("nominal", path)
+    assert result.best(["circular"]) == "fit-scrub"
+    assert result.made_worse("fit") == []
+    # the rule can come out the other way
+    rows = [
+        ValidationRow(
+            data_set="a",
+            run="r",
+            path_type="free",
+            method=m,
+            errors=TrajectoryErrors(ape=e, rpe=e, final=e),
+        )
+        for m, e in (("nominal", 0.01), ("worse", 0.02))
+    ]
+    made_up = Validation(rows=tuple(rows), methods=("nominal", "worse"), path_types=("free",))
+    assert made_up.made_worse("worse") == ["free"] and made_up.best(["free"]) == "nominal"
+    doc = json.loads(json.dumps(result.to_dict()))
+    assert doc["median_m"]["fit"]["circular"]["runs"] == 6
+
+
+def test_cli_fit_and_validate(cli, tmp_path, assert_figure):
+    status, out, _ = cli(
+        "calibrate",
+        "fit",
+        "--sets",
+        *SETS,
+        "--json",
+        "-",
+        "--write-spec",
+        str(tmp_path / "r.toml"),
+    )
+    assert status == 0
+    doc = json.loads(out)
+    assert doc["estimate"]["model"] in ("constant", "scrub")
+    assert doc["model_chosen_by"] == "lower median leave-one-set-out APE"
+    status, out, _ = cli(
+        "calibrate",
+        "validate",
+        "--sets",
+        *SETS,
+        "--methods",
+        "fit",
+        "--plot",
+        str(tmp_path / "v.png"),
+    )
+    assert status == 0 and "median held-out APE" in out and "nominal" in out
+    assert_figure(tmp_path / "v.png")
+    status, _, err = cli("calibrate", "validate", "--sets", SETS[0])
+    assert status == 2 and "at least 2 data sets" in err
+    status, _, err = cli("calibrate", "validate", "--sets", *SETS, "--methods", "magic")
+    assert status == 2 and "unknown method 'magic'" in err
