@@ -18,6 +18,7 @@ TOML files state every quantity with its unit::
     left_scale = 1.0            # calibrated wheel-diameter multipliers (optional)
     right_scale = 1.0
     scrub = 0.0                 # effective wheelbase b (1 + scrub u) (optional, see RobotSpec)
+    wheel_noise = "2e-5m"       # each wheel's travel variance per metre travelled (optional)
 """
 
 from __future__ import annotations
@@ -84,6 +85,11 @@ class RobotSpec:
         an arc of radius R, 1 turning on the spot). 0 (default) is the rigid kinematics of
         the paper's eq. 3; a calibration from whole trajectories may estimate it
         (:mod:`robosurvey.odometry.trajectory_fit`). Must exceed -1.
+    wheel_noise
+        Chong and Kleeman's (1997) wheel error model: each wheel's travel in an interval is off
+        by a zero-mean error of variance ``wheel_noise |d|`` (``d`` that wheel's travel) [m];
+        0 (default) when unknown. :mod:`robosurvey.odometry.uncertainty` propagates it to the
+        pose covariance and estimates it from repeated runs.
     name
         A label for reports.
 
@@ -105,6 +111,7 @@ class RobotSpec:
     left_scale: float = 1.0
     right_scale: float = 1.0
     scrub: float = 0.0
+    wheel_noise: float = 0.0
     name: str = field(default="robot")
 
     def __post_init__(self) -> None:
@@ -116,6 +123,10 @@ class RobotSpec:
             raise SpecError(f"scrub must be a number, got {self.scrub!r}")
         if not (math.isfinite(self.scrub) and self.scrub > -1):
             raise SpecError(f"scrub must be a finite number above -1, got {self.scrub!r}")
+        if isinstance(self.wheel_noise, bool) or not isinstance(self.wheel_noise, int | float):
+            raise SpecError(f"wheel_noise must be a length, got {self.wheel_noise!r}")
+        if not (math.isfinite(self.wheel_noise) and self.wheel_noise >= 0):
+            raise SpecError(f"wheel_noise must be a finite length >= 0, got {self.wheel_noise!r}")
         if self.encoder not in ENCODER_KINDS:
             raise SpecError(
                 f"encoder must be one of {', '.join(ENCODER_KINDS)}, got {self.encoder!r}"
@@ -227,6 +238,7 @@ _LENGTH_KEYS: Final = {
     "resolution": "resolution",
     "width": "wheel_separation",
     "wheel_diameter": "wheel_diameter",
+    "wheel_noise": "wheel_noise",
 }
 _TOML_KEYS: Final = (
     "name",
@@ -240,6 +252,7 @@ _TOML_KEYS: Final = (
     "left_scale",
     "right_scale",
     "scrub",
+    "wheel_noise",
 )
 
 
@@ -248,7 +261,7 @@ def robot_from_toml(text: str, *, source: str = "robot file") -> RobotSpec:
 
     Required: ``width``, ``wheel_diameter``, ``speed``, ``interval`` and one of
     ``resolution`` (a length per pulse) or ``pulses_per_revolution`` (a number). Optional:
-    ``name``, ``encoder``, ``left_scale``, ``right_scale``, ``scrub``.
+    ``name``, ``encoder``, ``left_scale``, ``right_scale``, ``scrub``, ``wheel_noise``.
 
     Raises
     ------
@@ -350,6 +363,7 @@ def robot_to_toml(spec: RobotSpec) -> str:
         f"left_scale = {values['left_scale']!r}",
         f"right_scale = {values['right_scale']!r}",
         f"scrub = {values['scrub']!r}",
+        f'wheel_noise = "{values["wheel_noise"]!r}m"',
     ]
     assert len(lines) == len(fields(spec))
     return "\n".join(lines) + "\n"

@@ -202,6 +202,11 @@ class RobotErrors:
         Probability per interval of a bump.
     bump_heading
         Standard deviation of a bump's heading kick [rad].
+    wheel_noise
+        Chong and Kleeman's (1997) wheel error: each wheel's ground travel is off by a
+        zero-mean Gaussian error of variance ``wheel_noise |d|`` [m] (d the rolled travel),
+        independently piece by piece, so over an interval the variance is ``wheel_noise`` times
+        the interval's travel; encoders count the roll.
     """
 
     ed: float = 1.0
@@ -210,13 +215,14 @@ class RobotErrors:
     slip: float = 0.0
     bump_rate: float = 0.0
     bump_heading: float = 0.0
+    wheel_noise: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("ed", "eb", "scale"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise InputError(f"{name} must be positive, got {value!r}")
-        for name in ("slip", "bump_heading"):
+        for name in ("slip", "bump_heading", "wheel_noise"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise InputError(f"{name} must be non-negative, got {value!r}")
@@ -331,6 +337,10 @@ def simulate(
     if errors.slip > 0:
         slip += errors.slip * generator.standard_normal((n, 2))
     ground = rolled * np.array([r_left, r_right]) * slip[interval]  # (P, 2) ground travel [m]
+    if errors.wheel_noise > 0:
+        ground = ground + np.sqrt(errors.wheel_noise * np.abs(ground)) * generator.standard_normal(
+            ground.shape
+        )
     d = 0.5 * (ground[:, 0] + ground[:, 1])
     dtheta = (ground[:, 1] - ground[:, 0]) / b_true
     kick = np.zeros(len(tau))
