@@ -11,7 +11,9 @@ from __future__ import annotations
 __all__ = [
     "InputError",
     "LogFormatError",
+    "OutputError",
     "PathError",
+    "ResourceError",
     "RobosurveyError",
     "SpecError",
     "UnitError",
@@ -58,3 +60,13 @@ class LogFormatError(InputError):
     def __init__(self, message: str, *, line: int | None = None):
         super().__init__(message)
         self.line = line
+
+
+class OutputError(InputError):
+    """An output location cannot be written (a folder, a read-only or missing place, a file
+    that is also an input, an unsupported suffix); raised before any computing starts."""
+
+
+class ResourceError(RobosurveyError):
+    """Work too big for this machine, refused before it starts; the message gives the estimate
+    and what is available ("needs about 40 GiB, 22 GiB available")."""

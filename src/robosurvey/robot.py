@@ -300,11 +300,9 @@ def _robot_from_mapping(data: dict[str, Any], *, source: str) -> RobotSpec:
 
 def load_robot(path: str | Path) -> RobotSpec:
     """Read a robot TOML file (see :func:`robot_from_toml`)."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        raise SpecError(f"cannot read robot file {str(path)!r}: {err.strerror}") from err
+    from robosurvey.io.text import read_user_text
+
+    text = read_user_text(path, what="robot file", error=SpecError)
     return robot_from_toml(text, source=str(path))
 
 

@@ -1,7 +1,17 @@
 """The ``robosurvey`` command line: ``main(argv) -> exit status``, one module per subcommand.
 
-Errors the user can fix (bad options, unreadable files, invalid values) print one line to
-stderr and exit with status 2; no traceback reaches the user.
+Errors the user can fix (bad options, unreadable files, invalid values, outputs that cannot be
+written, work too big for the machine) print one line to stderr and exit with status 2; no
+traceback reaches the user. Two modules make that hold for every command:
+
+- :mod:`robosurvey.cli.outputs`: each command declares its outputs and inputs in its parser;
+  they are checked before the handler runs and written after it returns.
+- :mod:`robosurvey.cli.failures`: the one place that turns exceptions into the message and
+  the exit status (2 for bad input, 130 for Ctrl-C).
+
+A new subcommand is a module with ``add_parsers(subparsers)`` (options through
+:func:`~robosurvey.cli.outputs.add_output` / :func:`~robosurvey.cli.outputs.add_input`) and a
+handler ``(args) -> int`` that reads ``args.outputs``; register it in :func:`build_parser`.
 """
 
 from __future__ import annotations
@@ -12,7 +22,7 @@ from collections.abc import Sequence
 from robosurvey import __version__
 from robosurvey.cli import calibration, mission, odometry, report, survey
 from robosurvey.cli.common import OneLineParser
-from robosurvey.errors import RobosurveyError
+from robosurvey.cli.failures import run_command
 
 __all__ = ["build_parser", "main", "run"]
 
@@ -41,16 +51,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-        status: int = args.handler(args)
     except SystemExit as exit_:  # argparse: --help, --version, usage errors
         return exit_.code if isinstance(exit_.code, int) else 0
-    except RobosurveyError as err:
-        print(f"robosurvey: error: {err}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print("robosurvey: interrupted", file=sys.stderr)
         return 130
-    return status
+    return run_command(args)
 
 
 def run() -> None:

@@ -6,28 +6,30 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from robosurvey.cli.common import OneLineParser, emit, length, positive_int, ratio, slip
+from robosurvey.cli.budgets import check_umbmark
+from robosurvey.cli.common import OneLineParser, emit, length, positive_int, ratio, seed, slip
+from robosurvey.cli.outputs import FIGURE, JSON, ROBOT_SPEC, add_input, add_output
 from robosurvey.errors import InputError
-from robosurvey.io.atomic import write_text_atomic
 from robosurvey.odometry.simulator import RobotErrors
 from robosurvey.robot import PAPER_ROBOT, RobotSpec, resolve_robot, robot_to_toml
 
 __all__ = ["add_parsers"]
 
 
-def _output_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--json", default=None, metavar="FILE|-", help="write the results as JSON")
-    parser.add_argument(
-        "--plot",
-        type=Path,
-        default=None,
-        metavar="FILE.png",
-        help="the UMBmark figure (return errors, centres of gravity)",
-    )
-    parser.add_argument(
+def _output_arguments(parser: argparse.ArgumentParser, *, plot: bool = True) -> None:
+    add_output(parser, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
+    if plot:
+        add_output(
+            parser,
+            "--plot",
+            kind=FIGURE,
+            metavar="FILE.png",
+            help="the UMBmark figure (return errors, centres of gravity)",
+        )
+    add_output(
+        parser,
         "--write-spec",
-        type=Path,
-        default=None,
+        kind=ROBOT_SPEC,
         metavar="FILE.toml",
         help="write the corrected robot spec",
     )
@@ -47,8 +49,11 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     sim = sub.add_parser(
         "simulate",
         help="UMBmark on the ground-truth simulator, then again with the corrected odometry",
+        description="Drive clockwise and counter-clockwise squares with a simulated robot "
+        "whose wheels differ from the nominal ones (--ed, --eb, --slip), measure the return "
+        "errors, correct the odometry (Borenstein and Feng 1996) and measure again.",
     )
-    sim.add_argument("--robot", default="paper", help="paper or FILE.toml")
+    add_input(sim, "--robot", default="paper", help="paper or FILE.toml (default paper)")
     sim.add_argument("--side", type=length, default=4.0, help="square side (default 4m)")
     sim.add_argument("--runs", type=positive_int, default=5, help="runs per direction (default 5)")
     sim.add_argument("--ed", type=ratio, default=1.0, help="true D_R / D_L (default 1)")
@@ -57,7 +62,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "--slip",
         type=slip,
         default=0.0,
-        help="std of each wheel's relative slip per interval (0.002 is a lab floor)",
+        help="std of each wheel's relative slip per interval (0.002 is a lab floor; default 0)",
     )
     sim.add_argument(
         "--turns",
@@ -69,21 +74,28 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "--iterations",
         type=positive_int,
         default=1,
-        help="calibrate up to this many times, while E_max,syst improves",
+        help="calibrate up to this many times, while E_max,syst improves (default 1)",
     )
-    sim.add_argument("--seed", type=int, default=1)
+    sim.add_argument("--seed", type=seed, default=1, help="slip noise seed (default 1)")
     _output_arguments(sim)
     sim.set_defaults(handler=run_simulate)
 
-    cal = sub.add_parser("calibrate", help="corrections from measured runs or return errors")
+    cal = sub.add_parser(
+        "calibrate",
+        help="corrections from measured runs or return errors",
+        description="UMBmark corrections E_d and E_b from hand-measured return errors "
+        "(--errors) or from recorded runs with ground truth (--runs), and the corrected spec.",
+    )
     source = cal.add_mutually_exclusive_group(required=True)
-    source.add_argument(
+    add_input(
+        source,
         "--errors",
         type=Path,
         metavar="FILE.csv",
         help="hand-measured returns: direction,x_error_m,y_error_m",
     )
-    source.add_argument(
+    add_input(
+        source,
         "--runs",
         type=Path,
         nargs="+",
@@ -91,17 +103,27 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="recorded runs with ground truth (with --format)",
     )
     cal.add_argument("--format", choices=("optiodom",), default=None, help="format of --runs")
-    cal.add_argument(
+    add_input(
+        cal,
         "--robot",
         default=None,
         help="paper or FILE.toml (default: the data set's robot, or paper)",
     )
     cal.add_argument("--side", type=length, default=None, help="square side (if not in the data)")
-    cal.add_argument("--iterations", type=positive_int, default=1)
+    cal.add_argument(
+        "--iterations",
+        type=positive_int,
+        default=1,
+        help="calibrate up to this many times, while E_max,syst improves (default 1)",
+    )
     _output_arguments(cal)
     cal.set_defaults(handler=run_calibrate)
 
-    calibrate = subparsers.add_parser("calibrate", help="odometry calibration beyond UMBmark")
+    calibrate = subparsers.add_parser(
+        "calibrate",
+        help="odometry calibration beyond UMBmark",
+        description="Calibrations of the wheel diameters and wheelbase from recorded runs.",
+    )
     csub = calibrate.add_subparsers(
         title="commands", metavar="COMMAND", required=True, parser_class=OneLineParser
     )
@@ -109,10 +131,21 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "lsq",
         help="least squares from runs with known start and end poses "
         "(Antonelli, Chiaverini & Fusco 2005)",
+        description="Fit the wheel diameters and the wheelbase by linear least squares to "
+        "pieces of recorded runs whose true start and end poses are known (Antonelli, "
+        "Chiaverini and Fusco 2005).",
     )
-    lsq.add_argument("--runs", type=Path, nargs="+", required=True, metavar="FILE")
-    lsq.add_argument("--format", choices=("optiodom",), required=True)
-    lsq.add_argument("--robot", default=None, help="FILE.toml (default: the data set's robot)")
+    add_input(
+        lsq,
+        "--runs",
+        type=Path,
+        nargs="+",
+        required=True,
+        metavar="FILE",
+        help="recorded runs with ground truth",
+    )
+    lsq.add_argument("--format", choices=("optiodom",), required=True, help="format of --runs")
+    add_input(lsq, "--robot", default=None, help="FILE.toml (default: the data set's robot)")
     lsq.add_argument(
         "--pieces",
         type=positive_int,
@@ -120,16 +153,15 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="cut each run into this many pieces, each with its true start and "
         "end (default 4: a leg and a turn)",
     )
-    lsq.add_argument("--json", default=None, metavar="FILE|-")
-    lsq.add_argument("--write-spec", type=Path, default=None, metavar="FILE.toml")
+    _output_arguments(lsq, plot=False)
     lsq.set_defaults(handler=run_lsq)
 
 
 def _finish(
     args: argparse.Namespace, doc: dict[str, Any], corrected: RobotSpec, figure: Any, summary: str
 ) -> int:
-    if args.write_spec is not None:
-        write_text_atomic(args.write_spec, robot_to_toml(corrected))
+    if args.outputs.wanted("write_spec"):
+        args.outputs.put("write_spec", robot_to_toml(corrected))
     return emit(args, doc, summary, figure)
 
 
@@ -157,6 +189,7 @@ def run_simulate(args: argparse.Namespace) -> int:
 
     spec = resolve_robot(args.robot)
     errors = RobotErrors(ed=args.ed, eb=args.eb, slip=args.slip)
+    check_umbmark(spec, side=args.side, runs=args.runs, iterations=args.iterations)
     result = calibrate_simulated(
         spec,
         errors=errors,
@@ -266,5 +299,4 @@ def run_lsq(args: argparse.Namespace) -> int:
             f"\nUMBmark E_max,syst of the runs: {doc['emax_syst_before_m'] * 100:.3f} cm "
             f"nominal, {doc['emax_syst_after_m'] * 100:.3f} cm calibrated"
         )
-    args.plot = None
     return _finish(args, doc, cal.corrected, None, summary)

@@ -1,4 +1,8 @@
-"""Shared pieces of the command line: a parser that errs on one line, argument types, output."""
+"""Shared pieces of the command line: a parser that errs on one line, argument types, output.
+
+Outputs are declared with :func:`robosurvey.cli.outputs.add_output` and written through
+``args.outputs``; :func:`emit` finishes the usual command (JSON, a figure, a summary).
+"""
 
 from __future__ import annotations
 
@@ -6,12 +10,10 @@ import argparse
 import math
 import sys
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any, NoReturn
 
 from robosurvey.coverage.grid import Grid, Target
 from robosurvey.errors import InputError, RobosurveyError
-from robosurvey.io.atomic import write_text_atomic
 from robosurvey.io.results import dumps
 from robosurvey.units import parse_length, parse_time
 
@@ -26,9 +28,9 @@ __all__ = [
     "positive_int",
     "progress_wanted",
     "ratio",
+    "seed",
     "slip",
     "target_from_text",
-    "write_json",
 ]
 
 
@@ -84,6 +86,9 @@ duration = checked("duration", parse_time, lambda v: v > 0, "must be positive")
 ratio = checked("ratio", _finite, lambda v: v > 0, "must be positive")
 non_negative = checked("number", _finite, lambda v: v >= 0, "must be at least 0")
 slip = checked("slip", _finite, lambda v: 0 <= v < 0.5, "must be in [0, 0.5)")
+seed = checked(
+    "seed", _whole, lambda v: 0 <= v < 2**64, "must be a whole number from 0 to 2**64 - 1"
+)
 
 
 def target_from_text(text: str, grid: Grid) -> Target:
@@ -111,26 +116,16 @@ def progress_wanted(quiet: bool) -> bool:
     return not quiet and sys.stderr.isatty()
 
 
-def write_json(doc: Any, destination: str) -> None:
-    """Write ``doc`` as JSON to a file (atomically) or to stdout for ``-``."""
-    text = dumps(doc)
-    if destination == "-":
-        sys.stdout.write(text)
-    else:
-        write_text_atomic(Path(destination), text)
-
-
 def emit(
     args: argparse.Namespace, doc: Any, summary: str, figure: Callable[[], Any] | None = None
 ) -> int:
     """Finish a command: JSON to ``--json`` (file or ``-``), the figure to ``--plot`` (built
-    only when asked for), and the text summary on stdout unless the JSON went there."""
-    if getattr(args, "json", None) is not None:
-        write_json(doc, args.json)
-    if getattr(args, "plot", None) is not None and figure is not None:
-        from robosurvey.plot import save_figure
-
-        save_figure(figure(), args.plot)
-    if getattr(args, "json", None) != "-":
-        print(summary)
+    only when asked for), and the text summary; all written by the output writer after the
+    handler returns (see :mod:`robosurvey.cli.outputs`)."""
+    outputs = args.outputs
+    if outputs.wanted("json"):
+        outputs.put("json", dumps(doc))
+    if figure is not None:
+        outputs.put_figure("plot", figure)
+    outputs.say(summary)
     return 0

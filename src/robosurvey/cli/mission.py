@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
+from robosurvey.cli.budgets import check_mission
 from robosurvey.cli.common import (
     OneLineParser,
     emit,
@@ -14,9 +14,11 @@ from robosurvey.cli.common import (
     non_negative_int,
     positive_int,
     ratio,
+    seed,
     slip,
     target_from_text,
 )
+from robosurvey.cli.outputs import FIGURE, JSON, add_input, add_output
 from robosurvey.coverage.grid import Grid
 from robosurvey.coverage.planners import PLANNERS
 from robosurvey.errors import UnknownNameError
@@ -36,33 +38,84 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "driven by the true robot, its pulses integrated by the odometry, hidden objects found "
         "by the true sensor footprint and reported at the estimated pose.",
     )
-    p.add_argument("--rows", type=positive_int, default=8)
-    p.add_argument("--cols", type=positive_int, default=8)
+    p.add_argument("--rows", type=positive_int, default=8, help="cells along y (default 8)")
+    p.add_argument("--cols", type=positive_int, default=8, help="cells along x (default 8)")
     p.add_argument(
         "--cell", type=length, default=0.3, metavar="SIZE", help="cell side (default 30cm)"
     )
-    p.add_argument("--object", default="0.5x0.25", metavar="DXxDY", help="in cells when unitless")
-    p.add_argument("--range", type=length, default=None, dest="sensor_range", metavar="R")
-    p.add_argument("--planner", default="probabilistic", help=f"one of {', '.join(PLANNERS)}")
-    p.add_argument("--robot", default="paper", help="paper or FILE.toml: what the robot believes")
     p.add_argument(
+        "--object",
+        default="0.5x0.25",
+        metavar="DXxDY",
+        help="object sides, in cells when unitless (default 0.5x0.25)",
+    )
+    p.add_argument(
+        "--range",
+        type=length,
+        default=None,
+        dest="sensor_range",
+        metavar="R",
+        help="sensor range (default: half a cell)",
+    )
+    p.add_argument(
+        "--planner",
+        default="probabilistic",
+        help=f"one of {', '.join(PLANNERS)} (default probabilistic)",
+    )
+    add_input(
+        p,
+        "--robot",
+        default="paper",
+        help="paper or FILE.toml: what the robot believes (default paper)",
+    )
+    add_input(
+        p,
         "--built",
         default=None,
         metavar="ROBOT",
         help="the robot as built, before --ed/--eb (default: --robot without its "
         "calibration multipliers); give the nominal spec with a calibrated --robot",
     )
-    p.add_argument("--turns", choices=("pivot", "spin"), default="pivot")
-    p.add_argument("--method", default="exact", help=f"odometry: one of {', '.join(METHODS)}")
-    p.add_argument("--ed", type=ratio, default=1.0, help="true D_R / D_L")
-    p.add_argument("--eb", type=ratio, default=1.0, help="true / nominal wheelbase")
-    p.add_argument("--slip", type=slip, default=0.0, help="relative slip std per interval")
-    p.add_argument("--bump-rate", type=non_negative, default=0.0, help="bumps per interval")
-    p.add_argument("--bump-heading", type=non_negative, default=0.0, help="bump heading std [rad]")
-    p.add_argument("--objects", type=non_negative_int, default=10)
-    p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--json", default=None, metavar="FILE|-")
-    p.add_argument("--plot", type=Path, default=None, metavar="FILE.png")
+    p.add_argument(
+        "--turns",
+        choices=("pivot", "spin"),
+        default="pivot",
+        help="pivot on one wheel (the paper) or spin on the spot (default pivot)",
+    )
+    p.add_argument(
+        "--method",
+        default="exact",
+        help=f"odometry: one of {', '.join(METHODS)} (default exact)",
+    )
+    p.add_argument("--ed", type=ratio, default=1.0, help="true D_R / D_L (default 1)")
+    p.add_argument("--eb", type=ratio, default=1.0, help="true / nominal wheelbase (default 1)")
+    p.add_argument(
+        "--slip", type=slip, default=0.0, help="relative slip std per interval (default 0)"
+    )
+    p.add_argument(
+        "--bump-rate", type=non_negative, default=0.0, help="bumps per interval (default 0)"
+    )
+    p.add_argument(
+        "--bump-heading",
+        type=non_negative,
+        default=0.0,
+        help="bump heading std [rad] (default 0)",
+    )
+    p.add_argument(
+        "--objects",
+        type=non_negative_int,
+        default=10,
+        help="hidden objects placed at random (default 10)",
+    )
+    p.add_argument("--seed", type=seed, default=1, help="random seed (default 1)")
+    add_output(p, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
+    add_output(
+        p,
+        "--plot",
+        kind=FIGURE,
+        metavar="FILE.png",
+        help="the mission figure: path, tracks, objects",
+    )
     p.set_defaults(handler=run)
 
 
@@ -80,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
         )
     grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
     target = target_from_text(args.object, grid)
+    check_mission(grid, objects=args.objects)
     errors = RobotErrors(
         ed=args.ed,
         eb=args.eb,

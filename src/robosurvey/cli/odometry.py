@@ -11,6 +11,15 @@ from typing import Any
 import numpy as np
 
 from robosurvey.cli.common import OneLineParser, duration, emit, length, positive_int
+from robosurvey.cli.outputs import (
+    BAG,
+    FIGURE,
+    JSON,
+    RECORDING,
+    TRAJECTORY,
+    add_input,
+    add_output,
+)
 from robosurvey.errors import UnknownNameError
 from robosurvey.io.logs import COUNTERS
 from robosurvey.odometry.methods import METHODS, integrate
@@ -36,22 +45,40 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         description="Simulate the paper's square path and integrate its "
         "pulses with each method, beside the true poses.",
     )
-    square.add_argument("--robot", default="paper", help="paper or FILE.toml")
+    add_input(square, "--robot", default="paper", help="paper or FILE.toml (default paper)")
     square.add_argument("--side", type=length, default=1.0, help="side length (default 1m)")
-    square.add_argument("--direction", choices=("cw", "ccw"), default="cw")
-    square.add_argument("--turns", choices=TURN_KINDS, default="pivot")
+    square.add_argument(
+        "--direction",
+        choices=("cw", "ccw"),
+        default="cw",
+        help="clockwise or counter-clockwise (default cw)",
+    )
+    square.add_argument(
+        "--turns",
+        choices=TURN_KINDS,
+        default="pivot",
+        help="pivot on one wheel (the paper) or spin on the spot (default pivot)",
+    )
     square.add_argument(
         "--methods",
         default=",".join(METHODS),
         help=f"comma-separated (default {','.join(METHODS)})",
     )
-    square.add_argument("--json", default=None, metavar="FILE|-")
-    square.add_argument("--plot", type=Path, default=None, metavar="FILE.png")
+    add_output(square, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
+    add_output(
+        square, "--plot", kind=FIGURE, metavar="FILE.png", help="the square's tracks, per method"
+    )
     square.set_defaults(handler=run_square_cmd)
 
-    bound = sub.add_parser("bound", help="the worst-case error inside one interval (eq. 12-17)")
-    bound.add_argument("--robot", default="paper", help="paper or FILE.toml")
-    bound.add_argument("--json", default=None, metavar="FILE|-")
+    bound = sub.add_parser(
+        "bound",
+        help="the worst-case error inside one interval (eq. 12-17)",
+        description="The largest position error the odometry can make inside one estimation "
+        "interval (the paper's eq. 12-17), with the paper's constants and with the correct "
+        "kinematics, and a table over wheel speeds and intervals.",
+    )
+    add_input(bound, "--robot", default="paper", help="paper or FILE.toml (default paper)")
+    add_output(bound, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
     bound.set_defaults(handler=run_bound)
 
     run = sub.add_parser(
@@ -63,10 +90,19 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "CSV (t,x,y,theta,method). Malformed lines are reported with their line "
         "numbers and skipped.",
     )
-    run.add_argument("log", type=Path, metavar="LOG")
-    run.add_argument("--robot", required=True, help="paper or FILE.toml")
-    run.add_argument("--method", default="paper", help=f"one of {', '.join(METHODS)}")
-    run.add_argument("--out", type=Path, required=True, metavar="TRAJ.tum|TRAJ.csv")
+    add_input(run, "log", type=Path, metavar="LOG", help="the encoder log")
+    add_input(run, "--robot", required=True, help="paper or FILE.toml")
+    run.add_argument(
+        "--method", default="paper", help=f"one of {', '.join(METHODS)} (default paper)"
+    )
+    add_output(
+        run,
+        "--out",
+        kind=TRAJECTORY,
+        required=True,
+        metavar="TRAJ.tum|TRAJ.csv",
+        help="the trajectory; - writes TUM to standard output",
+    )
     _log_arguments(run)
     run.add_argument("--strict", action="store_true", help="the first malformed line is an error")
     run.add_argument(
@@ -86,10 +122,21 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "it to a TUM file. Needs pyserial (pip install 'robosurvey[serial]').",
     )
     live.add_argument("--port", required=True, help="e.g. /dev/ttyUSB0")
-    live.add_argument("--baud", type=positive_int, default=115200)
-    live.add_argument("--robot", required=True, help="paper or FILE.toml")
-    live.add_argument("--method", default="paper", help=f"one of {', '.join(METHODS)}")
-    live.add_argument("--out", type=Path, default=None, metavar="TRAJ.tum")
+    live.add_argument(
+        "--baud", type=positive_int, default=115200, help="bits per second (default 115200)"
+    )
+    add_input(live, "--robot", required=True, help="paper or FILE.toml")
+    live.add_argument(
+        "--method", default="paper", help=f"one of {', '.join(METHODS)} (default paper)"
+    )
+    add_output(
+        live,
+        "--out",
+        kind=RECORDING,
+        metavar="TRAJ.tum",
+        help="append each pose to this TUM file as it arrives; an existing recording is "
+        "appended to, never truncated (the header is written only into a new or empty file)",
+    )
     live.add_argument(
         "--fields",
         default="left_total,right_total",
@@ -131,27 +178,48 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "new bag of nav_msgs/msg/Odometry. Needs rosbags (pip install "
         "'robosurvey[ros]').",
     )
-    bag.add_argument("bag", type=Path, metavar="BAG")
-    bag.add_argument("--joint-states", default="/joint_states", metavar="TOPIC")
-    bag.add_argument("--left-joint", required=True, metavar="NAME")
-    bag.add_argument("--right-joint", required=True, metavar="NAME")
-    bag.add_argument("--robot", required=True, help="paper or FILE.toml (wheel radii, width)")
-    bag.add_argument("--method", default="exact", help=f"one of {', '.join(METHODS)}")
-    bag.add_argument("--out", type=Path, default=None, metavar="TRAJ.tum|TRAJ.csv")
+    add_input(bag, "bag", type=Path, metavar="BAG", help="a rosbag2 folder or a ROS 1 .bag")
+    bag.add_argument(
+        "--joint-states",
+        default="/joint_states",
+        metavar="TOPIC",
+        help="the JointState topic (default /joint_states)",
+    )
+    bag.add_argument("--left-joint", required=True, metavar="NAME", help="left wheel joint")
+    bag.add_argument("--right-joint", required=True, metavar="NAME", help="right wheel joint")
+    add_input(bag, "--robot", required=True, help="paper or FILE.toml (wheel radii, width)")
+    bag.add_argument(
+        "--method", default="exact", help=f"one of {', '.join(METHODS)} (default exact)"
+    )
+    add_output(
+        bag,
+        "--out",
+        kind=TRAJECTORY,
+        metavar="TRAJ.tum|TRAJ.csv",
+        help="write the trajectory (default: none)",
+    )
     bag.add_argument(
         "--write-odometry",
         default=None,
         metavar="TOPIC",
         help="also write nav_msgs/msg/Odometry on this topic into a new bag",
     )
-    bag.add_argument(
+    add_output(
+        bag,
         "--bag-out",
-        type=Path,
-        default=None,
+        kind=BAG,
         metavar="DIR",
-        help="the new bag (default: BAG with _odometry appended)",
+        default_from=_default_bag_out,
+        help="the new bag, a folder that must not exist (default: BAG with _odometry "
+        "appended, when --write-odometry is given)",
     )
     bag.set_defaults(handler=run_bag)
+
+
+def _default_bag_out(args: argparse.Namespace) -> str | None:
+    if args.write_odometry is None:
+        return None
+    return str(args.bag.with_name(args.bag.name + "_odometry"))
 
 
 def _log_arguments(parser: argparse.ArgumentParser) -> None:
@@ -262,7 +330,7 @@ def _check_method(name: str) -> None:
 def run_log(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey odometry run``."""
     from robosurvey.io.logs import parse_columns, read_encoder_log
-    from robosurvey.io.trajectories import write_trajectory
+    from robosurvey.io.trajectories import trajectory_text
 
     spec = resolve_robot(args.robot)
     _check_method(args.method)
@@ -285,10 +353,11 @@ def run_log(args: argparse.Namespace) -> int:
         if log.times is not None
         else np.arange(len(poses), dtype=np.float64) * spec.interval
     )
-    write_trajectory(args.out, times, poses, method=args.method)
+    outputs = args.outputs
+    outputs.put("out", trajectory_text(outputs.format("out"), times, poses, method=args.method))
     _report(log.issues, args.log)
-    print(
-        f"{args.log}: {log.summary()}; {len(poses)} poses written to {args.out}", file=sys.stderr
+    outputs.say(
+        f"{args.log}: {log.summary()}; {len(poses)} poses written to {args.out}", to_stderr=True
     )
     return 0
 
@@ -309,11 +378,12 @@ def run_live(args: argparse.Namespace) -> int:
     _check_method(args.method)
     fields = tuple(f.strip() for f in args.fields.split(",") if f.strip())
     stream = CounterStream(spec, fields=fields, counter=args.counter, method=args.method)
+    outputs = args.outputs
     readings = follow_port(
         args.port,
         args.baud,
         stream,
-        out=args.out,
+        out=outputs.open_append("out") if outputs.wanted("out") else None,
         max_readings=args.readings,
         idle=args.idle,
         retries=args.retries,
@@ -325,7 +395,7 @@ def run_live(args: argparse.Namespace) -> int:
 def run_bag(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey odometry bag``."""
     from robosurvey.io.bags import read_wheel_angles, write_odometry_bag
-    from robosurvey.io.trajectories import write_trajectory
+    from robosurvey.io.trajectories import trajectory_text
     from robosurvey.odometry.methods import integrate_travel
 
     spec = resolve_robot(args.robot)
@@ -338,16 +408,22 @@ def run_bag(args: argparse.Namespace) -> int:
         spec.wheel_separation,
         method=args.method,
     )
-    if args.out is not None:
-        write_trajectory(args.out, angles.times, poses, method=args.method)
+    outputs = args.outputs
+    if outputs.wanted("out"):
+        text = trajectory_text(outputs.format("out"), angles.times, poses, method=args.method)
+        outputs.put("out", text)
     if args.write_odometry is not None:
-        target = args.bag_out or args.bag.with_name(args.bag.name + "_odometry")
-        write_odometry_bag(target, args.write_odometry, angles.times, poses)
-        print(f"odometry written to {target} on {args.write_odometry}", file=sys.stderr)
+        write_odometry_bag(
+            outputs.staging_folder("bag_out"), args.write_odometry, angles.times, poses
+        )
+        outputs.say(
+            f"odometry written to {outputs.location('bag_out')} on {args.write_odometry}",
+            to_stderr=True,
+        )
     x, y, theta = poses[-1]
-    print(
+    outputs.say(
         f"{len(poses)} poses from {args.joint_states}; final pose x {x:.4f} m, y {y:.4f} m, "
         f"theta {theta:.4f} rad",
-        file=sys.stderr,
+        to_stderr=True,
     )
     return 0

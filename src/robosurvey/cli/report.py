@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
-from robosurvey.cli.common import OneLineParser, progress_wanted
+from robosurvey.cli.common import OneLineParser, progress_wanted, seed
+from robosurvey.cli.outputs import REPORT, add_output
 
 __all__ = ["add_parsers"]
 
@@ -20,11 +20,16 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         description="Regenerate every figure and table of the paper, add what it lacks, and "
         "judge its claims. Writes index.html, results.json and PNG files into --out.",
     )
-    parser.add_argument(
-        "--out", type=Path, default=Path("report"), help="output folder (default report/)"
+    add_output(
+        parser,
+        "--out",
+        kind=REPORT,
+        default="report",
+        metavar="DIR",
+        help="output folder, made if missing; other files in it are left alone",
     )
     parser.add_argument("--quick", action="store_true", help="small Monte Carlo runs (for tests)")
-    parser.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    parser.add_argument("--seed", type=seed, default=1, help="random seed (default 1)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
     parser.set_defaults(handler=run_report)
 
@@ -32,12 +37,16 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 def run_report(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey report``."""
     from robosurvey.report import SECTIONS
-    from robosurvey.report.build import ReportOptions, build_report
+    from robosurvey.report.build import ReportOptions, report_files, run_sections
 
     started = time.perf_counter()
     options = ReportOptions(quick=args.quick, seed=args.seed, progress=progress_wanted(args.quiet))
-    build_report(args.out, options, SECTIONS)
+    report = run_sections(options, SECTIONS)
+    outputs = args.outputs
+    for name, content in report_files(report).items():
+        outputs.put_in("out", name, content)
     if not args.quiet:
         seconds = time.perf_counter() - started
-        print(f"report written to {args.out / 'index.html'} in {seconds:.0f} s", file=sys.stderr)
+        index = Path(args.out) / "index.html"
+        outputs.say(f"report written to {index} in {seconds:.0f} s", to_stderr=True)
     return 0

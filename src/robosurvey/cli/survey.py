@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
+from robosurvey.cli.budgets import check_plan, check_survey
 from robosurvey.cli.common import (
     OneLineParser,
     emit,
@@ -14,13 +14,15 @@ from robosurvey.cli.common import (
     non_negative_int,
     positive_int,
     progress_wanted,
+    seed,
     target_from_text,
 )
+from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
 from robosurvey.coverage.grid import Grid, sensor_range_of
 from robosurvey.coverage.planners import PLANNERS, plan
 from robosurvey.coverage.survey import SurveyComparison, compare_planners
 from robosurvey.errors import UnknownNameError
-from robosurvey.io.paths import read_path_csv, write_path
+from robosurvey.io.paths import path_text, read_path_csv
 from robosurvey.robot import TURN_KINDS, resolve_robot
 
 __all__ = ["add_parsers"]
@@ -67,14 +69,20 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         default=None,
         help=f"comma-separated planners (default: {','.join(PLANNERS)})",
     )
-    survey.add_argument(
+    add_input(
+        survey,
         "--path",
         type=Path,
         default=None,
         metavar="FILE.csv",
         help="also (or, without --planners, only) evaluate this row,col path",
     )
-    survey.add_argument("--robot", default="paper", help="paper or FILE.toml (speed, turn time)")
+    add_input(
+        survey,
+        "--robot",
+        default="paper",
+        help="paper or FILE.toml, for the speed and turn time (default paper)",
+    )
     survey.add_argument(
         "--turns",
         choices=TURN_KINDS,
@@ -87,14 +95,10 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         default=20000,
         help="Monte Carlo objects per path (default 20000, 0 for none)",
     )
-    survey.add_argument("--seed", type=int, default=1, help="Monte Carlo seed (default 1)")
-    survey.add_argument("--json", default=None, metavar="FILE|-", help="write the results as JSON")
-    survey.add_argument(
-        "--plot",
-        type=Path,
-        default=None,
-        metavar="FILE.png",
-        help="write the detection-curve figure",
+    survey.add_argument("--seed", type=seed, default=1, help="Monte Carlo seed (default 1)")
+    add_output(survey, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
+    add_output(
+        survey, "--plot", kind=FIGURE, metavar="FILE.png", help="write the detection-curve figure"
     )
     survey.add_argument("--quiet", action="store_true", help="no progress bar")
     survey.set_defaults(handler=run_survey)
@@ -110,16 +114,15 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         default="probabilistic",
         help=f"one of {', '.join(PLANNERS)} (default probabilistic)",
     )
-    plan_parser.add_argument(
+    add_output(
+        plan_parser,
         "--out",
-        type=Path,
-        default=None,
+        kind=PATH,
+        default="-",
         metavar="path.csv|path.json|path.geojson",
-        help="output file (default: CSV on stdout)",
+        help="output file; - is CSV on standard output",
     )
-    plan_parser.add_argument(
-        "--plot", type=Path, default=None, metavar="FILE.png", help="draw the path"
-    )
+    add_output(plan_parser, "--plot", kind=FIGURE, metavar="FILE.png", help="draw the path")
     plan_parser.set_defaults(handler=run_plan)
 
 
@@ -142,6 +145,13 @@ def run_survey(args: argparse.Namespace) -> int:
         names = _planner_names(args.planners)
     else:
         names = [] if args.path is not None else list(PLANNERS)
+    check_survey(
+        grid,
+        target,
+        sensor_range=args.sensor_range,
+        trials=args.trials,
+        paths=len(names) + (args.path is not None),
+    )
     paths = [(args.path.stem, read_path_csv(args.path, grid))] if args.path is not None else []
     comparison = compare_planners(
         grid,
@@ -196,20 +206,19 @@ def run_plan(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey plan``."""
     grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
     target = target_from_text(args.object, grid)
+    check_plan(grid)
     cells = plan(args.planner, grid, target, sensor_range=sensor_range_of(grid, args.sensor_range))
-    if args.out is not None:
-        write_path(args.out, cells, grid, planner=args.planner)
-    else:
-        from robosurvey.io.paths import path_to_csv
+    outputs = args.outputs
+    outputs.put("out", path_text(outputs.format("out"), cells, grid, planner=args.planner))
 
-        sys.stdout.write(path_to_csv(cells, grid))
-    if args.plot is not None:
+    def figure() -> Any:
         from matplotlib.figure import Figure
 
-        from robosurvey.plot import save_figure
         from robosurvey.plot.coverage import plot_path
 
         fig = Figure(figsize=(6, 6 * grid.rows / grid.cols + 0.5))
         plot_path(fig.subplots(), cells, grid, title=f"{args.planner}, {grid.rows} x {grid.cols}")
-        save_figure(fig, args.plot)
+        return fig
+
+    outputs.put_figure("plot", figure)
     return 0

@@ -20,10 +20,37 @@ from robosurvey.coverage.footprint import NEVER, first_steps
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
 from robosurvey.errors import InputError
 
-__all__ = ["MonteCarloResult", "empirical_cdf", "objects_meet_box", "simulate_detections"]
+__all__ = [
+    "MonteCarloResult",
+    "empirical_cdf",
+    "montecarlo_tests",
+    "objects_meet_box",
+    "simulate_detections",
+]
 
 Rng = np.random.Generator | int | None
-_CHUNK = 1 << 16  # objects tested at once (about 0.5 kB each)
+_CHUNK = 1 << 16  # objects tested at once, at most
+_CHUNK_TESTS = 1 << 20  # object-box tests held at once (about 100 bytes each)
+
+
+def _reach(grid: Grid, target: Target, sensor_range: float) -> int:
+    """Cells from an object's cell to the farthest footprint that can touch it, capped at the
+    grid's size (footprints farther out lie outside the area and never touch an object)."""
+    reach = math.floor(0.5 + (sensor_range + target.circumradius) / grid.cell_size)
+    return min(reach, max(grid.rows, grid.cols))
+
+
+def montecarlo_tests(
+    grid: Grid, target: Target, *, trials: int, sensor_range: float | None = None
+) -> float:
+    """Object-footprint tests :func:`simulate_detections` makes for ``trials`` objects (its
+    time is about proportional; memory stays bounded, objects are tested in chunks)."""
+    r = sensor_range_of(grid, sensor_range)
+    reach = _reach(grid, target, r)
+    boxes = (2 * reach + 1) ** 2
+    if 2 * r < grid.cell_size:
+        boxes += 2 * (2 * reach + 2) ** 2
+    return float(trials) * boxes
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -154,7 +181,7 @@ def simulate_detections(
     r = sensor_range_of(grid, sensor_range)
     half = (target.dx / 2, target.dy / 2)
     reached = first_steps(cells, grid)
-    reach = math.floor(0.5 + (r + target.circumradius) / s)
+    reach = _reach(grid, target, r)
     pad = reach + 2
     nodes = np.pad(reached.nodes, pad, constant_values=NEVER)
     span = range(-reach, reach + 1)
@@ -169,9 +196,10 @@ def simulate_detections(
         boxes += [("h", edge_offsets, (s / 2 + r, r)), ("v", edge_offsets, (r, s / 2 + r))]
     free_cells = np.argwhere(grid.free_mask())
     out = np.empty(trials, dtype=np.int64)
+    chunk = max(1, min(_CHUNK, _CHUNK_TESTS // max(len(o) for _, o, _ in boxes)))
     with tqdm(total=trials, disable=not progress, unit="obj", unit_scale=True, leave=False) as bar:
-        for start in range(0, trials, _CHUNK):
-            n = min(_CHUNK, trials - start)
+        for start in range(0, trials, chunk):
+            n = min(chunk, trials - start)
             cell = free_cells[generator.integers(len(free_cells), size=n)]
             centre = (cell[:, ::-1] + generator.random((n, 2))) * s
             angle = generator.random(n) * np.pi

@@ -35,6 +35,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from robosurvey.errors import LogFormatError
+from robosurvey.io.text import read_user_bytes
 from robosurvey.robot import RobotSpec
 
 __all__ = [
@@ -159,7 +160,19 @@ def _header(data: bytes, path: str | Path) -> tuple[int, int, str]:
         end = data.find(b"\n", offset)
         end = len(data) if end < 0 else end
         number += 1
-        text = data[offset:end].decode("utf-8", "replace").strip()
+        raw = data[offset:end]
+        if b"\0" in raw:
+            raise LogFormatError(
+                f"{path}: line {number}: holds a NUL byte; is it a binary file?", line=number
+            )
+        try:
+            text = raw.decode("utf-8").strip()
+        except UnicodeDecodeError as err:
+            raise LogFormatError(
+                f"{path}: line {number}: byte 0x{raw[err.start]:02x} is not UTF-8 text; "
+                "is it a binary file?",
+                line=number,
+            ) from None
         if text and not text.startswith("#"):
             return number, end + 1, text
         offset = end + 1
@@ -307,10 +320,7 @@ def read_encoder_log(
     """
     if counter is not None and counter not in COUNTERS:
         raise LogFormatError(f"counter must be one of {', '.join(COUNTERS)}, got {counter!r}")
-    try:
-        data = Path(path).read_bytes()
-    except OSError as err:
-        raise LogFormatError(f"cannot read log {str(path)!r}: {err.strerror}") from err
+    data = read_user_bytes(path, what="log")
     header_line, offset, header_text = _header(data, path)
     whitespace = "," not in header_text
     names = header_text.split() if whitespace else [h.strip() for h in header_text.split(",")]
@@ -399,6 +409,8 @@ def read_encoder_log(
 def _roles(names: list[str], columns: Mapping[str, str], path: str | Path) -> dict[str, str]:
     """Which column plays which role; the error lists what was expected and what was found."""
     found = ", ".join(names)
+    if len(found) > 80:
+        found = found[:77] + "..."
     for role, name in columns.items():
         if name not in names:
             raise LogFormatError(

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from robosurvey.errors import LogFormatError
+from robosurvey.io.text import read_user_text
 from robosurvey.odometry.runs import TruthRun
 from robosurvey.robot import RobotSpec
 
@@ -54,10 +55,7 @@ def find_metadata(run_path: Path) -> Path:
 
 def read_metadata(path: Path) -> OptiodomMetadata:
     """Read an OptiOdom metadata file."""
-    try:
-        rows = list(csv.reader(path.read_text(encoding="utf-8").splitlines()))
-    except OSError as err:
-        raise LogFormatError(f"cannot read {str(path)!r}: {err.strerror}") from err
+    rows = list(csv.reader(read_user_text(path, what="OptiOdom metadata").splitlines()))
     cells: dict[str, tuple[int, list[str]]] = {}
     for line, row in enumerate(rows, start=1):
         if row and row[0].strip():
@@ -86,10 +84,7 @@ def read_metadata(path: Path) -> OptiodomMetadata:
 
 def read_run(path: Path) -> TruthRun:
     """Read one run file; a malformed line is an error naming it."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        raise LogFormatError(f"cannot read run {str(path)!r}: {err.strerror}") from err
+    text = read_user_text(path, what="OptiOdom run")
     rows = []
     for line, fields in enumerate(csv.reader(text.splitlines()), start=1):
         if not fields:

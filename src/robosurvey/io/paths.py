@@ -6,16 +6,25 @@ import csv
 import io
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.coverage.grid import Grid, check_cells, world_from_cells
-from robosurvey.errors import LogFormatError, PathError
+from robosurvey.errors import InputError, LogFormatError, PathError
 from robosurvey.io.atomic import write_text_atomic
+from robosurvey.io.text import read_user_text
 
-__all__ = ["path_to_csv", "path_to_geojson", "path_to_json", "read_path_csv", "write_path"]
+__all__ = [
+    "PATH_FORMATS",
+    "path_text",
+    "path_to_csv",
+    "path_to_geojson",
+    "path_to_json",
+    "read_path_csv",
+    "write_path",
+]
 
 
 def read_path_csv(path: str | Path, grid: Grid) -> NDArray[np.int64]:
@@ -30,10 +39,7 @@ def read_path_csv(path: str | Path, grid: Grid) -> NDArray[np.int64]:
     PathError
         The path jumps, leaves the grid or does not start at (0, 0); the message names the line.
     """
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as err:
-        raise LogFormatError(f"cannot read path file {str(path)!r}: {err.strerror}") from err
+    text = read_user_text(path, what="path file")
     reader = csv.reader(io.StringIO(text))
     header = next(reader, None)
     if header is None:
@@ -132,14 +138,25 @@ def path_to_geojson(cells: NDArray[np.int64], grid: Grid, **extra: Any) -> str:
     return json.dumps(doc) + "\n"
 
 
+PATH_FORMATS: Final = ("csv", "json", "geojson")
+"""The formats :func:`path_text` writes, chosen by the file's suffix."""
+
+
+def path_text(fmt: str, cells: NDArray[np.int64], grid: Grid, **extra: Any) -> str:
+    """A path as text in ``fmt`` (``csv``, ``json`` or ``geojson``); ``extra`` goes into the
+    JSON formats' properties."""
+    if fmt == "json":
+        return path_to_json(cells, grid, **extra)
+    if fmt == "geojson":
+        return path_to_geojson(cells, grid, **extra)
+    if fmt == "csv":
+        return path_to_csv(cells, grid)
+    raise InputError(f"path format must be one of {', '.join(PATH_FORMATS)}, got {fmt!r}")
+
+
 def write_path(path: str | Path, cells: NDArray[np.int64], grid: Grid, **extra: Any) -> None:
     """Write a path atomically as CSV, JSON or GeoJSON, by the file's extension."""
-    suffix = Path(path).suffix.lower()
-    if suffix == ".json":
-        write_text_atomic(path, path_to_json(cells, grid, **extra))
-    elif suffix == ".geojson":
-        write_text_atomic(path, path_to_geojson(cells, grid, **extra))
-    elif suffix == ".csv":
-        write_text_atomic(path, path_to_csv(cells, grid))
-    else:
+    suffix = Path(path).suffix.lower().lstrip(".")
+    if suffix not in PATH_FORMATS:
         raise PathError(f"path output must end in .csv, .json or .geojson, got {str(path)!r}")
+    write_text_atomic(path, path_text(suffix, cells, grid, **extra))

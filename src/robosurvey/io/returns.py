@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.errors import LogFormatError
+from robosurvey.io.text import read_user_text
 
 __all__ = ["read_return_errors"]
 
@@ -31,10 +32,7 @@ def read_return_errors(path: str | Path) -> tuple[NDArray[np.float64], NDArray[n
     LogFormatError
         Missing columns, an unknown direction or a value that is not a number, naming the line.
     """
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as err:
-        raise LogFormatError(f"cannot read {str(path)!r}: {err.strerror}") from err
+    text = read_user_text(path, what="return-error file")
     reader = csv.reader(text.splitlines())
     header = [h.strip() for h in next(reader, [])]
     if any(c not in header for c in _COLUMNS):

@@ -1,8 +1,9 @@
 """A live robot over a serial port (pyserial, extra ``serial``): counter lines in, poses out.
 
-The trajectory file is written as the lines arrive, one flushed line per pose, so a crash or
-Ctrl-C loses nothing already read (it is the one file robosurvey does not write atomically:
-it must be readable while it grows).
+The trajectory file is appended to as the lines arrive, one flushed line per pose, so a crash
+or Ctrl-C loses nothing already read (it is the one file robosurvey does not write atomically:
+it must be readable while it grows). The caller opens it (for appending: an earlier recording
+is never truncated) and closes it.
 """
 
 from __future__ import annotations
@@ -11,7 +12,6 @@ import contextlib
 import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import IO, Any
 
 from robosurvey.errors import RobosurveyError
@@ -36,7 +36,7 @@ def follow_port(
     baud: int,
     stream: CounterStream,
     *,
-    out: Path | None = None,
+    out: IO[str] | None = None,
     max_readings: int | None = None,
     idle: float | None = None,
     retries: int = 10,
@@ -48,7 +48,9 @@ def follow_port(
     """Read counter lines from ``port`` until ``max_readings`` readings, ``idle`` seconds
     without a line, or Ctrl-C.
 
-    Each reading's pose is echoed (``t x y theta``) and appended to ``out`` (TUM). Malformed
+    Each reading's pose is echoed (``t x y theta``) and appended to ``out``, an open text
+    file (TUM; the header is written only when the file is empty, so an existing recording is
+    continued, never truncated). Malformed
     lines are reported and skipped; a lost connection is reopened up to ``retries`` times,
     ``retry_delay`` seconds apart, the counters' last reading kept (a counter that reset shows
     as a jump and is not integrated). Returns the number of readings.
@@ -69,10 +71,8 @@ def follow_port(
             raise RobosurveyError(f"cannot open serial port {port!r}: {err}") from err
 
     device = connect()
-    handle: IO[str] | None = None
-    if out is not None:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        handle = out.open("w", encoding="utf-8")
+    handle = out
+    if handle is not None and handle.tell() == 0:
         handle.write(TUM_HEADER + "\n")
         handle.flush()
     line = 0
@@ -106,8 +106,6 @@ def follow_port(
     except KeyboardInterrupt:
         warn("robosurvey: stopped")
     finally:
-        if handle is not None:
-            handle.close()
         device.close()
     return stream.readings
 

@@ -22,6 +22,7 @@ __all__ = [
     "TUM_HEADER",
     "append_tum",
     "trajectory_csv",
+    "trajectory_text",
     "tum_line",
     "tum_text",
     "write_trajectory",
@@ -67,17 +68,26 @@ def trajectory_csv(times: NDArray[np.float64], poses: NDArray[np.float64], metho
     return out.getvalue()
 
 
+def trajectory_text(
+    fmt: str, times: NDArray[np.float64], poses: NDArray[np.float64], *, method: str
+) -> str:
+    """A trajectory as text: ``fmt`` is ``tum`` or ``csv``."""
+    if fmt == "tum":
+        return tum_text(times, poses)
+    if fmt == "csv":
+        return trajectory_csv(times, poses, method)
+    raise InputError(f"trajectory format must be tum or csv, got {fmt!r}")
+
+
 def write_trajectory(
     path: str | Path, times: NDArray[np.float64], poses: NDArray[np.float64], *, method: str
 ) -> None:
     """Write a trajectory atomically as TUM (``.tum``, ``.txt``) or CSV (``.csv``)."""
     suffix = Path(path).suffix.lower()
-    if suffix in (".tum", ".txt"):
-        write_text_atomic(path, tum_text(times, poses))
-    elif suffix == ".csv":
-        write_text_atomic(path, trajectory_csv(times, poses, method))
-    else:
+    formats = {".tum": "tum", ".txt": "tum", ".csv": "csv"}
+    if suffix not in formats:
         raise InputError(f"trajectory output must end in .tum, .txt or .csv, got {str(path)!r}")
+    write_text_atomic(path, trajectory_text(formats[suffix], times, poses, method=method))
 
 
 def append_tum(handle: IO[str], t: float, pose: tuple[float, float, float]) -> None:

@@ -1,22 +1,22 @@
 """Figures. The only package that imports matplotlib; every drawing function takes ``ax`` first.
 
 Figures are built as :class:`matplotlib.figure.Figure` objects, never through ``pyplot``, so
-nothing here touches a global figure state or needs a display.
+nothing here touches a global figure state or needs a display. They are rendered to bytes
+(:func:`figure_bytes`) and written by the caller: the command line's output writer
+(:mod:`robosurvey.cli.outputs`) or the report.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
+import io
 
 from matplotlib.figure import Figure
 
-from robosurvey.io.atomic import atomic_open
-
-__all__ = ["save_figure"]
+__all__ = ["figure_bytes"]
 
 
-def save_figure(fig: Figure, path: str | Path, *, dpi: int = 130) -> None:
-    """Save ``fig`` as PNG (or the format the suffix names) atomically."""
-    fmt = Path(path).suffix.lstrip(".").lower() or "png"
-    with atomic_open(path, "wb") as handle:
-        fig.savefig(handle, format=fmt, dpi=dpi, bbox_inches="tight")
+def figure_bytes(fig: Figure, fmt: str = "png", *, dpi: int = 130) -> bytes:
+    """Render ``fig`` as ``fmt`` (``png``, ``svg`` or ``pdf``) and return the file's bytes."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=fmt, dpi=dpi, bbox_inches="tight")
+    return buffer.getvalue()

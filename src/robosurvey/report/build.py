@@ -12,7 +12,7 @@ from matplotlib.figure import Figure
 from tqdm import tqdm
 
 from robosurvey import __version__
-from robosurvey.io.atomic import write_bytes_atomic, write_text_atomic
+from robosurvey.io.atomic import write_bytes_atomic
 from robosurvey.io.results import dumps
 from robosurvey.report.html import Page, figure_png
 
@@ -49,11 +49,8 @@ class Report:
 Section = Callable[[Report], None]
 
 
-def build_report(out_dir: str | Path, options: ReportOptions, sections: list[Section]) -> Report:
-    """Run ``sections`` in order and write ``index.html``, ``results.json`` and the PNGs.
-
-    Files are written atomically; other files in ``out_dir`` are left alone.
-    """
+def run_sections(options: ReportOptions, sections: list[Section]) -> Report:
+    """Run ``sections`` in order and return the report, nothing written yet."""
     started = time.perf_counter()
     report = Report(options=options)
     report.page.text(
@@ -74,10 +71,26 @@ def build_report(out_dir: str | Path, options: ReportOptions, sections: list[Sec
         "quick": options.quick,
         "seconds": round(time.perf_counter() - started, 1),
     }
+    return report
+
+
+def report_files(report: Report) -> dict[str, bytes]:
+    """The report's files by name: the PNGs, ``results.json`` and ``index.html``."""
+    files = dict(report.figures)
+    files["results.json"] = dumps(report.results).encode("utf-8")
+    files["index.html"] = report.page.render().encode("utf-8")
+    return files
+
+
+def build_report(out_dir: str | Path, options: ReportOptions, sections: list[Section]) -> Report:
+    """Run ``sections`` in order and write ``index.html``, ``results.json`` and the PNGs.
+
+    Files are written atomically; other files in ``out_dir`` are left alone. (The command
+    line writes through its output writer instead; see :func:`report_files`.)
+    """
+    report = run_sections(options, sections)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    for name, png in report.figures.items():
-        write_bytes_atomic(out / name, png)
-    write_text_atomic(out / "results.json", dumps(report.results))
-    write_text_atomic(out / "index.html", report.page.render())
+    for name, data in report_files(report).items():
+        write_bytes_atomic(out / name, data)
     return report

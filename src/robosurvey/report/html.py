@@ -4,20 +4,19 @@ from __future__ import annotations
 
 import base64
 import html
-import io
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from matplotlib.figure import Figure
+
+from robosurvey.plot import figure_bytes
 
 __all__ = ["Page", "figure_png", "table"]
 
 
 def figure_png(fig: Figure, *, dpi: int = 110) -> bytes:
     """Render a figure to PNG bytes."""
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
-    return buffer.getvalue()
+    return figure_bytes(fig, "png", dpi=dpi)
 
 
 def table(
