@@ -3,32 +3,33 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
-from robosurvey.cli.common import OneLineParser, emit, length, positive_int, ratio, slip
+from robosurvey.cli.budgets import check_umbmark
+from robosurvey.cli.common import OneLineParser, emit, length, positive_int, ratio, seed, slip
+from robosurvey.cli.outputs import FIGURE, JSON, ROBOT_SPEC, add_input, add_output
 from robosurvey.errors import InputError
-from robosurvey.io.atomic import write_text_atomic
 from robosurvey.odometry.simulator import RobotErrors
 from robosurvey.robot import PAPER_ROBOT, RobotSpec, resolve_robot, robot_to_toml
 
 __all__ = ["add_parsers"]
 
 
-def _output_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--json", default=None, metavar="FILE|-", help="write the results as JSON")
-    parser.add_argument(
-        "--plot",
-        type=Path,
-        default=None,
-        metavar="FILE.png",
-        help="the UMBmark figure (return errors, centres of gravity)",
-    )
-    parser.add_argument(
+def _output_arguments(parser: argparse.ArgumentParser, *, plot: bool = True) -> None:
+    add_output(parser, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
+    if plot:
+        add_output(
+            parser,
+            "--plot",
+            kind=FIGURE,
+            metavar="FILE.png",
+            help="the UMBmark figure (return errors, centres of gravity)",
+        )
+    add_output(
+        parser,
         "--write-spec",
-        type=Path,
-        default=None,
+        kind=ROBOT_SPEC,
         metavar="FILE.toml",
         help="write the corrected robot spec",
     )
@@ -48,8 +49,11 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     sim = sub.add_parser(
         "simulate",
         help="UMBmark on the ground-truth simulator, then again with the corrected odometry",
+        description="Drive clockwise and counter-clockwise squares with a simulated robot "
+        "whose wheels differ from the nominal ones (--ed, --eb, --slip), measure the return "
+        "errors, correct the odometry (Borenstein and Feng 1996) and measure again.",
     )
-    sim.add_argument("--robot", default="paper", help="paper or FILE.toml")
+    add_input(sim, "--robot", default="paper", help="paper or FILE.toml (default paper)")
     sim.add_argument("--side", type=length, default=4.0, help="square side (default 4m)")
     sim.add_argument("--runs", type=positive_int, default=5, help="runs per direction (default 5)")
     sim.add_argument("--ed", type=ratio, default=1.0, help="true D_R / D_L (default 1)")
@@ -58,7 +62,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "--slip",
         type=slip,
         default=0.0,
-        help="std of each wheel's relative slip per interval (0.002 is a lab floor)",
+        help="std of each wheel's relative slip per interval (0.002 is a lab floor; default 0)",
     )
     sim.add_argument(
         "--turns",
@@ -70,21 +74,28 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "--iterations",
         type=positive_int,
         default=1,
-        help="calibrate up to this many times, while E_max,syst improves",
+        help="calibrate up to this many times, while E_max,syst improves (default 1)",
     )
-    sim.add_argument("--seed", type=int, default=1)
+    sim.add_argument("--seed", type=seed, default=1, help="slip noise seed (default 1)")
     _output_arguments(sim)
     sim.set_defaults(handler=run_simulate)
 
-    cal = sub.add_parser("calibrate", help="corrections from measured runs or return errors")
+    cal = sub.add_parser(
+        "calibrate",
+        help="corrections from measured runs or return errors",
+        description="UMBmark corrections E_d and E_b from hand-measured return errors "
+        "(--errors) or from recorded runs with ground truth (--runs), and the corrected spec.",
+    )
     source = cal.add_mutually_exclusive_group(required=True)
-    source.add_argument(
+    add_input(
+        source,
         "--errors",
         type=Path,
         metavar="FILE.csv",
         help="hand-measured returns: direction,x_error_m,y_error_m",
     )
-    source.add_argument(
+    add_input(
+        source,
         "--runs",
         type=Path,
         nargs="+",
@@ -92,17 +103,27 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="recorded runs with ground truth (with --format)",
     )
     cal.add_argument("--format", choices=("optiodom",), default=None, help="format of --runs")
-    cal.add_argument(
+    add_input(
+        cal,
         "--robot",
         default=None,
         help="paper or FILE.toml (default: the data set's robot, or paper)",
     )
     cal.add_argument("--side", type=length, default=None, help="square side (if not in the data)")
-    cal.add_argument("--iterations", type=positive_int, default=1)
+    cal.add_argument(
+        "--iterations",
+        type=positive_int,
+        default=1,
+        help="calibrate up to this many times, while E_max,syst improves (default 1)",
+    )
     _output_arguments(cal)
     cal.set_defaults(handler=run_calibrate)
 
-    calibrate = subparsers.add_parser("calibrate", help="odometry calibration beyond UMBmark")
+    calibrate = subparsers.add_parser(
+        "calibrate",
+        help="odometry calibration beyond UMBmark",
+        description="Calibrations of the wheel diameters and wheelbase from recorded runs.",
+    )
     csub = calibrate.add_subparsers(
         title="commands", metavar="COMMAND", required=True, parser_class=OneLineParser
     )
@@ -110,10 +131,21 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "lsq",
         help="least squares from runs with known start and end poses "
         "(Antonelli, Chiaverini & Fusco 2005)",
+        description="Fit the wheel diameters and the wheelbase by linear least squares to "
+        "pieces of recorded runs whose true start and end poses are known (Antonelli, "
+        "Chiaverini and Fusco 2005).",
     )
-    lsq.add_argument("--runs", type=Path, nargs="+", required=True, metavar="FILE")
-    lsq.add_argument("--format", choices=("optiodom",), required=True)
-    lsq.add_argument("--robot", default=None, help="FILE.toml (default: the data set's robot)")
+    add_input(
+        lsq,
+        "--runs",
+        type=Path,
+        nargs="+",
+        required=True,
+        metavar="FILE",
+        help="recorded runs with ground truth",
+    )
+    lsq.add_argument("--format", choices=("optiodom",), required=True, help="format of --runs")
+    add_input(lsq, "--robot", default=None, help="FILE.toml (default: the data set's robot)")
     lsq.add_argument(
         "--pieces",
         type=_pieces,
@@ -131,8 +163,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="estimate the truth's reference point on the robot: 'auto' (default) keeps it "
         "only when it exceeds 3 standard errors",
     )
-    lsq.add_argument("--json", default=None, metavar="FILE|-")
-    lsq.add_argument("--write-spec", type=Path, default=None, metavar="FILE.toml")
+    _output_arguments(lsq, plot=False)
     lsq.set_defaults(handler=run_lsq)
 
     fit = csub.add_parser(
@@ -151,8 +182,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="constant wheelbase, wheel scrub, or 'auto' (default): the model with the lower "
         "median leave-one-set-out APE (needs runs of 2 data sets; else constant)",
     )
-    fit.add_argument("--json", default=None, metavar="FILE|-")
-    fit.add_argument("--write-spec", type=Path, default=None, metavar="FILE.toml")
+    _output_arguments(fit, plot=False)
     fit.set_defaults(handler=run_fit)
 
     val = csub.add_parser(
@@ -171,8 +201,14 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     val.add_argument(
         "--delta", type=positive_int, default=20, help="RPE pair distance in frames (default 20)"
     )
-    val.add_argument("--json", default=None, metavar="FILE|-")
-    val.add_argument("--plot", type=Path, default=None, metavar="FILE.png")
+    add_output(val, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
+    add_output(
+        val,
+        "--plot",
+        kind=FIGURE,
+        metavar="FILE.png",
+        help="held-out APE and final error per path type and method",
+    )
     val.set_defaults(handler=run_validate)
 
 
@@ -184,9 +220,9 @@ def _run_sources(parser: argparse.ArgumentParser) -> None:
         metavar="NAME",
         help="shipped OptiOdom data sets by name (robosurvey.data.OPTIODOM_SETS), or 'all'",
     )
-    source.add_argument("--runs", type=Path, nargs="+", metavar="FILE", help="OptiOdom run files")
+    add_input(source, "--runs", type=Path, nargs="+", metavar="FILE", help="OptiOdom run files")
     parser.add_argument("--format", choices=("optiodom",), default="optiodom", help="of --runs")
-    parser.add_argument("--robot", default=None, help="FILE.toml (default: the data sets' robot)")
+    add_input(parser, "--robot", default=None, help="FILE.toml (default: the data sets' robot)")
 
 
 def _pieces(text: str) -> str | int:
@@ -196,16 +232,16 @@ def _pieces(text: str) -> str | int:
     return value
 
 
-def _warn(messages: Any) -> None:
+def _warn(args: argparse.Namespace, messages: Any) -> None:
     for message in messages:
-        print(f"robosurvey: warning: {message}", file=sys.stderr)
+        args.outputs.say(f"robosurvey: warning: {message}", to_stderr=True)
 
 
 def _finish(
     args: argparse.Namespace, doc: dict[str, Any], corrected: RobotSpec, figure: Any, summary: str
 ) -> int:
-    if args.write_spec is not None:
-        write_text_atomic(args.write_spec, robot_to_toml(corrected))
+    if args.outputs.wanted("write_spec"):
+        args.outputs.put("write_spec", robot_to_toml(corrected))
     return emit(args, doc, summary, figure)
 
 
@@ -233,6 +269,7 @@ def run_simulate(args: argparse.Namespace) -> int:
 
     spec = resolve_robot(args.robot)
     errors = RobotErrors(ed=args.ed, eb=args.eb, slip=args.slip)
+    check_umbmark(spec, side=args.side, runs=args.runs, iterations=args.iterations)
     result = calibrate_simulated(
         spec,
         errors=errors,
@@ -313,7 +350,7 @@ def run_calibrate(args: argparse.Namespace) -> int:
     doc["side_m"] = side
     doc["runs"] = [r.name for r in runs]
     doc["data_sets"] = sorted({r.data_set for r in runs})
-    _warn(result.before.warnings)
+    _warn(args, result.before.warnings)
 
     def figure_recorded() -> Any:
         from robosurvey.plot.umbmark import umbmark_figure
@@ -354,7 +391,7 @@ def run_lsq(args: argparse.Namespace) -> int:
         )
         doc["emax_syst_before_m"] = before.emax_syst
         doc["emax_syst_after_m"] = after.emax_syst
-        _warn(before.warnings)
+        _warn(args, before.warnings)
     est = doc["estimate"]
     summary = (
         f"least squares on {len(pieces)} pieces of {len(runs)} runs: wheel diameters "
@@ -367,7 +404,6 @@ def run_lsq(args: argparse.Namespace) -> int:
             f"\nUMBmark E_max,syst of the runs: {doc['emax_syst_before_m'] * 100:.3f} cm "
             f"nominal, {doc['emax_syst_after_m'] * 100:.3f} cm calibrated"
         )
-    args.plot = None
     return _finish(args, doc, cal.corrected, None, summary)
 
 
@@ -405,7 +441,6 @@ def run_fit(args: argparse.Namespace) -> int:
         f"{est['wheelbase_m']:.6f} m, scrub {est['scrub']:.5f}; position RMS "
         f"{est['rms_before_m'] * 100:.2f} cm before, {est['rms_m'] * 100:.2f} cm after"
     )
-    args.plot = None
     return _finish(args, doc, fit.corrected, None, summary)
 
 
