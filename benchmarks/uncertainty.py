@@ -1,0 +1,40 @@
+"""Odometry with its covariance against the plain batch odometry of the same counts.
+
+Target (issue 11): propagating the pose covariance costs at most 2x the plain batch odometry
+(``integrate_with_covariance`` against ``integrate``, median of 5 runs, 2,000,000 intervals).
+
+Run: ``.venv/bin/python benchmarks/uncertainty.py``
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from _bench import Row, Target, main, timed
+from robosurvey.odometry.methods import integrate
+from robosurvey.odometry.uncertainty import integrate_with_covariance
+from robosurvey.robot import robot_from_toml
+
+INTERVALS = 2_000_000
+SPEC = robot_from_toml(
+    'width = "20cm"\nwheel_diameter = "84mm"\npulses_per_revolution = 2796.8\n'
+    'speed = "40rpm"\ninterval = "50ms"\nencoder = "quadrature"\nwheel_noise = "1e-5m"\n'
+)
+
+
+def rows() -> list[Row]:
+    rng = np.random.default_rng(1)
+    left, right = rng.integers(-5, 60, INTERVALS), rng.integers(-5, 60, INTERVALS)
+    return [
+        timed(
+            f"odometry with covariance, {INTERVALS / 1e6:g}M intervals",
+            lambda: integrate_with_covariance(left, right, SPEC),
+            "plain batch odometry (midpoint) of the same counts",
+            lambda: integrate(left, right, SPEC),
+            targets=(Target(on="ratio", at_most=2.0),),
+        )
+    ]
+
+
+if __name__ == "__main__":
+    main(rows)
