@@ -56,3 +56,13 @@ def test_koopman_limit_for_the_default_object():
     grid = Grid(rows=8, cols=8, cell_size=1.0)
     limit = koopman_expected_time(grid, Target(dx=0.5, dy=0.25), 0.5, speed=1.0)
     assert limit == pytest.approx(64 / (2 * (1 + 1.5 / math.pi)), rel=1e-12)
+
+
+def test_paper_pn_counts_only_free_cells():
+    # A 2 x 3 area with cell (1, 1) blocked: a U-shaped walk through the five free cells. For a
+    # point object P_n = 1 / (free cells left), ending at 1 on the last cell (not 1/2, as the
+    # count of all six cells gave).
+    grid = Grid.with_blocked(rows=2, cols=3, cell_size=1.0, blocked=[(1, 1)])
+    walk = np.array([(1, 0), (0, 0), (0, 1), (0, 2), (1, 2)])
+    pn = paper_pn(walk, grid, Target(dx=0, dy=0))
+    np.testing.assert_allclose(pn, 1 / (5 - np.arange(5)))

@@ -7,7 +7,8 @@ import time
 from pathlib import Path
 
 from robosurvey.cli.common import OneLineParser, progress_wanted, seed
-from robosurvey.cli.outputs import REPORT, add_output
+from robosurvey.cli.outputs import REPORT, add_input, add_output
+from robosurvey.errors import InputError
 
 __all__ = ["add_parsers"]
 
@@ -28,6 +29,15 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         metavar="DIR",
         help="output folder, made if missing; other files in it are left alone",
     )
+    add_input(
+        parser,
+        "--data",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="folder of real UMBmark runs (OptiOdom <id>_run-NN.csv with <id>_metadata.csv; "
+        "default: the square set shipped with robosurvey)",
+    )
     parser.add_argument("--quick", action="store_true", help="small Monte Carlo runs (for tests)")
     parser.add_argument("--seed", type=seed, default=1, help="random seed (default 1)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
@@ -40,7 +50,17 @@ def run_report(args: argparse.Namespace) -> int:
     from robosurvey.report.build import ReportOptions, report_files, run_sections
 
     started = time.perf_counter()
-    options = ReportOptions(quick=args.quick, seed=args.seed, progress=progress_wanted(args.quiet))
+    if args.data is not None:
+        if not args.data.is_dir():
+            raise InputError(f"--data {args.data}: not a folder")
+        if not any(args.data.glob("*_run-*.csv")):
+            raise InputError(f"--data {args.data}: holds no OptiOdom runs (<id>_run-NN.csv)")
+    options = ReportOptions(
+        quick=args.quick,
+        seed=args.seed,
+        progress=progress_wanted(args.quiet),
+        data_dir=args.data,
+    )
     report = run_sections(options, SECTIONS)
     outputs = args.outputs
     for name, content in report_files(report).items():

@@ -106,7 +106,8 @@ def koopman_expected_time(grid: Grid, target: Target, sensor_range: float, speed
 def paper_pn(cells: NDArray[np.int64], grid: Grid, target: Target) -> NDArray[np.float64]:
     """The paper's P_n for each newly entered cell, computed verbatim from its formula.
 
-    ``P_n = (S - a_n dz) / ((A B - n) S - sum_{i<n} a_i dz)`` (section III.A), with ``a_n``
+    ``P_n = (S - a_n dz) / ((A B - n) S - sum_{i<n} a_i dz)`` (section III.A), with ``A B`` the
+    number of free cells (blocked cells hold no object), ``a_n``
     the number of covered sides of the n-th cell: of its two neighbours across the robot's
     direction of travel into it (the first move's direction for the start cell), those
     explored before it or outside the area (no object lies beyond the edge). ``dz`` is the
@@ -135,5 +136,5 @@ def paper_pn(cells: NDArray[np.int64], grid: Grid, target: Target) -> NDArray[np
     alpha += padded[r - dc, c - dr] < k
     n = np.arange(len(alpha))
     before = np.concatenate([[0.0], np.cumsum(alpha)[:-1]])
-    pn: NDArray[np.float64] = (s - alpha * dz) / ((grid.rows * grid.cols - n) * s - before * dz)
+    pn: NDArray[np.float64] = (s - alpha * dz) / ((grid.n_free - n) * s - before * dz)
     return pn

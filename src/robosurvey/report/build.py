@@ -22,7 +22,8 @@ __all__ = ["Report", "ReportOptions", "build_report"]
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ReportOptions:
     """What the report runs: ``quick`` shrinks every Monte Carlo and sweep for tests;
-    ``data_dir`` holds the real UMBmark runs (default: the repository's test fixture)."""
+    ``data_dir`` holds the real UMBmark runs (default: the square set shipped in
+    :mod:`robosurvey.data`)."""
 
     quick: bool = False
     seed: int = 1
