@@ -10,7 +10,7 @@ import sys
 from collections.abc import Sequence
 
 from robosurvey import __version__
-from robosurvey.cli import calibration, mission, odometry, report, survey
+from robosurvey.cli import calibration, campaign, mission, odometry, report, survey
 from robosurvey.cli.common import OneLineParser
 from robosurvey.errors import RobosurveyError
 
@@ -33,6 +33,7 @@ def build_parser() -> OneLineParser:
     calibration.add_parsers(subparsers)
     mission.add_parsers(subparsers)
     report.add_parsers(subparsers)
+    campaign.add_parsers(subparsers)
     return parser
 
 

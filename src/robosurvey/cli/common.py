@@ -88,20 +88,8 @@ slip = checked("slip", _finite, lambda v: 0 <= v < 0.5, "must be in [0, 0.5)")
 
 def target_from_text(text: str, grid: Grid) -> Target:
     """Read ``--object``: ``DXxDY`` in cells when unitless (``0.5x0.25``) or with units
-    (``15cmx7.5cm``)."""
-    parts = text.lower().replace("\N{MULTIPLICATION SIGN}", "x").split("x")
-    if len(parts) != 2 or not all(p.strip() for p in parts):
-        raise InputError(f"--object must look like 0.5x0.25 (cells) or 15cmx7.5cm, got {text!r}")
-    sides = []
-    for part in parts:
-        part = part.strip()
-        try:
-            number = float(part)
-        except ValueError:
-            sides.append(parse_length(part))
-        else:
-            sides.append(number * grid.cell_size)
-    target = Target(dx=sides[0], dy=sides[1])
+    (``15cmx7.5cm``), and check that it fits in ``grid``."""
+    target = Target.from_text(text, cell_size=grid.cell_size, name="--object")
     target.check_fits(grid)
     return target
 

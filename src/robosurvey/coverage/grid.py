@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robosurvey.errors import InputError, PathError
+from robosurvey.units import parse_length
 
 __all__ = ["Grid", "Target", "check_cells", "sensor_range_of", "world_from_cells"]
 
@@ -217,6 +218,26 @@ class Target:
     def in_cells(cls, dx: float, dy: float, *, cell_size: float) -> Target:
         """A target given in cell sides, the default unit of ``--object``."""
         return cls(dx=dx * cell_size, dy=dy * cell_size)
+
+    @classmethod
+    def from_text(cls, text: str, *, cell_size: float, name: str = "object") -> Target:
+        """Read ``DXxDY``: in cell sides when unitless (``0.5x0.25``), else with units
+        (``15cmx7.5cm``); the form of ``--object`` and of a campaign's ``object`` axis.
+        ``name`` is what error messages call the text.
+
+        >>> Target.from_text("15cmx0.25", cell_size=0.3)
+        Target(dx=0.15, dy=0.075)
+        """
+        parts = text.lower().replace("\N{MULTIPLICATION SIGN}", "x").split("x")
+        if len(parts) != 2 or not all(p.strip() for p in parts):
+            raise InputError(f"{name} must look like 0.5x0.25 (cells) or 15cmx7.5cm, got {text!r}")
+        sides = []
+        for part in parts:
+            try:
+                sides.append(float(part) * cell_size)
+            except ValueError:
+                sides.append(parse_length(part.strip()))
+        return cls(dx=sides[0], dy=sides[1])
 
     @property
     def mean_width(self) -> float:

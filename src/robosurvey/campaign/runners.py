@@ -1,0 +1,301 @@
+"""Where a campaign's cases run: an embedded pool of local processes, or a Dask cluster.
+
+A runner only submits chunks of cases and reports which have finished; the campaign engine
+(:mod:`robosurvey.campaign.engine`) decides what to run, retries work lost with a worker and
+writes the results, the same way for every runner.
+
+- :class:`LocalPool` (the default): ``concurrent.futures.ProcessPoolExecutor`` with one
+  process per core, started by a fork server that has robosurvey imported. No server to
+  start; a killed worker breaks the pool, which is rebuilt, and the work it held is retried.
+- :class:`DaskRunner`: a ``dask.distributed`` client of a ``LocalCluster`` it starts
+  (``local[:N]``) or of a running scheduler (``tcp://HOST:PORT``). The scheduler reruns the
+  work of a lost worker itself; work that took down several workers in a row comes back as
+  ``KilledWorker``. Dask is the optional extra ``robosurvey[dask]``.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import math
+import multiprocessing
+import os
+import re
+import time
+from collections.abc import Callable, Collection
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, Final, Literal, Protocol
+
+from robosurvey import __version__
+from robosurvey.errors import InputError, RobosurveyError
+
+__all__ = [
+    "CONNECT_TIMEOUT",
+    "DaskRunner",
+    "Failure",
+    "LocalPool",
+    "Runner",
+    "RunnerError",
+    "TaskFuture",
+    "make_runner",
+]
+
+CONNECT_TIMEOUT: Final = 5.0
+"""Seconds to reach a Dask scheduler (and to see a worker there) before giving up."""
+
+Failure = Literal["lost", "poison", "fatal"]
+"""Why a chunk came back without results: ``lost`` with a worker that died while holding it
+(run it again), ``poison`` (it killed the workers that ran it: Dask's ``KilledWorker``), or
+``fatal`` (the runner cannot go on)."""
+
+_ADDRESS: Final = re.compile(r"^(tcp|tls)://\[?[\w.\-:]+\]?:\d+$")
+
+
+class RunnerError(RobosurveyError):
+    """The runner cannot be started or reached, or stopped working."""
+
+
+class TaskFuture(Protocol):
+    """What the engine needs of a submitted chunk (``concurrent.futures`` and Dask alike)."""
+
+    def result(self, timeout: float | None = None) -> Any: ...
+
+    def cancel(self) -> Any: ...
+
+
+class Runner(Protocol):
+    """Submits work and says when it finishes."""
+
+    description: str
+
+    @property
+    def workers(self) -> int:
+        """Chunks that run at the same time (processes, or Dask worker threads)."""
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> TaskFuture:
+        """Start ``fn(*args)`` somewhere."""
+
+    def wait(self, futures: Collection[TaskFuture], timeout: float) -> set[TaskFuture]:
+        """The futures among ``futures`` that have finished, waiting up to ``timeout`` [s]
+        for the first one."""
+
+    def classify(self, error: BaseException) -> Failure:
+        """Why a future raised ``error`` (the chunk's own cases never raise)."""
+
+    def close(self) -> None:
+        """Stop: cancel what is left, release processes and connections."""
+
+
+def _fork_context() -> multiprocessing.context.BaseContext:
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(["robosurvey.campaign.worker"])
+    return context
+
+
+class LocalPool:
+    """An embedded pool of ``workers`` processes (default: one per core)."""
+
+    def __init__(self, workers: int | None = None) -> None:
+        count = workers if workers is not None else (os.cpu_count() or 1)
+        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+            raise InputError(f"workers must be a positive whole number, got {workers!r}")
+        self._workers = count
+        self._executor: concurrent.futures.ProcessPoolExecutor | None = None
+        self.description = f"local pool of {count} process{'es' if count > 1 else ''}"
+
+    @property
+    def workers(self) -> int:
+        return self._workers
+
+    def _pool(self) -> concurrent.futures.ProcessPoolExecutor:
+        if self._executor is None:
+            self._executor = concurrent.futures.ProcessPoolExecutor(
+                max_workers=self._workers, mp_context=_fork_context()
+            )
+        return self._executor
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> TaskFuture:
+        try:
+            return self._pool().submit(fn, *args)
+        except BrokenProcessPool:  # a worker died: start a new pool
+            self._discard()
+            return self._pool().submit(fn, *args)
+
+    def wait(self, futures: Collection[TaskFuture], timeout: float) -> set[TaskFuture]:
+        done, _ = concurrent.futures.wait(
+            futures,  # type: ignore[arg-type]
+            timeout=timeout,
+            return_when=concurrent.futures.FIRST_COMPLETED,
+        )
+        return set(done)
+
+    def classify(self, error: BaseException) -> Failure:
+        if isinstance(error, BrokenProcessPool):
+            self._discard()
+            return "lost"
+        return "fatal"
+
+    def _discard(self) -> None:
+        if self._executor is not None:
+            self._executor.shutdown(wait=False, cancel_futures=True)
+            self._executor = None
+
+    def close(self) -> None:
+        if self._executor is not None:
+            self._executor.shutdown(wait=True, cancel_futures=True)
+            self._executor = None
+
+
+def _distributed() -> Any:
+    try:
+        import distributed
+    except ImportError:
+        raise RunnerError(
+            "--dask needs Dask distributed: pip install 'robosurvey[dask]'"
+        ) from None
+    return distributed
+
+
+def _worker_versions() -> str:
+    import robosurvey
+
+    return robosurvey.__version__
+
+
+class DaskRunner:
+    """A Dask client: of a ``LocalCluster`` it starts, or of a running scheduler.
+
+    Use :meth:`local` or :meth:`connect`.
+    """
+
+    def __init__(self, client: Any, cluster: Any, description: str) -> None:
+        self.client = client
+        self._cluster = cluster
+        self.description = description
+        self._distributed = _distributed()
+        self._threads, self._counted = 1, -math.inf
+
+    @classmethod
+    def local(cls, workers: int | None = None) -> DaskRunner:
+        """Start a ``LocalCluster`` of ``workers`` single-threaded worker processes."""
+        distributed = _distributed()
+        count = workers if workers is not None else (os.cpu_count() or 1)
+        cluster = distributed.LocalCluster(
+            n_workers=count,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=50,
+        )
+        try:
+            client = distributed.Client(cluster, set_as_default=False)
+        except BaseException:
+            cluster.close()
+            raise
+        return cls(client, cluster, f"Dask LocalCluster of {count} worker processes")
+
+    @classmethod
+    def connect(cls, address: str, timeout: float = CONNECT_TIMEOUT) -> DaskRunner:
+        """Connect to the scheduler at ``address`` (``tcp://HOST:PORT``).
+
+        Raises
+        ------
+        RunnerError
+            Within ``timeout`` seconds: no scheduler answers, it has no worker, or a worker
+            runs another robosurvey version.
+        """
+        distributed = _distributed()
+        try:
+            client = distributed.Client(address, timeout=timeout, set_as_default=False)
+        except (OSError, TimeoutError) as err:
+            raise RunnerError(
+                f"cannot reach the Dask scheduler at {address} within {timeout:g} s "
+                f"({type(err).__name__}); is it running, and is the address right?"
+            ) from None
+        runner = cls(client, None, f"Dask scheduler at {address}")
+        try:
+            runner._check_workers(timeout)
+        except BaseException:
+            runner.close()
+            raise
+        return runner
+
+    def _check_workers(self, timeout: float) -> None:
+        try:
+            self.client.wait_for_workers(1, timeout=timeout)
+        except TimeoutError:
+            raise RunnerError(
+                f"the {self.description} has no worker (waited {timeout:g} s): start one with "
+                f"dask worker {self.client.scheduler.address}"
+            ) from None
+        try:
+            found = self.client.run(_worker_versions)
+        except ImportError:
+            raise RunnerError(
+                f"the workers of the {self.description} cannot import robosurvey: install "
+                f"robosurvey {__version__} on every worker"
+            ) from None
+        other = {w: v for w, v in found.items() if v != __version__}
+        if other:
+            worker, version = next(iter(other.items()))
+            raise RunnerError(
+                f"worker {worker} runs robosurvey {version}, this is {__version__}: install "
+                "the same version on every worker"
+            )
+
+    @property
+    def workers(self) -> int:
+        now = time.monotonic()
+        if now - self._counted >= 2.0:  # ask the scheduler at most every 2 s
+            info = self.client.scheduler_info()
+            threads = sum(w.get("nthreads", 1) for w in info.get("workers", {}).values())
+            self._threads, self._counted = max(1, threads), now
+        return self._threads
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> TaskFuture:
+        future: TaskFuture = self.client.submit(fn, *args, pure=False)
+        return future
+
+    def wait(self, futures: Collection[TaskFuture], timeout: float) -> set[TaskFuture]:
+        if self.client.status not in ("running", "connecting"):
+            raise RunnerError(f"lost the connection to the {self.description}")
+        try:
+            result = self._distributed.wait(
+                list(futures), timeout=timeout, return_when="FIRST_COMPLETED"
+            )
+        except TimeoutError:
+            return set()
+        return set(result.done)
+
+    def classify(self, error: BaseException) -> Failure:
+        if isinstance(error, self._distributed.KilledWorker):
+            return "poison"
+        return "fatal"
+
+    def close(self) -> None:
+        self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def make_runner(dask: str | None, workers: int | None = None) -> Runner:
+    """The runner the command line asks for: ``None`` (local pool of ``workers``),
+    ``local`` or ``local:N`` (a Dask LocalCluster), or ``tcp://HOST:PORT``.
+
+    Raises
+    ------
+    InputError
+        Any other form.
+    RunnerError
+        Dask is not installed, or the scheduler cannot be reached.
+    """
+    if dask is None:
+        return LocalPool(workers)
+    match = re.fullmatch(r"local(?::(\d+))?", dask)
+    if match:
+        count = int(match.group(1)) if match.group(1) else workers
+        if count is not None and count < 1:
+            raise InputError(f"--dask local:N needs N >= 1, got {dask!r}")
+        return DaskRunner.local(count)
+    if _ADDRESS.match(dask):
+        return DaskRunner.connect(dask)
+    raise InputError(f"--dask must be local, local:N or tcp://HOST:PORT, got {dask!r}")
