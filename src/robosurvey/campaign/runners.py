@@ -20,6 +20,7 @@ import math
 import multiprocessing
 import os
 import re
+import signal
 import time
 from collections.abc import Callable, Collection
 from concurrent.futures.process import BrokenProcessPool
@@ -39,7 +40,7 @@ __all__ = [
     "make_runner",
 ]
 
-CONNECT_TIMEOUT: Final = 5.0
+CONNECT_TIMEOUT: Final = 3.0
 """Seconds to reach a Dask scheduler (and to see a worker there) before giving up."""
 
 Failure = Literal["lost", "poison", "fatal"]
@@ -91,8 +92,18 @@ def _fork_context() -> multiprocessing.context.BaseContext:
     return context
 
 
+def _ignore_interrupts() -> None:
+    """Pool workers leave Ctrl-C to the process that started them, which stops them."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 class LocalPool:
-    """An embedded pool of ``workers`` processes (default: one per core)."""
+    """An embedded pool of ``workers`` processes (default: one per core).
+
+    The processes start when the first chunk is submitted, all at once and with Ctrl-C held
+    back meanwhile (an interrupt while a process starts would leave it half made); they
+    ignore Ctrl-C themselves: the campaign stops them.
+    """
 
     def __init__(self, workers: int | None = None) -> None:
         count = workers if workers is not None else (os.cpu_count() or 1)
@@ -106,11 +117,36 @@ class LocalPool:
     def workers(self) -> int:
         return self._workers
 
+    @property
+    def pids(self) -> list[int]:
+        """Process ids of the running workers (none before they start)."""
+        return [p.pid for p in self._processes() if p.pid is not None]
+
+    def _processes(self) -> list[multiprocessing.process.BaseProcess]:
+        # the executor's processes: documented only from Python 3.14 on (terminate_workers),
+        # the mapping exists in every version this project supports
+        mapping = getattr(self._executor, "_processes", None) or {}
+        return list(mapping.values())
+
+    def start(self) -> LocalPool:
+        """Start the processes now (else the first submitted chunk starts them)."""
+        self._pool()
+        return self
+
     def _pool(self) -> concurrent.futures.ProcessPoolExecutor:
         if self._executor is None:
-            self._executor = concurrent.futures.ProcessPoolExecutor(
-                max_workers=self._workers, mp_context=_fork_context()
-            )
+            held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+            try:
+                executor = concurrent.futures.ProcessPoolExecutor(
+                    max_workers=self._workers,
+                    mp_context=_fork_context(),
+                    initializer=_ignore_interrupts,
+                )
+                warm = [executor.submit(os.getpid) for _ in range(self._workers)]
+                concurrent.futures.wait(warm)
+                self._executor = executor
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, held)
         return self._executor
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> TaskFuture:
@@ -135,14 +171,19 @@ class LocalPool:
         return "fatal"
 
     def _discard(self) -> None:
-        if self._executor is not None:
-            self._executor.shutdown(wait=False, cancel_futures=True)
-            self._executor = None
+        """Stop the pool now: cancel what waits, end the processes (running cases too)."""
+        processes = self._processes()
+        executor, self._executor = self._executor, None
+        if executor is None:
+            return
+        executor.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            process.terminate()
+        for process in processes:
+            process.join()
 
     def close(self) -> None:
-        if self._executor is not None:
-            self._executor.shutdown(wait=True, cancel_futures=True)
-            self._executor = None
+        self._discard()
 
 
 def _distributed() -> Any:
@@ -183,7 +224,8 @@ class DaskRunner:
             n_workers=count,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            host="127.0.0.1",  # this machine only
+            dashboard_address=":0",  # any free port: never collide with another cluster's
             silence_logs=50,
         )
         try:
@@ -259,9 +301,10 @@ class DaskRunner:
         if self.client.status not in ("running", "connecting"):
             raise RunnerError(f"lost the connection to the {self.description}")
         try:
-            result = self._distributed.wait(
-                list(futures), timeout=timeout, return_when="FIRST_COMPLETED"
-            )
+            with self.client.as_current():
+                result = self._distributed.wait(
+                    list(futures), timeout=timeout, return_when="FIRST_COMPLETED"
+                )
         except TimeoutError:
             return set()
         return set(result.done)
@@ -289,7 +332,7 @@ def make_runner(dask: str | None, workers: int | None = None) -> Runner:
         Dask is not installed, or the scheduler cannot be reached.
     """
     if dask is None:
-        return LocalPool(workers)
+        return LocalPool(workers).start()
     match = re.fullmatch(r"local(?::(\d+))?", dask)
     if match:
         count = int(match.group(1)) if match.group(1) else workers

@@ -368,6 +368,9 @@ def _constraints(study: Study, raw: Any) -> tuple[Constraint, ...]:
             right = float(right_text)
         except ValueError:
             right = right_text
+        else:
+            if not math.isfinite(right):
+                raise InputError(f"constraint {text!r}: {right_text} is not a finite number")
         for name in (left, right):
             if isinstance(name, str) and study.parameter(name).column == "str":
                 raise InputError(f"constraint {text!r}: {name} is not a number")

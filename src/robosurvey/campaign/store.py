@@ -21,6 +21,7 @@ import fcntl
 import json
 import os
 import time
+import uuid
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Final
@@ -183,7 +184,7 @@ class ResultWriter:
         self.folder = folder
         self.campaign = campaign
         self.schema = results_schema(campaign.study)
-        self._run = time.strftime("%Y%m%dT%H%M%S") + f"-{os.getpid()}"
+        self._run = time.strftime("%Y%m%dT%H%M%S") + f"-{uuid.uuid4().hex[:8]}"
         self._batches = 0
 
     def stored(self) -> dict[str, str]:
