@@ -17,6 +17,8 @@ TOML files state every quantity with its unit::
     encoder = "single"          # "single" (unsigned counts) or "quadrature" (signed counts)
     left_scale = 1.0            # calibrated wheel-diameter multipliers (optional)
     right_scale = 1.0
+    scrub = 0.0                 # effective wheelbase b (1 + scrub u) (optional, see RobotSpec)
+    wheel_noise = "2e-5m"       # each wheel's travel variance per metre travelled (optional)
 """
 
 from __future__ import annotations
@@ -77,6 +79,17 @@ class RobotSpec:
         the wheel travel per pulse scales with them. They play the role of ROS
         ``diff_drive_controller``'s ``left_wheel_radius_multiplier`` and
         ``right_wheel_radius_multiplier``.
+    scrub
+        Wheel scrub: the effective wheelbase is ``b (1 + scrub u)``, ``u = |d_r - d_l| /
+        (|d_l| + |d_r|)`` the interval's share of turning (0 driving straight, ``b / 2R`` on
+        an arc of radius R, 1 turning on the spot). 0 (default) is the rigid kinematics of
+        the paper's eq. 3; a calibration from whole trajectories may estimate it
+        (:mod:`robosurvey.odometry.trajectory_fit`). Must exceed -1.
+    wheel_noise
+        Chong and Kleeman's (1997) wheel error model: each wheel's travel in an interval is off
+        by a zero-mean error of variance ``wheel_noise |d|`` (``d`` that wheel's travel) [m];
+        0 (default) when unknown. :mod:`robosurvey.odometry.uncertainty` propagates it to the
+        pose covariance and estimates it from repeated runs.
     name
         A label for reports.
 
@@ -97,6 +110,8 @@ class RobotSpec:
     encoder: EncoderKind = "single"
     left_scale: float = 1.0
     right_scale: float = 1.0
+    scrub: float = 0.0
+    wheel_noise: float = 0.0
     name: str = field(default="robot")
 
     def __post_init__(self) -> None:
@@ -104,6 +119,14 @@ class RobotSpec:
             _check_positive(f, getattr(self, f))
         for f in ("left_scale", "right_scale"):
             _check_positive(f, getattr(self, f))
+        if isinstance(self.scrub, bool) or not isinstance(self.scrub, int | float):
+            raise SpecError(f"scrub must be a number, got {self.scrub!r}")
+        if not (math.isfinite(self.scrub) and self.scrub > -1):
+            raise SpecError(f"scrub must be a finite number above -1, got {self.scrub!r}")
+        if isinstance(self.wheel_noise, bool) or not isinstance(self.wheel_noise, int | float):
+            raise SpecError(f"wheel_noise must be a length, got {self.wheel_noise!r}")
+        if not (math.isfinite(self.wheel_noise) and self.wheel_noise >= 0):
+            raise SpecError(f"wheel_noise must be a finite length >= 0, got {self.wheel_noise!r}")
         if self.encoder not in ENCODER_KINDS:
             raise SpecError(
                 f"encoder must be one of {', '.join(ENCODER_KINDS)}, got {self.encoder!r}"
@@ -215,6 +238,7 @@ _LENGTH_KEYS: Final = {
     "resolution": "resolution",
     "width": "wheel_separation",
     "wheel_diameter": "wheel_diameter",
+    "wheel_noise": "wheel_noise",
 }
 _TOML_KEYS: Final = (
     "name",
@@ -227,6 +251,8 @@ _TOML_KEYS: Final = (
     "encoder",
     "left_scale",
     "right_scale",
+    "scrub",
+    "wheel_noise",
 )
 
 
@@ -235,7 +261,7 @@ def robot_from_toml(text: str, *, source: str = "robot file") -> RobotSpec:
 
     Required: ``width``, ``wheel_diameter``, ``speed``, ``interval`` and one of
     ``resolution`` (a length per pulse) or ``pulses_per_revolution`` (a number). Optional:
-    ``name``, ``encoder``, ``left_scale``, ``right_scale``.
+    ``name``, ``encoder``, ``left_scale``, ``right_scale``, ``scrub``, ``wheel_noise``.
 
     Raises
     ------
@@ -287,7 +313,7 @@ def _robot_from_mapping(data: dict[str, Any], *, source: str) -> RobotSpec:
         ppr = data["pulses_per_revolution"]
         _check_positive("pulses_per_revolution", ppr)
         values["resolution"] = math.pi * values["wheel_diameter"] / float(ppr)
-    for key in ("name", "encoder", "left_scale", "right_scale"):
+    for key in ("name", "encoder", "left_scale", "right_scale", "scrub"):
         if key in data:
             values[key] = data[key]
     if not isinstance(values.get("name", ""), str):
@@ -300,11 +326,9 @@ def _robot_from_mapping(data: dict[str, Any], *, source: str) -> RobotSpec:
 
 def load_robot(path: str | Path) -> RobotSpec:
     """Read a robot TOML file (see :func:`robot_from_toml`)."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        raise SpecError(f"cannot read robot file {str(path)!r}: {err.strerror}") from err
+    from robosurvey.io.text import read_user_text
+
+    text = read_user_text(path, what="robot file", error=SpecError)
     return robot_from_toml(text, source=str(path))
 
 
@@ -336,6 +360,8 @@ def robot_to_toml(spec: RobotSpec) -> str:
         f"encoder = {_toml_string(spec.encoder)}",
         f"left_scale = {values['left_scale']!r}",
         f"right_scale = {values['right_scale']!r}",
+        f"scrub = {values['scrub']!r}",
+        f'wheel_noise = "{values["wheel_noise"]!r}m"',
     ]
     assert len(lines) == len(fields(spec))
     return "\n".join(lines) + "\n"
