@@ -67,6 +67,26 @@ def test_run_then_resume_then_summarise(cli, small, tmp_path, assert_figure):
     assert rows[2]["expected_steps"]["n"] == 4
 
 
+def test_summary_figures_go_into_a_folder_beside_other_files(cli, small, tmp_path):
+    out = tmp_path / "out"
+    assert cli("campaign", "run", str(small), "--out", str(out), "--workers", "1")[0] == 0
+    figures = tmp_path / "figures"
+    figures.mkdir()
+    (figures / "mine.txt").write_text("mine")
+    status, _, err = cli("campaign", "summary", str(out), "--figures", str(figures))
+    assert status == 0, err
+    assert sorted(p.name for p in figures.iterdir()) == [
+        "cols.png",
+        "mine.txt",
+        "planner.png",
+        "rows.png",
+    ]
+    assert (figures / "mine.txt").read_text() == "mine"
+    # an output that cannot be written is refused before anything is computed or written
+    status, _, err = cli("campaign", "summary", str(out), "--json", str(small / "x.json"))
+    assert status == 2 and "--json" in err and len(err.strip().splitlines()) == 1
+
+
 def test_studies_lists_the_parameters(cli):
     status, text, _ = cli("campaign", "studies", "umbmark")
     assert status == 0
@@ -96,6 +116,17 @@ def _campaign(tmp_path: Path, text: str) -> str:
         ),
         ('[campaign]\nstudy = "survey"\n[axes]\nrows = [2]\n', ["--dask", "lokal"], "--dask"),
         ("\xff\xfe not text", [], "is not UTF-8 text"),
+        (
+            '[campaign]\nstudy = "survey"\n[axes]\nrows = [4, 100000]\ncols = [100000]\n',
+            [],
+            "campaign case rows=100000, cols=100000, cell=0.3, object=0.5x0.25, "
+            "sensor_range=None, trials=0: a survey of 100000 x 100000 cells needs about",
+        ),
+        (
+            '[campaign]\nstudy = "umbmark"\n[axes]\nside = ["4m", "2000km"]\n',
+            [],
+            "campaign case robot=paper, side=2000000.0, runs=5, iterations=1: UMBmark",
+        ),
     ],
 )
 def test_bad_campaigns_are_one_line_exit_2_and_create_nothing(cli, tmp_path, text, extra, message):

@@ -164,7 +164,8 @@ class Campaign:
         """The product of the axes' lengths (before ``where``)."""
         return math.prod(len(values) for _, values in self.axes)
 
-    def _combinations(self) -> Iterator[dict[str, Any]]:
+    def parameter_sets(self) -> Iterator[dict[str, Any]]:
+        """Every case's canonical parameters, in the order of :meth:`cases`."""
         if self.combinations > MAX_CASES:
             raise InputError(
                 f"the axes make {self.combinations:,} combinations; one run enumerates at "
@@ -180,7 +181,7 @@ class Campaign:
 
     def count(self) -> int:
         """Number of cases."""
-        return sum(1 for _ in self._combinations())
+        return sum(1 for _ in self.parameter_sets())
 
     def check_size(self, *, yes: bool) -> int:
         """The number of cases; refuses more than :attr:`limit` unless ``yes``."""
@@ -199,7 +200,7 @@ class Campaign:
     def cases(self, version: str = __version__) -> list[Case]:
         """Every case, in the order of the axes (the last axis varies fastest)."""
         out = []
-        for params in self._combinations():
+        for params in self.parameter_sets():
             key = case_key(self.study.name, params, version)
             out.append(Case(key=key, seed=seed_of(key), params=params))
         return out

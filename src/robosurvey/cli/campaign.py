@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, Final
 
-from robosurvey.cli.common import OneLineParser, positive_int, progress_wanted, write_json
+from robosurvey.cli.common import OneLineParser, positive_int, progress_wanted
+from robosurvey.cli.outputs import JSON, OutputKind, add_input, add_output
+from robosurvey.errors import InputError
 
-__all__ = ["add_parsers", "format_summary"]
+__all__ = ["FIGURE_FOLDER", "add_parsers", "check_cases", "format_summary"]
+
+FIGURE_FOLDER: Final = OutputKind(name="figure folder", shape="folder")
+"""``campaign summary --figures DIR``: one PNG per axis, other files left alone."""
 
 
 def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
@@ -32,9 +38,14 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "local pool of processes (default), a Dask LocalCluster (--dask local[:N]) or a running "
         "Dask scheduler (--dask tcp://HOST:PORT). Ctrl-C stops after storing what finished.",
     )
-    run.add_argument("file", type=Path, metavar="FILE.toml", help="the campaign file")
+    add_input(run, "file", type=Path, metavar="FILE.toml", help="the campaign file")
     run.add_argument(
-        "--out", type=Path, required=True, metavar="DIR", help="results folder (new or resumed)"
+        "--out",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="results folder: new, empty, or holding this campaign (resumed); rows are "
+        "added as cases finish",
     )
     run.add_argument(
         "--dask",
@@ -62,15 +73,15 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "of the study's headline figures at each value with a 95 % confidence interval, and "
         "the failed cases.",
     )
-    summary.add_argument("dir", type=Path, metavar="DIR", help="a campaign's results folder")
+    add_input(summary, "dir", type=Path, metavar="DIR", help="a campaign's results folder")
     summary.add_argument("--by", default=None, metavar="AXIS", help="split each table by AXIS")
-    summary.add_argument("--json", default=None, metavar="FILE|-", help="write the tables as JSON")
-    summary.add_argument(
+    add_output(summary, "--json", kind=JSON, metavar="FILE|-", help="write the tables as JSON")
+    add_output(
+        summary,
         "--figures",
-        type=Path,
-        default=None,
+        kind=FIGURE_FOLDER,
         metavar="DIR",
-        help="write one PNG per axis into DIR",
+        help="write AXIS.png for every axis into DIR (made if missing)",
     )
     summary.add_argument(
         "--all-versions",
@@ -92,6 +103,66 @@ def _clock(seconds: float | None) -> str:
     return f"{hours}:{minutes:02d}:{secs:02d}" if hours else f"{minutes}:{secs:02d}"
 
 
+_BUDGETED: Final[dict[str, tuple[str, ...]]] = {
+    "survey": ("rows", "cols", "cell", "object", "sensor_range", "trials"),
+    "mission": ("rows", "cols", "cell", "object", "objects"),
+    "umbmark": ("robot", "side", "runs", "iterations"),
+}
+"""The parameters the resource guard of each study's command reads."""
+
+
+def _check_case(study: str, p: dict[str, Any]) -> None:
+    """The resource check of the command a case stands for (``survey``, ``mission``,
+    ``umbmark simulate``); a case that cannot even be built is left to fail when it runs."""
+    from robosurvey.cli.budgets import check_mission, check_survey, check_umbmark
+    from robosurvey.coverage.grid import Grid, Target
+    from robosurvey.robot import robot_from_toml
+
+    if study == "umbmark":
+        spec = robot_from_toml(p["robot"]["spec"])
+        check_umbmark(spec, side=p["side"], runs=p["runs"], iterations=p["iterations"])
+        return
+    try:
+        grid = Grid(rows=p["rows"], cols=p["cols"], cell_size=p["cell"])
+        target = Target.from_text(p["object"], cell_size=grid.cell_size)
+    except InputError:
+        return
+    if study == "survey":
+        check_survey(grid, target, sensor_range=p["sensor_range"], trials=p["trials"], paths=1)
+    else:
+        check_mission(grid, objects=p["objects"])
+
+
+def check_cases(campaign: Any) -> None:
+    """Refuse a campaign before it starts if one of its cases is too big for a worker like
+    this machine, with that case's parameters and the estimate.
+
+    Raises
+    ------
+    ResourceError
+        ``case rows=100000, cols=100000, ...: a survey of ... needs about 596 GiB, ...``.
+    """
+    from robosurvey.errors import ResourceError
+
+    names = _BUDGETED.get(campaign.study.name)
+    if names is None:
+        return
+    seen: set[str] = set()
+    for params in campaign.parameter_sets():
+        sizes = {n: params[n] for n in names}
+        text = json.dumps(sizes, sort_keys=True)
+        if text in seen:
+            continue
+        seen.add(text)
+        try:
+            _check_case(campaign.study.name, params)
+        except ResourceError as err:
+            shown = ", ".join(
+                f"{n}={campaign.study.parameter(n).column_value(v)}" for n, v in sizes.items()
+            )
+            raise ResourceError(f"campaign case {shown}: {err}") from err
+
+
 def run_run(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey campaign run``."""
     from tqdm import tqdm
@@ -102,6 +173,7 @@ def run_run(args: argparse.Namespace) -> int:
 
     campaign = load_campaign(args.file)
     total = campaign.check_size(yes=args.yes)
+    check_cases(campaign)
     check_folder(args.out, campaign)
     runner = make_runner(args.dask, args.workers)
     bar = tqdm(
@@ -138,16 +210,16 @@ def run_run(args: argparse.Namespace) -> int:
         bar.close()
         runner.close()
     p = result.progress
-    print(
+    args.outputs.say(
         f"campaign {campaign.name} ({campaign.study.name}): {p.total} cases; {p.done} run now "
         f"({p.failed} failed), {p.skipped} already stored; {p.elapsed:.1f} s on the "
         f"{result.runner}; results in {args.out}"
     )
     if p.failed:
-        print(
+        args.outputs.say(
             f"robosurvey: {p.failed} cases failed; `robosurvey campaign summary {args.out}` "
             "lists them",
-            file=sys.stderr,
+            to_stderr=True,
         )
     return 0
 
@@ -196,22 +268,19 @@ def format_summary(summary: Any) -> str:
 def run_summary(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey campaign summary``."""
     from robosurvey.campaign import summarize
+    from robosurvey.io.results import dumps
 
     summary = summarize(args.dir, by=args.by, all_versions=args.all_versions)
-    figures = []
-    if args.figures is not None:
+    outputs = args.outputs
+    if outputs.wanted("figures"):
+        from robosurvey.plot import figure_bytes
         from robosurvey.plot.campaign import axis_figure
 
-        figures = [(t.axis, axis_figure(t)) for t in summary.tables]
-    if args.json is not None:
-        write_json(summary.to_dict(), args.json)
-    if figures:
-        from robosurvey.plot import save_figure
-
-        for axis, fig in figures:
-            save_figure(fig, args.figures / f"{axis}.png")
-    if args.json != "-":
-        print(format_summary(summary))
+        for table in summary.tables:
+            outputs.put_in("figures", f"{table.axis}.png", figure_bytes(axis_figure(table)))
+    if outputs.wanted("json"):
+        outputs.put("json", dumps(summary.to_dict()))
+    outputs.say(format_summary(summary))
     return 0
 
 
@@ -228,5 +297,5 @@ def run_studies(args: argparse.Namespace) -> int:
             lines.append(f"  {p.name:<14}{default:<22}{p.help}")
         lines.append(f"  measures: {', '.join(study.metrics)}")
         lines.append("")
-    print("\n".join(lines).rstrip())
+    args.outputs.say("\n".join(lines).rstrip())
     return 0
