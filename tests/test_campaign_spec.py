@@ -96,8 +96,7 @@ ed = { from = 0.99, to = 1.01, count = 5 }
     campaign = parse(text)
     axes = dict(campaign.axes)
     assert axes["runs"] == (2, 6, 10)
-    assert axes["ed"] == pytest.approx((0.99, 0.995, 1.0, 1.005, 1.01), abs=1e-15)
-    assert axes["ed"][-1] == 1.01  # the end is exact
+    assert axes["ed"] == (0.99, 0.995, 1.0, 1.005, 1.01)  # as typed, not 0.9949999999999999
     assert campaign.count() == 15
 
 

@@ -334,8 +334,10 @@ def _range(axis: str, spec: Mapping[str, Any]) -> list[Any]:
             raise InputError(f"axis {axis}: count must be a positive whole number, got {count!r}")
         if count == 1:
             return [start]
-        step = (stop - start) / (count - 1)
-        return [start + k * step for k in range(count - 1)] + [stop]
+        # rounded to 12 significant digits: the numbers a person would type (0.9995, not
+        # 0.9994999999999999), far inside any physical tolerance
+        inner = (start + (stop - start) * k / (count - 1) for k in range(1, count - 1))
+        return [start, *(float(f"{v:.12g}") for v in inner), stop]
     if keys in ({"from", "to"}, {"from", "to", "step"}):
         start_, stop_, step_ = spec["from"], spec["to"], spec.get("step", 1)
         if not all(isinstance(v, int) for v in (start_, stop_, step_)) or step_ < 1:

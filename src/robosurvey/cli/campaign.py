@@ -178,19 +178,18 @@ def run_run(args: argparse.Namespace) -> int:
     runner = make_runner(args.dask, args.workers)
     bar = tqdm(
         total=total,
-        desc=campaign.name,
         disable=not progress_wanted(args.quiet),
         leave=False,
         dynamic_ncols=True,
-        bar_format="{desc}: {percentage:3.0f}%|{bar}| {postfix}",
+        bar_format="{desc} {percentage:3.0f}%|{bar}|",
     )
     last: list[Progress] = []
 
     def show(p: Progress) -> None:
         bar.n = p.skipped + p.done
-        bar.set_postfix_str(
-            f"done {p.skipped + p.done}, failed {p.failed}, remaining {p.remaining}, "
-            f"time left {_clock(p.eta)}"
+        bar.set_description_str(
+            f"{campaign.name}: done {p.skipped + p.done}, failed {p.failed}, remaining "
+            f"{p.remaining}, time left {_clock(p.eta)}"
         )
         last[:] = [p]
 
