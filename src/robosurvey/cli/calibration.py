@@ -6,28 +6,30 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from robosurvey.cli.common import OneLineParser, emit, length, positive_int, ratio, slip
+from robosurvey.cli.budgets import check_umbmark
+from robosurvey.cli.common import OneLineParser, emit, length, positive_int, ratio, seed, slip
+from robosurvey.cli.outputs import FIGURE, JSON, ROBOT_SPEC, add_input, add_output
 from robosurvey.errors import InputError
-from robosurvey.io.atomic import write_text_atomic
 from robosurvey.odometry.simulator import RobotErrors
 from robosurvey.robot import PAPER_ROBOT, RobotSpec, resolve_robot, robot_to_toml
 
 __all__ = ["add_parsers"]
 
 
-def _output_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--json", default=None, metavar="FILE|-", help="write the results as JSON")
-    parser.add_argument(
-        "--plot",
-        type=Path,
-        default=None,
-        metavar="FILE.png",
-        help="the UMBmark figure (return errors, centres of gravity)",
-    )
-    parser.add_argument(
+def _output_arguments(parser: argparse.ArgumentParser, *, plot: bool = True) -> None:
+    add_output(parser, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
+    if plot:
+        add_output(
+            parser,
+            "--plot",
+            kind=FIGURE,
+            metavar="FILE.png",
+            help="the UMBmark figure (return errors, centres of gravity)",
+        )
+    add_output(
+        parser,
         "--write-spec",
-        type=Path,
-        default=None,
+        kind=ROBOT_SPEC,
         metavar="FILE.toml",
         help="write the corrected robot spec",
     )
@@ -47,8 +49,11 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     sim = sub.add_parser(
         "simulate",
         help="UMBmark on the ground-truth simulator, then again with the corrected odometry",
+        description="Drive clockwise and counter-clockwise squares with a simulated robot "
+        "whose wheels differ from the nominal ones (--ed, --eb, --slip), measure the return "
+        "errors, correct the odometry (Borenstein and Feng 1996) and measure again.",
     )
-    sim.add_argument("--robot", default="paper", help="paper or FILE.toml")
+    add_input(sim, "--robot", default="paper", help="paper or FILE.toml (default paper)")
     sim.add_argument("--side", type=length, default=4.0, help="square side (default 4m)")
     sim.add_argument("--runs", type=positive_int, default=5, help="runs per direction (default 5)")
     sim.add_argument("--ed", type=ratio, default=1.0, help="true D_R / D_L (default 1)")
@@ -57,7 +62,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "--slip",
         type=slip,
         default=0.0,
-        help="std of each wheel's relative slip per interval (0.002 is a lab floor)",
+        help="std of each wheel's relative slip per interval (0.002 is a lab floor; default 0)",
     )
     sim.add_argument(
         "--turns",
@@ -69,21 +74,28 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "--iterations",
         type=positive_int,
         default=1,
-        help="calibrate up to this many times, while E_max,syst improves",
+        help="calibrate up to this many times, while E_max,syst improves (default 1)",
     )
-    sim.add_argument("--seed", type=int, default=1)
+    sim.add_argument("--seed", type=seed, default=1, help="slip noise seed (default 1)")
     _output_arguments(sim)
     sim.set_defaults(handler=run_simulate)
 
-    cal = sub.add_parser("calibrate", help="corrections from measured runs or return errors")
+    cal = sub.add_parser(
+        "calibrate",
+        help="corrections from measured runs or return errors",
+        description="UMBmark corrections E_d and E_b from hand-measured return errors "
+        "(--errors) or from recorded runs with ground truth (--runs), and the corrected spec.",
+    )
     source = cal.add_mutually_exclusive_group(required=True)
-    source.add_argument(
+    add_input(
+        source,
         "--errors",
         type=Path,
         metavar="FILE.csv",
         help="hand-measured returns: direction,x_error_m,y_error_m",
     )
-    source.add_argument(
+    add_input(
+        source,
         "--runs",
         type=Path,
         nargs="+",
@@ -91,17 +103,27 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="recorded runs with ground truth (with --format)",
     )
     cal.add_argument("--format", choices=("optiodom",), default=None, help="format of --runs")
-    cal.add_argument(
+    add_input(
+        cal,
         "--robot",
         default=None,
         help="paper or FILE.toml (default: the data set's robot, or paper)",
     )
     cal.add_argument("--side", type=length, default=None, help="square side (if not in the data)")
-    cal.add_argument("--iterations", type=positive_int, default=1)
+    cal.add_argument(
+        "--iterations",
+        type=positive_int,
+        default=1,
+        help="calibrate up to this many times, while E_max,syst improves (default 1)",
+    )
     _output_arguments(cal)
     cal.set_defaults(handler=run_calibrate)
 
-    calibrate = subparsers.add_parser("calibrate", help="odometry calibration beyond UMBmark")
+    calibrate = subparsers.add_parser(
+        "calibrate",
+        help="odometry calibration beyond UMBmark",
+        description="Calibrations of the wheel diameters and wheelbase from recorded runs.",
+    )
     csub = calibrate.add_subparsers(
         title="commands", metavar="COMMAND", required=True, parser_class=OneLineParser
     )
@@ -109,27 +131,117 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "lsq",
         help="least squares from runs with known start and end poses "
         "(Antonelli, Chiaverini & Fusco 2005)",
+        description="Fit the wheel diameters and the wheelbase by linear least squares to "
+        "pieces of recorded runs whose true start and end poses are known (Antonelli, "
+        "Chiaverini and Fusco 2005).",
     )
-    lsq.add_argument("--runs", type=Path, nargs="+", required=True, metavar="FILE")
-    lsq.add_argument("--format", choices=("optiodom",), required=True)
-    lsq.add_argument("--robot", default=None, help="FILE.toml (default: the data set's robot)")
+    add_input(
+        lsq,
+        "--runs",
+        type=Path,
+        nargs="+",
+        required=True,
+        metavar="FILE",
+        help="recorded runs with ground truth",
+    )
+    lsq.add_argument("--format", choices=("optiodom",), required=True, help="format of --runs")
+    add_input(lsq, "--robot", default=None, help="FILE.toml (default: the data set's robot)")
     lsq.add_argument(
         "--pieces",
-        type=positive_int,
-        default=4,
-        help="cut each run into this many pieces, each with its true start and "
-        "end (default 4: a leg and a turn)",
+        type=_pieces,
+        default="breaks",
+        metavar="breaks|N",
+        help="how to cut each run into pieces, each with its true start and end: 'breaks' "
+        "(default) at the motion's own breaks found in the ticks (the middle of each stop, "
+        "and each change between driving and turning on the spot: a square's legs and "
+        "turns); N: N equal time chunks",
     )
-    lsq.add_argument("--json", default=None, metavar="FILE|-")
-    lsq.add_argument("--write-spec", type=Path, default=None, metavar="FILE.toml")
+    lsq.add_argument(
+        "--offset",
+        choices=("auto", "yes", "no"),
+        default="auto",
+        help="estimate the truth's reference point on the robot: 'auto' (default) keeps it "
+        "only when it exceeds 3 standard errors",
+    )
+    _output_arguments(lsq, plot=False)
     lsq.set_defaults(handler=run_lsq)
+
+    fit = csub.add_parser(
+        "fit",
+        help="wheel diameters and wheelbase fitted to whole trajectories of any runs "
+        "(OptiOdom's idea, Sousa et al. 2022)",
+        description="Integrate each run's odometry from its true start and fit the wheel "
+        "diameters and wheelbase (and, with --model scrub, a wheel-scrub constant) to "
+        "every true position: circles, free paths and squares together.",
+    )
+    _run_sources(fit)
+    fit.add_argument(
+        "--model",
+        choices=("constant", "scrub", "auto"),
+        default="auto",
+        help="constant wheelbase, wheel scrub, or 'auto' (default): the model with the lower "
+        "median leave-one-set-out APE (needs runs of 2 data sets; else constant)",
+    )
+    _output_arguments(fit, plot=False)
+    fit.set_defaults(handler=run_fit)
+
+    val = csub.add_parser(
+        "validate",
+        help="leave-one-set-out: held-out APE, RPE and final error per path type and method",
+        description="Hold out each data set in turn, calibrate with every method on the "
+        "others, and measure the held-out runs: APE (Umeyama-aligned, as evo), RPE over "
+        "--delta frames and the final-position error, per path type, beside the nominal spec.",
+    )
+    _run_sources(val)
+    val.add_argument(
+        "--methods",
+        default="nominal,umbmark,lsq,fit,fit-scrub",
+        help="comma-separated (default nominal,umbmark,lsq,fit,fit-scrub)",
+    )
+    val.add_argument(
+        "--delta", type=positive_int, default=20, help="RPE pair distance in frames (default 20)"
+    )
+    add_output(val, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
+    add_output(
+        val,
+        "--plot",
+        kind=FIGURE,
+        metavar="FILE.png",
+        help="held-out APE and final error per path type and method",
+    )
+    val.set_defaults(handler=run_validate)
+
+
+def _run_sources(parser: argparse.ArgumentParser) -> None:
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument(
+        "--sets",
+        nargs="+",
+        metavar="NAME",
+        help="shipped OptiOdom data sets by name (robosurvey.data.OPTIODOM_SETS), or 'all'",
+    )
+    add_input(source, "--runs", type=Path, nargs="+", metavar="FILE", help="OptiOdom run files")
+    parser.add_argument("--format", choices=("optiodom",), default="optiodom", help="of --runs")
+    add_input(parser, "--robot", default=None, help="FILE.toml (default: the data sets' robot)")
+
+
+def _pieces(text: str) -> str | int:
+    if text == "breaks":
+        return text
+    value: int = positive_int(text)
+    return value
+
+
+def _warn(args: argparse.Namespace, messages: Any) -> None:
+    for message in messages:
+        args.outputs.say(f"robosurvey: warning: {message}", to_stderr=True)
 
 
 def _finish(
     args: argparse.Namespace, doc: dict[str, Any], corrected: RobotSpec, figure: Any, summary: str
 ) -> int:
-    if args.write_spec is not None:
-        write_text_atomic(args.write_spec, robot_to_toml(corrected))
+    if args.outputs.wanted("write_spec"):
+        args.outputs.put("write_spec", robot_to_toml(corrected))
     return emit(args, doc, summary, figure)
 
 
@@ -157,6 +269,7 @@ def run_simulate(args: argparse.Namespace) -> int:
 
     spec = resolve_robot(args.robot)
     errors = RobotErrors(ed=args.ed, eb=args.eb, slip=args.slip)
+    check_umbmark(spec, side=args.side, runs=args.runs, iterations=args.iterations)
     result = calibrate_simulated(
         spec,
         errors=errors,
@@ -178,12 +291,18 @@ def run_simulate(args: argparse.Namespace) -> int:
 
 
 def _recorded(args: argparse.Namespace) -> tuple[RobotSpec, float | None, list[Any]]:
+    from robosurvey.data import OPTIODOM_SETS, optiodom_runs
     from robosurvey.io.optiodom import read_optiodom
 
-    if args.format is None:
-        raise InputError("--runs needs --format (optiodom)")
+    if getattr(args, "sets", None):
+        names = list(OPTIODOM_SETS) if args.sets == ["all"] else list(dict.fromkeys(args.sets))
+        paths = [path for name in names for path in optiodom_runs(name)]
+    else:
+        if args.format is None:
+            raise InputError("--runs needs --format (optiodom)")
+        paths = list(args.runs)
     robot = resolve_robot(args.robot) if args.robot else None
-    return read_optiodom(list(args.runs), robot=robot)
+    return read_optiodom(paths, robot=robot)
 
 
 def run_calibrate(args: argparse.Namespace) -> int:
@@ -220,14 +339,18 @@ def run_calibrate(args: argparse.Namespace) -> int:
             _summary(doc) + "\n(run UMBmark again with the corrected robot to measure the after)"
         )
         return _finish(args, doc, estimate.corrected, figure, summary)
-    spec, side, runs = _recorded(args)
-    side = args.side if args.side is not None else side
+    from robosurvey.io.optiodom import common_side
+
+    spec, _, runs = _recorded(args)
+    side = args.side if args.side is not None else common_side(runs)
     if side is None:
         raise InputError("--side is needed: the data set does not state the square side")
     result = calibrate_recorded(runs, spec, side=side, iterations=args.iterations)
     doc = result.to_dict()
     doc["side_m"] = side
     doc["runs"] = [r.name for r in runs]
+    doc["data_sets"] = sorted({r.data_set for r in runs})
+    _warn(args, result.before.warnings)
 
     def figure_recorded() -> Any:
         from robosurvey.plot.umbmark import umbmark_figure
@@ -248,12 +371,27 @@ def run_lsq(args: argparse.Namespace) -> int:
     from robosurvey.odometry.umbmark import umbmark_from_runs
 
     spec, side, runs = _recorded(args)
-    pieces = [piece for run in runs for piece in run.pieces(args.pieces)]
-    cal = calibrate_lsq(pieces, spec)
-    doc: dict[str, Any] = {"estimate": cal.to_dict(spec), "pieces": len(pieces)}
-    if side is not None:
-        doc["emax_syst_before_m"] = umbmark_from_runs(runs, spec, side=side).emax_syst
-        doc["emax_syst_after_m"] = umbmark_from_runs(runs, cal.corrected, side=side).emax_syst
+    pieces = [
+        piece
+        for run in runs
+        for piece in (run.motion_pieces() if args.pieces == "breaks" else run.pieces(args.pieces))
+    ]
+    cal = calibrate_lsq(pieces, spec, offset={"auto": None, "yes": True, "no": False}[args.offset])
+    doc: dict[str, Any] = {
+        "estimate": cal.to_dict(spec),
+        "pieces": len(pieces),
+        "cut": args.pieces,
+        "data_sets": sorted({r.data_set for r in runs}),
+    }
+    directions = {run.direction for run in runs if run.side is not None}
+    if side is not None and directions == {"cw", "ccw"}:  # UMBmark squares of one side
+        before = umbmark_from_runs([r for r in runs if r.side is not None], spec, side=side)
+        after = umbmark_from_runs(
+            [r for r in runs if r.side is not None], cal.corrected, side=side
+        )
+        doc["emax_syst_before_m"] = before.emax_syst
+        doc["emax_syst_after_m"] = after.emax_syst
+        _warn(args, before.warnings)
     est = doc["estimate"]
     summary = (
         f"least squares on {len(pieces)} pieces of {len(runs)} runs: wheel diameters "
@@ -266,5 +404,85 @@ def run_lsq(args: argparse.Namespace) -> int:
             f"\nUMBmark E_max,syst of the runs: {doc['emax_syst_before_m'] * 100:.3f} cm "
             f"nominal, {doc['emax_syst_after_m'] * 100:.3f} cm calibrated"
         )
-    args.plot = None
     return _finish(args, doc, cal.corrected, None, summary)
+
+
+def run_fit(args: argparse.Namespace) -> int:
+    """Handler of ``robosurvey calibrate fit``."""
+    from robosurvey.odometry.trajectory_fit import fit_trajectories
+    from robosurvey.odometry.validation import validate
+
+    spec, _, runs = _recorded(args)
+    model, chosen_by = args.model, "given"
+    validation = None
+    if model == "auto":
+        if len({r.data_set for r in runs}) >= 2:
+            validation = validate(runs, spec, methods=("fit", "fit-scrub"))
+            types = validation.path_types
+            model = "scrub" if validation.best(types) == "fit-scrub" else "constant"
+            chosen_by = "lower median leave-one-set-out APE"
+        else:
+            model, chosen_by = "constant", "one data set: no held-out choice, constant"
+    fit = fit_trajectories(runs, spec, model=model)
+    doc: dict[str, Any] = {
+        "estimate": fit.to_dict(spec),
+        "model_chosen_by": chosen_by,
+        "data_sets": sorted({r.data_set for r in runs}),
+    }
+    if validation is not None:
+        doc["held_out_ape_median_m"] = {
+            m: validation.pooled_median(m, validation.path_types) for m in validation.methods
+        }
+    est = doc["estimate"]
+    summary = (
+        f"trajectory fit ({model}; {chosen_by}) on {len(runs)} runs of "
+        f"{len(doc['data_sets'])} data sets: wheel diameters {est['wheel_diameters_m'][0]:.6f} m "
+        f"(left), {est['wheel_diameters_m'][1]:.6f} m (right), wheelbase "
+        f"{est['wheelbase_m']:.6f} m, scrub {est['scrub']:.5f}; position RMS "
+        f"{est['rms_before_m'] * 100:.2f} cm before, {est['rms_m'] * 100:.2f} cm after"
+    )
+    return _finish(args, doc, fit.corrected, None, summary)
+
+
+def run_validate(args: argparse.Namespace) -> int:
+    """Handler of ``robosurvey calibrate validate``."""
+    from robosurvey.odometry.validation import VALIDATION_METHODS, validate
+
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    for name in methods:
+        if name not in VALIDATION_METHODS:
+            raise InputError(
+                f"unknown method {name!r} in --methods; choose from "
+                + ", ".join(VALIDATION_METHODS)
+            )
+    if "nominal" not in methods:
+        methods.insert(0, "nominal")
+    spec, _, runs = _recorded(args)
+    result = validate(runs, spec, methods=methods, delta=args.delta)
+    doc = result.to_dict()
+    width = max(len(p) for p in result.path_types) + 2
+    lines = [
+        "median held-out APE / RPE / final-position error [cm], leave-one-set-out over "
+        f"{len({r.data_set for r in runs})} data sets",
+        f"{'method':<11}" + "".join(f"{p:>{max(width, 22)}}" for p in result.path_types),
+    ]
+    for method in result.methods:
+        cells = [
+            f"{result.median(method, p) * 100:.2f} / {result.median(method, p, 'rpe') * 100:.2f}"
+            f" / {result.median(method, p, 'final') * 100:.2f}"
+            for p in result.path_types
+        ]
+        lines.append(f"{method:<11}" + "".join(f"{c:>{max(width, 22)}}" for c in cells))
+    for method, worse in doc["made_worse"].items():
+        lines.append(
+            f"{method}: "
+            + (f"worse than nominal on {', '.join(worse)}" if worse else "no path type made worse")
+            + " (rule: median held-out APE above the nominal spec's)"
+        )
+
+    def figure() -> Any:
+        from robosurvey.plot.validation import validation_figure
+
+        return validation_figure(result)
+
+    return emit(args, doc, "\n".join(lines), figure)

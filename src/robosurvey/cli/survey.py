@@ -3,24 +3,27 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
+from robosurvey.cli.budgets import check_plan, check_survey
 from robosurvey.cli.common import (
     OneLineParser,
     emit,
     length,
+    non_negative,
     non_negative_int,
     positive_int,
     progress_wanted,
+    seed,
     target_from_text,
 )
+from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
 from robosurvey.coverage.grid import Grid, sensor_range_of
-from robosurvey.coverage.planners import PLANNERS, plan
+from robosurvey.coverage.planners import PLANNERS, Start, plan
 from robosurvey.coverage.survey import SurveyComparison, compare_planners
 from robosurvey.errors import UnknownNameError
-from robosurvey.io.paths import read_path_csv, write_path
+from robosurvey.io.paths import path_text, read_path_csv
 from robosurvey.robot import TURN_KINDS, resolve_robot
 
 __all__ = ["add_parsers"]
@@ -52,6 +55,39 @@ def _area_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _start_cell(text: str) -> Start:
+    """``--start``: ``ROW,COL`` or ``auto``."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    parts = text.split(",")
+    try:
+        row, col = (int(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"invalid start {text!r}: expected ROW,COL (e.g. 0,0) or auto"
+        ) from None
+    return (row, col)
+
+
+def _planning_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--start",
+        type=_start_cell,
+        default=None,
+        metavar="ROW,COL|auto",
+        help="start cell, or auto to let each planner choose (default: 0,0, or the first "
+        "free cell row by row)",
+    )
+    parser.add_argument(
+        "--budget",
+        type=non_negative,
+        default=None,
+        metavar="SECONDS",
+        help="time the probabilistic planner's improvement step may take (default: its own "
+        "choice, by the size of the area)",
+    )
+
+
 def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     """Register ``survey`` and ``plan``."""
     survey = subparsers.add_parser(
@@ -62,19 +98,26 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "and check them by Monte Carlo.",
     )
     _area_arguments(survey)
+    _planning_arguments(survey)
     survey.add_argument(
         "--planners",
         default=None,
         help=f"comma-separated planners (default: {','.join(PLANNERS)})",
     )
-    survey.add_argument(
+    add_input(
+        survey,
         "--path",
         type=Path,
         default=None,
         metavar="FILE.csv",
         help="also (or, without --planners, only) evaluate this row,col path",
     )
-    survey.add_argument("--robot", default="paper", help="paper or FILE.toml (speed, turn time)")
+    add_input(
+        survey,
+        "--robot",
+        default="paper",
+        help="paper or FILE.toml, for the speed and turn time (default paper)",
+    )
     survey.add_argument(
         "--turns",
         choices=TURN_KINDS,
@@ -87,14 +130,10 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         default=20000,
         help="Monte Carlo objects per path (default 20000, 0 for none)",
     )
-    survey.add_argument("--seed", type=int, default=1, help="Monte Carlo seed (default 1)")
-    survey.add_argument("--json", default=None, metavar="FILE|-", help="write the results as JSON")
-    survey.add_argument(
-        "--plot",
-        type=Path,
-        default=None,
-        metavar="FILE.png",
-        help="write the detection-curve figure",
+    survey.add_argument("--seed", type=seed, default=1, help="Monte Carlo seed (default 1)")
+    add_output(survey, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
+    add_output(
+        survey, "--plot", kind=FIGURE, metavar="FILE.png", help="write the detection-curve figure"
     )
     survey.add_argument("--quiet", action="store_true", help="no progress bar")
     survey.set_defaults(handler=run_survey)
@@ -105,21 +144,21 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         description="Plan a coverage path and write it as CSV (step,row,col,x_m,y_m) or JSON.",
     )
     _area_arguments(plan_parser)
+    _planning_arguments(plan_parser)
     plan_parser.add_argument(
         "--planner",
         default="probabilistic",
         help=f"one of {', '.join(PLANNERS)} (default probabilistic)",
     )
-    plan_parser.add_argument(
+    add_output(
+        plan_parser,
         "--out",
-        type=Path,
-        default=None,
+        kind=PATH,
+        default="-",
         metavar="path.csv|path.json|path.geojson",
-        help="output file (default: CSV on stdout)",
+        help="output file; - is CSV on standard output",
     )
-    plan_parser.add_argument(
-        "--plot", type=Path, default=None, metavar="FILE.png", help="draw the path"
-    )
+    add_output(plan_parser, "--plot", kind=FIGURE, metavar="FILE.png", help="draw the path")
     plan_parser.set_defaults(handler=run_plan)
 
 
@@ -142,6 +181,13 @@ def run_survey(args: argparse.Namespace) -> int:
         names = _planner_names(args.planners)
     else:
         names = [] if args.path is not None else list(PLANNERS)
+    check_survey(
+        grid,
+        target,
+        sensor_range=args.sensor_range,
+        trials=args.trials,
+        paths=len(names) + (args.path is not None),
+    )
     paths = [(args.path.stem, read_path_csv(args.path, grid))] if args.path is not None else []
     comparison = compare_planners(
         grid,
@@ -154,6 +200,8 @@ def run_survey(args: argparse.Namespace) -> int:
         trials=args.trials,
         rng=args.seed,
         progress=progress_wanted(args.quiet),
+        start=args.start,
+        budget=args.budget,
     )
 
     def figure() -> Any:
@@ -196,20 +244,26 @@ def run_plan(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey plan``."""
     grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
     target = target_from_text(args.object, grid)
-    cells = plan(args.planner, grid, target, sensor_range=sensor_range_of(grid, args.sensor_range))
-    if args.out is not None:
-        write_path(args.out, cells, grid, planner=args.planner)
-    else:
-        from robosurvey.io.paths import path_to_csv
+    check_plan(grid)
+    cells = plan(
+        args.planner,
+        grid,
+        target,
+        sensor_range=sensor_range_of(grid, args.sensor_range),
+        start=args.start,
+        budget=args.budget,
+    )
+    outputs = args.outputs
+    outputs.put("out", path_text(outputs.format("out"), cells, grid, planner=args.planner))
 
-        sys.stdout.write(path_to_csv(cells, grid))
-    if args.plot is not None:
+    def figure() -> Any:
         from matplotlib.figure import Figure
 
-        from robosurvey.plot import save_figure
         from robosurvey.plot.coverage import plot_path
 
         fig = Figure(figsize=(6, 6 * grid.rows / grid.cols + 0.5))
         plot_path(fig.subplots(), cells, grid, title=f"{args.planner}, {grid.rows} x {grid.cols}")
-        save_figure(fig, args.plot)
+        return fig
+
+    outputs.put_figure("plot", figure)
     return 0

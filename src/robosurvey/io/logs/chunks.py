@@ -48,7 +48,8 @@ def open_log(
     try:
         handle = Path(path).open("rb")  # noqa: SIM115 - closed by _blocks when it ends
     except OSError as err:
-        raise LogFormatError(f"cannot read log {str(path)!r}: {err.strerror}") from err
+        reason = err.strerror or str(err)
+        raise LogFormatError(f"cannot read log {str(path)!r}: {reason}") from err
     blocks = _blocks(handle, chunk_bytes, path)
     line = 1  # of the first line of the block at hand
     for block in blocks:
@@ -56,8 +57,8 @@ def open_log(
         if found is None:  # only blank and comment lines so far
             line += _newlines(block)
             continue
-        index, offset, text = found
-        layout = layout_from_header(text, line + index, columns, path)
+        index, offset, raw = found
+        layout = layout_from_header(raw, line + index, columns, path)
         rest = block[offset:]
         return layout, itertools.chain([rest] if rest else [], blocks)
     raise LogFormatError(f"{path}: empty log, expected a header line naming the columns")
@@ -72,7 +73,8 @@ def _blocks(handle: IO[bytes], chunk_bytes: int, path: str | Path) -> Iterator[b
             try:
                 data = handle.read(chunk_bytes)
             except OSError as err:
-                raise LogFormatError(f"cannot read log {str(path)!r}: {err.strerror}") from err
+                reason = err.strerror or str(err)
+                raise LogFormatError(f"cannot read log {str(path)!r}: {reason}") from err
             if not data:
                 if rest:
                     yield rest + b"\n"

@@ -100,31 +100,43 @@ def parse_columns(text: str) -> dict[str, str]:
     return mapping
 
 
-def find_header(block: bytes) -> tuple[int, int, str] | None:
+def find_header(block: bytes) -> tuple[int, int, bytes] | None:
     """The first line of ``block`` that is neither blank nor a ``#`` comment: its 0-based
-    index among the block's lines, the offset just after it, and its text; None if none."""
+    index among the block's lines, the offset just after it, and its bytes; None if none."""
     offset, index = 0, 0
     while offset < len(block):
         end = block.find(b"\n", offset)
         if end < 0:
             end = len(block)
-        text = block[offset:end].decode("utf-8", "replace").strip()
-        if text and not text.startswith("#"):
-            return index, end + 1, text
+        raw = block[offset:end].strip()
+        if raw and not raw.startswith(b"#"):
+            return index, end + 1, raw
         offset, index = end + 1, index + 1
     return None
 
 
 def layout_from_header(
-    text: str, line: int, columns: Mapping[str, str], source: str | Path
+    raw: bytes, line: int, columns: Mapping[str, str], source: str | Path
 ) -> Layout:
     """The layout a header line announces: commas or blanks, and each role's column.
 
     Raises
     ------
     LogFormatError
-        The header lacks the columns asked for.
+        The header is not text (a binary file), or lacks the columns asked for.
     """
+    if b"\0" in raw:
+        raise LogFormatError(
+            f"{source}: line {line}: holds a NUL byte; is it a binary file?", line=line
+        )
+    try:
+        text = raw.decode("utf-8-sig" if line == 1 else "utf-8")
+    except UnicodeDecodeError as err:
+        raise LogFormatError(
+            f"{source}: line {line}: byte 0x{raw[err.start]:02x} is not UTF-8 text; "
+            "is it a binary file?",
+            line=line,
+        ) from None
     whitespace = "," not in text
     names = text.split() if whitespace else [h.strip() for h in text.split(",")]
     twice = sorted({n for n in names if names.count(n) > 1})
@@ -143,6 +155,8 @@ def _roles(
 ) -> dict[str, str]:
     """Which column plays which role; the error lists what was expected and what was found."""
     found = ", ".join(names)
+    if len(found) > 80:
+        found = found[:77] + "..."
     for role, name in columns.items():
         if name not in names:
             raise LogFormatError(
