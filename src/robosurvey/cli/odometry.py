@@ -6,7 +6,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -20,9 +20,9 @@ from robosurvey.cli.outputs import (
     add_input,
     add_output,
 )
-from robosurvey.errors import UnknownNameError
+from robosurvey.errors import LogFormatError, UnknownNameError
 from robosurvey.io.logs import COUNTERS
-from robosurvey.odometry.methods import METHODS, integrate
+from robosurvey.odometry.methods import METHODS
 from robosurvey.robot import TURN_KINDS, resolve_robot
 
 __all__ = ["add_parsers"]
@@ -328,13 +328,16 @@ def _check_method(name: str) -> None:
 
 
 def run_log(args: argparse.Namespace) -> int:
-    """Handler of ``robosurvey odometry run``."""
-    from robosurvey.io.logs import parse_columns, read_encoder_log
-    from robosurvey.io.trajectories import trajectory_text
+    """Handler of ``robosurvey odometry run``: the log is read, integrated and written chunk
+    by chunk (bounded memory, whatever its size) into the staged output, which replaces the
+    destination only when all of it succeeded."""
+    from robosurvey.io.logs import iter_encoder_log, parse_columns
+    from robosurvey.io.trajectories import TrajectoryStream
+    from robosurvey.odometry.streaming import Odometry
 
     spec = resolve_robot(args.robot)
     _check_method(args.method)
-    log = read_encoder_log(
+    reader = iter_encoder_log(
         args.log,
         columns=parse_columns(args.columns) if args.columns else None,
         counter=args.counter,
@@ -342,40 +345,83 @@ def run_log(args: argparse.Namespace) -> int:
         strict=args.strict,
         max_gap=args.max_gap,
     )
-    directions = None
-    left, right = log.left, log.right
-    if spec.encoder == "single" and log.cumulative:
-        directions = np.column_stack([np.where(left < 0, -1, 1), np.where(right < 0, -1, 1)])
-        left, right = np.abs(left), np.abs(right)
-    poses = integrate(left, right, spec, method=args.method, directions=directions)
-    times = (
-        log.times
-        if log.times is not None
-        else np.arange(len(poses), dtype=np.float64) * spec.interval
-    )
     outputs = args.outputs
-    outputs.put("out", trajectory_text(outputs.format("out"), times, poses, method=args.method))
-    _report(log.issues, args.log)
-    outputs.say(
-        f"{args.log}: {log.summary()}; {len(poses)} poses written to {args.out}", to_stderr=True
-    )
+    fmt = outputs.format("out")
+
+    def write(handle: BinaryIO) -> None:
+        stream = TrajectoryStream(handle, fmt, method=args.method)
+        odometry = Odometry(spec, method=args.method)
+        report = _IssueReport(args.log)
+        for chunk in reader:
+            report.add(chunk.issues)
+            if not len(chunk):
+                continue
+            if stream.lines == 0:
+                start = chunk.start if chunk.start is not None else 0.0
+                stream.write(np.array([start]), np.array([odometry.pose]))
+            if reader.cumulative:  # counter differences: signed, whatever the encoder
+                poses = odometry.update_signed_many(chunk.left, chunk.right)
+            else:
+                poses = odometry.update_many(chunk.left, chunk.right)
+            if chunk.times is not None:
+                stream.write(chunk.times, poses)
+            else:  # sampled every interval of the spec
+                counts = np.arange(stream.lines, stream.lines + len(chunk), dtype=np.float64)
+                stream.write(counts * spec.interval, poses)
+        if stream.lines == 0:
+            first = f" ({report.first})" if report.first else ""
+            raise LogFormatError(f"{args.log}: no usable readings{first}")
+        for line in report.lines():
+            outputs.say(line, to_stderr=True)
+        outputs.say(
+            f"{args.log}: {reader.summary()}; {stream.lines} poses written to {args.out}",
+            to_stderr=True,
+        )
+
+    outputs.put("out", write)
     return 0
 
 
-def _report(issues: Sequence[Any], source: object, limit: int = 20) -> None:
-    """Print the first ``limit`` issues, then (loudly) every interval rejected as a jump."""
-    for issue in issues[:limit]:
-        print(f"robosurvey: {source}: {issue}", file=sys.stderr)
-    if len(issues) > limit:
-        print(f"robosurvey: {source}: ... and {len(issues) - limit} more", file=sys.stderr)
-    jumps = [i.line for i in issues if i.kind == "jump"]
-    if jumps:
-        shown = ", ".join(str(n) for n in jumps[:limit]) + (", ..." if len(jumps) > limit else "")
-        print(
-            f"robosurvey: warning: {source}: {len(jumps)} interval(s) REJECTED as impossible "
-            f"jumps and not integrated (the trajectory holds still over them), lines {shown}",
-            file=sys.stderr,
-        )
+class _IssueReport:
+    """The issues of a log as the command prints them: the first ``limit``, how many more,
+    and loudly every interval rejected as an impossible jump (count and first lines)."""
+
+    def __init__(self, source: object, limit: int = 20) -> None:
+        self.source, self.limit = source, limit
+        self.shown: list[Any] = []
+        self.more = 0
+        self.jumps = 0
+        self.jump_lines: list[int] = []
+
+    @property
+    def first(self) -> Any:
+        """The first issue, or None."""
+        return self.shown[0] if self.shown else None
+
+    def add(self, issues: Sequence[Any]) -> None:
+        room = self.limit - len(self.shown)
+        self.shown += issues[:room]
+        self.more += max(0, len(issues) - max(room, 0))
+        for issue in issues:
+            if issue.kind == "jump":
+                self.jumps += 1
+                if len(self.jump_lines) < self.limit:
+                    self.jump_lines.append(issue.line)
+
+    def lines(self) -> list[str]:
+        out = [f"robosurvey: {self.source}: {issue}" for issue in self.shown]
+        if self.more:
+            out.append(f"robosurvey: {self.source}: ... and {self.more} more")
+        if self.jumps:
+            shown = ", ".join(map(str, self.jump_lines)) + (
+                ", ..." if self.jumps > len(self.jump_lines) else ""
+            )
+            out.append(
+                f"robosurvey: warning: {self.source}: {self.jumps} interval(s) REJECTED as "
+                "impossible jumps and not integrated (the trajectory holds still over them), "
+                f"lines {shown}"
+            )
+        return out
 
 
 def run_live(args: argparse.Namespace) -> int:
@@ -406,7 +452,7 @@ def run_live(args: argparse.Namespace) -> int:
 def run_bag(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey odometry bag``."""
     from robosurvey.io.bags import read_wheel_angles, write_odometry_bag
-    from robosurvey.io.trajectories import trajectory_text
+    from robosurvey.io.trajectories import trajectory_writer
     from robosurvey.odometry.methods import integrate_travel
 
     spec = resolve_robot(args.robot)
@@ -421,8 +467,8 @@ def run_bag(args: argparse.Namespace) -> int:
     )
     outputs = args.outputs
     if outputs.wanted("out"):
-        text = trajectory_text(outputs.format("out"), angles.times, poses, method=args.method)
-        outputs.put("out", text)
+        fmt = outputs.format("out")
+        outputs.put("out", trajectory_writer(fmt, angles.times, poses, method=args.method))
     if args.write_odometry is not None:
         write_odometry_bag(
             outputs.staging_folder("bag_out"), args.write_odometry, angles.times, poses

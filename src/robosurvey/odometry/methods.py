@@ -49,6 +49,7 @@ __all__ = [
     "MethodName",
     "check_counts",
     "classify_movements",
+    "count_fill",
     "get_method",
     "half_rotation",
     "integrate",
@@ -71,21 +72,33 @@ _CHUNK = 1 << 13  # intervals per block, small enough for every intermediate to 
 
 @dataclass(frozen=True, slots=True)
 class _Increments:
-    """What one block of intervals contributes, each entry a function of its interval only.
+    """What one block of intervals contributes beyond its heading changes and half rotations
+    (which the source writes straight into the integrator's buffers), each entry a function
+    of its interval only; computed on demand.
 
-    ``d`` the axle-centre travel D [m], ``dtheta`` the heading change [rad], ``half`` the half
-    rotation e^(i dtheta / 2), ``chord`` the chord of the constant-curvature arc [m].
+    ``d`` the axle-centre travel D [m], ``half`` the half rotation e^(i dtheta / 2),
+    ``chord`` the chord of the constant-curvature arc [m], ``straight`` dtheta == 0.
     """
 
     d: Array
-    dtheta: Array
-    half: Complexes
-    chords: Callable[[], Array]  # computed only for the method that needs them
+    halves: Callable[[], Complexes]
+    chords: Callable[[], Array]
+    straights: Callable[[], NDArray[np.bool_]]
+
+    @property
+    def half(self) -> Complexes:
+        """The half rotation e^(i dtheta / 2) of each interval."""
+        return self.halves()
 
     @property
     def chord(self) -> Array:
         """The chord of each interval's constant-curvature arc [m]."""
         return self.chords()
+
+    @property
+    def straight(self) -> NDArray[np.bool_]:
+        """Intervals without a heading change (the paper's movement 1)."""
+        return self.straights()
 
 
 def _chords(d: Array, dtheta: Array, half: Complexes) -> Array:
@@ -97,13 +110,26 @@ def _chords(d: Array, dtheta: Array, half: Complexes) -> Array:
     return chord
 
 
-def _increments(dl: NDArray[Any], dr: NDArray[Any], separation: float) -> _Increments:
+@dataclass(frozen=True, slots=True)
+class _Computed:
+    """Increments computed from wheel travel: D, dtheta and the half rotation."""
+
+    d: Array
+    dtheta: Array
+    half: Complexes
+
+    @property
+    def chord(self) -> Array:
+        return _chords(self.d, self.dtheta, self.half)
+
+
+def _increments(dl: NDArray[Any], dr: NDArray[Any], separation: float) -> _Computed:
     d = 0.5 * (dl + dr)
     dtheta = (dr - dl) / separation
     half = np.empty(len(d), dtype=np.complex128)
     np.cos(0.5 * dtheta, out=half.real)
     np.sin(0.5 * dtheta, out=half.imag)
-    return _Increments(d=d, dtheta=dtheta, half=half, chords=lambda: _chords(d, dtheta, half))
+    return _Computed(d=d, dtheta=dtheta, half=half)
 
 
 # Every method moves the axle centre by ``distance * direction`` in an interval, ``direction`` a
@@ -111,98 +137,80 @@ def _increments(dl: NDArray[Any], dr: NDArray[Any], separation: float) -> _Incre
 # rotation h = e^(i dtheta / 2) twice an interval: z(k-1) h is the midpoint direction and
 # z(k-1) h h the new heading. No cosine of an accumulated angle is ever taken, only of the
 # per-interval half angles, which integer pulse counts make few. The batch form multiplies
-# in exactly the order of the streaming one (``numpy.multiply.accumulate`` rounds as Python
-# does), so the two agree to the last bit.
-Memory = tuple[complex, complex]  # the method's e^(i phi), and the previous half rotation
+# in exactly the order of the streaming one (``numpy.multiply.accumulate`` and ``cumsum``
+# round as Python does, one step after the other), so the two agree to the last bit.
+#
+# A source fills one block: it writes the heading changes into the theta row of the output
+# (summed there in place) and the half rotations, twice each, into the heading product
+# buffer, and returns the rest on demand.
+Fill = Callable[[int, int, Array, Complexes], _Increments]
+Carry = tuple[complex, complex, complex]  # the heading z, the method's e^(i phi), previous h
+Direction = Callable[[_Increments, Complexes, complex, complex], tuple[Any, Any, complex, complex]]
 
 
-@dataclass(frozen=True, slots=True)
-class _Headings:
-    """Heading products of a block: ``before`` z(k-1), ``middle`` z(k-1) h(k), ``after`` z(k)."""
-
-    before: Complexes
-    middle: Complexes
-    after: Complexes
+def _dir_euler(inc: _Increments, z: Complexes, phi: complex, prev: complex) -> Any:
+    return z[0:-1:2], inc.d, phi, prev  # theta(k-1)
 
 
-Direction = Callable[[_Increments, _Headings, Memory], tuple[Complexes, Array, Memory]]
+def _dir_midpoint(inc: _Increments, z: Complexes, phi: complex, prev: complex) -> Any:
+    return z[1::2], inc.d, phi, prev  # theta(k-1) + dtheta / 2
 
 
-def _dir_euler(inc: _Increments, z: _Headings, memory: Memory) -> tuple[Complexes, Array, Memory]:
-    return z.before, inc.d, memory
+def _dir_exact(inc: _Increments, z: Complexes, phi: complex, prev: complex) -> Any:
+    return z[1::2], inc.chord, phi, prev
 
 
-def _dir_midpoint(
-    inc: _Increments, z: _Headings, memory: Memory
-) -> tuple[Complexes, Array, Memory]:
-    return z.middle, inc.d, memory
+def _dir_recursive_half(inc: _Increments, z: Complexes, phi: complex, prev: complex) -> Any:
+    half = inc.half
+    chain = np.empty(len(half) + 1, dtype=np.complex128)  # phi(k) = phi(k-1) + dtheta(k) / 2
+    chain[0] = phi
+    chain[1:] = half
+    np.multiply.accumulate(chain, out=chain)
+    return chain[1:], inc.d, complex(chain[-1]), prev
 
 
-def _dir_exact(inc: _Increments, z: _Headings, memory: Memory) -> tuple[Complexes, Array, Memory]:
-    return z.middle, inc.chord, memory
-
-
-def _dir_recursive_half(
-    inc: _Increments, z: _Headings, memory: Memory
-) -> tuple[Complexes, Array, Memory]:
-    phi = _running_product(memory[0], inc.half)  # phi(k) = phi(k-1) + dtheta(k) / 2
-    return phi, inc.d, (complex(phi[-1]), memory[1])
-
-
-def _dir_paper(inc: _Increments, z: _Headings, memory: Memory) -> tuple[Complexes, Array, Memory]:
+def _dir_paper(inc: _Increments, z: Complexes, phi: complex, prev: complex) -> Any:
     # eq. 9: phi(k) = phi(k-1) + dtheta(k) / 2 + dtheta(k-1) / 2, added in that order
-    pairs = np.empty(2 * len(inc.half), dtype=np.complex128)
-    pairs[0::2] = inc.half
-    pairs[1] = memory[1]
-    pairs[3::2] = inc.half[:-1]
-    phi = _running_product(memory[0], pairs)[1::2]
-    straight = inc.dtheta == 0  # movement 1: P_diff = 0, Q = theta (eq. 10-11); else Q = phi
-    return np.where(straight, z.after, phi), inc.d, (complex(phi[-1]), complex(inc.half[-1]))
+    half = inc.half
+    chain = np.empty(2 * len(half) + 1, dtype=np.complex128)
+    chain[0] = phi
+    chain[1::2] = half
+    chain[2] = prev
+    chain[4::2] = half[:-1]
+    np.multiply.accumulate(chain, out=chain)
+    phis = chain[2::2]
+    # movement 1 (P_diff = 0): Q = theta (eq. 10-11); else Q = phi
+    direction = np.where(inc.straight, z[2::2], phis)
+    return direction, inc.d, complex(chain[-1]), complex(half[-1])
 
 
-def _running_product(start: complex, factors: Complexes) -> Complexes:
-    """``start * factors[0] * ... * factors[i]``, multiplied in the streaming order."""
-    buffer = np.empty(len(factors) + 1, dtype=np.complex128)
-    buffer[0] = start
-    buffer[1:] = factors
-    np.multiply.accumulate(buffer, out=buffer)
-    return buffer[1:]
-
-
-IncrementSource = Callable[[int, int], _Increments]
-
-
-def _integrate_blocks(m: Method, source: IncrementSource, n: int, pose0: Pose) -> Array:
-    """Poses ``(N + 1, 3)``, block by block, the running state carried between blocks."""
-    x0, y0, theta0 = pose0
-    columns = np.empty((3, n + 1))  # x, y, theta each contiguous; returned transposed
-    columns[:, 0] = pose0
-    heading = complex(math.cos(theta0), math.sin(theta0))
-    xy_carry = complex(x0, y0)
-    memory: Memory = (heading, 1.0 + 0.0j)
+def _integrate_blocks(m: Method, fill: Fill, n: int, columns: Array, carry: Carry) -> Carry:
+    """Integrate ``n`` intervals into ``columns`` ``(3, n + 1)`` (rows x, y, theta; column 0
+    holds the start, the rest is written), block by block; returns the carry after the
+    last interval."""
+    z, phi, previous = carry
+    products = np.empty(2 * min(n, _CHUNK) + 1, dtype=np.complex128)
     for lo in range(0, n, _CHUNK):
         hi = min(n, lo + _CHUNK)
-        inc = source(lo, hi)
         theta = columns[2, lo : hi + 1]  # theta[0] is the carried heading, added to first
-        theta[1:] = inc.dtheta
+        halves = products[: 2 * (hi - lo) + 1]
+        halves[0] = z
+        inc = fill(lo, hi, theta[1:], halves[1:].reshape(hi - lo, 2))
         np.cumsum(theta, out=theta)
-        halves = np.empty(2 * (hi - lo) + 1, dtype=np.complex128)
-        halves[0] = heading
-        halves[1::2] = inc.half
-        halves[2::2] = inc.half
         np.multiply.accumulate(halves, out=halves)
-        headings = _Headings(before=halves[0:-1:2], middle=halves[1::2], after=halves[2::2])
-        direction, distance, memory = m.direction(inc, headings, memory)
-        xy = np.empty(len(distance) + 1, dtype=np.complex128)  # xy[0]: the carried position
-        xy[0] = xy_carry
-        np.multiply(direction.real, distance, out=xy.real[1:])
-        np.multiply(direction.imag, distance, out=xy.imag[1:])
-        np.cumsum(xy, out=xy)
-        columns[0, lo + 1 : hi + 1] = xy.real[1:]
-        columns[1, lo + 1 : hi + 1] = xy.imag[1:]
-        heading, xy_carry = complex(halves[-1]), complex(xy[-1])
-    poses: Array = columns.T
-    return poses
+        direction, distance, phi, previous = m.direction(inc, halves, phi, previous)
+        for row, part in ((0, direction.real), (1, direction.imag)):
+            line = columns[row, lo : hi + 1]  # line[0] is the carried coordinate
+            np.multiply(part, distance, out=line[1:])
+            np.cumsum(line, out=line)
+        z = complex(halves[-1])
+    return z, phi, previous
+
+
+def _start(pose: Pose) -> tuple[Array, Carry]:
+    x0, y0, theta0 = (float(v) for v in pose)
+    heading = complex(math.cos(theta0), math.sin(theta0))
+    return np.array([x0, y0, theta0]), (heading, heading, 1.0 + 0.0j)
 
 
 def half_rotation(dtheta: float) -> tuple[complex, float]:
@@ -267,9 +275,26 @@ class Method:
     summary: str
     step: Step
 
-    def batch(self, source: IncrementSource, n: int, pose: Pose) -> Array:
-        """``(N + 1, 3)`` poses from ``source(lo, hi)``, the increments of intervals lo..hi."""
-        return _integrate_blocks(self, source, n, pose)
+    def batch(self, fill: Fill, n: int, pose: Pose) -> Array:
+        """``(N + 1, 3)`` poses from ``fill``, the source of each block's increments."""
+        start, carry = _start(pose)
+        columns = np.empty((3, n + 1))  # x, y, theta each contiguous; returned transposed
+        columns[:, 0] = start
+        _integrate_blocks(self, fill, n, columns, carry)
+        poses: Array = columns.T
+        return poses
+
+    def resume(self, fill: Fill, n: int, state: State) -> tuple[Array, State]:
+        """``(N, 3)`` poses after ``state`` (a streaming state), and the state after them:
+        batch integration carried on from where an earlier call (or stream) stopped, to the
+        same bits."""
+        x, y, theta, z, phi, previous = state
+        columns = np.empty((3, n + 1))
+        columns[:, 0] = (x, y, theta)
+        z, phi, previous = _integrate_blocks(self, fill, n, columns, (z, phi, previous))
+        last = columns[:, -1].tolist()
+        poses: Array = columns[:, 1:].T
+        return poses, (last[0], last[1], last[2], z, phi, previous)
 
 
 METHODS: Final[dict[str, Method]] = {
@@ -409,10 +434,7 @@ def integrate_travel(
         raise InputError(
             f"wheel travel must be two (N,) arrays, got shapes {dl.shape} and {dr.shape}"
         )
-    x0, y0, t0 = (float(v) for v in pose)
-    return chosen.batch(
-        lambda lo, hi: _increments(dl[lo:hi], dr[lo:hi], wheel_separation), dl.size, (x0, y0, t0)
-    )
+    return chosen.batch(_travel_fill(dl, dr, wheel_separation), dl.size, pose)
 
 
 def integrate(
@@ -453,54 +475,92 @@ def integrate(
     [0.3808, 0.0, 0.0]
     """
     chosen = get_method(method)
+    fill, n = count_fill(counts_left, counts_right, spec, directions=directions)
+    return chosen.batch(fill, n, pose)
+
+
+def count_fill(
+    counts_left: ArrayLike,
+    counts_right: ArrayLike,
+    spec: RobotSpec,
+    *,
+    directions: ArrayLike | None = None,
+) -> tuple[Fill, int]:
+    """The source of a batch integration of pulse counts (checked as :func:`integrate`
+    checks them), and the number of intervals."""
     if spec.scrub:  # an effective wheelbase that depends on the turn (odometry/scrub.py)
-        travel = scrubbed_travel(
+        dl, dr = scrubbed_travel(
             *wheel_travel(counts_left, counts_right, spec, directions=directions), spec.scrub
         )
-        return integrate_travel(*travel, spec.wheel_separation, method=method, pose=pose)
+        return _travel_fill(dl, dr, spec.wheel_separation), dl.size
     left, right = _checked_pair(counts_left, counts_right, spec)
     sign = _check_directions(directions, left.size, spec.encoder == "quadrature")
     if sign is not None:
         left, right = left * sign[:, 0], right * sign[:, 1]
-    x0, y0, t0 = (float(v) for v in pose)
-    source = _count_increments(
+    fill = _count_increments(
         left.astype(np.int64, copy=False), right.astype(np.int64, copy=False), spec
     )
-    return chosen.batch(source, left.size, (x0, y0, t0))
+    return fill, left.size
+
+
+def _travel_fill(dl: NDArray[Any], dr: NDArray[Any], separation: float) -> Fill:
+    """Each block's increments computed from the wheel travel."""
+
+    def fill(lo: int, hi: int, dtheta: Array, pairs: Complexes) -> _Increments:
+        inc = _increments(dl[lo:hi], dr[lo:hi], separation)
+        return _filled(inc, dtheta, pairs)
+
+    return fill
+
+
+def _filled(inc: _Computed, dtheta: Array, pairs: Complexes) -> _Increments:
+    dtheta[:] = inc.dtheta
+    pairs[:, 0] = inc.half
+    pairs[:, 1] = inc.half
+    return _Increments(
+        d=inc.d,
+        halves=lambda: inc.half,
+        chords=lambda: inc.chord,
+        straights=lambda: inc.dtheta == 0,
+    )
 
 
 _TABLE_LIMIT: Final = 1 << 20
 
 
-def _count_increments(
-    left: NDArray[np.int64], right: NDArray[np.int64], spec: RobotSpec
-) -> IncrementSource:
+def _count_increments(left: NDArray[np.int64], right: NDArray[np.int64], spec: RobotSpec) -> Fill:
     """Increments of integer pulse counts, looked up in a table of every (left, right) pair
     that occurs between the extremes when that table is small: pulse counts take few values,
     so each half angle's cosine and sine are computed once, not once an interval."""
     per_left, per_right = spec.meters_per_pulse
     separation = spec.wheel_separation
     if left.size == 0:
-        return lambda lo, hi: _increments(np.zeros(0), np.zeros(0), separation)
+        return _travel_fill(np.zeros(0), np.zeros(0), separation)
     lo_l, lo_r = int(left.min()), int(right.min())
     span_l, span_r = int(left.max()) - lo_l + 1, int(right.max()) - lo_r + 1
     if span_l * span_r > min(_TABLE_LIMIT, max(4096, left.size // 4)):
-        return lambda lo, hi: _increments(
-            left[lo:hi] * per_left, right[lo:hi] * per_right, separation
-        )
+        return _travel_fill(left * per_left, right * per_right, separation)
     grid_l, grid_r = np.meshgrid(
         np.arange(lo_l, lo_l + span_l), np.arange(lo_r, lo_r + span_r), indexing="ij"
     )
     table = _increments(grid_l.ravel() * per_left, grid_r.ravel() * per_right, separation)
-    chords = table.chord
+    pairs = np.repeat(table.half, 2).reshape(-1, 2)
+    chords, straight = table.chord, table.dtheta == 0
+    base = lo_l * span_r + lo_r
+    scratch = np.empty(min(left.size, _CHUNK), dtype=np.int64)
 
-    def lookup(lo: int, hi: int) -> _Increments:
-        index = (left[lo:hi] - lo_l) * span_r + (right[lo:hi] - lo_r)
+    def lookup(lo: int, hi: int, dtheta: Array, pairs_out: Complexes) -> _Increments:
+        index = scratch[: hi - lo]  # (left - lo_l) span_r + (right - lo_r)
+        np.multiply(left[lo:hi], span_r, out=index)
+        index += right[lo:hi]
+        index -= base
+        np.take(table.dtheta, index, out=dtheta, mode="clip")  # in range: no checks needed
+        np.take(pairs, index, axis=0, out=pairs_out, mode="clip")
         return _Increments(
-            d=table.d.take(index),
-            dtheta=table.dtheta.take(index),
-            half=table.half.take(index),
-            chords=lambda: chords.take(index),
+            d=table.d.take(index, mode="clip"),
+            halves=lambda: table.half.take(index, mode="clip"),
+            chords=lambda: chords.take(index, mode="clip"),
+            straights=lambda: straight.take(index, mode="clip"),
         )
 
     return lookup

@@ -1,15 +1,20 @@
-"""Streaming odometry: one encoder reading at a time, for a live robot.
+"""Streaming odometry: one encoder reading at a time, for a live robot, or one chunk at a
+time, for a log larger than memory.
 
-Each update costs a few scalar operations; the poses equal those of the batch functions of
-:mod:`robosurvey.odometry.methods` to 1e-12 m (tested).
+Each update costs a few scalar operations; a chunk (:meth:`Odometry.update_many`) runs the
+batch integrator of :mod:`robosurvey.odometry.methods` from the running state. Either way the
+poses are bit for bit those of one batch call over the whole log (tested).
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
 from robosurvey.errors import InputError
-from robosurvey.odometry.methods import Pose, State, get_method, half_rotation
+from robosurvey.odometry.methods import Pose, State, count_fill, get_method, half_rotation
 from robosurvey.robot import RobotSpec
 
 __all__ = ["Odometry"]
@@ -105,6 +110,31 @@ class Odometry:
         self._state = self._step(self._state, 0.5 * (dl + dr), dtheta, *halves)
         x, y, theta, *_ = self._state
         return (x, y, theta)
+
+    def update_many(
+        self,
+        counts_left: ArrayLike,
+        counts_right: ArrayLike,
+        *,
+        directions: ArrayLike | None = None,
+    ) -> NDArray[np.float64]:
+        """Add ``(M,)`` intervals' counts at once; returns their ``(M, 3)`` poses (the pose
+        after each), the last one becoming :attr:`pose`. Checked and integrated as
+        :func:`~robosurvey.odometry.methods.integrate` does."""
+        fill, n = count_fill(counts_left, counts_right, self.spec, directions=directions)
+        poses, self._state = get_method(self.method).resume(fill, n, self._state)
+        return poses
+
+    def update_signed_many(
+        self, counts_left: NDArray[np.int64], counts_right: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        """:meth:`update_many` for signed counts (differences of counter readings): for a
+        single-channel encoder each sign is taken as the wheel's direction."""
+        if self._signed:
+            return self.update_many(counts_left, counts_right)
+        left, right = np.asarray(counts_left), np.asarray(counts_right)
+        directions = np.column_stack([np.where(left < 0, -1, 1), np.where(right < 0, -1, 1)])
+        return self.update_many(np.abs(left), np.abs(right), directions=directions)
 
     def update_signed(self, p_left: int, p_right: int) -> Pose:
         """Add one interval's signed counts (differences of counter readings): for a
