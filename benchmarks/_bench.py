@@ -120,16 +120,22 @@ def timed(
     unit: str = "s",
     targets: tuple[Target, ...] = (),
     note: str = "",
+    clock: Literal["wall", "cpu"] = "wall",
 ) -> Row:
     """Time ``figure`` and ``reference`` alternately, ``runs`` times each (after one warm-up
     call of each). With ``per`` (items handled per call) the row holds throughputs,
-    ``per / seconds`` in ``unit``; otherwise seconds."""
+    ``per / seconds`` in ``unit``; otherwise seconds.
+
+    ``clock="cpu"`` measures this process's CPU time instead of wall time: steadier on a
+    loaded machine, and fair only when figure and reference both run on one thread (the row
+    says so in its name)."""
+    timer = time.perf_counter if clock == "wall" else time.process_time
     figure()
     reference()
     figures, references = [], []
     for _ in range(runs):
-        figures.append(_seconds(figure))
-        references.append(_seconds(reference))
+        figures.append(_seconds(figure, timer))
+        references.append(_seconds(reference, timer))
     if per is not None:
         return Row(
             name=name,
@@ -152,10 +158,10 @@ def timed(
     )
 
 
-def _seconds(func: Callable[[], Any]) -> float:
-    start = time.perf_counter()
+def _seconds(func: Callable[[], Any], timer: Callable[[], float] = time.perf_counter) -> float:
+    start = timer()
     func()
-    return time.perf_counter() - start
+    return timer() - start
 
 
 def peak_rss_mib(code: str) -> float:

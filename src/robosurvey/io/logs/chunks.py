@@ -88,17 +88,21 @@ def _blocks(handle: IO[bytes], chunk_bytes: int, path: str | Path) -> Iterator[b
             yield data[:cut] if rest else data
 
 
-def _newlines(block: bytes) -> int:
-    return int(np.count_nonzero(np.frombuffer(block, dtype=np.uint8) == NEWLINE))
+def _newlines(block: bytes, scratch: NDArray[np.bool_] | None = None) -> int:
+    """Newlines in ``block``; ``scratch`` (at least as long) spares a fresh mask each time."""
+    buf = np.frombuffer(block, dtype=np.uint8)
+    mask = scratch[: len(buf)] if scratch is not None and len(scratch) >= len(buf) else None
+    return int(np.count_nonzero(np.equal(buf, NEWLINE, out=mask)))
 
 
 def parse_block(
-    block: bytes, first_line: int, layout: Layout
+    block: bytes, first_line: int, layout: Layout, scratch: NDArray[np.bool_] | None = None
 ) -> tuple[Readings, list[LogIssue], int]:
     """The readings of a block's good lines, the issues of the others (wrong column counts;
-    blank and ``#`` lines are skipped silently), and the number of lines in the block."""
+    blank and ``#`` lines are skipped silently), and the number of lines in the block.
+    ``scratch``: a boolean buffer as long as the blocks, reused from block to block."""
     body = _commas(block) if layout.whitespace else block
-    count = _newlines(body)
+    count = _newlines(body, scratch)
     if body.find(b"#") < 0:
         frame = _typed(body, layout)
         # polars refuses a line with too many fields and reads a missing field or a blank

@@ -18,7 +18,6 @@ from robosurvey.io.logs.layout import ISSUE_NAMES, SKIPPED, Layout, LogIssue
 from robosurvey.io.logs.rules import (
     CountChunk,
     LogRules,
-    Readings,
     RuleState,
     apply_rules,
     rules_for_robot,
@@ -98,6 +97,7 @@ class LogReader:
         self.rules = rules
         self.layout: Layout
         self.layout, self._blocks = open_log(path, columns or {}, chunk_bytes=chunk_bytes)
+        self._chunk_bytes = chunk_bytes
         self._first_line = self.layout.header_line + 1
         self.size = Path(path).stat().st_size
         self.bytes_done = 0
@@ -111,38 +111,35 @@ class LogReader:
 
     def __iter__(self) -> Iterator[CountChunk]:
         state = RuleState(cumulative=self.layout.cumulative)
-        pending: tuple[Readings, list[LogIssue], int] | None = None
         line = self._first_line
+        scratch = np.empty(self._chunk_bytes + (self._chunk_bytes >> 4), dtype=bool)
         try:
-            for block in self._blocks:
-                readings, found, count = parse_block(block, line, self.layout)
+            for block, last in _with_last(self._blocks):  # one raw block read ahead
+                readings, found, count = parse_block(block, line, self.layout, scratch)
                 line += count
-                if pending is not None:  # a block is settled once the next one is parsed
-                    yield self._apply(state, *pending, final=False)
-                pending = (readings, found, len(block))
-            if pending is not None:
-                yield self._apply(state, *pending, final=True)
+                chunk = apply_rules(self.rules, state, readings, found, final=last)
+                self.bytes_done += len(block)
+                self.issue_counts.update(i.kind for i in chunk.issues)
+                self.intervals += len(chunk)
+                del readings, found
+                yield chunk
         except LogFormatError as err:
             raise LogFormatError(f"{self.path}: {err}", line=err.line) from err
-
-    def _apply(
-        self,
-        state: RuleState,
-        readings: Readings,
-        found: list[LogIssue],
-        size: int,
-        *,
-        final: bool,
-    ) -> CountChunk:
-        chunk = apply_rules(self.rules, state, readings, found, final=final)
-        self.bytes_done += size
-        self.issue_counts.update(i.kind for i in chunk.issues)
-        self.intervals += len(chunk)
-        return chunk
 
     def summary(self) -> str:
         """One line: intervals read so far, and how many of each kind of issue."""
         return summarize(self.intervals, self.issue_counts)
+
+
+def _with_last(blocks: Iterator[bytes]) -> Iterator[tuple[bytes, bool]]:
+    """Each block and whether it is the last (the next one read ahead)."""
+    previous = next(blocks, None)
+    for block in blocks:
+        assert previous is not None
+        yield previous, False
+        previous = block
+    if previous is not None:
+        yield previous, True
 
 
 def iter_encoder_log(

@@ -250,13 +250,14 @@ def _accepted(
 ) -> tuple[NDArray[np.int64], NDArray[np.float64] | None, NDArray[np.int64], NDArray[np.int64]]:
     """Rules 1-3: the lines, times [s] and integer counts of the readings that pass."""
     lines, left, right = readings.lines, readings.left, readings.right
-    bad = _not_numbers(readings)
+    extremes = {id(v): _extremes(v) for v in (left, right)}  # each column's (min, max), once
+    bad = _not_numbers(readings, extremes)
     if bad is not None:
         _report(issues, lines[bad], "number", "a value is not a number")
     if rules.counter is not None and state.cumulative:
         bits, low = COUNTERS[rules.counter]
         high = low + 2**bits - 1
-        if _outside(left, low, high) or _outside(right, low, high):
+        if any(e[0] < low or e[1] > high for e in extremes.values()):
             outside = (left < low) | (left > high) | (right < low) | (right > high)
             if bad is not None:
                 outside &= ~bad
@@ -291,15 +292,18 @@ def _accepted(
     return lines, times, _integers(left), _integers(right)
 
 
-def _not_numbers(readings: Readings) -> NDArray[np.bool_] | None:
+def _not_numbers(
+    readings: Readings, extremes: dict[int, tuple[float, float]]
+) -> NDArray[np.bool_] | None:
     """Lines with a value that did not parse, is not finite or (for counts) not an exact
-    integer; None when there is none."""
+    integer; None when there is none. ``extremes``: each count column's (min, max)."""
     bad = readings.unreadable
     for values, count in ((readings.time, False), (readings.left, True), (readings.right, True)):
         if values is None:
             continue
         if values.dtype.kind in "iu":
-            if count and values.size and (values.min() <= -EXACT or values.max() >= EXACT):
+            low, high = extremes.get(id(values), (0, 0))
+            if count and (low <= -EXACT or high >= EXACT):
                 wrong = np.abs(values) >= EXACT
                 bad = wrong if bad is None else bad | wrong
             continue
@@ -314,9 +318,13 @@ def _not_numbers(readings: Readings) -> NDArray[np.bool_] | None:
     return bad
 
 
-def _outside(values: NDArray[Any], low: int, high: int) -> bool:
-    finite = values[np.isfinite(values)] if values.dtype.kind == "f" else values
-    return bool(finite.size) and (finite.min() < low or finite.max() > high)
+def _extremes(values: NDArray[Any]) -> tuple[float, float]:
+    """The smallest and largest finite value ((0, 0) for none)."""
+    if values.dtype.kind == "f":
+        values = values[np.isfinite(values)]
+    if values.size == 0:
+        return (0, 0)
+    return (values.min(), values.max())
 
 
 def _text(value: Any) -> str:

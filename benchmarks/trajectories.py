@@ -1,0 +1,52 @@
+"""The trajectory writers (CSV and TUM) against polars writing the bare float columns.
+
+Target (issue 12): at least 5,000,000 lines per second for both formats, through polars'
+writer (not Python string formatting). The reference writes the same rows' four float
+columns (t, x, y, theta) with polars directly, so the ratio is what the formats add.
+
+Run: ``.venv/bin/python benchmarks/trajectories.py [POSES]``
+"""
+
+from __future__ import annotations
+
+import io
+import sys
+
+import numpy as np
+
+from _bench import Row, Target, main, timed
+from robosurvey.io.trajectories import trajectory_writer
+
+POSES = 2_000_001
+
+
+def rows(n: int = POSES) -> list[Row]:
+    import polars as pl
+
+    rng = np.random.default_rng(3)
+    times = np.arange(n) * 0.05
+    poses = np.cumsum(rng.normal(scale=0.01, size=(3, n)), axis=1).T
+
+    def bare() -> None:
+        frame = pl.DataFrame({"t": times, "x": poses[:, 0], "y": poses[:, 1], "z": poses[:, 2]})
+        frame.write_csv(io.BytesIO())
+
+    out = []
+    for fmt in ("csv", "tum"):
+        write = trajectory_writer(fmt, times, poses, method="midpoint")
+        out.append(
+            timed(
+                f"trajectory writer {fmt.upper()}, {n / 1e6:.0f}M poses",
+                lambda write=write: write(io.BytesIO()),
+                "polars writing t, x, y, theta",
+                bare,
+                per=n,
+                unit="lines/s",
+                targets=(Target(on="figure", at_least=5_000_000),),
+            )
+        )
+    return out
+
+
+if __name__ == "__main__":
+    main(lambda: rows(int(sys.argv[1]) if len(sys.argv) > 1 else POSES))
