@@ -40,11 +40,12 @@ def rows() -> list[Row]:
     left, right = rng.integers(0, 9, INTERVALS), rng.integers(0, 9, INTERVALS)
     out = [
         timed(
-            f"batch odometry {name}, {INTERVALS / 1e6:g}M intervals",
+            f"batch odometry {name}, {INTERVALS / 1e6:g}M intervals (CPU time)",
             lambda name=name: integrate(left, right, PAPER_ROBOT, method=name),
             "memory floor (one numpy pass)",
             lambda: memory_floor(left, right),
             targets=(Target(on="ratio", at_most=2.5),),
+            clock="cpu",
         )
         for name in METHODS
     ]

@@ -178,10 +178,10 @@ def _dir_paper(inc: _Increments, z: Complexes, phi: complex, prev: complex) -> A
     chain[2] = prev
     chain[4::2] = half[:-1]
     np.multiply.accumulate(chain, out=chain)
-    phis = chain[2::2]
-    # movement 1 (P_diff = 0): Q = theta (eq. 10-11); else Q = phi
-    direction = np.where(inc.straight, z[2::2], phis)
-    return direction, inc.d, complex(chain[-1]), complex(half[-1])
+    phi, previous = complex(chain[-1]), complex(half[-1])
+    direction = chain[2::2]  # phi(k), replaced in place where the method takes theta:
+    np.copyto(direction, z[2::2], where=inc.straight)  # movement 1 (P_diff = 0), eq. 10-11
+    return direction, inc.d, phi, previous
 
 
 def _integrate_blocks(m: Method, fill: Fill, n: int, columns: Array, carry: Carry) -> Carry:
