@@ -16,7 +16,8 @@ from robosurvey.cli.common import (
     progress_wanted,
     target_from_text,
 )
-from robosurvey.coverage.grid import Grid, sensor_range_of
+from robosurvey.cli.field import add_field_arguments, field_from_args, field_summary, uses_field
+from robosurvey.coverage.grid import sensor_range_of
 from robosurvey.coverage.planners import PLANNERS, plan
 from robosurvey.coverage.survey import SurveyComparison, compare_planners
 from robosurvey.errors import UnknownNameError
@@ -27,8 +28,18 @@ __all__ = ["add_parsers"]
 
 
 def _area_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--rows", type=positive_int, default=8, help="cells along y (default 8)")
-    parser.add_argument("--cols", type=positive_int, default=8, help="cells along x (default 8)")
+    parser.add_argument(
+        "--rows",
+        type=positive_int,
+        default=None,
+        help="cells along y (default 8; not with --area)",
+    )
+    parser.add_argument(
+        "--cols",
+        type=positive_int,
+        default=None,
+        help="cells along x (default 8; not with --area)",
+    )
     parser.add_argument(
         "--cell",
         type=length,
@@ -50,6 +61,7 @@ def _area_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="R",
         help="sensor range (default: half a cell)",
     )
+    add_field_arguments(parser)
 
 
 def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
@@ -135,7 +147,8 @@ def _planner_names(text: str) -> list[str]:
 
 def run_survey(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey survey``."""
-    grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
+    field = field_from_args(args)
+    grid = field.grid
     target = target_from_text(args.object, grid)
     robot = resolve_robot(args.robot)
     if args.planners is not None:
@@ -157,11 +170,20 @@ def run_survey(args: argparse.Namespace) -> int:
     )
 
     def figure() -> Any:
+        if uses_field(args):
+            from robosurvey.plot.fields import field_comparison_figure
+
+            return field_comparison_figure(comparison, field)
         from robosurvey.plot.coverage import comparison_figure
 
         return comparison_figure(comparison)
 
-    return emit(args, comparison.to_dict(), format_comparison(comparison), figure)
+    doc, summary = comparison.to_dict(), format_comparison(comparison)
+    if uses_field(args):
+        doc["field"] = field.to_dict()
+        summary = field_summary(field, None if args.area is None else str(args.area)) + "\n"
+        summary += format_comparison(comparison)
+    return emit(args, doc, summary, figure)
 
 
 def format_comparison(comparison: SurveyComparison) -> str:
@@ -194,16 +216,22 @@ def format_comparison(comparison: SurveyComparison) -> str:
 
 def run_plan(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey plan``."""
-    grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
+    field = field_from_args(args)
+    grid = field.grid
     target = target_from_text(args.object, grid)
     cells = plan(args.planner, grid, target, sensor_range=sensor_range_of(grid, args.sensor_range))
     if args.out is not None:
-        write_path(args.out, cells, grid, planner=args.planner)
+        write_path(args.out, cells, grid, field=field, planner=args.planner)
     else:
         from robosurvey.io.paths import path_to_csv
 
-        sys.stdout.write(path_to_csv(cells, grid))
-    if args.plot is not None:
+        sys.stdout.write(path_to_csv(cells, grid, field=field))
+    if args.plot is not None and uses_field(args):
+        from robosurvey.plot import save_figure
+        from robosurvey.plot.fields import field_figure
+
+        save_figure(field_figure(field, cells, title=args.planner), args.plot)
+    elif args.plot is not None:
         from matplotlib.figure import Figure
 
         from robosurvey.plot import save_figure

@@ -5,14 +5,17 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.coverage.field import Field
+from robosurvey.coverage.frames import LONLAT
 from robosurvey.coverage.grid import Grid, check_cells, world_from_cells
-from robosurvey.errors import LogFormatError, PathError
+from robosurvey.errors import InputError, LogFormatError, PathError
 from robosurvey.io.atomic import write_text_atomic
 
 __all__ = ["path_to_csv", "path_to_geojson", "path_to_json", "read_path_csv", "write_path"]
@@ -64,36 +67,85 @@ def read_path_csv(path: str | Path, grid: Grid) -> NDArray[np.int64]:
         raise PathError(f"{path}: {err}", index=err.index, line=err.line) from None
 
 
-def path_to_csv(cells: NDArray[np.int64], grid: Grid) -> str:
-    """CSV text with columns ``step,row,col,x_m,y_m`` (cell centres in the area frame)."""
-    xy = world_from_cells(cells, grid)
+def _positions(
+    cells: NDArray[np.int64], grid: Grid, field: Field | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """Cell centres in the metric frame, and in the input's frame when it is geo-referenced."""
+    if field is None:
+        return world_from_cells(cells, grid), None
+    if field.grid is not grid and not field.grid.same_as(grid):
+        raise InputError("the field's grid is not the grid the path was planned on")
+    metric = field.metric_from_cells(cells)
+    if not field.frame.is_georeferenced:
+        return metric, None
+    return metric, field.frame.world_from_metric(metric)
+
+
+def path_to_csv(cells: NDArray[np.int64], grid: Grid, *, field: Field | None = None) -> str:
+    """CSV text with columns ``step,row,col,x_m,y_m`` (cell centres in the metric frame), and
+    the input frame's two axes (``lon,lat`` or ``easting,northing``) for a geo-referenced
+    ``field``."""
+    metric, world = _positions(cells, grid, field)
     out = io.StringIO()
-    out.write("step,row,col,x_m,y_m\n")
-    for k, ((r, c), (x, y)) in enumerate(zip(cells.tolist(), xy.tolist(), strict=True)):
-        out.write(f"{k},{r},{c},{x:.6g},{y:.6g}\n")
+    if world is None or field is None:
+        out.write("step,row,col,x_m,y_m\n")
+        for k, ((r, c), (x, y)) in enumerate(zip(cells.tolist(), metric.tolist(), strict=True)):
+            out.write(f"{k},{r},{c},{x:.10g},{y:.10g}\n")
+        return out.getvalue()
+    out.write("step,row,col,x_m,y_m,{},{}\n".format(*field.frame.world_axes))
+    rows = zip(cells.tolist(), metric.tolist(), world.tolist(), strict=True)
+    for k, ((r, c), (x, y), (u, v)) in enumerate(rows):
+        out.write(f"{k},{r},{c},{x:.10g},{y:.10g},{u:.12g},{v:.12g}\n")
     return out.getvalue()
 
 
-def path_to_json(cells: NDArray[np.int64], grid: Grid, **extra: Any) -> str:
-    """JSON text with the grid, the cells ``[[row, col], ...]`` and ``xy_m`` centres."""
-    doc = {
+def _field_properties(field: Field | None) -> dict[str, Any]:
+    if field is None:
+        return {}
+    p = field.placement
+    props: dict[str, Any] = {
+        "grid_origin_m": [round(v, 9) for v in p.origin],
+        "grid_angle_deg": round(math.degrees(p.angle), 12),
+    }
+    if field.frame.is_georeferenced:
+        props["crs"] = field.frame.crs
+        props["metric_frame"] = field.frame.projection
+    return props
+
+
+def path_to_json(
+    cells: NDArray[np.int64], grid: Grid, *, field: Field | None = None, **extra: Any
+) -> str:
+    """JSON text with the grid, the cells ``[[row, col], ...]``, ``xy_m`` centres (metric
+    frame) and, for a geo-referenced ``field``, ``world`` centres in the input's frame."""
+    metric, world = _positions(cells, grid, field)
+    doc: dict[str, Any] = {
         "grid": {"rows": grid.rows, "cols": grid.cols, "cell_size_m": grid.cell_size},
+        **_field_properties(field),
         **extra,
         "cells": cells.tolist(),
-        "xy_m": world_from_cells(cells, grid).round(9).tolist(),
+        "xy_m": metric.round(9).tolist(),
     }
+    if world is not None and field is not None:
+        doc["world_axes"] = list(field.frame.world_axes)
+        doc["world"] = world.round(12).tolist()
     return json.dumps(doc, indent=1) + "\n"
 
 
-def path_to_geojson(cells: NDArray[np.int64], grid: Grid, **extra: Any) -> str:
-    """GeoJSON (RFC 7946) of a path: a LineString through the cell centres and one Point per
-    distinct cell with the steps at which it is visited.
+def path_to_geojson(
+    cells: NDArray[np.int64], grid: Grid, *, field: Field | None = None, **extra: Any
+) -> str:
+    """GeoJSON of a path: a LineString through the cell centres and one Point per distinct
+    cell with the steps at which it is visited.
 
-    Coordinates are in the area's local metric frame (x along columns, y along rows, metres
-    from the corner of cell (0, 0)), not longitude and latitude; the collection's
-    ``properties`` say so. GIS tools draw them as a local projected frame.
+    For a geo-referenced ``field`` the coordinates are in the input's frame: WGS 84
+    longitude/latitude (RFC 7946) for GeoJSON read without a ``crs`` member, else that CRS,
+    named again in a ``crs`` member. Otherwise they are in the area's local metric frame
+    (metres; for a plain grid x along columns, y along rows from the corner of cell (0, 0)),
+    which the collection's ``properties`` say; GIS tools draw them as a local projected frame.
     """
-    xy = world_from_cells(cells, grid).round(9)
+    metric, world = _positions(cells, grid, field)
+    xy = (metric if world is None else world).round(12 if world is not None else 9)
     visits: dict[tuple[int, int], list[int]] = {}
     for k, cell in enumerate(map(tuple, cells.tolist())):
         visits.setdefault(cell, []).append(k)
@@ -105,11 +157,10 @@ def path_to_geojson(cells: NDArray[np.int64], grid: Grid, **extra: Any) -> str:
         }
     ]
     for (row, col), steps in visits.items():
-        centre = [round((col + 0.5) * grid.cell_size, 9), round((row + 0.5) * grid.cell_size, 9)]
         features.append(
             {
                 "type": "Feature",
-                "geometry": {"type": "Point", "coordinates": centre},
+                "geometry": {"type": "Point", "coordinates": xy[steps[0]].tolist()},
                 "properties": {
                     "kind": "cell",
                     "row": row,
@@ -119,27 +170,43 @@ def path_to_geojson(cells: NDArray[np.int64], grid: Grid, **extra: Any) -> str:
                 },
             }
         )
-    doc = {
+    frame = (
+        "local metric: x along columns, y along rows, metres"
+        if field is None
+        else field.frame.describe()
+    )
+    doc: dict[str, Any] = {
         "type": "FeatureCollection",
         "properties": {
-            "frame": "local metric: x along columns, y along rows, metres",
+            "frame": frame,
             "rows": grid.rows,
             "cols": grid.cols,
             "cell_size_m": grid.cell_size,
+            **_field_properties(field),
         },
         "features": features,
     }
+    if field is not None and field.frame.crs not in (None, LONLAT):
+        doc["crs"] = {"type": "name", "properties": {"name": field.frame.crs}}
     return json.dumps(doc) + "\n"
 
 
-def write_path(path: str | Path, cells: NDArray[np.int64], grid: Grid, **extra: Any) -> None:
-    """Write a path atomically as CSV, JSON or GeoJSON, by the file's extension."""
+def write_path(
+    path: str | Path,
+    cells: NDArray[np.int64],
+    grid: Grid,
+    *,
+    field: Field | None = None,
+    **extra: Any,
+) -> None:
+    """Write a path atomically as CSV, JSON or GeoJSON, by the file's extension (in the
+    ``field``'s frames when given)."""
     suffix = Path(path).suffix.lower()
     if suffix == ".json":
-        write_text_atomic(path, path_to_json(cells, grid, **extra))
+        write_text_atomic(path, path_to_json(cells, grid, field=field, **extra))
     elif suffix == ".geojson":
-        write_text_atomic(path, path_to_geojson(cells, grid, **extra))
+        write_text_atomic(path, path_to_geojson(cells, grid, field=field, **extra))
     elif suffix == ".csv":
-        write_text_atomic(path, path_to_csv(cells, grid))
+        write_text_atomic(path, path_to_csv(cells, grid, field=field))
     else:
         raise PathError(f"path output must end in .csv, .json or .geojson, got {str(path)!r}")

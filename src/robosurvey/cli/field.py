@@ -1,0 +1,214 @@
+"""Real fields on the command line: ``--area``, ``--obstacles``, ``--prior`` for ``survey`` and
+``plan``, and ``robosurvey field`` to see how an area is rasterised."""
+
+from __future__ import annotations
+
+import argparse
+import io
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robosurvey.cli.common import OneLineParser, checked, emit, length, positive_int
+from robosurvey.coverage.field import Field
+from robosurvey.coverage.frames import scale_error_bound
+from robosurvey.errors import InputError
+from robosurvey.io.atomic import write_text_atomic
+
+__all__ = ["add_field_arguments", "add_parsers", "field_from_args", "field_summary"]
+
+
+def _angle(text: str) -> float | str:
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError("expected degrees or auto") from None
+    return math.radians(value)
+
+
+grid_angle = checked(
+    "grid angle", _angle, lambda v: v == "auto" or math.isfinite(v), "must be finite"
+)
+fraction = checked("fraction", float, lambda v: 0 < v <= 1, "must be in (0, 1]")
+
+
+def add_field_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options that describe a real field (``docs/fields.md``)."""
+    group = parser.add_argument_group("field (docs/fields.md)")
+    group.add_argument(
+        "--area",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="the area: a polygon (.geojson in lon/lat or with a crs member, .wkt in metres) "
+        "or a free-cell mask (.csv or .npy, 1 free, row 0 first); replaces --rows/--cols",
+    )
+    group.add_argument(
+        "--obstacles",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="polygons the robot must not enter (.geojson or .wkt, in the area's frame)",
+    )
+    group.add_argument(
+        "--prior",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="where the object is likely: a value per cell (.csv or .npy) or polygons with "
+        "a numeric 'weight' property (.geojson); default uniform",
+    )
+    group.add_argument(
+        "--grid-angle",
+        type=grid_angle,
+        default=0.0,
+        metavar="DEG|auto",
+        help="direction of the grid's columns in the area's metric frame, degrees "
+        "counter-clockwise from x (east); auto: along the area's longer side (default 0)",
+    )
+    group.add_argument(
+        "--min-free",
+        type=fraction,
+        default=0.5,
+        metavar="FRACTION",
+        help="a cell is free when at least this fraction of it is in the area and off the "
+        "obstacles (default 0.5; 1 keeps only cells wholly inside)",
+    )
+
+
+def uses_field(args: argparse.Namespace) -> bool:
+    """True when any of the field options was given."""
+    return any(getattr(args, name) is not None for name in ("area", "obstacles", "prior"))
+
+
+def field_from_args(args: argparse.Namespace) -> Field:
+    """The field the options describe (``--rows``/``--cols``, default 8 x 8, without
+    ``--area``)."""
+    from robosurvey.io.fields import load_field
+
+    rows, cols = args.rows, args.cols
+    if args.area is None:
+        rows, cols = (8 if rows is None else rows), (8 if cols is None else cols)
+    return load_field(
+        cell_size=args.cell,
+        area=args.area,
+        rows=rows,
+        cols=cols,
+        obstacles=args.obstacles,
+        prior=args.prior,
+        angle=args.grid_angle,
+        min_free=args.min_free,
+    )
+
+
+def field_summary(field: Field, source: str | None = None) -> str:
+    """Lines describing a field: grid, areas, frame, placement, prior."""
+    g = field.grid
+    lines = [
+        f"{'field ' + source + ': ' if source else ''}{g.rows} x {g.cols} cells of "
+        f"{g.cell_size:g} m, {g.n_free} free ({g.area:.6g} m^2; the area is "
+        f"{field.area.area:.6g} m^2, {field.free_space.area:.6g} m^2 off the obstacles; a "
+        f"cell is free when {field.min_free:.0%} of it is)",
+        f"metric frame: {field.frame.describe()}",
+    ]
+    if field.frame.is_georeferenced:
+        lines.append(
+            f"field radius {field.radius:.4g} m: distances in the metric frame are within "
+            f"{scale_error_bound(field.radius):.1e} of the ellipsoid's"
+        )
+    x, y = field.placement.origin
+    lines.append(
+        f"grid: cell (0, 0)'s outer corner at ({x:.3f}, {y:.3f}) m, columns at "
+        f"{math.degrees(field.placement.angle):.3f} deg"
+    )
+    if not g.is_uniform:
+        w = g.cell_weights()
+        r, c = np.unravel_index(int(np.argmax(w)), w.shape)
+        lines.append(
+            f"prior: from {w[g.free_mask()].min():.3g} to {w.max():.3g} per cell (largest at "
+            f"({r}, {c}))"
+        )
+    return "\n".join(lines)
+
+
+def cells_csv(field: Field) -> str:
+    """One line per cell: ``row,col,free,fraction,prior,x_m,y_m`` and the input frame's axes
+    for a geo-referenced field (centres), row-major."""
+    g = field.grid
+    cells = np.argwhere(np.ones(g.shape, dtype=bool))
+    metric = field.metric_from_cells(cells)
+    world = field.frame.world_from_metric(metric) if field.frame.is_georeferenced else None
+    weights = g.cell_weights()
+    head = "row,col,free,fraction,prior,x_m,y_m"
+    if world is not None:
+        head += ",{},{}".format(*field.frame.world_axes)
+    out = io.StringIO()
+    out.write(head + "\n")
+    free, frac = g.free_mask(), field.fractions
+    for i, (r, c) in enumerate(cells.tolist()):
+        line = (
+            f"{r},{c},{int(free[r, c])},{frac[r, c]:.6g},{weights[r, c]:.6g},"
+            f"{metric[i, 0]:.10g},{metric[i, 1]:.10g}"
+        )
+        if world is not None:
+            line += f",{world[i, 0]:.12g},{world[i, 1]:.12g}"
+        out.write(line + "\n")
+    return out.getvalue()
+
+
+def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
+    """Register ``field``."""
+    parser = subparsers.add_parser(
+        "field",
+        help="rasterise an area (with obstacles and a prior) into cells and describe it",
+        description="Show how an area file becomes the grid the planners use: its cells, "
+        "free area, frames, placement and prior; draw it, or write every cell (to build a "
+        "per-cell prior or mask).",
+    )
+    parser.add_argument(
+        "--rows", type=positive_int, default=None, help="cells along y without --area (8)"
+    )
+    parser.add_argument(
+        "--cols", type=positive_int, default=None, help="cells along x without --area (8)"
+    )
+    parser.add_argument(
+        "--cell",
+        type=length,
+        default=0.3,
+        metavar="SIZE",
+        help="cell side, e.g. 5m or 30cm (metres; default 0.3)",
+    )
+    add_field_arguments(parser)
+    parser.add_argument("--json", default=None, metavar="FILE|-", help="write the summary as JSON")
+    parser.add_argument(
+        "--plot", type=Path, default=None, metavar="FILE.png", help="draw the field"
+    )
+    parser.add_argument(
+        "--cells",
+        type=Path,
+        default=None,
+        metavar="FILE.csv",
+        help="write one line per cell: row,col,free,fraction,prior and its centre",
+    )
+    parser.set_defaults(handler=run_field)
+
+
+def run_field(args: argparse.Namespace) -> int:
+    """Handler of ``robosurvey field``."""
+    field = field_from_args(args)
+    source = str(args.area) if args.area is not None else None
+
+    def figure() -> Any:
+        from robosurvey.plot.fields import field_figure
+
+        return field_figure(field, title=source)
+
+    text = cells_csv(field) if args.cells is not None else None
+    status = emit(args, field.to_dict(), field_summary(field, source), figure)
+    if text is not None:
+        write_text_atomic(args.cells, text)
+    return status

@@ -1,0 +1,431 @@
+"""Survey areas, obstacles and prior maps from files, assembled into a field.
+
+Formats, chosen by the file's suffix (``docs/fields.md``):
+
+- ``.geojson`` / ``.json``: GeoJSON (RFC 7946) Polygon, MultiPolygon, Feature or
+  FeatureCollection of those. Coordinates are WGS 84 longitude/latitude unless the object
+  has a ``crs`` member (GeoJSON 2008) naming another CRS pyproj knows
+  (``{"type": "name", "properties": {"name": "EPSG:32629"}}``). A prior's features carry a
+  numeric ``weight`` property.
+- ``.wkt``: one WKT Polygon or MultiPolygon per line, in a local metric frame (metres).
+- ``.csv`` / ``.npy``: a value per cell, row 0 on the first line: a free-cell mask (1 free,
+  0 blocked) or a prior (finite, non-negative).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Final, Literal
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from shapely.geometry.base import BaseGeometry
+
+from robosurvey.coverage.field import (
+    MAX_CELLS,
+    Field,
+    field_from_mask,
+    field_from_polygon,
+    frame_for,
+    prior_from_polygons,
+    to_metric,
+)
+from robosurvey.coverage.frames import LONLAT, Frame, check_crs
+from robosurvey.errors import InputError, LogFormatError
+
+__all__ = [
+    "GEOMETRY_SUFFIXES",
+    "GRID_SUFFIXES",
+    "Shapes",
+    "load_field",
+    "read_cell_values",
+    "read_prior",
+    "read_shapes",
+]
+
+GEOMETRY_SUFFIXES: Final = (".geojson", ".json", ".wkt")
+GRID_SUFFIXES: Final = (".csv", ".npy")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Shapes:
+    """Polygons read from one file, in the file's own frame.
+
+    Attributes
+    ----------
+    source
+        The file name, for messages.
+    crs
+        The file's CRS (:data:`~robosurvey.coverage.frames.LONLAT` for RFC 7946 GeoJSON), or
+        ``None`` for a local metric frame (WKT).
+    parts
+        One Polygon or MultiPolygon per feature (GeoJSON) or line (WKT).
+    properties
+        The features' properties (empty mappings for WKT and bare geometries).
+    """
+
+    source: str
+    crs: str | None
+    parts: tuple[BaseGeometry, ...]
+    properties: tuple[dict[str, Any], ...]
+
+    @property
+    def geometry(self) -> BaseGeometry:
+        """The union of the parts."""
+        if len(self.parts) == 1:
+            return self.parts[0]
+        return shapely.union_all(self.parts)
+
+
+def _read_text(path: Path) -> str:
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise LogFormatError(f"cannot read {str(path)!r}: {err.strerror}") from err
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise LogFormatError(
+            f"{path}: not UTF-8 text (byte {err.start}); is it a binary file?"
+        ) from None
+    if "\x00" in text:
+        raise LogFormatError(f"{path}: holds NUL bytes; is it a binary file?")
+    return text
+
+
+def _suffix(path: Path, allowed: tuple[str, ...], what: str) -> str:
+    suffix = path.suffix.lower()
+    if suffix not in allowed:
+        raise InputError(
+            f"{what} {str(path)!r}: unknown file type {suffix or '(none)'!r}; use "
+            + ", ".join(allowed)
+        )
+    return suffix
+
+
+def _checked_polygon(geometry: BaseGeometry, where: str) -> BaseGeometry:
+    geometry = shapely.force_2d(geometry)
+    if geometry.geom_type not in ("Polygon", "MultiPolygon"):
+        raise InputError(f"{where} is a {geometry.geom_type}; only Polygon and MultiPolygon")
+    if geometry.is_empty:
+        raise InputError(f"{where} is empty")
+    return geometry
+
+
+def _geojson_crs(doc: dict[str, Any], source: str) -> str:
+    member = doc.get("crs")
+    if member is None:
+        return LONLAT
+    name = member.get("properties", {}).get("name") if isinstance(member, dict) else None
+    if not (isinstance(member, dict) and member.get("type") == "name" and isinstance(name, str)):
+        raise InputError(
+            f"{source}: the 'crs' member {json.dumps(member)[:80]} cannot be read; leave it out "
+            'for WGS 84 lon/lat or write {"type": "name", "properties": {"name": "EPSG:..."}}'
+        )
+    try:
+        check_crs(name)
+    except InputError as err:
+        raise InputError(f"{source}: {err}") from None
+    return name
+
+
+def _geojson(text: str, source: str) -> Shapes:
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise LogFormatError(
+            f"{source}: line {err.lineno} column {err.colno}: not JSON ({err.msg})",
+            line=err.lineno,
+        ) from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("type"), str):
+        raise InputError(f"{source}: not a GeoJSON object (no 'type' member)")
+    kind = doc["type"]
+    if kind == "FeatureCollection":
+        features = doc.get("features")
+        if not isinstance(features, list) or not features:
+            raise InputError(f"{source}: the FeatureCollection has no features")
+    elif kind == "Feature":
+        features = [doc]
+    elif kind in ("Polygon", "MultiPolygon"):
+        features = [{"type": "Feature", "geometry": doc, "properties": {}}]
+    else:
+        raise InputError(
+            f"{source}: a GeoJSON {kind} cannot be an area; give a Polygon, MultiPolygon, "
+            "Feature or FeatureCollection"
+        )
+    parts, properties = [], []
+    for i, feature in enumerate(features, start=1):
+        where = f"{source}: feature {i}" if kind == "FeatureCollection" else source
+        if not isinstance(feature, dict) or not isinstance(feature.get("geometry"), dict):
+            raise InputError(f"{where} has no geometry")
+        try:
+            geometry = shapely.geometry.shape(feature["geometry"])
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as err:
+            raise InputError(f"{where}: not a GeoJSON geometry ({err})") from None
+        except shapely.errors.ShapelyError as err:
+            raise InputError(f"{where}: not a valid geometry ({err})") from None
+        parts.append(_checked_polygon(geometry, where))
+        props = feature.get("properties")
+        properties.append(props if isinstance(props, dict) else {})
+    return Shapes(
+        source=source,
+        crs=_geojson_crs(doc, source),
+        parts=tuple(parts),
+        properties=tuple(properties),
+    )
+
+
+def _wkt(text: str, source: str) -> Shapes:
+    parts = []
+    for line_no, line in enumerate(text.splitlines(), start=1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        try:
+            geometry = shapely.from_wkt(line.strip())
+        except shapely.errors.ShapelyError as err:
+            raise LogFormatError(
+                f"{source}: line {line_no}: not WKT ({str(err).splitlines()[0]})", line=line_no
+            ) from None
+        if geometry is None:
+            raise LogFormatError(f"{source}: line {line_no}: not WKT", line=line_no)
+        parts.append(_checked_polygon(geometry, f"{source}: line {line_no}"))
+    if not parts:
+        raise InputError(f"{source}: no WKT polygon in the file")
+    return Shapes(source=source, crs=None, parts=tuple(parts), properties=({},) * len(parts))
+
+
+def read_shapes(path: str | Path, *, what: str = "area") -> Shapes:
+    """Read the polygons of a GeoJSON or WKT file (module docstring).
+
+    Raises
+    ------
+    LogFormatError
+        The file cannot be read, is not UTF-8 text, or is not JSON/WKT (with the line).
+    InputError
+        A geometry that is not a Polygon or MultiPolygon, an empty one, a ``crs`` member
+        naming a CRS pyproj does not know or that is not geographic or projected.
+    """
+    path = Path(path)
+    suffix = _suffix(path, GEOMETRY_SUFFIXES, what)
+    text = _read_text(path)
+    return _wkt(text, str(path)) if suffix == ".wkt" else _geojson(text, str(path))
+
+
+def _csv_values(text: str, source: str) -> tuple[NDArray[np.float64], list[int]]:
+    rows: list[list[float]] = []
+    lines: list[int] = []
+    for line_no, fields in enumerate(csv.reader(io.StringIO(text)), start=1):
+        if not fields or all(not f.strip() for f in fields) or fields[0].lstrip().startswith("#"):
+            continue
+        try:
+            rows.append([float(f) for f in fields])
+        except ValueError:
+            bad = next(f for f in fields if not _is_number(f))
+            raise LogFormatError(
+                f"{source}: line {line_no}: {bad.strip()!r} is not a number", line=line_no
+            ) from None
+        if len(rows[-1]) != len(rows[0]):
+            raise LogFormatError(
+                f"{source}: line {line_no}: {len(rows[-1])} values, but line {lines[0]} has "
+                f"{len(rows[0])}; every row of the grid needs the same number",
+                line=line_no,
+            )
+        lines.append(line_no)
+        if len(rows) * len(rows[0]) > MAX_CELLS:
+            raise InputError(f"{source}: more than {MAX_CELLS} cells")
+    if not rows:
+        raise LogFormatError(f"{source}: no values in the file")
+    return np.array(rows, dtype=np.float64), lines
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def read_cell_values(
+    path: str | Path, *, kind: Literal["mask", "prior"]
+) -> NDArray[np.float64] | NDArray[np.bool_]:
+    """Read a value per cell from CSV (row 0 on the first non-blank line, ``#`` comments) or
+    ``.npy``: a ``(rows, cols)`` bool mask (values 0 or 1) or float prior (finite, >= 0).
+
+    Raises
+    ------
+    LogFormatError
+        Unreadable or binary text, a value that is not a number, ragged rows; the message
+        names the line.
+    InputError
+        A value a mask or prior does not allow, with the cell (and line) where it is.
+    """
+    path = Path(path)
+    source = str(path)
+    if _suffix(path, GRID_SUFFIXES, kind) == ".npy":
+        try:
+            array = np.load(path, allow_pickle=False)
+        except (OSError, ValueError, EOFError) as err:
+            raise LogFormatError(f"cannot read {source!r} as a .npy array: {err}") from None
+        if not isinstance(array, np.ndarray) or array.ndim != 2 or array.size == 0:
+            shape = getattr(array, "shape", None)
+            raise InputError(f"{source}: a {kind} must be a 2-D array (rows, cols), got {shape}")
+        if array.dtype != bool and not (
+            np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)
+        ):
+            raise InputError(f"{source}: a {kind} must hold numbers, got dtype {array.dtype}")
+        if array.size > MAX_CELLS:
+            raise InputError(f"{source}: {array.size} cells, more than the {MAX_CELLS} allowed")
+        values = array.astype(np.float64)
+        lines = None
+    else:
+        values, line_list = _csv_values(_read_text(path), source)
+        lines = line_list
+
+    def at(r: int, c: int) -> str:
+        where = f"line {lines[r]}, value {c + 1}" if lines is not None else "index"
+        return f"{where} (cell ({r}, {c}))"
+
+    if kind == "mask":
+        bad = ~np.isin(values, (0.0, 1.0))
+        if bad.any():
+            r, c = (int(v) for v in np.argwhere(bad)[0])
+            raise InputError(
+                f"{source}: {at(r, c)}: {values[r, c]!r} is not allowed in a mask; use 1 for "
+                "a free cell and 0 for a blocked one"
+            )
+        mask: NDArray[np.bool_] = values == 1.0
+        return mask
+    bad = ~np.isfinite(values) | (values < 0)
+    if bad.any():
+        r, c = (int(v) for v in np.argwhere(bad)[0])
+        raise InputError(
+            f"{source}: {at(r, c)}: {values[r, c]!r} is not allowed in a prior; every value "
+            "must be a finite number >= 0"
+        )
+    if not values.sum() > 0:
+        raise InputError(f"{source}: the prior sums to zero; give a positive value somewhere")
+    return values
+
+
+def _weights(shapes: Shapes) -> list[float]:
+    weights = []
+    for i, props in enumerate(shapes.properties, start=1):
+        w = props.get("weight")
+        if isinstance(w, bool) or not isinstance(w, int | float) or not math.isfinite(w) or w < 0:
+            raise InputError(
+                f"{shapes.source}: feature {i}: the 'weight' property must be a finite number "
+                f">= 0, got {json.dumps(w)}"
+            )
+        weights.append(float(w))
+    return weights
+
+
+def read_prior(path: str | Path, field: Field) -> NDArray[np.float64]:
+    """A ``(rows, cols)`` prior for ``field`` from a per-cell file (CSV/``.npy``, the grid's
+    shape) or weighted GeoJSON polygons in the area's frame
+    (:func:`~robosurvey.coverage.field.prior_from_polygons`).
+
+    Raises
+    ------
+    InputError
+        Any of :func:`read_cell_values`'s or :func:`read_shapes`' errors, a per-cell prior of
+        the wrong shape, a weight that is missing, negative or not finite, polygons in
+        another kind of frame than the area, a prior with no weight on a free cell.
+    """
+    path = Path(path)
+    suffix = _suffix(path, (*GRID_SUFFIXES, ".geojson", ".json"), "prior")
+    g = field.grid
+    if suffix in GRID_SUFFIXES:
+        values = np.asarray(read_cell_values(path, kind="prior"), dtype=np.float64)
+        if values.shape != g.shape:
+            raise InputError(
+                f"{path}: the prior has {values.shape[0]} rows x {values.shape[1]} columns, but "
+                f"the field's grid has {g.rows} x {g.cols}; give one value per cell"
+            )
+        if not (values * g.free_mask()).sum() > 0:
+            raise InputError(f"{path}: the prior is zero on every free cell")
+        return values
+    shapes = read_shapes(path, what="prior")
+    weights = _weights(shapes)
+    try:
+        parts = [to_metric(p, field.frame, shapes.crs) for p in shapes.parts]
+        return prior_from_polygons(field, list(zip(parts, weights, strict=True)))
+    except InputError as err:
+        raise InputError(f"{path}: {err}") from None
+
+
+def load_field(
+    *,
+    cell_size: float,
+    area: str | Path | None = None,
+    rows: int | None = None,
+    cols: int | None = None,
+    obstacles: str | Path | None = None,
+    prior: str | Path | None = None,
+    angle: float | Literal["auto"] = 0.0,
+    min_free: float = 0.5,
+) -> Field:
+    """Assemble a field from files: the area (a polygon file, a mask file, or, without one,
+    the open ``rows x cols`` rectangle in a local metric frame), obstacles (in the area's
+    frame) and a prior.
+
+    Raises
+    ------
+    InputError
+        Any reader's or rasteriser's error, prefixed with the file it concerns.
+    """
+    if area is not None and (rows is not None or cols is not None):
+        raise InputError("give either --area or --rows/--cols: an area file sets the grid")
+    blocked = None
+    obstacle_shapes = read_shapes(obstacles, what="obstacles") if obstacles is not None else None
+    if area is not None and Path(area).suffix.lower() in GRID_SUFFIXES:
+        mask = read_cell_values(area, kind="mask")
+        if obstacle_shapes is not None:
+            blocked = to_metric(obstacle_shapes.geometry, Frame.local(), obstacle_shapes.crs)
+        try:
+            field = field_from_mask(
+                mask, cell_size=cell_size, obstacles=blocked, min_free=min_free
+            )
+        except InputError as err:
+            raise InputError(f"{area}: {err}") from None
+    else:
+        if area is None:
+            if rows is None or cols is None:
+                raise InputError("give an area file, or the rows and cols of an open rectangle")
+            r, c = rows, cols
+            outline: BaseGeometry = shapely.box(0, 0, c * cell_size, r * cell_size)
+            crs, where = None, f"the {r} x {c} area"
+        else:
+            shapes = read_shapes(area, what="area")
+            outline, crs, where = shapes.geometry, shapes.crs, str(area)
+        try:
+            frame = frame_for(outline, crs)
+            metric = to_metric(outline, frame, crs)
+        except InputError as err:
+            raise InputError(f"{where}: {err}") from None
+        if obstacle_shapes is not None:
+            try:
+                blocked = to_metric(obstacle_shapes.geometry, frame, obstacle_shapes.crs)
+            except InputError as err:
+                raise InputError(f"{obstacles}: {err}") from None
+        try:
+            field = field_from_polygon(
+                metric,
+                cell_size=cell_size,
+                obstacles=blocked,
+                frame=frame,
+                angle=angle,
+                min_free=min_free,
+            )
+        except InputError as err:
+            raise InputError(f"{where}: {err}") from None
+    if prior is not None:
+        field = field.with_prior(read_prior(prior, field))
+    return field
