@@ -446,6 +446,10 @@ def _check_min_free(min_free: float) -> float:
 def _check_cells(rows: int, cols: int, cell_size: float, extent: tuple[float, float]) -> None:
     if rows * cols > MAX_CELLS:
         fit = cell_size * math.sqrt(rows * cols / MAX_CELLS)
+        step = 10.0 ** (math.floor(math.log10(fit)) - 2)  # three significant digits, up
+        fit = math.ceil(fit / step) * step
+        while math.ceil(extent[0] / fit) * math.ceil(extent[1] / fit) > MAX_CELLS:
+            fit += step
         raise InputError(
             f"the area ({extent[0]:.6g} m x {extent[1]:.6g} m) needs {rows} x {cols} cells of "
             f"{cell_size:g} m, more than the {MAX_CELLS} allowed; use --cell {fit:.3g} or more"

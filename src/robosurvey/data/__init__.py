@@ -1,4 +1,5 @@
-"""Real robot data shipped with robosurvey: the OptiOdom runs (Sousa et al. 2022, MIT License).
+"""Data shipped with robosurvey: the OptiOdom runs (Sousa et al. 2022, MIT License) and example
+survey fields.
 
 Eight data sets of one differential-drive robot with motion-capture ground truth: UMBmark
 squares, circles, a free path and Ivanjko's calibration paths. ``optiodom/README.md`` says
@@ -19,10 +20,22 @@ from typing import Final
 
 from robosurvey.errors import UnknownNameError
 
-__all__ = ["DATA_DIR", "OPTIODOM_DIR", "OPTIODOM_SETS", "optiodom_runs", "optiodom_set"]
+__all__ = [
+    "DATA_DIR",
+    "FIELDS_DIR",
+    "OPTIODOM_DIR",
+    "OPTIODOM_SETS",
+    "optiodom_runs",
+    "optiodom_set",
+]
 
 DATA_DIR: Final = Path(__file__).resolve().parent
 """The folder of the shipped data, inside the installed package."""
+
+FIELDS_DIR: Final = DATA_DIR / "fields"
+"""Example survey fields (``fields/README.md``): an L-shaped field in lon/lat
+(``l-field.geojson``), its pond (``l-field-pond.geojson``) and a prior that is higher near its
+south edge (``l-field-prior.geojson``)."""
 
 OPTIODOM_DIR: Final = DATA_DIR / "optiodom"
 """The OptiOdom data sets, one folder ``<path type>-<id>`` each."""

@@ -297,7 +297,7 @@ def read_cell_values(
         if bad.any():
             r, c = (int(v) for v in np.argwhere(bad)[0])
             raise InputError(
-                f"{source}: {at(r, c)}: {values[r, c]!r} is not allowed in a mask; use 1 for "
+                f"{source}: {at(r, c)}: {values[r, c]:g} is not allowed in a mask; use 1 for "
                 "a free cell and 0 for a blocked one"
             )
         mask: NDArray[np.bool_] = values == 1.0
@@ -306,7 +306,7 @@ def read_cell_values(
     if bad.any():
         r, c = (int(v) for v in np.argwhere(bad)[0])
         raise InputError(
-            f"{source}: {at(r, c)}: {values[r, c]!r} is not allowed in a prior; every value "
+            f"{source}: {at(r, c)}: {values[r, c]:g} is not allowed in a prior; every value "
             "must be a finite number >= 0"
         )
     if not values.sum() > 0:

@@ -1,0 +1,498 @@
+"""Field files in and out: GeoJSON (lon/lat, or a named CRS), WKT, masks, priors; the CLI's
+--area/--obstacles/--prior; bad input refused on one line with nothing written."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from pyproj import Geod, Transformer
+
+from robosurvey.coverage.frames import LONLAT
+from robosurvey.data import FIELDS_DIR
+from robosurvey.errors import InputError
+from robosurvey.io.fields import load_field, read_cell_values, read_shapes
+
+GEOD = Geod(ellps="WGS84")
+CENTRE = (-8.62, 41.25)
+LOCAL_TM = (
+    f"+proj=tmerc +lat_0={CENTRE[1]} +lon_0={CENTRE[0]} +k_0=1 +datum=WGS84 +units=m +type=crs"
+)
+
+
+def lonlat_ring(points):
+    """Metric points around CENTRE as a closed lon/lat ring."""
+    to_ll = Transformer.from_crs(LOCAL_TM, LONLAT, always_xy=True)
+    xy = np.asarray(points, dtype=float)
+    lon, lat = to_ll.transform(xy[:, 0], xy[:, 1])
+    ring = np.stack([lon, lat], 1).tolist()
+    return [*ring, ring[0]]
+
+
+def geojson_file(path, rings, **doc_members):
+    """A FeatureCollection of polygons (metric rings around CENTRE, written in lon/lat);
+    ``rings`` items are ``(points, properties)``."""
+    features = [
+        {
+            "type": "Feature",
+            "properties": props,
+            "geometry": {"type": "Polygon", "coordinates": [lonlat_ring(points)]},
+        }
+        for points, props in rings
+    ]
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": features, **doc_members}))
+    return path
+
+
+def rect(x0, y0, x1, y1):
+    return [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+
+
+# --- readers ---------------------------------------------------------------------------------
+
+
+def test_geojson_forms_all_read_as_the_same_polygon(tmp_path):
+    ring = lonlat_ring(rect(0, 0, 30, 20))
+    polygon = {"type": "Polygon", "coordinates": [ring]}
+    forms = {
+        "polygon": polygon,
+        "multipolygon": {"type": "MultiPolygon", "coordinates": [[ring]]},
+        "feature": {"type": "Feature", "geometry": polygon, "properties": {}},
+        "collection": {
+            "type": "FeatureCollection",
+            "features": [{"type": "Feature", "geometry": polygon, "properties": {}}],
+        },
+    }
+    areas = []
+    for name, doc in forms.items():
+        (tmp_path / f"{name}.geojson").write_text(json.dumps(doc))
+        shapes = read_shapes(tmp_path / f"{name}.geojson")
+        assert shapes.crs == LONLAT
+        areas.append(shapes.geometry)
+    assert all(a.equals(areas[0]) for a in areas)
+
+
+def test_wkt_lines_are_parts_in_a_local_frame(tmp_path):
+    (tmp_path / "o.wkt").write_text(
+        "# two obstacles\nPOLYGON ((1 1, 2 1, 2 2, 1 2, 1 1))\n\n"
+        "MULTIPOLYGON (((5 5, 6 5, 6 6, 5 5)))\n"
+    )
+    shapes = read_shapes(tmp_path / "o.wkt")
+    assert shapes.crs is None and len(shapes.parts) == 2
+    assert shapes.geometry.area == pytest.approx(1.5)
+
+
+def test_a_lonlat_field_rasterises_like_its_metric_polygon(tmp_path):
+    area = geojson_file(tmp_path / "a.geojson", [(rect(-15, -10, 15, 10), {})])
+    field = load_field(cell_size=1.0, area=area)
+    # 30 m x 20 m through two projections differs from the rectangle by micrometres
+    assert field.grid.shape == (20, 30) and field.grid.is_open
+    assert field.area.area == pytest.approx(600.0, rel=1e-8)
+    assert field.frame.is_georeferenced and field.frame.world_axes == ("lon", "lat")
+
+
+def test_the_shipped_l_field_with_its_pond_and_prior():
+    field = load_field(
+        cell_size=5.0,
+        area=FIELDS_DIR / "l-field.geojson",
+        obstacles=FIELDS_DIR / "l-field-pond.geojson",
+        prior=FIELDS_DIR / "l-field-prior.geojson",
+        angle="auto",
+    )
+    g = field.grid
+    # 80 m x 60 m L, a 40 m x 30 m notch, turned 20 degrees; at 5 m: 16 x 12 cells, the
+    # notch 8 x 6 of them, the pond (16 x 10 m ellipse) blocks 4
+    assert g.shape == (12, 16) and g.n_free == 16 * 12 - 8 * 6 - 4
+    assert math.degrees(field.placement.angle) == pytest.approx(20, abs=1e-3)
+    assert field.area.area == pytest.approx(3600, rel=1e-4)
+    # the prior: 4 within 10 m of the south edge, 2 to 20 m, 1 elsewhere (cells wholly inside);
+    # the file's band edges are drawn in another transverse Mercator and rounded to 1e-8 deg,
+    # so they sit up to 1 mm off the grid's lines: 1e-3 of a 5 m cell's mass
+    np.testing.assert_allclose(g.prior[0:2, :], 4.0, atol=1e-3)
+    np.testing.assert_allclose(g.prior[2:4, :], 2.0, atol=1e-3)
+    np.testing.assert_allclose(g.prior[4:6, 10:], 1.0, atol=1e-3)
+    weights = g.cell_weights()
+    assert weights.sum() == pytest.approx(1.0)
+    assert weights[0, 0] / weights[5, 12] == pytest.approx(4.0, rel=1e-3)
+
+
+def test_a_mask_and_a_per_cell_prior_from_csv_and_npy(tmp_path):
+    (tmp_path / "m.csv").write_text("1,1,1\n1,0,1\n# comment\n1,1,1\n")
+    mask = read_cell_values(tmp_path / "m.csv", kind="mask")
+    np.testing.assert_array_equal(mask, [[1, 1, 1], [1, 0, 1], [1, 1, 1]])
+    np.save(tmp_path / "m.npy", mask)
+    prior = np.arange(9, dtype=float).reshape(3, 3)
+    np.save(tmp_path / "p.npy", prior)
+    field = load_field(cell_size=0.5, area=tmp_path / "m.npy", prior=tmp_path / "p.npy")
+    assert field.grid.n_free == 8 and field.grid.shape == (3, 3)
+    weights = field.grid.cell_weights()
+    expected = prior * mask / (prior * mask).sum()  # the blocked cell's value is dropped
+    np.testing.assert_allclose(weights, expected, atol=1e-15)
+
+
+# --- the command line ------------------------------------------------------------------------
+
+
+def test_plan_writes_a_lonlat_field_path_in_lonlat_that_reads_back(cli, tmp_path):
+    area = geojson_file(tmp_path / "a.geojson", [(rect(-15, -10, 15, 10), {})])
+    out = tmp_path / "p.geojson"
+    status, _, err = cli(
+        "plan", "--area", str(area), "--cell", "5m", "--planner", "lawnmower", "--out", str(out)
+    )
+    assert status == 0, err
+    doc = json.loads(out.read_text())
+    assert "crs" not in doc  # RFC 7946: WGS 84 lon/lat
+    line, *points = doc["features"]
+    lonlat = np.array(line["geometry"]["coordinates"])
+    assert len(lonlat) == 24 and len(points) == 24
+    # back to the local metric frame: the cell centres of a 4 x 6 grid from (-15, -10)
+    field = load_field(cell_size=5.0, area=area)
+    xy = field.frame.metric_from_world(lonlat)
+    cells = np.array([[p["properties"]["row"], p["properties"]["col"]] for p in points])
+    np.testing.assert_allclose(xy[0], [-12.5, -7.5], atol=1e-3)
+    np.testing.assert_allclose(
+        field.frame.metric_from_world([p["geometry"]["coordinates"] for p in points]),
+        field.metric_from_cells(cells),
+        atol=1e-6,
+    )
+    # and against a geodesic: neighbouring centres are 5 m apart on the ellipsoid
+    _, _, d = GEOD.inv(*lonlat[:-1].T, *lonlat[1:].T)
+    np.testing.assert_allclose(d, 5.0, atol=1e-6)
+    csv = tmp_path / "p.csv"
+    assert cli("plan", "--area", str(area), "--cell", "5m", "--out", str(csv))[0] == 0
+    header, first = csv.read_text().splitlines()[:2]
+    assert header == "step,row,col,x_m,y_m,lon,lat"
+    lon, lat = (float(v) for v in first.split(",")[5:])
+    _, _, gap = GEOD.inv(lon, lat, *lonlat[0])
+    assert gap < 1e-3
+
+
+def test_a_field_in_a_named_crs_is_written_back_in_it(cli, tmp_path):
+    to_utm = Transformer.from_crs(LONLAT, "EPSG:32629", always_xy=True)
+    ring = np.array(lonlat_ring(rect(-10, -10, 10, 10)))
+    utm = np.stack(to_utm.transform(*ring.T), 1).tolist()
+    crs = {"type": "name", "properties": {"name": "EPSG:32629"}}
+    (tmp_path / "u.geojson").write_text(
+        json.dumps({"type": "Polygon", "coordinates": [utm], "crs": crs})
+    )
+    out = tmp_path / "p.geojson"
+    status, _, err = cli(
+        "plan", "--area", str(tmp_path / "u.geojson"), "--cell", "5m", "--out", str(out)
+    )
+    assert status == 0, err
+    doc = json.loads(out.read_text())
+    assert doc["crs"] == crs
+    first = doc["features"][0]["geometry"]["coordinates"][0]
+    lon, lat = Transformer.from_crs("EPSG:32629", LONLAT, always_xy=True).transform(*first)
+    expected = Transformer.from_crs(LOCAL_TM, LONLAT, always_xy=True).transform(-7.5, -7.5)
+    assert GEOD.inv(lon, lat, *expected)[2] < 1e-3
+
+
+def test_metric_input_stays_metric(cli, tmp_path):
+    (tmp_path / "a.wkt").write_text("POLYGON ((100 200, 103 200, 103 202, 100 202, 100 200))\n")
+    out = tmp_path / "p.geojson"
+    assert (
+        cli("plan", "--area", str(tmp_path / "a.wkt"), "--cell", "1m", "--out", str(out))[0] == 0
+    )
+    doc = json.loads(out.read_text())
+    assert doc["properties"]["frame"].startswith("local metric frame of the input")
+    assert doc["features"][0]["geometry"]["coordinates"][0] == [100.5, 200.5]
+
+
+def test_field_command_describes_and_draws_the_shipped_field(cli, tmp_path, assert_figure):
+    status, out, err = cli(
+        "field",
+        "--area",
+        str(FIELDS_DIR / "l-field.geojson"),
+        "--obstacles",
+        str(FIELDS_DIR / "l-field-pond.geojson"),
+        "--prior",
+        str(FIELDS_DIR / "l-field-prior.geojson"),
+        "--cell",
+        "5m",
+        "--grid-angle",
+        "auto",
+        "--plot",
+        str(tmp_path / "f.png"),
+        "--cells",
+        str(tmp_path / "cells.csv"),
+        "--json",
+        str(tmp_path / "f.json"),
+    )
+    assert status == 0, err
+    assert "12 x 16 cells of 5 m, 140 free" in out
+    assert_figure(tmp_path / "f.png")
+    doc = json.loads((tmp_path / "f.json").read_text())
+    assert doc["free_cells"] == 140 and doc["prior"] == "map"
+    assert doc["frame"]["scale_error_bound"] < 1e-10
+    lines = (tmp_path / "cells.csv").read_text().splitlines()
+    assert lines[0] == "row,col,free,fraction,prior,x_m,y_m,lon,lat" and len(lines) == 1 + 192
+    prior = np.array([float(line.split(",")[4]) for line in lines[1:]])
+    assert prior.sum() == pytest.approx(1.0)
+
+
+def test_survey_judges_a_path_on_a_field_with_a_pond(cli, tmp_path, assert_figure):
+    from robosurvey.coverage.grid import Target
+    from robosurvey.coverage.survey import evaluate_path
+
+    (tmp_path / "a.wkt").write_text("POLYGON ((0 0, 3 0, 3 2, 0 2, 0 0))\n")
+    (tmp_path / "o.wkt").write_text("POLYGON ((1 1, 2 1, 2 2, 1 2, 1 1))\n")
+    (tmp_path / "p.csv").write_text("row,col\n1,0\n0,0\n0,1\n0,2\n1,2\n")
+    status, out, err = cli(
+        "survey",
+        "--area",
+        str(tmp_path / "a.wkt"),
+        "--obstacles",
+        str(tmp_path / "o.wkt"),
+        "--cell",
+        "1m",
+        "--path",
+        str(tmp_path / "p.csv"),
+        "--trials",
+        "0",
+        "--json",
+        str(tmp_path / "s.json"),
+        "--plot",
+        str(tmp_path / "s.png"),
+    )
+    assert status == 0, err
+    assert "2 x 3 cells of 1 m, 5 free" in out
+    doc = json.loads((tmp_path / "s.json").read_text())
+    field = load_field(cell_size=1.0, area=tmp_path / "a.wkt", obstacles=tmp_path / "o.wkt")
+    reference = evaluate_path(
+        np.array([(1, 0), (0, 0), (0, 1), (0, 2), (1, 2)]),
+        field.grid,
+        Target.in_cells(0.5, 0.25, cell_size=1.0),
+    )
+    assert doc["planners"][0]["expected_detection_steps"] == pytest.approx(
+        reference.expected_steps, rel=1e-12
+    )
+    assert doc["field"]["free_cells"] == 5
+    assert_figure(tmp_path / "s.png")
+
+
+def test_plan_draws_the_field_shaded_by_its_prior(cli, tmp_path, assert_figure):
+    area = geojson_file(tmp_path / "a.geojson", [(rect(-15, -10, 15, 10), {})])
+    prior = geojson_file(
+        tmp_path / "w.geojson",
+        [(rect(-15, -10, 15, 10), {"weight": 1}), (rect(-15, -10, 0, 10), {"weight": 2})],
+    )
+    status, _, err = cli(
+        "plan",
+        "--area",
+        str(area),
+        "--prior",
+        str(prior),
+        "--cell",
+        "5m",
+        "--planner",
+        "floodfill",
+        "--out",
+        str(tmp_path / "p.csv"),
+        "--plot",
+        str(tmp_path / "p.png"),
+    )
+    assert status == 0, err
+    assert_figure(tmp_path / "p.png")
+
+
+# --- bad input: one line on stderr, exit 2, nothing written ----------------------------------
+
+UTM_SQUARE = [[500000, 4600000], [500100, 4600000], [500100, 4600100], [500000, 4600000]]
+METRE_SQUARE = [[0, 0], [50, 0], [50, 30], [0, 30], [0, 0]]
+BOWTIE = [[-8.62, 41.25], [-8.619, 41.251], [-8.619, 41.25], [-8.62, 41.251], [-8.62, 41.25]]
+TINY = lonlat_ring(rect(0, 0, 0.5, 0.5))
+FIELD = lonlat_ring(rect(-15, -10, 15, 10))
+
+
+def polygon(ring, **members):
+    return json.dumps({"type": "Polygon", "coordinates": [ring], **members})
+
+
+def weighted(weight):
+    return json.dumps(
+        {
+            "type": "Feature",
+            "properties": {} if weight is None else {"weight": weight},
+            "geometry": {"type": "Polygon", "coordinates": [FIELD]},
+        }
+    )
+
+
+AREA = polygon(FIELD)
+BAD = [
+    # (case, files {name: text or bytes}, options, the message's words)
+    ("invalid polygon", {"a.geojson": polygon(BOWTIE)}, [], "not a valid polygon"),
+    ("empty polygon", {"a.geojson": '{"type": "Polygon", "coordinates": []}'}, [], "is empty"),
+    ("smaller than one cell", {"a.geojson": polygon(TINY)}, [], "smaller than one cell"),
+    ("point", {"a.geojson": '{"type": "Point", "coordinates": [0, 0]}'}, [], "cannot be an area"),
+    (
+        "unknown crs",
+        {"a.geojson": polygon(FIELD, crs={"type": "name", "properties": {"name": "EPSG:999999"}})},
+        [],
+        "unknown coordinate reference system 'EPSG:999999'",
+    ),
+    (
+        "crs link",
+        {"a.geojson": polygon(FIELD, crs={"type": "link", "properties": {}})},
+        [],
+        "'crs' member",
+    ),
+    (
+        "geocentric crs",
+        {"a.geojson": polygon(FIELD, crs={"type": "name", "properties": {"name": "EPSG:4978"}})},
+        [],
+        "not a horizontal",
+    ),
+    (
+        "projected numbers as lon/lat",
+        {"a.geojson": polygon(UTM_SQUARE)},
+        [],
+        "longitude must be in [-180, 180]",
+    ),
+    ("metres as lon/lat", {"a.geojson": polygon(METRE_SQUARE)}, [], "km from its centre"),
+    (
+        "not JSON",
+        {"a.geojson": '{"type": "Polygon",\n "coordinates": [}'},
+        [],
+        "line 2 column 18: not JSON",
+    ),
+    ("binary area", {"a.geojson": bytes(range(256))}, [], "not UTF-8 text"),
+    ("unknown suffix", {"a.shp": "x"}, [], "unknown file type '.shp'"),
+    ("missing area", {}, [], "cannot read"),
+    ("bad wkt", {"a.wkt": "POLYGON ((0 0, 1 1"}, [], "line 1: not WKT"),
+    (
+        "disconnected",
+        {"a.wkt": "MULTIPOLYGON (((0 0, 2 0, 2 2, 0 2, 0 0)), ((3 0, 5 0, 5 2, 3 2, 3 0)))"},
+        ["--cell", "1m"],
+        "2 components: 4 cells including (0, 0); 4 cells including (0, 3)",
+    ),
+    (
+        "mixed frames",
+        {"a.geojson": AREA, "o.wkt": "POLYGON ((0 0, 1 0, 1 1, 0 0))"},
+        ["--obstacles", "o.wkt"],
+        "cannot mix a geo-referenced file",
+    ),
+    ("area and rows", {"a.geojson": AREA}, ["--rows", "4"], "either --area or --rows"),
+    (
+        "mask value",
+        {"a.csv": "1,1\n1,2\n"},
+        [],
+        "line 2, value 2 (cell (1, 1)): 2 is not allowed in a mask",
+    ),
+    ("ragged mask", {"a.csv": "1,1\n1\n"}, [], "line 2: 1 values, but line 1 has 2"),
+    ("binary mask", {"a.csv": b"\x00\x01\x02"}, [], "NUL bytes"),
+    ("pickle npy", {"a.npy": b"\x93NUMPY garbage"}, [], "as a .npy array"),
+    ("empty mask", {"a.csv": "0,0\n0,0\n"}, [], "no free cell"),
+    (
+        "prior zero",
+        {"a.csv": "1,1\n1,1\n", "p.csv": "0,0\n0,0\n"},
+        ["--prior", "p.csv"],
+        "the prior sums to zero",
+    ),
+    (
+        "prior negative",
+        {"a.csv": "1,1\n1,1\n", "p.csv": "1,1\n1,-1\n"},
+        ["--prior", "p.csv"],
+        "line 2, value 2 (cell (1, 1)): -1 is not allowed in a prior",
+    ),
+    (
+        "prior nan",
+        {"a.csv": "1,1\n1,1\n", "p.csv": "1,nan\n1,1\n"},
+        ["--prior", "p.csv"],
+        "nan is not allowed in a prior",
+    ),
+    (
+        "prior inf",
+        {"a.csv": "1,1\n1,1\n", "p.csv": "1,1\ninf,1\n"},
+        ["--prior", "p.csv"],
+        "inf is not allowed in a prior",
+    ),
+    (
+        "prior size",
+        {"a.csv": "1,1\n1,1\n", "p.csv": "1,1,1\n"},
+        ["--prior", "p.csv"],
+        "the prior has 1 rows x 3 columns, but the field's grid has 2 x 2",
+    ),
+    (
+        "prior on blocked cells only",
+        {"a.csv": "1,0\n", "p.csv": "0,1\n"},
+        ["--prior", "p.csv"],
+        "zero on every free cell",
+    ),
+    (
+        "prior weight missing",
+        {"a.geojson": AREA, "w.geojson": weighted(None)},
+        ["--prior", "w.geojson"],
+        "the 'weight' property must be a finite number >= 0, got null",
+    ),
+    (
+        "prior weight negative",
+        {"a.geojson": AREA, "w.geojson": weighted(-2)},
+        ["--prior", "w.geojson"],
+        "got -2",
+    ),
+    (
+        "prior weight text",
+        {"a.geojson": AREA, "w.geojson": weighted("high")},
+        ["--prior", "w.geojson"],
+        'got "high"',
+    ),
+    (
+        "prior outside",
+        {
+            "a.geojson": AREA,
+            "w.geojson": json.dumps(
+                {
+                    "type": "Feature",
+                    "properties": {"weight": 1},
+                    "geometry": {
+                        "type": "Polygon",
+                        "coordinates": [lonlat_ring(rect(50, 50, 60, 60))],
+                    },
+                }
+            ),
+        },
+        ["--prior", "w.geojson"],
+        "no weight on any free cell",
+    ),
+    ("grid angle", {"a.geojson": AREA}, ["--grid-angle", "north"], "invalid grid angle"),
+    ("min free", {"a.geojson": AREA}, ["--min-free", "0"], "must be in (0, 1]"),
+    ("too many cells", {"a.geojson": AREA}, ["--cell", "1mm"], "use --cell"),
+]
+
+
+@pytest.mark.parametrize("command", ["plan", "survey", "field"])
+@pytest.mark.parametrize(("case", "files", "options", "words"), BAD, ids=[b[0] for b in BAD])
+def test_bad_field_input_is_one_line_and_exit_2_and_writes_nothing(
+    cli, tmp_path, monkeypatch, command, case, files, options, words
+):
+    monkeypatch.chdir(tmp_path)
+    for name, content in files.items():
+        if isinstance(content, bytes):
+            (tmp_path / name).write_bytes(content)
+        else:
+            (tmp_path / name).write_text(content)
+    area = next((n for n in files if n.startswith("a.")), "a.geojson")
+    outputs = {
+        "plan": ["--out", "out.geojson", "--plot", "out.png"],
+        "survey": ["--json", "out.json", "--plot", "out.png", "--trials", "0"],
+        "field": ["--json", "out.json", "--plot", "out.png", "--cells", "out.csv"],
+    }[command]
+    argv = [command, "--area", area, "--cell", "5m", *outputs, *options]
+    if "--cell" in options:
+        argv = [command, "--area", area, *outputs, *options]
+    status, out, err = cli(*argv)
+    assert status == 2, (out, err)
+    assert err.count("\n") == 1 and err.startswith("robosurvey"), err
+    assert words in err, err
+    assert "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(files), "something was written"
+
+
+def test_the_readers_raise_value_errors_for_the_api(tmp_path):
+    (tmp_path / "a.wkt").write_text("POLYGON ((0 0, 2 2, 2 0, 0 2, 0 0))\n")
+    with pytest.raises(ValueError, match="not a valid polygon"):
+        load_field(cell_size=1.0, area=tmp_path / "a.wkt")
+    with pytest.raises(InputError, match="give an area file, or the rows and cols"):
+        load_field(cell_size=1.0)
