@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 import shapely
+from matplotlib import patheffects
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import PathPatch
@@ -108,7 +109,17 @@ def plot_field(
         ax.add_patch(outline)
     if cells is not None and len(cells):
         xy = field.metric_from_cells(cells)
-        ax.plot(xy[:, 0], xy[:, 1], color=color, lw=1.3, zorder=3)
+        halo = [patheffects.withStroke(linewidth=3.2, foreground="white")]
+        ax.plot(xy[:, 0], xy[:, 1], color=color, lw=1.4, zorder=3, path_effects=halo)
+        every = max(1, len(xy) // 25)
+        for k in range(0, len(xy) - 1, every):
+            ax.annotate(
+                "",
+                xy=xy[k + 1],
+                xytext=xy[k],
+                zorder=4,
+                arrowprops={"arrowstyle": "->", "color": color, "lw": 1.2},
+            )
         ax.scatter(xy[0, 0], xy[0, 1], s=50, color="#27ae60", zorder=5, label="start")
         ax.scatter(xy[-1, 0], xy[-1, 1], s=50, color="#c0392b", marker="s", zorder=5, label="end")
     x0, y0 = corners.reshape(-1, 2).min(axis=0)
@@ -121,7 +132,13 @@ def plot_field(
     xlabel, ylabel = _axis_labels(field)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
-    ax.legend(loc="upper right", fontsize=7, framealpha=0.9)
+    ax.legend(
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.13),
+        ncol=4,
+        fontsize=7,
+        frameon=False,
+    )
     if title:
         ax.set_title(title, fontsize=9)
 
