@@ -325,9 +325,9 @@ def cell_fractions(
     """``(rows, cols)`` fraction of each cell's square ``[c S, (c+1) S] x [r S, (r+1) S]``
     that lies in ``geometry`` (grid frame, metres).
 
-    Exact (shapely/GEOS intersection areas) for the cells the boundary touches, found from
-    the boundary sampled every S / 2 and widened by one cell; every other cell is wholly
-    inside or outside, decided by its centre.
+    Exact (shapely/GEOS intersection areas) for the cells the boundary touches (candidates
+    from the boundary sampled every S / 2, widened by one cell, then tested); every other
+    cell is wholly inside or outside, decided by its centre.
 
     Examples
     --------
@@ -340,9 +340,15 @@ def cell_fractions(
     if geometry.is_empty:
         return out
     shapely.prepare(geometry)
-    x, y = np.meshgrid((np.arange(cols) + 0.5) * s, (np.arange(rows) + 0.5) * s)
-    out[shapely.contains_xy(geometry, x, y)] = 1.0
-    samples = shapely.get_coordinates(shapely.segmentize(geometry.boundary, s / 2))
+    minx, miny, maxx, maxy = geometry.bounds
+    r0, r1 = max(0, math.floor(miny / s)), min(rows, math.ceil(maxy / s))
+    c0, c1 = max(0, math.floor(minx / s)), min(cols, math.ceil(maxx / s))
+    if r1 <= r0 or c1 <= c0:
+        return out
+    x, y = np.meshgrid((np.arange(c0, c1) + 0.5) * s, (np.arange(r0, r1) + 0.5) * s)
+    out[r0:r1, c0:c1][shapely.contains_xy(geometry, x, y)] = 1.0
+    boundary = geometry.boundary
+    samples = shapely.get_coordinates(shapely.segmentize(boundary, s / 2))
     touched = np.zeros((rows + 2, cols + 2), dtype=bool)
     rc = np.floor(samples[:, ::-1] / s).astype(np.int64) + 1
     keep = (rc[:, 0] >= 0) & (rc[:, 0] < rows + 2) & (rc[:, 1] >= 0) & (rc[:, 1] < cols + 2)
@@ -352,8 +358,12 @@ def cell_fractions(
         for dc in (-1, 0, 1):
             wide[1:-1, 1:-1] |= touched[1 + dr : rows + 1 + dr, 1 + dc : cols + 1 + dc]
     cells = np.argwhere(wide[1:-1, 1:-1])
+    boxes = _boxes(cells, s)
+    shapely.prepare(boundary)
+    crossed = shapely.intersects(boundary, boxes)  # a cheap test first, areas where needed
+    cells, boxes = cells[crossed], boxes[crossed]
     if len(cells):
-        areas = shapely.area(shapely.intersection(_boxes(cells, s), geometry))
+        areas = shapely.area(shapely.intersection(boxes, geometry))
         out[cells[:, 0], cells[:, 1]] = np.clip(areas / s**2, 0.0, 1.0)
     shapely.destroy_prepared(geometry)
     return out
