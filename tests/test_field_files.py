@@ -72,6 +72,20 @@ def test_geojson_forms_all_read_as_the_same_polygon(tmp_path):
     assert all(a.equals(areas[0]) for a in areas)
 
 
+def test_geojson_holes_heights_and_touching_parcels(tmp_path):
+    outer, hole = lonlat_ring(rect(0, 0, 30, 20)), lonlat_ring(rect(10, 5, 20, 15))[::-1]
+    with_height = [[*p, 123.0] for p in outer]
+    (tmp_path / "h.geojson").write_text(
+        json.dumps({"type": "Polygon", "coordinates": [with_height, hole]})
+    )
+    field = load_field(cell_size=5.0, area=tmp_path / "h.geojson")
+    assert field.area.area == pytest.approx(600 - 100, rel=1e-6)
+    assert field.grid.shape == (4, 6) and field.grid.n_free == 24 - 4
+    # two parcels that share an edge are one area
+    geojson_file(tmp_path / "two.geojson", [(rect(0, 0, 10, 10), {}), (rect(10, 0, 20, 10), {})])
+    assert load_field(cell_size=5.0, area=tmp_path / "two.geojson").grid.shape == (2, 4)
+
+
 def test_wkt_lines_are_parts_in_a_local_frame(tmp_path):
     (tmp_path / "o.wkt").write_text(
         "# two obstacles\nPOLYGON ((1 1, 2 1, 2 2, 1 2, 1 1))\n\n"
