@@ -398,6 +398,13 @@ BAD = [
     ("binary mask", {"a.csv": b"\x00\x01\x02"}, [], "NUL bytes"),
     ("pickle npy", {"a.npy": b"\x93NUMPY garbage"}, [], "as a .npy array"),
     ("empty mask", {"a.csv": "0,0\n0,0\n"}, [], "no free cell"),
+    ("mask and angle", {"a.csv": "1,1\n"}, ["--grid-angle", "30"], "a mask is its own grid"),
+    (
+        "no coordinates",
+        {"a.geojson": '{"type": "Polygon"}'},
+        [],
+        "the geometry has no 'coordinates' member",
+    ),
     (
         "prior zero",
         {"a.csv": "1,1\n1,1\n", "p.csv": "0,0\n0,0\n"},

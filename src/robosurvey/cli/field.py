@@ -111,8 +111,13 @@ def field_summary(field: Field, source: str | None = None) -> str:
     lines = [
         f"{'field ' + source + ': ' if source else ''}{g.rows} x {g.cols} cells of "
         f"{g.cell_size:g} m, {g.n_free} free ({g.area:.6g} m^2; the area is "
-        f"{field.area.area:.6g} m^2, {field.free_space.area:.6g} m^2 off the obstacles; a "
-        f"cell is free when {field.min_free:.0%} of it is)",
+        f"{field.area.area:.6g} m^2"
+        + (
+            f", {field.free_space.area:.6g} m^2 off the obstacles"
+            if not field.obstacles.is_empty
+            else ""
+        )
+        + f"; a cell is free when {field.min_free:.0%} of it is)",
         f"metric frame: {field.frame.describe()}",
     ]
     if field.frame.is_georeferenced:

@@ -166,7 +166,9 @@ def _geojson(text: str, source: str) -> Shapes:
             raise InputError(f"{where} has no geometry")
         try:
             geometry = shapely.geometry.shape(feature["geometry"])
-        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as err:
+        except KeyError as err:
+            raise InputError(f"{where}: the geometry has no {err} member") from None
+        except (TypeError, ValueError, IndexError, AttributeError) as err:
             raise InputError(f"{where}: not a GeoJSON geometry ({err})") from None
         except shapely.errors.ShapelyError as err:
             raise InputError(f"{where}: not a valid geometry ({err})") from None
@@ -386,6 +388,8 @@ def load_field(
     blocked = None
     obstacle_shapes = read_shapes(obstacles, what="obstacles") if obstacles is not None else None
     if area is not None and Path(area).suffix.lower() in GRID_SUFFIXES:
+        if angle != 0.0:
+            raise InputError(f"{area}: a mask is its own grid; --grid-angle is for polygons")
         mask = read_cell_values(area, kind="mask")
         if obstacle_shapes is not None:
             blocked = to_metric(obstacle_shapes.geometry, Frame.local(), obstacle_shapes.crs)
