@@ -114,7 +114,8 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     plan_parser = subparsers.add_parser(
         "plan",
         help="write one planner's path as cells and metric coordinates",
-        description="Plan a coverage path and write it as CSV (step,row,col,x_m,y_m) or JSON.",
+        description="Plan a coverage path and write it as CSV (step,row,col,x_m,y_m, plus "
+        "lon,lat for a geo-referenced --area), JSON or GeoJSON (in the area's own frame).",
     )
     _area_arguments(plan_parser)
     plan_parser.add_argument(
