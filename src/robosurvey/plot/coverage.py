@@ -16,6 +16,7 @@ from robosurvey.coverage.survey import PathEvaluation, SurveyComparison
 
 __all__ = [
     "comparison_figure",
+    "draw_arrows",
     "grid_figure",
     "object_cases_figure",
     "paths_figure",
@@ -32,6 +33,19 @@ COLORS = {"lawnmower": "#1f77b4", "floodfill": "#ff7f0e", "probabilistic": "#2ca
 
 def _color(name: str, index: int) -> str:
     return COLORS.get(name, f"C{index + 3}")
+
+
+def draw_arrows(ax: Axes, xy: NDArray[np.float64], *, color: str, count: int) -> None:
+    """About ``count`` arrows along a polyline ``(K, 2)``, one per move they sit on."""
+    step = max(1, len(xy) // count)
+    for k in range(0, len(xy) - 1, step):
+        ax.annotate(
+            "",
+            xy=xy[k + 1],
+            xytext=xy[k],
+            zorder=4,
+            arrowprops={"arrowstyle": "->", "color": color, "lw": 1.2},
+        )
 
 
 def plot_path(
@@ -57,15 +71,7 @@ def plot_path(
         ax.add_patch(Rectangle((c * s, r * s), s, s, color="0.3"))
     xy = world_from_cells(cells, grid)
     ax.plot(xy[:, 0], xy[:, 1], color="#2b5d8a", lw=1.6, zorder=2)
-    step = max(1, len(xy) // 40)
-    for k in range(0, len(xy) - 1, step):
-        ax.annotate(
-            "",
-            xy=xy[k + 1],
-            xytext=xy[k],
-            zorder=3,
-            arrowprops={"arrowstyle": "->", "color": "#2b5d8a", "lw": 1.2},
-        )
+    draw_arrows(ax, xy, color="#2b5d8a", count=40)
     seen: set[tuple[int, int]] = set()
     revisits = []
     for k, cell in enumerate(map(tuple, cells.tolist())):

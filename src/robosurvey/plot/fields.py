@@ -17,7 +17,7 @@ from shapely.geometry.base import BaseGeometry
 
 from robosurvey.coverage.field import Field
 from robosurvey.coverage.survey import PathEvaluation, SurveyComparison
-from robosurvey.plot.coverage import _color, plot_cdf
+from robosurvey.plot.coverage import _color, draw_arrows, plot_cdf
 
 __all__ = ["field_comparison_figure", "field_figure", "plot_field"]
 
@@ -111,15 +111,7 @@ def plot_field(
         xy = field.metric_from_cells(cells)
         halo = [patheffects.withStroke(linewidth=3.2, foreground="white")]
         ax.plot(xy[:, 0], xy[:, 1], color=color, lw=1.4, zorder=3, path_effects=halo)
-        every = max(1, len(xy) // 25)
-        for k in range(0, len(xy) - 1, every):
-            ax.annotate(
-                "",
-                xy=xy[k + 1],
-                xytext=xy[k],
-                zorder=4,
-                arrowprops={"arrowstyle": "->", "color": color, "lw": 1.2},
-            )
+        draw_arrows(ax, xy, color=color, count=25)
         ax.scatter(xy[0, 0], xy[0, 1], s=50, color="#27ae60", zorder=5, label="start")
         ax.scatter(xy[-1, 0], xy[-1, 1], s=50, color="#c0392b", marker="s", zorder=5, label="end")
     x0, y0 = corners.reshape(-1, 2).min(axis=0)
