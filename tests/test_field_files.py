@@ -371,7 +371,8 @@ BAD = [
         [],
         "line 2 column 18: not JSON",
     ),
-    ("binary area", {"a.geojson": bytes(range(256))}, [], "not UTF-8 text"),
+    ("binary area", {"a.geojson": bytes(range(256))}, [], "is it a binary file?"),
+    ("latin-1 area", {"a.wkt": b"POLYGON \xff"}, [], "byte 0xff is not UTF-8"),
     ("unknown suffix", {"a.shp": "x"}, [], "unknown file type '.shp'"),
     ("missing area", {}, [], "cannot read"),
     ("bad wkt", {"a.wkt": "POLYGON ((0 0, 1 1"}, [], "line 1: not WKT"),
@@ -395,7 +396,7 @@ BAD = [
         "line 2, value 2 (cell (1, 1)): 2 is not allowed in a mask",
     ),
     ("ragged mask", {"a.csv": "1,1\n1\n"}, [], "line 2: 1 values, but line 1 has 2"),
-    ("binary mask", {"a.csv": b"\x00\x01\x02"}, [], "NUL bytes"),
+    ("binary mask", {"a.csv": b"\x00\x01\x02"}, [], "holds a NUL byte"),
     ("pickle npy", {"a.npy": b"\x93NUMPY garbage"}, [], "as a .npy array"),
     ("empty mask", {"a.csv": "0,0\n0,0\n"}, [], "no free cell"),
     ("mask and angle", {"a.csv": "1,1\n"}, ["--grid-angle", "30"], "a mask is its own grid"),
@@ -479,7 +480,12 @@ BAD = [
     ),
     ("grid angle", {"a.geojson": AREA}, ["--grid-angle", "north"], "invalid grid angle"),
     ("min free", {"a.geojson": AREA}, ["--min-free", "0"], "must be in (0, 1]"),
-    ("too many cells", {"a.geojson": AREA}, ["--cell", "1mm"], "use --cell"),
+    (
+        "too many cells",
+        {"a.geojson": AREA},
+        ["--cell", "0.1mm"],
+        "into 200000 x 300001 cells of 0.0001 m needs about 5.24 TiB of memory",
+    ),
 ]
 
 

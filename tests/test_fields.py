@@ -12,7 +12,6 @@ from pyproj import Geod
 from shapely.geometry import Polygon, box
 
 from robosurvey.coverage.field import (
-    MAX_CELLS,
     cell_fractions,
     field_from_mask,
     field_from_polygon,
@@ -235,7 +234,6 @@ def test_an_area_in_two_parts_is_refused_naming_the_parts():
         (box(0, 0, 0.9, 0.9), "smaller than one cell"),
         (shapely.LineString([(0, 0), (5, 5)]), "must be a Polygon or MultiPolygon"),
         (box(0, 0, 0.4, 40), "no cell of 1 m has 50% of it in the area"),
-        (box(0, 0, 1e4, 1e4), r"more than the 16777216 allowed; use --cell 2.45 or more"),
     ],
 )
 def test_bad_areas_are_refused_with_what_is_wrong(area, message):
@@ -248,8 +246,15 @@ def test_obstacles_covering_the_field_leave_no_free_cell():
         field_from_polygon(box(0, 0, 3, 3), cell_size=1.0, obstacles=box(-1, -1, 4, 4))
 
 
-def test_the_cell_limit_is_the_documented_one():
-    assert MAX_CELLS == 4096 * 4096
+def test_a_field_too_big_for_the_memory_is_refused_before_rasterising():
+    from robosurvey.errors import ResourceError
+
+    with pytest.raises(
+        ResourceError,
+        match=r"rasterising the area \(1e\+06 m x 1e\+06 m\) into "
+        r"1000000 x 1000000 cells of 1 m needs about 87.3 TiB of memory",
+    ):
+        field_from_polygon(box(0, 0, 1e6, 1e6), cell_size=1.0)
 
 
 # --- frames ----------------------------------------------------------------------------------

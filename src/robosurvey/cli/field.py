@@ -12,10 +12,10 @@ from typing import Any
 import numpy as np
 
 from robosurvey.cli.common import OneLineParser, checked, emit, length, positive_int
+from robosurvey.cli.outputs import FIGURE, JSON, OutputKind, add_input, add_output
 from robosurvey.coverage.field import Field
 from robosurvey.coverage.frames import scale_error_bound
 from robosurvey.errors import InputError
-from robosurvey.io.atomic import write_text_atomic
 
 __all__ = ["add_field_arguments", "add_parsers", "field_from_args", "field_summary"]
 
@@ -30,6 +30,9 @@ def _angle(text: str) -> float | str:
     return math.radians(value)
 
 
+CELLS = OutputKind(name="cell table", formats={".csv": "csv"}, default_format="csv", stdout=True)
+"""``field --cells``: one CSV line per cell."""
+
 grid_angle = checked(
     "grid angle", _angle, lambda v: v == "auto" or math.isfinite(v), "must be finite"
 )
@@ -39,7 +42,8 @@ fraction = checked("fraction", float, lambda v: 0 < v <= 1, "must be in (0, 1]")
 def add_field_arguments(parser: argparse.ArgumentParser) -> None:
     """The options that describe a real field (``docs/fields.md``)."""
     group = parser.add_argument_group("field (docs/fields.md)")
-    group.add_argument(
+    add_input(
+        group,
         "--area",
         type=Path,
         default=None,
@@ -47,14 +51,16 @@ def add_field_arguments(parser: argparse.ArgumentParser) -> None:
         help="the area: a polygon (.geojson in lon/lat or with a crs member, .wkt in metres) "
         "or a free-cell mask (.csv or .npy, 1 free, row 0 first); replaces --rows/--cols",
     )
-    group.add_argument(
+    add_input(
+        group,
         "--obstacles",
         type=Path,
         default=None,
         metavar="FILE",
         help="polygons the robot must not enter (.geojson or .wkt, in the area's frame)",
     )
-    group.add_argument(
+    add_input(
+        group,
         "--prior",
         type=Path,
         default=None,
@@ -153,7 +159,7 @@ def cells_csv(field: Field) -> str:
         head += ",{},{}".format(*field.frame.world_axes)
     out = io.StringIO()
     out.write(head + "\n")
-    free, frac = g.free_mask(), field.fractions
+    free, frac = g.free_mask(), field.free_fractions()
     for i, (r, c) in enumerate(cells.tolist()):
         line = (
             f"{r},{c},{int(free[r, c])},{frac[r, c]:.6g},{weights[r, c]:.6g},"
@@ -188,14 +194,12 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="cell side, e.g. 5m or 30cm (metres; default 0.3)",
     )
     add_field_arguments(parser)
-    parser.add_argument("--json", default=None, metavar="FILE|-", help="write the summary as JSON")
-    parser.add_argument(
-        "--plot", type=Path, default=None, metavar="FILE.png", help="draw the field"
-    )
-    parser.add_argument(
+    add_output(parser, "--json", kind=JSON, metavar="FILE|-", help="write the summary as JSON")
+    add_output(parser, "--plot", kind=FIGURE, metavar="FILE.png", help="draw the field")
+    add_output(
+        parser,
         "--cells",
-        type=Path,
-        default=None,
+        kind=CELLS,
         metavar="FILE.csv",
         help="write one line per cell: row,col,free,fraction,prior and its centre",
     )
@@ -212,8 +216,6 @@ def run_field(args: argparse.Namespace) -> int:
 
         return field_figure(field, title=source)
 
-    text = cells_csv(field) if args.cells is not None else None
-    status = emit(args, field.to_dict(), field_summary(field, source), figure)
-    if text is not None:
-        write_text_atomic(args.cells, text)
-    return status
+    if args.outputs.wanted("cells"):
+        args.outputs.put("cells", cells_csv(field))
+    return emit(args, field.to_dict(), field_summary(field, source), figure)

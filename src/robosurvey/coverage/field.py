@@ -43,9 +43,10 @@ from robosurvey.coverage.frames import (
 )
 from robosurvey.coverage.grid import Grid, world_from_cells
 from robosurvey.errors import InputError
+from robosurvey.resources import check_memory, check_time
 
 __all__ = [
-    "MAX_CELLS",
+    "FIELD_BYTES_PER_CELL",
     "Component",
     "Field",
     "Placement",
@@ -61,9 +62,13 @@ __all__ = [
     "to_metric",
 ]
 
-MAX_CELLS: Final = 16_777_216
-"""Largest grid (rows x cols, 4096 x 4096) a field is rasterised into; larger ones are
-refused before any work, with the cell size that would fit."""
+FIELD_BYTES_PER_CELL: Final = 96.0
+"""Peak memory of rasterising an area, per cell of its bounding grid [bytes]: measured 38-51
+(fractions, centre tests, a prior of three polygons), doubled. Larger work is refused by the
+resource guard (:mod:`robosurvey.resources`) before it starts."""
+
+FIELD_SECONDS_PER_CELL: Final = 2e-6
+"""Time of rasterising an area, per cell [s]: measured 0.7-1.2 us on the reference machine."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -148,7 +153,8 @@ class Field:
     frame
         How the metric frame relates to the input's frame.
     fractions
-        ``(rows, cols)`` fraction of each cell's square in the free space (read-only).
+        ``(rows, cols)`` fraction of each cell's square in the free space (read-only), or
+        ``None`` for a plain grid whose free cells are wholly free (:meth:`free_fractions`).
     min_free
         The rasterisation threshold the grid was made with.
     """
@@ -158,8 +164,14 @@ class Field:
     obstacles: BaseGeometry
     placement: Placement
     frame: Frame
-    fractions: NDArray[np.float64]
+    fractions: NDArray[np.float64] | None = None
     min_free: float = 0.5
+
+    def free_fractions(self) -> NDArray[np.float64]:
+        """``(rows, cols)`` fraction of each cell's square in the free space."""
+        if self.fractions is not None:
+            return self.fractions
+        return self.grid.free_mask().astype(np.float64)
 
     @property
     def free_space(self) -> BaseGeometry:
@@ -454,16 +466,12 @@ def _check_min_free(min_free: float) -> float:
 
 
 def _check_cells(rows: int, cols: int, cell_size: float, extent: tuple[float, float]) -> None:
-    if rows * cols > MAX_CELLS:
-        fit = cell_size * math.sqrt(rows * cols / MAX_CELLS)
-        step = 10.0 ** (math.floor(math.log10(fit)) - 2)  # three significant digits, up
-        fit = math.ceil(fit / step) * step
-        while math.ceil(extent[0] / fit) * math.ceil(extent[1] / fit) > MAX_CELLS:
-            fit += step
-        raise InputError(
-            f"the area ({extent[0]:.6g} m x {extent[1]:.6g} m) needs {rows} x {cols} cells of "
-            f"{cell_size:g} m, more than the {MAX_CELLS} allowed; use --cell {fit:.3g} or more"
-        )
+    what = (
+        f"rasterising the area ({extent[0]:.6g} m x {extent[1]:.6g} m) into {rows} x {cols} "
+        f"cells of {cell_size:g} m"
+    )
+    check_memory(float(rows) * cols * FIELD_BYTES_PER_CELL, what)
+    check_time(float(rows) * cols * FIELD_SECONDS_PER_CELL, what)
 
 
 def _auto_angle(area: BaseGeometry) -> float:
@@ -517,7 +525,9 @@ def field_from_polygon(
     ------
     InputError
         An invalid, empty or too small polygon, a field beyond the projection's range, a
-        grid over :data:`MAX_CELLS`, no free cell, or free cells not 4-connected.
+        no free cell, or free cells not 4-connected.
+    ResourceError
+        The grid would need more memory than is available (:data:`FIELD_BYTES_PER_CELL`).
 
     Examples
     --------
@@ -642,14 +652,20 @@ def field_from_mask(
 
 def field_of_grid(grid: Grid) -> Field:
     """A plain grid as a field: its free cells are the area, in a local metric frame with
-    cell (0, 0)'s outer corner at the origin (no connectivity check)."""
+    cell (0, 0)'s outer corner at the origin (no connectivity check). An open grid allocates
+    nothing per cell."""
+    s = grid.cell_size
+    area = (
+        shapely.box(0.0, 0.0, grid.cols * s, grid.rows * s)
+        if grid.is_open
+        else _mask_polygon(grid.free_mask(), s)
+    )
     return Field(
         grid=grid,
-        area=_mask_polygon(grid.free_mask(), grid.cell_size),
+        area=area,
         obstacles=shapely.Polygon(),
         placement=Placement(),
         frame=Frame.local(),
-        fractions=grid.free_mask().astype(np.float64),
     )
 
 

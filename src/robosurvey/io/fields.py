@@ -28,16 +28,18 @@ from numpy.typing import NDArray
 from shapely.geometry.base import BaseGeometry
 
 from robosurvey.coverage.field import (
-    MAX_CELLS,
     Field,
     field_from_mask,
     field_from_polygon,
+    field_of_grid,
     frame_for,
     prior_from_polygons,
     to_metric,
 )
 from robosurvey.coverage.frames import LONLAT, Frame, check_crs
+from robosurvey.coverage.grid import Grid
 from robosurvey.errors import InputError, LogFormatError
+from robosurvey.io.text import read_user_bytes, read_user_text
 
 __all__ = [
     "GEOMETRY_SUFFIXES",
@@ -81,22 +83,6 @@ class Shapes:
         if len(self.parts) == 1:
             return self.parts[0]
         return shapely.union_all(self.parts)
-
-
-def _read_text(path: Path) -> str:
-    try:
-        data = path.read_bytes()
-    except OSError as err:
-        raise LogFormatError(f"cannot read {str(path)!r}: {err.strerror}") from err
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as err:
-        raise LogFormatError(
-            f"{path}: not UTF-8 text (byte {err.start}); is it a binary file?"
-        ) from None
-    if "\x00" in text:
-        raise LogFormatError(f"{path}: holds NUL bytes; is it a binary file?")
-    return text
 
 
 def _suffix(path: Path, allowed: tuple[str, ...], what: str) -> str:
@@ -215,7 +201,7 @@ def read_shapes(path: str | Path, *, what: str = "area") -> Shapes:
     """
     path = Path(path)
     suffix = _suffix(path, GEOMETRY_SUFFIXES, what)
-    text = _read_text(path)
+    text = read_user_text(path, what=f"{what} file")
     return _wkt(text, str(path)) if suffix == ".wkt" else _geojson(text, str(path))
 
 
@@ -239,8 +225,6 @@ def _csv_values(text: str, source: str) -> tuple[NDArray[np.float64], list[int]]
                 line=line_no,
             )
         lines.append(line_no)
-        if len(rows) * len(rows[0]) > MAX_CELLS:
-            raise InputError(f"{source}: more than {MAX_CELLS} cells")
     if not rows:
         raise LogFormatError(f"{source}: no values in the file")
     return np.array(rows, dtype=np.float64), lines
@@ -271,8 +255,9 @@ def read_cell_values(
     path = Path(path)
     source = str(path)
     if _suffix(path, GRID_SUFFIXES, kind) == ".npy":
+        data = read_user_bytes(path, what=f"{kind} file")
         try:
-            array = np.load(path, allow_pickle=False)
+            array = np.load(io.BytesIO(data), allow_pickle=False)
         except (OSError, ValueError, EOFError) as err:
             raise LogFormatError(f"cannot read {source!r} as a .npy array: {err}") from None
         if not isinstance(array, np.ndarray) or array.ndim != 2 or array.size == 0:
@@ -282,12 +267,10 @@ def read_cell_values(
             np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)
         ):
             raise InputError(f"{source}: a {kind} must hold numbers, got dtype {array.dtype}")
-        if array.size > MAX_CELLS:
-            raise InputError(f"{source}: {array.size} cells, more than the {MAX_CELLS} allowed")
         values = array.astype(np.float64)
         lines = None
     else:
-        values, line_list = _csv_values(_read_text(path), source)
+        values, line_list = _csv_values(read_user_text(path, what=f"{kind} file"), source)
         lines = line_list
 
     def at(r: int, c: int) -> str:
@@ -387,7 +370,11 @@ def load_field(
         raise InputError("give either --area or --rows/--cols: an area file sets the grid")
     blocked = None
     obstacle_shapes = read_shapes(obstacles, what="obstacles") if obstacles is not None else None
-    if area is not None and Path(area).suffix.lower() in GRID_SUFFIXES:
+    if area is None and obstacle_shapes is None:
+        if rows is None or cols is None:
+            raise InputError("give an area file, or the rows and cols of an open rectangle")
+        field = field_of_grid(Grid(rows=rows, cols=cols, cell_size=cell_size))
+    elif area is not None and Path(area).suffix.lower() in GRID_SUFFIXES:
         if angle != 0.0:
             raise InputError(f"{area}: a mask is its own grid; --grid-angle is for polygons")
         mask = read_cell_values(area, kind="mask")
