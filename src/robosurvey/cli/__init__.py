@@ -20,7 +20,7 @@ import sys
 from collections.abc import Sequence
 
 from robosurvey import __version__
-from robosurvey.cli import calibration, field, mission, odometry, report, survey
+from robosurvey.cli import calibration, campaign, field, mission, odometry, report, survey
 from robosurvey.cli.common import OneLineParser
 from robosurvey.cli.failures import run_command
 
@@ -44,6 +44,7 @@ def build_parser() -> OneLineParser:
     calibration.add_parsers(subparsers)
     mission.add_parsers(subparsers)
     report.add_parsers(subparsers)
+    campaign.add_parsers(subparsers)
     return parser
 
 

@@ -11,6 +11,7 @@ from robosurvey.cli.common import (
     OneLineParser,
     emit,
     length,
+    non_negative,
     non_negative_int,
     positive_int,
     progress_wanted,
@@ -20,7 +21,7 @@ from robosurvey.cli.common import (
 from robosurvey.cli.field import add_field_arguments, field_from_args, field_summary, uses_field
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
 from robosurvey.coverage.grid import sensor_range_of
-from robosurvey.coverage.planners import PLANNERS, plan
+from robosurvey.coverage.planners import PLANNERS, Start, plan
 from robosurvey.coverage.survey import SurveyComparison, compare_planners
 from robosurvey.errors import UnknownNameError
 from robosurvey.io.paths import path_text, read_path_csv
@@ -66,6 +67,39 @@ def _area_arguments(parser: argparse.ArgumentParser) -> None:
     add_field_arguments(parser)
 
 
+def _start_cell(text: str) -> Start:
+    """``--start``: ``ROW,COL`` or ``auto``."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    parts = text.split(",")
+    try:
+        row, col = (int(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"invalid start {text!r}: expected ROW,COL (e.g. 0,0) or auto"
+        ) from None
+    return (row, col)
+
+
+def _planning_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--start",
+        type=_start_cell,
+        default=None,
+        metavar="ROW,COL|auto",
+        help="start cell, or auto to let each planner choose (default: 0,0, or the first "
+        "free cell row by row)",
+    )
+    parser.add_argument(
+        "--budget",
+        type=non_negative,
+        default=None,
+        metavar="SECONDS",
+        help="time the probabilistic planner's improvement step may take (default: its own "
+        "choice, by the size of the area)",
+    )
+
+
 def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     """Register ``survey`` and ``plan``."""
     survey = subparsers.add_parser(
@@ -76,6 +110,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "and check them by Monte Carlo.",
     )
     _area_arguments(survey)
+    _planning_arguments(survey)
     survey.add_argument(
         "--planners",
         default=None,
@@ -122,6 +157,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "lon,lat for a geo-referenced --area), JSON or GeoJSON (in the area's own frame).",
     )
     _area_arguments(plan_parser)
+    _planning_arguments(plan_parser)
     plan_parser.add_argument(
         "--planner",
         default="probabilistic",
@@ -178,6 +214,8 @@ def run_survey(args: argparse.Namespace) -> int:
         trials=args.trials,
         rng=args.seed,
         progress=progress_wanted(args.quiet),
+        start=args.start,
+        budget=args.budget,
     )
 
     def figure() -> Any:
@@ -231,7 +269,14 @@ def run_plan(args: argparse.Namespace) -> int:
     grid = field.grid
     target = target_from_text(args.object, grid)
     check_plan(grid)
-    cells = plan(args.planner, grid, target, sensor_range=sensor_range_of(grid, args.sensor_range))
+    cells = plan(
+        args.planner,
+        grid,
+        target,
+        sensor_range=sensor_range_of(grid, args.sensor_range),
+        start=args.start,
+        budget=args.budget,
+    )
     outputs = args.outputs
     outputs.put(
         "out", path_text(outputs.format("out"), cells, grid, field=field, planner=args.planner)
