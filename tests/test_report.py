@@ -125,3 +125,27 @@ def test_report_renders_in_a_headless_browser(report_dir):
     assert attributes["broken"] == "0"
     assert "errors" not in attributes
     shutil.rmtree(report_dir / ".chromium", ignore_errors=True)
+
+
+def test_report_field_section_equals_the_survey_command(capsys, report_dir, results):
+    from robosurvey.data import FIELDS_DIR
+
+    html = (report_dir / "index.html").read_text()
+    for name in ("field_l_pond_prior", "field_planners", "field_planners_far_prior"):
+        assert f'<figure id="{name}">' in html
+    section = results["field"]
+    assert section["field"]["free_cells"] == 140 and section["field"]["prior"] == "map"
+    survey = cli_json(
+        capsys,
+        "survey",
+        "--area", str(FIELDS_DIR / "l-field.geojson"),
+        "--obstacles", str(FIELDS_DIR / "l-field-pond.geojson"),
+        "--prior", str(FIELDS_DIR / "l-field-prior.geojson"),
+        "--cell", "5m", "--grid-angle", "auto", "--trials", "0",
+    )  # fmt: skip
+    expected = section["expected_steps"]["prior near the start's edge"]["from (0, 0)"]
+    for planner in survey["planners"]:
+        assert planner["expected_detection_steps"] == pytest.approx(
+            expected[planner["name"]], rel=1e-12
+        )
+    assert section["montecarlo_agrees"] == (section["montecarlo_max_cdf_z"] <= 4.0)

@@ -54,6 +54,7 @@ def plot_field(
     color: str = "#2b5d8a",
     prior: bool = True,
     colorbar: bool = True,
+    legend: bool = True,
 ) -> None:
     """Draw a field in its metric frame and, when given, a cell path on it.
 
@@ -124,13 +125,10 @@ def plot_field(
     xlabel, ylabel = _axis_labels(field)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
-    ax.legend(
-        loc="upper center",
-        bbox_to_anchor=(0.5, -0.13),
-        ncol=4,
-        fontsize=7,
-        frameon=False,
-    )
+    if legend:
+        ax.legend(
+            loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=4, fontsize=7, frameon=False
+        )
     if title:
         ax.set_title(title, fontsize=9)
 
@@ -173,7 +171,10 @@ def field_comparison_figure(
             color=_color(e.name, i),
             title=f"{e.name}: E[T] = {e.expected_steps:.2f} steps, {e.shape.turns} turns",
             colorbar=i == n - 1,
+            legend=False,
         )
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=8, frameon=False)
     g, t = comparison.grid, comparison.target
     fig.suptitle(
         title

@@ -10,6 +10,7 @@ from __future__ import annotations
 from robosurvey.report.build import Section
 from robosurvey.report.calibration import umbmark_sections
 from robosurvey.report.claims import claims_section
+from robosurvey.report.fields import irregular_field
 from robosurvey.report.mission import mission_section
 from robosurvey.report.positioning import odometry_sections
 from robosurvey.report.surveying import model_figures, paper_areas, planner_sweep
@@ -20,6 +21,7 @@ SECTIONS: list[Section] = [
     paper_areas,
     model_figures,
     planner_sweep,
+    irregular_field,
     odometry_sections,
     umbmark_sections,
     mission_section,
