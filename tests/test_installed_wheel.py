@@ -82,3 +82,23 @@ def test_the_installed_package_runs_on_the_data_it_ships(installed, tmp_path):
     )
     assert len(doc["runs"]) == 10
     assert doc["after"]["emax_syst_m"] < doc["before"]["emax_syst_m"]
+
+
+def test_the_installed_package_plans_on_the_example_field_it_ships(installed, tmp_path):
+    venv, env = installed
+    fields = run(
+        venv / "bin" / "python", "-c", "import robosurvey.data as d; print(d.FIELDS_DIR)",
+        cwd=tmp_path, env=env,
+    ).strip()  # fmt: skip
+    assert fields.startswith(str(venv))
+    out = tmp_path / "path.geojson"
+    run(
+        venv / "bin" / "robosurvey", "plan",
+        "--area", f"{fields}/l-field.geojson", "--obstacles", f"{fields}/l-field-pond.geojson",
+        "--prior", f"{fields}/l-field-prior.geojson", "--cell", "5m", "--grid-angle", "auto",
+        "--planner", "lawnmower", "--out", out,
+        cwd=tmp_path, env=env,
+    )  # fmt: skip
+    doc = json.loads(out.read_text())
+    lon, lat = doc["features"][0]["geometry"]["coordinates"][0]
+    assert -8.621 < lon < -8.619 and 41.249 < lat < 41.251  # written back in lon/lat
