@@ -232,8 +232,9 @@ def test_a_figure_goes_to_a_pipe_but_never_onto_a_terminal(tmp_path):
 def test_live_recording_appends_and_never_truncates(tmp_path):
     pytest.importorskip("serial")
     from robosurvey.cli.outputs import Outputs
-    from robosurvey.io.logs import CounterStream
+    from robosurvey.io.logs import CounterStream, rules_for_robot
     from robosurvey.io.serial_port import follow_port
+    from robosurvey.odometry.streaming import Odometry
     from robosurvey.robot import PAPER_ROBOT
 
     class Device:
@@ -250,11 +251,14 @@ def test_live_recording_appends_and_never_truncates(tmp_path):
     args = main_args(["odometry", "live", "--port", "x", "--robot", "paper"], recording)
     for _ in range(2):
         outputs = Outputs.from_args(args)
-        stream = CounterStream(PAPER_ROBOT, fields=("t", "left_total", "right_total"))
+        stream = CounterStream(
+            rules_for_robot(PAPER_ROBOT), fields=("t", "left_total", "right_total")
+        )
         follow_port(
             "x",
             9600,
             stream,
+            Odometry(PAPER_ROBOT),
             out=outputs.open_append("out"),
             max_readings=2,
             opener=Device,
