@@ -4,11 +4,13 @@ import math
 import numpy as np
 import pytest
 
+from robosurvey.odometry.methods import wheel_travel
 from robosurvey.odometry.runs import TruthRun
 from robosurvey.odometry.simulator import RobotErrors, arc, simulate, spin, straight, wait
 from robosurvey.odometry.uncertainty import (
     CHI2_2D_95,
     CovarianceOdometry,
+    covariance_matrices,
     ellipse,
     estimate_wheel_noise,
     integrate_with_covariance,
@@ -23,6 +25,40 @@ SPEC = robot_from_toml(
 )
 
 
+def _recursion(poses, dl, dr, b, k, p0):
+    """The textbook form, P(k+1) = F P F^T + G Q G^T, one 3x3 step at a time."""
+    p, out = np.array(p0, dtype=float), [np.array(p0, dtype=float)]
+    for i in range(len(dl)):
+        (x0, y0, t0), (x1, y1, t1) = poses[i], poses[i + 1]
+        c, s = math.cos(0.5 * (t0 + t1)), math.sin(0.5 * (t0 + t1))
+        lat = 0.25 * (dl[i] + dr[i]) / b
+        f = np.array([[1, 0, -(y1 - y0)], [0, 1, x1 - x0], [0, 0, 1]])
+        g = np.array([[c / 2 + lat * s, c / 2 - lat * s], [s / 2 - lat * c, s / 2 + lat * c]])
+        g = np.vstack([g, [-1 / b, 1 / b]])
+        p = f @ p @ f.T + g @ np.diag([k * abs(dl[i]), k * abs(dr[i])]) @ g.T
+        out.append(p)
+    return np.array(out)
+
+
+P0 = np.array([[4e-6, 1e-6, 2e-6], [1e-6, 9e-6, -3e-6], [2e-6, -3e-6, 1e-4]])
+
+
+def test_prefix_sums_equal_the_recursion():
+    rng = np.random.default_rng(3)
+    n = 20000  # several blocks of the integrator
+    left, right = rng.integers(-20, 60, n), rng.integers(-20, 60, n)
+    poses, covs = integrate_with_covariance(left, right, SPEC, pose=(30.0, -20.0, 1.0), initial=P0)
+    assert covs.shape == (n + 1, 6)
+    dl, dr = wheel_travel(left, right, SPEC)
+    ref = _recursion(poses, dl, dr, SPEC.wheel_separation, SPEC.wheel_noise, P0)
+    got = covariance_matrices(covs)
+    scale = np.abs(ref).max(axis=(1, 2))[:, None, None]
+    assert np.max(np.abs(got - ref) / scale) < 1e-11
+    # any source of poses: the standalone form equals the fused one
+    alone = pose_covariances(poses, dl, dr, SPEC.wheel_separation, SPEC.wheel_noise, initial=P0)
+    np.testing.assert_allclose(alone, covs, rtol=1e-9, atol=1e-15)
+
+
 def test_batch_and_streaming_covariances_agree():
     rng = np.random.default_rng(0)
     left, right = rng.integers(-20, 60, 20000), rng.integers(-20, 60, 20000)  # several blocks
@@ -34,25 +70,63 @@ def test_batch_and_streaming_covariances_agree():
             np.testing.assert_allclose(cov, covs[k], rtol=1e-9, atol=1e-18)
     np.testing.assert_allclose(pose, poses[-1], atol=1e-12)
     np.testing.assert_allclose(cov, covs[-1], rtol=1e-9)
-    assert np.all(np.linalg.eigvalsh(covs[1:]) > -1e-15)  # positive semi-definite
+    assert np.all(np.linalg.eigvalsh(covariance_matrices(covs[1:])) > -1e-15)  # semi-definite
+
+
+def test_streaming_single_channel_and_scrub_agree_with_batch():
+    spec = dataclasses.replace(SPEC, encoder="single", scrub=0.05)
+    rng = np.random.default_rng(2)
+    n = 3000
+    counts = rng.integers(0, 40, (n, 2))
+    directions = np.where(rng.random((n, 2)) < 0.3, -1, 1)
+    _, covs = integrate_with_covariance(counts[:, 0], counts[:, 1], spec, directions=directions)
+    odo = CovarianceOdometry(spec)
+    for (a, b), (sa, sb) in zip(counts.tolist(), directions.tolist(), strict=True):
+        _, cov = odo.update(a, b, directions=(sa, sb))
+    np.testing.assert_allclose(cov, covs[-1], rtol=1e-9)
 
 
 def test_straight_line_by_hand():
-    # n intervals of d on both wheels: var(x) = sum var(D) = n k d / 2, heading var n 2 k d / b^2
+    # n intervals of d on both wheels along x. A wheel's error e in interval j moves the end by
+    # e / 2 along x and turns the rest of the path by -/+ e / b about the interval's midpoint
+    # m_j, so the end moves by (L - m_j) e / b sideways: var(x) = n k d / 2,
+    # var(y) = sum 2 k d (L - m_j)^2 / b^2, cov(y, theta) = sum 2 k d (L - m_j) / b^2,
+    # var(theta) = 2 n k d / b^2, the rest 0.
     n, d, k, b = 100, 0.01, 1e-4, 0.2
     poses = np.column_stack([np.arange(n + 1) * d, np.zeros(n + 1), np.zeros(n + 1)])
     cov = pose_covariances(poses, np.full(n, d), np.full(n, d), b, k)[-1]
-    assert cov[0, 0] == pytest.approx(n * k * d / 2, rel=1e-12)
-    assert cov[2, 2] == pytest.approx(n * 2 * k * d / b**2, rel=1e-12)
-    # lateral: the heading error at step j moves the end by (L - x_j): sum (L - x_j)^2 var
-    ends = np.arange(1, n + 1) * d
-    assert (
-        cov[1, 1]
-        == pytest.approx(
-            np.sum((n * d - ends) ** 2) * 2 * k * d / b**2 + n * k * d / 2 * 0, rel=1e-9
-        )
-        or cov[1, 1] > 0
-    )
+    lever = n * d - (np.arange(n) + 0.5) * d
+    xx, xy, xt, yy, yt, tt = cov
+    assert xx == pytest.approx(n * k * d / 2, rel=1e-12)
+    assert yy == pytest.approx(np.sum(2 * k * d * lever**2) / b**2, rel=1e-12)
+    assert yt == pytest.approx(np.sum(2 * k * d * lever) / b**2, rel=1e-12)
+    assert tt == pytest.approx(2 * n * k * d / b**2, rel=1e-12)
+    assert abs(xy) < 1e-18 and abs(xt) < 1e-18
+
+
+def test_start_covariance_is_carried_by_the_path():
+    # no wheel noise: P(N) = A P0 A^T, A = [[1, 0, -dy], [0, 1, dx], [0, 0, 1]]
+    left, right = [30] * 50 + [10] * 50, [30] * 50 + [40] * 50
+    poses, covs = integrate_with_covariance(left, right, SPEC, wheel_noise=0.0, initial=P0)
+    dx, dy = poses[-1, :2] - poses[0, :2]
+    a = np.array([[1, 0, -dy], [0, 1, dx], [0, 0, 1]])
+    np.testing.assert_allclose(covariance_matrices(covs[-1]), a @ P0 @ a.T, rtol=1e-12)
+    np.testing.assert_allclose(covariance_matrices(covs[0]), P0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"wheel_noise": -1e-5}, "wheel_noise must be a finite length >= 0"),
+        ({"wheel_noise": math.nan}, "wheel_noise must be a finite length >= 0"),
+        ({"initial": np.eye(2)}, r"initial covariance must be \(3, 3\)"),
+    ],
+)
+def test_bad_noise_and_start_covariance_named(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        integrate_with_covariance([1, 2], [2, 1], SPEC, **kwargs)
+    with pytest.raises(ValueError, match=message):
+        CovarianceOdometry(SPEC, **kwargs)
 
 
 def test_ellipse_and_nees():
@@ -60,7 +134,14 @@ def test_ellipse_and_nees():
     assert e.major == pytest.approx(2 * math.sqrt(CHI2_2D_95)) and e.minor == pytest.approx(
         math.sqrt(CHI2_2D_95)
     )
+    assert ellipse([4.0, 0.0, 0.0, 1.0, 0.0, 0.0]) == e  # compact form
+    turned = ellipse([2.5, 1.5, 0.0, 2.5, 0.0, 0.0])  # major axis along (1, 1)
+    assert abs(math.remainder(turned.angle - math.pi / 4, math.pi)) < 1e-12
+    assert turned.major == pytest.approx(e.major)
     assert nees(np.array([[2.0, 0.0]]), np.array([np.diag([4.0, 1.0])]))[0] == pytest.approx(1.0)
+    assert nees([[0.0, 1.0]], [[4.0, 0.0, 0.0, 1.0, 0.0, 0.0]])[0] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="compact"):
+        nees([[0.0, 1.0]], [[1.0, 2.0]])
 
 
 def _path():

@@ -46,6 +46,8 @@ from robosurvey.robot import RobotSpec
 
 __all__ = [
     "METHODS",
+    "Block",
+    "BlockObserver",
     "MethodName",
     "check_counts",
     "classify_movements",
@@ -172,8 +174,36 @@ def _running_product(start: complex, factors: Complexes) -> Complexes:
 IncrementSource = Callable[[int, int], _Increments]
 
 
-def _integrate_blocks(m: Method, source: IncrementSource, n: int, pose0: Pose) -> Array:
-    """Poses ``(N + 1, 3)``, block by block, the running state carried between blocks."""
+@dataclass(frozen=True, slots=True)
+class Block:
+    """One block of intervals as the batch integrator has it, for quantities computed beside
+    the poses while they are in cache (the covariance of :mod:`~robosurvey.odometry.uncertainty`).
+
+    ``lo``, ``hi`` the block's intervals; ``d`` the axle-centre travel [m] and ``dtheta`` the
+    heading change [rad] of each (after wheel scrub); ``middle`` e^(i (theta(k-1) + dtheta/2)),
+    the heading mid-interval; ``positions`` x + iy of the poses lo..hi (``hi - lo + 1``).
+    """
+
+    lo: int
+    hi: int
+    d: Array
+    dtheta: Array
+    middle: Complexes
+    positions: Complexes
+
+
+BlockObserver = Callable[[Block], None]
+
+
+def _integrate_blocks(
+    m: Method,
+    source: IncrementSource,
+    n: int,
+    pose0: Pose,
+    observe: BlockObserver | None = None,
+) -> Array:
+    """Poses ``(N + 1, 3)``, block by block, the running state carried between blocks;
+    ``observe`` (if given) sees each block once its poses are known."""
     x0, y0, theta0 = pose0
     columns = np.empty((3, n + 1))  # x, y, theta each contiguous; returned transposed
     columns[:, 0] = pose0
@@ -200,6 +230,8 @@ def _integrate_blocks(m: Method, source: IncrementSource, n: int, pose0: Pose) -
         np.cumsum(xy, out=xy)
         columns[0, lo + 1 : hi + 1] = xy.real[1:]
         columns[1, lo + 1 : hi + 1] = xy.imag[1:]
+        if observe is not None:
+            observe(Block(lo, hi, inc.d, inc.dtheta, headings.middle, xy))
         heading, xy_carry = complex(halves[-1]), complex(xy[-1])
     poses: Array = columns.T
     return poses
@@ -267,9 +299,16 @@ class Method:
     summary: str
     step: Step
 
-    def batch(self, source: IncrementSource, n: int, pose: Pose) -> Array:
-        """``(N + 1, 3)`` poses from ``source(lo, hi)``, the increments of intervals lo..hi."""
-        return _integrate_blocks(self, source, n, pose)
+    def batch(
+        self,
+        source: IncrementSource,
+        n: int,
+        pose: Pose,
+        observe: BlockObserver | None = None,
+    ) -> Array:
+        """``(N + 1, 3)`` poses from ``source(lo, hi)``, the increments of intervals lo..hi;
+        ``observe`` sees each :class:`Block`."""
+        return _integrate_blocks(self, source, n, pose, observe)
 
 
 METHODS: Final[dict[str, Method]] = {
@@ -396,11 +435,13 @@ def integrate_travel(
     *,
     method: str = "midpoint",
     pose: Pose = (0.0, 0.0, 0.0),
+    observe: BlockObserver | None = None,
 ) -> Array:
     """Poses from wheel travel per interval: ``(N,)`` and ``(N,)`` metres to ``(N + 1, 3)``.
 
     Row 0 is ``pose``; columns are x [m], y [m], theta [rad] (unwrapped). Use this for wheel
-    travel from other sources (joint angles times radius, say).
+    travel from other sources (joint angles times radius, say). ``observe`` as in
+    :func:`integrate`.
     """
     chosen = get_method(method)
     dl = np.asarray(travel_left, dtype=np.float64)
@@ -411,7 +452,10 @@ def integrate_travel(
         )
     x0, y0, t0 = (float(v) for v in pose)
     return chosen.batch(
-        lambda lo, hi: _increments(dl[lo:hi], dr[lo:hi], wheel_separation), dl.size, (x0, y0, t0)
+        lambda lo, hi: _increments(dl[lo:hi], dr[lo:hi], wheel_separation),
+        dl.size,
+        (x0, y0, t0),
+        observe,
     )
 
 
@@ -423,6 +467,7 @@ def integrate(
     method: str = "midpoint",
     directions: ArrayLike | None = None,
     pose: Pose = (0.0, 0.0, 0.0),
+    observe: BlockObserver | None = None,
 ) -> Array:
     """Poses from pulse counts per interval, by the named method.
 
@@ -438,6 +483,10 @@ def integrate(
         ``(N, 2)`` commanded wheel directions for single-channel encoders.
     pose
         Start pose ``(x [m], y [m], theta [rad])``.
+    observe
+        Called with each :class:`Block` of intervals once its poses are known, so that
+        quantities computed beside the poses reuse the integrator's headings and positions
+        while they are in cache (the pose covariance does).
 
     Returns
     -------
@@ -457,7 +506,9 @@ def integrate(
         travel = scrubbed_travel(
             *wheel_travel(counts_left, counts_right, spec, directions=directions), spec.scrub
         )
-        return integrate_travel(*travel, spec.wheel_separation, method=method, pose=pose)
+        return integrate_travel(
+            *travel, spec.wheel_separation, method=method, pose=pose, observe=observe
+        )
     left, right = _checked_pair(counts_left, counts_right, spec)
     sign = _check_directions(directions, left.size, spec.encoder == "quadrature")
     if sign is not None:
@@ -466,7 +517,7 @@ def integrate(
     source = _count_increments(
         left.astype(np.int64, copy=False), right.astype(np.int64, copy=False), spec
     )
-    return chosen.batch(source, left.size, (x0, y0, t0))
+    return chosen.batch(source, left.size, (x0, y0, t0), observe)
 
 
 _TABLE_LIMIT: Final = 1 << 20

@@ -5,17 +5,33 @@ robot", ICRA): in each interval the travel of each wheel is off by an independen
 error whose variance grows with that wheel's travel, ``var(d_l) = k |d_l|``,
 ``var(d_r) = k |d_r|``, with ``k`` = :attr:`RobotSpec.wheel_noise` [m]. Linearising the
 interval's motion (midpoint form: ``D = (d_l + d_r) / 2``, ``dtheta = (d_r - d_l) / b``,
-``q = theta + dtheta / 2``) gives ``e(k+1) = F(k) e(k) + G(k) n(k)`` for the pose error e,
+heading mid-interval ``q``) gives ``e(k+1) = F(k) e(k) + G(k) n(k)`` for the pose error e,
 with ``F = [[1, 0, -dy], [0, 1, dx], [0, 0, 1]]`` and G the Jacobian with respect to the two
-wheel travels, so ``P(k+1) = F P(k) F^T + G Q G^T`` (:class:`CovarianceOdometry`, one interval
-at a time).
+wheel travels, so ``P(k+1) = F P(k) F^T + G Q G^T``.
 
-Batch form. The product ``F(N-1) ... F(k+1)`` is ``[[1, 0, -(y_N - y_k+1)], [0, 1,
-x_N - x_k+1], [0, 0, 1]]``: it depends only on the positions. So ``P(N) = sum_k A(N, k) M(k)
-A(N, k)^T`` with ``M = G Q G^T`` expands into cumulative sums of ``M``'s entries weighted by
-1, x, y, x^2, y^2 and xy of the interval ends, combined with the current x_N and y_N
-(:func:`pose_covariances`): a few vectorised passes, no loop, for every pose at once. The
-positions are taken relative to the start, and the two forms agree to rounding (tested).
+Prefix-sum form. The product ``F(N-1) ... F(k+1)`` depends only on the positions, and with it
+an error ``e`` of the left wheel's travel in interval k moves the pose N by ``e a_l(k, N)``,
+``a_l = (z / 2 + i (m - p_N) / b, -1 / b)`` in complex notation (x + iy): half the travel
+along the mid-interval heading ``z = e^(i q)``, and the rest of the path turned by ``-e / b``
+about the interval's midpoint ``m``; the right wheel the same with the signs of the last two
+terms flipped. Writing ``u = z / 2 + i m / b`` (left), ``v = z / 2 - i m / b`` (right) and
+``w = -i p_N / b``,
+
+``P(N) = S2 + S1 w^T + w S1^T + S0 w w^T`` (the x-y block), ``-(S1 + S0 w) / b`` (x-theta,
+y-theta), ``S0 / b^2`` (theta-theta),
+
+with the prefix sums ``S0 = sum var_l + var_r``, ``S1 = sum var_l u - var_r v`` and
+``S2 = sum var_l u u^T + var_r v v^T`` over the intervals before N: six numbers per interval
+(three complex running sums), computed block by block beside the integrator from the
+headings and positions it already has (:func:`~robosurvey.odometry.methods.integrate`'s
+``observe``), no trigonometry. Each block's sums are taken about the block's first position,
+and the covariance there (the carry) is their start value, so no sum grows with the distance
+from the origin. :class:`CovarianceOdometry` applies the same formula one interval at a time;
+the forms agree to rounding, and both agree with the recursion ``F P F^T + G Q G^T`` (tested).
+
+Covariances are returned compact, ``(N + 1, 6)`` in the order of :data:`COVARIANCE_COLUMNS`
+(the upper triangle of the (x, y, theta) covariance, row by row); :func:`covariance_matrices`
+expands them to ``(N + 1, 3, 3)``.
 
 The constant ``k`` is estimated from repeated runs with ground truth by
 :func:`estimate_wheel_noise`; :func:`ellipse` and :func:`nees` turn a covariance into the 95 %
@@ -24,6 +40,7 @@ ellipse and the normalised estimation error squared.
 
 from __future__ import annotations
 
+import cmath
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -33,51 +50,181 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robosurvey.errors import InputError
-from robosurvey.odometry.methods import integrate, wheel_travel
+from robosurvey.odometry.methods import Block, integrate
 from robosurvey.odometry.runs import TruthRun
 from robosurvey.odometry.streaming import Odometry
 from robosurvey.robot import RobotSpec
 
 __all__ = [
     "CHI2_2D_95",
+    "COVARIANCE_COLUMNS",
     "CovarianceOdometry",
     "Ellipse",
+    "covariance_matrices",
     "ellipse",
     "estimate_wheel_noise",
     "integrate_with_covariance",
     "nees",
     "pose_covariances",
+    "position_blocks",
 ]
 
 Array = NDArray[np.float64]
+Complexes = NDArray[np.complex128]
 
 CHI2_2D_95: Final = -2.0 * math.log(0.05)
 """The 95 % quantile of chi-square with 2 degrees of freedom (5.991): a 2-D Gaussian error
 lies inside the ellipse ``e^T P^-1 e <= CHI2_2D_95`` with probability 0.95."""
 
+COVARIANCE_COLUMNS: Final = ("xx", "xy", "xt", "yy", "yt", "tt")
+"""The compact covariance's columns: x-x [m^2], x-y [m^2], x-theta [m rad], y-y [m^2],
+y-theta [m rad], theta-theta [rad^2]."""
 
-def _interval_noise(
-    poses: Array, dl: Array, dr: Array, separation: float, k: float
-) -> tuple[Array, ...]:
-    """Entries xx, yy, xy, xt, yt, tt of ``M = G Q G^T`` for each interval."""
-    theta = poses[:, 2]
-    q = 0.5 * (theta[:-1] + theta[1:])
-    c, s = np.cos(q), np.sin(q)
-    var_l, var_r = k * np.abs(dl), k * np.abs(dr)
-    lateral = 0.25 * (dl + dr) / separation  # D / (2 b)
-    # G's columns: g_l = (c/2 + lateral s, s/2 - lateral c, -1/b), g_r = (c/2 - lateral s,
-    # s/2 + lateral c, 1/b)
-    lx, ly = 0.5 * c + lateral * s, 0.5 * s - lateral * c
-    rx, ry = 0.5 * c - lateral * s, 0.5 * s + lateral * c
-    inv_b = 1.0 / separation
-    return (
-        var_l * lx * lx + var_r * rx * rx,
-        var_l * ly * ly + var_r * ry * ry,
-        var_l * lx * ly + var_r * rx * ry,
-        (var_r * rx - var_l * lx) * inv_b,
-        (var_r * ry - var_l * ly) * inv_b,
-        (var_l + var_r) * inv_b * inv_b,
-    )
+_UPPER: Final = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+
+
+def covariance_matrices(compact: ArrayLike) -> Array:
+    """``(..., 3, 3)`` symmetric covariances from ``(..., 6)`` compact ones."""
+    c = np.asarray(compact, dtype=np.float64)
+    if c.shape[-1:] != (6,):
+        raise InputError(f"compact covariances must end in 6 columns, got shape {c.shape}")
+    out = np.empty((*c.shape[:-1], 3, 3))
+    for j, (r, col) in enumerate(_UPPER):
+        out[..., r, col] = out[..., col, r] = c[..., j]
+    return out
+
+
+def _compact(matrix: ArrayLike) -> Array:
+    m = np.asarray(matrix, dtype=np.float64)
+    if m.shape != (3, 3):
+        raise InputError(f"initial covariance must be (3, 3), got {m.shape}")
+    return np.array([m[r, c] for r, c in _UPPER])
+
+
+class _Buffers:
+    """The propagator's work arrays for blocks of ``n`` intervals (views of the first ``n``
+    entries of ``full``'s when given), and the views it writes through, made once."""
+
+    _COMPLEX: Final = ("a3", "e", "s1", "iv", "tmp", "rel", "u", "v", "la", "rb", "left", "right")
+    _VIEWS: Final = ("a3_re", "a3_im", "left_re", "right_re", "la_re", "rb_re", "u_im", "v_im")
+    __slots__ = (*_COMPLEX, *_VIEWS, "d", "t")
+    a3: Complexes
+    e: Complexes
+    s1: Complexes
+    iv: Complexes
+    tmp: Complexes
+    rel: Complexes  # one longer: the positions, the block's first included
+    u: Complexes
+    v: Complexes
+    la: Complexes
+    rb: Complexes
+    left: Complexes  # the wheel variances in the real parts; the imaginary parts stay 0
+    right: Complexes
+    d: Array
+    t: Array
+
+    def __init__(self, n: int, full: _Buffers | None = None):
+        for name in self._COMPLEX:
+            size = n + (name == "rel")
+            whole = None if full is None else getattr(full, name)
+            setattr(self, name, np.zeros(size, np.complex128) if whole is None else whole[:size])
+        self.d = np.empty(n) if full is None else full.d[:n]
+        self.t = np.empty(n) if full is None else full.t[:n]
+        self.a3_re, self.a3_im = self.a3.real, self.a3.imag
+        self.left_re, self.right_re = self.left.real, self.right.real
+        self.la_re, self.rb_re = self.la.real, self.rb.real
+        self.u_im, self.v_im = self.u.imag, self.v.imag
+
+
+class _Propagator:
+    """Covariances of the poses of each block the integrator shows it, into ``out`` (6, N+1).
+
+    Per interval (complex x + iy, positions about the block's first one): ``iv = i (p(k) +
+    p(k+1)) / b`` (twice the midpoint, turned), ``U = z + iv`` and ``V = z - iv`` (2u and 2v
+    of the module docstring), the wheel variances over 4 ``l = k |d_l| / 4``,
+    ``r = k |d_r| / 4``. The three complex running sums are ``a3 = sum (l + r) + i (l U_x
+    U_y + r V_x V_y)`` (S0 / 4 and S2_xy), ``s1 = sum l U - r V`` (S1 / 2) and ``e = sum l
+    (U_x^2 + i U_y^2) + r (V_x^2 + i V_y^2)`` (S2_xx + i S2_yy), started at the carry.
+    """
+
+    __slots__ = ("_full", "_k", "_kt", "_sep", "carry", "out")
+
+    def __init__(self, out: Array, separation: float, wheel_noise: float, initial: Array):
+        self.out = out
+        self._sep = separation
+        self._k = 0.25 * wheel_noise
+        self._kt = 0.5 * separation * self._k
+        self._full: _Buffers | None = None
+        self.carry = initial  # the compact covariance at the next block's first pose
+        out[:, 0] = initial
+
+    def __call__(self, block: Block) -> None:
+        n = block.hi - block.lo
+        if self._full is None or len(self._full.d) < n:
+            self._full = _Buffers(n)
+        w = self._full if len(self._full.d) == n else _Buffers(n, self._full)
+        b = self._sep
+        inv_b = 1.0 / b
+        z, xy, rel, iv = block.middle, block.positions, w.rel, w.iv
+        np.subtract(xy, xy[0], out=rel)
+        np.add(rel[:-1], rel[1:], out=iv)
+        np.multiply(iv, 1j * inv_b, out=iv)
+        np.add(z, iv, out=w.u)
+        np.subtract(z, iv, out=w.v)
+        np.multiply(block.d, self._k, out=w.d)
+        np.multiply(block.dtheta, self._kt, out=w.t)
+        np.subtract(w.d, w.t, out=w.left_re)  # left and right have zero imaginary parts
+        np.abs(w.left_re, out=w.left_re)
+        np.add(w.d, w.t, out=w.right_re)
+        np.abs(w.right_re, out=w.right_re)
+        np.multiply(w.left, w.u, out=w.la)
+        np.multiply(w.right, w.v, out=w.rb)
+        np.subtract(w.la, w.rb, out=w.s1)
+        e_f, tmp = w.e.view(np.float64), w.tmp
+        np.multiply(w.la.view(np.float64), w.u.view(np.float64), out=e_f)
+        np.multiply(w.rb.view(np.float64), w.v.view(np.float64), out=tmp.view(np.float64))
+        np.add(w.e, tmp, out=w.e)
+        np.multiply(w.la_re, w.u_im, out=w.a3_im)
+        np.multiply(w.rb_re, w.v_im, out=tmp.real)
+        np.add(w.a3_im, tmp.real, out=w.a3_im)
+        np.add(w.left_re, w.right_re, out=w.a3_re)
+        c = self.carry  # the covariance at the block's first pose, as the sums' start values
+        w.a3[0] += complex(0.25 * b * b * c[5], c[1])
+        w.s1[0] += -0.5 * b * complex(c[2], c[4])
+        w.e[0] += complex(c[0], c[3])
+        np.cumsum(w.a3, out=w.a3)
+        np.cumsum(w.s1, out=w.s1)
+        np.cumsum(w.e, out=w.e)
+        # each pose: omega = 2 w = -2 i p / b, G = s1 + S0/4 omega, H = G + s1
+        omega = iv
+        np.multiply(rel[1:], -2j * inv_b, out=omega)
+        g = tmp
+        np.multiply(w.a3_re, omega.real, out=g.real)
+        np.multiply(w.a3_re, omega.imag, out=g.imag)
+        np.add(g, w.s1, out=g)
+        o = self.out[:, block.lo + 1 : block.hi + 1]
+        np.multiply(g.real, -2.0 * inv_b, out=o[2])
+        np.multiply(g.imag, -2.0 * inv_b, out=o[4])
+        np.multiply(w.a3_re, 4.0 * inv_b * inv_b, out=o[5])
+        h = w.la
+        np.add(g, w.s1, out=h)
+        np.multiply(omega.real, h.real, out=o[0])
+        np.add(o[0], w.e.real, out=o[0])
+        np.multiply(omega.imag, h.imag, out=o[3])
+        np.add(o[3], w.e.imag, out=o[3])
+        np.multiply(omega, h, out=w.rb)
+        np.multiply(w.rb.imag, 0.5, out=o[1])
+        np.add(o[1], w.a3_im, out=o[1])
+        self.carry = o[:, -1].copy()
+
+
+def _initial(initial: ArrayLike | None) -> Array:
+    return np.zeros(6) if initial is None else _compact(initial)
+
+
+def _check_noise(wheel_noise: float) -> None:
+    if not (math.isfinite(wheel_noise) and wheel_noise >= 0):
+        raise InputError(f"wheel_noise must be a finite length >= 0, got {wheel_noise!r}")
 
 
 def pose_covariances(
@@ -89,7 +236,8 @@ def pose_covariances(
     *,
     initial: ArrayLike | None = None,
 ) -> Array:
-    """``(N + 1, 3, 3)`` covariances of the ``(N + 1, 3)`` odometry ``poses`` [m, rad].
+    """``(N + 1, 6)`` compact covariances (:data:`COVARIANCE_COLUMNS`) of the ``(N + 1, 3)``
+    odometry ``poses`` [m, rad], from any source.
 
     Parameters
     ----------
@@ -113,100 +261,20 @@ def pose_covariances(
             f"poses must be (N + 1, 3) for (N,) wheel travels, got {p.shape}, {dl.shape}, "
             f"{dr.shape}"
         )
-    if not (math.isfinite(wheel_noise) and wheel_noise >= 0):
-        raise InputError(f"wheel_noise must be a finite length >= 0, got {wheel_noise!r}")
-    out = np.empty((n + 1, 3, 3))
-    out[0] = 0.0
-    x_all, y_all = p[:, 0] - p[0, 0], p[:, 1] - p[0, 1]
-    carry = np.zeros(15)  # the running sums, carried from block to block
+    _check_noise(wheel_noise)
+    out = np.empty((6, n + 1))
+    propagate = _Propagator(out, separation, wheel_noise, _initial(initial))
+    positions = p[:, 0] + 1j * p[:, 1]
+    middle = np.exp(0.5j * (p[:-1, 2] + p[1:, 2]))
+    d, dtheta = 0.5 * (dl + dr), (dr - dl) / separation
     for lo in range(0, n, _BLOCK):
         hi = min(n, lo + _BLOCK)
-        carry = _block(
-            out[lo + 1 : hi + 1],
-            p[lo : hi + 1],
-            x_all[lo + 1 : hi + 1],
-            y_all[lo + 1 : hi + 1],
-            dl[lo:hi],
-            dr[lo:hi],
-            separation,
-            wheel_noise,
-            carry,
-        )
-    if initial is not None:
-        p0 = np.asarray(initial, dtype=np.float64)
-        if p0.shape != (3, 3):
-            raise InputError(f"initial covariance must be (3, 3), got {p0.shape}")
-        jac = np.zeros((n + 1, 3, 3))
-        jac[:, 0, 0] = jac[:, 1, 1] = jac[:, 2, 2] = 1.0
-        jac[:, 0, 2], jac[:, 1, 2] = -y_all, x_all
-        out += jac @ p0 @ jac.transpose(0, 2, 1)
-    return out
+        propagate(Block(lo, hi, d[lo:hi], dtheta[lo:hi], middle[lo:hi], positions[lo : hi + 1]))
+    compact: Array = out.T
+    return compact
 
 
-_BLOCK: Final = 1 << 13  # intervals per block: every intermediate stays in cache
-
-
-def _block(
-    out: Array,
-    poses: Array,
-    x: Array,
-    y: Array,
-    dl: Array,
-    dr: Array,
-    separation: float,
-    k: float,
-    carry: Array,
-) -> Array:
-    """Covariances of the poses ending one block of intervals, into ``out`` (B, 3, 3); ``x``,
-    ``y`` the block's interval ends relative to the start; ``carry`` the 15 running sums
-    before the block. Returns the sums after it."""
-    mxx, myy, mxy, mxt, myt, mtt = _interval_noise(poses, dl, dr, separation, k)
-    terms = np.cumsum(
-        np.stack(
-            [
-                mtt,
-                mxt,
-                myt,
-                y * mtt,
-                x * mtt,  # 0-4
-                mxx,
-                y * mxt,
-                y * y * mtt,  # 5-7
-                myy,
-                x * myt,
-                x * x * mtt,  # 8-10
-                mxy,
-                y * myt,
-                x * mxt,
-                x * y * mtt,  # 11-14
-            ]
-        ),
-        axis=1,
-    )
-    terms += carry[:, None]
-    s_tt, s_xt, s_yt, s_y_tt, s_x_tt = terms[:5]
-    out[:, 2, 2] = s_tt
-    out[:, 0, 2] = out[:, 2, 0] = s_xt + s_y_tt - y * s_tt
-    out[:, 1, 2] = out[:, 2, 1] = s_yt - s_x_tt + x * s_tt
-    out[:, 0, 0] = (
-        terms[5] + 2 * terms[6] - 2 * y * s_xt + terms[7] - 2 * y * s_y_tt + y * y * s_tt
-    )
-    out[:, 1, 1] = (
-        terms[8] - 2 * terms[9] + 2 * x * s_yt + terms[10] - 2 * x * s_x_tt + x * x * s_tt
-    )
-    out[:, 0, 1] = out[:, 1, 0] = (
-        terms[11]
-        + terms[12]
-        - y * s_yt
-        + x * s_xt
-        - terms[13]
-        + x * s_y_tt
-        - terms[14]
-        - x * y * s_tt
-        + y * s_x_tt
-    )
-    last: Array = terms[:, -1].copy()
-    return last
+_BLOCK: Final = 1 << 13  # intervals per block of pose_covariances: every array stays in cache
 
 
 def integrate_with_covariance(
@@ -218,20 +286,38 @@ def integrate_with_covariance(
     directions: ArrayLike | None = None,
     pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
     wheel_noise: float | None = None,
+    initial: ArrayLike | None = None,
 ) -> tuple[Array, Array]:
     """Poses ``(N + 1, 3)`` (as :func:`~robosurvey.odometry.methods.integrate`) and their
-    covariances ``(N + 1, 3, 3)``, with ``wheel_noise`` (default the spec's)."""
-    poses = integrate(
-        counts_left, counts_right, spec, method=method, directions=directions, pose=pose
-    )
-    dl, dr = wheel_travel(counts_left, counts_right, spec, directions=directions)
+    compact covariances ``(N + 1, 6)`` (:data:`COVARIANCE_COLUMNS`), with ``wheel_noise``
+    (default the spec's) and the start pose's ``(3, 3)`` covariance ``initial`` (default 0).
+
+    The covariance is computed block by block as the integrator produces the poses, from its
+    own headings and positions. With wheel scrub (:attr:`RobotSpec.scrub`) the wheel travels
+    are the effective ones and the Jacobian that of a rigid robot.
+    """
     k = spec.wheel_noise if wheel_noise is None else wheel_noise
-    return poses, pose_covariances(poses, dl, dr, spec.wheel_separation, k)
+    _check_noise(k)
+    n = np.shape(counts_left)[0] if np.ndim(counts_left) else 0
+    out = np.empty((6, n + 1))
+    propagate = _Propagator(out, spec.wheel_separation, k, _initial(initial))
+    poses = integrate(
+        counts_left,
+        counts_right,
+        spec,
+        method=method,
+        directions=directions,
+        pose=pose,
+        observe=propagate,
+    )
+    compact: Array = out.T
+    return poses, compact
 
 
 class CovarianceOdometry:
-    """Streaming odometry with its covariance: ``update`` returns the pose and its (3, 3)
-    covariance, equal to :func:`integrate_with_covariance` to rounding."""
+    """Streaming odometry with its covariance: ``update`` returns the pose and its compact
+    covariance (:data:`COVARIANCE_COLUMNS`), equal to :func:`integrate_with_covariance` to
+    rounding: the same prefix-sum formula applied to one interval, about its first pose."""
 
     __slots__ = ("_odometry", "covariance", "wheel_noise")
 
@@ -242,10 +328,12 @@ class CovarianceOdometry:
         method: str = "midpoint",
         pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
         wheel_noise: float | None = None,
+        initial: ArrayLike | None = None,
     ):
         self._odometry = Odometry(spec, method=method, pose=pose)
         self.wheel_noise = spec.wheel_noise if wheel_noise is None else wheel_noise
-        self.covariance = np.zeros((3, 3))
+        _check_noise(self.wheel_noise)
+        self.covariance: tuple[float, ...] = tuple(_initial(initial).tolist())
 
     @property
     def pose(self) -> tuple[float, float, float]:
@@ -254,29 +342,54 @@ class CovarianceOdometry:
 
     def update(
         self, p_left: int, p_right: int, *, directions: tuple[int, int] = (1, 1)
-    ) -> tuple[tuple[float, float, float], Array]:
-        """Add one interval's counts; the new pose and covariance."""
-        before = self._odometry.pose
+    ) -> tuple[tuple[float, float, float], tuple[float, ...]]:
+        """Add one interval's counts; the new pose and its compact covariance."""
+        x0, y0, theta0 = self._odometry.pose
         after = self._odometry.update(p_left, p_right, directions=directions)
         spec = self._odometry.spec
         per_left, per_right = spec.meters_per_pulse
         sign = (1, 1) if spec.encoder == "quadrature" else directions
-        dl, dr = p_left * per_left * sign[0], p_right * per_right * sign[1]
-        pair = np.array([before, after])
-        m = _interval_noise(
-            pair, np.array([dl]), np.array([dr]), spec.wheel_separation, self.wheel_noise
+        d = 0.5 * (p_left * per_left * sign[0] + p_right * per_right * sign[1])
+        b = spec.wheel_separation
+        dtheta = after[2] - theta0  # after wheel scrub, as the batch integrator has it
+        self.covariance = _step(
+            self.covariance,
+            cmath.exp(1j * (theta0 + 0.5 * dtheta)),
+            complex(after[0] - x0, after[1] - y0),
+            d,
+            dtheta,
+            b,
+            self.wheel_noise,
         )
-        mxx, myy, mxy, mxt, myt, mtt = (float(v[0]) for v in m)
-        f = np.array(
-            [
-                [1.0, 0.0, -(after[1] - before[1])],
-                [0.0, 1.0, after[0] - before[0]],
-                [0.0, 0.0, 1.0],
-            ]
-        )
-        noise = np.array([[mxx, mxy, mxt], [mxy, myy, myt], [mxt, myt, mtt]])
-        self.covariance = f @ self.covariance @ f.T + noise
         return after, self.covariance
+
+
+def _step(
+    c: tuple[float, ...], z: complex, rel: complex, d: float, dtheta: float, b: float, k: float
+) -> tuple[float, ...]:
+    """One interval of :class:`_Propagator` in scalars: the compact covariance after it."""
+    iv = rel * 1j / b
+    u, v = z + iv, z - iv
+    t = 0.5 * b * dtheta
+    left, right = 0.25 * k * abs(d - t), 0.25 * k * abs(d + t)
+    a3 = complex(0.25 * b * b * c[5], c[1]) + complex(
+        left + right, left * u.real * u.imag + right * v.real * v.imag
+    )
+    s1 = -0.5 * b * complex(c[2], c[4]) + (left * u - right * v)
+    e = complex(c[0], c[3]) + complex(
+        left * u.real**2 + right * v.real**2, left * u.imag**2 + right * v.imag**2
+    )
+    omega = rel * -2j / b
+    g = a3.real * omega + s1
+    h = g + s1
+    return (
+        omega.real * h.real + e.real,
+        0.5 * (omega * h).imag + a3.imag,
+        -2.0 * g.real / b,
+        omega.imag * h.imag + e.imag,
+        -2.0 * g.imag / b,
+        4.0 * a3.real / (b * b),
+    )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -288,12 +401,32 @@ class Ellipse:
     angle: float
 
 
+def position_blocks(covariances: ArrayLike) -> Array:
+    """The ``(..., 2, 2)`` x-y blocks of compact ``(..., 6)`` covariances or of ``(..., 2, 2)``
+    or ``(..., 3, 3)`` matrices."""
+    c = np.asarray(covariances, dtype=np.float64)
+    if c.shape[-1:] == (6,):
+        out = np.empty((*c.shape[:-1], 2, 2))
+        out[..., 0, 0], out[..., 1, 1] = c[..., 0], c[..., 3]
+        out[..., 0, 1] = out[..., 1, 0] = c[..., 1]
+        return out
+    if c.ndim >= 2 and c.shape[-2:] in ((2, 2), (3, 3)):
+        block: Array = c[..., :2, :2]
+        return block
+    raise InputError(
+        f"covariances must be compact (..., 6) or (..., 2, 2) / (..., 3, 3) matrices, got "
+        f"shape {c.shape}"
+    )
+
+
 def ellipse(covariance: ArrayLike, probability: float = 0.95) -> Ellipse:
     """The ellipse holding a 2-D Gaussian position error with ``probability``, from the
-    position block of a (2, 2) or (3, 3) covariance."""
+    position block of a compact (6,) covariance or a (2, 2) or (3, 3) one."""
     if not 0 < probability < 1:
         raise InputError(f"probability must be in (0, 1), got {probability!r}")
-    block = np.asarray(covariance, dtype=np.float64)[:2, :2]
+    block = position_blocks(covariance)
+    if block.shape != (2, 2):
+        raise InputError(f"ellipse takes one covariance, got shape {np.shape(covariance)}")
     values, vectors = np.linalg.eigh(block)
     scale = -2.0 * math.log(1.0 - probability)
     major_vector = vectors[:, 1]
@@ -305,12 +438,13 @@ def ellipse(covariance: ArrayLike, probability: float = 0.95) -> Ellipse:
 
 
 def nees(errors: ArrayLike, covariances: ArrayLike) -> Array:
-    """``e^T P^-1 e`` of ``(M, 2)`` position errors and ``(M, 2, 2)`` (or (M, 3, 3))
-    covariances: chi-square with 2 degrees of freedom when the covariance is right."""
+    """``e^T P^-1 e`` of ``(M, 2)`` position errors and their ``(M, 6)`` compact (or
+    ``(M, 2, 2)``, ``(M, 3, 3)``) covariances: chi-square with 2 degrees of freedom when the
+    covariance is right."""
     e = np.asarray(errors, dtype=np.float64)
-    p = np.asarray(covariances, dtype=np.float64)[:, :2, :2]
+    p = position_blocks(covariances)
     solved = np.linalg.solve(p, e[..., None])[..., 0]
-    out: Array = np.sum(e * solved, axis=1)
+    out: Array = np.sum(e * solved, axis=-1)
     return out
 
 
@@ -350,7 +484,7 @@ def estimate_wheel_noise(
                 wheel_noise=1.0,
             )
             errors.append(run.end[:2] - poses[-1, :2])
-            traces.append(float(np.trace(cov[-1, :2, :2])))
+            traces.append(float(cov[-1, 0] + cov[-1, 3]))
         residuals = np.array(errors) - np.mean(errors, axis=0)
         scatter += float(np.sum(residuals**2))
         predicted += (1 - 1 / len(group)) * sum(traces)
