@@ -85,3 +85,51 @@ def test_run_bad_input_is_one_line(capsys, tmp_path, content, argv, message):
     assert status == 2
     assert message in err
     assert len(err.strip().splitlines()) == 1
+
+
+def _covariance_log(tmp_path):
+    log = tmp_path / "log.csv"
+    rng = np.random.default_rng(4)
+    left, right = rng.integers(0, 9, 200), rng.integers(0, 9, 200)
+    rows = [
+        f"{0.25 * (k + 1)},{a},{b}\n" for k, (a, b) in enumerate(zip(left, right, strict=True))
+    ]
+    log.write_text("t,left,right\n" + "".join(rows))
+    return log, left, right
+
+
+def test_run_writes_the_covariance_columns_and_the_ellipse_figure(tmp_path, assert_figure):
+    from robosurvey.odometry.uncertainty import integrate_with_covariance
+
+    log, left, right = _covariance_log(tmp_path)
+    out, fig = tmp_path / "traj.csv", tmp_path / "traj.png"
+    argv = ["odometry", "run", str(log), "--robot", "paper", "--method", "midpoint"]
+    assert main([*argv, "--out", str(out), "--wheel-noise", "2e-5m", "--plot", str(fig)]) == 0
+    lines = out.read_text().splitlines()
+    assert lines[0] == "t,x,y,theta,method,cov_xx,cov_xy,cov_xt,cov_yy,cov_yt,cov_tt"
+    table = np.array(
+        [[float(v) for i, v in enumerate(line.split(",")) if i != 4] for line in lines[1:]]
+    )
+    poses, covs = integrate_with_covariance(left, right, PAPER_ROBOT, wheel_noise=2e-5)
+    np.testing.assert_allclose(table[:, 1:4], poses, rtol=1e-8, atol=1e-9)
+    np.testing.assert_allclose(table[:, 4:], covs, rtol=1e-8, atol=1e-15)
+    assert_figure(fig)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--covariance"], "--covariance needs a wheel noise: give --wheel-noise or set"),
+        (["--wheel-noise", "-1m"], "--wheel-noise"),
+        (["--wheel-noise", "1e-5m", "--out", "t.tum"], "only a CSV trajectory has"),
+        (["--covariance", "--wheel-noise", "1e-5m", "--out", "-"], "only a CSV trajectory has"),
+    ],
+)
+def test_run_covariance_bad_input_is_one_line(capsys, tmp_path, argv, message):
+    log, _, _ = _covariance_log(tmp_path)
+    out = [] if "--out" in argv else ["--out", str(tmp_path / "t.csv")]
+    argv = [a if a != "t.tum" else str(tmp_path / "t.tum") for a in argv]
+    status = main(["odometry", "run", str(log), "--robot", "paper", *out, *argv])
+    err = capsys.readouterr().err
+    assert status == 2 and message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "t.csv").exists() and not (tmp_path / "t.tum").exists()

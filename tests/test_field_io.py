@@ -248,6 +248,30 @@ def test_ros2_bag_in_and_odometry_out(tmp_path, capsys):
     assert 2 * math.atan2(last.orientation.z, last.orientation.w) == pytest.approx(
         math.remainder(expected[-1, 2], 2 * math.pi), abs=1e-9
     )
+    assert not np.any(np.asarray(msgs[-1].pose.covariance))  # none asked for
+    # with the covariance: the CSV's columns and the messages' row-major 6x6 (x, y, yaw)
+    joints = ["--left-joint", "wheel_left_joint", "--right-joint", "wheel_right_joint"]
+    argv = ["odometry", "bag", str(bag), *joints, "--robot", "paper", "--wheel-noise", "1e-5m"]
+    out_csv, bag_out = tmp_path / "traj.csv", tmp_path / "with_cov"
+    argv += ["--out", str(out_csv), "--write-odometry", "/odom", "--bag-out", str(bag_out)]
+    assert main(argv) == 0
+    from robosurvey.odometry.uncertainty import covariance_matrices, pose_covariances
+
+    covs = pose_covariances(
+        expected,
+        sim.rotation[:, 0] * radius,
+        sim.rotation[:, 1] * radius,
+        PAPER_ROBOT.wheel_separation,
+        1e-5,
+    )
+    table = np.loadtxt(out_csv, delimiter=",", skiprows=1, usecols=(5, 6, 7, 8, 9, 10))
+    np.testing.assert_allclose(table, covs, rtol=1e-8)
+    with AnyReader([bag_out], default_typestore=store) as reader:
+        msgs = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()]
+    ros = np.asarray(msgs[-1].pose.covariance).reshape(6, 6)
+    planar = covariance_matrices(covs[-1])
+    np.testing.assert_allclose(ros[np.ix_([0, 1, 5], [0, 1, 5])], planar, rtol=1e-12)
+    assert not np.any(ros[2:5]) and not np.any(ros[:, 2:5]) and planar[2, 2] > 0
     capsys.readouterr()
     status = main(
         [

@@ -24,3 +24,20 @@ def test_json_writes_null_for_undefined_numbers():
         dumps({"a": float("nan"), "b": [float("inf"), 1.5]})
         == '{\n "a": null,\n "b": [\n  null,\n  1.5\n ]\n}\n'
     )
+
+
+def test_csv_trajectory_carries_the_covariance_columns():
+    import numpy as np
+
+    from robosurvey.io.trajectories import trajectory_text
+
+    times, poses = np.array([0.0, 0.5]), np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.01]])
+    covs = np.array([[0.0] * 6, [1e-6, 2e-7, 3e-6, 4e-6, 5e-5, 6e-4]])
+    text = trajectory_text("csv", times, poses, method="exact", covariances=covs)
+    header, _, last = text.splitlines()
+    assert header.split(",")[5:] == ["cov_xx", "cov_xy", "cov_xt", "cov_yy", "cov_yt", "cov_tt"]
+    assert [float(v) for v in last.split(",")[5:]] == covs[1].tolist()
+    with pytest.raises(ValueError, match="TUM trajectory has no covariance"):
+        trajectory_text("tum", times, poses, method="exact", covariances=covs)
+    with pytest.raises(ValueError, match=r"covariances must be \(2, 6\)"):
+        trajectory_text("csv", times, poses, method="exact", covariances=covs[:1])

@@ -153,3 +153,52 @@ def test_a_umbmark_calibrated_robot_reports_objects_better():
     ).to_dict()
     assert fixed["reporting_error_m"]["mean"] < raw["reporting_error_m"]["mean"] / 4
     assert fixed["drift"]["max_m"] < raw["drift"]["max_m"] / 4
+
+
+def test_reports_carry_95_percent_ellipses_that_hold_the_objects():
+    # the simulated robot's wheel noise is the one it assumes: its ellipses hold most objects;
+    # assuming 30x less noise, they hold few (the rule can come out either way)
+    grid = Grid(rows=5, cols=6, cell_size=0.3)
+    k = 1e-4
+    counts = {"matched": [0, 0], "too small": [0, 0]}
+    for seed in range(5):
+        for name, assumed in (("matched", k), ("too small", k / 30)):
+            result = run_mission(
+                grid,
+                PAPER_ROBOT,
+                errors=RobotErrors(wheel_noise=k),
+                wheel_noise=assumed,
+                objects=40,
+                curve_objects=10,
+                rng=seed,
+            )
+            inside, found = result.ellipse_coverage
+            counts[name][0] += inside
+            counts[name][1] += found
+    matched, small = (counts[n][0] / counts[n][1] for n in ("matched", "too small"))
+    assert counts["matched"][1] > 150
+    assert 0.9 <= matched <= 1.0 and small < 0.5
+    doc = result.to_dict()
+    found = [o for o in doc["objects"] if o["detected"]]
+    axes = [(o["ellipse_95"]["semi_major_m"], o["ellipse_95"]["semi_minor_m"]) for o in found]
+    assert all(major >= minor >= 0 for major, minor in axes)  # 0 only at the start pose
+    assert sum(minor > 0 for _, minor in axes) >= len(axes) - 2
+    assert doc["ellipse_coverage"]["found"] == len(found)
+    # without a wheel noise, no covariance and no ellipses
+    plain = run_mission(grid, PAPER_ROBOT, objects=5, curve_objects=10, rng=1)
+    assert plain.ellipse_coverage is None and plain.to_dict()["ellipse_coverage"] is None
+    assert plain.objects[0].to_dict()["ellipse_95"] is None
+
+
+def test_mission_prints_its_ellipse_coverage(capsys, tmp_path, assert_figure):
+    argv = ["mission", "--rows", "4", "--cols", "5", "--objects", "8", "--wheel-noise", "1e-4m"]
+    assert (
+        main([*argv, "--json", str(tmp_path / "m.json"), "--plot", str(tmp_path / "m.png")]) == 0
+    )
+    out = capsys.readouterr().out
+    doc = json.loads((tmp_path / "m.json").read_text())
+    cov = doc["ellipse_coverage"]
+    assert f"hold the true point of {cov['inside']} of {cov['found']} found objects" in out
+    assert_figure(tmp_path / "m.png")
+    assert main(argv[:-2]) == 0
+    assert "95 % ellipses: none (no wheel noise" in capsys.readouterr().out

@@ -15,6 +15,7 @@ from robosurvey.odometry.uncertainty import (
     estimate_wheel_noise,
     integrate_with_covariance,
     nees,
+    point_covariances,
     pose_covariances,
 )
 from robosurvey.robot import robot_from_toml
@@ -193,3 +194,18 @@ def test_wheel_noise_estimated_from_repeated_runs():
     assert k == pytest.approx(4e-5, rel=0.25)
     with pytest.raises(ValueError, match="at least 2 runs"):
         estimate_wheel_noise(runs[:1], fine)
+
+
+def test_a_carried_point_turns_with_the_heading_error():
+    # heading variance s2 only: a point 2 m ahead moves sideways by 2 dtheta, var 4 s2
+    s2 = 1e-4
+    p = point_covariances([[0, 0, 0, 0, 0, s2]], [[2.0, 0.0]])[0]
+    np.testing.assert_allclose(p, [[0, 0], [0, 4 * s2]], atol=1e-18)
+    # and adds to the position's own: cov(x, theta) couples them
+    p = point_covariances([[1e-4, 0, 0, 1e-4, 2e-5, s2]], [[2.0, 0.0]])[0]
+    np.testing.assert_allclose(p, [[1e-4, 0], [0, 1e-4 + 2 * 2 * 2e-5 + 4 * s2]], atol=1e-18)
+
+
+def test_nees_of_a_singular_covariance():
+    zero = np.zeros((2, 6))
+    np.testing.assert_array_equal(nees([[0.0, 0.0], [1e-9, 0.0]], zero), [0.0, math.inf])

@@ -8,6 +8,14 @@ method, and hidden objects are detected when the *true* sensor footprint reaches
 robot reports the object's nearest point placed with its *estimated* pose, so the reporting
 error is the odometry error at that moment.
 
+With a wheel noise (Chong & Kleeman 1997; the robot spec's ``wheel_noise``) the estimate
+carries its covariance (:mod:`robosurvey.odometry.uncertainty`), and each report its 95 %
+ellipse: the pose's position covariance, with the heading's turning the sensor's offset added
+(:func:`~robosurvey.odometry.uncertainty.point_covariances`). The mission counts the found
+objects whose true point lies inside it (the normalised estimation error squared within the
+chi-square 95 % quantile), which is about 95 % when the simulated noise is the one the robot
+assumes and nothing else disturbs it.
+
 Turns on one wheel move the axle centre off the line: a 90-degree pivot about the inner
 wheel ends W/2 further along the old heading and W/2 along the new one. The robot therefore
 stops W/2 short of the cell centre, pivots, and finds itself on the new centre line W/2
@@ -29,7 +37,6 @@ from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of,
 from robosurvey.coverage.metrics import step_times
 from robosurvey.coverage.planners import plan
 from robosurvey.errors import InputError
-from robosurvey.odometry.methods import integrate
 from robosurvey.odometry.simulator import (
     NO_ERRORS,
     Move,
@@ -37,6 +44,14 @@ from robosurvey.odometry.simulator import (
     Simulation,
     odometry_driven_program,
     simulate,
+)
+from robosurvey.odometry.uncertainty import (
+    CHI2_2D_95,
+    Ellipse,
+    ellipse,
+    integrate_with_covariance,
+    nees,
+    point_covariances,
 )
 from robosurvey.robot import RobotSpec, TurnKind
 
@@ -207,6 +222,25 @@ class ObjectReport:
     detection_time: float | None
     true_point: tuple[float, float] | None
     reported_point: tuple[float, float] | None
+    covariance: tuple[float, float, float] | None = None
+    """(xx, xy, yy) [m^2] of the reported point, when the robot knows its wheel noise."""
+
+    @property
+    def ellipse(self) -> Ellipse | None:
+        """The reported point's 95 % ellipse."""
+        if self.covariance is None:
+            return None
+        xx, xy, yy = self.covariance
+        return ellipse([[xx, xy], [xy, yy]])
+
+    @property
+    def inside(self) -> bool | None:
+        """Whether the true point lies inside the reported point's 95 % ellipse."""
+        if self.covariance is None or self.true_point is None or self.reported_point is None:
+            return None
+        xx, xy, yy = self.covariance
+        error = np.subtract(self.true_point, self.reported_point)
+        return bool(nees(error[None], [[[xx, xy], [xy, yy]]])[0] <= CHI2_2D_95)
 
     @property
     def error(self) -> float | None:
@@ -224,6 +258,11 @@ class ObjectReport:
             "true_xy_m": None if self.true_point is None else list(self.true_point),
             "reported_xy_m": None if self.reported_point is None else list(self.reported_point),
             "error_m": self.error,
+            "covariance_xx_xy_yy_m2": None if self.covariance is None else list(self.covariance),
+            "ellipse_95": None
+            if (e := self.ellipse) is None
+            else {"semi_major_m": e.major, "semi_minor_m": e.minor, "angle_rad": e.angle},
+            "inside_ellipse_95": self.inside,
         }
 
 
@@ -244,6 +283,16 @@ class MissionResult:
     missed_cells: NDArray[np.int64]
     plan_curve: tuple[NDArray[np.float64], NDArray[np.float64]]
     true_curve: tuple[NDArray[np.float64], NDArray[np.float64]]
+    covariances: NDArray[np.float64] | None = None
+    """``(N + 1, 6)`` compact covariances of the estimate, when the robot knows its noise."""
+
+    @property
+    def ellipse_coverage(self) -> tuple[int, int] | None:
+        """(found objects whose true point is inside their 95 % ellipse, found objects)."""
+        if self.covariances is None:
+            return None
+        inside = [o.inside for o in self.objects if o.inside is not None]
+        return sum(inside), len(inside)
 
     @property
     def drift(self) -> NDArray[np.float64]:
@@ -269,6 +318,13 @@ class MissionResult:
                 "max": float(np.max(errors)) if errors else None,
             },
             "drift": {"final_m": float(drift[-1]), "max_m": float(drift.max())},
+            "ellipse_coverage": None
+            if (coverage := self.ellipse_coverage) is None
+            else {
+                "inside": coverage[0],
+                "found": coverage[1],
+                "fraction": coverage[0] / coverage[1] if coverage[1] else None,
+            },
             "explored": {
                 "plan_fraction": self.planned_fraction,
                 "true_fraction": self.explored_fraction,
@@ -314,6 +370,7 @@ def run_mission(
     truth: RobotSpec | None = None,
     errors: RobotErrors = NO_ERRORS,
     method: str = "exact",
+    wheel_noise: float | None = None,
     objects: int = 10,
     curve_objects: int = 5000,
     rng: Rng = None,
@@ -334,6 +391,10 @@ def run_mission(
         ``pivot`` (one wheel, compensated to stay on track) or ``spin``.
     method
         Odometry method.
+    wheel_noise
+        The wheel noise the estimate's covariance assumes [m] (default the spec's); 0 gives
+        no covariance and no ellipses. The simulated robot's own noise is
+        ``errors.wheel_noise``.
     objects
         Hidden objects to find and report.
     curve_objects
@@ -358,9 +419,17 @@ def run_mission(
         raise InputError("a one-cell area needs no mission")
     sim = simulate(program, truth_spec, errors=errors, pose=pose, rng=generator)
     directions = None if spec.encoder == "quadrature" else sim.directions
-    estimate = integrate(
-        sim.counts[:, 0], sim.counts[:, 1], spec, method=method, directions=directions, pose=pose
+    noise = spec.wheel_noise if wheel_noise is None else wheel_noise
+    estimate, propagated = integrate_with_covariance(
+        sim.counts[:, 0],
+        sim.counts[:, 1],
+        spec,
+        method=method,
+        directions=directions,
+        pose=pose,
+        wheel_noise=noise,
     )
+    covariances = propagated if noise > 0 else None
     hidden = random_objects(grid, objects, generator)
     first = first_contacts(hidden, target, sim.poses, reach, grid.cell_size)
     reports = []
@@ -379,7 +448,12 @@ def run_mission(
         true_pose, est_pose = sim.poses[k], estimate[k]
         point = nearest_points(obj[None], target, true_pose[None, :2])[0]
         offset = _to_robot(point - true_pose[:2], true_pose[2])  # what the sensor measures
-        reported = est_pose[:2] + _to_world(offset, est_pose[2])
+        seen = _to_world(offset, est_pose[2])
+        reported = est_pose[:2] + seen
+        covariance = None
+        if covariances is not None:
+            (xx, xy), (_, yy) = point_covariances(covariances[k : k + 1], seen[None])[0]
+            covariance = (float(xx), float(xy), float(yy))
         reports.append(
             ObjectReport(
                 object=(float(obj[0]), float(obj[1]), float(obj[2])),
@@ -387,6 +461,7 @@ def run_mission(
                 detection_time=float(sim.times[k]),
                 true_point=(float(point[0]), float(point[1])),
                 reported_point=(float(reported[0]), float(reported[1])),
+                covariance=covariance,
             )
         )
     # explored area: the true run against the same program driven without any error, so that
@@ -418,6 +493,7 @@ def run_mission(
         missed_cells=missed,
         plan_curve=(plan_times, np.cumsum(p)),
         true_curve=(grid_times, true_cdf),
+        covariances=covariances,
     )
 
 

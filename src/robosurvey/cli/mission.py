@@ -102,6 +102,15 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="bump heading std [rad] (default 0)",
     )
     p.add_argument(
+        "--wheel-noise",
+        type=length,
+        default=None,
+        metavar="K",
+        help="Chong-Kleeman wheel noise of the true robot, a length such as 2e-5m (each "
+        "wheel's travel variance per metre; default 0); the estimate's covariance and each "
+        "report's 95 %% ellipse use the robot spec's wheel_noise, or this when the spec has none",
+    )
+    p.add_argument(
         "--objects",
         type=non_negative_int,
         default=10,
@@ -140,10 +149,14 @@ def run(args: argparse.Namespace) -> int:
         slip=args.slip,
         bump_rate=args.bump_rate,
         bump_heading=args.bump_heading,
+        wheel_noise=args.wheel_noise or 0.0,
     )
+    spec = resolve_robot(args.robot)
+    assumed = spec.wheel_noise or args.wheel_noise or 0.0
     result = run_mission(
         grid,
-        resolve_robot(args.robot),
+        spec,
+        wheel_noise=assumed,
         truth=resolve_robot(args.built) if args.built else None,
         planner=args.planner,
         target=target,
@@ -162,6 +175,7 @@ def run(args: argparse.Namespace) -> int:
             f"mission: {args.planner} on {args.rows} x {args.cols}, {doc['duration_s']:.0f} s",
             f"objects found: {found} of {len(doc['objects'])}; reporting error mean "
             f"{(err['mean'] or 0) * 100:.2f} cm, max {(err['max'] or 0) * 100:.2f} cm",
+            _coverage_line(doc),
             f"drift: final {drift['final_m'] * 100:.2f} cm, max {drift['max_m'] * 100:.2f} cm",
             f"explored: {explored['true_fraction'] * 100:.1f} % of the area (planned motion "
             f"without errors: {explored['plan_fraction'] * 100:.1f} %), "
@@ -175,3 +189,19 @@ def run(args: argparse.Namespace) -> int:
         return mission_figure(result)
 
     return emit(args, doc, summary, figure)
+
+
+def _coverage_line(doc: dict[str, Any]) -> str:
+    coverage = doc["ellipse_coverage"]
+    if coverage is None:
+        return (
+            "95 % ellipses: none (no wheel noise: give --wheel-noise or wheel_noise in the spec)"
+        )
+    if not coverage["found"]:
+        return "95 % ellipses: no object found"
+    sizes = [o["ellipse_95"]["semi_major_m"] for o in doc["objects"] if o["ellipse_95"]]
+    return (
+        f"95 % ellipses (semi-major {min(sizes) * 100:.2f}-{max(sizes) * 100:.2f} cm) hold "
+        f"the true point of {coverage['inside']} of {coverage['found']} found objects "
+        f"({coverage['fraction'] * 100:.0f} %)"
+    )

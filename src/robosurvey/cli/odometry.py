@@ -20,10 +20,10 @@ from robosurvey.cli.outputs import (
     add_input,
     add_output,
 )
-from robosurvey.errors import UnknownNameError
+from robosurvey.errors import InputError, UnknownNameError
 from robosurvey.io.logs import COUNTERS
 from robosurvey.odometry.methods import METHODS, integrate
-from robosurvey.robot import TURN_KINDS, resolve_robot
+from robosurvey.robot import TURN_KINDS, RobotSpec, resolve_robot
 
 __all__ = ["add_parsers"]
 
@@ -111,6 +111,14 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         default=None,
         metavar="S",
         help="report pauses longer than this (default: five median intervals)",
+    )
+    _covariance_arguments(run)
+    add_output(
+        run,
+        "--plot",
+        kind=FIGURE,
+        metavar="FILE.png",
+        help="the trajectory, with 95 %% position ellipses when --covariance is given",
     )
     run.set_defaults(handler=run_log)
 
@@ -204,6 +212,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         metavar="TOPIC",
         help="also write nav_msgs/msg/Odometry on this topic into a new bag",
     )
+    _covariance_arguments(bag, bag=True)
     add_output(
         bag,
         "--bag-out",
@@ -220,6 +229,50 @@ def _default_bag_out(args: argparse.Namespace) -> str | None:
     if args.write_odometry is None:
         return None
     return str(args.bag.with_name(args.bag.name + "_odometry"))
+
+
+def _covariance_arguments(parser: argparse.ArgumentParser, *, bag: bool = False) -> None:
+    where = (
+        "the CSV trajectory's cov_* columns and the Odometry messages"
+        if bag
+        else ("the CSV trajectory's cov_* columns")
+    )
+    parser.add_argument(
+        "--covariance",
+        action="store_true",
+        help=f"propagate each pose's covariance from the wheel noise into {where} "
+        "(Chong-Kleeman: each wheel's travel variance is wheel_noise times its travel)",
+    )
+    parser.add_argument(
+        "--wheel-noise",
+        type=length,
+        default=None,
+        metavar="K",
+        help="the wheel noise k, a length such as 2e-5m (default: wheel_noise of the robot "
+        "spec); implies --covariance",
+    )
+
+
+def _wheel_noise(args: argparse.Namespace, spec: RobotSpec) -> float | None:
+    """The wheel noise the covariance uses, None when no covariance is asked for."""
+    if not (args.covariance or args.wheel_noise is not None):
+        return None
+    k = spec.wheel_noise if args.wheel_noise is None else float(args.wheel_noise)
+    if k <= 0:
+        raise InputError(
+            f"--covariance needs a wheel noise: give --wheel-noise or set wheel_noise in "
+            f"the robot spec ({spec.name} has none)"
+        )
+    return k
+
+
+def _check_covariance_output(args: argparse.Namespace, dest: str) -> None:
+    outputs = args.outputs
+    if outputs.wanted(dest) and outputs.format(dest) != "csv":
+        raise InputError(
+            "--covariance writes covariance columns, which only a CSV trajectory has: "
+            "give --out TRAJ.csv"
+        )
 
 
 def _log_arguments(parser: argparse.ArgumentParser) -> None:
@@ -331,9 +384,13 @@ def run_log(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey odometry run``."""
     from robosurvey.io.logs import parse_columns, read_encoder_log
     from robosurvey.io.trajectories import trajectory_text
+    from robosurvey.odometry.uncertainty import integrate_with_covariance
 
     spec = resolve_robot(args.robot)
     _check_method(args.method)
+    noise = _wheel_noise(args, spec)
+    if noise is not None:
+        _check_covariance_output(args, "out")
     log = read_encoder_log(
         args.log,
         columns=parse_columns(args.columns) if args.columns else None,
@@ -347,19 +404,39 @@ def run_log(args: argparse.Namespace) -> int:
     if spec.encoder == "single" and log.cumulative:
         directions = np.column_stack([np.where(left < 0, -1, 1), np.where(right < 0, -1, 1)])
         left, right = np.abs(left), np.abs(right)
-    poses = integrate(left, right, spec, method=args.method, directions=directions)
+    covariances = None
+    if noise is None:
+        poses = integrate(left, right, spec, method=args.method, directions=directions)
+    else:
+        poses, covariances = integrate_with_covariance(
+            left, right, spec, method=args.method, directions=directions, wheel_noise=noise
+        )
     times = (
         log.times
         if log.times is not None
         else np.arange(len(poses), dtype=np.float64) * spec.interval
     )
     outputs = args.outputs
-    outputs.put("out", trajectory_text(outputs.format("out"), times, poses, method=args.method))
+    outputs.put(
+        "out",
+        trajectory_text(
+            outputs.format("out"), times, poses, method=args.method, covariances=covariances
+        ),
+    )
+    outputs.put_figure(
+        "plot", lambda: _trajectory_figure(poses, covariances, f"{args.log} ({args.method})")
+    )
     _report(log.issues, args.log)
     outputs.say(
         f"{args.log}: {log.summary()}; {len(poses)} poses written to {args.out}", to_stderr=True
     )
     return 0
+
+
+def _trajectory_figure(poses: Any, covariances: Any, title: str) -> Any:
+    from robosurvey.plot.odometry import trajectory_figure
+
+    return trajectory_figure(poses, covariances, title=title)
 
 
 def _report(issues: Sequence[Any], source: object, limit: int = 20) -> None:
@@ -397,24 +474,37 @@ def run_bag(args: argparse.Namespace) -> int:
     from robosurvey.io.bags import read_wheel_angles, write_odometry_bag
     from robosurvey.io.trajectories import trajectory_text
     from robosurvey.odometry.methods import integrate_travel
+    from robosurvey.odometry.uncertainty import pose_covariances
 
     spec = resolve_robot(args.robot)
     _check_method(args.method)
+    noise = _wheel_noise(args, spec)
+    if noise is not None:
+        _check_covariance_output(args, "out")
     angles = read_wheel_angles(args.bag, args.joint_states, args.left_joint, args.right_joint)
     d_left, d_right = spec.wheel_diameters
-    poses = integrate_travel(
-        np.diff(angles.left) * d_left / 2,
-        np.diff(angles.right) * d_right / 2,
-        spec.wheel_separation,
-        method=args.method,
-    )
+    travel = (np.diff(angles.left) * d_left / 2, np.diff(angles.right) * d_right / 2)
+    poses = integrate_travel(*travel, spec.wheel_separation, method=args.method)
+    covariances = None
+    if noise is not None:
+        covariances = pose_covariances(poses, *travel, spec.wheel_separation, noise)
     outputs = args.outputs
     if outputs.wanted("out"):
-        text = trajectory_text(outputs.format("out"), angles.times, poses, method=args.method)
+        text = trajectory_text(
+            outputs.format("out"),
+            angles.times,
+            poses,
+            method=args.method,
+            covariances=covariances,
+        )
         outputs.put("out", text)
     if args.write_odometry is not None:
         write_odometry_bag(
-            outputs.staging_folder("bag_out"), args.write_odometry, angles.times, poses
+            outputs.staging_folder("bag_out"),
+            args.write_odometry,
+            angles.times,
+            poses,
+            covariances=covariances,
         )
         outputs.say(
             f"odometry written to {outputs.location('bag_out')} on {args.write_odometry}",

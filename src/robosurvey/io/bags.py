@@ -3,6 +3,11 @@
 Reads ``sensor_msgs/msg/JointState`` messages from a rosbag2 directory or a ROS 1 ``.bag``
 (``rosbags.highlevel.AnyReader``), takes the two wheel joints' positions (wheel angles,
 radians), and writes ``nav_msgs/msg/Odometry`` messages into a new rosbag2.
+
+The pose covariance of an Odometry message is a row-major 6x6 over (x, y, z, rotation about
+x, about y, about z); a planar robot's (x, y, theta) covariance fills the x, y and yaw rows
+and columns (:func:`ros_pose_covariance`), the rest stays 0 (z, roll and pitch are fixed by
+the plane).
 """
 
 from __future__ import annotations
@@ -16,7 +21,20 @@ from numpy.typing import NDArray
 
 from robosurvey.errors import LogFormatError, RobosurveyError
 
-__all__ = ["WheelAngles", "read_wheel_angles", "write_odometry_bag"]
+__all__ = ["WheelAngles", "read_wheel_angles", "ros_pose_covariance", "write_odometry_bag"]
+
+_ROS_INDEX = (0, 1, 5)  # x, y, yaw in ROS's (x, y, z, roll, pitch, yaw)
+
+
+def ros_pose_covariance(compact: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(N, 36)`` row-major ROS pose covariances of ``(N, 6)`` compact (x, y, theta) ones
+    (:data:`robosurvey.odometry.uncertainty.COVARIANCE_COLUMNS`)."""
+    from robosurvey.odometry.uncertainty import covariance_matrices
+
+    planar = covariance_matrices(compact)
+    out = np.zeros((len(planar), 6, 6))
+    out[:, np.array(_ROS_INDEX)[:, None], np.array(_ROS_INDEX)] = planar
+    return out.reshape(len(planar), 36)
 
 
 def _rosbags() -> Any:
@@ -105,8 +123,10 @@ def write_odometry_bag(
     *,
     frame: str = "odom",
     child_frame: str = "base_link",
+    covariances: NDArray[np.float64] | None = None,
 ) -> None:
-    """Write ``nav_msgs/msg/Odometry`` messages (pose and planar velocity) into a new rosbag2.
+    """Write ``nav_msgs/msg/Odometry`` messages (pose and planar velocity) into a new rosbag2,
+    with ``(N, 6)`` compact pose ``covariances`` in their pose covariance (default zeros).
 
     Raises
     ------
@@ -119,6 +139,9 @@ def write_odometry_bag(
         raise LogFormatError(f"{str(out)!r} exists; choose a new directory for the output bag")
     store = typesys.get_typestore(typesys.Stores.ROS2_HUMBLE)
     t = store.types
+    pose_cov = (
+        np.zeros((len(times), 36)) if covariances is None else ros_pose_covariance(covariances)
+    )
     velocity = np.zeros((len(times), 3))
     if len(times) > 1:
         dt = np.maximum(np.diff(times), 1e-9)
@@ -146,7 +169,7 @@ def write_odometry_bag(
                             x=0.0, y=0.0, z=float(np.sin(theta / 2)), w=float(np.cos(theta / 2))
                         ),
                     ),
-                    covariance=np.zeros(36),
+                    covariance=pose_cov[k],
                 ),
                 twist=t["geometry_msgs/msg/TwistWithCovariance"](
                     twist=t["geometry_msgs/msg/Twist"](

@@ -62,9 +62,11 @@ __all__ = [
     "Ellipse",
     "covariance_matrices",
     "ellipse",
+    "ellipses",
     "estimate_wheel_noise",
     "integrate_with_covariance",
     "nees",
+    "point_covariances",
     "pose_covariances",
     "position_blocks",
 ]
@@ -419,32 +421,59 @@ def position_blocks(covariances: ArrayLike) -> Array:
     )
 
 
-def ellipse(covariance: ArrayLike, probability: float = 0.95) -> Ellipse:
-    """The ellipse holding a 2-D Gaussian position error with ``probability``, from the
-    position block of a compact (6,) covariance or a (2, 2) or (3, 3) one."""
+def ellipses(covariances: ArrayLike, probability: float = 0.95) -> Array:
+    """``(..., 3)`` semi-major axis [m], semi-minor axis [m] and the major axis' angle [rad]
+    of the ellipses holding a 2-D Gaussian position error with ``probability``, from compact
+    ``(..., 6)`` covariances or ``(..., 2, 2)`` / ``(..., 3, 3)`` matrices."""
     if not 0 < probability < 1:
         raise InputError(f"probability must be in (0, 1), got {probability!r}")
-    block = position_blocks(covariance)
-    if block.shape != (2, 2):
-        raise InputError(f"ellipse takes one covariance, got shape {np.shape(covariance)}")
-    values, vectors = np.linalg.eigh(block)
+    values, vectors = np.linalg.eigh(position_blocks(covariances))
     scale = -2.0 * math.log(1.0 - probability)
-    major_vector = vectors[:, 1]
-    return Ellipse(
-        major=math.sqrt(max(values[1], 0.0) * scale),
-        minor=math.sqrt(max(values[0], 0.0) * scale),
-        angle=math.atan2(major_vector[1], major_vector[0]),
-    )
+    out = np.empty((*values.shape[:-1], 3))
+    out[..., 0] = np.sqrt(np.maximum(values[..., 1], 0.0) * scale)
+    out[..., 1] = np.sqrt(np.maximum(values[..., 0], 0.0) * scale)
+    out[..., 2] = np.arctan2(vectors[..., 1, 1], vectors[..., 0, 1])
+    return out
+
+
+def ellipse(covariance: ArrayLike, probability: float = 0.95) -> Ellipse:
+    """The :func:`ellipses` of one covariance (compact (6,), or (2, 2) or (3, 3))."""
+    axes = ellipses(covariance, probability)
+    if axes.shape != (3,):
+        raise InputError(f"ellipse takes one covariance, got shape {np.shape(covariance)}")
+    return Ellipse(major=float(axes[0]), minor=float(axes[1]), angle=float(axes[2]))
+
+
+def point_covariances(covariances: ArrayLike, offsets: ArrayLike) -> Array:
+    """``(M, 2, 2)`` covariances of points carried by the robot: a point ``offsets`` (M, 2)
+    [m] from each pose's position, in world axes (the offset in the robot's frame turned by
+    the pose's heading), whose pose has the ``(M, 6)`` compact covariance. A heading error
+    turns the offset, so ``P = J P_pose J^T`` with ``J = [[1, 0, -o_y], [0, 1, o_x]]``."""
+    c = covariance_matrices(covariances)
+    o = np.asarray(offsets, dtype=np.float64)
+    if o.shape != (*c.shape[:-2], 2):
+        raise InputError(f"offsets must be {(*c.shape[:-2], 2)}, got {o.shape}")
+    jac = np.zeros((*o.shape[:-1], 2, 3))
+    jac[..., 0, 0] = jac[..., 1, 1] = 1.0
+    jac[..., 0, 2], jac[..., 1, 2] = -o[..., 1], o[..., 0]
+    out: Array = jac @ c @ np.swapaxes(jac, -1, -2)
+    return out
 
 
 def nees(errors: ArrayLike, covariances: ArrayLike) -> Array:
     """``e^T P^-1 e`` of ``(M, 2)`` position errors and their ``(M, 6)`` compact (or
     ``(M, 2, 2)``, ``(M, 3, 3)``) covariances: chi-square with 2 degrees of freedom when the
-    covariance is right."""
+    covariance is right. A singular covariance (the start pose's) gives 0 for a zero error and
+    infinity otherwise."""
     e = np.asarray(errors, dtype=np.float64)
     p = position_blocks(covariances)
-    solved = np.linalg.solve(p, e[..., None])[..., 0]
-    out: Array = np.sum(e * solved, axis=-1)
+    xx, xy, yy = p[..., 0, 0], p[..., 0, 1], p[..., 1, 1]
+    ex, ey = e[..., 0], e[..., 1]
+    det = xx * yy - xy * xy
+    quadratic = yy * ex * ex - 2 * xy * ex * ey + xx * ey * ey
+    regular = det > 0
+    out: Array = np.where((ex == 0) & (ey == 0), 0.0, np.inf)
+    np.divide(quadratic, det, out=out, where=regular)
     return out
 
 

@@ -8,6 +8,7 @@ from matplotlib.patches import Polygon, Rectangle
 from numpy.typing import NDArray
 
 from robosurvey.mission import MissionResult
+from robosurvey.plot.odometry import draw_ellipses
 
 __all__ = ["mission_figure"]
 
@@ -53,6 +54,20 @@ def mission_figure(result: MissionResult) -> Figure:
             ax.plot(*o.reported_point, "x", color="#d62728", ms=6, zorder=5)
     ax.plot([], [], "s", color="#2ca02c", label="object (found)")
     ax.plot([], [], "x", color="#d62728", label="reported position")
+    reported = [
+        (o.reported_point, o.covariance)
+        for o in result.objects
+        if o.reported_point is not None and o.covariance is not None
+    ]
+    if reported:
+        inside, found = result.ellipse_coverage or (0, 0)
+        draw_ellipses(
+            ax,
+            [point for point, _ in reported],
+            [[[xx, xy], [xy, yy]] for _, (xx, xy, yy) in reported],
+            color="#d62728",
+            label=f"95 % ellipse ({inside} of {found} hold the object)",
+        )
     if len(result.missed_cells):
         ax.plot([], [], "s", color="#f5b7b1", label="cell missed by drift")
     ax.set_aspect("equal")

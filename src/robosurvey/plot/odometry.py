@@ -6,21 +6,25 @@ from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.collections import EllipseCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from robosurvey.odometry.bounds import BoundRow
 from robosurvey.odometry.square import SquareResult
+from robosurvey.odometry.uncertainty import ellipses
 from robosurvey.robot import RobotSpec
 
 __all__ = [
     "bound_figure",
     "chassis_figure",
+    "draw_ellipses",
     "flowchart_figure",
     "left_turn_figure",
     "plot_trajectories",
     "square_figure",
+    "trajectory_figure",
 ]
 
 METHOD_COLORS = {
@@ -63,6 +67,71 @@ def plot_trajectories(
     ax.set_ylabel("y [m]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
+
+
+def draw_ellipses(
+    ax: Axes,
+    centres: ArrayLike,
+    covariances: ArrayLike,
+    *,
+    probability: float = 0.95,
+    color: str = "#1f77b4",
+    label: str | None = None,
+) -> None:
+    """The ``probability`` ellipses of ``(M, 2)`` positions with their ``(M, 6)`` compact (or
+    2x2, 3x3) covariances, outlined (:func:`robosurvey.odometry.uncertainty.ellipses`)."""
+    axes = ellipses(covariances, probability).reshape(-1, 3)
+    ax.add_collection(
+        EllipseCollection(
+            2 * axes[:, 0],
+            2 * axes[:, 1],
+            np.degrees(axes[:, 2]),
+            units="xy",
+            offsets=np.asarray(centres, dtype=np.float64).reshape(-1, 2),
+            offset_transform=ax.transData,
+            facecolors="none",
+            edgecolors=color,
+            linewidths=0.9,
+            zorder=4,
+        )
+    )
+    if label:
+        ax.plot([], [], "o", mfc="none", color=color, label=label)
+
+
+def trajectory_figure(
+    poses: NDArray[np.float64],
+    covariances: NDArray[np.float64] | None = None,
+    *,
+    title: str,
+    ellipses_drawn: int = 12,
+    probability: float = 0.95,
+) -> Figure:
+    """An odometry trajectory, start and end marked, with the ``probability`` position
+    ellipses of ``ellipses_drawn`` poses spread evenly along it when ``covariances`` are given."""
+    fig = Figure(figsize=(6.4, 5.4))
+    ax = fig.subplots()
+    ax.plot(poses[:, 0], poses[:, 1], color="black", lw=1.2, label="odometry")
+    ax.plot(*poses[0, :2], "o", color="#2ca02c", ms=6, label="start")
+    ax.plot(*poses[-1, :2], "s", color="#d62728", ms=6, label="end")
+    if covariances is not None and len(poses) > 1:
+        index = np.unique(np.linspace(0, len(poses) - 1, ellipses_drawn + 1).round().astype(int))
+        index = index[index > 0]
+        draw_ellipses(
+            ax,
+            poses[index, :2],
+            covariances[index],
+            probability=probability,
+            label=f"{probability:.0%} position ellipse",
+        )
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.autoscale_view()
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title(title, fontsize=9)
+    return fig
 
 
 def square_figure(result: SquareResult) -> Figure:
