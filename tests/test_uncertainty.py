@@ -192,7 +192,7 @@ def test_wheel_noise_estimated_from_repeated_runs():
     ]
     k = estimate_wheel_noise(runs, fine)
     assert k == pytest.approx(4e-5, rel=0.25)
-    with pytest.raises(ValueError, match="at least 2 runs"):
+    with pytest.raises(ValueError, match="a path driven at least 2 times"):
         estimate_wheel_noise(runs[:1], fine)
 
 

@@ -187,3 +187,32 @@ def test_cli_fit_and_validate(cli, tmp_path, assert_figure):
     assert status == 2 and "at least 2 data sets" in err
     status, _, err = cli("calibrate", "validate", "--sets", *SETS, "--methods", "magic")
     assert status == 2 and "unknown method 'magic'" in err
+
+
+def _set(name):
+    return read_optiodom(optiodom_runs(name))[2]
+
+
+def test_repeated_paths_are_told_by_their_encoders():
+    from robosurvey.odometry.runs import repeated_paths
+
+    runs = [r for name in ("square-231220200029", "ivanjko-231220200057") for r in _set(name)]
+    groups = repeated_paths(runs)
+    # the December squares: 3 clockwise, 3 counter-clockwise; Ivanjko's: 3 straights of 2 m,
+    # 3 turns clockwise, 3 counter-clockwise
+    assert sorted(len(g) for g in groups) == [3, 3, 3, 3, 3]
+    assert all(len({r.direction for r in g}) == 1 for g in groups if len(g) > 1 and g[0].side)
+    # a simulated path repeated is one group, whatever its truth's scatter
+    assert [len(g) for g in repeated_paths([runs[0]] * 4)] == [4]
+
+
+def test_held_out_ellipse_coverage_on_real_runs():
+    from robosurvey.odometry.validation import held_out_coverage
+
+    runs = [r for name in ("square-231220200029", "circular-231220200121") for r in _set(name)]
+    spec, _, _ = read_optiodom([optiodom_runs("square-231220200029")[0]])
+    rows = held_out_coverage(runs, spec, method="fit")
+    assert len(rows) == 12 and {r.path_type for r in rows} == {"square", "circular"}
+    assert all(1e-8 < r.wheel_noise < 1e-5 for r in rows)  # from the other set's repeats
+    assert all(r.inside == (r.end_nees <= 5.991464547107979) for r in rows)
+    assert all(0 <= r.sampled_inside <= 1 for r in rows)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -13,7 +14,15 @@ from robosurvey.odometry.methods import integrate
 from robosurvey.odometry.simulator import Simulation
 from robosurvey.robot import RobotSpec
 
-__all__ = ["DRIVE", "SPIN", "STILL", "TruthRun", "motion_breaks", "motion_classes"]
+__all__ = [
+    "DRIVE",
+    "SPIN",
+    "STILL",
+    "TruthRun",
+    "motion_breaks",
+    "motion_classes",
+    "repeated_paths",
+]
 
 STILL, DRIVE, SPIN = 0, 1, 2
 """Motion classes of an interval: both wheels still; both rolling the same way (lines and
@@ -224,3 +233,32 @@ def _stretches(classes: NDArray[np.int64]) -> list[tuple[int, int, int]]:
     """(class, first interval, end) of each stretch of one class."""
     starts = np.flatnonzero(np.diff(classes, prepend=-1)).tolist()
     return [(int(classes[a]), a, b) for a, b in itertools.pairwise([*starts, len(classes)])]
+
+
+def repeated_paths(runs: Sequence[TruthRun], *, tolerance: float = 0.05) -> list[list[TruthRun]]:
+    """The runs grouped into repetitions of one path: runs of one data set whose interval
+    counts and signed tick totals of each wheel differ from the group's first run's by at most
+    the fraction ``tolerance`` (of its interval count, and of its mean absolute tick total).
+
+    What a run drives is judged by its encoders, not its truth, whose scatter is what
+    repetition measures. A data set may hold several paths (UMBmark's two directions,
+    Ivanjko's straights and turns, two different free runs); a run that repeats none stays
+    alone.
+    """
+    groups: list[list[TruthRun]] = []
+    for run in runs:
+        totals = run.ticks.sum(axis=0)
+        for group in groups:
+            first = group[0]
+            reference = first.ticks.sum(axis=0)
+            scale = tolerance * float(np.mean(np.abs(reference)))
+            if (
+                (run.data_set or run.name) == (first.data_set or first.name)
+                and abs(len(run.ticks) - len(first.ticks)) <= tolerance * len(first.ticks)
+                and bool(np.all(np.abs(totals - reference) <= scale))
+            ):
+                group.append(run)
+                break
+        else:
+            groups.append([run])
+    return groups

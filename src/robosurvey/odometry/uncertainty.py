@@ -51,7 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from robosurvey.errors import InputError
 from robosurvey.odometry.methods import Block, integrate
-from robosurvey.odometry.runs import TruthRun
+from robosurvey.odometry.runs import TruthRun, repeated_paths
 from robosurvey.odometry.streaming import Odometry
 from robosurvey.robot import RobotSpec
 
@@ -482,23 +482,21 @@ def estimate_wheel_noise(
 ) -> float:
     """Chong and Kleeman's k [m] from repeated runs with ground truth.
 
-    Runs of one data set repeat one path; their end-position errors (truth minus odometry,
-    from the true start) scatter about the set's mean, which is the systematic part left by
-    the spec's calibration. With ``P_i`` the covariance each run's odometry predicts for
-    k = 1, the scatter is estimated by moments: ``k = sum |r_i|^2 / sum (1 - 1/n) tr P_i``,
-    ``r_i`` a run's error minus its set's mean, n the set's run count. Sets of one run carry
-    no scatter and are skipped.
+    Runs that repeat one path (:func:`~robosurvey.odometry.runs.repeated_paths`: one data
+    set, the same turn, length and displacement) have end-position errors (truth minus
+    odometry, from the true start) that scatter about their mean, which is the systematic part
+    left by the spec's calibration. With ``P_i`` the covariance each run's odometry predicts
+    for k = 1, the scatter is estimated by moments: ``k = sum |r_i|^2 / sum (1 - 1/n) tr P_i``,
+    ``r_i`` a run's error minus its group's mean, n the group's run count. Paths driven once
+    carry no scatter and are skipped.
 
     Raises
     ------
     InputError
-        No data set with at least two runs.
+        No path driven at least twice.
     """
-    by_set: dict[str, list[TruthRun]] = {}
-    for run in runs:
-        by_set.setdefault(run.data_set or run.name, []).append(run)
     scatter, predicted = 0.0, 0.0
-    for group in by_set.values():
+    for group in repeated_paths(runs):
         if len(group) < 2:
             continue
         errors, traces = [], []
@@ -518,5 +516,5 @@ def estimate_wheel_noise(
         scatter += float(np.sum(residuals**2))
         predicted += (1 - 1 / len(group)) * sum(traces)
     if predicted == 0:
-        raise InputError("estimating the wheel noise needs a data set of at least 2 runs")
+        raise InputError("estimating the wheel noise needs a path driven at least 2 times")
     return scatter / predicted

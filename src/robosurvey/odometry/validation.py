@@ -18,6 +18,11 @@ Methods (:data:`VALIDATION_METHODS`):
 The verdicts are computed by stated rules (:class:`Validation`): the best method is the one
 with the lowest median held-out APE over the path types asked for; a calibration makes a path
 type worse when its median held-out APE there exceeds the nominal spec's.
+
+:func:`held_out_coverage` checks the odometry's uncertainty the same way: the wheel noise is
+estimated from the training sets' repeated runs (:func:`~robosurvey.odometry.uncertainty.
+estimate_wheel_noise`, with the spec trained on them), and each held-out run's 95 % position
+ellipses are tested against its truth.
 """
 
 from __future__ import annotations
@@ -35,9 +40,23 @@ from robosurvey.odometry.evaluation import TrajectoryErrors, trajectory_errors
 from robosurvey.odometry.runs import TruthRun
 from robosurvey.odometry.trajectory_fit import fit_trajectories
 from robosurvey.odometry.umbmark import calibrate_recorded
+from robosurvey.odometry.uncertainty import (
+    CHI2_2D_95,
+    estimate_wheel_noise,
+    integrate_with_covariance,
+    nees,
+)
 from robosurvey.robot import RobotSpec
 
-__all__ = ["VALIDATION_METHODS", "Validation", "ValidationRow", "train", "validate"]
+__all__ = [
+    "VALIDATION_METHODS",
+    "CoverageRow",
+    "Validation",
+    "ValidationRow",
+    "held_out_coverage",
+    "train",
+    "validate",
+]
 
 
 def _umbmark(runs: Sequence[TruthRun], spec: RobotSpec) -> RobotSpec | None:
@@ -208,3 +227,79 @@ def validate(
                 )
     path_types = tuple(dict.fromkeys(r.path_type or "unknown" for r in runs))
     return Validation(rows=tuple(rows), methods=tuple(methods), path_types=path_types, specs=specs)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CoverageRow:
+    """One held-out run's 95 % ellipses against its truth.
+
+    ``wheel_noise`` the k estimated without the run's set [m]; ``end_nees`` the normalised
+    estimation error squared of the end position; ``sampled_inside`` the fraction of the
+    positions sampled every ``every`` intervals that lie inside their ellipse.
+    """
+
+    data_set: str
+    run: str
+    path_type: str
+    wheel_noise: float
+    end_nees: float
+    sampled_inside: float
+
+    @property
+    def inside(self) -> bool:
+        """Whether the true end position lies inside its 95 % ellipse."""
+        return self.end_nees <= CHI2_2D_95
+
+
+def held_out_coverage(
+    runs: Sequence[TruthRun],
+    spec: RobotSpec,
+    *,
+    method: str = "fit-scrub",
+    every: int = 20,
+    validation: Validation | None = None,
+) -> tuple[CoverageRow, ...]:
+    """Leave-one-set-out coverage of the 95 % position ellipses on real runs.
+
+    For each held-out set, ``method`` calibrates the spec on the other sets (taken from
+    ``validation`` when given), the wheel noise is estimated from the other sets' repeated
+    runs with that spec, and the held-out runs are integrated with their covariance from the
+    true start. Sets for which either is impossible are left out.
+    """
+    rows: list[CoverageRow] = []
+    for held in sorted({run.data_set for run in runs}):
+        training = [r for r in runs if r.data_set != held]
+        trained = (
+            validation.specs.get(held, {}).get(method)
+            if validation is not None and method in validation.methods
+            else train(method, training, spec)
+        )
+        if trained is None:
+            continue
+        try:
+            k = estimate_wheel_noise(training, trained)
+        except InputError:
+            continue
+        for run in (r for r in runs if r.data_set == held):
+            poses, covs = integrate_with_covariance(
+                run.ticks[:, 0],
+                run.ticks[:, 1],
+                trained,
+                directions=run.directions,
+                pose=(float(run.start[0]), float(run.start[1]), float(run.start[2])),
+                wheel_noise=k,
+            )
+            sampled = np.arange(every, len(poses), every)
+            errors = run.truth[:, :2] - poses[:, :2]
+            inside = nees(errors[sampled], covs[sampled]) <= CHI2_2D_95
+            rows.append(
+                CoverageRow(
+                    data_set=held,
+                    run=run.name,
+                    path_type=run.path_type or "unknown",
+                    wheel_noise=k,
+                    end_nees=float(nees(errors[-1:], covs[-1:])[0]),
+                    sampled_inside=float(np.mean(inside)) if sampled.size else float("nan"),
+                )
+            )
+    return tuple(rows)
