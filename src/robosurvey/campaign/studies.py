@@ -123,6 +123,43 @@ def _robot(default: str = "paper") -> Parameter:
     )
 
 
+_PLANNER = Parameter(
+    name="planner",
+    column="str",
+    default="probabilistic",
+    read=choice(tuple(PLANNERS)),
+    help=f"one of {', '.join(PLANNERS)}",
+)
+
+_ERROR_MODEL = (
+    Parameter(
+        name="ed", column="float", default=1.0, read=real(0, low_open=True), help="true D_R / D_L"
+    ),
+    Parameter(
+        name="eb",
+        column="float",
+        default=1.0,
+        read=real(0, low_open=True),
+        help="true / nominal wheelbase",
+    ),
+    Parameter(
+        name="slip",
+        column="float",
+        default=0.0,
+        read=real(0, 0.5),
+        help="std of each wheel's relative slip per interval",
+    ),
+)
+"""The true robot's systematic errors and slip (:class:`RobotErrors`), as the commands take
+them (``--ed``, ``--eb``, ``--slip``)."""
+
+
+def _turns(default: str, help: str) -> Parameter:
+    return Parameter(
+        name="turns", column="str", default=default, read=choice(TURN_KINDS), help=help
+    )
+
+
 _REPLICATE = Parameter(
     name="replicate",
     column="int",
@@ -187,21 +224,9 @@ SURVEY: Final = Study(
     help="one planner's path on one area, judged by its exact detection curve (robosurvey survey)",
     parameters=(
         *_area(),
-        Parameter(
-            name="planner",
-            column="str",
-            default="probabilistic",
-            read=choice(tuple(PLANNERS)),
-            help=f"one of {', '.join(PLANNERS)}",
-        ),
+        _PLANNER,
         _robot(),
-        Parameter(
-            name="turns",
-            column="str",
-            default="pivot",
-            read=choice(TURN_KINDS),
-            help="turn kind for the time model",
-        ),
+        _turns("pivot", "turn kind for the time model"),
         Parameter(
             name="trials",
             column="int",
@@ -285,13 +310,7 @@ MISSION: Final = Study(
     help="a surveying mission on the ground-truth simulator (robosurvey mission)",
     parameters=(
         *_area(),
-        Parameter(
-            name="planner",
-            column="str",
-            default="probabilistic",
-            read=choice(tuple(PLANNERS)),
-            help=f"one of {', '.join(PLANNERS)}",
-        ),
+        _PLANNER,
         _robot(),
         Parameter(
             name="built",
@@ -301,9 +320,7 @@ MISSION: Final = Study(
             label=robot_label,
             help="the robot as built (default: robot without its calibration multipliers)",
         ),
-        Parameter(
-            name="turns", column="str", default="pivot", read=choice(TURN_KINDS), help="turn kind"
-        ),
+        _turns("pivot", "turn kind"),
         Parameter(
             name="method",
             column="str",
@@ -311,23 +328,7 @@ MISSION: Final = Study(
             read=choice(tuple(METHODS)),
             help=f"odometry method, one of {', '.join(METHODS)}",
         ),
-        Parameter(
-            name="ed", column="float", default=1.0, read=real(0, low_open=True), help="D_R / D_L"
-        ),
-        Parameter(
-            name="eb",
-            column="float",
-            default=1.0,
-            read=real(0, low_open=True),
-            help="true / nominal wheelbase",
-        ),
-        Parameter(
-            name="slip",
-            column="float",
-            default=0.0,
-            read=real(0, 0.5),
-            help="std of each wheel's relative slip per interval",
-        ),
+        *_ERROR_MODEL,
         Parameter(
             name="bump_rate",
             column="float",
@@ -396,34 +397,8 @@ UMBMARK: Final = Study(
         _robot(),
         Parameter(name="side", column="float", default=4.0, read=length, help="square side [m]"),
         Parameter(name="runs", column="int", default=5, read=whole(1), help="runs per direction"),
-        Parameter(
-            name="ed",
-            column="float",
-            default=1.0,
-            read=real(0, low_open=True),
-            help="true D_R / D_L",
-        ),
-        Parameter(
-            name="eb",
-            column="float",
-            default=1.0,
-            read=real(0, low_open=True),
-            help="true / nominal wheelbase",
-        ),
-        Parameter(
-            name="slip",
-            column="float",
-            default=0.0,
-            read=real(0, 0.5),
-            help="std of each wheel's relative slip per interval",
-        ),
-        Parameter(
-            name="turns",
-            column="str",
-            default="spin",
-            read=choice(TURN_KINDS),
-            help="spin (on the spot, Borenstein) or pivot (on one wheel, the paper)",
-        ),
+        *_ERROR_MODEL,
+        _turns("spin", "spin (on the spot, Borenstein) or pivot (on one wheel, the paper)"),
         Parameter(
             name="iterations",
             column="int",
