@@ -409,3 +409,20 @@ def test_a_worker_of_another_version_refuses_the_chunk():
 
     with pytest.raises(VersionMismatchError, match=r"runs robosurvey .*, the campaign 0\.0\.1"):
         run_cases("survey", [], "0.0.1")
+
+
+def test_a_start_axis_reaches_the_planner_and_a_blocked_start_fails_alone(pool, tmp_path):
+    text = (
+        '[campaign]\nstudy = "survey"\n[fixed]\nrows = 4\ncols = 5\n'
+        '[axes]\nstart = ["0,0", "2,3", "9,9"]\n'
+    )
+    campaign = load_campaign(write(tmp_path, text))
+    run_campaign(campaign, tmp_path / "out", pool)
+    frame = read_results(tmp_path / "out").set_index("start")
+    grid = Grid(rows=4, cols=5, cell_size=0.3)
+    target = Target.from_text("0.5x0.25", cell_size=0.3)
+    for start in ((0, 0), (2, 3)):
+        e = compare_planners(grid, target, planners=["probabilistic"], start=start).evaluations[0]
+        assert frame.loc[f"{start[0]},{start[1]}", "expected_steps"] == e.expected_steps
+    assert frame.loc["0,0", "expected_steps"] != frame.loc["2,3", "expected_steps"]
+    assert frame.loc["9,9", "status"] == "failed" and "outside" in frame.loc["9,9", "error"]

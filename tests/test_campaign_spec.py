@@ -202,3 +202,12 @@ def test_constraints_that_exclude_everything_are_refused():
     campaign = parse(SWEEP.replace('["rows <= cols"]', '["rows > cols", "rows < cols"]'))
     with pytest.raises(InputError, match="no cases"):
         campaign.check_size(yes=True)
+
+
+def test_start_cells_read_as_text_or_arrays():
+    text = '[campaign]\nstudy = "survey"\n[axes]\nstart = ["1,2", [0, 3], "auto"]\n'
+    assert dict(parse(text).axes)["start"] == ("1,2", "0,3", "auto")
+    with pytest.raises(InputError, match="start = 'middle': must be ROW,COL"):
+        parse(text.replace('"auto"', '"middle"'))
+    with pytest.raises(InputError, match=r"start = \[-1, 0\]"):
+        parse(text.replace('"auto"', "[-1, 0]"))

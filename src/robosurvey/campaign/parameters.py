@@ -33,6 +33,7 @@ __all__ = [
     "object_sides",
     "real",
     "robot",
+    "start_cell",
     "whole",
 ]
 
@@ -146,6 +147,26 @@ def object_sides(value: Any, folder: Path) -> str:
         raise InputError(f"must be a string such as '0.5x0.25', got {value!r}")
     Target.from_text(value, cell_size=1.0)
     return value.strip()
+
+
+def start_cell(value: Any, folder: Path) -> str:
+    """A start cell ``"ROW,COL"`` (or the TOML array ``[ROW, COL]``), or ``"auto"``: the
+    planner picks it. Whether the cell is free is checked when the case runs."""
+    if value == "auto":
+        return "auto"
+    if isinstance(value, str):
+        parts = value.split(",")
+    elif isinstance(value, list):
+        parts = value
+    else:
+        parts = []
+    try:
+        row, col = (whole(0)(int(p) if isinstance(p, str) else p, folder) for p in parts)
+    except (ValueError, TypeError):
+        raise InputError(
+            f'must be ROW,COL (e.g. "0,0" or [0, 0]) or "auto", got {value!r}'
+        ) from None
+    return f"{row},{col}"
 
 
 def robot(value: Any, folder: Path) -> dict[str, str]:

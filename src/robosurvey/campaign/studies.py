@@ -26,10 +26,11 @@ from robosurvey.campaign.parameters import (
     real,
     robot,
     robot_label,
+    start_cell,
     whole,
 )
 from robosurvey.coverage.grid import Grid, Target
-from robosurvey.coverage.planners import PLANNERS
+from robosurvey.coverage.planners import PLANNERS, Start
 from robosurvey.errors import InputError, UnknownNameError
 from robosurvey.odometry.methods import METHODS
 from robosurvey.odometry.simulator import RobotErrors
@@ -176,6 +177,15 @@ def _grid_and_target(p: Mapping[str, Any]) -> tuple[Grid, Target]:
     return grid, target
 
 
+def _start(text: str | None) -> Start | None:
+    if text is None:
+        return None
+    if text == "auto":
+        return "auto"
+    row, col = text.split(",")
+    return int(row), int(col)
+
+
 def _spec(canonical: Mapping[str, str]) -> RobotSpec:
     return robot_from_toml(canonical["spec"], source=canonical["robot"])
 
@@ -196,6 +206,7 @@ def _survey(p: Mapping[str, Any], seed: int) -> dict[str, Any]:
         turn=p["turns"],
         trials=p["trials"],
         rng=seed,
+        start=_start(p["start"]),
     )
     e = comparison.evaluations[0]
     mc = e.montecarlo
@@ -225,6 +236,13 @@ SURVEY: Final = Study(
     parameters=(
         *_area(),
         _PLANNER,
+        Parameter(
+            name="start",
+            column="str",
+            default=None,
+            read=start_cell,
+            help='start cell "ROW,COL", or "auto" (default: 0,0, or the first free cell)',
+        ),
         _robot(),
         _turns("pivot", "turn kind for the time model"),
         Parameter(
