@@ -38,7 +38,7 @@ trials = 200
 [axes]
 rows = { from = 3, to = 6 }
 cols = { from = 3, to = 7 }
-object = ["0.5x0.25", "1x1"]
+object = ["0.5x0.25", "0.25x0.25"]
 planner = ["lawnmower", "floodfill", "probabilistic"]
 """
 """84 cases of a few milliseconds each, with a seeded Monte Carlo."""
@@ -133,8 +133,10 @@ def test_the_same_campaign_gives_the_same_numbers_in_any_order(reference, pool, 
     """Keys and seeds do not depend on the order of the axes, on chunking or on workers."""
     _, _, _, frame = reference
     reordered = SURVEY.replace(
-        'object = ["0.5x0.25", "1x1"]\nplanner = ["lawnmower", "floodfill", "probabilistic"]',
-        'planner = ["probabilistic", "floodfill", "lawnmower"]\nobject = ["1x1", "0.5x0.25"]',
+        'object = ["0.5x0.25", "0.25x0.25"]\n'
+        'planner = ["lawnmower", "floodfill", "probabilistic"]',
+        'planner = ["probabilistic", "floodfill", "lawnmower"]\n'
+        'object = ["0.25x0.25", "0.5x0.25"]',
     )
     assert reordered != SURVEY
     campaign = load_campaign(write(tmp_path, reordered))
@@ -293,8 +295,8 @@ def test_summary_intervals_are_mean_plus_minus_1_96_standard_errors(reference):
     _, folder, _, frame = reference
     summary = summarize(folder, by="planner")
     table = next(t for t in summary.tables if t.axis == "object")
-    row = next(r for r in table.rows if r.value == "1x1" and r.by == "floodfill")
-    values = frame[(frame["object"] == "1x1") & (frame["planner"] == "floodfill")][
+    row = next(r for r in table.rows if r.value == "0.25x0.25" and r.by == "floodfill")
+    values = frame[(frame["object"] == "0.25x0.25") & (frame["planner"] == "floodfill")][
         "expected_steps"
     ].to_numpy()
     half = Z95 * values.std(ddof=1) / np.sqrt(len(values))
