@@ -12,16 +12,18 @@ a long campaign, and writes a fresh results folder):
   from the workers' cores);
 - Dask: the campaign on a Dask LocalCluster of 2 workers against the local pool of 2.
 
-``make bench`` sweeps grids from 5 x 5 to 32 x 32 (rows <= cols, 378 grids x 3 planners, one
-object); ``--full`` sweeps the issue's 1830 grids (5 x 5 to 64 x 64, 5490 cases, a few
-minutes); ``--largest`` runs the 1830 grids for all five objects (27,450 cases) once on 2
-workers and reports its time against the ideal (the cases' compute time over 2 workers).
+``make bench`` sweeps grids from 5 x 5 to 16 x 16 (rows <= cols, 78 grids x 3 planners, one
+object, about a minute); ``--full`` times the issue's 1830 grids (5 x 5 to 64 x 64, 5490
+cases) on 2 workers against 1 (several minutes per run); ``--largest`` runs a UMBmark study of
+10,000 cases once on 2 workers and reports its time against the ideal (the cases' compute
+time over 2 workers).
 
-Run: ``.venv/bin/python benchmarks/campaign.py [--full] [--largest]``
+Run: ``.venv/bin/python benchmarks/campaign.py [--full | --largest]``
 """
 
 from __future__ import annotations
 
+import math
 import os
 import statistics
 import sys
@@ -33,8 +35,6 @@ from _bench import RUNS, Row, Target, main
 from robosurvey.campaign import DaskRunner, LocalPool, read_results, run_campaign
 from robosurvey.campaign.runners import Runner
 from robosurvey.campaign.spec import Campaign, parse_campaign
-
-OBJECTS = ("0x0", "0.25x0.25", "0.5x0.25", "0.5x0.5", "1x1")
 
 
 def sweep(last_side: int, objects: tuple[str, ...]) -> Campaign:
@@ -78,47 +78,62 @@ def loop_seconds(campaign: Campaign) -> float:
     return time.perf_counter() - start
 
 
-def rows(last_side: int = 32) -> list[Row]:
+def _timed_runs(campaign: Campaign, runners: dict[str, Runner], loop: bool) -> dict[str, list]:
+    """``RUNS`` rounds, each timing the in-process loop (if asked) and then every runner."""
+    if loop:
+        loop_seconds(campaign)  # warm this process's caches
+    for runner in runners.values():
+        campaign_seconds(campaign, runner)  # warm the workers'
+    out: dict[str, list] = {"load": [], "loop": [], **{k: [] for k in runners}, "cpu": []}
+    for _ in range(RUNS):
+        out["load"].append(os.getloadavg()[0])
+        if loop:
+            out["loop"].append(loop_seconds(campaign))
+        for name, runner in runners.items():
+            wall, cpu = campaign_seconds(campaign, runner)
+            out[name].append(wall)
+            if name == "1":
+                out["cpu"].append(cpu)
+    return out
+
+
+def _speedup_row(size: str, t: dict[str, list]) -> Row:
+    speedups = [a / b for a, b in zip(t["1"], t["2"], strict=True)]
+    return Row(
+        name=f"planner sweep campaign, {size}, 2 local workers",
+        unit="s",
+        figures=tuple(t["2"]),
+        reference="the same on 1 local worker",
+        references=tuple(t["1"]),
+        targets=(Target(on="ratio", at_most=1 / 1.7),),
+        note=f"speed-up (1 / ratio) best {max(speedups):.2f}x, median "
+        f"{statistics.median(speedups):.2f}x; 1-min load during the runs "
+        f"{min(t['load']):.2f}-{max(t['load']):.2f}",
+    )
+
+
+def rows(last_side: int = 16) -> list[Row]:
     campaign = sweep(last_side, ("0.5x0.5",))
     n = campaign.count()
     size = f"{n} cases ({n // 3} grids 5x5..{last_side}x{last_side} x 3 planners)"
-    one, two = LocalPool(1).start(), LocalPool(2).start()
-    dask = DaskRunner.local(2)
+    runners: dict[str, Runner] = {
+        "1": LocalPool(1).start(),
+        "2": LocalPool(2).start(),
+        "dask": DaskRunner.local(2),
+    }
     try:
-        loop_seconds(campaign)  # warm this process's caches
-        for runner in (one, two, dask):
-            campaign_seconds(campaign, runner)  # warm the workers'
-        loop, t1, cpu1, t2, td, loads = [], [], [], [], [], []
-        for _ in range(RUNS):
-            loads.append(os.getloadavg()[0])
-            loop.append(loop_seconds(campaign))
-            wall, cpu = campaign_seconds(campaign, one)
-            t1.append(wall)
-            cpu1.append(cpu)
-            t2.append(campaign_seconds(campaign, two)[0])
-            td.append(campaign_seconds(campaign, dask)[0])
+        t = _timed_runs(campaign, runners, loop=True)
     finally:
-        for runner in (one, two, dask):
+        for runner in runners.values():
             runner.close()
-    speedups = [a / b for a, b in zip(t1, t2, strict=True)]
-    load_note = f"1-min load during the runs {min(loads):.2f}-{max(loads):.2f}"
     return [
-        Row(
-            name=f"planner sweep campaign, {size}, 2 local workers",
-            unit="s",
-            figures=tuple(t2),
-            reference="the same on 1 local worker",
-            references=tuple(t1),
-            targets=(Target(on="ratio", at_most=1 / 1.7),),
-            note=f"speed-up (1 / ratio) best {max(speedups):.2f}x, median "
-            f"{statistics.median(speedups):.2f}x; {load_note}",
-        ),
+        _speedup_row(size, t),
         Row(
             name=f"campaign overhead per case, {size}, 1 local worker",
             unit="ms",
-            figures=tuple((a - b) / n * 1e3 for a, b in zip(t1, loop, strict=True)),
+            figures=tuple((a - b) / n * 1e3 for a, b in zip(t["1"], t["loop"], strict=True)),
             reference="compute per case (the cases called in one process)",
-            references=tuple(b / n * 1e3 for b in loop),
+            references=tuple(b / n * 1e3 for b in t["loop"]),
             targets=(Target(on="figure", at_most=5.0),),
             note="campaign wall time on 1 worker less the in-process loop, over the cases: "
             "keys, chunks sent and received, Parquet batches, bookkeeping",
@@ -126,9 +141,9 @@ def rows(last_side: int = 32) -> list[Row]:
         Row(
             name=f"campaign driver CPU per case, {size}, 1 local worker",
             unit="ms",
-            figures=tuple(c / n * 1e3 for c in cpu1),
+            figures=tuple(c / n * 1e3 for c in t["cpu"]),
             reference="compute per case (the cases called in one process)",
-            references=tuple(b / n * 1e3 for b in loop),
+            references=tuple(b / n * 1e3 for b in t["loop"]),
             targets=(Target(on="figure", at_most=5.0),),
             note="CPU time of the process that runs the campaign, over the cases: what the "
             "engine takes from the cores the workers run on",
@@ -136,42 +151,73 @@ def rows(last_side: int = 32) -> list[Row]:
         Row(
             name=f"planner sweep campaign, {size}, Dask LocalCluster of 2",
             unit="s",
-            figures=tuple(td),
+            figures=tuple(t["dask"]),
             reference="the same on the local pool of 2",
-            references=tuple(t2),
+            references=tuple(t["2"]),
         ),
     ]
 
 
-def largest() -> list[Row]:
-    """The 1830 grids for every object, once, on 2 local workers."""
-    campaign = sweep(64, OBJECTS)
+def full() -> list[Row]:
+    """The issue's sweep, 1830 grids (one object): 2 local workers against 1."""
+    campaign = sweep(64, ("0.5x0.5",))
+    n = campaign.count()
+    runners: dict[str, Runner] = {"1": LocalPool(1).start(), "2": LocalPool(2).start()}
+    try:
+        t = _timed_runs(campaign, runners, loop=False)
+    finally:
+        for runner in runners.values():
+            runner.close()
+    return [_speedup_row(f"{n} cases (1830 grids 5x5..64x64 x 3 planners)", t)]
+
+
+def largest(models: int = 10_000) -> list[Row]:
+    """A UMBmark study over ``models`` error models and noise seeds, once, on 2 workers."""
+    per_axis = round(math.sqrt(models / 25))
+    text = f"""
+[campaign]
+study = "umbmark"
+name = "umbmark-study"
+limit = {models * 2}
+[fixed]
+slip = 0.002
+turns = "pivot"
+[axes]
+ed = {{ from = 0.999, to = 1.001, count = {per_axis} }}
+eb = {{ from = 0.99, to = 1.01, count = {per_axis} }}
+replicate = {{ from = 0, to = 24 }}
+"""
+    campaign = parse_campaign(text, folder=Path("."), default_name="umbmark-study")
     n = campaign.count()
     pool = LocalPool(2).start()
     try:
         with tempfile.TemporaryDirectory() as folder:
             load = os.getloadavg()[0]
             start = time.perf_counter()
-            run_campaign(campaign, Path(folder) / "out", pool)
+            run = run_campaign(campaign, Path(folder) / "out", pool)
             seconds = time.perf_counter() - start
             compute = float(read_results(Path(folder) / "out")["seconds"].sum())
     finally:
         pool.close()
     return [
         Row(
-            name=f"largest campaign run here: {n} cases (1830 grids x 5 objects x 3 planners), "
-            "2 local workers, cold start",
+            name=f"largest campaign run here: UMBmark over {n} cases ({per_axis} x "
+            f"{per_axis} error models x 25 noise seeds), 2 local workers",
             unit="s",
             figures=(seconds,),
             reference="ideal: the cases' compute time over 2 workers",
             references=(compute / 2,),
-            note=f"{n / seconds:.0f} cases/s; 1-min load at the start {load:.2f}",
+            note=f"{n / seconds:.0f} cases/s, {run.progress.failed} failed; 1-min load at the "
+            f"start {load:.2f}",
         )
     ]
 
 
 if __name__ == "__main__":
-    if "--largest" in sys.argv[1:]:
+    args = sys.argv[1:]
+    if "--largest" in args:
         main(largest)
+    elif "--full" in args:
+        main(full)
     else:
-        main(lambda: rows(64 if "--full" in sys.argv[1:] else 32))
+        main(rows)
