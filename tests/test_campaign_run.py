@@ -428,3 +428,30 @@ def test_a_start_axis_reaches_the_planner_and_a_blocked_start_fails_alone(pool, 
         assert frame.loc[f"{start[0]},{start[1]}", "expected_steps"] == e.expected_steps
     assert frame.loc["0,0", "expected_steps"] != frame.loc["2,3", "expected_steps"]
     assert frame.loc["9,9", "status"] == "failed" and "outside" in frame.loc["9,9", "error"]
+
+
+def test_a_sweep_campaign_gives_the_margins_of_sweep_grids(pool, tmp_path):
+    """The report's full sweep is a campaign: it must give sweep_grids' margins exactly."""
+    from robosurvey.coverage.survey import SweepResult, sweep_grids
+
+    text = """
+[campaign]
+study = "survey"
+where = ["rows <= cols"]
+[fixed]
+object = "0.5x0.25"
+cell = 0.3
+[axes]
+rows = { from = 4, to = 7 }
+cols = { from = 4, to = 7 }
+planner = ["lawnmower", "floodfill", "probabilistic"]
+"""
+    run_campaign(load_campaign(write(tmp_path, text)), tmp_path / "out", pool)
+    expected: dict = {}
+    for row in read_results(tmp_path / "out").itertuples():
+        expected.setdefault((row.rows, row.cols), {})[row.planner] = row.expected_steps
+    target = Target.from_text("0.5x0.25", cell_size=0.3)
+    from_campaign = SweepResult.from_expected_steps(target, expected)
+    direct = sweep_grids(target, range(4, 8), cell_size=0.3)
+    assert from_campaign.margins == direct.margins and len(direct.margins) == 10
+    assert from_campaign.to_dict() == direct.to_dict()

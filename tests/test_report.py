@@ -79,6 +79,19 @@ def test_report_numbers_equal_the_commands(capsys, results):
     )
     mine = results["umbmark"]["one wheel, no noise"]
     assert mine["before"] == umbmark["before"] and mine["after"] == umbmark["after"]
+    # the table's row of the same case comes from the campaign umbmark-simulated
+    (row,) = [c for c in results["umbmark"]["simulated"] if c["case"] == "one wheel, no noise"]
+    assert row["emax_syst_before_m"] == umbmark["before"]["emax_syst_m"]
+    assert row["emax_syst_after_m"] == umbmark["after"]["emax_syst_m"]
+    # and the square sweep (the campaign planner-sweep) equals `survey` on the same area
+    swept = cli_json(capsys, "survey", "--rows", "8", "--cols", "8", "--trials", "0")
+    (record,) = [
+        s for s in results["sweep"] if s["side"] == 8 and s["object_cells"] == [0.5, 0.25]
+    ]
+    for planner in swept["planners"]:
+        mine = record[planner["name"]]
+        assert mine["expected_steps"] == planner["expected_detection_steps"]
+        assert mine["expected_s"] == planner["expected_detection_s"]
     mission = cli_json(
         capsys, "mission", "--ed", "1.001", "--eb", "0.995", "--objects", "20", "--seed", "1"
     )

@@ -32,8 +32,8 @@ import math
 import operator
 import re
 import tomllib
-from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Final
 
@@ -149,6 +149,8 @@ class Campaign:
         Cases allowed without ``--yes``.
     source
         The campaign file's text, stored beside the results.
+    folder
+        Where files the campaign names are found (the campaign file's folder).
     """
 
     name: str
@@ -158,6 +160,36 @@ class Campaign:
     where: tuple[Constraint, ...]
     limit: int
     source: str
+    folder: Path = Path(".")
+
+    def replaced(
+        self,
+        *,
+        axes: Mapping[str, Sequence[Any]] | None = None,
+        fixed: Mapping[str, Any] | None = None,
+    ) -> Campaign:
+        """This campaign with some axes given other values and some fixed values changed,
+        each checked as in a file (the report's quick mode shrinks its sweeps this way).
+        :attr:`source` stays the file's text.
+
+        Raises
+        ------
+        InputError
+            A name that is not an axis (for ``axes``) or not a fixed parameter (for
+            ``fixed``), or a value its parameter does not allow.
+        """
+        names = [name for name, _ in self.axes]
+        new_axes = dict(self.axes)
+        for name, values in (axes or {}).items():
+            if name not in names:
+                raise InputError(f"{name} is not an axis of this campaign ({', '.join(names)})")
+            new_axes[name] = _axis_values(self.study, name, list(values), self.folder)
+        new_fixed = dict(self.fixed)
+        for name, value in (fixed or {}).items():
+            if name not in new_fixed:
+                raise InputError(f"{name} is not a fixed parameter of this campaign")
+            new_fixed[name] = self.study.parameter(name).canonical(value, self.folder)
+        return replace(self, axes=tuple((n, new_axes[n]) for n in names), fixed=new_fixed)
 
     @property
     def combinations(self) -> int:
@@ -287,6 +319,7 @@ def parse_campaign(text: str, *, folder: Path, default_name: str = "campaign") -
         where=where,
         limit=limit,
         source=text,
+        folder=folder,
     )
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -343,6 +343,19 @@ class SweepResult:
     target: Target
     margins: dict[tuple[int, int], float]
 
+    @classmethod
+    def from_expected_steps(
+        cls, target: Target, expected: Mapping[tuple[int, int], Mapping[str, float]]
+    ) -> SweepResult:
+        """The margins from each grid's exact expected detection step per planner
+        (``expected[(rows, cols)]["lawnmower"]``, ``...["floodfill"]``,
+        ``...["probabilistic"]``), however they were computed (here, or by a campaign)."""
+        margins = {}
+        for grid, e in expected.items():
+            base = min(e["lawnmower"], e["floodfill"])
+            margins[grid] = (base - e["probabilistic"]) / base
+        return cls(target=target, margins=margins)
+
     @property
     def not_better(self) -> int:
         """Grids where the probabilistic planner does not win (point object: loses)."""
@@ -371,17 +384,15 @@ class SweepResult:
 def sweep_grids(target: Target, sides: range, *, cell_size: float = 1.0) -> SweepResult:
     """Every grid ``rows x cols`` with ``rows <= cols`` taken from ``sides`` (planners plan a
     transposed grid as the transpose, so the rest is the same). ``target`` is in metres."""
-    margins = {}
+    expected: dict[tuple[int, int], dict[str, float]] = {}
     for rows in sides:
         for cols in sides:
             if cols < rows:
                 continue
             grid = Grid(rows=rows, cols=cols, cell_size=cell_size)
-            e = {}
+            e = expected.setdefault((rows, cols), {})
             for name in PLANNERS:
                 cells = plan(name, grid, target)
                 p = detection_probabilities(cells, grid, target)
                 e[name] = expected_value(p, np.arange(len(p), dtype=np.float64))
-            base = min(e["lawnmower"], e["floodfill"])
-            margins[(rows, cols)] = (base - e["probabilistic"]) / base
-    return SweepResult(target=target, margins=margins)
+    return SweepResult.from_expected_steps(target, expected)

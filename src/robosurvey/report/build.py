@@ -12,6 +12,7 @@ from matplotlib.figure import Figure
 from tqdm import tqdm
 
 from robosurvey import __version__
+from robosurvey.campaign.runners import LocalPool
 from robosurvey.io.atomic import write_bytes_atomic
 from robosurvey.io.results import dumps
 from robosurvey.report.html import Page, figure_png
@@ -29,6 +30,9 @@ class ReportOptions:
     seed: int = 1
     progress: bool = False
     data_dir: Path | None = None
+    workers: int | None = None
+    """Worker processes of the report's campaigns (:mod:`robosurvey.report.campaigns`);
+    default one per core."""
 
 
 @dataclass
@@ -39,6 +43,14 @@ class Report:
     page: Page = field(default_factory=lambda: Page("robosurvey report"))
     figures: dict[str, bytes] = field(default_factory=dict)
     results: dict[str, Any] = field(default_factory=dict)
+    _pool: LocalPool | None = None
+
+    def pool(self) -> LocalPool:
+        """The local process pool the report's campaigns run on (started on first use,
+        stopped by :func:`run_sections`)."""
+        if self._pool is None:
+            self._pool = LocalPool(self.options.workers).start()
+        return self._pool
 
     def figure(self, name: str, fig: Figure, caption: str) -> None:
         """Add a figure to the page and as ``name.png`` beside it."""
@@ -62,10 +74,15 @@ def run_sections(options: ReportOptions, sections: list[Section]) -> Report:
         f"{' in quick mode (reduced Monte Carlo and sweeps)' if options.quick else ''}; every "
         "number on it is in <code>results.json</code> beside it."
     )
-    for section in tqdm(
-        sections, desc="report", unit="section", disable=not options.progress, leave=False
-    ):
-        section(report)
+    try:
+        for section in tqdm(
+            sections, desc="report", unit="section", disable=not options.progress, leave=False
+        ):
+            section(report)
+    finally:
+        if report._pool is not None:
+            report._pool.close()
+            report._pool = None
     report.results["meta"] = {
         "version": __version__,
         "seed": options.seed,

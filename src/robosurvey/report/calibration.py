@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -12,7 +13,6 @@ from robosurvey.io.optiodom import read_optiodom
 from robosurvey.odometry.calibration import calibrate_lsq
 from robosurvey.odometry.simulator import RobotErrors
 from robosurvey.odometry.umbmark import (
-    UmbmarkCalibration,
     calibrate_recorded,
     calibrate_simulated,
     simulate_umbmark,
@@ -20,8 +20,9 @@ from robosurvey.odometry.umbmark import (
 )
 from robosurvey.plot.umbmark import umbmark_figure
 from robosurvey.report.build import Report
+from robosurvey.report.campaigns import campaign_rows, report_campaign
 from robosurvey.report.html import table
-from robosurvey.robot import PAPER_ROBOT, TurnKind
+from robosurvey.robot import PAPER_ROBOT
 
 __all__ = ["REAL_SIZE", "SLIP", "umbmark_sections"]
 
@@ -33,15 +34,10 @@ DATA = optiodom_set("square-230620202317")
 """The real runs (shipped with the package); ``ReportOptions.data_dir`` overrides."""
 
 
-def _row(name: str, r: UmbmarkCalibration) -> list[object]:
-    return [
-        name,
-        r.before.emax_syst * 100,
-        r.after.emax_syst * 100,
-        r.improvement,
-        r.corrected.right_scale / r.corrected.left_scale,
-        r.corrected.wheel_separation / PAPER_ROBOT.wheel_separation,
-    ]
+def _label(turns: str, slip: float, iterations: int) -> str:
+    kind = "one wheel" if turns == "pivot" else "on the spot"
+    noise = "no noise" if slip == 0 else f"slip {slip * 100:g} %"
+    return f"{kind}, {noise}" + (f", {iterations} iterations" if iterations > 1 else "")
 
 
 def umbmark_sections(report: Report) -> None:
@@ -57,24 +53,38 @@ def umbmark_sections(report: Report) -> None:
         "nearest its goal), so a calibrated robot really drives a better square."
     )
     results = report.results.setdefault("umbmark", {})
-    runs = []
-    cases: tuple[tuple[str, RobotErrors, TurnKind, int], ...] = (
-        ("one wheel, no noise", REAL_SIZE, "pivot", 1),
-        ("one wheel, no noise, 3 iterations", REAL_SIZE, "pivot", 3),
-        ("on the spot, no noise", REAL_SIZE, "spin", 1),
-        (
-            "one wheel, slip 0.2 %",
-            RobotErrors(ed=REAL_SIZE.ed, eb=REAL_SIZE.eb, slip=SLIP),
-            "pivot",
-            1,
-        ),
-    )
-    for label, errors, turns, iterations in cases:
-        result = calibrate_simulated(
-            PAPER_ROBOT, errors=errors, turns=turns, iterations=iterations, rng=opts.seed
+    # the table: the campaign umbmark-simulated (turn kind x slip x iterations), seeded from
+    # its cases' keys and the report's seed; the figure's case in full, as the command runs it
+    first = calibrate_simulated(PAPER_ROBOT, errors=REAL_SIZE, turns="pivot", rng=opts.seed)
+    results["one wheel, no noise"] = first.to_dict()
+    campaign = report_campaign("umbmark-simulated").replaced(fixed={"replicate": opts.seed})
+    frame = campaign_rows(report, campaign).set_index(["turns", "slip", "iterations"])
+    axes = dict(campaign.axes)
+    simulated = []
+    for turns, slip, iterations in itertools.product(
+        axes["turns"], axes["slip"], axes["iterations"]
+    ):
+        row = frame.loc[(turns, slip, iterations)]
+        simulated.append(
+            {
+                "case": _label(turns, slip, iterations),
+                "turns": turns,
+                "slip": slip,
+                "iterations": iterations,
+                "seed": int(row["seed"]),
+                **{
+                    m: float(row[m])
+                    for m in (
+                        "emax_syst_before_m",
+                        "emax_syst_after_m",
+                        "improvement",
+                        "ed_found",
+                        "eb_found",
+                    )
+                },
+            }
         )
-        results[label] = result.to_dict()
-        runs.append((label, result))
+    results["simulated"] = simulated
     floor = simulate_umbmark(PAPER_ROBOT, errors=RobotErrors(), turns="pivot")
     results["quantization_floor_m"] = floor.emax_syst
     page.raw(
@@ -87,7 +97,19 @@ def umbmark_sections(report: Report) -> None:
                 "E_d found",
                 "E_b found",
             ],
-            [_row(label, r) for label, r in runs],
+            [
+                [
+                    c["case"],
+                    c["emax_syst_before_m"] * 100,
+                    c["emax_syst_after_m"] * 100,
+                    c["improvement"],
+                    c["ed_found"],
+                    c["eb_found"],
+                ]
+                for c in simulated
+            ],
+            caption="the campaign umbmark-simulated (robosurvey campaign run on "
+            "src/robosurvey/report/campaigns/umbmark-simulated.toml)",
         )
     )
     page.text(
@@ -99,7 +121,6 @@ def umbmark_sections(report: Report) -> None:
         "a heading error of up to that step that changes from turn to turn, as large as the "
         "errors under test; turning on one wheel keeps the stopped wheel exact."
     )
-    first = runs[0][1]
     report.figure(
         "umbmark_simulated",
         umbmark_figure(

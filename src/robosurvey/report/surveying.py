@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -11,7 +12,7 @@ from robosurvey.coverage.grid import Grid, Target
 from robosurvey.coverage.objects import objects_meet_box
 from robosurvey.coverage.planners import PLANNERS, plan
 from robosurvey.coverage.strips import strip_widths
-from robosurvey.coverage.survey import SurveyComparison, compare_planners, sweep_grids
+from robosurvey.coverage.survey import SurveyComparison, SweepResult, compare_planners
 from robosurvey.plot.coverage import (
     comparison_figure,
     grid_figure,
@@ -22,6 +23,7 @@ from robosurvey.plot.coverage import (
     traversal_figure,
 )
 from robosurvey.report.build import Report
+from robosurvey.report.campaigns import campaign_rows, report_campaign
 from robosurvey.report.html import table
 
 __all__ = ["SURVEY_TRIALS", "model_figures", "paper_areas", "planner_sweep"]
@@ -265,41 +267,42 @@ def model_figures(report: Report) -> None:
 
 
 def planner_sweep(report: Report) -> None:
-    """The planners compared across grid sizes and object sizes."""
+    """The planners compared across grid sizes and object sizes: the campaigns
+    ``planner-sweep`` and ``planner-sweep-full`` (:mod:`robosurvey.report.campaigns`)."""
     opts = report.options
     page = report.page
     page.section("sweep", "The planners across areas and objects (beyond the paper)")
-    sides = [5, 8, 12] if opts.quick else [5, 6, 8, 10, 12, 16, 24, 32, 48, 64]
-    objects = [(0.0, 0.0), (0.25, 0.25), (0.5, 0.25), (0.5, 0.5), (1.0, 1.0)]
+    campaign = report_campaign("planner-sweep")
+    if opts.quick:
+        campaign = campaign.replaced(axes={"rows": [5, 8, 12], "cols": [5, 8, 12]})
+    axes = dict(campaign.axes)
+    sides = list(axes["rows"])
+    frame = campaign_rows(report, campaign).set_index(["object", "rows", "planner"])
+    measured = ("expected_steps", "expected_s", "efficiency", "efficiency_time")
     margins: dict[str, list[float]] = {}
     rows = []
     records = []
-    for dx, dy in objects:
+    for text in axes["object"]:
+        dx, dy = (float(v) for v in text.split("x"))
         label = f"{dx:g} x {dy:g}" if dx or dy else "point"
-        target = Target.in_cells(dx, dy, cell_size=CELL)
         margins[label] = []
         for n in sides:
-            grid = Grid(rows=n, cols=n, cell_size=CELL)
-            comparison = compare_planners(grid, target, trials=0)
-            e = {ev.name: ev for ev in comparison.evaluations}
-            base = min(e["lawnmower"].expected_steps, e["floodfill"].expected_steps)
-            margin = (base - e["probabilistic"].expected_steps) / base
+            e: dict[str, dict[str, float]] = {
+                name: {m: float(frame.loc[(text, n, name), m]) for m in measured}
+                for name in PLANNERS
+            }
+            base = min(e["lawnmower"]["expected_steps"], e["floodfill"]["expected_steps"])
+            margin = (base - e["probabilistic"]["expected_steps"]) / base
             margins[label].append(margin)
-            record = {"object_cells": [dx, dy], "side": n, "limit_steps": comparison.limit_steps}
-            for name in PLANNERS:
-                record[name] = {
-                    "expected_steps": e[name].expected_steps,
-                    "expected_s": e[name].expected_s,
-                    "efficiency": e[name].efficiency,
-                    "efficiency_time": e[name].efficiency_time,
-                }
-            records.append(record)
+            limit = float(frame.loc[(text, n, "lawnmower"), "limit_steps"])
+            record: dict[str, Any] = {"object_cells": [dx, dy], "side": n, "limit_steps": limit}
+            records.append({**record, **e})
             if n in (8, sides[-1]):
                 rows.append(
                     [label, f"{n} x {n}"]
-                    + [e[name].expected_steps for name in PLANNERS]
-                    + [e[name].expected_s for name in PLANNERS]
-                    + [e["probabilistic"].efficiency, margin * 100]
+                    + [e[name]["expected_steps"] for name in PLANNERS]
+                    + [e[name]["expected_s"] for name in PLANNERS]
+                    + [e["probabilistic"]["efficiency"], margin * 100]
                 )
     report.results["sweep"] = records
     report.figure(
@@ -333,10 +336,17 @@ def planner_sweep(report: Report) -> None:
         return
     # every rectangular grid of the issue's range, for the smallest required object and the
     # default one (benchmarks/planner_sweep.py runs all five objects)
-    full = [
-        sweep_grids(Target.in_cells(dx, dy, cell_size=CELL), range(5, 65), cell_size=CELL)
-        for dx, dy in ((0.25, 0.25), (0.5, 0.25))
-    ]
+    wide = report_campaign("planner-sweep-full")
+    swept = campaign_rows(report, wide)
+    full = []
+    for text in dict(wide.axes)["object"]:
+        expected: dict[tuple[int, int], dict[str, float]] = {}
+        for row in swept[swept["object"] == text].itertuples():
+            expected.setdefault((int(row.rows), int(row.cols)), {})[str(row.planner)] = float(
+                row.expected_steps
+            )
+        target = Target.from_text(text, cell_size=CELL)
+        full.append(SweepResult.from_expected_steps(target, expected))
     report.results["full_sweep"] = [
         {**f.to_dict(), "object_cells": [f.target.dx / CELL, f.target.dy / CELL]} for f in full
     ]
