@@ -38,7 +38,7 @@ trials = 200
 [axes]
 rows = { from = 3, to = 6 }
 cols = { from = 3, to = 7 }
-object = ["0.5x0.25", "1x1"]
+object = ["0.5x0.25", "0.25x0.25"]
 planner = ["lawnmower", "floodfill", "probabilistic"]
 """
 """84 cases of a few milliseconds each, with a seeded Monte Carlo."""
@@ -133,8 +133,10 @@ def test_the_same_campaign_gives_the_same_numbers_in_any_order(reference, pool, 
     """Keys and seeds do not depend on the order of the axes, on chunking or on workers."""
     _, _, _, frame = reference
     reordered = SURVEY.replace(
-        'object = ["0.5x0.25", "1x1"]\nplanner = ["lawnmower", "floodfill", "probabilistic"]',
-        'planner = ["probabilistic", "floodfill", "lawnmower"]\nobject = ["1x1", "0.5x0.25"]',
+        'object = ["0.5x0.25", "0.25x0.25"]\n'
+        'planner = ["lawnmower", "floodfill", "probabilistic"]',
+        'planner = ["probabilistic", "floodfill", "lawnmower"]\n'
+        'object = ["0.25x0.25", "0.5x0.25"]',
     )
     assert reordered != SURVEY
     campaign = load_campaign(write(tmp_path, reordered))
@@ -293,8 +295,8 @@ def test_summary_intervals_are_mean_plus_minus_1_96_standard_errors(reference):
     _, folder, _, frame = reference
     summary = summarize(folder, by="planner")
     table = next(t for t in summary.tables if t.axis == "object")
-    row = next(r for r in table.rows if r.value == "1x1" and r.by == "floodfill")
-    values = frame[(frame["object"] == "1x1") & (frame["planner"] == "floodfill")][
+    row = next(r for r in table.rows if r.value == "0.25x0.25" and r.by == "floodfill")
+    values = frame[(frame["object"] == "0.25x0.25") & (frame["planner"] == "floodfill")][
         "expected_steps"
     ].to_numpy()
     half = Z95 * values.std(ddof=1) / np.sqrt(len(values))
@@ -409,3 +411,47 @@ def test_a_worker_of_another_version_refuses_the_chunk():
 
     with pytest.raises(VersionMismatchError, match=r"runs robosurvey .*, the campaign 0\.0\.1"):
         run_cases("survey", [], "0.0.1")
+
+
+def test_a_start_axis_reaches_the_planner_and_a_blocked_start_fails_alone(pool, tmp_path):
+    text = (
+        '[campaign]\nstudy = "survey"\n[fixed]\nrows = 4\ncols = 5\n'
+        '[axes]\nstart = ["0,0", "2,3", "9,9"]\n'
+    )
+    campaign = load_campaign(write(tmp_path, text))
+    run_campaign(campaign, tmp_path / "out", pool)
+    frame = read_results(tmp_path / "out").set_index("start")
+    grid = Grid(rows=4, cols=5, cell_size=0.3)
+    target = Target.from_text("0.5x0.25", cell_size=0.3)
+    for start in ((0, 0), (2, 3)):
+        e = compare_planners(grid, target, planners=["probabilistic"], start=start).evaluations[0]
+        assert frame.loc[f"{start[0]},{start[1]}", "expected_steps"] == e.expected_steps
+    assert frame.loc["0,0", "expected_steps"] != frame.loc["2,3", "expected_steps"]
+    assert frame.loc["9,9", "status"] == "failed" and "outside" in frame.loc["9,9", "error"]
+
+
+def test_a_sweep_campaign_gives_the_margins_of_sweep_grids(pool, tmp_path):
+    """The report's full sweep is a campaign: it must give sweep_grids' margins exactly."""
+    from robosurvey.coverage.survey import SweepResult, sweep_grids
+
+    text = """
+[campaign]
+study = "survey"
+where = ["rows <= cols"]
+[fixed]
+object = "0.5x0.25"
+cell = 0.3
+[axes]
+rows = { from = 4, to = 7 }
+cols = { from = 4, to = 7 }
+planner = ["lawnmower", "floodfill", "probabilistic"]
+"""
+    run_campaign(load_campaign(write(tmp_path, text)), tmp_path / "out", pool)
+    expected: dict = {}
+    for row in read_results(tmp_path / "out").itertuples():
+        expected.setdefault((row.rows, row.cols), {})[row.planner] = row.expected_steps
+    target = Target.from_text("0.5x0.25", cell_size=0.3)
+    from_campaign = SweepResult.from_expected_steps(target, expected)
+    direct = sweep_grids(target, range(4, 8), cell_size=0.3)
+    assert from_campaign.margins == direct.margins and len(direct.margins) == 10
+    assert from_campaign.to_dict() == direct.to_dict()

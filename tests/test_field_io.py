@@ -134,8 +134,9 @@ def test_live_odometry_over_a_pseudo_terminal(tmp_path, capsys):
 
 def test_live_reconnects_after_a_lost_connection(capsys):
     serial = pytest.importorskip("serial")
-    from robosurvey.io.logs import CounterStream
+    from robosurvey.io.logs import CounterStream, rules_for_robot
     from robosurvey.io.serial_port import follow_port
+    from robosurvey.odometry.streaming import Odometry
     from robosurvey.robot import PAPER_ROBOT
 
     class Flaky:
@@ -154,10 +155,13 @@ def test_live_reconnects_after_a_lost_connection(capsys):
         def close(self):
             pass
 
-    stream = CounterStream(PAPER_ROBOT, fields=("t", "left_total", "right_total"))
-    readings = follow_port("fake", 9600, stream, max_readings=4, retry_delay=0, opener=Flaky)
+    stream = CounterStream(rules_for_robot(PAPER_ROBOT), fields=("t", "left_total", "right_total"))
+    odometry = Odometry(PAPER_ROBOT)
+    readings = follow_port(
+        "fake", 9600, stream, odometry, max_readings=4, retry_delay=0, opener=Flaky
+    )
     assert readings == 4 and Flaky.opened == 2
-    assert stream.odometry.pose[0] == pytest.approx(21 * PAPER_ROBOT.resolution)
+    assert odometry.pose[0] == pytest.approx(21 * PAPER_ROBOT.resolution)
     assert "reconnecting" in capsys.readouterr().err
 
 
@@ -246,6 +250,30 @@ def test_ros2_bag_in_and_odometry_out(tmp_path, capsys):
     assert 2 * math.atan2(last.orientation.z, last.orientation.w) == pytest.approx(
         math.remainder(expected[-1, 2], 2 * math.pi), abs=1e-9
     )
+    assert not np.any(np.asarray(msgs[-1].pose.covariance))  # none asked for
+    # with the covariance: the CSV's columns and the messages' row-major 6x6 (x, y, yaw)
+    joints = ["--left-joint", "wheel_left_joint", "--right-joint", "wheel_right_joint"]
+    argv = ["odometry", "bag", str(bag), *joints, "--robot", "paper", "--wheel-noise", "1e-5m"]
+    out_csv, bag_out = tmp_path / "traj.csv", tmp_path / "with_cov"
+    argv += ["--out", str(out_csv), "--write-odometry", "/odom", "--bag-out", str(bag_out)]
+    assert main(argv) == 0
+    from robosurvey.odometry.uncertainty import covariance_matrices, pose_covariances
+
+    covs = pose_covariances(
+        expected,
+        sim.rotation[:, 0] * radius,
+        sim.rotation[:, 1] * radius,
+        PAPER_ROBOT.wheel_separation,
+        1e-5,
+    )
+    table = np.loadtxt(out_csv, delimiter=",", skiprows=1, usecols=(5, 6, 7, 8, 9, 10))
+    np.testing.assert_allclose(table, covs, rtol=1e-8)
+    with AnyReader([bag_out], default_typestore=store) as reader:
+        msgs = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()]
+    ros = np.asarray(msgs[-1].pose.covariance).reshape(6, 6)
+    planar = covariance_matrices(covs[-1])
+    np.testing.assert_allclose(ros[np.ix_([0, 1, 5], [0, 1, 5])], planar, rtol=1e-12)
+    assert not np.any(ros[2:5]) and not np.any(ros[:, 2:5]) and planar[2, 2] > 0
     capsys.readouterr()
     status = main(
         [
