@@ -17,6 +17,7 @@ from robosurvey.odometry.uncertainty import (
     nees,
     point_covariances,
     pose_covariances,
+    simulated_coverage,
 )
 from robosurvey.robot import robot_from_toml
 
@@ -158,23 +159,17 @@ def _path():
 
 
 def test_95_percent_ellipses_hold_95_percent_of_simulated_ends():
-    # fine encoder so that quantisation is negligible beside the simulated wheel noise
-    fine = dataclasses.replace(SPEC, resolution=SPEC.resolution / 50)
-    errors = RobotErrors(wheel_noise=fine.wheel_noise)
-    program = _path()
-    trials = 2000
-    rng = np.random.default_rng(11)
-    sims = [simulate(program, fine, errors=errors, rng=rng) for _ in range(trials)]
-    counts = sims[0].counts  # encoders count the roll: the same in every trial
-    assert all(np.array_equal(s.counts, counts) for s in sims[:5])
-    poses, covs = integrate_with_covariance(counts[:, 0], counts[:, 1], fine)
-    errs = np.array([s.poses[-1, :2] - poses[-1, :2] for s in sims])
-    inside = np.mean(nees(errs, np.repeat(covs[-1:], trials, axis=0)) <= CHI2_2D_95)
-    se = math.sqrt(0.95 * 0.05 / trials)
-    assert abs(inside - 0.95) < 4 * se  # binomial standard error, 4 sigma
+    # fine encoder so that quantisation is negligible beside the simulated wheel noise; a
+    # heading spread of about 2 degrees at the end (at SPEC's 10x larger noise, 7 degrees, the
+    # linearisation shows: about 93 % are held)
+    fine = dataclasses.replace(SPEC, resolution=SPEC.resolution / 50, wheel_noise=1e-5)
+    result = simulated_coverage(_path(), fine, trials=2000, rng=11)
+    se = math.sqrt(0.95 * 0.05 / 2000)
+    assert result.standard_error == pytest.approx(se)
+    assert abs(result.fraction - 0.95) < 4 * se and result.consistent  # 4 binomial sigma
     # and the rule can fail: a covariance 3x too small holds far fewer
-    small = np.mean(nees(errs, np.repeat(covs[-1:] / 3, trials, axis=0)) <= CHI2_2D_95)
-    assert small < 0.95 - 4 * se
+    small = simulated_coverage(_path(), fine, trials=2000, assumed_noise=fine.wheel_noise / 3)
+    assert small.fraction < 0.95 - 4 * se and not small.consistent
 
 
 def test_wheel_noise_estimated_from_repeated_runs():

@@ -183,6 +183,13 @@ def test_cli_fit_and_validate(cli, tmp_path, assert_figure):
     )
     assert status == 0 and "median held-out APE" in out and "nominal" in out
     assert_figure(tmp_path / "v.png")
+    status, out, _ = cli(
+        "calibrate", "validate", "--sets", *SETS, "--methods", "fit", "--coverage", "--json", "-"
+    )
+    coverage = json.loads(out)["ellipse_coverage"]
+    assert status == 0 and coverage["method"] in ("nominal", "fit")
+    assert coverage["all"]["runs"] == sum(c["runs"] for c in coverage["by_path_type"].values())
+    assert coverage["all"]["noise_factor"] > 0
     status, _, err = cli("calibrate", "validate", "--sets", SETS[0])
     assert status == 2 and "at least 2 data sets" in err
     status, _, err = cli("calibrate", "validate", "--sets", *SETS, "--methods", "magic")

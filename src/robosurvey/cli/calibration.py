@@ -201,6 +201,12 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     val.add_argument(
         "--delta", type=positive_int, default=20, help="RPE pair distance in frames (default 20)"
     )
+    val.add_argument(
+        "--coverage",
+        action="store_true",
+        help="also test the 95 %% position ellipses on the held-out runs: the best method's "
+        "spec, the wheel noise estimated from the training sets' repeated runs",
+    )
     add_output(val, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
     add_output(
         val,
@@ -446,7 +452,12 @@ def run_fit(args: argparse.Namespace) -> int:
 
 def run_validate(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey calibrate validate``."""
-    from robosurvey.odometry.validation import VALIDATION_METHODS, validate
+    from robosurvey.odometry.validation import (
+        VALIDATION_METHODS,
+        coverage_summary,
+        held_out_coverage,
+        validate,
+    )
 
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     for name in methods:
@@ -480,9 +491,33 @@ def run_validate(args: argparse.Namespace) -> int:
             + " (rule: median held-out APE above the nominal spec's)"
         )
 
+    if args.coverage:
+        best = result.best(result.path_types)
+        rows = held_out_coverage(runs, spec, method=best, validation=result)
+        doc["ellipse_coverage"] = {"method": best, **coverage_summary(rows)}
+        lines += _coverage_lines(doc["ellipse_coverage"])
+
     def figure() -> Any:
         from robosurvey.plot.validation import validation_figure
 
         return validation_figure(result)
 
     return emit(args, doc, "\n".join(lines), figure)
+
+
+def _coverage_lines(coverage: dict[str, Any]) -> list[str]:
+    every = coverage["all"]
+    lines = [
+        f"95 % ellipses ({coverage['method']}, wheel noise from the training sets' repeated "
+        f"runs): {every['ends_inside']} of {every['runs']} held-out end positions inside "
+        f"({every['end_fraction'] * 100:.0f} %), {every['sampled_fraction'] * 100:.0f} % of "
+        f"positions sampled along the runs; 95 % of the ends would need "
+        f"{every['noise_factor']:.1f}x the wheel noise"
+    ]
+    for path_type, c in coverage["by_path_type"].items():
+        lines.append(
+            f"  {path_type}: {c['ends_inside']} of {c['runs']} ends inside, "
+            f"{c['sampled_fraction'] * 100:.0f} % of sampled positions, "
+            f"{c['noise_factor']:.1f}x the noise for 95 % of the ends"
+        )
+    return lines

@@ -52,6 +52,7 @@ from numpy.typing import ArrayLike, NDArray
 from robosurvey.errors import InputError
 from robosurvey.odometry.methods import Block, integrate
 from robosurvey.odometry.runs import TruthRun, repeated_paths
+from robosurvey.odometry.simulator import RobotErrors, Segment, simulate
 from robosurvey.odometry.streaming import Odometry
 from robosurvey.robot import RobotSpec
 
@@ -60,6 +61,7 @@ __all__ = [
     "COVARIANCE_COLUMNS",
     "CovarianceOdometry",
     "Ellipse",
+    "SimulatedCoverage",
     "covariance_matrices",
     "ellipse",
     "ellipses",
@@ -69,6 +71,7 @@ __all__ = [
     "point_covariances",
     "pose_covariances",
     "position_blocks",
+    "simulated_coverage",
 ]
 
 Array = NDArray[np.float64]
@@ -518,3 +521,60 @@ def estimate_wheel_noise(
     if predicted == 0:
         raise InputError("estimating the wheel noise needs a path driven at least 2 times")
     return scatter / predicted
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SimulatedCoverage:
+    """How often the 95 % ellipse of the end position holds the simulated truth.
+
+    ``inside`` of ``trials`` runs; :attr:`consistent` is the rule: the fraction within 3
+    binomial standard errors of the ellipses' probability.
+    """
+
+    inside: int
+    trials: int
+    probability: float
+
+    @property
+    def fraction(self) -> float:
+        """The fraction of runs whose true end lies inside its ellipse."""
+        return self.inside / self.trials
+
+    @property
+    def standard_error(self) -> float:
+        """The binomial standard error of the fraction if the ellipses are right."""
+        return math.sqrt(self.probability * (1 - self.probability) / self.trials)
+
+    @property
+    def consistent(self) -> bool:
+        """Whether the fraction lies within 3 standard errors of the probability."""
+        return abs(self.fraction - self.probability) <= 3 * self.standard_error
+
+
+def simulated_coverage(
+    program: Sequence[Segment],
+    spec: RobotSpec,
+    *,
+    trials: int,
+    assumed_noise: float | None = None,
+    probability: float = 0.95,
+    rng: np.random.Generator | int | None = None,
+) -> SimulatedCoverage:
+    """Drive ``program`` ``trials`` times on the simulator with the wheel noise of ``spec``
+    (Chong & Kleeman's model, :class:`~robosurvey.odometry.simulator.RobotErrors`) and count
+    the runs whose true end lies inside the ``probability`` ellipse the odometry computes with
+    ``assumed_noise`` (default the same noise). The encoders count the commanded roll, so the
+    odometry and its covariance are the same in every run; the truth scatters."""
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise InputError(f"trials must be a positive integer, got {trials!r}")
+    generator = np.random.default_rng(rng)
+    errors = RobotErrors(wheel_noise=spec.wheel_noise)
+    sims = [simulate(program, spec, errors=errors, rng=generator) for _ in range(trials)]
+    counts = sims[0].counts
+    k = spec.wheel_noise if assumed_noise is None else assumed_noise
+    poses, covs = integrate_with_covariance(counts[:, 0], counts[:, 1], spec, wheel_noise=k)
+    ends = np.array([s.poses[-1, :2] for s in sims]) - poses[-1, :2]
+    blocks = np.broadcast_to(position_blocks(covs[-1]), (trials, 2, 2))
+    scale = -2.0 * math.log(1.0 - probability)
+    inside = int(np.sum(nees(ends, blocks) <= scale))
+    return SimulatedCoverage(inside=inside, trials=trials, probability=probability)

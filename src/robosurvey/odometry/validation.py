@@ -53,6 +53,7 @@ __all__ = [
     "CoverageRow",
     "Validation",
     "ValidationRow",
+    "coverage_summary",
     "held_out_coverage",
     "train",
     "validate",
@@ -303,3 +304,29 @@ def held_out_coverage(
                 )
             )
     return tuple(rows)
+
+
+def coverage_summary(rows: Sequence[CoverageRow]) -> dict[str, Any]:
+    """Per path type and over all: runs, end positions inside their 95 % ellipse, the mean
+    fraction of sampled positions inside, and ``noise_factor``: how many times larger the
+    wheel noise would have to be for 95 % of the end positions to lie inside (the NEES scales
+    as 1/k; the 95th percentile of the end NEES over the chi-square quantile)."""
+
+    def summary(selected: Sequence[CoverageRow]) -> dict[str, Any]:
+        ends = np.array([r.end_nees for r in selected])
+        return {
+            "runs": len(selected),
+            "ends_inside": int(np.sum(ends <= CHI2_2D_95)),
+            "end_fraction": float(np.mean(ends <= CHI2_2D_95)),
+            "sampled_fraction": float(np.nanmean([r.sampled_inside for r in selected])),
+            "noise_factor": float(np.quantile(ends, 0.95) / CHI2_2D_95),
+        }
+
+    if not rows:
+        raise InputError("no held-out run to check the ellipses on")
+    types = dict.fromkeys(r.path_type for r in rows)
+    return {
+        "all": summary(rows),
+        "by_path_type": {p: summary([r for r in rows if r.path_type == p]) for p in types},
+        "wheel_noise_m": {r.data_set: r.wheel_noise for r in rows},
+    }
