@@ -125,3 +125,19 @@ def test_report_renders_in_a_headless_browser(report_dir):
     assert attributes["broken"] == "0"
     assert "errors" not in attributes
     shutil.rmtree(report_dir / ".chromium", ignore_errors=True)
+
+
+def test_report_held_out_section_equals_calibrate_validate(capsys, report_dir, results):
+    from robosurvey.report.held_out import QUICK_SETS
+
+    mine = results["held_out"]
+    assert mine["sets"] == list(QUICK_SETS)
+    doc = cli_json(capsys, "calibrate", "validate", "--sets", *QUICK_SETS, "--coverage")
+    for method, by_type in mine["median_ape_m"].items():
+        for path_type, ape in by_type.items():
+            assert ape == doc["median_m"][method][path_type]["ape"]
+    assert mine["made_worse"]["fit-scrub"] == doc["made_worse"]["fit-scrub"]
+    assert mine["real_coverage"]["all"] == doc["ellipse_coverage"]["all"]
+    assert mine["target"]["free"]["met"] == (mine["target"]["free"]["median_ape_m"] <= 0.005)
+    html = (report_dir / "index.html").read_text()
+    assert 'id="held_out_validation"' in html and 'id="held_out_ellipses"' in html

@@ -104,14 +104,18 @@ def trajectory_figure(
     covariances: NDArray[np.float64] | None = None,
     *,
     title: str,
+    truth: NDArray[np.float64] | None = None,
     ellipses_drawn: int = 12,
     probability: float = 0.95,
 ) -> Figure:
     """An odometry trajectory, start and end marked, with the ``probability`` position
-    ellipses of ``ellipses_drawn`` poses spread evenly along it when ``covariances`` are given."""
+    ellipses of ``ellipses_drawn`` poses spread evenly along it when ``covariances`` are given,
+    and the true poses at the same instants (``truth``, dots at the ellipses' poses)."""
     fig = Figure(figsize=(6.4, 5.4))
     ax = fig.subplots()
     ax.plot(poses[:, 0], poses[:, 1], color="black", lw=1.2, label="odometry")
+    if truth is not None:
+        ax.plot(truth[:, 0], truth[:, 1], color="#ff7f0e", lw=1, alpha=0.8, label="truth")
     ax.plot(*poses[0, :2], "o", color="#2ca02c", ms=6, label="start")
     ax.plot(*poses[-1, :2], "s", color="#d62728", ms=6, label="end")
     if covariances is not None and len(poses) > 1:
@@ -124,6 +128,8 @@ def trajectory_figure(
             probability=probability,
             label=f"{probability:.0%} position ellipse",
         )
+        if truth is not None:
+            ax.plot(*truth[index, :2].T, ".", color="#ff7f0e", ms=6, label="truth, same instants")
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
     ax.set_xlabel("x [m]")

@@ -10,6 +10,7 @@ from __future__ import annotations
 from robosurvey.report.build import Section
 from robosurvey.report.calibration import umbmark_sections
 from robosurvey.report.claims import claims_section
+from robosurvey.report.held_out import held_out_section
 from robosurvey.report.mission import mission_section
 from robosurvey.report.positioning import odometry_sections
 from robosurvey.report.surveying import model_figures, paper_areas, planner_sweep
@@ -22,6 +23,7 @@ SECTIONS: list[Section] = [
     planner_sweep,
     odometry_sections,
     umbmark_sections,
+    held_out_section,
     mission_section,
     claims_section,
 ]
