@@ -57,14 +57,12 @@ def test_geojson_path_has_the_line_and_every_cell(tmp_path):
     assert len(points) == 30
     first = {(p["properties"]["row"], p["properties"]["col"]): p for p in points}
     assert first[(0, 0)]["geometry"]["coordinates"] == [0.15, 0.15]
-    revisited = [p for p in points if len(p["properties"]["visits"]) > 1]
-    assert len(revisited) == len(cells) - 30
+    revisits = sum(len(p["properties"]["visits"]) - 1 for p in points)
+    assert revisits == len(cells) - 30
     status = main(["plan", "--rows", "5", "--cols", "6", "--out", str(tmp_path / "p.geojson")])
     assert status == 0
-    assert (
-        json.loads((tmp_path / "p.geojson").read_text())["features"][0]["properties"]["steps"]
-        == 31
-    )
+    written = json.loads((tmp_path / "p.geojson").read_text())["features"][0]["properties"]
+    assert written["steps"] == len(cells) - 1
 
 
 def test_run_writes_tum(tmp_path, capsys):
@@ -136,8 +134,9 @@ def test_live_odometry_over_a_pseudo_terminal(tmp_path, capsys):
 
 def test_live_reconnects_after_a_lost_connection(capsys):
     serial = pytest.importorskip("serial")
-    from robosurvey.io.logs import CounterStream
+    from robosurvey.io.logs import CounterStream, rules_for_robot
     from robosurvey.io.serial_port import follow_port
+    from robosurvey.odometry.streaming import Odometry
     from robosurvey.robot import PAPER_ROBOT
 
     class Flaky:
@@ -156,10 +155,13 @@ def test_live_reconnects_after_a_lost_connection(capsys):
         def close(self):
             pass
 
-    stream = CounterStream(PAPER_ROBOT, fields=("t", "left_total", "right_total"))
-    readings = follow_port("fake", 9600, stream, max_readings=4, retry_delay=0, opener=Flaky)
+    stream = CounterStream(rules_for_robot(PAPER_ROBOT), fields=("t", "left_total", "right_total"))
+    odometry = Odometry(PAPER_ROBOT)
+    readings = follow_port(
+        "fake", 9600, stream, odometry, max_readings=4, retry_delay=0, opener=Flaky
+    )
     assert readings == 4 and Flaky.opened == 2
-    assert stream.odometry.pose[0] == pytest.approx(21 * PAPER_ROBOT.resolution)
+    assert odometry.pose[0] == pytest.approx(21 * PAPER_ROBOT.resolution)
     assert "reconnecting" in capsys.readouterr().err
 
 

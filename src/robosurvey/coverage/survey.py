@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,7 +26,7 @@ from robosurvey.coverage.montecarlo import (
     empirical_cdf,
     simulate_detections,
 )
-from robosurvey.coverage.planners import plan
+from robosurvey.coverage.planners import PLANNERS, Start, plan
 from robosurvey.robot import PAPER_ROBOT, RobotSpec, TurnKind
 
 __all__ = [
@@ -181,7 +181,7 @@ def evaluate_path(
     Parameters
     ----------
     cells
-        ``(K, 2)`` path of ``(row, col)``, starting at ``(0, 0)``.
+        ``(K, 2)`` path of ``(row, col)``, starting at any free cell.
     grid, target
         The area and the hidden object.
     name
@@ -281,7 +281,7 @@ def compare_planners(
     grid: Grid,
     target: Target,
     *,
-    planners: Sequence[str] = ("lawnmower", "floodfill", "probabilistic"),
+    planners: Sequence[str] = PLANNERS,
     paths: Sequence[tuple[str, NDArray[np.int64]]] = (),
     sensor_range: float | None = None,
     robot: RobotSpec = PAPER_ROBOT,
@@ -289,16 +289,22 @@ def compare_planners(
     trials: int = 0,
     rng: Rng = None,
     progress: bool = False,
+    start: Start | None = None,
+    budget: float | None = None,
 ) -> SurveyComparison:
     """Plan with each named planner, add the given ``(name, cells)`` paths, evaluate them all.
 
-    The Monte Carlo runs share one generator, seeded once from ``rng``, so a seed gives the
-    same numbers on every run.
+    ``start`` and ``budget`` go to :func:`~robosurvey.coverage.planners.plan`. The Monte
+    Carlo runs share one generator, seeded once from ``rng``, so a seed gives the same
+    numbers on every run.
     """
     target.check_fits(grid)
     r = sensor_range_of(grid, sensor_range)
     generator = np.random.default_rng(rng)
-    items = [(name, plan(name, grid, target, sensor_range=r)) for name in planners]
+    items = [
+        (name, plan(name, grid, target, sensor_range=r, start=start, budget=budget))
+        for name in planners
+    ]
     items += list(paths)
     evaluations = tuple(
         evaluate_path(
@@ -337,6 +343,19 @@ class SweepResult:
     target: Target
     margins: dict[tuple[int, int], float]
 
+    @classmethod
+    def from_expected_steps(
+        cls, target: Target, expected: Mapping[tuple[int, int], Mapping[str, float]]
+    ) -> SweepResult:
+        """The margins from each grid's exact expected detection step per planner
+        (``expected[(rows, cols)]["lawnmower"]``, ``...["floodfill"]``,
+        ``...["probabilistic"]``), however they were computed (here, or by a campaign)."""
+        margins = {}
+        for grid, e in expected.items():
+            base = min(e["lawnmower"], e["floodfill"])
+            margins[grid] = (base - e["probabilistic"]) / base
+        return cls(target=target, margins=margins)
+
     @property
     def not_better(self) -> int:
         """Grids where the probabilistic planner does not win (point object: loses)."""
@@ -365,17 +384,15 @@ class SweepResult:
 def sweep_grids(target: Target, sides: range, *, cell_size: float = 1.0) -> SweepResult:
     """Every grid ``rows x cols`` with ``rows <= cols`` taken from ``sides`` (planners plan a
     transposed grid as the transpose, so the rest is the same). ``target`` is in metres."""
-    margins = {}
+    expected: dict[tuple[int, int], dict[str, float]] = {}
     for rows in sides:
         for cols in sides:
             if cols < rows:
                 continue
             grid = Grid(rows=rows, cols=cols, cell_size=cell_size)
-            e = {}
-            for name in ("lawnmower", "floodfill", "probabilistic"):
+            e = expected.setdefault((rows, cols), {})
+            for name in PLANNERS:
                 cells = plan(name, grid, target)
                 p = detection_probabilities(cells, grid, target)
                 e[name] = expected_value(p, np.arange(len(p), dtype=np.float64))
-            base = min(e["lawnmower"], e["floodfill"])
-            margins[(rows, cols)] = (base - e["probabilistic"]) / base
-    return SweepResult(target=target, margins=margins)
+    return SweepResult.from_expected_steps(target, expected)
