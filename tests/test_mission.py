@@ -180,9 +180,9 @@ def test_reports_carry_95_percent_ellipses_that_hold_the_objects():
     assert 0.9 <= matched <= 1.0 and small < 0.5
     doc = result.to_dict()
     found = [o for o in doc["objects"] if o["detected"]]
-    axes = [(o["ellipse_95"]["semi_major_m"], o["ellipse_95"]["semi_minor_m"]) for o in found]
-    assert all(major >= minor >= 0 for major, minor in axes)  # 0 only at the start pose
-    assert sum(minor > 0 for _, minor in axes) >= len(axes) - 2
+    for o in found:  # a point at the start pose, where nothing has been driven yet
+        major, minor = o["ellipse_95"]["semi_major_m"], o["ellipse_95"]["semi_minor_m"]
+        assert major >= minor > 0 if o["detection_time_s"] > 0 else major == minor == 0
     assert doc["ellipse_coverage"]["found"] == len(found)
     # without a wheel noise, no covariance and no ellipses
     plain = run_mission(grid, PAPER_ROBOT, objects=5, curve_objects=10, rng=1)
