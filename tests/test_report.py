@@ -162,3 +162,19 @@ def test_report_field_section_equals_the_survey_command(capsys, report_dir, resu
             expected[planner["name"]], rel=1e-12
         )
     assert section["montecarlo_agrees"] == (section["montecarlo_max_cdf_z"] <= 4.0)
+
+
+def test_report_held_out_section_equals_calibrate_validate(capsys, report_dir, results):
+    from robosurvey.report.held_out import QUICK_SETS
+
+    mine = results["held_out"]
+    assert mine["sets"] == list(QUICK_SETS)
+    doc = cli_json(capsys, "calibrate", "validate", "--sets", *QUICK_SETS, "--coverage")
+    for method, by_type in mine["median_ape_m"].items():
+        for path_type, ape in by_type.items():
+            assert ape == doc["median_m"][method][path_type]["ape"]
+    assert mine["made_worse"]["fit-scrub"] == doc["made_worse"]["fit-scrub"]
+    assert mine["real_coverage"]["all"] == doc["ellipse_coverage"]["all"]
+    assert mine["target"]["free"]["met"] == (mine["target"]["free"]["median_ape_m"] <= 0.005)
+    html = (report_dir / "index.html").read_text()
+    assert 'id="held_out_validation"' in html and 'id="held_out_ellipses"' in html
