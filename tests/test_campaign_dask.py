@@ -4,6 +4,7 @@ a worker killed mid-campaign, a scheduler reached by address, and one that canno
 import os
 import signal
 import socket
+import sys
 import time
 from pathlib import Path
 
@@ -146,3 +147,9 @@ def test_nothing_runs_after_a_refused_scheduler(tmp_path: Path):
         ]
     )
     assert status == 2 and not (tmp_path / "out").exists()
+
+
+def test_without_dask_installed_the_message_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed fails
+    with pytest.raises(RunnerError, match=r"pip install 'robosurvey\[dask\]'"):
+        make_runner("local:2")

@@ -21,6 +21,7 @@ import multiprocessing
 import os
 import re
 import signal
+import threading
 import time
 from collections.abc import Callable, Collection
 from concurrent.futures.process import BrokenProcessPool
@@ -219,17 +220,26 @@ class DaskRunner:
     def local(cls, workers: int | None = None) -> DaskRunner:
         """Start a ``LocalCluster`` of ``workers`` single-threaded worker processes."""
         distributed = _distributed()
+        from robosurvey.campaign.dask_workers import IgnoreInterrupts
+
         count = workers if workers is not None else (os.cpu_count() or 1)
-        cluster = distributed.LocalCluster(
-            n_workers=count,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",  # this machine only
-            dashboard_address=":0",  # any free port: never collide with another cluster's
-            silence_logs=50,
-        )
+        main = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        try:  # the worker processes start with Ctrl-C ignored (see dask_workers)
+            cluster = distributed.LocalCluster(
+                n_workers=count,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",  # this machine only
+                dashboard_address=":0",  # any free port: never collide with another cluster's
+                silence_logs=50,
+            )
+        finally:
+            if main:
+                signal.signal(signal.SIGINT, previous)
         try:
             client = distributed.Client(cluster, set_as_default=False)
+            client.register_plugin(IgnoreInterrupts())
         except BaseException:
             cluster.close()
             raise
