@@ -18,8 +18,9 @@ from robosurvey.cli.common import (
     seed,
     target_from_text,
 )
+from robosurvey.cli.field import add_field_arguments, field_from_args, field_summary, uses_field
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
-from robosurvey.coverage.grid import Grid, sensor_range_of
+from robosurvey.coverage.grid import sensor_range_of
 from robosurvey.coverage.planners import PLANNERS, Start, plan
 from robosurvey.coverage.survey import SurveyComparison, compare_planners
 from robosurvey.errors import UnknownNameError
@@ -30,8 +31,18 @@ __all__ = ["add_parsers"]
 
 
 def _area_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--rows", type=positive_int, default=8, help="cells along y (default 8)")
-    parser.add_argument("--cols", type=positive_int, default=8, help="cells along x (default 8)")
+    parser.add_argument(
+        "--rows",
+        type=positive_int,
+        default=None,
+        help="cells along y (default 8; not with --area)",
+    )
+    parser.add_argument(
+        "--cols",
+        type=positive_int,
+        default=None,
+        help="cells along x (default 8; not with --area)",
+    )
     parser.add_argument(
         "--cell",
         type=length,
@@ -53,6 +64,7 @@ def _area_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="R",
         help="sensor range (default: half a cell)",
     )
+    add_field_arguments(parser)
 
 
 def _start_cell(text: str) -> Start:
@@ -141,7 +153,8 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     plan_parser = subparsers.add_parser(
         "plan",
         help="write one planner's path as cells and metric coordinates",
-        description="Plan a coverage path and write it as CSV (step,row,col,x_m,y_m) or JSON.",
+        description="Plan a coverage path and write it as CSV (step,row,col,x_m,y_m, plus "
+        "lon,lat for a geo-referenced --area), JSON or GeoJSON (in the area's own frame).",
     )
     _area_arguments(plan_parser)
     _planning_arguments(plan_parser)
@@ -174,7 +187,8 @@ def _planner_names(text: str) -> list[str]:
 
 def run_survey(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey survey``."""
-    grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
+    field = field_from_args(args)
+    grid = field.grid
     target = target_from_text(args.object, grid)
     robot = resolve_robot(args.robot)
     if args.planners is not None:
@@ -205,11 +219,20 @@ def run_survey(args: argparse.Namespace) -> int:
     )
 
     def figure() -> Any:
+        if uses_field(args):
+            from robosurvey.plot.fields import field_comparison_figure
+
+            return field_comparison_figure(comparison, field)
         from robosurvey.plot.coverage import comparison_figure
 
         return comparison_figure(comparison)
 
-    return emit(args, comparison.to_dict(), format_comparison(comparison), figure)
+    doc, summary = comparison.to_dict(), format_comparison(comparison)
+    if uses_field(args):
+        doc["field"] = field.to_dict()
+        summary = field_summary(field, None if args.area is None else str(args.area)) + "\n"
+        summary += format_comparison(comparison)
+    return emit(args, doc, summary, figure)
 
 
 def format_comparison(comparison: SurveyComparison) -> str:
@@ -242,7 +265,8 @@ def format_comparison(comparison: SurveyComparison) -> str:
 
 def run_plan(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey plan``."""
-    grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
+    field = field_from_args(args)
+    grid = field.grid
     target = target_from_text(args.object, grid)
     check_plan(grid)
     cells = plan(
@@ -254,9 +278,15 @@ def run_plan(args: argparse.Namespace) -> int:
         budget=args.budget,
     )
     outputs = args.outputs
-    outputs.put("out", path_text(outputs.format("out"), cells, grid, planner=args.planner))
+    outputs.put(
+        "out", path_text(outputs.format("out"), cells, grid, field=field, planner=args.planner)
+    )
 
     def figure() -> Any:
+        if uses_field(args):
+            from robosurvey.plot.fields import field_figure
+
+            return field_figure(field, cells, title=args.planner)
         from matplotlib.figure import Figure
 
         from robosurvey.plot.coverage import plot_path
