@@ -2,6 +2,7 @@
 interrupted runs and killed workers, and the engine's handling of lost work."""
 
 import concurrent.futures
+import json
 import os
 import shutil
 import signal
@@ -455,3 +456,48 @@ planner = ["lawnmower", "floodfill", "probabilistic"]
     direct = sweep_grids(target, range(4, 8), cell_size=0.3)
     assert from_campaign.margins == direct.margins and len(direct.margins) == 10
     assert from_campaign.to_dict() == direct.to_dict()
+
+
+def test_field_files_as_axes_give_the_survey_commands_numbers(pool, tmp_path, cli):
+    (tmp_path / "l.csv").write_text("1,1,1,1,1\n1,1,1,1,1\n1,1,0,0,0\n1,1,0,0,0\n")
+    (tmp_path / "r.csv").write_text("1,1,1,1\n1,1,1,1\n1,1,1,1\n")
+    (tmp_path / "prior.csv").write_text("1,1,1,1,1\n1,1,1,1,1\n1,1,1,1,1\n4,4,1,1,1\n")
+    text = """
+[campaign]
+study = "survey"
+[fixed]
+planner = "probabilistic"
+[axes]
+area = ["l.csv", "r.csv"]
+"""
+    campaign = load_campaign(write(tmp_path, text))
+    with_prior = load_campaign(
+        write(
+            tmp_path,
+            text.replace('["l.csv", "r.csv"]', '["l.csv"]\nprior = ["prior.csv"]'),
+            "p.toml",
+        )
+    )
+    run_campaign(campaign, tmp_path / "out", pool)
+    run_campaign(with_prior, tmp_path / "prior-out", pool)
+    frame = read_results(tmp_path / "out").set_index("area")
+    assert set(frame["status"]) == {"ok"} and frame["rows"].isna().all()
+    assert frame.loc["l.csv", "free_cells"] == 14 and frame.loc["r.csv", "free_cells"] == 12
+    primed = read_results(tmp_path / "prior-out").iloc[0]
+    for area, prior, got in (
+        ("l.csv", None, frame.loc["l.csv", "expected_steps"]),
+        ("r.csv", None, frame.loc["r.csv", "expected_steps"]),
+        ("l.csv", "prior.csv", primed["expected_steps"]),
+    ):
+        argv = ["survey", "--area", str(tmp_path / area), "--planners", "probabilistic"]
+        argv += ["--trials", "0", "--json", str(tmp_path / "s.json")]
+        argv += ["--prior", str(tmp_path / prior)] if prior else []
+        assert cli(*argv)[0] == 0
+        doc = json.loads((tmp_path / "s.json").read_text())
+        assert got == doc["planners"][0]["expected_detection_steps"]
+    assert primed["expected_steps"] < frame.loc["l.csv", "expected_steps"]  # mass near the start
+    # a changed file is a new case
+    before = {c.key for c in campaign.cases()}
+    (tmp_path / "r.csv").write_text("1,1,1\n1,1,1\n")
+    after = {c.key for c in load_campaign(tmp_path / "campaign.toml").cases()}
+    assert len(before & after) == 1

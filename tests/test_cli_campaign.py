@@ -120,7 +120,7 @@ def _campaign(tmp_path: Path, text: str) -> str:
             '[campaign]\nstudy = "survey"\n[axes]\nrows = [4, 100000]\ncols = [100000]\n',
             [],
             "campaign case rows=100000, cols=100000, cell=0.3, object=0.5x0.25, "
-            "sensor_range=None, trials=0: a survey of 100000 x 100000 cells needs about",
+            "sensor_range=None, trials=0, area=None: a survey of 100000 x 100000 cells",
         ),
         (
             '[campaign]\nstudy = "umbmark"\n[axes]\nside = ["4m", "2000km"]\n',

@@ -29,6 +29,7 @@ __all__ = [
     "Parameter",
     "choice",
     "data_set",
+    "field_file",
     "length",
     "object_sides",
     "real",
@@ -198,6 +199,10 @@ def data_set(value: Any, folder: Path) -> dict[str, str]:
         raise InputError(
             f"is neither a shipped set ({', '.join(OPTIODOM_SETS)}) nor a folder of CSV files"
         )
+    return {"data": value, "folder": str(path), "sha256": _sha256(files)}
+
+
+def _sha256(files: list[Path]) -> str:
     digest = hashlib.sha256()
     for file in files:
         digest.update(file.name.encode())
@@ -205,7 +210,20 @@ def data_set(value: Any, folder: Path) -> dict[str, str]:
             digest.update(file.read_bytes())
         except OSError as err:
             raise InputError(f"cannot read {str(file)!r}: {err.strerror}") from err
-    return {"data": value, "folder": str(path), "sha256": digest.hexdigest()}
+    return digest.hexdigest()
+
+
+def field_file(value: Any, folder: Path) -> dict[str, str]:
+    """A file of the surveyed field (area, obstacles or prior, as ``--area``, ``--obstacles``
+    and ``--prior`` read them), relative to the campaign file. Named by its absolute path (a
+    cluster's workers must see the same file system) and by a hash of its content, so a
+    changed file makes new cases; its content is read when a case runs."""
+    if not isinstance(value, str) or not value:
+        raise InputError(f"must be a file name, got {value!r}")
+    path = (folder / value).resolve()
+    if not path.is_file():
+        raise InputError(f"no such file {str(path)!r}")
+    return {"file": value, "path": str(path), "sha256": _sha256([path])}
 
 
 def _label(key: str) -> Callable[[Any], Any]:
@@ -217,3 +235,4 @@ def _label(key: str) -> Callable[[Any], Any]:
 
 robot_label = _label("robot")
 data_label = _label("data")
+file_label = _label("file")

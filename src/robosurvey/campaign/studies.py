@@ -21,6 +21,8 @@ from robosurvey.campaign.parameters import (
     choice,
     data_label,
     data_set,
+    field_file,
+    file_label,
     length,
     object_sides,
     real,
@@ -91,10 +93,34 @@ class Study:
 # --- shared parameters ------------------------------------------------------------------------
 
 
-def _area() -> tuple[Parameter, ...]:
+def _area(field: bool = False) -> tuple[Parameter, ...]:
+    """The area's parameters; with ``field``, also the files of an irregular field (then
+    ``rows`` and ``cols`` default to 8 only without an ``area`` file)."""
+    default = None if field else 8
+    note = " (default 8, not with area)" if field else ""
+    files = (
+        Parameter(
+            name=name,
+            column="str",
+            default=None,
+            read=field_file,
+            label=file_label,
+            help=what,
+        )
+        for name, what in (
+            ("area", "a polygon (GeoJSON, WKT) or free-cell mask (CSV, .npy) file"),
+            ("obstacles", "obstacle polygons, in the area's frame"),
+            ("prior", "the object's prior per cell (CSV, .npy) or as weighted polygons"),
+        )
+    )
     return (
-        Parameter(name="rows", column="int", default=8, read=whole(1), help="cells along y"),
-        Parameter(name="cols", column="int", default=8, read=whole(1), help="cells along x"),
+        Parameter(
+            name="rows", column="int", default=default, read=whole(1), help="cells along y" + note
+        ),
+        Parameter(
+            name="cols", column="int", default=default, read=whole(1), help="cells along x" + note
+        ),
+        *(files if field else ()),
         Parameter(name="cell", column="float", default=0.3, read=length, help="cell side [m]"),
         Parameter(
             name="object",
@@ -171,7 +197,24 @@ _REPLICATE = Parameter(
 
 
 def _grid_and_target(p: Mapping[str, Any]) -> tuple[Grid, Target]:
-    grid = Grid(rows=p["rows"], cols=p["cols"], cell_size=p["cell"])
+    if p.get("area") or p.get("obstacles") or p.get("prior"):
+        from robosurvey.io.fields import load_field
+
+        def path(name: str) -> str | None:
+            return p[name]["path"] if p.get(name) else None
+
+        area = path("area")
+        rows, cols = (p["rows"], p["cols"]) if area else (p["rows"] or 8, p["cols"] or 8)
+        grid = load_field(
+            cell_size=p["cell"],
+            area=area,
+            rows=rows,
+            cols=cols,
+            obstacles=path("obstacles"),
+            prior=path("prior"),
+        ).grid
+    else:
+        grid = Grid(rows=p["rows"] or 8, cols=p["cols"] or 8, cell_size=p["cell"])
     target = Target.from_text(p["object"], cell_size=grid.cell_size)
     target.check_fits(grid)
     return grid, target
@@ -211,6 +254,7 @@ def _survey(p: Mapping[str, Any], seed: int) -> dict[str, Any]:
     e = comparison.evaluations[0]
     mc = e.montecarlo
     return {
+        "free_cells": comparison.grid.n_free,
         "steps": e.shape.steps,
         "length_m": e.shape.length,
         "turns_made": e.shape.turns,
@@ -234,7 +278,7 @@ SURVEY: Final = Study(
     name="survey",
     help="one planner's path on one area, judged by its exact detection curve (robosurvey survey)",
     parameters=(
-        *_area(),
+        *_area(field=True),
         _PLANNER,
         Parameter(
             name="start",
@@ -255,6 +299,7 @@ SURVEY: Final = Study(
         _REPLICATE,
     ),
     metrics={
+        "free_cells": "int",
         "steps": "int",
         "length_m": "float",
         "turns_made": "int",

@@ -104,7 +104,7 @@ def _clock(seconds: float | None) -> str:
 
 
 _BUDGETED: Final[dict[str, tuple[str, ...]]] = {
-    "survey": ("rows", "cols", "cell", "object", "sensor_range", "trials"),
+    "survey": ("rows", "cols", "cell", "object", "sensor_range", "trials", "area"),
     "mission": ("rows", "cols", "cell", "object", "objects"),
     "umbmark": ("robot", "side", "runs", "iterations"),
 }
@@ -122,8 +122,10 @@ def _check_case(study: str, p: dict[str, Any]) -> None:
         spec = robot_from_toml(p["robot"]["spec"])
         check_umbmark(spec, side=p["side"], runs=p["runs"], iterations=p["iterations"])
         return
+    if p.get("area") or p.get("obstacles") or p.get("prior"):
+        return  # reading the field's files is guarded where they are read
     try:
-        grid = Grid(rows=p["rows"], cols=p["cols"], cell_size=p["cell"])
+        grid = Grid(rows=p["rows"] or 8, cols=p["cols"] or 8, cell_size=p["cell"])
         target = Target.from_text(p["object"], cell_size=grid.cell_size)
     except InputError:
         return
