@@ -25,11 +25,11 @@ def test_exact_cdf_and_monte_carlo_agree_within_four_standard_errors(rows, cols,
     s = 0.3
     grid = Grid(rows=rows, cols=cols, cell_size=s)
     target = Target.in_cells(dx, dy, cell_size=s)
-    cells = plan(name, grid, target, sensor_range=r * s)
+    cells = plan(name, grid, target, sensor_range=r * s, budget=0)
     exact = detection_cdf(cells, grid, target, sensor_range=r * s)
     result = simulate_detections(cells, grid, target, trials=TRIALS, sensor_range=r * s, rng=7)
     empirical = empirical_cdf(result, len(cells))
-    sigma = np.sqrt(exact * (1 - exact) / TRIALS) + 1e-12
+    sigma = np.sqrt(np.clip(exact * (1 - exact), 0, None) / TRIALS) + 1e-12
     assert np.all(np.abs(empirical - exact) <= 4 * sigma + 1e-9)
     # and the expected detection step lies in its confidence interval (4 sigma wide here)
     p = detection_probabilities(cells, grid, target, sensor_range=r * s)
@@ -75,7 +75,7 @@ def test_exact_and_monte_carlo_agree_with_a_prior_and_obstacles(dx, dy, r):
     exact = detection_cdf(cells, grid, target, sensor_range=r * s)
     result = simulate_detections(cells, grid, target, trials=TRIALS, sensor_range=r * s, rng=11)
     empirical = empirical_cdf(result, len(cells))
-    sigma = np.sqrt(exact * (1 - exact) / TRIALS) + 1e-12
+    sigma = np.sqrt(np.clip(exact * (1 - exact), 0, None) / TRIALS) + 1e-12
     assert np.all(np.abs(empirical - exact) <= 4 * sigma + 1e-9)
     # the prior matters: the uniform model's curve is far outside the same band
     uniform = detection_cdf(cells, Grid(rows=5, cols=6, cell_size=s, free=MASK), target)

@@ -51,7 +51,7 @@ def connected_masks(draw, max_side=9):
 def test_every_planner_covers_any_connected_mask_from_any_start(case, name, target):
     free, start = case
     grid = Grid(rows=free.shape[0], cols=free.shape[1], cell_size=1.0, free=free)
-    cells = plan(name, grid, target, start=start, budget=0.2)
+    cells = plan(name, grid, target, start=start, budget=0.05)
     check_cells(cells, grid, start=start)  # starts there, 4-neighbour moves, never blocked
     assert {tuple(c) for c in cells.tolist()} == {tuple(c) for c in np.argwhere(free).tolist()}
 
@@ -61,7 +61,7 @@ def test_every_planner_covers_any_connected_mask_from_any_start(case, name, targ
 def test_on_open_rectangles_the_baselines_enter_every_cell_once_from_any_corner(rows, cols, name):
     grid = Grid(rows=rows, cols=cols, cell_size=1.0)
     for start in ((0, 0), (0, cols - 1), (rows - 1, 0), (rows - 1, cols - 1)):
-        cells = plan(name, grid, Target(dx=0.5, dy=0.25), start=start)
+        cells = plan(name, grid, Target(dx=0.5, dy=0.25), start=start, budget=0)
         check_cells(cells, grid, start=start)
         if name != "probabilistic":
             assert len(cells) == rows * cols
@@ -138,8 +138,8 @@ def test_auto_start_is_no_worse_than_the_corner():
     grid = Grid(rows=5, cols=7, cell_size=1.0)
     target = Target(dx=0.5, dy=0.5)
     for name in PLANNERS:
-        corner = expected_steps(plan(name, grid, target), grid, target)
-        auto = expected_steps(plan(name, grid, target, start="auto"), grid, target)
+        corner = expected_steps(plan(name, grid, target, budget=0), grid, target)
+        auto = expected_steps(plan(name, grid, target, start="auto", budget=0), grid, target)
         assert auto <= corner + 1e-12
 
 

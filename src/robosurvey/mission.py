@@ -247,7 +247,8 @@ def run_mission(
         multipliers reset; give the nominal spec when ``spec`` carries a calibrated wheelbase).
     planner, target, sensor_range
         As for :func:`robosurvey.coverage.planners.plan`; ``target`` defaults to half a cell by
-        a quarter cell.
+        a quarter cell. The planner is given the robot and the turn kind, so a planner that
+        optimises the detection time does so in seconds, turns included.
     turns
         ``pivot`` (one wheel, compensated to stay on track) or ``spin``.
     method
@@ -265,7 +266,9 @@ def run_mission(
     target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size) if target is None else target
     target.check_fits(grid)
     reach = sensor_range_of(grid, sensor_range)
-    cells = check_cells(plan(planner, grid, target, sensor_range=reach), grid)
+    cells = check_cells(
+        plan(planner, grid, target, sensor_range=reach, robot=spec, turn=turns), grid
+    )
     moves = path_moves(cells, grid, spec, turns=turns)
     start_xy = world_from_cells(cells[:1], grid)[0]
     heading = math.atan2(*(cells[1] - cells[0])) if len(cells) > 1 else 0.0  # (drow, dcol)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -272,7 +273,7 @@ def check_cells(
         not np.all(np.isfinite(array)) or np.any(array != np.round(array))
     ):
         raise PathError("path cells must be integers")
-    path = array.astype(np.int64)
+    path = array.astype(np.int64, copy=False)
 
     def where(i: int) -> str:
         if lines is not None:
@@ -288,29 +289,46 @@ def check_cells(
         raise fail(
             0, f"the path must start at cell {tuple(start)}, got {tuple(int(v) for v in path[0])}"
         )
-    outside = np.flatnonzero(
-        (path[:, 0] < 0) | (path[:, 0] >= grid.rows) | (path[:, 1] < 0) | (path[:, 1] >= grid.cols)
+    i = _first_bad(
+        path,
+        lambda p: (p[:, 0] < 0) | (p[:, 0] >= grid.rows) | (p[:, 1] < 0) | (p[:, 1] >= grid.cols),
     )
-    if outside.size:
-        i = int(outside[0])
+    if i is not None:
         raise fail(
             i, f"cell {tuple(int(v) for v in path[i])} is outside the {grid.rows}x{grid.cols} grid"
         )
     if not grid.is_open:
         free = grid.free_mask()
-        bad = np.flatnonzero(~free[path[:, 0], path[:, 1]])
-        if bad.size:
-            i = int(bad[0])
+        i = _first_bad(path, lambda p: ~free[p[:, 0], p[:, 1]])
+        if i is not None:
             raise fail(i, f"cell {tuple(int(v) for v in path[i])} is blocked")
-    jumps = np.flatnonzero(np.abs(np.diff(path, axis=0)).sum(axis=1) != 1)
-    if jumps.size:
-        i = int(jumps[0]) + 1
+    i = _first_bad(path, lambda p: np.abs(np.diff(p, axis=0)).sum(axis=1) != 1, overlap=1)
+    if i is not None:
+        i += 1
         raise fail(
             i,
             f"cell {tuple(int(v) for v in path[i])} is not a 4-neighbour of the previous cell "
             f"{tuple(int(v) for v in path[i - 1])}",
         )
     return path
+
+
+_CHECK_CHUNK = 1 << 16  # path cells checked at once: bounded temporaries for long paths
+
+
+def _first_bad(
+    path: NDArray[np.int64],
+    bad: Callable[[NDArray[np.int64]], NDArray[np.bool_]],
+    *,
+    overlap: int = 0,
+) -> int | None:
+    """Index of the first row where ``bad`` (on chunks of rows, each ``overlap`` rows longer)
+    holds, or ``None``."""
+    for lo in range(0, max(len(path) - overlap, 0), _CHECK_CHUNK):
+        hits = np.flatnonzero(bad(path[lo : lo + _CHECK_CHUNK + overlap]))
+        if hits.size:
+            return lo + int(hits[0])
+    return None
 
 
 def world_from_cells(cells: ArrayLike, grid: Grid) -> NDArray[np.float64]:

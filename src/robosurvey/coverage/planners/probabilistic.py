@@ -24,11 +24,13 @@ detection time, and improves it (:mod:`robosurvey.coverage.planners.improve`).
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.coverage.planners.floodfill import floodfill, peel
+from robosurvey.coverage.planners.improve import default_effort, improve
 from robosurvey.coverage.planners.lawnmower import (
     boustrophedon,
     decompose,
@@ -142,6 +144,25 @@ def _corner_interleaved(frame: StripFrame, start: Cell) -> list[NDArray[np.int64
     return [frame.back(flip(_interleaved(rows, cols, first))) for first in (0, 1)]
 
 
+EVALUATED: Final = 40_000
+"""Free cells up to which the planner scores every candidate layout with the exact model;
+on larger maps it builds the layout that wins on every measured grid (see :func:`_by_rule`)."""
+
+
+def _by_rule(request: PlanRequest) -> NDArray[np.int64]:
+    """The layout that wins the exact comparison on the grids measured (open rectangles 32 x 32
+    to 64 x 64, objects 0.25 x 0.25 to 1 x 1, ``benchmarks/planners.py``): strips along the
+    longer side, phase one on the odd rows (the first inner row next to the border); the lawn
+    mower for a point object, for which every order that enters each cell once ties.
+    ``start="auto"`` starts in the first free corner."""
+    grid = request.grid
+    start = free_corners(grid)[0] if request.start == "auto" else request.start
+    if request.target.is_point:
+        return lawnmower(replace(request, start=start))
+    frame = strip_frame(grid, grid.cols >= grid.rows)
+    return frame.back(strip_layout(frame.free, frame.to(start), parity=1, sense=1))
+
+
 @register("probabilistic")
 def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
     """The probabilistic surveying planner (see the module docstring).
@@ -154,14 +175,20 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
 
     Examples
     --------
+    >>> from robosurvey.coverage.exact import detection_cdf
     >>> from robosurvey.coverage.grid import Grid, Target
     >>> from robosurvey.coverage.planners import plan
     >>> grid = Grid(rows=5, cols=6, cell_size=1.0)
-    >>> path = plan("probabilistic", grid, Target(dx=1.0, dy=1.0))
-    >>> len(path) - grid.n_free  # revisits
-    4
+    >>> target = Target(dx=1.0, dy=1.0)
+    >>> path = plan("probabilistic", grid, target)
+    >>> cdf = detection_cdf(path, grid, target)
+    >>> round(float((1 - cdf[:-1]).sum()), 3)  # expected detection step; the optimum: 7.523
+    7.523
     """
-    starts = free_corners(request.grid) if request.start == "auto" else [request.start]
+    grid = request.grid
+    if grid.n_free > EVALUATED:
+        return _by_rule(request)
+    starts = free_corners(grid) if request.start == "auto" else [request.start]
     best: NDArray[np.int64] | None = None
     best_score = np.inf
     for start in starts:
@@ -170,4 +197,7 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
             if score < best_score - 1e-12:
                 best, best_score = cells, score
     assert best is not None
+    improved = improve(best, request, default_effort(request.grid.n_free, request.budget))
+    if improved is not best and expected_time(improved, request) < best_score - 1e-12:
+        return improved
     return best

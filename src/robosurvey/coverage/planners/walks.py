@@ -82,6 +82,13 @@ def ring_depth(free: NDArray[np.bool_]) -> NDArray[np.int64]:
     row's left-to-right recurrence is a running minimum.
     """
     rows, cols = free.shape
+    if free.all():  # an open rectangle: the distance to the nearest side
+        across = np.arange(rows)[:, None]
+        along = np.arange(cols)[None, :]
+        side: NDArray[np.int64] = np.minimum(
+            np.minimum(across, rows - 1 - across), np.minimum(along, cols - 1 - along)
+        ).astype(np.int64)
+        return side
     big = rows + cols + 2
     d = np.where(np.pad(free, 1, constant_values=False), big, 0).astype(np.int64)
     index = np.arange(cols + 2)
@@ -93,10 +100,10 @@ def ring_depth(free: NDArray[np.bool_]) -> NDArray[np.int64]:
         np.minimum(row, np.minimum.accumulate(row - index) + index, out=row)
         np.minimum(row, (np.minimum.accumulate((row + index)[::-1]) - index[::-1])[::-1], out=row)
 
-    for r in range(1, rows + 1):
-        sweep_row(d[r], d[r - 1])
-    for r in range(rows, 0, -1):
-        sweep_row(d[r], d[r + 1])
+    for i in range(1, rows + 1):
+        sweep_row(d[i], d[i - 1])
+    for i in range(rows, 0, -1):
+        sweep_row(d[i], d[i + 1])
     out = d[1:-1, 1:-1] - 1
     out[~free] = -1
     return out
@@ -124,6 +131,7 @@ class Walk:
         self._append(np.array([start], dtype=np.int64))
 
     def _append(self, cells: NDArray[np.int64]) -> None:
+        """Append a piece: a sweep, a shortest path or one cell, so no cell repeats in it."""
         if len(cells) == 0:
             return
         self.pieces.append(cells)
@@ -134,8 +142,6 @@ class Walk:
             last = cells[-1] - (cells[-2] if len(cells) > 1 else self.pieces[-2][-1])
             self.heading = (int(last[0]), int(last[1]))
         self.position = (int(cells[-1, 0]), int(cells[-1, 1]))
-        if len(np.unique(cells[:, 0] * self.cols + cells[:, 1])) < len(cells):
-            self.remaining = int(self.free.sum() - self.visited.sum())
 
     def step(self, cell: Cell) -> None:
         """Move to a 4-neighbour of the position."""
