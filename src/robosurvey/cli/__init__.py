@@ -20,7 +20,7 @@ import sys
 from collections.abc import Sequence
 
 from robosurvey import __version__
-from robosurvey.cli import calibration, mission, odometry, report, survey
+from robosurvey.cli import calibration, mission, odometry, optimum, report, survey
 from robosurvey.cli.common import OneLineParser
 from robosurvey.cli.failures import run_command
 
@@ -39,6 +39,7 @@ def build_parser() -> OneLineParser:
         title="commands", metavar="COMMAND", required=True, parser_class=OneLineParser
     )
     survey.add_parsers(subparsers)
+    optimum.add_parsers(subparsers)
     odometry.add_parsers(subparsers)
     calibration.add_parsers(subparsers)
     mission.add_parsers(subparsers)

@@ -26,7 +26,7 @@ from robosurvey.errors import UnknownNameError
 from robosurvey.io.paths import path_text, read_path_csv
 from robosurvey.robot import TURN_KINDS, resolve_robot
 
-__all__ = ["add_parsers"]
+__all__ = ["add_parsers", "start_cell"]
 
 
 def _area_arguments(parser: argparse.ArgumentParser) -> None:
@@ -55,7 +55,7 @@ def _area_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _start_cell(text: str) -> Start:
+def start_cell(text: str) -> Start:
     """``--start``: ``ROW,COL`` or ``auto``."""
     if text.strip().lower() == "auto":
         return "auto"
@@ -72,7 +72,7 @@ def _start_cell(text: str) -> Start:
 def _planning_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--start",
-        type=_start_cell,
+        type=start_cell,
         default=None,
         metavar="ROW,COL|auto",
         help="start cell, or auto to let each planner choose (default: 0,0, or the first "

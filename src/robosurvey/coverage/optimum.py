@@ -11,7 +11,7 @@ explored (:mod:`robosurvey.coverage.blocks`). So the optimum is a shortest path 
 - over paths that enter each cell once (``revisits=False``), which may not exist from a given
   start (a Hamiltonian path of the free cells must).
 
-From a given start cell, or from the best start (``start="any"``).
+From a given start cell, or from the best start (``start="auto"``).
 
 What it supports: any free mask and prior with at most :data:`MAX_FREE` free cells, sensor
 ranges R >= S / 2 and objects with ``R + half diagonal <= 1.5 S`` (which covers every object
@@ -29,9 +29,11 @@ walk above, a submodular bound below) cut this to 10,000-500,000 states on the g
 issue's table, and how far depends on how many orders are nearly optimal: small objects,
 whose many orders tie closely, cut least. Memory is about ``9 n`` bytes per state kept plus
 ``24 n`` per state of the layer being expanded; time about 1-2 microseconds per state and
-cell. Measured (``benchmarks/optimum.py``): 5 x 5 in 1-10 s, 5 x 6 in 2-60 s. Maps whose
-estimate does not fit the memory available are refused before the search starts, and a
-search whose layers outgrow it stops with the count it reached.
+cell. Measured (``benchmarks/optimum.py``): 5 x 5 in 1-10 s, 5 x 6 in 2-60 s. Before the
+search starts, the states are estimated from the worst growth measured (about 1.52x per free
+cell, 8x from any start; :func:`estimate_optimum`), and a map whose estimate needs more memory
+than is available, or longer than :data:`~robosurvey.resources.TIME_LIMIT`, is refused with
+the estimate; a search whose layers outgrow the memory stops with the count it reached.
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Any, Final, Literal
+from typing import Any, Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -49,20 +51,29 @@ from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
 from robosurvey.coverage.planners import PLANNERS, Start, plan
 from robosurvey.coverage.planners.registry import check_connected
 from robosurvey.coverage.walksearch import MAX_CELLS, WalkProblem, search_walks, whole_map
-from robosurvey.errors import InputError, ResourceError
-from robosurvey.resources import available_memory, format_bytes
+from robosurvey.errors import InputError
+from robosurvey.resources import (
+    available_memory,
+    check_memory,
+    check_time,
+    format_bytes,
+    format_seconds,
+)
 
 __all__ = ["MAX_FREE", "Optimum", "estimate_optimum", "optimum", "walk_problem"]
 
 MAX_FREE: Final = 40
-"""Free cells beyond which the optimum is refused outright (the search's states grow about
-2x per cell; 40 cells would need some 10^11 unpruned)."""
+"""Free cells beyond which the optimum is refused outright (its states grow about 1.5x per
+cell: 40 cells would hold some 2 x 10^7 states, 28 GB, for 25 minutes)."""
 
-_GROWTH = 2.0  # states (sets x cells, unpruned) grow about this much per free cell
-_STATE_BYTES = 33  # bytes per state and cell: 9 kept, 24 while a layer is expanded
-_PRUNED = 0.05  # fraction of the unpruned states the bounds keep on the issue's grids (<=)
-
-StartChoice = tuple[int, int] | Literal["any"]
+# The search's states, measured on the issue's grids (benchmarks/optimum.py): at most 312,659
+# on 5 x 6 (30 cells, 0.5 x 0.25 objects, the worst), 909 on 4 x 4; so about 1.52x per cell,
+# and 8x more from any start (5 x 5: 120,403 against 14,236).
+_STATES_AT_30: Final = 320_000.0
+_GROWTH: Final = 1.52
+_ANY_START: Final = 8.0
+_STATE_BYTES: Final = 33  # bytes per state and cell: 9 kept, 24 while a layer is expanded
+_STATE_SECONDS: Final = 7e-5  # seconds per state (19.5 s for the 312,659 above)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -113,12 +124,12 @@ def walk_problem(
     return whole_map(grid, block_model(grid, target, sensor_range))
 
 
-def estimate_optimum(grid: Grid, *, any_start: bool = False) -> tuple[float, float]:
-    """Rough (states, bytes) of the optimum's search on ``grid``, from the growth measured on
-    the issue's grids (about 2x per free cell before the bounds, 5 % kept after)."""
+def estimate_optimum(grid: Grid, *, any_start: bool = False) -> tuple[float, float, float]:
+    """Rough (states, bytes, seconds) of the optimum's search on ``grid``: the worst growth
+    measured on the issue's grids, about 1.52x per free cell (8x from any start)."""
     n = grid.n_free
-    states = _PRUNED * (_GROWTH**n) / (4.0 if not any_start else 2.0)
-    return states, states * n * _STATE_BYTES
+    states = _STATES_AT_30 * _GROWTH ** (n - 30) * (_ANY_START if any_start else 1.0)
+    return states, states * n * _STATE_BYTES, states * _STATE_SECONDS
 
 
 def optimum(
@@ -126,7 +137,7 @@ def optimum(
     target: Target | None = None,
     *,
     sensor_range: float | None = None,
-    start: StartChoice | None = None,
+    start: Start | None = None,
     revisits: bool = True,
 ) -> Optimum:
     """The least expected detection time over all walks (or over paths entering each cell
@@ -141,8 +152,8 @@ def optimum(
     sensor_range
         R [m], at least S / 2; ``None`` for S / 2.
     start
-        A start cell, ``"any"`` for the best one, ``None`` for ``(0, 0)`` (or the first free
-        cell row by row).
+        A start cell, ``"auto"`` for the best one (the optimum over every start), ``None``
+        for ``(0, 0)`` (or the first free cell row by row).
     revisits
         Allow walks through explored cells (the default); else paths entering each cell once.
 
@@ -167,36 +178,35 @@ def optimum(
     r = sensor_range_of(grid, sensor_range)
     n = grid.n_free
     if n > min(MAX_FREE, MAX_CELLS):
+        states, bytes_needed, seconds = estimate_optimum(grid, any_start=start == "auto")
         raise InputError(
-            f"the optimum is for maps of at most {MAX_FREE} free cells (its work grows about "
-            f"2x per cell), got {n}"
+            f"the optimum is for maps of at most {MAX_FREE} free cells, got {n} (its search "
+            f"would hold about {states:.2g} states, {format_bytes(bytes_needed)}, and take "
+            f"{format_seconds(seconds)})"
         )
     check_connected(grid)
-    any_start = start == "any"
-    states, bytes_needed = estimate_optimum(grid, any_start=any_start)
+    states, bytes_needed, seconds = estimate_optimum(grid, any_start=start == "auto")
+    what = f"the optimum of {n} free cells (about {states:.2g} states)"
+    check_memory(bytes_needed, what)
+    check_time(seconds, what)
     budget = available_memory()
-    if budget is not None and bytes_needed > 0.8 * budget:
-        raise ResourceError(
-            f"the optimum of {n} free cells needs about {format_bytes(bytes_needed)} "
-            f"({states:.2g} states), {format_bytes(budget)} available"
-        )
     problem, cells = walk_problem(grid, target, r)
     index = {tuple(c): i for i, c in enumerate(cells.tolist())}
     candidates: list[Start]
-    if start == "any":
+    if start == "auto":
         starts = np.arange(n)
         candidates = ["auto"]
     else:
         first = plan("lawnmower", grid, target, sensor_range=r, start=start)[0]
         starts = np.array([index[(int(first[0]), int(first[1]))]])
         candidates = [(int(first[0]), int(first[1]))]
-    upper = _upper_bound(grid, target, r, candidates, revisits=revisits)
+    upper = _upper_bound(grid, target, r, problem, starts, candidates[0], revisits=revisits)
     max_states = None if budget is None else int(0.8 * budget / (n * _STATE_BYTES))
     result = search_walks(
         problem, starts, revisits=revisits, upper_bound=upper, max_states=max_states
     )
     if result is None:
-        where = "from any start" if any_start else f"from {candidates[0]}"
+        where = "from any start" if start == "auto" else f"from {candidates[0]}"
         raise InputError(f"no path enters each of the {n} free cells once {where}")
     walk = check_cells(cells[result.walk], grid)
     return Optimum(
@@ -213,18 +223,23 @@ def _upper_bound(
     grid: Grid,
     target: Target,
     sensor_range: float,
-    starts: list[Start],
+    problem: WalkProblem,
+    starts: NDArray[np.int64],
+    start: Start,
     *,
     revisits: bool,
 ) -> float:
-    """The lowest expected detection time of the planners' walks (those entering each cell
-    once, without revisits): the search's upper bound; infinite when none qualifies."""
+    """The search's upper bound: the lowest E[T] of the planners' walks (the probabilistic
+    planner's includes its beam search) or, for paths entering each cell once, of a beam
+    search without revisits and the planners' paths that qualify; infinite when none does."""
     model = block_model(grid, target, sensor_range)
     best = math.inf
-    for start in starts:
-        for name in PLANNERS:
-            cells = plan(name, grid, target, sensor_range=sensor_range, start=start, budget=0)
-            if not revisits and len(cells) != grid.n_free:
-                continue
+    for name in PLANNERS:
+        cells = plan(name, grid, target, sensor_range=sensor_range, start=start)
+        if revisits or len(cells) == grid.n_free:
             best = min(best, expected_sum(model.probabilities(cells)))
+    if not revisits:
+        found = search_walks(problem, starts, revisits=False, beam=256)
+        if found is not None:
+            best = min(best, found.cost)
     return best

@@ -1,0 +1,107 @@
+"""``robosurvey optimum``: the exact least expected detection time of a small map."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from robosurvey.cli.common import OneLineParser, target_from_text
+from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_output
+from robosurvey.cli.survey import _area_arguments, start_cell
+from robosurvey.coverage.blocks import block_model, expected_sum
+from robosurvey.coverage.grid import Grid, sensor_range_of
+from robosurvey.coverage.optimum import MAX_FREE, Optimum, optimum
+from robosurvey.coverage.planners import PLANNERS, plan
+from robosurvey.io.paths import path_text
+from robosurvey.io.results import dumps
+
+__all__ = ["add_parsers"]
+
+
+def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
+    """Register ``optimum``."""
+    p = subparsers.add_parser(
+        "optimum",
+        help="the exact least expected detection time of a small map, and an optimal walk",
+        description=f"Search every walk (or, with --once, every path entering each cell once) "
+        f"over a map of at most {MAX_FREE} free cells for the least exact expected detection "
+        "time, print it beside each planner's, and write an optimal walk. Needs a sensor range "
+        "of at least half a cell; refuses maps too big for the machine, with the estimate.",
+    )
+    _area_arguments(p)
+    p.set_defaults(rows=5, cols=6)
+    p.add_argument(
+        "--start",
+        type=start_cell,
+        default=None,
+        metavar="ROW,COL|auto",
+        help="start cell, or auto for the best start (default 0,0)",
+    )
+    p.add_argument(
+        "--once",
+        action="store_true",
+        help="only paths that enter each cell once (no revisits)",
+    )
+    add_output(p, "--json", kind=JSON, metavar="FILE|-", help="write the optimum as JSON")
+    add_output(
+        p,
+        "--out",
+        kind=PATH,
+        metavar="path.csv|path.json|path.geojson",
+        help="write an optimal walk",
+    )
+    add_output(p, "--plot", kind=FIGURE, metavar="FILE.png", help="draw the optimal walk")
+    p.set_defaults(handler=run_optimum)
+
+
+def run_optimum(args: argparse.Namespace) -> int:
+    """Handler of ``robosurvey optimum``."""
+    grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
+    target = target_from_text(args.object, grid)
+    r = sensor_range_of(grid, args.sensor_range)
+    best = optimum(grid, target, sensor_range=r, start=args.start, revisits=not args.once)
+    model = block_model(grid, target, r)
+    planners: dict[str, float] = {}
+    for name in PLANNERS:
+        cells = plan(name, grid, target, sensor_range=r, start=best.start)
+        planners[name] = expected_sum(model.probabilities(cells))
+    doc = {**best.to_dict(), "planners_from_same_start": planners}
+    outputs = args.outputs
+    if outputs.wanted("json"):
+        outputs.put("json", dumps(doc))
+    if outputs.wanted("out"):
+        outputs.put("out", path_text(outputs.format("out"), best.cells, grid, planner="optimum"))
+
+    def figure() -> Any:
+        from matplotlib.figure import Figure
+
+        from robosurvey.plot.coverage import plot_path
+
+        fig = Figure(figsize=(6, 6 * grid.rows / grid.cols + 0.5))
+        plot_path(fig.subplots(), best.cells, grid, title=_title(best, grid))
+        return fig
+
+    outputs.put_figure("plot", figure)
+    outputs.say(format_optimum(best, grid, planners))
+    return 0
+
+
+def _title(best: Optimum, grid: Grid) -> str:
+    kind = "walks" if best.revisits else "paths entering each cell once"
+    return f"optimum over {kind}, {grid.rows} x {grid.cols}: E[T] = {best.expected_steps:.3f}"
+
+
+def format_optimum(best: Optimum, grid: Grid, planners: dict[str, float]) -> str:
+    """The optimum and each planner's expected detection time and gap, as text."""
+    kind = "every walk (revisits allowed)" if best.revisits else "paths entering each cell once"
+    lines = [
+        f"{grid.rows} x {grid.cols} cells, {grid.n_free} free; optimum over {kind} from "
+        f"({best.start[0]}, {best.start[1]}): E[T] = {best.expected_steps:.4f} steps "
+        f"({len(best.cells) - 1} moves, {len(best.cells) - grid.n_free} revisits; "
+        f"{best.states} states searched in {best.seconds:.1f} s)",
+        f"{'planner':<16}{'E[T] steps':>11}{'above the optimum':>19}",
+    ]
+    for name, value in planners.items():
+        gap = (value / best.expected_steps - 1) * 100 if best.expected_steps > 0 else 0.0
+        lines.append(f"{name:<16}{value:>11.4f}{gap:>18.2f}%")
+    return "\n".join(lines)
