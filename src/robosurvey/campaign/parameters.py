@@ -29,10 +29,12 @@ __all__ = [
     "Parameter",
     "choice",
     "data_set",
+    "field_file",
     "length",
     "object_sides",
     "real",
     "robot",
+    "start_cell",
     "whole",
 ]
 
@@ -148,6 +150,26 @@ def object_sides(value: Any, folder: Path) -> str:
     return value.strip()
 
 
+def start_cell(value: Any, folder: Path) -> str:
+    """A start cell ``"ROW,COL"`` (or the TOML array ``[ROW, COL]``), or ``"auto"``: the
+    planner picks it. Whether the cell is free is checked when the case runs."""
+    if value == "auto":
+        return "auto"
+    if isinstance(value, str):
+        parts = value.split(",")
+    elif isinstance(value, list):
+        parts = value
+    else:
+        parts = []
+    try:
+        row, col = (whole(0)(int(p) if isinstance(p, str) else p, folder) for p in parts)
+    except (ValueError, TypeError):
+        raise InputError(
+            f'must be ROW,COL (e.g. "0,0" or [0, 0]) or "auto", got {value!r}'
+        ) from None
+    return f"{row},{col}"
+
+
 def robot(value: Any, folder: Path) -> dict[str, str]:
     """A robot preset (``"paper"``) or a robot TOML file (relative to the campaign file).
 
@@ -177,6 +199,10 @@ def data_set(value: Any, folder: Path) -> dict[str, str]:
         raise InputError(
             f"is neither a shipped set ({', '.join(OPTIODOM_SETS)}) nor a folder of CSV files"
         )
+    return {"data": value, "folder": str(path), "sha256": _sha256(files)}
+
+
+def _sha256(files: list[Path]) -> str:
     digest = hashlib.sha256()
     for file in files:
         digest.update(file.name.encode())
@@ -184,7 +210,20 @@ def data_set(value: Any, folder: Path) -> dict[str, str]:
             digest.update(file.read_bytes())
         except OSError as err:
             raise InputError(f"cannot read {str(file)!r}: {err.strerror}") from err
-    return {"data": value, "folder": str(path), "sha256": digest.hexdigest()}
+    return digest.hexdigest()
+
+
+def field_file(value: Any, folder: Path) -> dict[str, str]:
+    """A file of the surveyed field (area, obstacles or prior, as ``--area``, ``--obstacles``
+    and ``--prior`` read them), relative to the campaign file. Named by its absolute path (a
+    cluster's workers must see the same file system) and by a hash of its content, so a
+    changed file makes new cases; its content is read when a case runs."""
+    if not isinstance(value, str) or not value:
+        raise InputError(f"must be a file name, got {value!r}")
+    path = (folder / value).resolve()
+    if not path.is_file():
+        raise InputError(f"no such file {str(path)!r}")
+    return {"file": value, "path": str(path), "sha256": _sha256([path])}
 
 
 def _label(key: str) -> Callable[[Any], Any]:
@@ -196,3 +235,4 @@ def _label(key: str) -> Callable[[Any], Any]:
 
 robot_label = _label("robot")
 data_label = _label("data")
+file_label = _label("file")

@@ -21,15 +21,18 @@ from robosurvey.campaign.parameters import (
     choice,
     data_label,
     data_set,
+    field_file,
+    file_label,
     length,
     object_sides,
     real,
     robot,
     robot_label,
+    start_cell,
     whole,
 )
 from robosurvey.coverage.grid import Grid, Target
-from robosurvey.coverage.planners import PLANNERS
+from robosurvey.coverage.planners import PLANNERS, Start
 from robosurvey.errors import InputError, UnknownNameError
 from robosurvey.odometry.methods import METHODS
 from robosurvey.odometry.simulator import RobotErrors
@@ -90,10 +93,34 @@ class Study:
 # --- shared parameters ------------------------------------------------------------------------
 
 
-def _area() -> tuple[Parameter, ...]:
+def _area(field: bool = False) -> tuple[Parameter, ...]:
+    """The area's parameters; with ``field``, also the files of an irregular field (then
+    ``rows`` and ``cols`` default to 8 only without an ``area`` file)."""
+    default = None if field else 8
+    note = " (default 8, not with area)" if field else ""
+    files = (
+        Parameter(
+            name=name,
+            column="str",
+            default=None,
+            read=field_file,
+            label=file_label,
+            help=what,
+        )
+        for name, what in (
+            ("area", "a polygon (GeoJSON, WKT) or free-cell mask (CSV, .npy) file"),
+            ("obstacles", "obstacle polygons, in the area's frame"),
+            ("prior", "the object's prior per cell (CSV, .npy) or as weighted polygons"),
+        )
+    )
     return (
-        Parameter(name="rows", column="int", default=8, read=whole(1), help="cells along y"),
-        Parameter(name="cols", column="int", default=8, read=whole(1), help="cells along x"),
+        Parameter(
+            name="rows", column="int", default=default, read=whole(1), help="cells along y" + note
+        ),
+        Parameter(
+            name="cols", column="int", default=default, read=whole(1), help="cells along x" + note
+        ),
+        *(files if field else ()),
         Parameter(name="cell", column="float", default=0.3, read=length, help="cell side [m]"),
         Parameter(
             name="object",
@@ -123,6 +150,43 @@ def _robot(default: str = "paper") -> Parameter:
     )
 
 
+_PLANNER = Parameter(
+    name="planner",
+    column="str",
+    default="probabilistic",
+    read=choice(tuple(PLANNERS)),
+    help=f"one of {', '.join(PLANNERS)}",
+)
+
+_ERROR_MODEL = (
+    Parameter(
+        name="ed", column="float", default=1.0, read=real(0, low_open=True), help="true D_R / D_L"
+    ),
+    Parameter(
+        name="eb",
+        column="float",
+        default=1.0,
+        read=real(0, low_open=True),
+        help="true / nominal wheelbase",
+    ),
+    Parameter(
+        name="slip",
+        column="float",
+        default=0.0,
+        read=real(0, 0.5),
+        help="std of each wheel's relative slip per interval",
+    ),
+)
+"""The true robot's systematic errors and slip (:class:`RobotErrors`), as the commands take
+them (``--ed``, ``--eb``, ``--slip``)."""
+
+
+def _turns(default: str, help: str) -> Parameter:
+    return Parameter(
+        name="turns", column="str", default=default, read=choice(TURN_KINDS), help=help
+    )
+
+
 _REPLICATE = Parameter(
     name="replicate",
     column="int",
@@ -133,10 +197,36 @@ _REPLICATE = Parameter(
 
 
 def _grid_and_target(p: Mapping[str, Any]) -> tuple[Grid, Target]:
-    grid = Grid(rows=p["rows"], cols=p["cols"], cell_size=p["cell"])
+    if p.get("area") or p.get("obstacles") or p.get("prior"):
+        from robosurvey.io.fields import load_field
+
+        def path(name: str) -> str | None:
+            return p[name]["path"] if p.get(name) else None
+
+        area = path("area")
+        rows, cols = (p["rows"], p["cols"]) if area else (p["rows"] or 8, p["cols"] or 8)
+        grid = load_field(
+            cell_size=p["cell"],
+            area=area,
+            rows=rows,
+            cols=cols,
+            obstacles=path("obstacles"),
+            prior=path("prior"),
+        ).grid
+    else:
+        grid = Grid(rows=p["rows"] or 8, cols=p["cols"] or 8, cell_size=p["cell"])
     target = Target.from_text(p["object"], cell_size=grid.cell_size)
     target.check_fits(grid)
     return grid, target
+
+
+def _start(text: str | None) -> Start | None:
+    if text is None:
+        return None
+    if text == "auto":
+        return "auto"
+    row, col = text.split(",")
+    return int(row), int(col)
 
 
 def _spec(canonical: Mapping[str, str]) -> RobotSpec:
@@ -159,10 +249,12 @@ def _survey(p: Mapping[str, Any], seed: int) -> dict[str, Any]:
         turn=p["turns"],
         trials=p["trials"],
         rng=seed,
+        start=_start(p["start"]),
     )
     e = comparison.evaluations[0]
     mc = e.montecarlo
     return {
+        "free_cells": comparison.grid.n_free,
         "steps": e.shape.steps,
         "length_m": e.shape.length,
         "turns_made": e.shape.turns,
@@ -186,22 +278,17 @@ SURVEY: Final = Study(
     name="survey",
     help="one planner's path on one area, judged by its exact detection curve (robosurvey survey)",
     parameters=(
-        *_area(),
+        *_area(field=True),
+        _PLANNER,
         Parameter(
-            name="planner",
+            name="start",
             column="str",
-            default="probabilistic",
-            read=choice(tuple(PLANNERS)),
-            help=f"one of {', '.join(PLANNERS)}",
+            default=None,
+            read=start_cell,
+            help='start cell "ROW,COL", or "auto" (default: 0,0, or the first free cell)',
         ),
         _robot(),
-        Parameter(
-            name="turns",
-            column="str",
-            default="pivot",
-            read=choice(TURN_KINDS),
-            help="turn kind for the time model",
-        ),
+        _turns("pivot", "turn kind for the time model"),
         Parameter(
             name="trials",
             column="int",
@@ -212,6 +299,7 @@ SURVEY: Final = Study(
         _REPLICATE,
     ),
     metrics={
+        "free_cells": "int",
         "steps": "int",
         "length_m": "float",
         "turns_made": "int",
@@ -285,13 +373,7 @@ MISSION: Final = Study(
     help="a surveying mission on the ground-truth simulator (robosurvey mission)",
     parameters=(
         *_area(),
-        Parameter(
-            name="planner",
-            column="str",
-            default="probabilistic",
-            read=choice(tuple(PLANNERS)),
-            help=f"one of {', '.join(PLANNERS)}",
-        ),
+        _PLANNER,
         _robot(),
         Parameter(
             name="built",
@@ -301,9 +383,7 @@ MISSION: Final = Study(
             label=robot_label,
             help="the robot as built (default: robot without its calibration multipliers)",
         ),
-        Parameter(
-            name="turns", column="str", default="pivot", read=choice(TURN_KINDS), help="turn kind"
-        ),
+        _turns("pivot", "turn kind"),
         Parameter(
             name="method",
             column="str",
@@ -311,23 +391,7 @@ MISSION: Final = Study(
             read=choice(tuple(METHODS)),
             help=f"odometry method, one of {', '.join(METHODS)}",
         ),
-        Parameter(
-            name="ed", column="float", default=1.0, read=real(0, low_open=True), help="D_R / D_L"
-        ),
-        Parameter(
-            name="eb",
-            column="float",
-            default=1.0,
-            read=real(0, low_open=True),
-            help="true / nominal wheelbase",
-        ),
-        Parameter(
-            name="slip",
-            column="float",
-            default=0.0,
-            read=real(0, 0.5),
-            help="std of each wheel's relative slip per interval",
-        ),
+        *_ERROR_MODEL,
         Parameter(
             name="bump_rate",
             column="float",
@@ -396,34 +460,8 @@ UMBMARK: Final = Study(
         _robot(),
         Parameter(name="side", column="float", default=4.0, read=length, help="square side [m]"),
         Parameter(name="runs", column="int", default=5, read=whole(1), help="runs per direction"),
-        Parameter(
-            name="ed",
-            column="float",
-            default=1.0,
-            read=real(0, low_open=True),
-            help="true D_R / D_L",
-        ),
-        Parameter(
-            name="eb",
-            column="float",
-            default=1.0,
-            read=real(0, low_open=True),
-            help="true / nominal wheelbase",
-        ),
-        Parameter(
-            name="slip",
-            column="float",
-            default=0.0,
-            read=real(0, 0.5),
-            help="std of each wheel's relative slip per interval",
-        ),
-        Parameter(
-            name="turns",
-            column="str",
-            default="spin",
-            read=choice(TURN_KINDS),
-            help="spin (on the spot, Borenstein) or pivot (on one wheel, the paper)",
-        ),
+        *_ERROR_MODEL,
+        _turns("spin", "spin (on the spot, Borenstein) or pivot (on one wheel, the paper)"),
         Parameter(
             name="iterations",
             column="int",

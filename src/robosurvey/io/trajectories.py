@@ -6,7 +6,10 @@ has z = 0 and the quaternion of a rotation by theta about z, (0, 0, sin(theta/2)
 cos(theta/2)). evo's ``evo_traj tum`` and ``evo_ape tum`` read it.
 
 CSV: a header ``t,x,y,theta,method`` (seconds, metres, radians, the odometry method), then any
-extra float columns a caller adds (``columns={"cov_xx": ...}``), one row per pose.
+extra float columns a caller adds (``columns={"name": ...}``), one row per pose. A pose's
+covariance (:mod:`robosurvey.odometry.uncertainty`) goes as six such columns,
+:data:`COVARIANCE_HEADER`: the upper triangle of the (x, y, theta) covariance row by row
+[m^2, m rad, rad^2]. TUM has no place for them.
 
 Every number is written with the fewest digits that read back to the same float64 (polars'
 shortest round-trip formatting), so a trajectory read back is bit for bit the one computed.
@@ -32,11 +35,13 @@ from robosurvey.errors import InputError
 from robosurvey.io.atomic import write_bytes_atomic
 
 __all__ = [
+    "COVARIANCE_HEADER",
     "CSV_HEADER",
     "TRAJECTORY_FORMATS",
     "TUM_HEADER",
     "TrajectoryStream",
     "append_tum",
+    "covariance_columns",
     "trajectory_csv",
     "trajectory_text",
     "trajectory_writer",
@@ -47,6 +52,7 @@ __all__ = [
 
 TUM_HEADER: Final = "# timestamp x y z qx qy qz qw"
 CSV_HEADER: Final = ("t", "x", "y", "theta", "method")
+COVARIANCE_HEADER: Final = ("cov_xx", "cov_xy", "cov_xt", "cov_yy", "cov_yt", "cov_tt")
 TRAJECTORY_FORMATS: Final = {".tum": "tum", ".txt": "tum", ".csv": "csv"}
 """Trajectory file suffixes and the format each means."""
 _NAME: Final = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -138,6 +144,16 @@ class TrajectoryStream:
         self.lines += len(times)
 
 
+def covariance_columns(covariances: NDArray[np.float64], n: int) -> dict[str, Any]:
+    """``(N, 6)`` compact covariances as the columns :data:`COVARIANCE_HEADER`."""
+    covariances = np.asarray(covariances, dtype=np.float64)
+    if covariances.shape != (n, 6):
+        raise InputError(
+            f"covariances must be ({n}, 6) for {n} poses, got {np.shape(covariances)}"
+        )
+    return {name: covariances[:, k] for k, name in enumerate(COVARIANCE_HEADER)}
+
+
 def trajectory_writer(
     fmt: str,
     times: NDArray[np.float64],
@@ -145,10 +161,16 @@ def trajectory_writer(
     *,
     method: str,
     columns: Columns | None = None,
+    covariances: NDArray[np.float64] | None = None,
 ) -> Callable[[BinaryIO], None]:
     """A function writing the trajectory to a binary handle (what
     :meth:`robosurvey.cli.outputs.Outputs.put` takes). ``fmt`` is ``tum`` or ``csv``;
-    ``columns`` adds named ``(N,)`` float columns after the CSV's ``method``."""
+    ``columns`` adds named ``(N,)`` float columns after the CSV's ``method``, and
+    ``covariances`` ``(N, 6)`` the columns :data:`COVARIANCE_HEADER` before them."""
+    if covariances is not None:
+        if fmt == "tum":
+            raise InputError("a TUM trajectory has no covariance columns; write CSV (.csv)")
+        columns = {**covariance_columns(covariances, len(poses)), **(columns or {})}
     extra = tuple(columns or {})
     TrajectoryStream(io.BytesIO(), fmt, method=method, extra=extra)  # check names now
 
@@ -165,10 +187,13 @@ def trajectory_text(
     *,
     method: str,
     columns: Columns | None = None,
+    covariances: NDArray[np.float64] | None = None,
 ) -> str:
     """A trajectory as text (see :func:`trajectory_writer`)."""
     buffer = io.BytesIO()
-    trajectory_writer(fmt, times, poses, method=method, columns=columns)(buffer)
+    trajectory_writer(fmt, times, poses, method=method, columns=columns, covariances=covariances)(
+        buffer
+    )
     return buffer.getvalue().decode()
 
 

@@ -46,6 +46,8 @@ from robosurvey.robot import RobotSpec
 
 __all__ = [
     "METHODS",
+    "Block",
+    "BlockObserver",
     "MethodName",
     "check_counts",
     "classify_movements",
@@ -184,10 +186,38 @@ def _dir_paper(inc: _Increments, z: Complexes, phi: complex, prev: complex) -> A
     return direction, inc.d, phi, previous
 
 
-def _integrate_blocks(m: Method, fill: Fill, n: int, columns: Array, carry: Carry) -> Carry:
+@dataclass(frozen=True, slots=True)
+class Block:
+    """One block of intervals as the batch integrator has it, for quantities computed beside
+    the poses while they are in cache (the covariance of :mod:`~robosurvey.odometry.uncertainty`).
+
+    ``lo``, ``hi`` the block's intervals; ``d`` the axle-centre travel [m] and ``dtheta`` the
+    heading change [rad] of each (after wheel scrub); ``middle`` e^(i (theta(k-1) + dtheta/2)),
+    the heading mid-interval; ``positions`` x + iy of the poses lo..hi (``hi - lo + 1``).
+    """
+
+    lo: int
+    hi: int
+    d: Array
+    dtheta: Array
+    middle: Complexes
+    positions: Complexes
+
+
+BlockObserver = Callable[[Block], None]
+
+
+def _integrate_blocks(
+    m: Method,
+    fill: Fill,
+    n: int,
+    columns: Array,
+    carry: Carry,
+    observe: BlockObserver | None = None,
+) -> Carry:
     """Integrate ``n`` intervals into ``columns`` ``(3, n + 1)`` (rows x, y, theta; column 0
     holds the start, the rest is written), block by block; returns the carry after the
-    last interval."""
+    last interval. ``observe`` (if given) sees each block once its poses are known."""
     z, phi, previous = carry
     products = np.empty(2 * min(n, _CHUNK) + 1, dtype=np.complex128)
     for lo in range(0, n, _CHUNK):
@@ -196,6 +226,7 @@ def _integrate_blocks(m: Method, fill: Fill, n: int, columns: Array, carry: Carr
         halves = products[: 2 * (hi - lo) + 1]
         halves[0] = z
         inc = fill(lo, hi, theta[1:], halves[1:].reshape(hi - lo, 2))
+        dtheta = theta[1:].copy() if observe is not None else None
         np.cumsum(theta, out=theta)
         np.multiply.accumulate(halves, out=halves)
         direction, distance, phi, previous = m.direction(inc, halves, phi, previous)
@@ -203,6 +234,9 @@ def _integrate_blocks(m: Method, fill: Fill, n: int, columns: Array, carry: Carr
             line = columns[row, lo : hi + 1]  # line[0] is the carried coordinate
             np.multiply(part, distance, out=line[1:])
             np.cumsum(line, out=line)
+        if observe is not None and dtheta is not None:
+            positions = columns[0, lo : hi + 1] + 1j * columns[1, lo : hi + 1]
+            observe(Block(lo, hi, inc.d, dtheta, halves[1::2], positions))
         z = complex(halves[-1])
     return z, phi, previous
 
@@ -275,12 +309,13 @@ class Method:
     summary: str
     step: Step
 
-    def batch(self, fill: Fill, n: int, pose: Pose) -> Array:
-        """``(N + 1, 3)`` poses from ``fill``, the source of each block's increments."""
+    def batch(self, fill: Fill, n: int, pose: Pose, observe: BlockObserver | None = None) -> Array:
+        """``(N + 1, 3)`` poses from ``fill``, the source of each block's increments;
+        ``observe`` sees each :class:`Block`."""
         start, carry = _start(pose)
         columns = np.empty((3, n + 1))  # x, y, theta each contiguous; returned transposed
         columns[:, 0] = start
-        _integrate_blocks(self, fill, n, columns, carry)
+        _integrate_blocks(self, fill, n, columns, carry, observe)
         poses: Array = columns.T
         return poses
 
@@ -421,11 +456,13 @@ def integrate_travel(
     *,
     method: str = "midpoint",
     pose: Pose = (0.0, 0.0, 0.0),
+    observe: BlockObserver | None = None,
 ) -> Array:
     """Poses from wheel travel per interval: ``(N,)`` and ``(N,)`` metres to ``(N + 1, 3)``.
 
     Row 0 is ``pose``; columns are x [m], y [m], theta [rad] (unwrapped). Use this for wheel
-    travel from other sources (joint angles times radius, say).
+    travel from other sources (joint angles times radius, say). ``observe`` as in
+    :func:`integrate`.
     """
     chosen = get_method(method)
     dl = np.asarray(travel_left, dtype=np.float64)
@@ -434,7 +471,7 @@ def integrate_travel(
         raise InputError(
             f"wheel travel must be two (N,) arrays, got shapes {dl.shape} and {dr.shape}"
         )
-    return chosen.batch(_travel_fill(dl, dr, wheel_separation), dl.size, pose)
+    return chosen.batch(_travel_fill(dl, dr, wheel_separation), dl.size, pose, observe)
 
 
 def integrate(
@@ -445,6 +482,7 @@ def integrate(
     method: str = "midpoint",
     directions: ArrayLike | None = None,
     pose: Pose = (0.0, 0.0, 0.0),
+    observe: BlockObserver | None = None,
 ) -> Array:
     """Poses from pulse counts per interval, by the named method.
 
@@ -460,6 +498,10 @@ def integrate(
         ``(N, 2)`` commanded wheel directions for single-channel encoders.
     pose
         Start pose ``(x [m], y [m], theta [rad])``.
+    observe
+        Called with each :class:`Block` of intervals once its poses are known, so that
+        quantities computed beside the poses reuse the integrator's headings and positions
+        while they are in cache (the pose covariance does).
 
     Returns
     -------
@@ -476,7 +518,7 @@ def integrate(
     """
     chosen = get_method(method)
     fill, n = count_fill(counts_left, counts_right, spec, directions=directions)
-    return chosen.batch(fill, n, pose)
+    return chosen.batch(fill, n, pose, observe)
 
 
 def count_fill(

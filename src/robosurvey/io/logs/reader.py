@@ -75,6 +75,52 @@ class EncoderLog:
         """One line: intervals, and how many of each kind of issue."""
         return summarize(len(self.left), Counter(i.kind for i in self.issues))
 
+    @classmethod
+    def gather(cls, reader: LogReader) -> EncoderLog:
+        """Every chunk of ``reader`` in one log (arrays allocated once, at the size the first
+        chunk's density predicts).
+
+        Raises
+        ------
+        LogFormatError
+            The log has no usable reading.
+        """
+        path = reader.path
+        columns_out: dict[str, _Growing] = {}
+        issues: list[LogIssue] = []
+        start = None
+        for chunk in reader:
+            issues += chunk.issues
+            if not len(chunk):
+                continue
+            if not columns_out:  # size the arrays once, from the first chunk's density
+                start = chunk.start
+                done = max(reader.bytes_done, 1)
+                room = math.ceil(len(chunk) * 1.02 * reader.size / done) + 64
+                columns_out = {
+                    "left": _Growing(np.int64, room),
+                    "right": _Growing(np.int64, room),
+                    "lines": _Growing(np.int64, room),
+                }
+                if chunk.times is not None:
+                    columns_out["times"] = _Growing(np.float64, room + 1)
+                    columns_out["times"].add(np.array([start], dtype=np.float64))
+            for name, column in columns_out.items():
+                column.add(getattr(chunk, name))
+        if not columns_out:
+            first = f" ({issues[0]})" if issues else ""
+            raise LogFormatError(f"{path}: no usable readings{first}")
+        issues.sort(key=lambda i: i.line)  # a gap among the first readings is settled late
+        times = columns_out["times"].result() if "times" in columns_out else None
+        return cls(
+            left=columns_out["left"].result(),
+            right=columns_out["right"].result(),
+            times=times,
+            lines=columns_out["lines"].result(),
+            issues=tuple(issues),
+            cumulative=reader.cumulative,
+        )
+
 
 class LogReader:
     """A log file read chunk by chunk: iterate it for :class:`CountChunk` values (counts,
@@ -197,38 +243,7 @@ def read_encoder_log(
     reader = iter_encoder_log(
         path, columns=columns, counter=counter, spec=spec, strict=strict, max_gap=max_gap
     )
-    columns_out: dict[str, _Growing] = {}
-    issues: list[LogIssue] = []
-    start = None
-    for chunk in reader:
-        issues += chunk.issues
-        if not len(chunk):
-            continue
-        if not columns_out:  # size the arrays once, from the first chunk's density
-            start = chunk.start
-            room = math.ceil(len(chunk) * 1.02 * reader.size / max(reader.bytes_done, 1)) + 64
-            columns_out = {
-                "left": _Growing(np.int64, room),
-                "right": _Growing(np.int64, room),
-                "lines": _Growing(np.int64, room),
-            }
-            if chunk.times is not None:
-                columns_out["times"] = _Growing(np.float64, room + 1)
-                columns_out["times"].add(np.array([start], dtype=np.float64))
-        for name, column in columns_out.items():
-            column.add(getattr(chunk, name))
-    if not columns_out:
-        raise LogFormatError(f"{path}: no usable readings" + (f" ({issues[0]})" if issues else ""))
-    issues.sort(key=lambda i: i.line)  # a gap among the first readings is settled late
-    times = columns_out["times"].result() if "times" in columns_out else None
-    return EncoderLog(
-        left=columns_out["left"].result(),
-        right=columns_out["right"].result(),
-        times=times,
-        lines=columns_out["lines"].result(),
-        issues=tuple(issues),
-        cumulative=reader.cumulative,
-    )
+    return EncoderLog.gather(reader)
 
 
 class _Growing:

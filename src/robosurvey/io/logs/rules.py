@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Final, Literal
+from typing import Any, Final, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -229,11 +229,11 @@ def apply_rules(
         With ``rules.strict``, at the first issue that is not a gap.
     """
     issues = list(found)
-    lines, times, left, right = _accepted(rules, state, readings, issues)
+    accepted = _accepted(rules, state, readings, issues)
     if state.cumulative:
-        chunk = _counter_intervals(rules, state, lines, times, left, right, issues, final)
+        chunk = _counter_intervals(rules, state, accepted, issues, final)
     else:
-        chunk = _count_intervals(rules, state, lines, times, left, right, issues, final)
+        chunk = _count_intervals(rules, state, accepted, issues, final)
     if rules.strict:
         serious = next((i for i in chunk.issues if i.kind != "gap"), None)
         if serious is not None:
@@ -245,9 +245,18 @@ def _report(issues: list[LogIssue], lines: NDArray[np.int64], kind: str, message
     issues.extend(LogIssue(line=int(n), kind=kind, message=message) for n in lines)
 
 
+class _Accepted(NamedTuple):
+    """The readings that passed rules 1-3: lines, times [s] (None without), integer counts."""
+
+    lines: NDArray[np.int64]
+    times: NDArray[np.float64] | None
+    left: NDArray[np.int64]
+    right: NDArray[np.int64]
+
+
 def _accepted(
     rules: LogRules, state: RuleState, readings: Readings, issues: list[LogIssue]
-) -> tuple[NDArray[np.int64], NDArray[np.float64] | None, NDArray[np.int64], NDArray[np.int64]]:
+) -> _Accepted:
     """Rules 1-3: the lines, times [s] and integer counts of the readings that pass."""
     lines, left, right = readings.lines, readings.left, readings.right
     extremes = {id(v): _extremes(v) for v in (left, right)}  # each column's (min, max), once
@@ -289,7 +298,7 @@ def _accepted(
         keep = ~bad
         lines, left, right = lines[keep], left[keep], right[keep]
         times = times[keep] if times is not None else None
-    return lines, times, _integers(left), _integers(right)
+    return _Accepted(lines, times, _integers(left), _integers(right))
 
 
 def _not_numbers(
@@ -454,16 +463,10 @@ def _settle_gaps(rules: LogRules, state: RuleState, issues: list[LogIssue]) -> N
 
 
 def _counter_intervals(
-    rules: LogRules,
-    state: RuleState,
-    lines: NDArray[np.int64],
-    times: NDArray[np.float64] | None,
-    left: NDArray[np.int64],
-    right: NDArray[np.int64],
-    issues: list[LogIssue],
-    final: bool,
+    rules: LogRules, state: RuleState, accepted: _Accepted, issues: list[LogIssue], final: bool
 ) -> CountChunk:
     """Rules 4-6 for cumulative counter readings: intervals between accepted readings."""
+    lines, times, left, right = accepted
     n = len(lines)
     start = None
     if times is not None and (state.readings or n):
@@ -507,17 +510,11 @@ def _counter_intervals(
 
 
 def _count_intervals(
-    rules: LogRules,
-    state: RuleState,
-    lines: NDArray[np.int64],
-    times: NDArray[np.float64] | None,
-    left: NDArray[np.int64],
-    right: NDArray[np.int64],
-    issues: list[LogIssue],
-    final: bool,
+    rules: LogRules, state: RuleState, accepted: _Accepted, issues: list[LogIssue], final: bool
 ) -> CountChunk:
     """Rules 5-6 for counts per interval: each accepted line ends an interval. The first
     interval lasts the median step, so the readings are held back until it is known."""
+    lines, times, left, right = accepted
     if times is not None and state.readings == 0:
         held = state.held
         _extend(state, times, state.last_time if held.lines else None)
