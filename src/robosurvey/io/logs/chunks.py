@@ -26,8 +26,9 @@ from robosurvey.io.logs.rules import Readings
 
 __all__ = ["CHUNK_BYTES", "open_log", "parse_block"]
 
-CHUNK_BYTES: Final = 1 << 24
-"""Bytes of the file read at a time (16 MiB): the reader's memory does not grow with the
+CHUNK_BYTES: Final = 1 << 22
+"""Bytes of the file read at a time (4 MiB, measured faster than 8 or 16 on 2 cores: each
+block's arrays stay in cache): the reader's memory does not grow with the
 file beyond a few times this."""
 
 NEWLINE, COMMA, HASH = 10, 44, 35
