@@ -32,3 +32,16 @@ def assert_figure() -> Callable[[Path], None]:
         assert np.ptp(image[..., :3]) > 0.5, "the figure is blank"
 
     return check
+
+
+def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
+    """Print the bad-input suite's counts: rows run and rows that ended cleanly."""
+    import sys
+
+    module = sys.modules.get("test_bad_input") or sys.modules.get("tests.test_bad_input")
+    if module is not None and module.TALLY["cases"]:
+        tally = module.TALLY
+        terminalreporter.write_line(
+            f"bad-input suite: {tally['cases']} cases, {tally['clean']} clean "
+            f"(exit 2, one line naming the bad value, no traceback, no file changed)"
+        )

@@ -155,4 +155,4 @@ def test_bad_run_inputs(cli, tmp_path):
     status, _, err = cli("umbmark", "calibrate", "--runs", RUNS[0])
     assert status == 2 and "--format" in err
     status, _, err = cli("umbmark", "simulate", "--ed", "0")
-    assert status == 2 and "must be positive" in err
+    assert status == 2 and "must be between 0.5 and 2" in err

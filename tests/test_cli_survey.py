@@ -91,7 +91,7 @@ def test_survey_evaluates_a_users_path(cli, tmp_path):
     [
         (["survey", "--rows", "0"], "invalid positive integer '0'"),
         (["survey", "--rows", "2.5"], "invalid positive integer '2.5'"),
-        (["survey", "--cell=-3cm"], "invalid length '-3cm'"),
+        (["survey", "--cell=-3cm"], "invalid cell size '-3cm'"),
         (["survey", "--range", "0"], "invalid length '0'"),
         (["survey", "--object", "0.5by0.25"], "--object must look like"),
         (["survey", "--object", "9x1"], "larger than"),
@@ -101,9 +101,9 @@ def test_survey_evaluates_a_users_path(cli, tmp_path):
         (["survey", "--robot", "nosuch"], "preset"),
         (["umbmark", "simulate", "--eb", "nan"], "invalid ratio 'nan': must be finite"),
         (["umbmark", "simulate", "--slip", "0.5"], "invalid slip '0.5': must be in [0, 0.5)"),
-        (["mission", "--ed", "0"], "invalid ratio '0': must be positive"),
+        (["mission", "--ed", "0"], "invalid ratio '0': must be between 0.5 and 2"),
         (["mission", "--slip", "lots"], "invalid slip 'lots': expected a number"),
-        (["mission", "--bump-rate", "-1"], "invalid number '-1': must be at least 0"),
+        (["mission", "--bump-rate", "-1"], "invalid probability '-1': must be in [0, 1]"),
         (
             ["odometry", "run", "x.csv", "--robot", "paper", "--out", "y.tum", "--max-gap", "0s"],
             "invalid duration '0s': must be positive",

@@ -64,7 +64,7 @@ def test_slip_and_bumps_are_seeded():
 
 
 def test_bad_errors_and_programs():
-    with pytest.raises(InputError, match="ed must be positive"):
+    with pytest.raises(InputError, match=r"ed must be between 0\.5 and 2"):
         RobotErrors(ed=0)
     with pytest.raises(InputError, match="probability"):
         RobotErrors(bump_rate=2)

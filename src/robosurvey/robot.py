@@ -28,7 +28,14 @@ from pathlib import Path
 from typing import Any, Final, Literal, get_args
 
 from robosurvey.errors import SpecError, UnitError
-from robosurvey.units import CM, RPM, parse_angular_speed, parse_length, parse_time
+from robosurvey.units import (
+    CM,
+    RPM,
+    format_length,
+    parse_angular_speed,
+    parse_length,
+    parse_time,
+)
 
 __all__ = [
     "PAPER_ROBOT",
@@ -104,6 +111,16 @@ class RobotSpec:
             _check_positive(f, getattr(self, f))
         for f in ("left_scale", "right_scale"):
             _check_positive(f, getattr(self, f))
+        for f, (low, high, shown) in PHYSICAL_RANGES.items():
+            value = getattr(self, f)
+            if not low <= value <= high:
+                raise SpecError(f"{f} {_show(f, value)} is outside the physical range {shown}")
+        if self.resolution > self.circumference:
+            raise SpecError(
+                f"resolution {_show('resolution', self.resolution)} is more than the wheel "
+                f"circumference {_show('resolution', self.circumference)}: an encoder gives at "
+                "least one pulse per revolution"
+            )
         if self.encoder not in ENCODER_KINDS:
             raise SpecError(
                 f"encoder must be one of {', '.join(ENCODER_KINDS)}, got {self.encoder!r}"
@@ -186,6 +203,29 @@ class RobotSpec:
             raise SpecError(f"turn kind must be one of {', '.join(TURN_KINDS)}, got {kind!r}")
         radius = self.wheel_separation if kind == "pivot" else self.wheel_separation / 2.0
         return abs(angle) * radius / self.straight_speed
+
+
+PHYSICAL_RANGES: Final[dict[str, tuple[float, float, str]]] = {
+    "resolution": (1e-9, 10.0, "1 nm to 10 m per pulse"),
+    "wheel_separation": (1e-3, 100.0, "1 mm to 100 m (the robot width W)"),
+    "wheel_diameter": (1e-3, 100.0, "1 mm to 100 m"),
+    "wheel_speed": (1e-6, 10000 * RPM, "up to 10000 rpm"),
+    "interval": (1e-6, 3600.0, "1 us to 1 h"),
+    "left_scale": (0.5, 2.0, "0.5 to 2 (a calibrated wheel within a factor 2 of nominal)"),
+    "right_scale": (0.5, 2.0, "0.5 to 2 (a calibrated wheel within a factor 2 of nominal)"),
+}
+"""Allowed ranges of the spec's quantities (SI), wide enough for any wheeled robot from a
+toy to a mining truck; values outside are refused as typing errors or unit mistakes."""
+
+
+def _show(name: str, value: float) -> str:
+    if name in ("resolution", "wheel_separation", "wheel_diameter"):
+        return format_length(value)
+    if name == "wheel_speed":
+        return f"{value / RPM:.6g} rpm"
+    if name == "interval":
+        return f"{value:.6g} s"
+    return f"{value:.6g}"
 
 
 def _check_positive(name: str, value: object) -> None:
@@ -273,16 +313,17 @@ def _robot_from_mapping(data: dict[str, Any], *, source: str) -> RobotSpec:
         missing.append("exactly one of resolution, pulses_per_revolution")
     if missing:
         raise SpecError(f"{source}: missing {', '.join(missing)}")
-    try:
-        values: dict[str, Any] = {
-            attr: parse_length(data[key], default_unit=None)
-            for key, attr in _LENGTH_KEYS.items()
-            if key in data
-        }
-        values["wheel_speed"] = parse_angular_speed(data["speed"], default_unit=None)
-        values["interval"] = parse_time(data["interval"], default_unit=None)
-    except UnitError as err:
-        raise SpecError(f"{source}: {err}") from err
+    values: dict[str, Any] = {}
+    readers = [(key, attr, parse_length) for key, attr in _LENGTH_KEYS.items() if key in data]
+    readers += [
+        ("speed", "wheel_speed", parse_angular_speed),
+        ("interval", "interval", parse_time),
+    ]
+    for key, attr, parse in readers:
+        try:
+            values[attr] = parse(data[key], default_unit=None)
+        except UnitError as err:
+            raise SpecError(f"{source}: {key}: {err}") from err
     if "pulses_per_revolution" in data:
         ppr = data["pulses_per_revolution"]
         _check_positive("pulses_per_revolution", ppr)
@@ -295,7 +336,12 @@ def _robot_from_mapping(data: dict[str, Any], *, source: str) -> RobotSpec:
     try:
         return RobotSpec(**values)
     except SpecError as err:
-        raise SpecError(f"{source}: {err}") from err
+        text = str(err)
+        for key, attr in (*_LENGTH_KEYS.items(), ("speed", "wheel_speed")):
+            if text.startswith(attr) and key != attr:
+                text = f"{key} ({attr}){text[len(attr) :]}"
+                break
+        raise SpecError(f"{source}: {text}") from err
 
 
 def load_robot(path: str | Path) -> RobotSpec:

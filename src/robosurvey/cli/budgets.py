@@ -21,7 +21,7 @@ from robosurvey.coverage.montecarlo import montecarlo_tests
 from robosurvey.resources import check_memory, check_time
 from robosurvey.robot import RobotSpec
 
-__all__ = ["check_mission", "check_plan", "check_survey", "check_umbmark"]
+__all__ = ["check_mission", "check_plan", "check_square", "check_survey", "check_umbmark"]
 
 # survey: 14 s and 570 MB for 1000 x 1000 cells (exact model and three planners)
 SURVEY_BYTES_PER_CELL: Final = 1024.0
@@ -77,6 +77,14 @@ def check_mission(grid: Grid, *, objects: int) -> None:
     what = f"a mission over {_cells(grid)} with {objects} objects"
     check_memory(cells * MISSION_BYTES_PER_CELL + objects * MISSION_BYTES_PER_OBJECT, what)
     check_time(cells * MISSION_SECONDS_PER_CELL + objects * MISSION_SECONDS_PER_OBJECT, what)
+
+
+def check_square(spec: RobotSpec, *, side: float, methods: int) -> None:
+    """``odometry square``: one square of ``side``, integrated by ``methods`` methods."""
+    intervals = 4 * side / spec.d_max + 4 * spec.turn_time("pivot", math.pi / 2) / spec.interval
+    what = f"a square of {side:g} m"
+    check_memory(intervals * (UMBMARK_BYTES_PER_INTERVAL + 128 * methods), what)
+    check_time(intervals * UMBMARK_SECONDS_PER_INTERVAL * (1 + methods), what)
 
 
 def check_umbmark(spec: RobotSpec, *, side: float, runs: int, iterations: int) -> None:

@@ -6,8 +6,18 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from robosurvey.cli.budgets import check_umbmark
-from robosurvey.cli.common import OneLineParser, emit, length, positive_int, ratio, seed, slip
+from robosurvey.cli.common import (
+    OneLineParser,
+    emit,
+    error_ratio,
+    length,
+    positive_int,
+    seed,
+    slip,
+)
 from robosurvey.cli.outputs import FIGURE, JSON, ROBOT_SPEC, add_input, add_output
 from robosurvey.errors import InputError
 from robosurvey.odometry.simulator import RobotErrors
@@ -56,8 +66,10 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     add_input(sim, "--robot", default="paper", help="paper or FILE.toml (default paper)")
     sim.add_argument("--side", type=length, default=4.0, help="square side (default 4m)")
     sim.add_argument("--runs", type=positive_int, default=5, help="runs per direction (default 5)")
-    sim.add_argument("--ed", type=ratio, default=1.0, help="true D_R / D_L (default 1)")
-    sim.add_argument("--eb", type=ratio, default=1.0, help="true / nominal wheelbase (default 1)")
+    sim.add_argument("--ed", type=error_ratio, default=1.0, help="true D_R / D_L (default 1)")
+    sim.add_argument(
+        "--eb", type=error_ratio, default=1.0, help="true / nominal wheelbase (default 1)"
+    )
     sim.add_argument(
         "--slip",
         type=slip,
@@ -234,6 +246,13 @@ def run_calibrate(args: argparse.Namespace) -> int:
             raise InputError("--side is needed with --errors (the CSV does not carry it)")
         spec = resolve_robot(args.robot) if args.robot else PAPER_ROBOT
         cw, ccw = read_return_errors(args.errors)
+        worst = float(np.max(np.hypot(*np.vstack([cw, ccw]).T), initial=0.0))
+        if worst > args.side:
+            raise InputError(
+                f"--errors {args.errors}: a return error of {worst:g} m is larger than the "
+                f"square's side {args.side:g} m; a run that misses by more than its side did "
+                "not drive the square (check the units: metres)"
+            )
         before = umbmark_result(cw, ccw)
         estimate = estimate_corrections(before, args.side, spec)
         doc = {

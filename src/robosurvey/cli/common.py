@@ -12,20 +12,26 @@ import sys
 from collections.abc import Callable
 from typing import Any, NoReturn
 
-from robosurvey.coverage.grid import Grid, Target
+from robosurvey.coverage.grid import CELL_SIZE_RANGE, Grid, Target, sensor_range_of
 from robosurvey.errors import InputError, RobosurveyError
 from robosurvey.io.results import dumps
+from robosurvey.odometry.simulator import ERROR_RATIO_RANGE
 from robosurvey.units import parse_length, parse_time
 
 __all__ = [
     "OneLineParser",
+    "angle_std",
+    "cell_size",
+    "check_sensor_range",
     "checked",
     "duration",
     "emit",
+    "error_ratio",
     "length",
     "non_negative",
     "non_negative_int",
     "positive_int",
+    "probability",
     "progress_wanted",
     "ratio",
     "seed",
@@ -54,19 +60,32 @@ def checked(
             value = parse(text)
             if not allowed(value):
                 raise InputError(rule)
-        except (RobosurveyError, ValueError) as err:
-            raise argparse.ArgumentTypeError(f"invalid {what} {text!r}: {err}") from None
+        except (RobosurveyError, ValueError, OverflowError) as err:
+            shown = text if len(text) <= 40 else text[:20] + "..." + text[-8:]
+            raise argparse.ArgumentTypeError(f"invalid {what} {shown!r}: {err}") from None
         return value
 
     convert.__name__ = what
     return convert
 
 
-def _whole(text: str) -> int:
+_LARGEST_WHOLE = 10**15
+
+
+def _integer(text: str) -> int:
+    if len(text.strip()) > 24:
+        raise InputError("too many digits")
     try:
         return int(text)
     except ValueError:
         raise InputError("expected a whole number") from None
+
+
+def _whole(text: str) -> int:
+    value = _integer(text)
+    if abs(value) > _LARGEST_WHOLE:
+        raise InputError(f"too large; at most {_LARGEST_WHOLE:.0e}")
+    return value
 
 
 def _finite(text: str) -> float:
@@ -81,13 +100,29 @@ def _finite(text: str) -> float:
 
 positive_int = checked("positive integer", _whole, lambda v: v >= 1, "must be at least 1")
 non_negative_int = checked("count", _whole, lambda v: v >= 0, "must be at least 0")
-length = checked("length", parse_length, lambda v: v > 0, "must be positive")
+length = checked(
+    "length", parse_length, lambda v: 0 < v <= 1e6, "must be positive and at most 1000km"
+)
+cell_size = checked(
+    "cell size",
+    parse_length,
+    lambda v: CELL_SIZE_RANGE[0] <= v <= CELL_SIZE_RANGE[1],
+    "must be between 1mm and 10km",
+)
 duration = checked("duration", parse_time, lambda v: v > 0, "must be positive")
 ratio = checked("ratio", _finite, lambda v: v > 0, "must be positive")
 non_negative = checked("number", _finite, lambda v: v >= 0, "must be at least 0")
 slip = checked("slip", _finite, lambda v: 0 <= v < 0.5, "must be in [0, 0.5)")
+error_ratio = checked(
+    "ratio",
+    _finite,
+    lambda v: ERROR_RATIO_RANGE[0] <= v <= ERROR_RATIO_RANGE[1],
+    "must be between 0.5 and 2 (a true wheel or wheelbase within a factor 2 of nominal)",
+)
+probability = checked("probability", _finite, lambda v: 0 <= v <= 1, "must be in [0, 1]")
+angle_std = checked("angle", _finite, lambda v: 0 <= v <= math.pi, "must be in [0, pi] rad")
 seed = checked(
-    "seed", _whole, lambda v: 0 <= v < 2**64, "must be a whole number from 0 to 2**64 - 1"
+    "seed", _integer, lambda v: 0 <= v < 2**64, "must be a whole number from 0 to 2**64 - 1"
 )
 
 
@@ -109,6 +144,21 @@ def target_from_text(text: str, grid: Grid) -> Target:
     target = Target(dx=sides[0], dy=sides[1])
     target.check_fits(grid)
     return target
+
+
+def check_sensor_range(grid: Grid, sensor_range: float | None) -> float:
+    """``--range`` as metres (default half a cell), refused when it exceeds the area's
+    diagonal: the sensor would see every object from the start cell, so there is nothing to
+    plan and no metric means anything."""
+    r = sensor_range_of(grid, sensor_range)
+    diagonal = math.hypot(grid.rows, grid.cols) * grid.cell_size
+    if r > diagonal:
+        raise InputError(
+            f"--range {r:g} m is larger than the area ({grid.rows} x {grid.cols} cells of "
+            f"{grid.cell_size:g} m, diagonal {diagonal:.3g} m): every object would be seen "
+            "from the start cell"
+        )
+    return r
 
 
 def progress_wanted(quiet: bool) -> bool:

@@ -8,12 +8,15 @@ from typing import Any
 from robosurvey.cli.budgets import check_mission
 from robosurvey.cli.common import (
     OneLineParser,
+    angle_std,
+    cell_size,
+    check_sensor_range,
     emit,
+    error_ratio,
     length,
-    non_negative,
     non_negative_int,
     positive_int,
-    ratio,
+    probability,
     seed,
     slip,
     target_from_text,
@@ -41,7 +44,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     p.add_argument("--rows", type=positive_int, default=8, help="cells along y (default 8)")
     p.add_argument("--cols", type=positive_int, default=8, help="cells along x (default 8)")
     p.add_argument(
-        "--cell", type=length, default=0.3, metavar="SIZE", help="cell side (default 30cm)"
+        "--cell", type=cell_size, default=0.3, metavar="SIZE", help="cell side (default 30cm)"
     )
     p.add_argument(
         "--object",
@@ -87,17 +90,19 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         default="exact",
         help=f"odometry: one of {', '.join(METHODS)} (default exact)",
     )
-    p.add_argument("--ed", type=ratio, default=1.0, help="true D_R / D_L (default 1)")
-    p.add_argument("--eb", type=ratio, default=1.0, help="true / nominal wheelbase (default 1)")
+    p.add_argument("--ed", type=error_ratio, default=1.0, help="true D_R / D_L (default 1)")
+    p.add_argument(
+        "--eb", type=error_ratio, default=1.0, help="true / nominal wheelbase (default 1)"
+    )
     p.add_argument(
         "--slip", type=slip, default=0.0, help="relative slip std per interval (default 0)"
     )
     p.add_argument(
-        "--bump-rate", type=non_negative, default=0.0, help="bumps per interval (default 0)"
+        "--bump-rate", type=probability, default=0.0, help="bumps per interval (default 0)"
     )
     p.add_argument(
         "--bump-heading",
-        type=non_negative,
+        type=angle_std,
         default=0.0,
         help="bump heading std [rad] (default 0)",
     )
@@ -133,6 +138,7 @@ def run(args: argparse.Namespace) -> int:
         )
     grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
     target = target_from_text(args.object, grid)
+    check_sensor_range(grid, args.sensor_range)
     check_mission(grid, objects=args.objects)
     errors = RobotErrors(
         ed=args.ed,

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from robosurvey.cli.budgets import check_square
 from robosurvey.cli.common import OneLineParser, duration, emit, length, positive_int
 from robosurvey.cli.outputs import (
     BAG,
@@ -255,12 +256,14 @@ def run_square_cmd(args: argparse.Namespace) -> int:
     from robosurvey.odometry.square import run_square
 
     spec = resolve_robot(args.robot)
+    methods = _methods(args.methods)
+    check_square(spec, side=args.side, methods=len(methods))
     result = run_square(
         spec,
         side=args.side,
         direction=args.direction,
         turns=args.turns,
-        methods=_methods(args.methods),
+        methods=methods,
     )
     lines = [
         f"square of {args.side:g} m, {args.direction}, {args.turns} turns, robot {spec.name}",

@@ -9,6 +9,8 @@ from typing import Any
 from robosurvey.cli.budgets import check_plan, check_survey
 from robosurvey.cli.common import (
     OneLineParser,
+    cell_size,
+    check_sensor_range,
     emit,
     length,
     non_negative_int,
@@ -18,7 +20,7 @@ from robosurvey.cli.common import (
     target_from_text,
 )
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
-from robosurvey.coverage.grid import Grid, sensor_range_of
+from robosurvey.coverage.grid import Grid
 from robosurvey.coverage.planners import PLANNERS, plan
 from robosurvey.coverage.survey import SurveyComparison, compare_planners
 from robosurvey.errors import UnknownNameError
@@ -33,7 +35,7 @@ def _area_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cols", type=positive_int, default=8, help="cells along x (default 8)")
     parser.add_argument(
         "--cell",
-        type=length,
+        type=cell_size,
         default=0.3,
         metavar="SIZE",
         help="cell side, e.g. 30cm or 0.3 (metres; default 0.3)",
@@ -140,6 +142,7 @@ def run_survey(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey survey``."""
     grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
     target = target_from_text(args.object, grid)
+    check_sensor_range(grid, args.sensor_range)
     robot = resolve_robot(args.robot)
     if args.planners is not None:
         names = _planner_names(args.planners)
@@ -206,8 +209,9 @@ def run_plan(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey plan``."""
     grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
     target = target_from_text(args.object, grid)
+    sensor_range = check_sensor_range(grid, args.sensor_range)
     check_plan(grid)
-    cells = plan(args.planner, grid, target, sensor_range=sensor_range_of(grid, args.sensor_range))
+    cells = plan(args.planner, grid, target, sensor_range=sensor_range)
     outputs = args.outputs
     outputs.put("out", path_text(outputs.format("out"), cells, grid, planner=args.planner))
 

@@ -12,13 +12,26 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
+from typing import Final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robosurvey.errors import InputError, PathError
 
-__all__ = ["Grid", "Target", "check_cells", "sensor_range_of", "world_from_cells"]
+__all__ = [
+    "CELL_SIZE_RANGE",
+    "Grid",
+    "Target",
+    "check_cells",
+    "sensor_range_of",
+    "world_from_cells",
+]
+
+
+CELL_SIZE_RANGE: Final = (1e-3, 1e4)
+"""Allowed cell side [m]: 1 mm to 10 km (smaller or larger cells are typing or unit errors,
+and their areas under- or overflow)."""
 
 
 def _check_count(name: str, value: object) -> int:
@@ -79,6 +92,11 @@ class Grid:
         object.__setattr__(self, "rows", _check_count("rows", self.rows))
         object.__setattr__(self, "cols", _check_count("cols", self.cols))
         object.__setattr__(self, "cell_size", _check_length("cell size", self.cell_size))
+        low, high = CELL_SIZE_RANGE
+        if not low <= self.cell_size <= high:
+            raise InputError(
+                f"cell size must be between {low:g} m and {high:g} m, got {self.cell_size!r}"
+            )
         if self.free is not None:
             free = np.array(self.free, dtype=bool, copy=True)
             if free.shape != self.shape:

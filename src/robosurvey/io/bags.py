@@ -93,8 +93,26 @@ def read_wheel_angles(
     finally:
         reader.close()
     if len(times) < 2:
-        raise LogFormatError(f"topic {topic!r} has {len(times)} message(s); at least 2 are needed")
-    return WheelAngles(times=np.array(times), left=np.array(left), right=np.array(right))
+        raise LogFormatError(
+            f"bag {path.name}: topic {topic!r} has {len(times)} message(s); at least 2 are needed"
+        )
+    angles = WheelAngles(times=np.array(times), left=np.array(left), right=np.array(right))
+    for name, values in (
+        ("time", angles.times),
+        (left_joint, angles.left),
+        (right_joint, angles.right),
+    ):
+        bad = np.flatnonzero(~np.isfinite(values))
+        if len(bad):
+            what = "its time" if name == "time" else f"the position of joint {name!r}"
+            raise LogFormatError(
+                f"bag {path.name}: message {int(bad[0])} on {topic}: {what} is "
+                f"{values[bad[0]]} ({len(bad)} such messages); wheel angles must be finite"
+            )
+    if np.any(np.diff(angles.times) < 0):
+        k = int(np.flatnonzero(np.diff(angles.times) < 0)[0]) + 1
+        raise LogFormatError(f"bag {path.name}: message {k} on {topic}: the time goes backwards")
+    return angles
 
 
 def write_odometry_bag(

@@ -153,6 +153,10 @@ class _Scan:
     issues: list[LogIssue] = field(default_factory=list)
 
 
+_LARGEST_COUNT: Final = 2.0**53
+"""Counts and counter readings must be whole numbers below this in magnitude."""
+
+
 def _header(data: bytes, path: str | Path) -> tuple[int, int, str]:
     """The header line: its 1-based number, the offset after it, its text."""
     offset, number = 0, 0
@@ -344,12 +348,23 @@ def read_encoder_log(
     for role, values in table.items():
         if role == "stamp_ns" and values.dtype.kind in "iu":
             continue
-        wrong = ~np.isfinite(values)
-        if role != "t":
-            wrong |= values != np.round(values)
+        with np.errstate(invalid="ignore"):
+            wrong = ~np.isfinite(values)
+            if role != "t":
+                wrong |= values != np.round(values)
+            if role not in ("t", "stamp_ns"):
+                # counts are whole numbers that a float holds exactly (|n| < 2**53): larger
+                # ones are not counter readings, and would wrap when cast to integers
+                wrong |= np.abs(values) >= _LARGEST_COUNT
         bad |= wrong
     for n in kept_lines[bad]:
-        issues.append(LogIssue(line=int(n), kind="number", message="a value is not a number"))
+        issues.append(
+            LogIssue(
+                line=int(n),
+                kind="number",
+                message="a value is not a number (or not a whole count below 2**53)",
+            )
+        )
     keep = ~bad
     lines = kept_lines[keep]
     times = None

@@ -40,7 +40,7 @@ def read_path_csv(path: str | Path, grid: Grid) -> NDArray[np.int64]:
         The path jumps, leaves the grid or does not start at (0, 0); the message names the line.
     """
     text = read_user_text(path, what="path file")
-    reader = csv.reader(io.StringIO(text))
+    reader = csv.reader(text.splitlines())
     header = next(reader, None)
     if header is None:
         raise LogFormatError(f"{path}: empty file, expected a header with columns row,col")
@@ -55,7 +55,10 @@ def read_path_csv(path: str | Path, grid: Grid) -> NDArray[np.int64]:
         if not fields or all(not f.strip() for f in fields):
             continue
         try:
-            cells.append((int(fields[i_row]), int(fields[i_col])))
+            cell = (int(fields[i_row]), int(fields[i_col]))
+            if max(abs(cell[0]), abs(cell[1])) > 2**31:
+                raise ValueError("too large")
+            cells.append(cell)
         except (ValueError, IndexError):
             raise LogFormatError(
                 f"{path}: line {line_no}: expected integer row,col, got {','.join(fields)!r}",

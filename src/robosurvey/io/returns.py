@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
 
 import numpy as np
@@ -58,11 +59,20 @@ def read_return_errors(path: str | Path) -> tuple[NDArray[np.float64], NDArray[n
                 line=line,
             )
         try:
-            runs[_DIRECTIONS[direction]].append((float(fields[index[1]]), float(fields[index[2]])))
+            x, y = float(fields[index[1]]), float(fields[index[2]])
         except ValueError:
             raise LogFormatError(
                 f"{path}: line {line}: the errors must be numbers (metres)", line=line
             ) from None
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise LogFormatError(
+                f"{path}: line {line}: the errors must be finite numbers (metres), got "
+                f"{fields[index[1]].strip()}, {fields[index[2]].strip()}",
+                line=line,
+            )
+        runs[_DIRECTIONS[direction]].append((x, y))
+    if not runs["cw"] and not runs["ccw"]:
+        raise LogFormatError(f"{path}: no runs after the header")
     return (
         np.array(runs["cw"], dtype=np.float64).reshape(-1, 2),
         np.array(runs["ccw"], dtype=np.float64).reshape(-1, 2),

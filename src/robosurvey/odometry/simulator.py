@@ -183,6 +183,11 @@ def wait(duration: float) -> Segment:
     )
 
 
+ERROR_RATIO_RANGE: Final = (0.5, 2.0)
+"""Allowed E_d, E_b and scale: a true wheel or wheelbase within a factor 2 of nominal (real
+robots are within a few per cent; anything outside is a typing error)."""
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class RobotErrors:
     """How the true robot differs from its specification.
@@ -214,12 +219,20 @@ class RobotErrors:
     def __post_init__(self) -> None:
         for name in ("ed", "eb", "scale"):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise InputError(f"{name} must be positive, got {value!r}")
+            if not (
+                math.isfinite(value) and ERROR_RATIO_RANGE[0] <= value <= ERROR_RATIO_RANGE[1]
+            ):
+                raise InputError(
+                    f"{name} must be between {ERROR_RATIO_RANGE[0]:g} and "
+                    f"{ERROR_RATIO_RANGE[1]:g} (a wheel or wheelbase within a factor 2 of "
+                    f"nominal), got {value!r}"
+                )
         for name in ("slip", "bump_heading"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise InputError(f"{name} must be non-negative, got {value!r}")
+        if self.bump_heading > math.pi:
+            raise InputError(f"bump_heading must be at most pi rad, got {self.bump_heading!r}")
         if not 0 <= self.bump_rate <= 1:
             raise InputError(f"bump_rate must be a probability in [0, 1], got {self.bump_rate!r}")
 

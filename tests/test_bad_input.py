@@ -1,0 +1,465 @@
+"""Every command, every class of bad input: exit 2, one line naming the bad value, no traceback,
+and every file that was there before byte-for-byte unchanged (and no file added).
+
+The cases are rows of tables:
+
+- :data:`BASE`: one valid command line per command; generated rows change one thing in it.
+  A new command adds its line here, and the generators below give it every numeric option
+  (NaN, infinities, negative, huge, not a number, empty), every output option (folders,
+  read-only files, missing or non-folder parents, /proc, unsupported suffixes, symbolic-link
+  loops, its own inputs) and every input option (binary, non-UTF-8, empty, folders, loops,
+  missing files) automatically, by reading its parser.
+- :data:`CASES`: hand-written rows for what only the meaning can tell (malformed file
+  contents, absurd or impossible values, work too big for the machine). Add a
+  ``Case(argv, names)`` row: ``names`` is the text the one error line must contain.
+
+Every row runs in a fresh folder holding :data:`FILES` (plus a few special files). The counts
+(cases, clean) are printed at the end of the test session (see ``conftest.py``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from robosurvey.cli import build_parser, main
+from robosurvey.cli.common import OneLineParser
+
+TALLY: dict[str, int] = {"cases": 0, "clean": 0}
+"""How many rows ran and how many ended cleanly (read by conftest's summary)."""
+
+ROBOT = (
+    'width = "15cm"\nwheel_diameter = "5cm"\nresolution = "0.544cm"\nspeed = "60rpm"\n'
+    'interval = "0.25s"\n'
+)
+LOG = "t,left,right\n0,1,1\n0.25,2,2\n0.5,3,3\n0.75,3,4\n"
+ERRORS = "direction,x_error_m,y_error_m\n" + "cw,0.01,0.02\n" * 5 + "ccw,-0.01,0.03\n" * 5
+
+FILES: dict[str, bytes] = {
+    "robot.toml": ROBOT.encode(),
+    "log.csv": LOG.encode(),
+    "errors.csv": ERRORS.encode(),
+    "path.csv": b"row,col\n0,0\n0,1\n0,2\n1,2\n1,1\n1,0\n2,0\n2,1\n2,2\n",
+    "garbage.bin": bytes(range(256)) * 8,
+    "latin1.csv": "row,col\n0,0\n# caf\u00e9\n".encode("latin-1"),
+    "empty.csv": b"",
+    "blank.csv": b"\n\n  \n",
+    "ro.json": b"precious",
+    "ro.png": b"precious",
+    "ro.csv": b"precious",
+    "ro.tum": b"precious",
+    "ro.toml": b"precious",
+}
+READ_ONLY = ("ro.json", "ro.png", "ro.csv", "ro.tum", "ro.toml")
+SHIPPED = Path(__file__).resolve().parents[1] / "src/robosurvey/data/optiodom"
+SQUARES = sorted((SHIPPED / "square-230620202317").glob("*_run-*.csv"))
+
+BASE: dict[str, list[str]] = {
+    "survey": ["survey", "--rows", "3", "--cols", "3", "--trials", "10", "--quiet"],
+    "plan": ["plan", "--rows", "3", "--cols", "3", "--out", "p.csv"],
+    "mission": ["mission", "--rows", "3", "--cols", "3", "--objects", "2"],
+    "odometry square": ["odometry", "square"],
+    "odometry bound": ["odometry", "bound"],
+    "odometry run": ["odometry", "run", "log.csv", "--robot", "paper", "--out", "t.tum"],
+    "odometry live": ["odometry", "live", "--port", "/dev/null/x", "--robot", "paper"],
+    "odometry bag": [
+        *("odometry", "bag", "bag", "--left-joint", "l", "--right-joint", "r"),
+        *("--robot", "paper"),
+    ],
+    "umbmark simulate": ["umbmark", "simulate", "--runs", "2"],
+    "umbmark calibrate": ["umbmark", "calibrate", "--errors", "errors.csv", "--side", "4m"],
+    "calibrate lsq": ["calibrate", "lsq", "--runs", *map(str, SQUARES), "--format", "optiodom"],
+    "report": ["report", "--out", "rep", "--quick", "--quiet"],
+}
+
+
+@dataclass(frozen=True)
+class Case:
+    """One bad command line: ``names`` must appear in the one error line."""
+
+    argv: list[str]
+    names: str
+    files: dict[str, bytes] = field(default_factory=dict)
+    setup: Callable[[Path], None] | None = None
+
+    def id(self) -> str:
+        text = " ".join(self.argv)
+        return text if len(text) < 90 else text[:87] + "..."
+
+
+# --- generated rows ----------------------------------------------------------------------
+def _commands(parser: argparse.ArgumentParser, prefix: str = "") -> Iterator[tuple[str, Any]]:
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _commands(sub, f"{prefix} {name}".strip())
+            return
+    yield prefix, parser
+
+
+BAD_NUMBERS = ["nan", "inf", "-inf", "-1", "1e400", "abc", "", "9" * 400]
+
+
+def _replace(argv: list[str], option: str, value: str) -> list[str]:
+    out = list(argv)
+    if option in out:
+        out[out.index(option) + 1] = value
+        return out
+    return [*out, option, value]
+
+
+def _numeric_rows() -> Iterator[Case]:
+    for command, parser in _commands(build_parser()):
+        for action in parser._actions:
+            name = getattr(action.type, "__name__", "")
+            if not action.option_strings or not callable(action.type) or name in ("Path", "str"):
+                continue
+            option = action.option_strings[-1]
+            for value in BAD_NUMBERS:
+                yield Case(_replace(BASE[command], option, value), option)
+
+
+OUTPUT_TARGETS = {
+    "adir": "is a folder",
+    "/proc/robosurvey-test{ext}": "cannot write in /proc",
+    "garbage.bin/x{ext}": "garbage.bin is not a folder",
+    "missing/deeper/x{ext}": "does not exist",
+    "ro{ext}": "is read-only",
+    "loop{ext}": "symbolic links",
+    "x.unsupported": "not supported",
+}
+
+
+def _output_rows() -> Iterator[Case]:
+    for command, parser in _commands(build_parser()):
+        for declared in parser.get_default("_robosurvey_outputs") or ():
+            kind = declared.kind
+            ext = next(iter(kind.formats), ".json")
+            for target, reason in OUTPUT_TARGETS.items():
+                if kind.shape != "file" and target in ("ro{ext}", "x.unsupported", "adir"):
+                    continue
+                if not kind.formats and target == "x.unsupported":
+                    continue
+                argv = _replace(BASE[command], declared.option, target.format(ext=ext))
+                if declared.option == "--bag-out":
+                    argv += ["--write-odometry", "/odom"]
+                yield Case(argv, reason if kind.shape == "file" else declared.option)
+            if command == "odometry run":
+                yield Case(_replace(BASE[command], "--out", "log.csv"), "is also an input")
+
+
+INPUT_VALUES = {
+    "garbage.bin": "garbage.bin",
+    "latin1.csv": "latin1.csv",
+    "empty.csv": "empty.csv",
+    "adir": "adir",
+    "loop": "loop",
+    "missing.csv": "missing.csv",
+}
+
+
+def _input_rows() -> Iterator[Case]:
+    for command, parser in _commands(build_parser()):
+        for dest in parser.get_default("_robosurvey_inputs") or ():
+            action = next(a for a in parser._actions if a.dest == dest)
+            if dest == "data":
+                continue  # covered in CASES: a folder, not a file
+            for value, names in INPUT_VALUES.items():
+                if command == "odometry bag" and dest == "bag" and value == "adir":
+                    continue  # a folder is what a rosbag2 is: covered in CASES
+                if dest in ("robot", "built") and value == "latin1.csv":
+                    names = "latin1.csv"
+                if action.option_strings:
+                    argv = _replace(BASE[command], action.option_strings[-1], value)
+                    if action.nargs == "+":
+                        option = action.option_strings[-1]
+                        i = argv.index(option)
+                        rest = [a for a in argv[i + 1 :] if not a.endswith(".csv")]
+                        argv = [*argv[: i + 1], value, *rest]
+                else:  # the positional: the first non-option after the command words
+                    words = len(command.split())
+                    argv = list(BASE[command])
+                    argv[words] = value
+                if command == "umbmark calibrate" and dest == "runs":
+                    argv = [a for a in argv if a not in ("--errors", "errors.csv")]
+                    argv += ["--format", "optiodom"]
+                yield Case(argv, names)
+
+
+# --- hand-written rows -------------------------------------------------------------------
+def _write_bag(folder: Path, left: list[float], right: list[float]) -> None:
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    t = store.types
+    with Writer(folder / "bag", version=9) as writer:
+        conn = writer.add_connection(
+            "/joint_states", "sensor_msgs/msg/JointState", typestore=store
+        )
+        for k, (a, b) in enumerate(zip(left, right, strict=True)):
+            msg = t["sensor_msgs/msg/JointState"](
+                header=t["std_msgs/msg/Header"](
+                    stamp=t["builtin_interfaces/msg/Time"](sec=k, nanosec=0), frame_id=""
+                ),
+                name=["l", "r"],
+                position=np.array([a, b]),
+                velocity=np.zeros(2),
+                effort=np.zeros(2),
+            )
+            writer.write(conn, k + 1, store.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
+
+
+def _bag_with(left: list[float], right: list[float]) -> Callable[[Path], None]:
+    return lambda folder: _write_bag(folder, left, right)
+
+
+def _robot(**changes: str) -> bytes:
+    lines = dict(line.split(" = ", 1) for line in ROBOT.strip().splitlines())
+    lines.update({k: f'"{v}"' if not v.startswith(("[", "{")) else v for k, v in changes.items()})
+    return "".join(f"{k} = {v}\n" for k, v in lines.items()).encode()
+
+
+RUN = ["odometry", "run", "bad.csv", "--robot", "paper", "--out", "t.tum"]
+SURVEY = BASE["survey"]
+UMB = ["umbmark", "calibrate", "--errors", "bad.csv", "--side", "4m"]
+PATH = [*SURVEY, "--path", "bad.csv"]
+
+CASES: list[Case] = [
+    # output problems across outputs
+    Case([*SURVEY, "--json", "out.json", "--plot", "adir"], "--plot adir"),
+    Case([*SURVEY, "--json", "same.json", "--plot", "-", "--json", "-"], "standard output"),
+    Case(["umbmark", "simulate", "--json", "a.toml", "--write-spec", "a.toml"], "same file"),
+    Case(["umbmark", "simulate", "--robot", "robot.toml", "--write-spec", "robot.toml"], "input"),
+    Case(["report", "--out", "garbage.bin", "--quick"], "not a folder"),
+    Case(["report", "--data", "adir", "--quick", "--out", "rep"], "holds no OptiOdom runs"),
+    Case(["report", "--data", "garbage.bin", "--quick", "--out", "rep"], "not a folder"),
+    Case([*BASE["odometry bag"], "--write-odometry", "/o", "--bag-out", "adir"], "exists"),
+    # path files
+    Case(PATH, "line 2", {"bad.csv": b"row,col\n99999999999999999999999,0\n"}),
+    Case(PATH, "line 3", {"bad.csv": b"row,col\n0,0\nnan,1\n"}),
+    Case(PATH, "line 3", {"bad.csv": b"row,col\n0,0\n0,\n"}),
+    Case(PATH, "line 2", {"bad.csv": b"row,col\n-1,0\n"}),
+    Case(PATH, "line 3", {"bad.csv": b"row,col\n0,0\n2,2\n"}),
+    Case(PATH, "bad.csv", {"bad.csv": b"row,col\n"}),
+    Case(PATH, "bad.csv", {"bad.csv": b"x,y\n0,0\n"}),
+    Case(PATH, "line 2", {"bad.csv": b"row,col\n0.5,0\n"}),
+    Case(PATH, "bad.csv", {"bad.csv": b"\xef\xbb\xbfrow,col\n\x00\n"}),
+    # robot files
+    Case([*SURVEY, "--robot", "bad.toml"], "width", {"bad.toml": _robot(width="-15cm")}),
+    Case([*SURVEY, "--robot", "bad.toml"], "width", {"bad.toml": _robot(width="1e300m")}),
+    Case([*SURVEY, "--robot", "bad.toml"], "width", {"bad.toml": _robot(width="nanm")}),
+    Case([*SURVEY, "--robot", "bad.toml"], "speed", {"bad.toml": _robot(speed="1e9rpm")}),
+    Case([*SURVEY, "--robot", "bad.toml"], "interval", {"bad.toml": _robot(interval="1e-300s")}),
+    Case([*SURVEY, "--robot", "bad.toml"], "resolution", {"bad.toml": _robot(resolution="1km")}),
+    Case([*SURVEY, "--robot", "bad.toml"], "bad.toml", {"bad.toml": b"width = [1, 2\n"}),
+    Case([*SURVEY, "--robot", "bad.toml"], "wheel_diameter", {"bad.toml": b'width = "1m"\n'}),
+    Case(
+        [*SURVEY, "--robot", "bad.toml"],
+        "left_scale",
+        {"bad.toml": ROBOT.encode() + b"left_scale = 1e300\n"},
+    ),
+    Case(
+        [*SURVEY, "--robot", "bad.toml"],
+        "pulses_per_revolution",
+        {
+            "bad.toml": ROBOT.replace(
+                'resolution = "0.544cm"', "pulses_per_revolution = 1e400"
+            ).encode()
+        },
+    ),
+    Case([*SURVEY, "--robot", "nosuchpreset"], "nosuchpreset"),
+    # return-error files
+    Case(UMB, "line 2", {"bad.csv": b"direction,x_error_m,y_error_m\ncw,nan,0\n"}),
+    Case(UMB, "line 2", {"bad.csv": b"direction,x_error_m,y_error_m\ncw,inf,0\n"}),
+    Case(UMB, "line 2", {"bad.csv": b"direction,x_error_m,y_error_m\nup,0,0\n"}),
+    Case(UMB, "line 3", {"bad.csv": b"direction,x_error_m,y_error_m\ncw,0,0\ncw,0\n"}),
+    Case(
+        UMB, "100", {"bad.csv": b"direction,x_error_m,y_error_m\n" + b"cw,100,0\nccw,100,0\n" * 2}
+    ),
+    Case(UMB, "bad.csv", {"bad.csv": b"direction,x_error_m,y_error_m\n"}),
+    Case(UMB, "line 1", {"bad.csv": b"x,y\n"}),
+    Case(["umbmark", "calibrate", "--errors", "errors.csv", "--side", "1e300m"], "--side"),
+    # encoder logs
+    Case(RUN, "bad.csv", {"bad.csv": b"t,left,right\n"}),
+    Case([*RUN, "--strict"], "line 2", {"bad.csv": b"t,left,right\n0,nan,1\n0.25,1,1\n"}),
+    Case([*RUN, "--strict"], "line 2", {"bad.csv": b"t,left,right\n0,inf,1\n0.25,1,1\n"}),
+    Case(RUN, "bad.csv", {"bad.csv": b"t,left_total,right_total\n0,0,0\n0.25,1e30,1e30\n"}),
+    Case(
+        RUN,
+        "bad.csv",
+        {"bad.csv": b"t,left_total,right_total\n0,0,0\n0.25,99999999999999999999999,1\n"},
+    ),
+    Case(RUN, "bad.csv", {"bad.csv": b"a,b\n1,2\n"}),
+    Case([*RUN, "--strict"], "line 3", {"bad.csv": b"t,left,right\n0,1,1\n0.2"}),
+    Case(RUN, "no usable readings", {"bad.csv": b"t,left,right\nnan,nan,nan\n"}),
+    Case([*RUN, "--strict"], "line 3", {"bad.csv": b"t,left,right\n0,1,1\nx,y,z\n0.5,1,1\n"}),
+    Case([*RUN, "--columns", "left=nosuch"], "nosuch", {"bad.csv": LOG.encode()}),
+    Case([*RUN, "--columns", "garbage"], "garbage", {"bad.csv": LOG.encode()}),
+    Case(
+        [*RUN[:-4], "--robot", "paper", "--method", "nosuch", "--out", "t.tum"],
+        "nosuch",
+        {"bad.csv": LOG.encode()},
+    ),
+    # ROS bags
+    Case(BASE["odometry bag"], "'l' is nan", setup=_bag_with([0.0, float("nan"), 1.0], [0, 1, 2])),
+    Case(BASE["odometry bag"], "'l' is inf", setup=_bag_with([0.0, float("inf"), 1.0], [0, 1, 2])),
+    Case(BASE["odometry bag"], "bag", setup=_bag_with([0.0], [0.0])),
+    Case(BASE["odometry bag"], "bag", setup=lambda d: (d / "bag").mkdir()),
+    Case(
+        [*BASE["odometry bag"], "--joint-states", "/nope"],
+        "/nope",
+        setup=_bag_with([0, 1], [0, 1]),
+    ),
+    Case(
+        ["odometry", "bag", "bag", "--left-joint", "x", "--right-joint", "r", "--robot", "paper"],
+        "'x'",
+        setup=_bag_with([0, 1], [0, 1]),
+    ),
+    # recorded runs
+    Case(
+        ["umbmark", "calibrate", "--runs", "x_run-01.csv", "--format", "optiodom"],
+        "metadata",
+        {"x_run-01.csv": b"1,2,3,4,5,6\n"},
+    ),
+    Case(
+        ["umbmark", "calibrate", "--runs", "run.csv", "--format", "optiodom"],
+        "run.csv",
+        {"run.csv": b"1,2,3,4,5,6\n"},
+    ),
+    Case(["umbmark", "calibrate", "--runs", str(SQUARES[0])], "--format"),
+    Case(["umbmark", "calibrate", "--errors", "errors.csv"], "--side"),
+    # absurd or impossible values
+    Case([*SURVEY, "--cell", "1e-300"], "--cell"),
+    Case([*SURVEY, "--cell", "1e300"], "--cell"),
+    Case([*SURVEY, "--cell", "1e-300m"], "--cell"),
+    Case([*SURVEY, "--object", "100x100"], "object"),
+    Case([*SURVEY, "--object", "nanxnan"], "object"),
+    Case([*SURVEY, "--object", "infx1"], "object"),
+    Case([*SURVEY, "--object", "-1x1"], "object"),
+    Case([*SURVEY, "--object", "1x1x1"], "object"),
+    Case([*SURVEY, "--range", "100m"], "range"),
+    Case([*SURVEY, "--planners", "nosuch"], "nosuch"),
+    Case([*SURVEY, "--planners", ","], "--planners"),
+    Case(["plan", "--planner", "nosuch"], "nosuch"),
+    Case(["mission", "--planner", "nosuch"], "nosuch"),
+    Case(["mission", "--method", "nosuch"], "nosuch"),
+    Case(["odometry", "square", "--methods", "nosuch"], "nosuch"),
+    Case(["umbmark", "simulate", "--ed", "1e9"], "--ed"),
+    Case(["umbmark", "simulate", "--eb", "1e9"], "--eb"),
+    Case(["umbmark", "simulate", "--ed", "1e-9"], "--ed"),
+    Case(["mission", "--ed", "1e6", "--rows", "3", "--cols", "3"], "--ed"),
+    Case(["mission", "--bump-heading", "1e300", "--rows", "3", "--cols", "3"], "--bump-heading"),
+    Case(["mission", "--bump-rate", "2", "--rows", "3", "--cols", "3"], "--bump-rate"),
+    Case(["odometry", "square", "--side", "1e300m"], "side"),
+    # too big for the machine
+    Case(["survey", "--rows", "100000", "--cols", "100000"], "memory"),
+    Case(["survey", "--rows", "10000", "--cols", "10000"], "memory"),
+    Case(["plan", "--rows", "100000", "--cols", "100000"], "memory"),
+    Case(["mission", "--rows", "5000", "--cols", "5000"], "mission over 5000 x 5000"),
+    Case(["mission", "--objects", "10000000"], "10000000 objects"),
+    Case(["survey", "--trials", "1000000000"], "1000000000 Monte Carlo objects"),
+    Case(["umbmark", "simulate", "--side", "1000km"], "UMBmark"),
+    Case(["umbmark", "simulate", "--runs", "100000000"], "UMBmark"),
+    Case(["odometry", "square", "--side", "1000km"], "square"),
+    # the command line itself
+    Case(["nosuchcommand"], "nosuchcommand"),
+    Case(["survey", "--nosuchoption"], "--nosuchoption"),
+    Case(["odometry"], "COMMAND"),
+]
+
+ALL = [*_numeric_rows(), *_output_rows(), *_input_rows(), *CASES]
+
+
+# --- running a row -----------------------------------------------------------------------
+def _workspace(folder: Path, case: Case) -> None:
+    for name, data in {**FILES, **case.files}.items():
+        (folder / name).write_bytes(data)
+    for name in READ_ONLY:
+        (folder / name).chmod(0o444)
+    (folder / "adir").mkdir()
+    (folder / "adir" / "inside.txt").write_text("kept")
+    for name in ("loop", *(f"loop{e}" for e in (".json", ".png", ".csv", ".tum", ".toml"))):
+        (folder / name).symlink_to(name)
+    if case.setup is not None:
+        case.setup(folder)
+
+
+def _snapshot(folder: Path) -> dict[str, tuple[int, bytes | str]]:
+    state: dict[str, tuple[int, bytes | str]] = {}
+    for root, dirs, files in os.walk(folder):
+        for name in dirs + files:
+            path = Path(root) / name
+            info = path.lstat()
+            if path.is_symlink():
+                content: bytes | str = os.readlink(path)
+            elif path.is_dir():
+                content = "dir"
+            else:
+                content = path.read_bytes()
+            state[str(path.relative_to(folder))] = (info.st_mode, content)
+    return state
+
+
+@pytest.mark.parametrize("case", ALL, ids=Case.id)
+def test_bad_input_is_one_clean_line(case, tmp_path, monkeypatch, capsys):
+    if any(a == "bag" for a in case.argv[:3]) or case.setup is not None:
+        pytest.importorskip("rosbags")
+    monkeypatch.chdir(tmp_path)
+    _workspace(tmp_path, case)
+    before = _snapshot(tmp_path)
+    TALLY["cases"] += 1
+    status = main(case.argv)
+    out, err = capsys.readouterr()
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert status == 2, (status, err)
+    assert "Traceback" not in err
+    assert len(lines) == 1, err
+    assert lines[0].startswith("robosurvey") and " error: " in lines[0], lines[0]
+    assert case.names in lines[0], lines[0]
+    assert out == ""
+    assert _snapshot(tmp_path) == before, "a file was changed, removed or added"
+    TALLY["clean"] += 1
+
+
+SUBPROCESS_CASES = [
+    ["survey", "--rows", "5", "--cols", "6", "--json", "adir"],
+    ["survey", "--rows", "5", "--cols", "6", "--seed", "-1"],
+    ["survey", "--rows", "5", "--cols", "6", "--robot", "garbage.bin"],
+    ["plan", "--rows", "5", "--cols", "6", "--out", "garbage.bin/x.csv"],
+    ["survey", "--rows", "5", "--cols", "6", "--plot", "out.txt"],
+]
+
+
+@pytest.mark.parametrize("argv", SUBPROCESS_CASES, ids=" ".join)
+def test_the_installed_entry_point_fails_cleanly(argv, tmp_path):
+    _workspace(tmp_path, Case(argv, ""))
+    before = _snapshot(tmp_path)
+    TALLY["cases"] += 1
+    done = subprocess.run(
+        [sys.executable, "-m", "robosurvey", *argv],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and done.stdout == ""
+    assert _snapshot(tmp_path) == before
+    TALLY["clean"] += 1
+
+
+def test_every_command_has_a_base_line():
+    commands = {name for name, _ in _commands(build_parser())}
+    assert commands == set(BASE), "add the new command's valid command line to BASE"
+    assert isinstance(build_parser(), OneLineParser)
