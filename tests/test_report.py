@@ -125,3 +125,131 @@ def test_report_renders_in_a_headless_browser(report_dir):
     assert attributes["broken"] == "0"
     assert "errors" not in attributes
     shutil.rmtree(report_dir / ".chromium", ignore_errors=True)
+
+
+def _mutated(results, change):
+    import copy
+
+    from robosurvey.report.claims import evaluate_claims
+
+    r = copy.deepcopy(results)
+    change(r)
+    return {c.claim[:40]: c.verdict for c in evaluate_claims(r)}
+
+
+def _set_planner(r, name, key, value):
+    for p in r["surveying"]["8x8"]["planners"]:
+        if p["name"] == name:
+            p[key] = value(p) if callable(value) else value
+
+
+def _worse_probabilistic(r):
+    for s in r["sweep"]:
+        s["probabilistic"]["expected_steps"] = s["lawnmower"]["expected_steps"] + 1
+
+
+def _shrinking_advantage(r):
+    for s in r["sweep"]:
+        best = min(s["lawnmower"]["expected_steps"], s["floodfill"]["expected_steps"])
+        s["probabilistic"]["expected_steps"] = best * (1 - 0.5 / s["side"])
+
+
+def _pn_ramps(r):
+    for p in r["surveying"]["8x8"]["planners"]:
+        n = len(p["paper_pn"])
+        p["paper_pn"] = [(k + 1) / n for k in range(n)]
+
+
+def _strip_off(r):
+    r["strip_widths_cells"][0]["both_unexplored"] *= 1.1
+
+
+def _efficient(r):
+    _set_planner(r, "probabilistic", "efficiency", 1.0)
+
+
+def _slow_probabilistic(r):
+    _set_planner(r, "probabilistic", "expected_detection_steps", 1e9)
+
+
+CLAIM_FLIPS = [
+    ("The probabilistic algorithm performs bet", _worse_probabilistic, "fails"),
+    ("As the size of the area increases, the p", _shrinking_advantage, "fails"),
+    (
+        "The number of steps is the same in all t",
+        lambda r: _set_planner(r, "probabilistic", "steps", 63),
+        "holds",
+    ),
+    (
+        "The number of steps is the same in all t",
+        lambda r: [_set_planner(r, n, "steps", 70) for n in ("lawnmower", "floodfill")],
+        "fails",
+    ),
+    ("P_n, the probability of finding the obje", _pn_ramps, "holds"),
+    ("A strip with unexplored neighbours cover", _strip_off, "fails"),
+    ("The probabilistic algorithm detects the ", _efficient, "holds"),
+    ("The probabilistic algorithm detects the ", _slow_probabilistic, "fails"),
+    (
+        "A_max = 6 S D_w T / W degrees (eq. 4).",
+        lambda r: r["robot"].update(a_max_paper_rad=r["robot"]["a_max_rad"]),
+        "holds",
+    ),
+    (
+        "An error in cm scale is observed with S ",
+        lambda r: r["bound"]["sup_below_100rpm_1s"].update(emax_m=0.5, emax_mid_m=0.25),
+        "fails",
+    ),
+    (
+        "An error in cm scale is observed with S ",
+        lambda r: r["bound"]["sup_below_100rpm_1s"].update(emax_m=0.05),
+        "holds",
+    ),
+    (
+        "The maximum error can be halved by takin",
+        lambda r: r["bound"]["corrected"].update(emax_mid_m=r["bound"]["corrected"]["emax_m"]),
+        "fails",
+    ),
+    (
+        "Crowley's algorithm errs at turns while ",
+        lambda r: [
+            m.update(final_error_m=0.1) for m in r["square"]["methods"] if m["name"] == "midpoint"
+        ],
+        "holds",
+    ),
+    (
+        "The accuracy of the algorithm is proport",
+        lambda r: r["umbmark"]["one wheel, no noise"]["before"].update(
+            emax_syst_m=r["umbmark"]["quantization_floor_m"] * 2
+        ),
+        "fails",
+    ),
+    (
+        "The surveying algorithm coupled with the",
+        lambda r: [m["reporting_error_m"].update(max=1.0) for m in r["mission"].values()],
+        "fails",
+    ),
+    (
+        "The surveying algorithm coupled with the",
+        lambda r: [m["reporting_error_m"].update(max=0.01) for m in r["mission"].values()],
+        "holds",
+    ),
+]
+
+
+@pytest.mark.parametrize(("claim", "change", "expected"), CLAIM_FLIPS)
+def test_every_verdict_follows_its_evidence(results, claim, change, expected):
+    verdicts = _mutated(results, change)
+    assert verdicts[claim] == expected
+
+
+def test_every_claim_can_come_out_both_ways(results):
+    from robosurvey.report.claims import CLAIMS
+
+    flipped = {claim for claim, _, _ in CLAIM_FLIPS}
+    assert len(flipped) == len(CLAIMS)
+    seen = {c["claim"][:40]: c for c in results["claims"]}
+    for claim in flipped:
+        assert seen[claim]["rule"]  # the rule is stated beside the verdict
+    for claim in flipped:  # evidence exists for each claim that gives another verdict
+        outcomes = {expected for c, _, expected in CLAIM_FLIPS if c == claim}
+        assert outcomes - {seen[claim]["verdict"]}, claim
