@@ -49,6 +49,7 @@ FILES: dict[str, bytes] = {
     "log.csv": LOG.encode(),
     "errors.csv": ERRORS.encode(),
     "path.csv": b"row,col\n0,0\n0,1\n0,2\n1,2\n1,1\n1,0\n2,0\n2,1\n2,2\n",
+    "camp.toml": b'[campaign]\nstudy = "survey"\n[fixed]\ntrials = 0\n[axes]\nrows = [2, 3]\n',
     "garbage.bin": bytes(range(256)) * 8,
     "latin1.csv": "row,col\n0,0\n# caf\u00e9\n".encode("latin-1"),
     "empty.csv": b"",
@@ -66,6 +67,7 @@ SQUARES = sorted((SHIPPED / "square-230620202317").glob("*_run-*.csv"))
 BASE: dict[str, list[str]] = {
     "survey": ["survey", "--rows", "3", "--cols", "3", "--trials", "10", "--quiet"],
     "plan": ["plan", "--rows", "3", "--cols", "3", "--out", "p.csv"],
+    "field": ["field", "--rows", "3", "--cols", "3"],
     "mission": ["mission", "--rows", "3", "--cols", "3", "--objects", "2"],
     "odometry square": ["odometry", "square"],
     "odometry bound": ["odometry", "bound"],
@@ -78,6 +80,11 @@ BASE: dict[str, list[str]] = {
     "umbmark simulate": ["umbmark", "simulate", "--runs", "2"],
     "umbmark calibrate": ["umbmark", "calibrate", "--errors", "errors.csv", "--side", "4m"],
     "calibrate lsq": ["calibrate", "lsq", "--runs", *map(str, SQUARES), "--format", "optiodom"],
+    "calibrate fit": ["calibrate", "fit", "--sets", "square-230620202317"],
+    "calibrate validate": ["calibrate", "validate", "--sets", "square-230620202317"],
+    "campaign run": ["campaign", "run", "camp.toml", "--out", "cdir", "--quiet"],
+    "campaign summary": ["campaign", "summary", "adir"],
+    "campaign studies": ["campaign", "studies"],
     "report": ["report", "--out", "rep", "--quick", "--quiet"],
 }
 
@@ -107,6 +114,22 @@ def _commands(parser: argparse.ArgumentParser, prefix: str = "") -> Iterator[tup
 
 
 BAD_NUMBERS = ["nan", "inf", "-inf", "-1", "1e400", "abc", "", "9" * 400]
+SIGNED = {"--grid-angle"}
+"""Numeric options for which a negative value is allowed (so "-1" is not a bad row)."""
+EXCLUSIVE = {"--area": ["--rows", "--cols"], "--runs": ["--sets", "--errors"]}
+"""Options a generated row drops when it sets the key (they cannot be given together)."""
+NEEDS = {"--runs": ["--format", "optiodom"]}
+"""Options a generated row adds when it sets the key."""
+
+
+def _without(argv: list[str], option: str) -> list[str]:
+    if option not in argv:
+        return argv
+    i = argv.index(option)
+    j = i + 1
+    while j < len(argv) and not argv[j].startswith("-"):
+        j += 1
+    return argv[:i] + argv[j:]
 
 
 def _replace(argv: list[str], option: str, value: str) -> list[str]:
@@ -125,6 +148,8 @@ def _numeric_rows() -> Iterator[Case]:
                 continue
             option = action.option_strings[-1]
             for value in BAD_NUMBERS:
+                if value == "-1" and option in SIGNED:
+                    continue
                 yield Case(_replace(BASE[command], option, value), option)
 
 
@@ -179,7 +204,13 @@ def _input_rows() -> Iterator[Case]:
                 if dest in ("robot", "built") and value == "latin1.csv":
                     names = "latin1.csv"
                 if action.option_strings:
-                    argv = _replace(BASE[command], action.option_strings[-1], value)
+                    option = action.option_strings[-1]
+                    argv = list(BASE[command])
+                    for other in EXCLUSIVE.get(option, []):
+                        argv = _without(argv, other)
+                    argv = _replace(argv, option, value)
+                    if option in NEEDS and NEEDS[option][0] not in argv:
+                        argv += NEEDS[option]
                     if action.nargs == "+":
                         option = action.option_strings[-1]
                         i = argv.index(option)
@@ -189,9 +220,6 @@ def _input_rows() -> Iterator[Case]:
                     words = len(command.split())
                     argv = list(BASE[command])
                     argv[words] = value
-                if command == "umbmark calibrate" and dest == "runs":
-                    argv = [a for a in argv if a not in ("--errors", "errors.csv")]
-                    argv += ["--format", "optiodom"]
                 yield Case(argv, names)
 
 

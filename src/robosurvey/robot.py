@@ -17,6 +17,10 @@ TOML files state every quantity with its unit::
     encoder = "single"          # "single" (unsigned counts) or "quadrature" (signed counts)
     left_scale = 1.0            # calibrated wheel-diameter multipliers (optional)
     right_scale = 1.0
+    max_wheel_speed = "300rpm"  # the fastest a wheel can turn (optional): the log reader's
+                                # limit on the pulses of one interval
+    scrub = 0.0                 # effective wheelbase b (1 + scrub u) (optional, see RobotSpec)
+    wheel_noise = "2e-5m"       # each wheel's travel variance per metre travelled (optional)
 """
 
 from __future__ import annotations
@@ -84,6 +88,22 @@ class RobotSpec:
         the wheel travel per pulse scales with them. They play the role of ROS
         ``diff_drive_controller``'s ``left_wheel_radius_multiplier`` and
         ``right_wheel_radius_multiplier``.
+    max_wheel_speed
+        The fastest either wheel can turn [rad/s] (the motors' no-load speed, say), or None
+        when not stated. It is a physical limit, not the driving speed: the log readers reject
+        an interval with more pulses than the wheel can make in it
+        (:mod:`robosurvey.io.logs`). ``wheel_speed`` is never used as that limit.
+    scrub
+        Wheel scrub: the effective wheelbase is ``b (1 + scrub u)``, ``u = |d_r - d_l| /
+        (|d_l| + |d_r|)`` the interval's share of turning (0 driving straight, ``b / 2R`` on
+        an arc of radius R, 1 turning on the spot). 0 (default) is the rigid kinematics of
+        the paper's eq. 3; a calibration from whole trajectories may estimate it
+        (:mod:`robosurvey.odometry.trajectory_fit`). Must exceed -1.
+    wheel_noise
+        Chong and Kleeman's (1997) wheel error model: each wheel's travel in an interval is off
+        by a zero-mean error of variance ``wheel_noise |d|`` (``d`` that wheel's travel) [m];
+        0 (default) when unknown. :mod:`robosurvey.odometry.uncertainty` propagates it to the
+        pose covariance and estimates it from repeated runs.
     name
         A label for reports.
 
@@ -104,6 +124,9 @@ class RobotSpec:
     encoder: EncoderKind = "single"
     left_scale: float = 1.0
     right_scale: float = 1.0
+    max_wheel_speed: float | None = None
+    scrub: float = 0.0
+    wheel_noise: float = 0.0
     name: str = field(default="robot")
 
     def __post_init__(self) -> None:
@@ -121,6 +144,16 @@ class RobotSpec:
                 f"circumference {_show('resolution', self.circumference)}: an encoder gives at "
                 "least one pulse per revolution"
             )
+        if self.max_wheel_speed is not None:
+            _check_positive("max_wheel_speed", self.max_wheel_speed)
+        if isinstance(self.scrub, bool) or not isinstance(self.scrub, int | float):
+            raise SpecError(f"scrub must be a number, got {self.scrub!r}")
+        if not (math.isfinite(self.scrub) and self.scrub > -1):
+            raise SpecError(f"scrub must be a finite number above -1, got {self.scrub!r}")
+        if isinstance(self.wheel_noise, bool) or not isinstance(self.wheel_noise, int | float):
+            raise SpecError(f"wheel_noise must be a length, got {self.wheel_noise!r}")
+        if not (math.isfinite(self.wheel_noise) and self.wheel_noise >= 0):
+            raise SpecError(f"wheel_noise must be a finite length >= 0, got {self.wheel_noise!r}")
         if self.encoder not in ENCODER_KINDS:
             raise SpecError(
                 f"encoder must be one of {', '.join(ENCODER_KINDS)}, got {self.encoder!r}"
@@ -174,6 +207,15 @@ class RobotSpec:
     def pulses_per_revolution(self) -> float:
         """Encoder pulses per wheel revolution, C_w / R."""
         return self.circumference / self.resolution
+
+    @property
+    def max_pulse_rate(self) -> float | None:
+        """Most pulses per second one encoder can count, from :attr:`max_wheel_speed`
+        (``max_wheel_speed / 2 pi`` revolutions per second times the pulses per revolution);
+        None when the spec states no maximum wheel speed."""
+        if self.max_wheel_speed is None:
+            return None
+        return self.max_wheel_speed / (2.0 * math.pi) * self.pulses_per_revolution
 
     @property
     def meters_per_pulse(self) -> tuple[float, float]:
@@ -255,6 +297,7 @@ _LENGTH_KEYS: Final = {
     "resolution": "resolution",
     "width": "wheel_separation",
     "wheel_diameter": "wheel_diameter",
+    "wheel_noise": "wheel_noise",
 }
 _TOML_KEYS: Final = (
     "name",
@@ -267,6 +310,9 @@ _TOML_KEYS: Final = (
     "encoder",
     "left_scale",
     "right_scale",
+    "max_wheel_speed",
+    "scrub",
+    "wheel_noise",
 )
 
 
@@ -275,7 +321,8 @@ def robot_from_toml(text: str, *, source: str = "robot file") -> RobotSpec:
 
     Required: ``width``, ``wheel_diameter``, ``speed``, ``interval`` and one of
     ``resolution`` (a length per pulse) or ``pulses_per_revolution`` (a number). Optional:
-    ``name``, ``encoder``, ``left_scale``, ``right_scale``.
+    ``name``, ``encoder``, ``left_scale``, ``right_scale``, ``scrub``, ``wheel_noise``,
+    ``max_wheel_speed`` (an angular speed with its unit, e.g. ``"300rpm"``).
 
     Raises
     ------
@@ -319,6 +366,8 @@ def _robot_from_mapping(data: dict[str, Any], *, source: str) -> RobotSpec:
         ("speed", "wheel_speed", parse_angular_speed),
         ("interval", "interval", parse_time),
     ]
+    if "max_wheel_speed" in data:
+        readers.append(("max_wheel_speed", "max_wheel_speed", parse_angular_speed))
     for key, attr, parse in readers:
         try:
             values[attr] = parse(data[key], default_unit=None)
@@ -328,7 +377,7 @@ def _robot_from_mapping(data: dict[str, Any], *, source: str) -> RobotSpec:
         ppr = data["pulses_per_revolution"]
         _check_positive("pulses_per_revolution", ppr)
         values["resolution"] = math.pi * values["wheel_diameter"] / float(ppr)
-    for key in ("name", "encoder", "left_scale", "right_scale"):
+    for key in ("name", "encoder", "left_scale", "right_scale", "scrub"):
         if key in data:
             values[key] = data[key]
     if not isinstance(values.get("name", ""), str):
@@ -380,8 +429,12 @@ def robot_to_toml(spec: RobotSpec) -> str:
         f"encoder = {_toml_string(spec.encoder)}",
         f"left_scale = {values['left_scale']!r}",
         f"right_scale = {values['right_scale']!r}",
+        f"scrub = {values['scrub']!r}",
+        f'wheel_noise = "{values["wheel_noise"]!r}m"',
     ]
-    assert len(lines) == len(fields(spec))
+    if spec.max_wheel_speed is not None:
+        lines.append(f'max_wheel_speed = "{values["max_wheel_speed"]!r}rad/s"')
+    assert len(lines) == len(fields(spec)) - (spec.max_wheel_speed is None)
     return "\n".join(lines) + "\n"
 
 

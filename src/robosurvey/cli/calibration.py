@@ -160,13 +160,93 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     add_input(lsq, "--robot", default=None, help="FILE.toml (default: the data set's robot)")
     lsq.add_argument(
         "--pieces",
-        type=positive_int,
-        default=4,
-        help="cut each run into this many pieces, each with its true start and "
-        "end (default 4: a leg and a turn)",
+        type=_pieces,
+        default="breaks",
+        metavar="breaks|N",
+        help="how to cut each run into pieces, each with its true start and end: 'breaks' "
+        "(default) at the motion's own breaks found in the ticks (the middle of each stop, "
+        "and each change between driving and turning on the spot: a square's legs and "
+        "turns); N: N equal time chunks",
+    )
+    lsq.add_argument(
+        "--offset",
+        choices=("auto", "yes", "no"),
+        default="auto",
+        help="estimate the truth's reference point on the robot: 'auto' (default) keeps it "
+        "only when it exceeds 3 standard errors",
     )
     _output_arguments(lsq, plot=False)
     lsq.set_defaults(handler=run_lsq)
+
+    fit = csub.add_parser(
+        "fit",
+        help="wheel diameters and wheelbase fitted to whole trajectories of any runs "
+        "(OptiOdom's idea, Sousa et al. 2022)",
+        description="Integrate each run's odometry from its true start and fit the wheel "
+        "diameters and wheelbase (and, with --model scrub, a wheel-scrub constant) to "
+        "every true position: circles, free paths and squares together.",
+    )
+    _run_sources(fit)
+    fit.add_argument(
+        "--model",
+        choices=("constant", "scrub", "auto"),
+        default="auto",
+        help="constant wheelbase, wheel scrub, or 'auto' (default): the model with the lower "
+        "median leave-one-set-out APE (needs runs of 2 data sets; else constant)",
+    )
+    _output_arguments(fit, plot=False)
+    fit.set_defaults(handler=run_fit)
+
+    val = csub.add_parser(
+        "validate",
+        help="leave-one-set-out: held-out APE, RPE and final error per path type and method",
+        description="Hold out each data set in turn, calibrate with every method on the "
+        "others, and measure the held-out runs: APE (Umeyama-aligned, as evo), RPE over "
+        "--delta frames and the final-position error, per path type, beside the nominal spec.",
+    )
+    _run_sources(val)
+    val.add_argument(
+        "--methods",
+        default="nominal,umbmark,lsq,fit,fit-scrub",
+        help="comma-separated (default nominal,umbmark,lsq,fit,fit-scrub)",
+    )
+    val.add_argument(
+        "--delta", type=positive_int, default=20, help="RPE pair distance in frames (default 20)"
+    )
+    add_output(val, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
+    add_output(
+        val,
+        "--plot",
+        kind=FIGURE,
+        metavar="FILE.png",
+        help="held-out APE and final error per path type and method",
+    )
+    val.set_defaults(handler=run_validate)
+
+
+def _run_sources(parser: argparse.ArgumentParser) -> None:
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument(
+        "--sets",
+        nargs="+",
+        metavar="NAME",
+        help="shipped OptiOdom data sets by name (robosurvey.data.OPTIODOM_SETS), or 'all'",
+    )
+    add_input(source, "--runs", type=Path, nargs="+", metavar="FILE", help="OptiOdom run files")
+    parser.add_argument("--format", choices=("optiodom",), default="optiodom", help="of --runs")
+    add_input(parser, "--robot", default=None, help="FILE.toml (default: the data sets' robot)")
+
+
+def _pieces(text: str) -> str | int:
+    if text == "breaks":
+        return text
+    value: int = positive_int(text)
+    return value
+
+
+def _warn(args: argparse.Namespace, messages: Any) -> None:
+    for message in messages:
+        args.outputs.say(f"robosurvey: warning: {message}", to_stderr=True)
 
 
 def _finish(
@@ -223,12 +303,18 @@ def run_simulate(args: argparse.Namespace) -> int:
 
 
 def _recorded(args: argparse.Namespace) -> tuple[RobotSpec, float | None, list[Any]]:
+    from robosurvey.data import OPTIODOM_SETS, optiodom_runs
     from robosurvey.io.optiodom import read_optiodom
 
-    if args.format is None:
-        raise InputError("--runs needs --format (optiodom)")
+    if getattr(args, "sets", None):
+        names = list(OPTIODOM_SETS) if args.sets == ["all"] else list(dict.fromkeys(args.sets))
+        paths = [path for name in names for path in optiodom_runs(name)]
+    else:
+        if args.format is None:
+            raise InputError("--runs needs --format (optiodom)")
+        paths = list(args.runs)
     robot = resolve_robot(args.robot) if args.robot else None
-    return read_optiodom(list(args.runs), robot=robot)
+    return read_optiodom(paths, robot=robot)
 
 
 def run_calibrate(args: argparse.Namespace) -> int:
@@ -272,14 +358,18 @@ def run_calibrate(args: argparse.Namespace) -> int:
             _summary(doc) + "\n(run UMBmark again with the corrected robot to measure the after)"
         )
         return _finish(args, doc, estimate.corrected, figure, summary)
-    spec, side, runs = _recorded(args)
-    side = args.side if args.side is not None else side
+    from robosurvey.io.optiodom import common_side
+
+    spec, _, runs = _recorded(args)
+    side = args.side if args.side is not None else common_side(runs)
     if side is None:
         raise InputError("--side is needed: the data set does not state the square side")
     result = calibrate_recorded(runs, spec, side=side, iterations=args.iterations)
     doc = result.to_dict()
     doc["side_m"] = side
     doc["runs"] = [r.name for r in runs]
+    doc["data_sets"] = sorted({r.data_set for r in runs})
+    _warn(args, result.before.warnings)
 
     def figure_recorded() -> Any:
         from robosurvey.plot.umbmark import umbmark_figure
@@ -300,12 +390,27 @@ def run_lsq(args: argparse.Namespace) -> int:
     from robosurvey.odometry.umbmark import umbmark_from_runs
 
     spec, side, runs = _recorded(args)
-    pieces = [piece for run in runs for piece in run.pieces(args.pieces)]
-    cal = calibrate_lsq(pieces, spec)
-    doc: dict[str, Any] = {"estimate": cal.to_dict(spec), "pieces": len(pieces)}
-    if side is not None:
-        doc["emax_syst_before_m"] = umbmark_from_runs(runs, spec, side=side).emax_syst
-        doc["emax_syst_after_m"] = umbmark_from_runs(runs, cal.corrected, side=side).emax_syst
+    pieces = [
+        piece
+        for run in runs
+        for piece in (run.motion_pieces() if args.pieces == "breaks" else run.pieces(args.pieces))
+    ]
+    cal = calibrate_lsq(pieces, spec, offset={"auto": None, "yes": True, "no": False}[args.offset])
+    doc: dict[str, Any] = {
+        "estimate": cal.to_dict(spec),
+        "pieces": len(pieces),
+        "cut": args.pieces,
+        "data_sets": sorted({r.data_set for r in runs}),
+    }
+    directions = {run.direction for run in runs if run.side is not None}
+    if side is not None and directions == {"cw", "ccw"}:  # UMBmark squares of one side
+        before = umbmark_from_runs([r for r in runs if r.side is not None], spec, side=side)
+        after = umbmark_from_runs(
+            [r for r in runs if r.side is not None], cal.corrected, side=side
+        )
+        doc["emax_syst_before_m"] = before.emax_syst
+        doc["emax_syst_after_m"] = after.emax_syst
+        _warn(args, before.warnings)
     est = doc["estimate"]
     summary = (
         f"least squares on {len(pieces)} pieces of {len(runs)} runs: wheel diameters "
@@ -319,3 +424,84 @@ def run_lsq(args: argparse.Namespace) -> int:
             f"nominal, {doc['emax_syst_after_m'] * 100:.3f} cm calibrated"
         )
     return _finish(args, doc, cal.corrected, None, summary)
+
+
+def run_fit(args: argparse.Namespace) -> int:
+    """Handler of ``robosurvey calibrate fit``."""
+    from robosurvey.odometry.trajectory_fit import fit_trajectories
+    from robosurvey.odometry.validation import validate
+
+    spec, _, runs = _recorded(args)
+    model, chosen_by = args.model, "given"
+    validation = None
+    if model == "auto":
+        if len({r.data_set for r in runs}) >= 2:
+            validation = validate(runs, spec, methods=("fit", "fit-scrub"))
+            types = validation.path_types
+            model = "scrub" if validation.best(types) == "fit-scrub" else "constant"
+            chosen_by = "lower median leave-one-set-out APE"
+        else:
+            model, chosen_by = "constant", "one data set: no held-out choice, constant"
+    fit = fit_trajectories(runs, spec, model=model)
+    doc: dict[str, Any] = {
+        "estimate": fit.to_dict(spec),
+        "model_chosen_by": chosen_by,
+        "data_sets": sorted({r.data_set for r in runs}),
+    }
+    if validation is not None:
+        doc["held_out_ape_median_m"] = {
+            m: validation.pooled_median(m, validation.path_types) for m in validation.methods
+        }
+    est = doc["estimate"]
+    summary = (
+        f"trajectory fit ({model}; {chosen_by}) on {len(runs)} runs of "
+        f"{len(doc['data_sets'])} data sets: wheel diameters {est['wheel_diameters_m'][0]:.6f} m "
+        f"(left), {est['wheel_diameters_m'][1]:.6f} m (right), wheelbase "
+        f"{est['wheelbase_m']:.6f} m, scrub {est['scrub']:.5f}; position RMS "
+        f"{est['rms_before_m'] * 100:.2f} cm before, {est['rms_m'] * 100:.2f} cm after"
+    )
+    return _finish(args, doc, fit.corrected, None, summary)
+
+
+def run_validate(args: argparse.Namespace) -> int:
+    """Handler of ``robosurvey calibrate validate``."""
+    from robosurvey.odometry.validation import VALIDATION_METHODS, validate
+
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    for name in methods:
+        if name not in VALIDATION_METHODS:
+            raise InputError(
+                f"unknown method {name!r} in --methods; choose from "
+                + ", ".join(VALIDATION_METHODS)
+            )
+    if "nominal" not in methods:
+        methods.insert(0, "nominal")
+    spec, _, runs = _recorded(args)
+    result = validate(runs, spec, methods=methods, delta=args.delta)
+    doc = result.to_dict()
+    width = max(len(p) for p in result.path_types) + 2
+    lines = [
+        "median held-out APE / RPE / final-position error [cm], leave-one-set-out over "
+        f"{len({r.data_set for r in runs})} data sets",
+        f"{'method':<11}" + "".join(f"{p:>{max(width, 22)}}" for p in result.path_types),
+    ]
+    for method in result.methods:
+        cells = [
+            f"{result.median(method, p) * 100:.2f} / {result.median(method, p, 'rpe') * 100:.2f}"
+            f" / {result.median(method, p, 'final') * 100:.2f}"
+            for p in result.path_types
+        ]
+        lines.append(f"{method:<11}" + "".join(f"{c:>{max(width, 22)}}" for c in cells))
+    for method, worse in doc["made_worse"].items():
+        lines.append(
+            f"{method}: "
+            + (f"worse than nominal on {', '.join(worse)}" if worse else "no path type made worse")
+            + " (rule: median held-out APE above the nominal spec's)"
+        )
+
+    def figure() -> Any:
+        from robosurvey.plot.validation import validation_figure
+
+        return validation_figure(result)
+
+    return emit(args, doc, "\n".join(lines), figure)

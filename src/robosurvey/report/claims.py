@@ -259,8 +259,7 @@ def _halving(r: dict[str, Any]) -> Claim:
     corrected = r["bound"]["corrected"]
     ratio = corrected["emax_mid_m"] / corrected["emax_m"]
     return Claim(
-        claim="The maximum error can be halved by taking the midpoint of the two cases "
-        "(eq. 17).",
+        claim="The maximum error can be halved by taking the midpoint of the two cases (eq. 17).",
         paper="III.D",
         rule="holds if the midpoint's worst case is at most half the worst case (to 1e-9); "
         "partly if it is smaller; fails otherwise",
