@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from robosurvey.coverage.grid import Grid
 from robosurvey.errors import RobosurveyError
-from robosurvey.io.logs import CounterStream, read_encoder_log
+from robosurvey.io.logs import CounterStream, read_encoder_log, rules_for_robot
 from robosurvey.io.optiodom import read_metadata, read_optiodom, read_run
 from robosurvey.io.paths import read_path_csv
 from robosurvey.io.returns import read_return_errors
@@ -94,14 +94,15 @@ def test_readers_survive_random_valid_looking_lines(name, data):
 @FUZZ
 @given(lines=st.lists(st.lists(FIELDS, max_size=4).map(",".join), max_size=10))
 def test_the_live_stream_survives_any_line(lines):
-    stream = CounterStream(PAPER_ROBOT, fields=("t", "left_total", "right_total"))
+    stream = CounterStream(rules_for_robot(PAPER_ROBOT), fields=("t", "left_total", "right_total"))
     for k, line in enumerate(lines, start=1):
         try:
             result = stream.feed(line, k, float(k))
         except RobosurveyError:
             continue
         if result is not None:
-            assert np.all(np.isfinite(result[1])), result
+            t, left, right = result
+            assert np.isfinite(t) and isinstance(left, int) and isinstance(right, int), result
 
 
 @FUZZ
