@@ -266,3 +266,43 @@ def test_every_claim_can_come_out_both_ways(results):
     for claim in flipped:  # evidence exists for each claim that gives another verdict
         outcomes = {expected for c, _, expected in CLAIM_FLIPS if c == claim}
         assert outcomes - {seen[claim]["verdict"]}, claim
+
+
+def test_report_field_section_equals_the_survey_command(capsys, report_dir, results):
+    from robosurvey.data import FIELDS_DIR
+
+    html = (report_dir / "index.html").read_text()
+    for name in ("field_l_pond_prior", "field_planners", "field_planners_far_prior"):
+        assert f'<figure id="{name}">' in html
+    section = results["field"]
+    assert section["field"]["free_cells"] == 140 and section["field"]["prior"] == "map"
+    survey = cli_json(
+        capsys,
+        "survey",
+        "--area", str(FIELDS_DIR / "l-field.geojson"),
+        "--obstacles", str(FIELDS_DIR / "l-field-pond.geojson"),
+        "--prior", str(FIELDS_DIR / "l-field-prior.geojson"),
+        "--cell", "5m", "--grid-angle", "auto", "--trials", "0",
+    )  # fmt: skip
+    expected = section["expected_steps"]["prior near the start's edge"]["from (0, 0)"]
+    for planner in survey["planners"]:
+        assert planner["expected_detection_steps"] == pytest.approx(
+            expected[planner["name"]], rel=1e-12
+        )
+    assert section["montecarlo_agrees"] == (section["montecarlo_max_cdf_z"] <= 4.0)
+
+
+def test_report_held_out_section_equals_calibrate_validate(capsys, report_dir, results):
+    from robosurvey.report.held_out import QUICK_SETS
+
+    mine = results["held_out"]
+    assert mine["sets"] == list(QUICK_SETS)
+    doc = cli_json(capsys, "calibrate", "validate", "--sets", *QUICK_SETS, "--coverage")
+    for method, by_type in mine["median_ape_m"].items():
+        for path_type, ape in by_type.items():
+            assert ape == doc["median_m"][method][path_type]["ape"]
+    assert mine["made_worse"]["fit-scrub"] == doc["made_worse"]["fit-scrub"]
+    assert mine["real_coverage"]["all"] == doc["ellipse_coverage"]["all"]
+    assert mine["target"]["free"]["met"] == (mine["target"]["free"]["median_ape_m"] <= 0.005)
+    html = (report_dir / "index.html").read_text()
+    assert 'id="held_out_validation"' in html and 'id="held_out_ellipses"' in html

@@ -20,7 +20,16 @@ import sys
 from collections.abc import Sequence
 
 from robosurvey import __version__
-from robosurvey.cli import calibration, campaign, field, mission, odometry, report, survey
+from robosurvey.cli import (
+    calibration,
+    campaign,
+    field,
+    mission,
+    odometry,
+    optimum,
+    report,
+    survey,
+)
 from robosurvey.cli.common import OneLineParser
 from robosurvey.cli.failures import run_command
 
@@ -40,6 +49,7 @@ def build_parser() -> OneLineParser:
     )
     survey.add_parsers(subparsers)
     field.add_parsers(subparsers)
+    optimum.add_parsers(subparsers)
     odometry.add_parsers(subparsers)
     calibration.add_parsers(subparsers)
     mission.add_parsers(subparsers)

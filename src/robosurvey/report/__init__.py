@@ -10,6 +10,8 @@ from __future__ import annotations
 from robosurvey.report.build import Section
 from robosurvey.report.calibration import umbmark_sections
 from robosurvey.report.claims import claims_section
+from robosurvey.report.fields import irregular_field
+from robosurvey.report.held_out import held_out_section
 from robosurvey.report.mission import mission_section
 from robosurvey.report.positioning import odometry_sections
 from robosurvey.report.surveying import model_figures, paper_areas, planner_sweep
@@ -20,8 +22,10 @@ SECTIONS: list[Section] = [
     paper_areas,
     model_figures,
     planner_sweep,
+    irregular_field,
     odometry_sections,
     umbmark_sections,
+    held_out_section,
     mission_section,
     claims_section,
 ]
