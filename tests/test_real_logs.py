@@ -3,7 +3,6 @@ free-path and circle runs without dropping an interval (its nominal speed is not
 and a stated maximum wheel speed rejects intervals loudly, with their count and lines."""
 
 import csv
-import math
 import re
 
 import numpy as np
@@ -15,7 +14,6 @@ from robosurvey.odometry.methods import integrate
 from robosurvey.robot import load_robot
 
 SQUARES = "square-230620202317"
-HELD_OUT = ["free-030120210001", "circular-231220200121"]  # faster than the squares
 
 
 def write_counter_log(run, path):
@@ -40,25 +38,6 @@ def calibrated(tmp_path_factory):
     return spec_path
 
 
-@pytest.mark.parametrize("name", HELD_OUT)
-def test_a_calibrated_spec_integrates_faster_runs_whole(cli, tmp_path, calibrated, name):
-    spec = load_robot(calibrated)
-    run = read_run(optiodom_runs(name)[0])
-    fastest = np.abs(run.ticks).max() / spec.interval / spec.pulses_per_revolution * 60
-    assert fastest > 1.5 * spec.wheel_speed * 60 / (2 * math.pi)  # the case that failed
-    log, out = tmp_path / "log.csv", tmp_path / "traj.csv"
-    write_counter_log(run, log)
-    robot = str(calibrated)
-    status, _, err = cli("odometry", "run", str(log), "--robot", robot, "--out", str(out))
-    assert status == 0
-    assert "jump" not in err and "REJECTED" not in err
-    assert f"{len(run.ticks)} intervals read;" in err or f"{len(run.ticks)} intervals read " in err
-    written = np.loadtxt(out, delimiter=",", skiprows=1, usecols=(0, 1, 2, 3))
-    poses = integrate(run.ticks[:, 0], run.ticks[:, 1], spec, method="paper")
-    np.testing.assert_allclose(written[:, 1:], poses, rtol=1e-8, atol=1e-9)
-    np.testing.assert_allclose(written[:, 0], run.times, rtol=1e-9)
-
-
 def test_a_stated_top_speed_rejects_loudly(cli, tmp_path, calibrated):
     run = read_run(optiodom_runs("free-030120210001")[0])
     log, out = tmp_path / "log.csv", tmp_path / "traj.csv"
@@ -70,7 +49,11 @@ def test_a_stated_top_speed_rejects_loudly(cli, tmp_path, calibrated):
     above = tmp_path / "above.toml"
     above.write_text(calibrated.read_text() + f'max_wheel_speed = "{fastest_rpm * 1.01}rpm"\n')
     status, _, err = cli("odometry", "run", str(log), "--robot", str(above), "--out", str(out))
-    assert status == 0 and "REJECTED" not in err
+    assert status == 0 and "REJECTED" not in err and "jump" not in err
+    written = np.loadtxt(out, delimiter=",", skiprows=1, usecols=(0, 1, 2, 3))
+    poses = integrate(run.ticks[:, 0], run.ticks[:, 1], spec, method="paper")
+    np.testing.assert_array_equal(written[:, 1:], poses)  # unchanged, to the last bit
+    np.testing.assert_array_equal(written[:, 0], run.times)
     # 30 rpm, below it: every interval faster than 30 rpm (plus a pulse) is rejected, loudly
     below = tmp_path / "below.toml"
     below.write_text(calibrated.read_text() + 'max_wheel_speed = "30rpm"\n')

@@ -18,7 +18,6 @@ from robosurvey.io.logs.layout import ISSUE_NAMES, SKIPPED, Layout, LogIssue
 from robosurvey.io.logs.rules import (
     CountChunk,
     LogRules,
-    Readings,
     RuleState,
     apply_rules,
     rules_for_robot,
@@ -76,6 +75,52 @@ class EncoderLog:
         """One line: intervals, and how many of each kind of issue."""
         return summarize(len(self.left), Counter(i.kind for i in self.issues))
 
+    @classmethod
+    def gather(cls, reader: LogReader) -> EncoderLog:
+        """Every chunk of ``reader`` in one log (arrays allocated once, at the size the first
+        chunk's density predicts).
+
+        Raises
+        ------
+        LogFormatError
+            The log has no usable reading.
+        """
+        path = reader.path
+        columns_out: dict[str, _Growing] = {}
+        issues: list[LogIssue] = []
+        start = None
+        for chunk in reader:
+            issues += chunk.issues
+            if not len(chunk):
+                continue
+            if not columns_out:  # size the arrays once, from the first chunk's density
+                start = chunk.start
+                done = max(reader.bytes_done, 1)
+                room = math.ceil(len(chunk) * 1.02 * reader.size / done) + 64
+                columns_out = {
+                    "left": _Growing(np.int64, room),
+                    "right": _Growing(np.int64, room),
+                    "lines": _Growing(np.int64, room),
+                }
+                if chunk.times is not None:
+                    columns_out["times"] = _Growing(np.float64, room + 1)
+                    columns_out["times"].add(np.array([start], dtype=np.float64))
+            for name, column in columns_out.items():
+                column.add(getattr(chunk, name))
+        if not columns_out:
+            first = f" ({issues[0]})" if issues else ""
+            raise LogFormatError(f"{path}: no usable readings{first}")
+        issues.sort(key=lambda i: i.line)  # a gap among the first readings is settled late
+        times = columns_out["times"].result() if "times" in columns_out else None
+        return cls(
+            left=columns_out["left"].result(),
+            right=columns_out["right"].result(),
+            times=times,
+            lines=columns_out["lines"].result(),
+            issues=tuple(issues),
+            cumulative=reader.cumulative,
+        )
+
 
 class LogReader:
     """A log file read chunk by chunk: iterate it for :class:`CountChunk` values (counts,
@@ -98,6 +143,7 @@ class LogReader:
         self.rules = rules
         self.layout: Layout
         self.layout, self._blocks = open_log(path, columns or {}, chunk_bytes=chunk_bytes)
+        self._chunk_bytes = chunk_bytes
         self._first_line = self.layout.header_line + 1
         self.size = Path(path).stat().st_size
         self.bytes_done = 0
@@ -111,38 +157,35 @@ class LogReader:
 
     def __iter__(self) -> Iterator[CountChunk]:
         state = RuleState(cumulative=self.layout.cumulative)
-        pending: tuple[Readings, list[LogIssue], int] | None = None
         line = self._first_line
+        scratch = np.empty(self._chunk_bytes + (self._chunk_bytes >> 4), dtype=bool)
         try:
-            for block in self._blocks:
-                readings, found, count = parse_block(block, line, self.layout)
+            for block, last in _with_last(self._blocks):  # one raw block read ahead
+                readings, found, count = parse_block(block, line, self.layout, scratch)
                 line += count
-                if pending is not None:  # a block is settled once the next one is parsed
-                    yield self._apply(state, *pending, final=False)
-                pending = (readings, found, len(block))
-            if pending is not None:
-                yield self._apply(state, *pending, final=True)
+                chunk = apply_rules(self.rules, state, readings, found, final=last)
+                self.bytes_done += len(block)
+                self.issue_counts.update(i.kind for i in chunk.issues)
+                self.intervals += len(chunk)
+                del readings, found
+                yield chunk
         except LogFormatError as err:
             raise LogFormatError(f"{self.path}: {err}", line=err.line) from err
-
-    def _apply(
-        self,
-        state: RuleState,
-        readings: Readings,
-        found: list[LogIssue],
-        size: int,
-        *,
-        final: bool,
-    ) -> CountChunk:
-        chunk = apply_rules(self.rules, state, readings, found, final=final)
-        self.bytes_done += size
-        self.issue_counts.update(i.kind for i in chunk.issues)
-        self.intervals += len(chunk)
-        return chunk
 
     def summary(self) -> str:
         """One line: intervals read so far, and how many of each kind of issue."""
         return summarize(self.intervals, self.issue_counts)
+
+
+def _with_last(blocks: Iterator[bytes]) -> Iterator[tuple[bytes, bool]]:
+    """Each block and whether it is the last (the next one read ahead)."""
+    previous = next(blocks, None)
+    for block in blocks:
+        assert previous is not None
+        yield previous, False
+        previous = block
+    if previous is not None:
+        yield previous, True
 
 
 def iter_encoder_log(
@@ -200,38 +243,7 @@ def read_encoder_log(
     reader = iter_encoder_log(
         path, columns=columns, counter=counter, spec=spec, strict=strict, max_gap=max_gap
     )
-    columns_out: dict[str, _Growing] = {}
-    issues: list[LogIssue] = []
-    start = None
-    for chunk in reader:
-        issues += chunk.issues
-        if not len(chunk):
-            continue
-        if not columns_out:  # size the arrays once, from the first chunk's density
-            start = chunk.start
-            room = math.ceil(len(chunk) * 1.02 * reader.size / max(reader.bytes_done, 1)) + 64
-            columns_out = {
-                "left": _Growing(np.int64, room),
-                "right": _Growing(np.int64, room),
-                "lines": _Growing(np.int64, room),
-            }
-            if chunk.times is not None:
-                columns_out["times"] = _Growing(np.float64, room + 1)
-                columns_out["times"].add(np.array([start], dtype=np.float64))
-        for name, column in columns_out.items():
-            column.add(getattr(chunk, name))
-    if not columns_out:
-        raise LogFormatError(f"{path}: no usable readings" + (f" ({issues[0]})" if issues else ""))
-    issues.sort(key=lambda i: i.line)  # a gap among the first readings is settled late
-    times = columns_out["times"].result() if "times" in columns_out else None
-    return EncoderLog(
-        left=columns_out["left"].result(),
-        right=columns_out["right"].result(),
-        times=times,
-        lines=columns_out["lines"].result(),
-        issues=tuple(issues),
-        cumulative=reader.cumulative,
-    )
+    return EncoderLog.gather(reader)
 
 
 class _Growing:
