@@ -71,6 +71,7 @@ __all__ = [
     "point_covariances",
     "pose_covariances",
     "position_blocks",
+    "run_with_covariance",
     "simulated_coverage",
 ]
 
@@ -480,6 +481,23 @@ def nees(errors: ArrayLike, covariances: ArrayLike) -> Array:
     return out
 
 
+def run_with_covariance(
+    run: TruthRun, spec: RobotSpec, wheel_noise: float, *, method: str = "midpoint"
+) -> tuple[Array, Array]:
+    """The odometry of a run with ground truth from its true start, and its covariances
+    (:func:`integrate_with_covariance`)."""
+    x, y, theta = (float(v) for v in run.start)
+    return integrate_with_covariance(
+        run.ticks[:, 0],
+        run.ticks[:, 1],
+        spec,
+        method=method,
+        directions=run.directions,
+        pose=(x, y, theta),
+        wheel_noise=wheel_noise,
+    )
+
+
 def estimate_wheel_noise(
     runs: Sequence[TruthRun], spec: RobotSpec, *, method: str = "midpoint"
 ) -> float:
@@ -504,15 +522,7 @@ def estimate_wheel_noise(
             continue
         errors, traces = [], []
         for run in group:
-            poses, cov = integrate_with_covariance(
-                run.ticks[:, 0],
-                run.ticks[:, 1],
-                spec,
-                method=method,
-                directions=run.directions,
-                pose=(float(run.start[0]), float(run.start[1]), float(run.start[2])),
-                wheel_noise=1.0,
-            )
+            poses, cov = run_with_covariance(run, spec, 1.0, method=method)
             errors.append(run.end[:2] - poses[-1, :2])
             traces.append(float(cov[-1, 0] + cov[-1, 3]))
         residuals = np.array(errors) - np.mean(errors, axis=0)

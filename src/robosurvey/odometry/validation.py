@@ -43,8 +43,8 @@ from robosurvey.odometry.umbmark import calibrate_recorded
 from robosurvey.odometry.uncertainty import (
     CHI2_2D_95,
     estimate_wheel_noise,
-    integrate_with_covariance,
     nees,
+    run_with_covariance,
 )
 from robosurvey.robot import RobotSpec
 
@@ -282,14 +282,7 @@ def held_out_coverage(
         except InputError:
             continue
         for run in (r for r in runs if r.data_set == held):
-            poses, covs = integrate_with_covariance(
-                run.ticks[:, 0],
-                run.ticks[:, 1],
-                trained,
-                directions=run.directions,
-                pose=(float(run.start[0]), float(run.start[1]), float(run.start[2])),
-                wheel_noise=k,
-            )
+            poses, covs = run_with_covariance(run, trained, k)
             sampled = np.arange(every, len(poses), every)
             errors = run.truth[:, :2] - poses[:, :2]
             inside = nees(errors[sampled], covs[sampled]) <= CHI2_2D_95

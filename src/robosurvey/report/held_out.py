@@ -8,16 +8,12 @@ simulator and on the held-out real runs.
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any, Final
 
 from robosurvey.data import OPTIODOM_SETS, optiodom_runs
 from robosurvey.io.optiodom import read_optiodom
 from robosurvey.odometry.simulator import arc, spin, straight, wait
-from robosurvey.odometry.uncertainty import (
-    integrate_with_covariance,
-    simulated_coverage,
-)
+from robosurvey.odometry.uncertainty import run_with_covariance, simulated_coverage
 from robosurvey.odometry.validation import (
     Validation,
     coverage_summary,
@@ -201,13 +197,7 @@ def held_out_section(report: Report) -> None:
     example = next((r for r in runs if r.path_type == "free"), runs[0])
     trained = validation.specs[example.data_set][chosen] or spec
     k = coverage["wheel_noise_m"].get(example.data_set, trained.wheel_noise)
-    poses, covs = integrate_with_covariance(
-        example.ticks[:, 0],
-        example.ticks[:, 1],
-        dataclasses.replace(trained, wheel_noise=k),
-        directions=example.directions,
-        pose=(float(example.start[0]), float(example.start[1]), float(example.start[2])),
-    )
+    poses, covs = run_with_covariance(example, trained, k)
     report.figure(
         "held_out_ellipses",
         trajectory_figure(
