@@ -166,6 +166,7 @@ def test_reports_carry_95_percent_ellipses_that_hold_the_objects():
             result = run_mission(
                 grid,
                 PAPER_ROBOT,
+                planner="lawnmower",
                 errors=RobotErrors(wheel_noise=k),
                 wheel_noise=assumed,
                 objects=40,
