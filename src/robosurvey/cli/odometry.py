@@ -232,11 +232,7 @@ def _default_bag_out(args: argparse.Namespace) -> str | None:
 
 
 def _covariance_arguments(parser: argparse.ArgumentParser, *, bag: bool = False) -> None:
-    where = (
-        "the CSV trajectory's cov_* columns and the Odometry messages"
-        if bag
-        else ("the CSV trajectory's cov_* columns")
-    )
+    where = "the CSV trajectory's cov_* columns" + (" and the Odometry messages" if bag else "")
     parser.add_argument(
         "--covariance",
         action="store_true",
