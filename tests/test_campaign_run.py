@@ -335,7 +335,7 @@ class FlakyRunner:
     def workers(self) -> int:
         return 2
 
-    def submit(self, fn, *args):
+    def submit(self, slot, fn, *args):
         future: concurrent.futures.Future = concurrent.futures.Future()
         keys = [item[0] for item in args[1]]
         self.submitted.append(keys)
@@ -350,7 +350,7 @@ class FlakyRunner:
     def wait(self, futures, timeout):
         return {f for f in futures if f.done()}
 
-    def classify(self, error):
+    def classify(self, error, slot):
         if isinstance(error, BrokenProcessPool):
             return "lost"
         if isinstance(error, KeyError):
@@ -385,8 +385,8 @@ def test_work_lost_once_is_run_again_and_not_marked_failed(tmp_path):
     campaign = small(tmp_path)
 
     class Once(FlakyRunner):
-        def submit(self, fn, *args):
-            future = super().submit(fn, *args)
+        def submit(self, slot, fn, *args):
+            future = super().submit(slot, fn, *args)
             self.killers = set()  # the worker died once; the retry succeeds
             return future
 

@@ -3,9 +3,12 @@
 The engine is the same for every runner:
 
 1. The cases already stored in the folder (by key) are skipped.
-2. The rest are cut into chunks sized from the measured time per case (about
-   :data:`CHUNK_SECONDS` of work each, never more than a quarter of what is left per worker,
-   so the last chunks finish together), and at most two chunks per worker are in flight.
+2. The rest are split into one contiguous block per worker, which it works through from the
+   front (so each worker's caches serve its neighbouring cases) until it is empty and the
+   worker takes from the back of the largest other block. Blocks are cut into chunks sized
+   from the measured time per case (about :data:`CHUNK_SECONDS` of work each, never more
+   than a quarter of what is left per worker, so the last chunks finish together), and at
+   most two chunks per worker are in flight.
 3. Finished rows are written as a new Parquet file every :data:`FLUSH_SECONDS` or
    :data:`BATCH_ROWS` rows, and on Ctrl-C before the run stops: an interrupted or crashed
    run loses only unfinished cases (and, after a hard kill, at most the last few seconds).
@@ -18,6 +21,7 @@ The engine is the same for every runner:
 from __future__ import annotations
 
 import collections
+import itertools
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -25,7 +29,7 @@ from pathlib import Path
 from typing import Any, Final
 
 from robosurvey import __version__
-from robosurvey.campaign.runners import Runner, RunnerError, TaskFuture
+from robosurvey.campaign.runners import Failure, Runner, RunnerError, TaskFuture
 from robosurvey.campaign.spec import Campaign, Case
 from robosurvey.campaign.store import ResultWriter, check_folder, open_store
 from robosurvey.campaign.worker import WorkItem, run_cases, versions
@@ -196,7 +200,7 @@ def run_campaign(
     cases = campaign.cases()
     with open_store(folder, campaign) as writer:
         stored = set(writer.stored())
-        todo = collections.deque(c for c in cases if c.key not in stored)
+        todo = [c for c in cases if c.key not in stored]
         state = _State(
             campaign=campaign,
             writer=writer,
@@ -216,41 +220,76 @@ def run_campaign(
         )
 
 
+class _Blocks:
+    """The cases left to run, in one contiguous block per worker slot.
+
+    A slot takes its chunks from the front of its own block: neighbouring cases share most
+    of their parameters (the last axis varies fastest), so what a worker computed once (the
+    exact model's geometry for an object, a planner's tables) serves its next cases, instead
+    of every worker computing everything. A slot whose block is empty takes from the back of
+    the largest block (work stealing), so the slots still finish together.
+    """
+
+    def __init__(self, cases: list[Case], slots: int) -> None:
+        bounds = [round(k * len(cases) / slots) for k in range(slots + 1)]
+        self.blocks = [collections.deque(cases[a:b]) for a, b in itertools.pairwise(bounds)]
+
+    def __len__(self) -> int:
+        return sum(len(b) for b in self.blocks)
+
+    def take(self, slot: int, size: int) -> list[Case]:
+        """Up to ``size`` cases for ``slot``: its own next ones, else stolen ones."""
+        own = self.blocks[slot % len(self.blocks)]
+        if own:
+            return [own.popleft() for _ in range(min(size, len(own)))]
+        largest = max(self.blocks, key=len)
+        stolen = [largest.pop() for _ in range(min(size, len(largest)))]
+        return stolen[::-1]
+
+
 def _drive(
     state: _State,
-    todo: collections.deque[Case],
+    todo: list[Case],
     runner: Runner,
     progress: Callable[[Progress], None] | None,
 ) -> None:
     study = state.campaign.study.name
+    blocks = _Blocks(todo, runner.workers)
     retry: collections.deque[_Chunk] = collections.deque()
     alone: collections.deque[_Chunk] = collections.deque()
-    pending: dict[TaskFuture, _Chunk] = {}
+    pending: dict[TaskFuture, tuple[_Chunk, int]] = {}
 
-    def submit(chunk: _Chunk) -> None:
-        pending[runner.submit(run_cases, study, _items(chunk), __version__)] = chunk
+    def submit(chunk: _Chunk, slot: int) -> None:
+        future = runner.submit(slot, run_cases, study, _items(chunk), __version__)
+        pending[future] = (chunk, slot)
 
     if progress is not None:
         progress(state.progress())
     try:
-        while todo or retry or alone or pending:
+        while blocks or retry or alone or pending:
             workers = runner.workers
             if alone and not pending:
-                submit(alone.popleft())
-            while not any(c.alone for c in pending.values()) and len(pending) < 2 * workers:
-                if retry:
-                    submit(retry.popleft())
-                elif todo:
-                    size = _chunk_size(state, len(todo), workers)
-                    submit(_Chunk([todo.popleft() for _ in range(min(size, len(todo)))]))
-                else:
-                    break
+                submit(alone.popleft(), 0)
+            busy = collections.Counter(slot for _, slot in pending.values())
+            for slot in range(workers):
+                while busy[slot] < 2 and not any(c.alone for c, _ in pending.values()):
+                    if retry:
+                        chunk = retry.popleft()
+                    elif blocks:
+                        size = _chunk_size(state, len(blocks), workers)
+                        chunk = _Chunk(blocks.take(slot, size))
+                    else:
+                        break
+                    submit(chunk, slot)
+                    busy[slot] += 1
             for future in runner.wait(pending.keys(), _POLL):
-                chunk = pending.pop(future)
+                chunk, slot = pending.pop(future)
                 try:
                     rows = future.result()
                 except Exception as err:
-                    _failed_chunk(state, chunk, err, runner, retry, alone)
+                    _failed_chunk(
+                        state, chunk, err, runner.classify(err, slot), runner, retry, alone
+                    )
                     continue
                 state.add(chunk, rows)
                 if progress is not None:
@@ -265,12 +304,12 @@ def _failed_chunk(
     state: _State,
     chunk: _Chunk,
     error: Exception,
+    kind: Failure,
     runner: Runner,
     retry: collections.deque[_Chunk],
     alone: collections.deque[_Chunk],
 ) -> None:
     """Decide what to do with a chunk that came back without rows."""
-    kind = runner.classify(error)
     if kind == "fatal":
         raise RunnerError(f"the {runner.description} failed: {type(error).__name__}: {error}")
     if kind == "lost" and not chunk.alone:

@@ -23,7 +23,7 @@ import re
 import signal
 import threading
 import time
-from collections.abc import Callable, Collection
+from collections.abc import Callable, Collection, Iterable
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Final, Literal, Protocol
 
@@ -71,17 +71,19 @@ class Runner(Protocol):
 
     @property
     def workers(self) -> int:
-        """Chunks that run at the same time (processes, or Dask worker threads)."""
+        """Worker slots: chunks that run at the same time (processes, or Dask workers)."""
 
-    def submit(self, fn: Callable[..., Any], *args: Any) -> TaskFuture:
-        """Start ``fn(*args)`` somewhere."""
+    def submit(self, slot: int, fn: Callable[..., Any], *args: Any) -> TaskFuture:
+        """Start ``fn(*args)`` on the worker of ``slot`` (``0 <= slot < workers``), or, if
+        it is gone, on any."""
 
     def wait(self, futures: Collection[TaskFuture], timeout: float) -> set[TaskFuture]:
         """The futures among ``futures`` that have finished, waiting up to ``timeout`` [s]
         for the first one."""
 
-    def classify(self, error: BaseException) -> Failure:
-        """Why a future raised ``error`` (the chunk's own cases never raise)."""
+    def classify(self, error: BaseException, slot: int) -> Failure:
+        """Why a future submitted to ``slot`` raised ``error`` (the chunk's own cases never
+        raise)."""
 
     def close(self) -> None:
         """Stop: cancel what is left, release processes and connections."""
@@ -99,63 +101,76 @@ def _ignore_interrupts() -> None:
 
 
 class LocalPool:
-    """An embedded pool of ``workers`` processes (default: one per core).
+    """An embedded pool of ``workers`` processes (default: one per core), one slot each.
 
-    The processes start when the first chunk is submitted, all at once and with Ctrl-C held
-    back meanwhile (an interrupt while a process starts would leave it half made); they
-    ignore Ctrl-C themselves: the campaign stops them.
+    Each slot is a one-process ``ProcessPoolExecutor``, so a chunk goes to the process the
+    engine chose (the one whose caches hold its neighbours) and a killed process breaks only
+    its own slot, which starts a new process for the next chunk. The processes start
+    together (:meth:`start`, or at the first chunk) with Ctrl-C held back meanwhile (an
+    interrupt while a process starts would leave it half made); they ignore Ctrl-C
+    themselves: the campaign stops them.
     """
 
     def __init__(self, workers: int | None = None) -> None:
         count = workers if workers is not None else (os.cpu_count() or 1)
         if isinstance(count, bool) or not isinstance(count, int) or count < 1:
             raise InputError(f"workers must be a positive whole number, got {workers!r}")
-        self._workers = count
-        self._executor: concurrent.futures.ProcessPoolExecutor | None = None
+        self._executors: list[concurrent.futures.ProcessPoolExecutor | None] = [None] * count
         self.description = f"local pool of {count} process{'es' if count > 1 else ''}"
 
     @property
     def workers(self) -> int:
-        return self._workers
+        return len(self._executors)
 
     @property
     def pids(self) -> list[int]:
         """Process ids of the running workers (none before they start)."""
         return [p.pid for p in self._processes() if p.pid is not None]
 
-    def _processes(self) -> list[multiprocessing.process.BaseProcess]:
-        # the executor's processes: documented only from Python 3.14 on (terminate_workers),
+    def _processes(self, slot: int | None = None) -> list[multiprocessing.process.BaseProcess]:
+        # the executors' processes: documented only from Python 3.14 on (terminate_workers),
         # the mapping exists in every version this project supports
-        mapping = getattr(self._executor, "_processes", None) or {}
-        return list(mapping.values())
+        chosen = self._executors if slot is None else [self._executors[slot]]
+        return [
+            process
+            for executor in chosen
+            for process in (getattr(executor, "_processes", None) or {}).values()
+        ]
 
     def start(self) -> LocalPool:
-        """Start the processes now (else the first submitted chunk starts them)."""
-        self._pool()
+        """Start every slot's process now."""
+        self._start(range(self.workers))
         return self
 
-    def _pool(self) -> concurrent.futures.ProcessPoolExecutor:
-        if self._executor is None:
-            held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-            try:
-                executor = concurrent.futures.ProcessPoolExecutor(
-                    max_workers=self._workers,
-                    mp_context=_fork_context(),
-                    initializer=_ignore_interrupts,
-                )
-                warm = [executor.submit(os.getpid) for _ in range(self._workers)]
-                concurrent.futures.wait(warm)
-                self._executor = executor
-            finally:
-                signal.pthread_sigmask(signal.SIG_SETMASK, held)
-        return self._executor
-
-    def submit(self, fn: Callable[..., Any], *args: Any) -> TaskFuture:
+    def _start(self, slots: Iterable[int]) -> None:
+        missing = [k for k in slots if self._executors[k] is None]
+        if not missing:
+            return
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         try:
-            return self._pool().submit(fn, *args)
-        except BrokenProcessPool:  # a worker died: start a new pool
-            self._discard()
-            return self._pool().submit(fn, *args)
+            context = _fork_context()
+            started = {
+                k: concurrent.futures.ProcessPoolExecutor(
+                    max_workers=1, mp_context=context, initializer=_ignore_interrupts
+                )
+                for k in missing
+            }
+            concurrent.futures.wait([e.submit(os.getpid) for e in started.values()])
+            for k, executor in started.items():
+                self._executors[k] = executor
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
+
+    def submit(self, slot: int, fn: Callable[..., Any], *args: Any) -> TaskFuture:
+        slot %= self.workers
+        self._start([slot])
+        executor = self._executors[slot]
+        assert executor is not None
+        try:
+            return executor.submit(fn, *args)
+        except BrokenProcessPool:  # its process died: start a new one
+            self._discard(slot)
+            return self.submit(slot, fn, *args)
 
     def wait(self, futures: Collection[TaskFuture], timeout: float) -> set[TaskFuture]:
         done, _ = concurrent.futures.wait(
@@ -165,16 +180,13 @@ class LocalPool:
         )
         return set(done)
 
-    def classify(self, error: BaseException) -> Failure:
-        if isinstance(error, BrokenProcessPool):
-            self._discard()
-            return "lost"
-        return "fatal"
+    def classify(self, error: BaseException, slot: int) -> Failure:
+        return "lost" if isinstance(error, BrokenProcessPool) else "fatal"
 
-    def _discard(self) -> None:
-        """Stop the pool now: cancel what waits, end the processes (running cases too)."""
-        processes = self._processes()
-        executor, self._executor = self._executor, None
+    def _discard(self, slot: int) -> None:
+        """Stop one slot now: cancel what waits, end its process (a running case too)."""
+        processes = self._processes(slot)
+        executor, self._executors[slot] = self._executors[slot], None
         if executor is None:
             return
         executor.shutdown(wait=False, cancel_futures=True)
@@ -184,7 +196,8 @@ class LocalPool:
             process.join()
 
     def close(self) -> None:
-        self._discard()
+        for slot in range(self.workers):
+            self._discard(slot)
 
 
 def _distributed() -> Any:
@@ -214,7 +227,8 @@ class DaskRunner:
         self._cluster = cluster
         self.description = description
         self._distributed = _distributed()
-        self._threads, self._counted = 1, -math.inf
+        self._slots: list[str] = []
+        self._counted = -math.inf
 
     @classmethod
     def local(cls, workers: int | None = None) -> DaskRunner:
@@ -296,15 +310,21 @@ class DaskRunner:
 
     @property
     def workers(self) -> int:
+        """One slot per worker thread (workers listed by address, each as many times as it
+        has threads); the scheduler is asked at most every 2 s."""
         now = time.monotonic()
-        if now - self._counted >= 2.0:  # ask the scheduler at most every 2 s
-            info = self.client.scheduler_info()
-            threads = sum(w.get("nthreads", 1) for w in info.get("workers", {}).values())
-            self._threads, self._counted = max(1, threads), now
-        return self._threads
+        if now - self._counted >= 2.0:
+            info = self.client.scheduler_info().get("workers", {})
+            slots = [a for a, w in sorted(info.items()) for _ in range(w.get("nthreads", 1))]
+            self._slots, self._counted = slots, now
+        return max(1, len(self._slots))
 
-    def submit(self, fn: Callable[..., Any], *args: Any) -> TaskFuture:
-        future: TaskFuture = self.client.submit(fn, *args, pure=False)
+    def submit(self, slot: int, fn: Callable[..., Any], *args: Any) -> TaskFuture:
+        # the slot's worker if the scheduler still has it, else any
+        where = [self._slots[slot % len(self._slots)]] if self._slots else None
+        future: TaskFuture = self.client.submit(
+            fn, *args, pure=False, workers=where, allow_other_workers=True
+        )
         return future
 
     def wait(self, futures: Collection[TaskFuture], timeout: float) -> set[TaskFuture]:
@@ -319,7 +339,7 @@ class DaskRunner:
             return set()
         return set(result.done)
 
-    def classify(self, error: BaseException) -> Failure:
+    def classify(self, error: BaseException, slot: int) -> Failure:
         if isinstance(error, self._distributed.KilledWorker):
             return "poison"
         return "fatal"
