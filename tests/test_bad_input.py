@@ -68,6 +68,7 @@ BASE: dict[str, list[str]] = {
     "survey": ["survey", "--rows", "3", "--cols", "3", "--trials", "10", "--quiet"],
     "plan": ["plan", "--rows", "3", "--cols", "3", "--out", "p.csv"],
     "field": ["field", "--rows", "3", "--cols", "3"],
+    "optimum": ["optimum", "--rows", "2", "--cols", "3"],
     "mission": ["mission", "--rows", "3", "--cols", "3", "--objects", "2"],
     "odometry square": ["odometry", "square"],
     "odometry bound": ["odometry", "bound"],

@@ -6,6 +6,7 @@ import argparse
 from typing import Any
 
 from robosurvey.cli.common import OneLineParser, target_from_text
+from robosurvey.cli.field import field_from_args
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_output
 from robosurvey.cli.survey import _area_arguments, start_cell
 from robosurvey.coverage.blocks import block_model, expected_sum
@@ -16,6 +17,8 @@ from robosurvey.io.paths import path_text
 from robosurvey.io.results import dumps
 
 __all__ = ["add_parsers"]
+
+DEFAULT_SHAPE = {"rows": 5, "cols": 6}
 
 
 def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
@@ -29,7 +32,10 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "of at least half a cell; refuses maps too big for the machine, with the estimate.",
     )
     _area_arguments(p)
-    p.set_defaults(rows=5, cols=6)
+    for action in p._actions:  # the optimum's default map is the paper's 5 x 6
+        if action.dest in DEFAULT_SHAPE:
+            action.help = f"cells along {'y' if action.dest == 'rows' else 'x'} (default "
+            action.help += f"{DEFAULT_SHAPE[action.dest]}; not with --area)"
     p.add_argument(
         "--start",
         type=start_cell,
@@ -56,7 +62,10 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 
 def run_optimum(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey optimum``."""
-    grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
+    if args.area is None:
+        args.rows = DEFAULT_SHAPE["rows"] if args.rows is None else args.rows
+        args.cols = DEFAULT_SHAPE["cols"] if args.cols is None else args.cols
+    grid = field_from_args(args).grid
     target = target_from_text(args.object, grid)
     r = sensor_range_of(grid, args.sensor_range)
     best = optimum(grid, target, sensor_range=r, start=args.start, revisits=not args.once)
