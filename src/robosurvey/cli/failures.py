@@ -12,9 +12,10 @@ handler returns 0, and turns every expected exception into one line on standard 
 - :class:`MemoryError` (an allocation the resource guard did not foresee) and
   :class:`OverflowError` (a number too large for the machine's integers or floats).
 
-Ctrl-C (:class:`KeyboardInterrupt`) prints ``robosurvey: interrupted`` and exits with 130;
-since outputs are written only at the end, nothing is half-written. Any other exception is a
-bug in robosurvey: it prints ``robosurvey: internal error: ...`` (one line, exit 1, and the
+A reader that leaves early (``robosurvey plan | head``) ends the command quietly with status
+141, as a program killed by SIGPIPE. Ctrl-C (:class:`KeyboardInterrupt`) prints
+``robosurvey: interrupted`` and exits with 130; since outputs are written only at the end,
+nothing is half-written. Any other exception is a bug in robosurvey: it prints ``robosurvey: internal error: ...`` (one line, exit 1, and the
 traceback when the environment variable ``ROBOSURVEY_DEBUG`` is set).
 
 A new command needs nothing from this module: raise the project's errors (or let ``OSError``
@@ -32,11 +33,28 @@ from typing import Final
 from robosurvey.cli.outputs import Outputs
 from robosurvey.errors import RobosurveyError
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_BUG", "EXIT_INTERRUPTED", "describe", "run_command"]
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_BROKEN_PIPE",
+    "EXIT_BUG",
+    "EXIT_INTERRUPTED",
+    "describe",
+    "run_command",
+]
 
 EXIT_BAD_INPUT: Final = 2
 EXIT_INTERRUPTED: Final = 130
 EXIT_BUG: Final = 1
+EXIT_BROKEN_PIPE: Final = 141  # 128 + SIGPIPE, as a shell reports a program killed by it
+
+
+def _silence_stdout() -> None:
+    """Point standard output at /dev/null, so the interpreter's final flush cannot fail."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # not a real file (tests capture it)
+        pass
 
 
 def describe(err: BaseException) -> str | None:
@@ -84,6 +102,9 @@ def run_command(args: argparse.Namespace) -> int:
         if status == 0:
             outputs.commit()
         return status
+    except BrokenPipeError:  # the reader of our output left (``| head``): stop quietly
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
     except KeyboardInterrupt:
         sys.stdout.flush()
         print("robosurvey: interrupted; no output was written", file=sys.stderr)
