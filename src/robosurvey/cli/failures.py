@@ -15,8 +15,9 @@ handler returns 0, and turns every expected exception into one line on standard 
 A reader that leaves early (``robosurvey plan | head``) ends the command quietly with status
 141, as a program killed by SIGPIPE. Ctrl-C (:class:`KeyboardInterrupt`) prints
 ``robosurvey: interrupted`` and exits with 130; since outputs are written only at the end,
-nothing is half-written. Any other exception is a bug in robosurvey: it prints ``robosurvey: internal error: ...`` (one line, exit 1, and the
-traceback when the environment variable ``ROBOSURVEY_DEBUG`` is set).
+nothing is half-written. Any other exception is a bug in robosurvey: it prints
+``robosurvey: internal error: ...`` (one line, exit 1, and the traceback when the
+environment variable ``ROBOSURVEY_DEBUG`` is set).
 
 A new command needs nothing from this module: raise the project's errors (or let ``OSError``
 through) and return 0; ``main`` does the rest.
