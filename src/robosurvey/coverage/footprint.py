@@ -1,6 +1,6 @@
 """The sensor footprint of a path, shared by the exact and the Monte Carlo detection models.
 
-With side proximity sensors of range R (NOTES.md section 1), the footprint of the k-th move
+With side proximity sensors of range R (docs/paper.md, section 1), the footprint of the k-th move
 is every point within R, in both axes, of the robot's centre-line segment from cell k-1 to
 cell k: an axis-aligned rectangle, the *edge rectangle* of the two cells. It is the union of
 the two *node squares* (side 2R, centred on the cells) and, when R < S/2, the strip between

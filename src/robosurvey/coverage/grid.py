@@ -218,7 +218,7 @@ class Grid:
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Target:
     """The hidden object: a ``dx x dy`` rectangle [m] with uniformly random centre and
-    orientation (NOTES.md section 1). ``Target(dx=0, dy=0)`` is a point object.
+    orientation (docs/paper.md, section 1). ``Target(dx=0, dy=0)`` is a point object.
 
     Examples
     --------

@@ -86,7 +86,7 @@ def expected_value(probabilities: NDArray[np.float64], values: NDArray[np.float6
 
 
 def koopman_expected_time(grid: Grid, target: Target, sensor_range: float, speed: float) -> float:
-    """Expected detection time of Koopman's exhaustive search [s] (NOTES.md section 1).
+    """Expected detection time of Koopman's exhaustive search [s] (docs/paper.md, section 1).
 
     A searcher with effective sweep width ``w`` that never overlaps its own track detects a
     uniformly placed object by time ``t`` with probability ``w v t / Area`` (Koopman 1946,
@@ -114,7 +114,7 @@ def paper_pn(cells: NDArray[np.int64], grid: Grid, target: Target) -> NDArray[np
     object's projection across a strip boundary averaged over orientations, its mean width
     ``2 (dx + dy) / pi``. Cells entered again are skipped: ``n`` counts new cells only.
 
-    NOTES.md explains why this is not the probability it claims to be: with both sides
+    docs/paper.md (section 1) explains why this is not the probability it claims to be: with both sides
     unexplored the numerator is S, not the 2R + 2dz the paper's own strip argument gives, and
     the denominator is not the undetected area. It is reported as the paper's curve, beside
     the exact cumulative probability of detection.

@@ -13,7 +13,7 @@ Two kinematics are offered:
     Eq. 12-15 as printed: during the turn the axle centre moves ``S C_w x / 120`` (half the
     driven wheel's travel) along the half-turn direction ``3 S D_w x / W`` degrees, and the
     heading after the turn is ``6 S D_w x / W`` degrees, the constant of eq. 4, which is twice
-    the true turn (NOTES.md section 2).
+    the true turn (docs/paper.md, section 2).
 ``correct``
     The true turn on one wheel: the heading changes by ``v x / W`` (``v`` the wheel's surface
     speed) and the axle centre, at distance ``W / 2`` from the stopped wheel, moves along the

@@ -19,7 +19,7 @@ positive ``P_diff = P1 - P2`` is a right turn, eq. 7). The methods differ in the
     wheel, 3 both), ``theta`` by eq. 8, the computation angle ``phi`` by eq. 9,
     ``Q = theta`` for movement 1 and ``phi`` otherwise. With ``phi(0) = theta(0)``, eq. 9 gives
     ``phi(k) = (theta(k) + theta(k-1)) / 2`` by induction, and in movement 1 (``P_diff = 0``)
-    ``theta(k) = phi(k)``: the method *is* the midpoint method (NOTES.md section 2).
+    ``theta(k) = phi(k)``: the method *is* the midpoint method (docs/paper.md, section 2).
 ``recursive-half``
     ``Q = phi(k)`` with ``phi(k) = phi(k-1) + dtheta(k) / 2``: the average orientation itself
     accumulated, so it drifts to half the heading. This is the error the paper attributes to

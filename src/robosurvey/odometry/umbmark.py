@@ -2,7 +2,7 @@
 
 Borenstein & Feng (1995), "UMBmark: A benchmark test for measuring odometry errors in mobile
 robots", SPIE; and (1996), "Measurement and correction of systematic odometry errors in mobile
-robots", IEEE Trans. Robotics and Automation 12(6):869-880. NOTES.md section 3 states the
+robots", IEEE Trans. Robotics and Automation 12(6):869-880. docs/paper.md section 3 states the
 procedure and formulas (restated in ``docs/umbmark.md``); the signs below are derived for this
 project's frames (x forward at the start, y left, a clockwise run turning right into y < 0).
 
@@ -163,7 +163,7 @@ class UmbmarkEstimate:
 
 
 def estimate_corrections(result: UmbmarkResult, side: float, spec: RobotSpec) -> UmbmarkEstimate:
-    """Borenstein and Feng's correction from the two centres of gravity (NOTES.md section 3).
+    """Borenstein and Feng's correction from the two centres of gravity (docs/paper.md, section 3).
 
     ``spec`` is what the robot's odometry used in the runs; the corrected spec multiplies its
     wheel diameters by ``c_L = 2 / (E_d + 1)`` and ``c_R = 2 / (1 / E_d + 1)`` (which keeps the
