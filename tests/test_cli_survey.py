@@ -215,3 +215,26 @@ def test_files_are_written_with_ordinary_permissions(tmp_path):
         os.umask(old)
     assert out.stat().st_mode & 0o777 == 0o644
     assert [p.name for p in tmp_path.iterdir()] == ["p.csv"]  # no temporary file left behind
+
+
+@pytest.mark.parametrize("cells", [1, 2, 6])
+def test_a_partial_path_reports_coverage_and_detection_but_no_efficiency(cli, tmp_path, cells):
+    # a path over 1, 2 or 6 of 30 cells: it may miss the object, so its E[T] is a mean over
+    # the objects it finds and comparing it with the exhaustive-search limit means nothing
+    walk = [(0, c) for c in range(cells)]
+    path = tmp_path / "partial.csv"
+    path.write_text("row,col\n" + "".join(f"{r},{c}\n" for r, c in walk))
+    status, out, err = cli(
+        "survey", "--rows", "5", "--cols", "6", "--path", str(path), "--trials", "0",
+        "--json", "-",
+    )  # fmt: skip
+    assert status == 0
+    (mine,) = json.loads(out)["planners"]
+    assert mine["efficiency"] is None and mine["efficiency_time"] is None
+    assert 0 < mine["detection_probability"] < 1
+    assert mine["coverage"] == pytest.approx(cells / 30)
+    assert "explores only part of the area" in err  # the table goes to stderr with --json -
+    status, out, _ = cli("survey", "--rows", "5", "--cols", "6", "--trials", "0")
+    assert all(
+        "-" not in line.split()[7] for line in out.splitlines()[2:5]
+    )  # every planner's path explores everything and has an efficiency

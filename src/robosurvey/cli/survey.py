@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +24,7 @@ from robosurvey.cli.common import (
 from robosurvey.cli.field import add_field_arguments, field_from_args, field_summary, uses_field
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
 from robosurvey.coverage.planners import PLANNERS, Start, plan
-from robosurvey.coverage.survey import SurveyComparison, compare_planners
+from robosurvey.coverage.survey import COMPLETE, SurveyComparison, compare_planners
 from robosurvey.errors import UnknownNameError
 from robosurvey.io.paths import path_text, read_path_csv
 from robosurvey.robot import TURN_KINDS, resolve_robot
@@ -244,9 +245,10 @@ def format_comparison(comparison: SurveyComparison) -> str:
         f"{g.rows} x {g.cols} cells of {g.cell_size:g} m; object {t.dx:g} m x {t.dy:g} m; "
         f"sensor range {comparison.sensor_range:g} m; robot {robot.name} "
         f"({robot.straight_speed:.3g} m/s)",
-        f"{'path':<16}{'steps':>6}{'turns':>6}{'revisits':>9}{'E[T] steps':>11}{'E[T] s':>9}"
-        f"{'efficiency':>11}  Monte Carlo E[T] steps (95% CI)",
+        f"{'path':<16}{'steps':>6}{'turns':>6}{'revisits':>9}{'P(detect)':>10}{'E[T] steps':>11}"
+        f"{'E[T] s':>9}{'efficiency':>11}  Monte Carlo E[T] steps (95% CI)",
     ]
+    partial = [e.name for e in comparison.evaluations if e.detection_probability < COMPLETE]
     for e in comparison.evaluations:
         mc = ""
         if e.montecarlo is not None:
@@ -254,14 +256,22 @@ def format_comparison(comparison: SurveyComparison) -> str:
             mc = (
                 f"{e.montecarlo.expected_steps:.2f} [{lo:.2f}, {hi:.2f}] (n={e.montecarlo.trials})"
             )
+        efficiency = f"{e.efficiency:>11.3f}" if math.isfinite(e.efficiency) else f"{'-':>11}"
         lines.append(
             f"{e.name:<16}{e.shape.steps:>6}{e.shape.turns:>6}{e.shape.revisits:>9}"
-            f"{e.expected_steps:>11.2f}{e.expected_s:>9.1f}{e.efficiency:>11.3f}  {mc}"
+            f"{e.detection_probability:>10.3f}{e.expected_steps:>11.2f}{e.expected_s:>9.1f}"
+            f"{efficiency}  {mc}"
         )
     lines.append(
-        f"{'Koopman limit':<16}{'':>21}{comparison.limit_steps:>11.2f}{comparison.limit_s:>9.1f}"
-        f"{1.0:>11.3f}"
+        f"{'Koopman limit':<16}{'':>21}{1.0:>10.3f}{comparison.limit_steps:>11.2f}"
+        f"{comparison.limit_s:>9.1f}{1.0:>11.3f}"
     )
+    if partial:
+        lines.append(
+            f"{', '.join(partial)}: explores only part of the area (coverage "
+            + ", ".join(f"{e.coverage:.1%}" for e in comparison.evaluations if e.name in partial)
+            + "): its E[T] is the mean over the objects it detects, and it has no efficiency"
+        )
     return "\n".join(lines)
 
 

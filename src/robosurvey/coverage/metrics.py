@@ -114,10 +114,10 @@ def paper_pn(cells: NDArray[np.int64], grid: Grid, target: Target) -> NDArray[np
     object's projection across a strip boundary averaged over orientations, its mean width
     ``2 (dx + dy) / pi``. Cells entered again are skipped: ``n`` counts new cells only.
 
-    docs/paper.md (section 1) explains why this is not the probability it claims to be: with both sides
-    unexplored the numerator is S, not the 2R + 2dz the paper's own strip argument gives, and
-    the denominator is not the undetected area. It is reported as the paper's curve, beside
-    the exact cumulative probability of detection.
+    docs/paper.md (section 1) explains why this is not the probability it claims to be: with
+    both sides unexplored the numerator is S, not the 2R + 2dz the paper's own strip argument
+    gives, and the denominator is not the undetected area. It is reported as the paper's
+    curve, beside the exact cumulative probability of detection.
 
     Returns
     -------

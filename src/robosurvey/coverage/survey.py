@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -107,7 +107,9 @@ class PathEvaluation:
         Expected detection time given detection, in steps and seconds.
     efficiency
         Search efficiency, Koopman's limit over ``expected_steps`` (1.0 for an ideal
-        searcher that never overlaps its track).
+        searcher that never overlaps its track); NaN for a path that may miss the object
+        (detection probability below :data:`COMPLETE`), whose ``expected_steps`` is a mean
+        over the objects it finds, and for one that sees everything at the start.
     efficiency_time
         The same in seconds, where turning time counts against the path.
     pn
@@ -211,6 +213,9 @@ def evaluate_path(
     times = step_times(cells, grid, robot, turn=turn)
     expected_s = expected_value(probabilities, times)
     expected_steps = expected_value(probabilities, np.arange(len(cells), dtype=np.float64))
+    # efficiency compares with a search that finds every object: it means something only for
+    # a path that does too (a partial path's E[T] is a mean over the objects it finds)
+    complete = float(probabilities.sum()) >= COMPLETE
     limit_s = koopman_expected_time(grid, target, r, robot.straight_speed)
     limit_steps = limit_s * robot.straight_speed / grid.cell_size
     mc = None
@@ -228,11 +233,15 @@ def evaluate_path(
         times=times,
         expected_steps=expected_steps,
         expected_s=expected_s,
-        efficiency=limit_steps / expected_steps if expected_steps > 0 else math.nan,
-        efficiency_time=limit_s / expected_s if expected_s > 0 else math.nan,
+        efficiency=limit_steps / expected_steps if complete and expected_steps > 0 else math.nan,
+        efficiency_time=limit_s / expected_s if complete and expected_s > 0 else math.nan,
         pn=paper_pn(cells, grid, target),
         montecarlo=mc,
     )
+
+
+COMPLETE: Final = 1 - 1e-9
+"""Detection probability from which a path counts as exploring the whole area."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
