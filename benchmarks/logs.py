@@ -99,7 +99,7 @@ def rows(lines: int = LINES) -> list[Row]:
             references=tuple(peaks_here),
             targets=(Target(on="ratio", at_most=1.2),),
             note="the peak does not grow with the file (twice the log, the same memory; "
-            "also measured once: 80 MiB over an 825 MiB log of 40M lines)",
+            "also measured once: 82 MiB over a 3.07 GiB log of 150M lines)",
         )
     return [speed, memory, bounded]
 
