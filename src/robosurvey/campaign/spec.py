@@ -244,14 +244,14 @@ class Campaign:
 
 def load_campaign(path: str | Path) -> Campaign:
     """Read and check a campaign file (see :func:`parse_campaign`)."""
+    from robosurvey.io.text import read_user_text
+
     path = Path(path)
+    text = read_user_text(path, what="campaign file", error=InputError)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        raise InputError(f"cannot read campaign file {str(path)!r}: {err.strerror}") from err
-    except UnicodeDecodeError as err:
-        raise InputError(f"campaign file {str(path)!r} is not UTF-8 text: {err.reason}") from err
-    return parse_campaign(text, folder=path.resolve().parent, default_name=path.stem)
+        return parse_campaign(text, folder=path.resolve().parent, default_name=path.stem)
+    except InputError as err:  # name the file: the message may be about any of its lines
+        raise type(err)(f"{path}: {err}") from err
 
 
 def parse_campaign(text: str, *, folder: Path, default_name: str = "campaign") -> Campaign:

@@ -13,6 +13,7 @@ import math
 import numbers
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -20,7 +21,19 @@ from numpy.typing import ArrayLike, NDArray
 from robosurvey.errors import InputError, PathError
 from robosurvey.units import parse_length
 
-__all__ = ["Grid", "Target", "check_cells", "sensor_range_of", "world_from_cells"]
+__all__ = [
+    "CELL_SIZE_RANGE",
+    "Grid",
+    "Target",
+    "check_cells",
+    "sensor_range_of",
+    "world_from_cells",
+]
+
+
+CELL_SIZE_RANGE: Final = (1e-5, 1e4)
+"""Allowed cell side [m]: 0.01 mm to 10 km (smaller or larger cells are typing or unit errors,
+and their areas under- or overflow)."""
 
 
 def _check_count(name: str, value: object) -> int:
@@ -81,6 +94,11 @@ class Grid:
         object.__setattr__(self, "rows", _check_count("rows", self.rows))
         object.__setattr__(self, "cols", _check_count("cols", self.cols))
         object.__setattr__(self, "cell_size", _check_length("cell size", self.cell_size))
+        low, high = CELL_SIZE_RANGE
+        if not low <= self.cell_size <= high:
+            raise InputError(
+                f"cell size must be between {low:g} m and {high:g} m, got {self.cell_size!r}"
+            )
         if self.free is not None:
             free = np.array(self.free, dtype=bool, copy=True)
             if free.shape != self.shape:
@@ -200,7 +218,7 @@ class Grid:
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Target:
     """The hidden object: a ``dx x dy`` rectangle [m] with uniformly random centre and
-    orientation (NOTES.md section 1). ``Target(dx=0, dy=0)`` is a point object.
+    orientation (docs/paper.md, section 1). ``Target(dx=0, dy=0)`` is a point object.
 
     Examples
     --------

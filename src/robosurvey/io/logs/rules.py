@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Final, Literal
+from typing import Any, Final, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -229,11 +229,11 @@ def apply_rules(
         With ``rules.strict``, at the first issue that is not a gap.
     """
     issues = list(found)
-    lines, times, left, right = _accepted(rules, state, readings, issues)
+    accepted = _accepted(rules, state, readings, issues)
     if state.cumulative:
-        chunk = _counter_intervals(rules, state, lines, times, left, right, issues, final)
+        chunk = _counter_intervals(rules, state, accepted, issues, final)
     else:
-        chunk = _count_intervals(rules, state, lines, times, left, right, issues, final)
+        chunk = _count_intervals(rules, state, accepted, issues, final)
     if rules.strict:
         serious = next((i for i in chunk.issues if i.kind != "gap"), None)
         if serious is not None:
@@ -245,18 +245,28 @@ def _report(issues: list[LogIssue], lines: NDArray[np.int64], kind: str, message
     issues.extend(LogIssue(line=int(n), kind=kind, message=message) for n in lines)
 
 
+class _Accepted(NamedTuple):
+    """The readings that passed rules 1-3: lines, times [s] (None without), integer counts."""
+
+    lines: NDArray[np.int64]
+    times: NDArray[np.float64] | None
+    left: NDArray[np.int64]
+    right: NDArray[np.int64]
+
+
 def _accepted(
     rules: LogRules, state: RuleState, readings: Readings, issues: list[LogIssue]
-) -> tuple[NDArray[np.int64], NDArray[np.float64] | None, NDArray[np.int64], NDArray[np.int64]]:
+) -> _Accepted:
     """Rules 1-3: the lines, times [s] and integer counts of the readings that pass."""
     lines, left, right = readings.lines, readings.left, readings.right
-    bad = _not_numbers(readings)
+    extremes = {id(v): _extremes(v) for v in (left, right)}  # each column's (min, max), once
+    bad = _not_numbers(readings, extremes)
     if bad is not None:
         _report(issues, lines[bad], "number", "a value is not a number")
     if rules.counter is not None and state.cumulative:
         bits, low = COUNTERS[rules.counter]
         high = low + 2**bits - 1
-        if _outside(left, low, high) or _outside(right, low, high):
+        if any(e[0] < low or e[1] > high for e in extremes.values()):
             outside = (left < low) | (left > high) | (right < low) | (right > high)
             if bad is not None:
                 outside &= ~bad
@@ -288,18 +298,21 @@ def _accepted(
         keep = ~bad
         lines, left, right = lines[keep], left[keep], right[keep]
         times = times[keep] if times is not None else None
-    return lines, times, _integers(left), _integers(right)
+    return _Accepted(lines, times, _integers(left), _integers(right))
 
 
-def _not_numbers(readings: Readings) -> NDArray[np.bool_] | None:
+def _not_numbers(
+    readings: Readings, extremes: dict[int, tuple[float, float]]
+) -> NDArray[np.bool_] | None:
     """Lines with a value that did not parse, is not finite or (for counts) not an exact
-    integer; None when there is none."""
+    integer; None when there is none. ``extremes``: each count column's (min, max)."""
     bad = readings.unreadable
     for values, count in ((readings.time, False), (readings.left, True), (readings.right, True)):
         if values is None:
             continue
         if values.dtype.kind in "iu":
-            if count and values.size and (values.min() <= -EXACT or values.max() >= EXACT):
+            low, high = extremes.get(id(values), (0, 0))
+            if count and (low <= -EXACT or high >= EXACT):
                 wrong = np.abs(values) >= EXACT
                 bad = wrong if bad is None else bad | wrong
             continue
@@ -314,9 +327,13 @@ def _not_numbers(readings: Readings) -> NDArray[np.bool_] | None:
     return bad
 
 
-def _outside(values: NDArray[Any], low: int, high: int) -> bool:
-    finite = values[np.isfinite(values)] if values.dtype.kind == "f" else values
-    return bool(finite.size) and (finite.min() < low or finite.max() > high)
+def _extremes(values: NDArray[Any]) -> tuple[float, float]:
+    """The smallest and largest finite value ((0, 0) for none)."""
+    if values.dtype.kind == "f":
+        values = values[np.isfinite(values)]
+    if values.size == 0:
+        return (0, 0)
+    return (values.min(), values.max())
 
 
 def _text(value: Any) -> str:
@@ -446,16 +463,10 @@ def _settle_gaps(rules: LogRules, state: RuleState, issues: list[LogIssue]) -> N
 
 
 def _counter_intervals(
-    rules: LogRules,
-    state: RuleState,
-    lines: NDArray[np.int64],
-    times: NDArray[np.float64] | None,
-    left: NDArray[np.int64],
-    right: NDArray[np.int64],
-    issues: list[LogIssue],
-    final: bool,
+    rules: LogRules, state: RuleState, accepted: _Accepted, issues: list[LogIssue], final: bool
 ) -> CountChunk:
     """Rules 4-6 for cumulative counter readings: intervals between accepted readings."""
+    lines, times, left, right = accepted
     n = len(lines)
     start = None
     if times is not None and (state.readings or n):
@@ -499,17 +510,11 @@ def _counter_intervals(
 
 
 def _count_intervals(
-    rules: LogRules,
-    state: RuleState,
-    lines: NDArray[np.int64],
-    times: NDArray[np.float64] | None,
-    left: NDArray[np.int64],
-    right: NDArray[np.int64],
-    issues: list[LogIssue],
-    final: bool,
+    rules: LogRules, state: RuleState, accepted: _Accepted, issues: list[LogIssue], final: bool
 ) -> CountChunk:
     """Rules 5-6 for counts per interval: each accepted line ends an interval. The first
     interval lasts the median step, so the readings are held back until it is known."""
+    lines, times, left, right = accepted
     if times is not None and state.readings == 0:
         held = state.held
         _extend(state, times, state.last_time if held.lines else None)
