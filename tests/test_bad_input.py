@@ -273,6 +273,11 @@ CASES: list[Case] = [
     Case(["report", "--data", "adir", "--quick", "--out", "rep"], "holds no OptiOdom runs"),
     Case(["report", "--data", "garbage.bin", "--quick", "--out", "rep"], "not a folder"),
     Case([*BASE["odometry bag"], "--write-odometry", "/o", "--bag-out", "adir"], "exists"),
+    # covariance: a wheel noise is needed, and only CSV has the columns
+    Case([*BASE["odometry run"], "--covariance"], "--covariance needs a wheel noise"),
+    Case([*BASE["odometry run"], "--wheel-noise", "1e-5m"], "only a CSV trajectory has"),
+    Case([*BASE["odometry bag"], "--covariance"], "--covariance needs a wheel noise"),
+    Case([*BASE["calibrate validate"], "--coverage"], "at least 2 data sets"),
     # path files
     Case(PATH, "line 2", {"bad.csv": b"row,col\n99999999999999999999999,0\n"}),
     Case(PATH, "line 3", {"bad.csv": b"row,col\n0,0\nnan,1\n"}),
