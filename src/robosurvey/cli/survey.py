@@ -20,10 +20,11 @@ from robosurvey.cli.common import (
 )
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
 from robosurvey.coverage.grid import Grid, sensor_range_of
-from robosurvey.coverage.planners import PLANNERS, Start, plan
+from robosurvey.coverage.planners import PLANNERS, Start, plan, plan_turns
+from robosurvey.coverage.planners.walks import cells_from_turns
 from robosurvey.coverage.survey import SurveyComparison, compare_planners
 from robosurvey.errors import UnknownNameError
-from robosurvey.io.paths import path_text, read_path_csv
+from robosurvey.io.paths import path_text, read_path_csv, turns_text
 from robosurvey.robot import TURN_KINDS, resolve_robot
 
 __all__ = ["add_parsers", "start_cell"]
@@ -150,6 +151,14 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         default="probabilistic",
         help=f"one of {', '.join(PLANNERS)} (default probabilistic)",
     )
+    plan_parser.add_argument(
+        "--format",
+        choices=("cells", "turns"),
+        default="cells",
+        help="cells: every step of the path; turns: only the start, the cells where the "
+        "heading changes, and the end (built without the cells where the planner can: the "
+        "lawn mower on an open rectangle from a corner) (default cells)",
+    )
     add_output(
         plan_parser,
         "--out",
@@ -244,17 +253,24 @@ def run_plan(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey plan``."""
     grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
     target = target_from_text(args.object, grid)
-    check_plan(grid)
-    cells = plan(
-        args.planner,
-        grid,
-        target,
-        sensor_range=sensor_range_of(grid, args.sensor_range),
-        start=args.start,
-        budget=args.budget,
-    )
+    options: dict[str, Any] = {
+        "sensor_range": sensor_range_of(grid, args.sensor_range),
+        "start": args.start,
+        "budget": args.budget,
+    }
     outputs = args.outputs
-    outputs.put("out", path_text(outputs.format("out"), cells, grid, planner=args.planner))
+    closed_form = args.planner == "lawnmower" and grid.is_open and not outputs.wanted("plot")
+    if args.format != "turns" or not closed_form:
+        check_plan(grid)  # the cells will be built
+    if args.format == "turns":
+        points = plan_turns(args.planner, grid, target, **options)
+        text = turns_text(outputs.format("out"), points, grid, planner=args.planner)
+        outputs.put("out", text)
+        if outputs.wanted("plot"):
+            cells = cells_from_turns(points)
+    else:
+        cells = plan(args.planner, grid, target, **options)
+        outputs.put("out", path_text(outputs.format("out"), cells, grid, planner=args.planner))
 
     def figure() -> Any:
         from matplotlib.figure import Figure

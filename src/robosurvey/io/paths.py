@@ -23,6 +23,7 @@ __all__ = [
     "path_to_geojson",
     "path_to_json",
     "read_path_csv",
+    "turns_text",
     "write_path",
 ]
 
@@ -160,3 +161,30 @@ def write_path(path: str | Path, cells: NDArray[np.int64], grid: Grid, **extra: 
     if suffix not in PATH_FORMATS:
         raise PathError(f"path output must end in .csv, .json or .geojson, got {str(path)!r}")
     write_text_atomic(path, path_text(suffix, cells, grid, **extra))
+
+
+def turns_text(fmt: str, points: NDArray[np.int64], grid: Grid, **extra: Any) -> str:
+    """A path's turn points (``(M + 1, 2)`` cells: start, each cell where the heading changes,
+    end) as text in ``fmt``: CSV ``point,row,col,x_m,y_m``; JSON ``{"turns": [[row, col],
+    ...], "xy_m": [[x, y], ...], ...}``; GeoJSON, one LineString through them in the area's
+    local metric frame (as :func:`path_to_geojson`). ``extra`` goes into the JSON formats'
+    properties."""
+    xy = world_from_cells(points, grid)
+    if fmt == "csv":
+        index = np.arange(len(points))
+        table = np.column_stack([index, points, xy])
+        rows = [f"{int(k)},{int(r)},{int(c)},{x:.6f},{y:.6f}" for k, r, c, x, y in table.tolist()]
+        return "point,row,col,x_m,y_m\n" + "\n".join(rows) + "\n"
+    if fmt == "json":
+        doc = {"turns": points.tolist(), "xy_m": xy.round(9).tolist(), **extra}
+        return json.dumps(doc) + "\n"
+    if fmt == "geojson":
+        line = {
+            "type": "Feature",
+            "geometry": {"type": "LineString", "coordinates": xy.round(9).tolist()},
+            "properties": {"kind": "turn points", "points": len(points), **extra},
+        }
+        frame = "local metric: x along columns, y along rows, metres"
+        collection = {"type": "FeatureCollection", "properties": {"frame": frame}}
+        return json.dumps({**collection, "features": [line]}) + "\n"
+    raise InputError(f"path format must be one of {', '.join(PATH_FORMATS)}, got {fmt!r}")

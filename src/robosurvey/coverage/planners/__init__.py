@@ -24,15 +24,28 @@ from robosurvey.coverage.planners.registry import (
     PlanRequest,
     Start,
     plan,
+    plan_turns,
     register,
+    register_turns,
 )
 
 # importing the modules registers their planners
 from robosurvey.coverage.planners import floodfill as _floodfill  # noqa: F401  # isort: skip
 from robosurvey.coverage.planners import lawnmower as _lawnmower  # noqa: F401  # isort: skip
 from robosurvey.coverage.planners import probabilistic as _probabilistic  # noqa: F401  # isort: skip
+from robosurvey.coverage.planners import turns as _turns  # noqa: F401  # isort: skip
 from robosurvey.coverage.planners.registry import check_registry  # isort: skip
 
 check_registry()
 
-__all__ = ["PLANNERS", "PlanRequest", "Planner", "PlannerName", "Start", "plan", "register"]
+__all__ = [
+    "PLANNERS",
+    "PlanRequest",
+    "Planner",
+    "PlannerName",
+    "Start",
+    "plan",
+    "plan_turns",
+    "register",
+    "register_turns",
+]

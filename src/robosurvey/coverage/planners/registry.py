@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
-from robosurvey.coverage.planners.walks import components
+from robosurvey.coverage.planners.walks import components, turn_points
 from robosurvey.errors import InputError, UnknownNameError
 from robosurvey.robot import TURN_KINDS, RobotSpec, TurnKind
 
@@ -24,7 +24,9 @@ __all__ = [
     "check_registry",
     "default_start",
     "plan",
+    "plan_turns",
     "register",
+    "register_turns",
 ]
 
 PlannerName = Literal["lawnmower", "floodfill", "probabilistic"]
@@ -66,7 +68,9 @@ class PlanRequest:
 
 
 Planner = Callable[[PlanRequest], NDArray[np.int64]]
+TurnsPlanner = Callable[[PlanRequest], NDArray[np.int64] | None]
 _REGISTRY: dict[str, Planner] = {}
+_TURNS: dict[str, TurnsPlanner] = {}
 
 
 def register(name: PlannerName) -> Callable[[Planner], Planner]:
@@ -81,6 +85,17 @@ def register(name: PlannerName) -> Callable[[Planner], Planner]:
     return decorate
 
 
+def register_turns(name: PlannerName) -> Callable[[TurnsPlanner], TurnsPlanner]:
+    """Register a planner's *turns function*: its path's turn points built without the cells
+    (:mod:`robosurvey.coverage.planners.turns`), or ``None`` for a request it cannot do so."""
+
+    def decorate(func: TurnsPlanner) -> TurnsPlanner:
+        _TURNS[name] = func
+        return func
+
+    return decorate
+
+
 def check_registry() -> None:
     """Every listed name has exactly one registered function (run once at import)."""
     if set(_REGISTRY) != set(PLANNERS):
@@ -89,8 +104,10 @@ def check_registry() -> None:
 
 def default_start(grid: Grid) -> tuple[int, int]:
     """The default start cell: ``(0, 0)`` when free, else the first free cell row by row."""
-    r, c = np.argwhere(grid.free_mask())[0]
-    return (int(r), int(c))
+    if grid.is_free((0, 0)):
+        return (0, 0)
+    first = int(np.argmax(grid.free_mask().ravel()))
+    return (first // grid.cols, first % grid.cols)
 
 
 def _check_start(start: object, grid: Grid) -> Start:
@@ -127,6 +144,68 @@ def check_connected(grid: Grid) -> None:
             f"the free cells form {len(parts)} separate areas ({shown}{more}); "
             "a walk covers one 4-connected area"
         )
+
+
+def _request(
+    name: str,
+    grid: Grid,
+    target: Target | None,
+    *,
+    sensor_range: float | None,
+    start: Start | None,
+    robot: RobotSpec | None,
+    turn: TurnKind,
+    budget: float | None,
+) -> PlanRequest:
+    """The checked request of :func:`plan` and :func:`plan_turns`."""
+    if name not in _REGISTRY:
+        raise UnknownNameError(f"unknown planner {name!r}; choose from {', '.join(PLANNERS)}")
+    target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size) if target is None else target
+    if budget is not None and not (isinstance(budget, int | float) and 0 <= budget < 1e9):
+        raise InputError(f"budget must be a non-negative number of seconds, got {budget!r}")
+    if turn not in TURN_KINDS:
+        raise InputError(f"turn must be one of {', '.join(TURN_KINDS)}, got {turn!r}")
+    check_connected(grid)
+    return PlanRequest(
+        grid=grid,
+        target=target,
+        sensor_range=sensor_range_of(grid, sensor_range),
+        start=_check_start(start, grid),
+        robot=robot,
+        turn=turn,
+        budget=None if budget is None else float(budget),
+    )
+
+
+def plan_turns(
+    name: str,
+    grid: Grid,
+    target: Target | None = None,
+    *,
+    sensor_range: float | None = None,
+    start: Start | None = None,
+    robot: RobotSpec | None = None,
+    turn: TurnKind = "pivot",
+    budget: float | None = None,
+) -> NDArray[np.int64]:
+    """The path of :func:`plan` as its turn points ``(M + 1, 2)`` (start, each cell where the
+    heading changes, end), built without the cells when the planner has a turns function
+    for the request (the lawn mower on an open rectangle from a corner), else from them."""
+    request = _request(
+        name,
+        grid,
+        target,
+        sensor_range=sensor_range,
+        start=start,
+        robot=robot,
+        turn=turn,
+        budget=budget,
+    )
+    fast = _TURNS.get(name)
+    points = fast(request) if fast is not None else None
+    if points is not None:
+        return points
+    return turn_points(_planned(name, request))
 
 
 def plan(
@@ -173,23 +252,22 @@ def plan(
         The start cell is outside the grid or blocked, the budget is not a non-negative
         number of seconds, or the free cells are not 4-connected.
     """
-    if name not in _REGISTRY:
-        raise UnknownNameError(f"unknown planner {name!r}; choose from {', '.join(PLANNERS)}")
-    target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size) if target is None else target
-    if budget is not None and not (isinstance(budget, int | float) and 0 <= budget < 1e9):
-        raise InputError(f"budget must be a non-negative number of seconds, got {budget!r}")
-    if turn not in TURN_KINDS:
-        raise InputError(f"turn must be one of {', '.join(TURN_KINDS)}, got {turn!r}")
-    check_connected(grid)
-    request = PlanRequest(
-        grid=grid,
-        target=target,
-        sensor_range=sensor_range_of(grid, sensor_range),
-        start=_check_start(start, grid),
+    request = _request(
+        name,
+        grid,
+        target,
+        sensor_range=sensor_range,
+        start=start,
         robot=robot,
         turn=turn,
-        budget=None if budget is None else float(budget),
+        budget=budget,
     )
+    return _planned(name, request)
+
+
+def _planned(name: str, request: PlanRequest) -> NDArray[np.int64]:
+    """Run a planner and check its path (a failed check is the planner's defect)."""
+    grid = request.grid
     cells = check_cells(
         _REGISTRY[name](request), grid, start=None if request.start == "auto" else request.start
     )

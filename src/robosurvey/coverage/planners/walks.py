@@ -16,9 +16,17 @@ from collections.abc import Callable, Iterable
 import numpy as np
 from numpy.typing import NDArray
 
-from robosurvey.errors import InputError
+from robosurvey.errors import InputError, PathError
 
-__all__ = ["Run", "Walk", "components", "ring_depth", "row_runs"]
+__all__ = [
+    "Run",
+    "Walk",
+    "cells_from_turns",
+    "components",
+    "ring_depth",
+    "row_runs",
+    "turn_points",
+]
 
 Cell = tuple[int, int]
 Run = tuple[int, int, int]
@@ -107,6 +115,42 @@ def ring_depth(free: NDArray[np.bool_]) -> NDArray[np.int64]:
     out = d[1:-1, 1:-1] - 1
     out[~free] = -1
     return out
+
+
+def turn_points(cells: NDArray[np.int64]) -> NDArray[np.int64]:
+    """``(M + 1, 2)`` turn points of a 4-neighbour path ``(K, 2)``: its first cell, each cell
+    after which the move changes direction, and its last cell."""
+    if len(cells) <= 2:
+        return cells.copy()
+    moves = np.diff(cells, axis=0)
+    turns = 1 + np.flatnonzero(np.any(moves[1:] != moves[:-1], axis=1))
+    keep = np.concatenate([[0], turns, [len(cells) - 1]])
+    points: NDArray[np.int64] = cells[keep]
+    return points
+
+
+def cells_from_turns(points: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The cell path ``(K, 2)`` through turn points ``(M + 1, 2)`` joined by straight runs.
+
+    Raises
+    ------
+    PathError
+        Two consecutive points are not on one row or one column.
+    """
+    points = np.asarray(points, dtype=np.int64)
+    if len(points) == 1:
+        return points.copy()
+    legs = np.diff(points, axis=0)
+    diagonal = np.flatnonzero((legs[:, 0] != 0) & (legs[:, 1] != 0))
+    if diagonal.size:
+        i = int(diagonal[0])
+        raise PathError(
+            f"turn points {i} and {i + 1} ({tuple(points[i])}, {tuple(points[i + 1])}) are not "
+            "on one row or column"
+        )
+    lengths = np.abs(legs).sum(axis=1)
+    steps = np.repeat(np.sign(legs), lengths, axis=0)
+    return np.concatenate([points[:1], points[0] + np.cumsum(steps, axis=0)])
 
 
 class Walk:
