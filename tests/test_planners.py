@@ -183,3 +183,18 @@ def test_point_objects_give_every_planner_the_same_expected_step(rows, cols):
         assert expected_steps(plan(name, grid, point), grid, point) == pytest.approx(
             (rows * cols - 1) / 2, abs=1e-9
         )
+
+
+def test_probabilistic_is_within_one_percent_of_the_exact_optimum_on_small_grids():
+    # the target's small-grid part: every grid 4x4 .. 5x6 and object, corner start, default
+    # effort; the optimum (tests/data) is also a lower bound no walk can go below
+    from test_optimum import reference_optima
+
+    worst = 0.0
+    for (rows, cols, dx, dy), best in reference_optima().items():
+        grid = Grid(rows=rows, cols=cols, cell_size=1.0)
+        target = Target(dx=dx, dy=dy)
+        value = expected_steps(plan("probabilistic", grid, target), grid, target)
+        assert value >= best - 1e-9
+        worst = max(worst, value / best - 1)
+    assert worst <= 0.01
