@@ -1,7 +1,7 @@
 """Speed of the coverage code: planners, the exact CDF, the Monte Carlo.
 
-Targets: the probabilistic planner on 1000 x 1000 at most 10x the lawnmower's time
-(issue 12); Monte Carlo at least 1,000,000 objects per second on an 8 x 8 path (issue 2).
+Target: Monte Carlo at least 1,000,000 objects per second on an 8 x 8 path (issue 2). The
+planners' targets on 1000 x 1000 are in ``planners.py``.
 
 Run: ``.venv/bin/python benchmarks/coverage.py``
 """
@@ -20,19 +20,7 @@ from robosurvey.coverage.planners import PLANNERS, plan
 
 def rows() -> list[Row]:
     target = ObjectSize.in_cells(0.5, 0.25, cell_size=0.3)
-    big = Grid(rows=1000, cols=1000, cell_size=0.3)
-    out = [
-        timed(
-            f"plan {name} 1000x1000",
-            lambda name=name: plan(name, big, target),
-            "plan lawnmower 1000x1000",
-            lambda: plan("lawnmower", big, target),
-            runs=5,
-            targets=(Target(on="ratio", at_most=10.0),) if name == "probabilistic" else (),
-        )
-        for name in PLANNERS
-        if name != "lawnmower"
-    ]
+    out = []  # the planners on 1000 x 1000: benchmarks/planners.py
     grid = Grid(rows=256, cols=256, cell_size=0.3)
     lawn = plan("lawnmower", grid, target)
     for name in PLANNERS:

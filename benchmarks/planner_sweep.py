@@ -1,11 +1,14 @@
-"""The probabilistic planner against both baselines on every grid from 5 x 5 to 64 x 64.
+"""The probabilistic planner against both baselines on every grid of a range of sides.
 
-For an object size (in cells), counts the grids where the probabilistic planner's exact
-expected detection step is not lower than both lawn mower's and flood fill's (for point
-objects, where they tie, lower than). ``make bench`` sweeps one size (0.5 x 0.5 cells, about
-20 s); give others on the command line.
+For each object size (in cells), counts the grids ``rows x cols`` (``rows <= cols``; the
+planners plan a transposed grid as the transpose) where the probabilistic planner's exact
+expected detection step is above the better of lawn mower's and flood fill's (target: none,
+issue 10: "never worse than lawnmower or floodfill on any grid from 3x3 to 64x64"), and notes
+where it is not strictly better. ``make bench`` sweeps 3 x 3 .. 16 x 16 for two objects; the
+target's full range takes long (about half an hour an object):
+``.venv/bin/python benchmarks/planner_sweep.py 3 64 0x0 0.25x0.25 0.5x0.25 0.5x0.5 0.9x0.4 1x1``
 
-Run: ``.venv/bin/python benchmarks/planner_sweep.py [DXxDY ...]``
+Run: ``.venv/bin/python benchmarks/planner_sweep.py [FROM TO] [DXxDY ...]``
 """
 
 from __future__ import annotations
@@ -17,26 +20,34 @@ from robosurvey.coverage.grid import Target as ObjectSize
 from robosurvey.coverage.survey import sweep_grids
 
 
-def rows(objects: tuple[str, ...] = ("0.5x0.5",)) -> list[Row]:
+def rows(
+    objects: tuple[str, ...] = ("0.5x0.5", "0x0"), sides: tuple[int, int] = (3, 16)
+) -> list[Row]:
     out = []
     for text in objects:
         dx, dy = (float(v) for v in text.split("x"))
-        result = sweep_grids(ObjectSize(dx=dx, dy=dy), range(5, 65))
+        result = sweep_grids(ObjectSize(dx=dx, dy=dy), range(sides[0], sides[1] + 1))
         doc = result.to_dict()
+        last = (sides[1], sides[1])
         out.append(
             Row(
-                name=f"grids where probabilistic is not better, object {text}",
+                name=f"grids {sides[0]}..{sides[1]} where probabilistic is worse, object {text}",
                 unit="grids",
-                figures=(float(doc["not_better"]),),
+                figures=(float(doc["worse"]),),
                 reference="grids swept",
                 references=(float(doc["grids"]),),
                 targets=(Target(on="figure", at_most=0),),
-                note=f"smallest margin {doc['smallest_margin']:.4f} at {doc['smallest_at']}, "
-                f"64x64 margin {result.margins[(64, 64)]:.4f}",
+                note=f"not strictly better on {doc['not_better']} (point objects: all tie); "
+                f"smallest margin {doc['smallest_margin']:.4f} at {doc['smallest_at']}, "
+                f"{last[0]}x{last[1]} margin {result.margins[last]:.4f}",
             )
         )
     return out
 
 
 if __name__ == "__main__":
-    main(lambda: rows(tuple(sys.argv[1:]) or ("0x0", "0.25x0.25", "0.5x0.25", "0.5x0.5", "1x1")))
+    args = sys.argv[1:]
+    numbers = [int(a) for a in args if a.isdigit()]
+    names = tuple(a for a in args if not a.isdigit())
+    span = (numbers[0], numbers[1]) if len(numbers) == 2 else (3, 16)
+    main(lambda: rows(names or ("0.5x0.5", "0x0"), span))

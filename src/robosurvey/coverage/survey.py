@@ -351,6 +351,11 @@ class SweepResult:
         return sum(m <= 1e-12 for m in self.margins.values())
 
     @property
+    def worse(self) -> int:
+        """Grids where the probabilistic planner is worse than the better baseline."""
+        return sum(m < -1e-12 for m in self.margins.values())
+
+    @property
     def smallest(self) -> tuple[float, tuple[int, int]]:
         """The smallest margin and the grid where it occurs."""
         grid = min(self.margins, key=lambda k: self.margins[k])
@@ -363,6 +368,7 @@ class SweepResult:
             "object_m": [self.target.dx, self.target.dy],
             "grids": len(self.margins),
             "not_better": self.not_better,
+            "worse": self.worse,
             "smallest_margin": margin,
             "smallest_at": [rows, cols],
         }

@@ -25,6 +25,7 @@ __all__ = [
     "plot_pn",
     "strips_figure",
     "traversal_figure",
+    "walks_figure",
 ]
 
 COLORS = {"lawnmower": "#1f77b4", "floodfill": "#ff7f0e", "probabilistic": "#2ca02c"}
@@ -421,4 +422,15 @@ def planner_sweep_figure(sides: Sequence[int], margins: Mapping[str, Sequence[fl
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, title="object (cells)", title_fontsize=7)
     ax.set_title("the probabilistic planner's advantage grows with the area", fontsize=9)
+    return fig
+
+
+def walks_figure(grid: Grid, walks: Sequence[tuple[str, NDArray[np.int64]]]) -> Figure:
+    """Walks on one grid side by side, each with its title (an optimal walk beside a
+    planner's, say)."""
+    n = len(walks)
+    fig = Figure(figsize=(3.8 * n, 3.8 * grid.rows / grid.cols + 0.8))
+    axes = np.atleast_1d(fig.subplots(1, n))
+    for ax, (title, cells) in zip(axes, walks, strict=True):
+        plot_path(ax, cells, grid, title=title)
     return fig

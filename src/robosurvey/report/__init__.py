@@ -11,6 +11,7 @@ from robosurvey.report.build import Section
 from robosurvey.report.calibration import umbmark_sections
 from robosurvey.report.claims import claims_section
 from robosurvey.report.mission import mission_section
+from robosurvey.report.optimum import optimum_section
 from robosurvey.report.positioning import odometry_sections
 from robosurvey.report.surveying import model_figures, paper_areas, planner_sweep
 
@@ -20,6 +21,7 @@ SECTIONS: list[Section] = [
     paper_areas,
     model_figures,
     planner_sweep,
+    optimum_section,
     odometry_sections,
     umbmark_sections,
     mission_section,

@@ -1,0 +1,183 @@
+"""The planners' targets (issues 10 and 12): quality against the exact optimum and against the
+planner of commit 41bc3ef, speed and memory on 1000 x 1000, turn points.
+
+Quality rows hold one value (the exact expected detection step is deterministic); timing rows
+five runs, each against a reference measured in the same run.
+
+- within 1 % of the exact optimum on every grid 4x4 .. 5x6 and object 0.25x0.25 .. 1x1, corner
+  start (the optima: ``tests/data/optimum_small_grids.csv``, recomputed by ``optimum.py``);
+- on 8x8 .. 64x64 at least 3 % below the planner of 41bc3ef for 0.5x0.5 objects and larger,
+  and never above it (its numbers frozen below: its paths, scored by the same exact model,
+  which gives the numbers of 41bc3ef bit for bit on grids without a prior);
+- 1000 x 1000 open under 2 s and at most 10x the lawn mower; with obstacles and a prior under
+  5 s; peak memory at most 64 bytes per cell;
+- ``plan --format turns`` for a 1000 x 1000 lawn mower: at most 2x a C++ planner measured side
+  by side. No C++ coverage planner installs here from PyPI: ``fields2cover`` 2.1.0 ships only
+  a source archive whose build needs TinyXML2, GDAL, Eigen and GEOS (Debian has them) and the
+  C++ OR-Tools, steering_functions and matplot++, which its CMake fetches from the network at
+  build time (not reachable here). The row gives the absolute time, against the issue's
+  0.004 s for the peer.
+
+The "never worse than the lawn mower or flood fill on any grid 3x3 .. 64x64" target is
+``planner_sweep.py`` (its full run takes long: give it ``3 64``).
+
+Run: ``.venv/bin/python benchmarks/planners.py``
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from _bench import Row, Target, main, peak_rss_mib, timed
+from robosurvey.coverage.exact import detection_probabilities
+from robosurvey.coverage.grid import Grid
+from robosurvey.coverage.grid import Target as ObjectSize
+from robosurvey.coverage.planners import plan, plan_turns
+from robosurvey.coverage.planners.walks import components
+
+# E[T] [steps] of the probabilistic planner of commit 41bc3ef, corner start, R = S / 2, by the
+# exact model: (side, dx, dy) in cells -> expected detection step
+BEFORE = {
+    (8, 0.0, 0.0): 31.5,
+    (8, 0.25, 0.25): 28.14557987189192,
+    (8, 0.5, 0.25): 25.882879424994027,
+    (8, 0.5, 0.5): 23.66451346093385,
+    (8, 0.9, 0.4): 21.06960898825242,
+    (8, 1.0, 1.0): 17.465030383090138,
+    (16, 0.0, 0.0): 127.5,
+    (16, 0.25, 0.25): 111.27180317738448,
+    (16, 0.5, 0.25): 101.66600838687768,
+    (16, 0.5, 0.5): 92.16265528316049,
+    (16, 0.9, 0.4): 80.88507463979953,
+    (16, 1.0, 1.0): 67.87020243271708,
+    (32, 0.0, 0.0): 511.5,
+    (32, 0.25, 0.25): 438.99136369968204,
+    (32, 0.5, 0.25): 399.4052926037127,
+    (32, 0.5, 0.5): 360.0355091725522,
+    (32, 0.9, 0.4): 313.0324229946933,
+    (32, 1.0, 1.0): 264.6166780517814,
+    (64, 0.0, 0.0): 2047.5,
+    (64, 0.25, 0.25): 1740.2072933200734,
+    (64, 0.5, 0.25): 1579.5350293550437,
+    (64, 0.5, 0.5): 1419.3053850986164,
+    (64, 0.9, 0.4): 1227.4965342789828,
+    (64, 1.0, 1.0): 1042.0718620840078,
+}
+
+OPTIMA = Path(__file__).resolve().parent.parent / "tests" / "data" / "optimum_small_grids.csv"
+
+
+def expected_steps(cells: np.ndarray, grid: Grid, target: ObjectSize) -> float:
+    p = detection_probabilities(cells, grid, target)
+    return float(np.dot(np.arange(len(p)), p) / p.sum())
+
+
+def quality_rows() -> list[Row]:
+    out = []
+    lines = [line for line in OPTIMA.read_text().splitlines() if not line.startswith("#")]
+    for r in csv.DictReader(lines):
+        rows, cols, dx, dy = int(r["rows"]), int(r["cols"]), float(r["dx"]), float(r["dy"])
+        grid, target = Grid(rows=rows, cols=cols, cell_size=1.0), ObjectSize(dx=dx, dy=dy)
+        value = expected_steps(plan("probabilistic", grid, target), grid, target)
+        out.append(
+            Row(
+                name=f"E[T] probabilistic {rows}x{cols}, object {dx:g}x{dy:g}",
+                unit="steps",
+                figures=(value,),
+                reference="exact optimum",
+                references=(float(r["optimum"]),),
+                targets=(Target(on="ratio", at_most=1.01),),
+            )
+        )
+    for (side, dx, dy), before in BEFORE.items():
+        grid, target = Grid(rows=side, cols=side, cell_size=1.0), ObjectSize(dx=dx, dy=dy)
+        value = expected_steps(plan("probabilistic", grid, target), grid, target)
+        big = dx * dy >= 0.25
+        out.append(
+            Row(
+                name=f"E[T] probabilistic {side}x{side}, object {dx:g}x{dy:g}",
+                unit="steps",
+                figures=(value,),
+                reference="planner of 41bc3ef",
+                references=(before,),
+                targets=(Target(on="ratio", at_most=0.97 if big else 1.0),),
+            )
+        )
+    return out
+
+
+def field_with_ponds(side: int) -> Grid:
+    """A side x side field with 25 round ponds and a prior rising 10-fold across it, keeping
+    the largest 4-connected part of the free cells."""
+    rng = np.random.default_rng(3)
+    r, c = np.mgrid[0:side, 0:side]
+    free = np.ones((side, side), dtype=bool)
+    for _ in range(25):
+        cy, cx = rng.integers(side, size=2)
+        radius = rng.integers(side // 100, side // 25)
+        free &= (r - cy) ** 2 + (c - cx) ** 2 > radius**2
+    kept = np.zeros_like(free)
+    for row, a, b in components(free)[0]:
+        kept[row, a : b + 1] = True
+    prior = 1.0 + 9.0 * c / side
+    return Grid(rows=side, cols=side, cell_size=0.3, free=kept, prior=prior)
+
+
+def speed_rows() -> list[Row]:
+    target = ObjectSize.in_cells(0.5, 0.25, cell_size=0.3)
+    big = Grid(rows=1000, cols=1000, cell_size=0.3)
+    ponds = field_with_ponds(1000)
+    memory = [
+        peak_rss_mib(
+            "from robosurvey.coverage.grid import Grid\n"
+            "from robosurvey.coverage.planners import plan\n"
+            "cells = plan('probabilistic', Grid(rows=1000, cols=1000, cell_size=0.3))"
+        )
+        for _ in range(5)
+    ]
+    path_mib = 1_001_000 * 16 / 2**20
+    return [
+        timed(
+            "plan probabilistic 1000x1000 open",
+            lambda: plan("probabilistic", big, target),
+            "plan lawnmower 1000x1000 open",
+            lambda: plan("lawnmower", big, target),
+            targets=(Target(on="figure", at_most=2.0), Target(on="ratio", at_most=10.0)),
+        ),
+        timed(
+            f"plan probabilistic 1000x1000, 25 ponds ({ponds.n_free} free), prior",
+            lambda: plan("probabilistic", ponds, target),
+            "plan lawnmower, same field",
+            lambda: plan("lawnmower", ponds, target),
+            targets=(Target(on="figure", at_most=5.0),),
+        ),
+        Row(
+            name="peak memory, plan probabilistic 1000x1000",
+            unit="bytes/cell",
+            figures=tuple(m * 2**20 / 1e6 for m in memory),
+            reference="its path (1,001,000 x 2 int64)",
+            references=(path_mib * 2**20 / 1e6,) * len(memory),
+            targets=(Target(on="figure", at_most=64.0),),
+            note="peak resident memory over the imports, in a fresh interpreter",
+        ),
+        timed(
+            "plan_turns lawnmower 1000x1000 (2000 turn points)",
+            lambda: plan_turns("lawnmower", big, target),
+            "plan lawnmower 1000x1000 (1,000,000 cells)",
+            lambda: plan("lawnmower", big, target),
+            targets=(Target(on="figure", at_most=0.008),),
+            note="target: 2x the issue's 0.004 s for a C++ planner (fields2cover does not "
+            "install here; see the script's docstring)",
+        ),
+    ]
+
+
+def rows() -> list[Row]:
+    return speed_rows() + quality_rows()
+
+
+if __name__ == "__main__":
+    main(rows)

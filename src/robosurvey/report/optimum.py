@@ -1,0 +1,135 @@
+"""Report section: every planner against the exact optimum on the small grids."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from robosurvey.coverage.blocks import block_model, expected_sum
+from robosurvey.coverage.grid import Grid, Target
+from robosurvey.coverage.optimum import optimum
+from robosurvey.coverage.planners import PLANNERS, plan
+from robosurvey.plot.coverage import walks_figure
+from robosurvey.report.build import Report
+from robosurvey.report.html import table
+
+__all__ = ["GAP_TARGET", "optimum_section"]
+
+GAP_TARGET = 0.01
+"""The probabilistic planner's target: within 1 % of the optimum (issue 10)."""
+
+OBJECTS = ((0.25, 0.25), (0.5, 0.25), (0.5, 0.5), (0.9, 0.4), (1.0, 1.0))
+
+
+def optimum_section(report: Report) -> None:
+    """The planners and the exact optimum on every grid 4x4 .. 5x6 (quick: 4x4 and 4x5)."""
+    quick = report.options.quick
+    page = report.page
+    page.section("optimum", "The planners against the exact optimum (small grids)")
+    page.text(
+        "With a sensor range of half a cell what a walk has explored is a set of cells, and "
+        "the expected detection time is the sum, over the walk's moves, of the probability "
+        "that the object is still undetected before the move. The exact optimum is the "
+        "cheapest walk through (explored set, robot cell) states, found by a layered search "
+        "cut by a planner's walk above and a submodular bound below (robosurvey optimum; "
+        "docs/surveying.md). Cells of side 1, the robot starting in the corner (0, 0); "
+        "E[T] in steps, exact. 'Paths once' is the optimum over paths that enter each cell "
+        "once; 'any start' the optimum when the robot may start anywhere."
+    )
+    grids = ((4, 4), (4, 5)) if quick else ((4, 4), (4, 5), (4, 6), (5, 5), (5, 6))
+    rows: list[list[object]] = []
+    records: list[dict[str, Any]] = []
+    for r, c in grids:
+        grid = Grid(rows=r, cols=c, cell_size=1.0)
+        for dx, dy in OBJECTS:
+            target = Target(dx=dx, dy=dy)
+            model = block_model(grid, target)
+            planners = {
+                name: expected_sum(model.probabilities(plan(name, grid, target)))
+                for name in PLANNERS
+            }
+            best = optimum(grid, target)
+            small = grid.n_free <= 20
+            once = optimum(grid, target, revisits=False).expected_steps if small else None
+            anywhere = optimum(grid, target, start="auto") if small else None
+            gap = planners["probabilistic"] / best.expected_steps - 1
+            records.append(
+                {
+                    "grid": [r, c],
+                    "object_cells": [dx, dy],
+                    "planners": planners,
+                    "optimum": best.expected_steps,
+                    "optimum_paths_once": once,
+                    "optimum_any_start": None if anywhere is None else anywhere.expected_steps,
+                    "any_start_cell": None if anywhere is None else list(anywhere.start),
+                    "probabilistic_gap": gap,
+                    "search_states": best.states,
+                    "search_seconds": best.seconds,
+                }
+            )
+            rows.append(
+                [
+                    f"{r} x {c}",
+                    f"{dx:g} x {dy:g}",
+                    *(planners[name] for name in PLANNERS),
+                    best.expected_steps,
+                    "" if once is None else once,
+                    "" if anywhere is None else anywhere.expected_steps,
+                    f"{gap * 100:+.2f} %",
+                ]
+            )
+    worst = max(records, key=lambda rec: rec["probabilistic_gap"])
+    met = worst["probabilistic_gap"] <= GAP_TARGET
+    report.results["optimum"] = {
+        "grids": records,
+        "rule": f"probabilistic within {GAP_TARGET:.0%} of the optimum on every grid",
+        "worst_gap": worst["probabilistic_gap"],
+        "worst_at": {"grid": worst["grid"], "object_cells": worst["object_cells"]},
+        "met": met,
+    }
+    page.raw(
+        table(
+            [
+                "grid",
+                "object (cells)",
+                *(f"{name} E[T]" for name in PLANNERS),
+                "optimum E[T]",
+                "optimum, paths once",
+                "optimum, any start",
+                "probabilistic above the optimum",
+            ],
+            rows,
+            caption="expected detection step of each planner and of the exact optima",
+        )
+    )
+    page.text(
+        f"Rule: the probabilistic planner meets its target when it is within "
+        f"{GAP_TARGET:.0%} of the optimum on every grid. Its largest gap is "
+        f"{worst['probabilistic_gap'] * 100:.3f} % ({worst['grid'][0]} x {worst['grid'][1]}, "
+        f"object {worst['object_cells'][0]:g} x {worst['object_cells'][1]:g} cells): target "
+        f"{'met' if met else 'missed'}."
+    )
+    r, c, dx, dy = (4, 5, 0.5, 0.5) if quick else (5, 6, 1.0, 1.0)
+    grid, target = Grid(rows=r, cols=c, cell_size=1.0), Target(dx=dx, dy=dy)
+    best = optimum(grid, target)
+    lawn = plan("lawnmower", grid, target)
+    mine = plan("probabilistic", grid, target)
+    model = block_model(grid, target)
+    report.figure(
+        "optimum_walks",
+        walks_figure(
+            grid,
+            [
+                (f"exact optimum: E[T] = {best.expected_steps:.3f}", best.cells),
+                (
+                    f"probabilistic: E[T] = {expected_sum(model.probabilities(mine)):.3f}",
+                    mine,
+                ),
+                (f"lawn mower: E[T] = {expected_sum(model.probabilities(lawn)):.3f}", lawn),
+            ],
+        ),
+        f"An optimal walk on {r} x {c} cells for {dx:g} x {dy:g}-cell objects beside the "
+        "probabilistic planner's and the lawn mower's. Numbers are the step at which each "
+        "cell is first entered; red circles mark revisits. The optimum sweeps every second "
+        "strip of the inner rectangle first, leaves the border ring for later (no object lies "
+        "outside the area, so border cells are worth less), and fills the strips between last.",
+    )
