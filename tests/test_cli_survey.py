@@ -215,3 +215,53 @@ def test_files_are_written_with_ordinary_permissions(tmp_path):
         os.umask(old)
     assert out.stat().st_mode & 0o777 == 0o644
     assert [p.name for p in tmp_path.iterdir()] == ["p.csv"]  # no temporary file left behind
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["plan", "--rows", "4", "--cols", "5", "--start", "4,0"], "outside the 4x5 grid"),
+        (["plan", "--start", "1;2"], "invalid start '1;2': expected ROW,COL"),
+        (["survey", "--start=-1,0", "--trials", "0"], "start cell (-1, 0) is outside"),
+        (["plan", "--budget", "-2"], "invalid number '-2'"),
+        (["plan", "--format", "points"], "invalid choice: 'points'"),
+    ],
+)
+def test_bad_starts_budgets_and_formats_are_refused_and_nothing_is_written(
+    cli, tmp_path, argv, message
+):
+    out = tmp_path / "p.csv"
+    status, _, err = cli(*argv, "--out" if argv[0] == "plan" else "--json", str(out))
+    assert status == 2
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_plan_from_a_start_and_as_turn_points(cli, tmp_path):
+    status, _, _ = cli(
+        "plan", "--rows", "4", "--cols", "6", "--planner", "lawnmower", "--start", "3,5",
+        "--out", str(tmp_path / "cells.csv"),
+    )  # fmt: skip
+    assert status == 0
+    cells = np.loadtxt(tmp_path / "cells.csv", delimiter=",", skiprows=1)[:, 1:3].astype(int)
+    assert cells[0].tolist() == [3, 5] and len(cells) == 24
+    status, _, _ = cli(
+        "plan", "--rows", "4", "--cols", "6", "--planner", "lawnmower", "--start", "3,5",
+        "--format", "turns", "--out", str(tmp_path / "turns.csv"),
+    )  # fmt: skip
+    assert status == 0
+    lines = (tmp_path / "turns.csv").read_text().splitlines()
+    assert lines[0] == "point,row,col,x_m,y_m"
+    points = np.array([[int(v) for v in line.split(",")[1:3]] for line in lines[1:]])
+    # two turn points a strip, and exactly the corners where the cell path turns
+    assert len(points) == 8
+    moves = np.diff(cells, axis=0)
+    turning = 1 + np.flatnonzero(np.any(moves[1:] != moves[:-1], axis=1))
+    assert points[1:-1].tolist() == cells[turning].tolist()
+    status, _, _ = cli(
+        "plan", "--rows", "5", "--cols", "6", "--format", "turns", "--start", "auto",
+        "--out", str(tmp_path / "turns.geojson"),
+    )  # fmt: skip
+    assert status == 0
+    doc = json.loads((tmp_path / "turns.geojson").read_text())
+    assert doc["features"][0]["geometry"]["type"] == "LineString"

@@ -10,6 +10,7 @@ from robosurvey.coverage import exact as exact_module
 from robosurvey.coverage.exact import detection_cdf, detection_probabilities, minkowski_octagons
 from robosurvey.coverage.grid import Grid, Target
 from robosurvey.coverage.planners import PLANNERS, plan
+from robosurvey.coverage.planners.walks import components
 
 
 def test_minkowski_octagon_has_the_area_of_steiners_formula():
@@ -65,11 +66,21 @@ def test_orientation_quadrature_error_is_below_1e_4(rows, cols, dx, dy):
     dy=st.sampled_from([0.0, 0.25, 0.8]),
     r=st.sampled_from([0.5, 0.3, 0.8]),
     name=st.sampled_from(sorted(PLANNERS)),
+    seed=st.one_of(st.none(), st.integers(0, 2**31)),
 )
 def test_cdf_is_monotone_in_unit_interval_and_reaches_one_when_everything_is_seen(
-    rows, cols, dx, dy, r, name
+    rows, cols, dx, dy, r, name, seed
 ):
-    grid = Grid(rows=rows, cols=cols, cell_size=1.0)
+    free = prior = None
+    if seed is not None:  # a random connected mask and a random prior
+        rng = np.random.default_rng(seed)
+        mask = rng.random((rows, cols)) < 0.8
+        mask[0, 0] = True
+        free = np.zeros_like(mask)
+        for row, a, b in components(mask)[0]:
+            free[row, a : b + 1] = True
+        prior = rng.random((rows, cols)) + 0.01
+    grid = Grid(rows=rows, cols=cols, cell_size=1.0, free=free, prior=prior)
     target = Target(dx=min(dx, cols), dy=min(dy, rows))
     cells = plan(name, grid, target, sensor_range=r, budget=0)
     p = detection_probabilities(cells, grid, target, sensor_range=r)
