@@ -79,6 +79,19 @@ def test_report_numbers_equal_the_commands(capsys, results):
     )
     mine = results["umbmark"]["one wheel, no noise"]
     assert mine["before"] == umbmark["before"] and mine["after"] == umbmark["after"]
+    # the table's row of the same case comes from the campaign umbmark-simulated
+    (row,) = [c for c in results["umbmark"]["simulated"] if c["case"] == "one wheel, no noise"]
+    assert row["emax_syst_before_m"] == umbmark["before"]["emax_syst_m"]
+    assert row["emax_syst_after_m"] == umbmark["after"]["emax_syst_m"]
+    # and the square sweep (the campaign planner-sweep) equals `survey` on the same area
+    swept = cli_json(capsys, "survey", "--rows", "8", "--cols", "8", "--trials", "0")
+    (record,) = [
+        s for s in results["sweep"] if s["side"] == 8 and s["object_cells"] == [0.5, 0.25]
+    ]
+    for planner in swept["planners"]:
+        mine = record[planner["name"]]
+        assert mine["expected_steps"] == planner["expected_detection_steps"]
+        assert mine["expected_s"] == planner["expected_detection_s"]
     mission = cli_json(
         capsys, "mission", "--ed", "1.001", "--eb", "0.995", "--objects", "20", "--seed", "1"
     )
@@ -125,3 +138,43 @@ def test_report_renders_in_a_headless_browser(report_dir):
     assert attributes["broken"] == "0"
     assert "errors" not in attributes
     shutil.rmtree(report_dir / ".chromium", ignore_errors=True)
+
+
+def test_report_field_section_equals_the_survey_command(capsys, report_dir, results):
+    from robosurvey.data import FIELDS_DIR
+
+    html = (report_dir / "index.html").read_text()
+    for name in ("field_l_pond_prior", "field_planners", "field_planners_far_prior"):
+        assert f'<figure id="{name}">' in html
+    section = results["field"]
+    assert section["field"]["free_cells"] == 140 and section["field"]["prior"] == "map"
+    survey = cli_json(
+        capsys,
+        "survey",
+        "--area", str(FIELDS_DIR / "l-field.geojson"),
+        "--obstacles", str(FIELDS_DIR / "l-field-pond.geojson"),
+        "--prior", str(FIELDS_DIR / "l-field-prior.geojson"),
+        "--cell", "5m", "--grid-angle", "auto", "--trials", "0",
+    )  # fmt: skip
+    expected = section["expected_steps"]["prior near the start's edge"]["from (0, 0)"]
+    for planner in survey["planners"]:
+        assert planner["expected_detection_steps"] == pytest.approx(
+            expected[planner["name"]], rel=1e-12
+        )
+    assert section["montecarlo_agrees"] == (section["montecarlo_max_cdf_z"] <= 4.0)
+
+
+def test_report_held_out_section_equals_calibrate_validate(capsys, report_dir, results):
+    from robosurvey.report.held_out import QUICK_SETS
+
+    mine = results["held_out"]
+    assert mine["sets"] == list(QUICK_SETS)
+    doc = cli_json(capsys, "calibrate", "validate", "--sets", *QUICK_SETS, "--coverage")
+    for method, by_type in mine["median_ape_m"].items():
+        for path_type, ape in by_type.items():
+            assert ape == doc["median_m"][method][path_type]["ape"]
+    assert mine["made_worse"]["fit-scrub"] == doc["made_worse"]["fit-scrub"]
+    assert mine["real_coverage"]["all"] == doc["ellipse_coverage"]["all"]
+    assert mine["target"]["free"]["met"] == (mine["target"]["free"]["median_ape_m"] <= 0.005)
+    html = (report_dir / "index.html").read_text()
+    assert 'id="held_out_validation"' in html and 'id="held_out_ellipses"' in html

@@ -6,6 +6,7 @@ import argparse
 from typing import Any
 
 from robosurvey.cli.common import OneLineParser, target_from_text
+from robosurvey.cli.field import field_from_args
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_output
 from robosurvey.cli.survey import _area_arguments, start_cell
 from robosurvey.coverage.blocks import block_model, expected_sum
@@ -24,12 +25,12 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "optimum",
         help="the exact least expected detection time of a small map, and an optimal walk",
         description=f"Search every walk (or, with --once, every path entering each cell once) "
-        f"over a map of at most {MAX_FREE} free cells for the least exact expected detection "
-        "time, print it beside each planner's, and write an optimal walk. Needs a sensor range "
-        "of at least half a cell; refuses maps too big for the machine, with the estimate.",
+        f"over a map (default 5 x 6) of at most {MAX_FREE} free cells for the least exact "
+        "expected detection time, print it beside each planner's, and write an optimal walk. "
+        "Needs a sensor range of at least half a cell; refuses maps too big for the machine, "
+        "with the estimate.",
     )
-    _area_arguments(p)
-    p.set_defaults(rows=5, cols=6)
+    _area_arguments(p)  # with the field options (--area, --obstacles, --prior)
     p.add_argument(
         "--start",
         type=start_cell,
@@ -56,7 +57,10 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 
 def run_optimum(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey optimum``."""
-    grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
+    if args.area is None:  # the default map is the paper's 5 x 6
+        args.rows = 5 if args.rows is None else args.rows
+        args.cols = 6 if args.cols is None else args.cols
+    grid = field_from_args(args).grid
     target = target_from_text(args.object, grid)
     r = sensor_range_of(grid, args.sensor_range)
     best = optimum(grid, target, sensor_range=r, start=args.start, revisits=not args.once)
