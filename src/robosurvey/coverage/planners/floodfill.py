@@ -62,15 +62,20 @@ def peel(
         rings = range(int(depth.max()) + 1)
     for k in rings:
         ring = depth == k
-        left = int(np.count_nonzero(ring & ~walk.visited))
+        cells = np.argwhere(ring)
+        left = int(np.count_nonzero(~walk.visited[cells[:, 0], cells[:, 1]]))
         while left:
             nxt = _next_on_ring(walk, ring, depth, k, sense)
             if nxt is None:
-                walk.transfer(_unvisited_in(walk, ring))
+                cells = cells[~walk.visited[cells[:, 0], cells[:, 1]]]
+                near = np.abs(cells - np.array(walk.position)).sum(axis=1)
+                toward = [(int(r), int(c)) for r, c in cells[np.argsort(near)[:8]]]
+                walk.transfer(_unvisited_in(walk, ring), toward=toward)
+                left = int(np.count_nonzero(~walk.visited[cells[:, 0], cells[:, 1]]))
             else:
                 walk.step(nxt)
                 sense = 0
-            left = int(np.count_nonzero(ring & ~walk.visited)) if nxt is None else left - 1
+                left -= 1
 
 
 def _unvisited_in(walk: Walk, region: NDArray[np.bool_]) -> Callable[[Cell], bool]:

@@ -206,19 +206,21 @@ class Walk:
         column, so that ``sweep(row, end, other)`` follows."""
         row, a, b = run
         ends = {(row, a), (row, b)}
-        reached = self.transfer(lambda cell: cell in ends)
+        reached = self.transfer(lambda cell: cell in ends, toward=[(row, a), (row, b)])
         return b if reached[1] == a else a
 
-    def transfer(self, goal: Callable[[Cell], bool]) -> Cell:
+    def transfer(self, goal: Callable[[Cell], bool], *, toward: list[Cell] | None = None) -> Cell:
         """Walk a shortest path through free cells to the nearest cell where ``goal`` holds
-        (nothing when the position already satisfies it); return that cell."""
+        (nothing when the position already satisfies it); return that cell. ``toward`` lists
+        goal cells to steer by (A*: the search then finds a shortest path to the goal cells
+        nearest by the Manhattan distance, exploring far fewer cells on large maps)."""
         if goal(self.position):
             return self.position
-        path = self._search(goal)
+        path = self._search(goal, toward)
         self._append(np.array(path[1:], dtype=np.int64))
         return path[-1]
 
-    def _search(self, goal: Callable[[Cell], bool]) -> list[Cell]:
+    def _search(self, goal: Callable[[Cell], bool], toward: list[Cell] | None) -> list[Cell]:
         """Shortest path from the position to the nearest goal cell, with the fewest turns
         among the shortest (a reversal counts two): Dijkstra on (cell, heading) with the cost
         ``(steps, turns)`` compared in that order; moves are tried in a fixed order, so the
@@ -226,14 +228,24 @@ class Walk:
         free, rows, cols = self.free, self.rows, self.cols
         start = self.position
         heading = self.heading if self.heading is not None else (0, 0)
+        if toward:
+            targets = list(toward)
+
+            def estimate(cell: Cell) -> int:
+                return min(abs(cell[0] - r) + abs(cell[1] - c) for r, c in targets)
+
+        else:
+
+            def estimate(cell: Cell) -> int:
+                return 0
+
         best: dict[tuple[Cell, Cell], tuple[int, int]] = {(start, heading): (0, 0)}
         parent: dict[tuple[Cell, Cell], tuple[Cell, Cell]] = {}
-        queue = [((0, 0), 0, start, heading)]
+        queue = [((estimate(start), 0), 0, start, heading)]
         order = 0
         while queue:
-            cost, _, cell, came = heapq.heappop(queue)
-            if best[(cell, came)] < cost:
-                continue
+            _, _, cell, came = heapq.heappop(queue)
+            cost = best[(cell, came)]
             if cell != start and goal(cell):
                 path = [cell]
                 state = (cell, came)
@@ -252,7 +264,8 @@ class Walk:
                     best[(nxt, move)] = new
                     parent[(nxt, move)] = (cell, came)
                     order += 1
-                    heapq.heappush(queue, (new, order, nxt, move))
+                    priority = (new[0] + estimate(nxt), new[1])
+                    heapq.heappush(queue, (priority, order, nxt, move))
         raise InputError(f"no free path from cell {start}: the free cells are not connected")
 
     def unvisited_neighbours(self, cell: Cell, allowed: NDArray[np.bool_]) -> Iterable[Cell]:
