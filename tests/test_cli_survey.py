@@ -91,7 +91,7 @@ def test_survey_evaluates_a_users_path(cli, tmp_path):
     [
         (["survey", "--rows", "0"], "invalid positive integer '0'"),
         (["survey", "--rows", "2.5"], "invalid positive integer '2.5'"),
-        (["survey", "--cell=-3cm"], "invalid length '-3cm'"),
+        (["survey", "--cell=-3cm"], "invalid cell size '-3cm'"),
         (["survey", "--range", "0"], "invalid length '0'"),
         (["survey", "--object", "0.5by0.25"], "--object must look like"),
         (["survey", "--object", "9x1"], "larger than"),
@@ -101,9 +101,9 @@ def test_survey_evaluates_a_users_path(cli, tmp_path):
         (["survey", "--robot", "nosuch"], "preset"),
         (["umbmark", "simulate", "--eb", "nan"], "invalid ratio 'nan': must be finite"),
         (["umbmark", "simulate", "--slip", "0.5"], "invalid slip '0.5': must be in [0, 0.5)"),
-        (["mission", "--ed", "0"], "invalid ratio '0': must be positive"),
+        (["mission", "--ed", "0"], "invalid ratio '0': must be between 0.5 and 2"),
         (["mission", "--slip", "lots"], "invalid slip 'lots': expected a number"),
-        (["mission", "--bump-rate", "-1"], "invalid number '-1': must be at least 0"),
+        (["mission", "--bump-rate", "-1"], "invalid probability '-1': must be in [0, 1]"),
         (
             ["odometry", "run", "x.csv", "--robot", "paper", "--out", "y.tum", "--max-gap", "0s"],
             "invalid duration '0s': must be positive",
@@ -265,3 +265,26 @@ def test_plan_from_a_start_and_as_turn_points(cli, tmp_path):
     assert status == 0
     doc = json.loads((tmp_path / "turns.geojson").read_text())
     assert doc["features"][0]["geometry"]["type"] == "LineString"
+
+
+@pytest.mark.parametrize("cells", [1, 2, 6])
+def test_a_partial_path_reports_coverage_and_detection_but_no_efficiency(cli, tmp_path, cells):
+    # a path over 1, 2 or 6 of 30 cells: it may miss the object, so its E[T] is a mean over
+    # the objects it finds and comparing it with the exhaustive-search limit means nothing
+    walk = [(0, c) for c in range(cells)]
+    path = tmp_path / "partial.csv"
+    path.write_text("row,col\n" + "".join(f"{r},{c}\n" for r, c in walk))
+    status, out, err = cli(
+        "survey", "--rows", "5", "--cols", "6", "--path", str(path), "--trials", "0",
+        "--json", "-",
+    )  # fmt: skip
+    assert status == 0
+    (mine,) = json.loads(out)["planners"]
+    assert mine["efficiency"] is None and mine["efficiency_time"] is None
+    assert 0 < mine["detection_probability"] < 1
+    assert mine["coverage"] == pytest.approx(cells / 30)
+    assert "explores only part of the area" in err  # the table goes to stderr with --json -
+    status, out, _ = cli("survey", "--rows", "5", "--cols", "6", "--trials", "0")
+    assert all(
+        "-" not in line.split()[7] for line in out.splitlines()[2:5]
+    )  # every planner's path explores everything and has an efficiency

@@ -18,6 +18,8 @@ from robosurvey.io.results import dumps
 
 __all__ = ["add_parsers"]
 
+DEFAULT_SHAPE = {"rows": 5, "cols": 6}
+
 
 def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     """Register ``optimum``."""
@@ -30,7 +32,11 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "Needs a sensor range of at least half a cell; refuses maps too big for the machine, "
         "with the estimate.",
     )
-    _area_arguments(p)  # with the field options (--area, --obstacles, --prior)
+    _area_arguments(p)
+    for action in p._actions:  # the optimum's default map is the paper's 5 x 6
+        if action.dest in DEFAULT_SHAPE:
+            action.help = f"cells along {'y' if action.dest == 'rows' else 'x'} (default "
+            action.help += f"{DEFAULT_SHAPE[action.dest]}; not with --area)"
     p.add_argument(
         "--start",
         type=start_cell,
@@ -57,9 +63,9 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 
 def run_optimum(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey optimum``."""
-    if args.area is None:  # the default map is the paper's 5 x 6
-        args.rows = 5 if args.rows is None else args.rows
-        args.cols = 6 if args.cols is None else args.cols
+    if args.area is None:
+        args.rows = DEFAULT_SHAPE["rows"] if args.rows is None else args.rows
+        args.cols = DEFAULT_SHAPE["cols"] if args.cols is None else args.cols
     grid = field_from_args(args).grid
     target = target_from_text(args.object, grid)
     r = sensor_range_of(grid, args.sensor_range)
