@@ -27,9 +27,10 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "optimum",
         help="the exact least expected detection time of a small map, and an optimal walk",
         description=f"Search every walk (or, with --once, every path entering each cell once) "
-        f"over a map of at most {MAX_FREE} free cells for the least exact expected detection "
-        "time, print it beside each planner's, and write an optimal walk. Needs a sensor range "
-        "of at least half a cell; refuses maps too big for the machine, with the estimate.",
+        f"over a map (default 5 x 6) of at most {MAX_FREE} free cells for the least exact "
+        "expected detection time, print it beside each planner's, and write an optimal walk. "
+        "Needs a sensor range of at least half a cell; refuses maps too big for the machine, "
+        "with the estimate.",
     )
     _area_arguments(p)
     for action in p._actions:  # the optimum's default map is the paper's 5 x 6

@@ -26,6 +26,7 @@ __all__ = [
     "path_to_geojson",
     "path_to_json",
     "read_path_csv",
+    "turns_text",
     "write_path",
 ]
 
@@ -232,3 +233,60 @@ def write_path(
     if suffix not in PATH_FORMATS:
         raise PathError(f"path output must end in .csv, .json or .geojson, got {str(path)!r}")
     write_text_atomic(path, path_text(suffix, cells, grid, field=field, **extra))
+
+
+def turns_text(
+    fmt: str,
+    points: NDArray[np.int64],
+    grid: Grid,
+    *,
+    field: Field | None = None,
+    **extra: Any,
+) -> str:
+    """A path's turn points (``(M + 1, 2)`` cells: start, each cell where the heading changes,
+    end) as text in ``fmt``, in the ``field``'s frames when given (as :func:`path_text`): CSV
+    ``point,row,col,x_m,y_m`` (plus the input frame's axes); JSON with ``turns`` ``[[row,
+    col], ...]`` and their ``xy_m`` (and ``world``); GeoJSON, one LineString through them.
+    Consecutive points share a row or a column, so straight lines join them in every frame."""
+    metric, world = _positions(points, grid, field)
+    if fmt == "csv":
+        axes = "" if world is None or field is None else ",{},{}".format(*field.frame.world_axes)
+        out = io.StringIO()
+        out.write(f"point,row,col,x_m,y_m{axes}\n")
+        for k, ((r, c), (x, y)) in enumerate(zip(points.tolist(), metric.tolist(), strict=True)):
+            tail = "" if world is None else ",{:.12g},{:.12g}".format(*world[k])
+            out.write(f"{k},{r},{c},{x:.10g},{y:.10g}{tail}\n")
+        return out.getvalue()
+    if fmt == "json":
+        doc: dict[str, Any] = {
+            "grid": {"rows": grid.rows, "cols": grid.cols, "cell_size_m": grid.cell_size},
+            **_field_properties(field),
+            **extra,
+            "turns": points.tolist(),
+            "xy_m": metric.round(9).tolist(),
+        }
+        if world is not None and field is not None:
+            doc["world_axes"] = list(field.frame.world_axes)
+            doc["world"] = world.round(12).tolist()
+        return json.dumps(doc, indent=1) + "\n"
+    if fmt == "geojson":
+        xy = (metric if world is None else world).round(12 if world is not None else 9)
+        frame = (
+            "local metric: x along columns, y along rows, metres"
+            if field is None
+            else field.frame.describe()
+        )
+        line = {
+            "type": "Feature",
+            "geometry": {"type": "LineString", "coordinates": xy.tolist()},
+            "properties": {"kind": "turn points", "points": len(points), **extra},
+        }
+        collection: dict[str, Any] = {
+            "type": "FeatureCollection",
+            "properties": {"frame": frame, **_field_properties(field)},
+            "features": [line],
+        }
+        if field is not None and field.frame.crs not in (None, LONLAT):
+            collection["crs"] = {"type": "name", "properties": {"name": field.frame.crs}}
+        return json.dumps(collection) + "\n"
+    raise InputError(f"path format must be one of {', '.join(PATH_FORMATS)}, got {fmt!r}")
