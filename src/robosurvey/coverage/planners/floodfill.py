@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from robosurvey.coverage.planners.registry import PlanRequest, register
 from robosurvey.coverage.planners.starts import best_of_starts, corner_flip, strip_frame
-from robosurvey.coverage.planners.walks import Walk, ring_depth
+from robosurvey.coverage.planners.walks import MOVES, NO_HEADING, Walk, ring_depth
 
 __all__ = ["floodfill", "peel", "spiral"]
 
@@ -57,64 +57,70 @@ def peel(
 ) -> None:
     """Visit every free cell of the given rings (default all), ring by ring from the outside,
     each followed like a wall (see the module docstring). ``sense`` +1 (-1) makes the first
-    choice between two turns a left (right) turn, 0 the turn that hugs the outside."""
+    choice between two turns a left (right) turn, 0 the turn that hugs the outside.
+
+    The wall following runs on the walk's indices (one addition a move, see
+    :class:`~robosurvey.coverage.planners.walks.Walk`), the ring of every index read from one
+    padded copy of ``depth``."""
     if rings is None:
         rings = range(int(depth.max()) + 1)
+    flat = walk.padded(depth, fill=-1)
+    labels = flat.data
+    seen, visited = walk.seen_at, walk.visited_flat
     for k in rings:
-        ring = depth == k
-        cells = np.argwhere(ring)
-        left = int(np.count_nonzero(~walk.visited[cells[:, 0], cells[:, 1]]))
+        cells = np.flatnonzero(flat == k)
+        left = int(np.count_nonzero(~visited[cells]))
         while left:
-            nxt = _next_on_ring(walk, ring, depth, k, sense)
+            nxt = _next_on_ring(walk, labels, k, sense)
             if nxt is None:
-                cells = cells[~walk.visited[cells[:, 0], cells[:, 1]]]
-                near = np.abs(cells - np.array(walk.position)).sum(axis=1)
-                toward = [(int(r), int(c)) for r, c in cells[np.argsort(near)[:8]]]
-                walk.transfer(_unvisited_in(walk, ring), toward=toward)
-                left = int(np.count_nonzero(~walk.visited[cells[:, 0], cells[:, 1]]))
+                cells = cells[~visited[cells]]
+                rows, cols = np.divmod(cells, walk.width)
+                r, c = divmod(walk.at, walk.width)
+                near = np.abs(rows - r) + np.abs(cols - c)
+                toward = cells[np.argsort(near)[:8]].tolist()
+                walk.transfer(_unvisited_on(labels, seen, k), toward=toward)
+                left = int(np.count_nonzero(~visited[cells]))
             else:
-                walk.step(nxt)
+                walk.advance(nxt)
                 sense = 0
                 left -= 1
 
 
-def _unvisited_in(walk: Walk, region: NDArray[np.bool_]) -> Callable[[Cell], bool]:
-    """A transfer goal: an unvisited cell of ``region``."""
-    return lambda cell: bool(region[cell] and not walk.visited[cell])
+def _unvisited_on(labels: memoryview, seen: memoryview, k: int) -> Callable[[int], bool]:
+    """A transfer goal: an unvisited cell of ring ``k``."""
+    return lambda index: bool(labels[index] == k and not seen[index])
 
 
-def _next_on_ring(
-    walk: Walk, ring: NDArray[np.bool_], depth: NDArray[np.int64], k: int, sense: int
-) -> Cell | None:
-    """The next cell of the wall-following rule, or ``None`` when no unvisited ring cell is a
-    4-neighbour of the position."""
-    options = list(walk.unvisited_neighbours(walk.position, ring))
+def _next_on_ring(walk: Walk, labels: memoryview, k: int, sense: int) -> int | None:
+    """The next index of the wall-following rule, or ``None`` when no unvisited cell of ring
+    ``k`` is a 4-neighbour of the position."""
+    at, seen, heading = walk.at, walk.seen_at, walk.heading_index
+    options = [
+        m
+        for m, offset in enumerate(walk.offsets)
+        if labels[at + offset] == k and not seen[at + offset]
+    ]
     if not options:
         return None
-    if walk.heading is not None:
-        ahead = (walk.position[0] + walk.heading[0], walk.position[1] + walk.heading[1])
-        if ahead in options:
-            return ahead
+    if heading in options:
+        return at + walk.offsets[heading]
     if len(options) == 1:
-        return options[0]
-    if sense and walk.heading is not None:
-        (r, c), (hr, hc) = walk.position, walk.heading
+        return at + walk.offsets[options[0]]
+    if sense and heading != NO_HEADING:
+        hr, hc = MOVES[heading]
         # the cross product of heading and move, (row, col) axes: +1 for a left turn
-        return max(options, key=lambda cell: sense * (hc * (cell[0] - r) - hr * (cell[1] - c)))
-    return max(options, key=lambda cell: _outside_contacts(cell, depth, k))
+        move = max(options, key=lambda m: sense * (hc * MOVES[m][0] - hr * MOVES[m][1]))
+    else:
+        move = max(options, key=lambda m: _outside_contacts(at + walk.offsets[m], walk, labels, k))
+    return at + walk.offsets[move]
 
 
-def _outside_contacts(cell: Cell, depth: NDArray[np.int64], k: int) -> int:
+def _outside_contacts(index: int, walk: Walk, labels: memoryview, k: int) -> int:
     """How many of a cell's 8 neighbours are outside ring ``k``'s remaining space."""
-    r, c = cell
-    rows, cols = depth.shape
-    count = 0
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            nr, nc = r + dr, c + dc
-            if (dr or dc) and not (0 <= nr < rows and 0 <= nc < cols and depth[nr, nc] >= k):
-                count += 1
-    return count
+    width = walk.width
+    return sum(
+        labels[index + dr * width + dc] < k for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc
+    )
 
 
 def _floodfill_from(free: NDArray[np.bool_], start: Cell) -> NDArray[np.int64]:

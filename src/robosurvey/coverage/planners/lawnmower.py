@@ -101,7 +101,7 @@ def _lawnmower_from(free: NDArray[np.bool_], start: Cell) -> NDArray[np.int64]:
     nearest = min(corners, key=lambda c: abs(c[0] - start[0]) + abs(c[1] - start[1]))
     if nearest[0] == bottom[0] and bottom[0] != top[0]:
         first = first[::-1]
-    walk.transfer(lambda cell: cell == nearest)
+    walk.transfer_to(nearest)
     sweep_runs(walk, [first])
     sweep_runs(walk, cells)
     return walk.cells()

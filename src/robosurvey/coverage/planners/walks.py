@@ -11,7 +11,8 @@ cell and is as short as the free space allows).
 from __future__ import annotations
 
 import heapq
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Sequence
+from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,6 +20,8 @@ from numpy.typing import NDArray
 from robosurvey.errors import InputError, PathError
 
 __all__ = [
+    "MOVES",
+    "NO_HEADING",
     "Run",
     "Walk",
     "cells_from_turns",
@@ -32,7 +35,19 @@ Cell = tuple[int, int]
 Run = tuple[int, int, int]
 """A maximal free run of one row: ``(row, first column, last column)``, inclusive."""
 
-_MOVES = ((0, 1), (1, 0), (0, -1), (-1, 0))
+MOVES: Final = ((0, 1), (1, 0), (0, -1), (-1, 0))
+"""The four moves ``(drow, dcol)``, in the order every search tries them: east, south, west,
+north."""
+NO_HEADING: Final = 4
+"""The heading of a walk before its first move."""
+# turns between the heading before a move (a MOVES index, or NO_HEADING) and the move:
+# none straight on or at the start, two for a reversal, one otherwise
+_TURNS: Final = tuple(
+    tuple(0 if came in (k, NO_HEADING) else 2 if (came - k) % 4 == 2 else 1 for k in range(4))
+    for came in range(5)
+)
+_STEP: Final = 1 << 32  # one move in a packed cost (steps << 32 | turns)
+_LOW: Final = _STEP - 1
 
 
 def row_runs(mask: NDArray[np.bool_]) -> list[Run]:
@@ -156,6 +171,11 @@ def cells_from_turns(points: NDArray[np.int64]) -> NDArray[np.int64]:
 class Walk:
     """A walk under construction on a free mask: appended cells, visited cells, position.
 
+    The walk works on *indices*: cell ``(row, col)`` is ``(row + 1) * (cols + 2) + col + 1``
+    in the mask padded by one blocked cell on every side (:meth:`index`), so a move is one
+    addition and never leaves the grid. Its path is a growing ``int32``/``int64`` buffer of
+    indices (4 or 8 bytes a step), turned into cells once by :meth:`cells`.
+
     Parameters
     ----------
     free
@@ -166,117 +186,192 @@ class Walk:
 
     def __init__(self, free: NDArray[np.bool_], start: Cell) -> None:
         self.free = free
-        self.rows, self.cols = free.shape
-        self.visited = np.zeros(free.shape, dtype=bool)
-        self.pieces: list[NDArray[np.int64]] = []
-        self.position = (int(start[0]), int(start[1]))
-        self.heading: Cell | None = None
-        self.remaining = int(free.sum())
-        self._append(np.array([start], dtype=np.int64))
+        self.rows, self.cols = (int(n) for n in free.shape)
+        self.width: int = self.cols + 2
+        self._free = np.pad(free, 1)
+        self._seen = np.zeros(self._free.shape, dtype=bool)
+        self.visited = self._seen[1:-1, 1:-1]
+        """``(rows, cols)`` cells visited so far (a view the walk updates)."""
+        self.free_at = self._free.reshape(-1).data
+        """Whether each index is free (a flat view, fast to index one by one)."""
+        self.visited_flat = self._seen.reshape(-1)
+        """Whether each index has been visited (a flat view the walk updates)."""
+        self.seen_at = self.visited_flat.data
+        """:attr:`visited_flat` as a memoryview, fast to index one by one."""
+        self.offsets = (1, self.width, -1, -self.width)
+        """Index offset of each move of :data:`MOVES`."""
+        self._heading_of = {offset: k for k, offset in enumerate(self.offsets)}
+        self._dtype = np.int32 if self._free.size < 2**31 else np.int64
+        self._path = np.empty(1024, dtype=self._dtype)
+        self._length = 0
+        self.at = self.index(start)
+        """The index of the position."""
+        self.heading_index = NO_HEADING
+        """The last move (an index into :data:`MOVES`), :data:`NO_HEADING` before any."""
+        self.remaining = int(np.count_nonzero(free))
+        self.advance(self.at)
+        self.heading_index = NO_HEADING
 
-    def _append(self, cells: NDArray[np.int64]) -> None:
-        """Append a piece: a sweep, a shortest path or one cell, so no cell repeats in it."""
-        if len(cells) == 0:
+    def index(self, cell: Cell) -> int:
+        """The index of a cell."""
+        return (int(cell[0]) + 1) * self.width + int(cell[1]) + 1
+
+    def cell(self, index: int) -> Cell:
+        """The cell of an index."""
+        row, col = divmod(index, self.width)
+        return (row - 1, col - 1)
+
+    def padded(self, values: NDArray[np.int64], fill: int) -> NDArray[np.int32]:
+        """``values`` ``(rows, cols)`` as a flat ``int32`` array by index (``fill`` on the
+        border)."""
+        out = np.full(self._free.shape, fill, dtype=np.int32)
+        out[1:-1, 1:-1] = values
+        return out.reshape(-1)
+
+    @property
+    def position(self) -> Cell:
+        """The cell the walk is in."""
+        return self.cell(self.at)
+
+    @property
+    def heading(self) -> Cell | None:
+        """The last move ``(drow, dcol)``, ``None`` before the first."""
+        return None if self.heading_index == NO_HEADING else MOVES[self.heading_index]
+
+    @heading.setter
+    def heading(self, move: Cell | None) -> None:
+        self.heading_index = NO_HEADING if move is None else MOVES.index(move)
+
+    def advance(self, index: int) -> None:
+        """Move to ``index``, a 4-neighbour of the position (or the position itself at the
+        start)."""
+        if not self.seen_at[index]:
+            self.seen_at[index] = True
+            self.remaining -= 1
+        if self._length == len(self._path):
+            self._path = np.concatenate([self._path, np.empty_like(self._path)])
+        self._path[self._length] = index
+        self._length += 1
+        self.heading_index = self._heading_of.get(index - self.at, self.heading_index)
+        self.at = index
+
+    def _append(self, indices: NDArray[np.int64]) -> None:
+        """Append a piece of consecutive indices (a sweep or a shortest path, so no index
+        repeats in it)."""
+        n = len(indices)
+        if n == 0:
             return
-        self.pieces.append(cells)
-        new = ~self.visited[cells[:, 0], cells[:, 1]]
-        self.remaining -= int(np.count_nonzero(new))
-        self.visited[cells[:, 0], cells[:, 1]] = True
-        if len(self.pieces) > 1 or len(cells) > 1:
-            last = cells[-1] - (cells[-2] if len(cells) > 1 else self.pieces[-2][-1])
-            self.heading = (int(last[0]), int(last[1]))
-        self.position = (int(cells[-1, 0]), int(cells[-1, 1]))
+        seen = self.visited_flat
+        self.remaining -= int(np.count_nonzero(~seen[indices]))
+        seen[indices] = True
+        if self._length + n > len(self._path):
+            grown = np.empty(max(2 * len(self._path), self._length + n), dtype=self._dtype)
+            grown[: self._length] = self._path[: self._length]
+            self._path = grown
+        self._path[self._length : self._length + n] = indices
+        self._length += n
+        last = int(indices[-1])
+        before = int(indices[-2]) if n > 1 else self.at
+        self.heading_index = self._heading_of[last - before]
+        self.at = last
 
     def step(self, cell: Cell) -> None:
         """Move to a 4-neighbour of the position."""
-        self._append(np.array([cell], dtype=np.int64))
+        self.advance(self.index(cell))
 
     def sweep(self, row: int, first: int, last: int) -> None:
         """Walk row ``row`` from column ``first`` to ``last`` (inclusive), which must start
         at or next to the position; a start at the position itself is not repeated."""
         step = 1 if last >= first else -1
-        cols = np.arange(first, last + step, step, dtype=np.int64)
-        cells = np.stack([np.full(len(cols), row, dtype=np.int64), cols], axis=1)
-        if (row, first) == self.position:
-            cells = cells[1:]
-        self._append(cells)
+        base = (row + 1) * self.width + 1
+        indices = np.arange(base + first, base + last + step, step, dtype=np.int64)
+        if indices[0] == self.at:
+            indices = indices[1:]
+        self._append(indices)
 
     def go_to_run(self, run: Run) -> int:
         """Transfer to the nearer end of a run (by shortest path) and return the other end's
         column, so that ``sweep(row, end, other)`` follows."""
         row, a, b = run
-        ends = {(row, a), (row, b)}
-        reached = self.transfer(lambda cell: cell in ends, toward=[(row, a), (row, b)])
-        return b if reached[1] == a else a
+        ends = (self.index((row, a)), self.index((row, b)))
+        reached = self.transfer(lambda i: i in ends, toward=ends)
+        return b if self.cell(reached)[1] == a else a
 
-    def transfer(self, goal: Callable[[Cell], bool], *, toward: list[Cell] | None = None) -> Cell:
-        """Walk a shortest path through free cells to the nearest cell where ``goal`` holds
-        (nothing when the position already satisfies it); return that cell. ``toward`` lists
-        goal cells to steer by (A*: the search then finds a shortest path to the goal cells
-        nearest by the Manhattan distance, exploring far fewer cells on large maps)."""
-        if goal(self.position):
-            return self.position
+    def transfer_to(self, cell: Cell) -> None:
+        """Walk a shortest path to ``cell`` (breadth-first: no steering)."""
+        goal = self.index(cell)
+        self.transfer(lambda i: i == goal)
+
+    def transfer(self, goal: Callable[[int], bool], *, toward: Sequence[int] = ()) -> int:
+        """Walk a shortest path through free cells to the nearest index where ``goal`` holds
+        (nothing when the position already satisfies it); return that index. ``toward`` lists
+        goal indices to steer by (A*: the search then finds a shortest path to the goal
+        cells nearest by the Manhattan distance, exploring far fewer cells on large maps)."""
+        if goal(self.at):
+            return self.at
         path = self._search(goal, toward)
         self._append(np.array(path[1:], dtype=np.int64))
         return path[-1]
 
-    def _search(self, goal: Callable[[Cell], bool], toward: list[Cell] | None) -> list[Cell]:
-        """Shortest path from the position to the nearest goal cell, with the fewest turns
-        among the shortest (a reversal counts two): Dijkstra on (cell, heading) with the cost
-        ``(steps, turns)`` compared in that order; moves are tried in a fixed order, so the
-        walk is deterministic."""
-        free, rows, cols = self.free, self.rows, self.cols
-        start = self.position
-        heading = self.heading if self.heading is not None else (0, 0)
-        if toward:
-            targets = list(toward)
+    def _search(self, goal: Callable[[int], bool], toward: Sequence[int]) -> list[int]:
+        """Shortest path from the position to the nearest goal index, with the fewest turns
+        among the shortest (a reversal counts two): Dijkstra (A* with ``toward``) on (index,
+        heading) with the cost ``(steps, turns)`` compared in that order; moves are tried in
+        a fixed order and ties go to the state pushed first, so the walk is deterministic.
 
-            def estimate(cell: Cell) -> int:
-                return min(abs(cell[0] - r) + abs(cell[1] - c) for r, c in targets)
+        States are ``5 index + heading`` and costs ``steps * 2^32 + turns``, plain integers
+        (the search runs in Python; these keep each step to a few operations)."""
+        free, offsets, width = self.free_at, self.offsets, self.width
+        start = self.at
+        targets = [divmod(int(t), width) for t in toward]
 
-        else:
-
-            def estimate(cell: Cell) -> int:
+        def estimate(index: int) -> int:
+            if not targets:
                 return 0
+            r, c = divmod(index, width)
+            return min(abs(r - tr) + abs(c - tc) for tr, tc in targets)
 
-        best: dict[tuple[Cell, Cell], tuple[int, int]] = {(start, heading): (0, 0)}
-        parent: dict[tuple[Cell, Cell], tuple[Cell, Cell]] = {}
-        queue = [((estimate(start), 0), 0, start, heading)]
+        first = 5 * start + self.heading_index
+        best = {first: 0}
+        parent: dict[int, int] = {}
+        queue = [(estimate(start) << 32, 0, first)]
         order = 0
         while queue:
-            _, _, cell, came = heapq.heappop(queue)
-            cost = best[(cell, came)]
-            if cell != start and goal(cell):
-                path = [cell]
-                state = (cell, came)
+            priority, _, state = heapq.heappop(queue)
+            state = int(state)
+            cost = best[state]
+            index, came = divmod(state, 5)
+            if priority != ((cost >> 32) + estimate(index)) << 32 | (cost & _LOW):
+                continue  # a stale entry: the state was reached more cheaply since
+            if index != start and goal(index):
+                path = [index]
                 while state in parent:
                     state = parent[state]
-                    path.append(state[0])
+                    path.append(state // 5)
                 return path[::-1]
-            r, c = cell
-            for move in _MOVES:
-                nxt = (r + move[0], c + move[1])
-                if not (0 <= nxt[0] < rows and 0 <= nxt[1] < cols) or not free[nxt]:
+            turns_from = _TURNS[came]
+            for k in range(4):
+                nxt = index + offsets[k]
+                if not free[nxt]:
                     continue
-                turns = 0 if came in ((0, 0), move) else (2 if came == (-move[0], -move[1]) else 1)
-                new = (cost[0] + 1, cost[1] + turns)
-                if (nxt, move) not in best or new < best[(nxt, move)]:
-                    best[(nxt, move)] = new
-                    parent[(nxt, move)] = (cell, came)
+                new = cost + _STEP + turns_from[k]
+                key = 5 * nxt + k
+                old = best.get(key)
+                if old is None or new < old:
+                    best[key] = new
+                    parent[key] = state
                     order += 1
-                    priority = (new[0] + estimate(nxt), new[1])
-                    heapq.heappush(queue, (priority, order, nxt, move))
-        raise InputError(f"no free path from cell {start}: the free cells are not connected")
-
-    def unvisited_neighbours(self, cell: Cell, allowed: NDArray[np.bool_]) -> Iterable[Cell]:
-        """4-neighbours of ``cell`` where ``allowed`` holds that the walk has not visited."""
-        r, c = cell
-        for dr, dc in _MOVES:
-            nr, nc = r + dr, c + dc
-            inside = 0 <= nr < self.rows and 0 <= nc < self.cols
-            if inside and allowed[nr, nc] and not self.visited[nr, nc]:
-                yield (nr, nc)
+                    priority = ((new >> 32) + estimate(nxt)) << 32 | (new & _LOW)
+                    heapq.heappush(queue, (priority, order, key))
+        raise InputError(
+            f"no free path from cell {self.position}: the free cells are not connected"
+        )
 
     def cells(self) -> NDArray[np.int64]:
         """The walk as an ``(K, 2)`` int64 array of ``(row, col)``."""
-        return np.concatenate(self.pieces) if len(self.pieces) > 1 else self.pieces[0].copy()
+        out = np.empty((self._length, 2), dtype=np.int64)
+        path = self._path[: self._length]
+        np.floor_divide(path, self.width, out=out[:, 0], casting="unsafe")
+        np.remainder(path, self.width, out=out[:, 1], casting="unsafe")
+        out -= 1
+        return out
