@@ -13,8 +13,6 @@ most, else a shortest transfer to the nearest unvisited cell of the ring, then o
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 from numpy.typing import NDArray
 
@@ -66,7 +64,7 @@ def peel(
         rings = range(int(depth.max()) + 1)
     flat = walk.padded(depth, fill=-1)
     labels = flat.data
-    seen, visited = walk.seen_at, walk.visited_flat
+    visited = walk.visited_flat
     for k in rings:
         cells = np.flatnonzero(flat == k)
         left = int(np.count_nonzero(~visited[cells]))
@@ -74,21 +72,12 @@ def peel(
             nxt = _next_on_ring(walk, labels, k, sense)
             if nxt is None:
                 cells = cells[~visited[cells]]
-                rows, cols = np.divmod(cells, walk.width)
-                r, c = divmod(walk.at, walk.width)
-                near = np.abs(rows - r) + np.abs(cols - c)
-                toward = cells[np.argsort(near)[:8]].tolist()
-                walk.transfer(_unvisited_on(labels, seen, k), toward=toward)
+                walk.transfer(cells)
                 left = int(np.count_nonzero(~visited[cells]))
             else:
                 walk.advance(nxt)
                 sense = 0
                 left -= 1
-
-
-def _unvisited_on(labels: memoryview, seen: memoryview, k: int) -> Callable[[int], bool]:
-    """A transfer goal: an unvisited cell of ring ``k``."""
-    return lambda index: bool(labels[index] == k and not seen[index])
 
 
 def _next_on_ring(walk: Walk, labels: memoryview, k: int, sense: int) -> int | None:

@@ -11,7 +11,7 @@ cell and is as short as the free space allows).
 from __future__ import annotations
 
 import heapq
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import Final
 
 import numpy as np
@@ -22,6 +22,7 @@ from robosurvey.errors import InputError, PathError
 __all__ = [
     "MOVES",
     "NO_HEADING",
+    "STEER",
     "Run",
     "Walk",
     "cells_from_turns",
@@ -46,6 +47,8 @@ _TURNS: Final = tuple(
     tuple(0 if came in (k, NO_HEADING) else 2 if (came - k) % 4 == 2 else 1 for k in range(4))
     for came in range(5)
 )
+STEER: Final = 8
+"""Goals a transfer steers by at first (the nearest by Manhattan distance)."""
 _STEP: Final = 1 << 32  # one move in a packed cost (steps << 32 | turns)
 _LOW: Final = _STEP - 1
 
@@ -198,6 +201,9 @@ class Walk:
         """Whether each index has been visited (a flat view the walk updates)."""
         self.seen_at = self.visited_flat.data
         """:attr:`visited_flat` as a memoryview, fast to index one by one."""
+        self._marks = np.zeros(self._free.size, dtype=bool)
+        self.marks_at = self._marks.data
+        """Whether each index is a goal of the transfer under way."""
         self.offsets = (1, self.width, -1, -self.width)
         """Index offset of each move of :data:`MOVES`."""
         self._heading_of = {offset: k for k, offset in enumerate(self.offsets)}
@@ -293,62 +299,166 @@ class Walk:
         """Transfer to the nearer end of a run (by shortest path) and return the other end's
         column, so that ``sweep(row, end, other)`` follows."""
         row, a, b = run
-        ends = (self.index((row, a)), self.index((row, b)))
-        reached = self.transfer(lambda i: i in ends, toward=ends)
+        reached = self.transfer(np.array([self.index((row, a)), self.index((row, b))]))
         return b if self.cell(reached)[1] == a else a
 
     def transfer_to(self, cell: Cell) -> None:
-        """Walk a shortest path to ``cell`` (breadth-first: no steering)."""
-        goal = self.index(cell)
-        self.transfer(lambda i: i == goal)
+        """Walk a shortest path to ``cell``."""
+        self.transfer(np.array([self.index(cell)]))
 
-    def transfer(self, goal: Callable[[int], bool], *, toward: Sequence[int] = ()) -> int:
-        """Walk a shortest path through free cells to the nearest index where ``goal`` holds
-        (nothing when the position already satisfies it); return that index. ``toward`` lists
-        goal indices to steer by (A*: the search then finds a shortest path to the goal
-        cells nearest by the Manhattan distance, exploring far fewer cells on large maps)."""
-        if goal(self.at):
-            return self.at
-        path = self._search(goal, toward)
-        self._append(np.array(path[1:], dtype=np.int64))
-        return path[-1]
+    def transfer(self, goals: NDArray[np.int64]) -> int:
+        """Walk a shortest path through free cells to the nearest of ``goals`` (indices of free
+        cells), with the fewest turns among the shortest (a reversal counts two); nothing when
+        the position is one of them. Return the index reached.
 
-    def _search(self, goal: Callable[[int], bool], toward: Sequence[int]) -> list[int]:
-        """Shortest path from the position to the nearest goal index, with the fewest turns
-        among the shortest (a reversal counts two): Dijkstra (A* with ``toward``) on (index,
-        heading) with the cost ``(steps, turns)`` compared in that order; moves are tried in
-        a fixed order and ties go to the state pushed first, so the walk is deterministic.
+        A* (:meth:`_search`) first steers by the Manhattan distance to the :data:`STEER`
+        goals nearest that way, which on open ground explores little more than the path; it
+        reaches the nearest of those (or a nearer goal met on the way). When obstacles or
+        ties between many shortest paths make it expand more than ``16 d + 256`` states (d the
+        Manhattan estimate), the path is found instead by a dynamic program over the exact
+        distance to the nearest goal (:meth:`_fewest_turns`), one numpy pass per step."""
+        marks = self._marks
+        marks[goals] = True
+        try:
+            if self.marks_at[self.at]:
+                return self.at
+            r, c = divmod(self.at, self.width)
+            rows, cols = np.divmod(goals, self.width)
+            near = np.argsort(np.abs(rows - r) + np.abs(cols - c), kind="stable")[:STEER]
+            targets: list[tuple[int, int]] = list(
+                zip(rows[near].tolist(), cols[near].tolist(), strict=True)
+            )
+            width = self.width
+
+            def manhattan(index: int) -> int:
+                r, c = divmod(index, width)
+                least = width * width
+                for tr, tc in targets:
+                    d = abs(r - tr) + abs(c - tc)
+                    if d < least:
+                        least = d
+                return least
+
+            path = self._search(manhattan, budget=16 * manhattan(self.at) + 256)
+        finally:
+            marks[goals] = False
+        indices = (
+            np.array(path[1:], dtype=np.int64) if path is not None else self._fewest_turns(goals)
+        )
+        self._append(indices)
+        return int(indices[-1])
+
+    def _distances(self, goals: NDArray[np.int64]) -> NDArray[np.int32]:
+        """Moves from each index to the nearest goal, through free cells, breadth-first from
+        the goals until the position is reached (-1 beyond)."""
+        free = self._free.reshape(-1)
+        distance = np.full(free.shape, -1, dtype=np.int32)
+        offsets = np.array(self.offsets)
+        frontier = np.unique(goals)
+        distance[frontier] = 0
+        layer = 0
+        while distance[self.at] < 0:
+            if len(frontier) == 0:
+                raise InputError(
+                    f"no free path from cell {self.position}: the free cells are not connected"
+                )
+            layer += 1
+            near = (frontier[:, None] + offsets[None, :]).ravel()
+            near = near[free[near]]
+            frontier = np.unique(near[distance[near] < 0])
+            distance[frontier] = layer
+        return distance
+
+    def _fewest_turns(self, goals: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The indices after the position of a shortest path to the nearest goal with the
+        fewest turns among the shortest (ties: the first heading in :data:`MOVES` order, the
+        lowest goal index), by dynamic programming over the exact distances
+        (:meth:`_distances`), one numpy pass per step of the path.
+
+        A move from x to y is on a shortest path when the distance drops by one. Layer j holds
+        the cells j moves along such paths; ``turns[y, k]`` is the fewest turns of a path
+        that arrives in y by move k, which comes from ``x = y - offset_k`` alone, so each
+        layer is a minimum over the four headings of the layer before."""
+        distance = self._distances(goals)
+        offsets = np.array(self.offsets, dtype=np.int64)
+        table = np.array(_TURNS, dtype=np.int64)  # (5, 4): heading before, move
+        cells = np.array([self.at], dtype=np.int64)
+        turns = np.zeros((1, 4), dtype=np.int64)  # the first layer uses the walk's heading
+        previous: list[tuple[NDArray[np.int64], NDArray[np.int8]]] = []
+        first = True
+        left = int(distance[self.at])
+        while left > 0:
+            left -= 1
+            reached, costs, froms = [], [], []
+            for k in range(4):
+                nxt = cells + offsets[k]
+                on = distance[nxt] == left
+                if first:
+                    cost = np.full(len(cells), table[self.heading_index, k])
+                    came = np.full(len(cells), NO_HEADING, dtype=np.int8)
+                else:
+                    options = turns + table[:4, k][None, :]
+                    came = np.argmin(options, axis=1).astype(np.int8)
+                    cost = np.take_along_axis(options, came[:, None].astype(np.int64), 1)[:, 0]
+                reached.append(nxt[on])
+                costs.append(cost[on])
+                froms.append(came[on])
+            following = np.unique(np.concatenate(reached))
+            new = np.full((len(following), 4), np.iinfo(np.int64).max // 4, dtype=np.int64)
+            came_from = np.full((len(following), 4), -1, dtype=np.int8)
+            for k in range(4):
+                slot = np.searchsorted(following, reached[k])
+                new[slot, k] = costs[k]
+                came_from[slot, k] = froms[k]
+            previous.append((following, came_from))
+            cells, turns, first = following, new, False
+        flat = int(np.argmin(turns))  # cells ascending, then headings in MOVES order
+        where, move = divmod(flat, 4)
+        index = int(cells[where])
+        path = [index]
+        for layer in range(len(previous) - 1, 0, -1):
+            following, came_from = previous[layer]
+            slot = int(np.searchsorted(following, index))
+            before = int(came_from[slot, move])
+            index -= int(offsets[move])
+            move = before
+            path.append(index)
+        return np.array(path[::-1], dtype=np.int64)
+
+    def _search(self, estimate: Callable[[int], int], *, budget: int) -> list[int] | None:
+        """Shortest path from the position to the nearest marked goal, with the fewest turns
+        among the shortest (a reversal counts two): A* on (index, heading) with the cost
+        ``(steps, turns)`` compared in that order and ``estimate`` (a consistent lower bound
+        on the steps to a goal) added to the steps. Among equal priorities the deeper state
+        goes first, then the one pushed first, so the walk is deterministic. ``None`` when
+        more than ``budget`` states are expanded.
 
         States are ``5 index + heading`` and costs ``steps * 2^32 + turns``, plain integers
         (the search runs in Python; these keep each step to a few operations)."""
-        free, offsets, width = self.free_at, self.offsets, self.width
+        free, goal, offsets = self.free_at, self.marks_at, self.offsets
         start = self.at
-        targets = [divmod(int(t), width) for t in toward]
-
-        def estimate(index: int) -> int:
-            if not targets:
-                return 0
-            r, c = divmod(index, width)
-            return min(abs(r - tr) + abs(c - tc) for tr, tc in targets)
-
         first = 5 * start + self.heading_index
         best = {first: 0}
         parent: dict[int, int] = {}
-        queue = [(estimate(start) << 32, 0, first)]
+        queue = [(estimate(start) << 32, 0, 0, first)]
         order = 0
+        expanded = 0
         while queue:
-            priority, _, state = heapq.heappop(queue)
+            priority, _, _, state = heapq.heappop(queue)
             state = int(state)
             cost = best[state]
             index, came = divmod(state, 5)
             if priority != ((cost >> 32) + estimate(index)) << 32 | (cost & _LOW):
                 continue  # a stale entry: the state was reached more cheaply since
-            if index != start and goal(index):
+            if index != start and goal[index]:
                 path = [index]
                 while state in parent:
                     state = parent[state]
                     path.append(state // 5)
                 return path[::-1]
+            expanded += 1
+            if expanded > budget:
+                return None
             turns_from = _TURNS[came]
             for k in range(4):
                 nxt = index + offsets[k]
@@ -362,7 +472,7 @@ class Walk:
                     parent[key] = state
                     order += 1
                     priority = ((new >> 32) + estimate(nxt)) << 32 | (new & _LOW)
-                    heapq.heappush(queue, (priority, order, key))
+                    heapq.heappush(queue, (priority, -(new >> 32), order, key))
         raise InputError(
             f"no free path from cell {self.position}: the free cells are not connected"
         )
