@@ -68,7 +68,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 
     summary = sub.add_parser(
         "summary",
-        help="tables per axis with 95 % confidence intervals, and figures",
+        help="tables per axis with 95 %% confidence intervals, and figures",
         description="Read the results folder of a campaign and print, for every axis, the mean "
         "of the study's headline figures at each value with a 95 % confidence interval, and "
         "the failed cases.",

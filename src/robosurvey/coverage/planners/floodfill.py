@@ -13,6 +13,8 @@ most, else a shortest transfer to the nearest unvisited cell of the ring, then o
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -72,12 +74,20 @@ def peel(
             nxt = _next_on_ring(walk, labels, k, sense)
             if nxt is None:
                 cells = cells[~visited[cells]]
-                walk.transfer(cells)
+                walk.transfer(
+                    _unvisited_on(labels, walk.seen_at, k),
+                    lambda cells=cells: cells,  # type: ignore[misc]
+                )
                 left = int(np.count_nonzero(~visited[cells]))
             else:
                 walk.advance(nxt)
                 sense = 0
                 left -= 1
+
+
+def _unvisited_on(labels: memoryview, seen: memoryview, k: int) -> Callable[[int], bool]:
+    """A transfer's goal: an unvisited cell of ring ``k``."""
+    return lambda index: bool(labels[index] == k and not seen[index])
 
 
 def _next_on_ring(walk: Walk, labels: memoryview, k: int, sense: int) -> int | None:

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from robosurvey.errors import InputError, PathError
 
 __all__ = [
+    "LOCAL",
     "MOVES",
     "NO_HEADING",
     "STEER",
@@ -33,6 +34,8 @@ __all__ = [
 ]
 
 Cell = tuple[int, int]
+Estimate = Callable[[int, int], int]
+"""A search's estimate of the rest of a path from ``(index, heading)``, packed as a cost."""
 Run = tuple[int, int, int]
 """A maximal free run of one row: ``(row, first column, last column)``, inclusive."""
 
@@ -47,10 +50,13 @@ _TURNS: Final = tuple(
     tuple(0 if came in (k, NO_HEADING) else 2 if (came - k) % 4 == 2 else 1 for k in range(4))
     for came in range(5)
 )
+LOCAL: Final = 64
+"""States a transfer's first search (unsteered) expands: enough for goals a few moves away."""
+STEERED: Final = 4
+"""States per move of the estimate that the steered search may expand (plus 64 moves' worth)."""
 STEER: Final = 8
-"""Goals a transfer steers by at first (the nearest by Manhattan distance)."""
+"""Goals a transfer's second search steers by (the nearest by Manhattan distance)."""
 _STEP: Final = 1 << 32  # one move in a packed cost (steps << 32 | turns)
-_LOW: Final = _STEP - 1
 
 
 def row_runs(mask: NDArray[np.bool_]) -> list[Run]:
@@ -201,9 +207,6 @@ class Walk:
         """Whether each index has been visited (a flat view the walk updates)."""
         self.seen_at = self.visited_flat.data
         """:attr:`visited_flat` as a memoryview, fast to index one by one."""
-        self._marks = np.zeros(self._free.size, dtype=bool)
-        self.marks_at = self._marks.data
-        """Whether each index is a goal of the transfer under way."""
         self.offsets = (1, self.width, -1, -self.width)
         """Index offset of each move of :data:`MOVES`."""
         self._heading_of = {offset: k for k, offset in enumerate(self.offsets)}
@@ -299,158 +302,145 @@ class Walk:
         """Transfer to the nearer end of a run (by shortest path) and return the other end's
         column, so that ``sweep(row, end, other)`` follows."""
         row, a, b = run
-        reached = self.transfer(np.array([self.index((row, a)), self.index((row, b))]))
+        ends = (self.index((row, a)), self.index((row, b)))
+        reached = self.transfer(ends.__contains__, lambda: np.array(ends, dtype=np.int64))
         return b if self.cell(reached)[1] == a else a
 
     def transfer_to(self, cell: Cell) -> None:
         """Walk a shortest path to ``cell``."""
-        self.transfer(np.array([self.index(cell)]))
+        end = self.index(cell)
+        self.transfer(end.__eq__, lambda: np.array([end], dtype=np.int64))
 
-    def transfer(self, goals: NDArray[np.int64]) -> int:
-        """Walk a shortest path through free cells to the nearest of ``goals`` (indices of free
-        cells), with the fewest turns among the shortest (a reversal counts two); nothing when
-        the position is one of them. Return the index reached.
+    def transfer(self, goal: Callable[[int], bool], goals: Callable[[], NDArray[np.int64]]) -> int:
+        """Walk a shortest path through free cells to the nearest goal, with the fewest turns
+        among the shortest (a reversal counts two); nothing when the position is a goal.
+        Return the index reached.
 
-        A* (:meth:`_search`) first steers by the Manhattan distance to the :data:`STEER`
-        goals nearest that way, which on open ground explores little more than the path; it
-        reaches the nearest of those (or a nearer goal met on the way). When obstacles or
-        ties between many shortest paths make it expand more than ``16 d + 256`` states (d the
-        Manhattan estimate), the path is found instead by a dynamic program over the exact
-        distance to the nearest goal (:meth:`_fewest_turns`), one numpy pass per step."""
-        marks = self._marks
-        marks[goals] = True
-        try:
-            if self.marks_at[self.at]:
-                return self.at
+        ``goal(index)`` tells whether an index is a goal; ``goals()`` lists them all (indices
+        of free cells), and is called only when no goal is near. Three searches, each taken
+        only when the one before gives up:
+
+        1. A* with no estimate (Dijkstra), up to :data:`LOCAL` states: exact, for the goals a
+           few moves away (most transfers: a ring that continues diagonally, the next strip);
+        2. A* steered by the Manhattan distance to the box around the :data:`STEER` goals
+           nearest that way, up to ``4 d + 256`` states (d that distance at the start): on
+           open ground it expands little more than the path, and it reaches the nearest of
+           those goals (or a nearer goal met on the way);
+        3. a dynamic program over the exact distance to the nearest goal
+           (:meth:`_fewest_turns`), one numpy pass per step of the path: when obstacles, or
+           ties between many shortest paths, make A* expand too much.
+        """
+        if goal(self.at):
+            return self.at
+        path = self._search(goal, _nothing, budget=LOCAL)
+        if path is None:
+            every = goals()
             r, c = divmod(self.at, self.width)
-            rows, cols = np.divmod(goals, self.width)
-            near = np.argsort(np.abs(rows - r) + np.abs(cols - c), kind="stable")[:STEER]
-            targets: list[tuple[int, int]] = list(
-                zip(rows[near].tolist(), cols[near].tolist(), strict=True)
+            rows, cols = np.divmod(every, self.width)
+            if len(every) > STEER:
+                near = np.argpartition(np.abs(rows - r) + np.abs(cols - c), STEER)[:STEER]
+                rows, cols = rows[near], cols[near]
+            box = (int(rows.min()), int(rows.max()), int(cols.min()), int(cols.max()))
+            path = self._search(
+                goal,
+                _to_box(box, self.width),
+                budget=STEERED * ((_to_box(box, self.width)(self.at, 0) >> 32) + 64),
             )
-            width = self.width
+            if path is None:
+                indices = self._fewest_turns(every)
+                self._append(indices)
+                return int(indices[-1])
+        self._append(np.array(path[1:], dtype=np.int64))
+        return path[-1]
 
-            def manhattan(index: int) -> int:
-                r, c = divmod(index, width)
-                least = width * width
-                for tr, tc in targets:
-                    d = abs(r - tr) + abs(c - tc)
-                    if d < least:
-                        least = d
-                return least
+    def _fewest_turns(self, goals: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The indices after the position of a shortest path to the nearest of ``goals``, with
+        the fewest turns among the shortest (ties: the first move in :data:`MOVES` order).
 
-            path = self._search(manhattan, budget=16 * manhattan(self.at) + 256)
-        finally:
-            marks[goals] = False
-        indices = (
-            np.array(path[1:], dtype=np.int64) if path is not None else self._fewest_turns(goals)
-        )
-        self._append(indices)
-        return int(indices[-1])
+        Two numpy passes, one array operation per layer of cells:
 
-    def _distances(self, goals: NDArray[np.int64]) -> NDArray[np.int32]:
-        """Moves from each index to the nearest goal, through free cells, breadth-first from
-        the goals until the position is reached (-1 beyond)."""
+        1. breadth-first from the position until a layer holds a goal: ``depth`` of every
+           cell up to there; that layer's goals are the nearest, L moves away;
+        2. back from those goals over the moves that go one layer deeper (the shortest
+           paths), ``rest[x, h]``: the fewest turns from x, arrived by heading h, to a
+           nearest goal (0 at the goals). With ``ahead[x, k] = rest[x + offset_k, k]`` for
+           the moves k on a shortest path, ``rest[x, h]`` is the least over k of the turn
+           from h to k plus ``ahead[x, k]``; the best k is kept to trace the path forward.
+
+        Raises
+        ------
+        InputError
+            No goal can be reached.
+        """
         free = self._free.reshape(-1)
-        distance = np.full(free.shape, -1, dtype=np.int32)
-        offsets = np.array(self.offsets)
-        frontier = np.unique(goals)
-        distance[frontier] = 0
-        layer = 0
-        while distance[self.at] < 0:
-            if len(frontier) == 0:
+        wanted = np.zeros(free.size, dtype=bool)
+        wanted[goals] = True
+        depth = np.full(free.size, -1, dtype=np.int32)
+        depth[self.at] = 0
+        offsets = np.array(self.offsets, dtype=np.int64)
+        layers = [np.array([self.at], dtype=np.int64)]
+        while not wanted[layers[-1]].any():
+            near = (layers[-1][:, None] + offsets[None, :]).ravel()
+            near = near[free[near]]
+            near = np.unique(near[depth[near] < 0])
+            if len(near) == 0:
                 raise InputError(
                     f"no free path from cell {self.position}: the free cells are not connected"
                 )
-            layer += 1
-            near = (frontier[:, None] + offsets[None, :]).ravel()
-            near = near[free[near]]
-            frontier = np.unique(near[distance[near] < 0])
-            distance[frontier] = layer
-        return distance
-
-    def _fewest_turns(self, goals: NDArray[np.int64]) -> NDArray[np.int64]:
-        """The indices after the position of a shortest path to the nearest goal with the
-        fewest turns among the shortest (ties: the first heading in :data:`MOVES` order, the
-        lowest goal index), by dynamic programming over the exact distances
-        (:meth:`_distances`), one numpy pass per step of the path.
-
-        A move from x to y is on a shortest path when the distance drops by one. Layer j holds
-        the cells j moves along such paths; ``turns[y, k]`` is the fewest turns of a path
-        that arrives in y by move k, which comes from ``x = y - offset_k`` alone, so each
-        layer is a minimum over the four headings of the layer before."""
-        distance = self._distances(goals)
-        offsets = np.array(self.offsets, dtype=np.int64)
-        table = np.array(_TURNS, dtype=np.int64)  # (5, 4): heading before, move
-        cells = np.array([self.at], dtype=np.int64)
-        turns = np.zeros((1, 4), dtype=np.int64)  # the first layer uses the walk's heading
-        previous: list[tuple[NDArray[np.int64], NDArray[np.int8]]] = []
-        first = True
-        left = int(distance[self.at])
-        while left > 0:
-            left -= 1
-            reached, costs, froms = [], [], []
-            for k in range(4):
-                nxt = cells + offsets[k]
-                on = distance[nxt] == left
-                if first:
-                    cost = np.full(len(cells), table[self.heading_index, k])
-                    came = np.full(len(cells), NO_HEADING, dtype=np.int8)
-                else:
-                    options = turns + table[:4, k][None, :]
-                    came = np.argmin(options, axis=1).astype(np.int8)
-                    cost = np.take_along_axis(options, came[:, None].astype(np.int64), 1)[:, 0]
-                reached.append(nxt[on])
-                costs.append(cost[on])
-                froms.append(came[on])
-            following = np.unique(np.concatenate(reached))
-            new = np.full((len(following), 4), np.iinfo(np.int64).max // 4, dtype=np.int64)
-            came_from = np.full((len(following), 4), -1, dtype=np.int8)
-            for k in range(4):
-                slot = np.searchsorted(following, reached[k])
-                new[slot, k] = costs[k]
-                came_from[slot, k] = froms[k]
-            previous.append((following, came_from))
-            cells, turns, first = following, new, False
-        flat = int(np.argmin(turns))  # cells ascending, then headings in MOVES order
-        where, move = divmod(flat, 4)
-        index = int(cells[where])
-        path = [index]
-        for layer in range(len(previous) - 1, 0, -1):
-            following, came_from = previous[layer]
-            slot = int(np.searchsorted(following, index))
-            before = int(came_from[slot, move])
-            index -= int(offsets[move])
-            move = before
+            depth[near] = len(layers)
+            layers.append(near)
+        turn = np.array(_TURNS, dtype=np.int64)  # (heading before, move); row 4: no heading
+        never = np.iinfo(np.int64).max // 4
+        choice = np.zeros(5 * free.size, dtype=np.int8)  # the best move from (x, heading)
+        cells = layers[-1][wanted[layers[-1]]]
+        rest = np.zeros((len(cells), 5), dtype=np.int64)
+        for layer in range(len(layers) - 2, -1, -1):
+            back = (cells[:, None] - offsets[None, :]).ravel()  # x = y - offset_k, k fastest
+            on = depth[back] == layer
+            moves = np.tile(np.arange(4), len(cells))[on]
+            ahead_turns = rest[on.nonzero()[0] // 4, moves]
+            before, slot = np.unique(back[on], return_inverse=True)
+            ahead = np.full((len(before), 4), never, dtype=np.int64)
+            ahead[slot, moves] = ahead_turns
+            options = turn[None, :, :] + ahead[:, None, :]  # (x, heading before, move)
+            best = np.argmin(options, axis=2)
+            rest = np.take_along_axis(options, best[:, :, None], axis=2)[:, :, 0]
+            choice[5 * before[:, None] + np.arange(5)[None, :]] = best
+            cells = before
+        path = []
+        index, heading = self.at, self.heading_index
+        while not wanted[index] or index == self.at:
+            heading = int(choice[5 * index + heading])
+            index += int(offsets[heading])
             path.append(index)
-        return np.array(path[::-1], dtype=np.int64)
+        return np.array(path, dtype=np.int64)
 
-    def _search(self, estimate: Callable[[int], int], *, budget: int) -> list[int] | None:
-        """Shortest path from the position to the nearest marked goal, with the fewest turns
+    def _search(
+        self, goal: Callable[[int], bool], estimate: Estimate, *, budget: int
+    ) -> list[int] | None:
+        """Shortest path from the position to the nearest goal, with the fewest turns
         among the shortest (a reversal counts two): A* on (index, heading) with the cost
-        ``(steps, turns)`` compared in that order and ``estimate`` (a consistent lower bound
-        on the steps to a goal) added to the steps. Among equal priorities the deeper state
-        goes first, then the one pushed first, so the walk is deterministic. ``None`` when
-        more than ``budget`` states are expanded.
+        ``(steps, turns)`` compared in that order, plus ``estimate(index, heading)``, a
+        lower bound on the rest that is consistent in that order. Among equal priorities the
+        deeper state goes first, then the one pushed first, so the walk is deterministic.
+        ``None`` when more than ``budget`` states are expanded.
 
         States are ``5 index + heading`` and costs ``steps * 2^32 + turns``, plain integers
         (the search runs in Python; these keep each step to a few operations)."""
-        free, goal, offsets = self.free_at, self.marks_at, self.offsets
+        free, offsets = self.free_at, self.offsets
         start = self.at
         first = 5 * start + self.heading_index
         best = {first: 0}
         parent: dict[int, int] = {}
-        queue = [(estimate(start) << 32, 0, 0, first)]
+        queue = [(estimate(start, self.heading_index), 0, 0, first, 0)]
         order = 0
         expanded = 0
         while queue:
-            priority, _, _, state = heapq.heappop(queue)
-            state = int(state)
-            cost = best[state]
-            index, came = divmod(state, 5)
-            if priority != ((cost >> 32) + estimate(index)) << 32 | (cost & _LOW):
+            _, _, _, state, cost = heapq.heappop(queue)
+            if best[state] != cost:
                 continue  # a stale entry: the state was reached more cheaply since
-            if index != start and goal[index]:
+            index, came = divmod(state, 5)
+            if index != start and goal(index):
                 path = [index]
                 while state in parent:
                     state = parent[state]
@@ -471,8 +461,8 @@ class Walk:
                     best[key] = new
                     parent[key] = state
                     order += 1
-                    priority = ((new >> 32) + estimate(nxt)) << 32 | (new & _LOW)
-                    heapq.heappush(queue, (priority, -(new >> 32), order, key))
+                    priority = new + estimate(nxt, k)
+                    heapq.heappush(queue, (priority, -(new >> 32), order, key, new))
         raise InputError(
             f"no free path from cell {self.position}: the free cells are not connected"
         )
@@ -485,3 +475,37 @@ class Walk:
         np.remainder(path, self.width, out=out[:, 1], casting="unsafe")
         out -= 1
         return out
+
+
+def _nothing(index: int, heading: int) -> int:
+    """The estimate of an unsteered search."""
+    return 0
+
+
+def _to_box(box: tuple[int, int, int, int], width: int) -> Estimate:
+    """The estimate steering toward the box ``(row0, row1, col0, col1)`` of cells, packed as
+    a cost (``steps << 32 | turns``): the Manhattan distance to the box, and the fewest turns
+    of a path that long from the heading (none when the box is straight ahead, one when it
+    lies to one side or ahead and to one side, two when behind; a first move is free).
+
+    Both bound what any goal inside the box costs, and neither drops by more than what a
+    move toward the box costs (a move away adds a step), so A* with it is exact."""
+    r0, r1, c0, c1 = box
+
+    def estimate(index: int, heading: int) -> int:
+        r, c = divmod(index, width)
+        # the moves the box needs: south (1) or north (3), east (0) or west (2); -1 for none
+        down, across = (1, r0 - r) if r < r0 else (3, r - r1) if r > r1 else (-1, 0)
+        side, along = (0, c0 - c) if c < c0 else (2, c - c1) if c > c1 else (-1, 0)
+        steps = across + along
+        if down < 0 or side < 0:
+            need = side if down < 0 else down
+            if need < 0 or heading in (need, NO_HEADING):
+                turns = 0
+            else:
+                turns = 2 if (heading - need) % 4 == 2 else 1
+        else:
+            turns = 1 if heading in (down, side, NO_HEADING) else 2
+        return steps << 32 | turns
+
+    return estimate
