@@ -8,7 +8,7 @@ from robosurvey.coverage.grid import Grid, Target, check_cells
 from robosurvey.coverage.planners import PLANNERS, PlanRequest, plan
 from robosurvey.coverage.planners.floodfill import peel, spiral
 from robosurvey.coverage.planners.lawnmower import boustrophedon, decompose, sweep_runs, sweeps
-from robosurvey.coverage.planners.walks import Walk, components, ring_depth
+from robosurvey.coverage.planners.walks import MOVES, STEER, Walk, _to_box, components, ring_depth
 from robosurvey.errors import InputError, UnknownNameError
 
 OBJECTS = [
@@ -198,3 +198,93 @@ def test_probabilistic_is_within_one_percent_of_the_exact_optimum_on_small_grids
         assert value >= best - 1e-9
         worst = max(worst, value / best - 1)
     assert worst <= 0.01
+
+
+def fewest_turns_reference(free, start, heading, goals):
+    """(steps, turns) of the best path to the nearest goal: plain Dijkstra on (cell, heading)
+    with the cost (steps, turns), a reversal two turns; heading None before any move."""
+    import heapq
+
+    moves = [(0, 1), (1, 0), (0, -1), (-1, 0)]
+    best = {(start, heading): (0, 0)}
+    queue = [((0, 0), start, heading)]
+    while queue:
+        cost, cell, came = heapq.heappop(queue)
+        if cost != best[(cell, came)]:
+            continue
+        if cell != start and cell in goals:
+            return cost
+        for k, (dr, dc) in enumerate(moves):
+            nxt = (cell[0] + dr, cell[1] + dc)
+            if not (0 <= nxt[0] < free.shape[0] and 0 <= nxt[1] < free.shape[1]):
+                continue
+            if not free[nxt]:
+                continue
+            turn = 0 if came in (None, k) else 2 if (came - k) % 4 == 2 else 1
+            new = (cost[0] + 1, cost[1] + turn)
+            if new < best.get((nxt, k), (np.inf, np.inf)):
+                best[(nxt, k)] = new
+                heapq.heappush(queue, (new, nxt, k))
+    raise AssertionError("no goal reachable")
+
+
+def path_cost(walk, start_index, heading, indices):
+    """(steps, turns) of a path of walk indices from start_index, checking its moves."""
+    turns, came = 0, heading
+    for a, b in zip([start_index, *indices[:-1]], indices, strict=True):
+        assert walk.free_at[b], "a transfer enters a blocked cell"
+        k = walk.offsets.index(b - a)  # raises unless a 4-neighbour move
+        turns += 0 if came in (None, k) else 2 if (came - k) % 4 == 2 else 1
+        came = k
+    return (len(indices), turns)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    case=connected_masks(max_side=11),
+    heading=st.sampled_from([None, 0, 1, 2, 3]),
+    picks=st.lists(st.integers(0, 10**6), min_size=1, max_size=STEER),
+)
+def test_every_transfer_search_finds_a_shortest_path_with_the_fewest_turns(case, heading, picks):
+    free, start = case
+    cells = [tuple(int(v) for v in c) for c in np.argwhere(free)]
+    goals = {cells[p % len(cells)] for p in picks} - {start}
+    if not goals:
+        return
+    reference = fewest_turns_reference(free, start, heading, goals)
+    walk = Walk(free, start)
+    walk.heading = None if heading is None else MOVES[heading]
+    at = walk.at
+    indices = np.array(sorted(walk.index(g) for g in goals))
+    # the dynamic program alone, the exact A* alone, and the transfer that chains them
+    found = walk._fewest_turns(indices).tolist()
+    assert walk.cell(found[-1]) in goals
+    assert path_cost(walk, at, heading, found) == reference
+    rows, cols = np.divmod(indices, walk.width)
+    box = _to_box((rows.min(), rows.max(), cols.min(), cols.max()), walk.width)
+    searched = walk._search(set(indices.tolist()).__contains__, box, budget=10**9)
+    assert path_cost(walk, at, heading, searched[1:]) == reference
+    reached = walk.transfer(set(indices.tolist()).__contains__, lambda: indices)
+    assert walk.cell(reached) in goals
+    walked = [walk.index(tuple(c)) for c in walk.cells()[1:].tolist()]
+    assert path_cost(walk, at, heading, walked) == reference
+
+
+def test_the_steering_estimate_is_consistent_and_zero_in_its_box():
+    # consistency, move by move: estimate(x, h) <= cost of the move + estimate(y, move),
+    # costs packed as steps << 32 | turns (so integer order is the (steps, turns) order);
+    # rows and columns are those of the walk's indices: index = row * width + col, and the
+    # cells tried lie one in from the edge of a 9 x 9 board so no move wraps to another row
+    width = 9
+    for box in [(3, 3, 4, 4), (2, 5, 1, 3), (1, 7, 6, 6), (4, 4, 1, 7), (1, 1, 1, 1)]:
+        estimate = _to_box(box, width)
+        for r in range(1, 8):
+            for c in range(1, 8):
+                index = r * width + c
+                for heading in range(5):
+                    here = estimate(index, heading)
+                    inside = box[0] <= r <= box[1] and box[2] <= c <= box[3]
+                    assert (here == 0) == inside
+                    for k, offset in enumerate((1, width, -1, -width)):
+                        turn = 0 if heading in (k, 4) else 2 if (heading - k) % 4 == 2 else 1
+                        assert here <= (1 << 32 | turn) + estimate(index + offset, k)

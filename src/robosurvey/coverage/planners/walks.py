@@ -359,8 +359,12 @@ class Walk:
 
         Two numpy passes, one array operation per layer of cells:
 
-        1. breadth-first from the position until a layer holds a goal: ``depth`` of every
-           cell up to there; that layer's goals are the nearest, L moves away;
+        1. breadth-first from the position until a layer holds a goal (:meth:`_layers`):
+           ``depth`` of every cell up to there; that layer's goals are the nearest, L moves
+           away. It first tries the moves away from the position inside the box around it
+           and the goals nearest by Manhattan distance d: when a goal is reached in d such
+           moves, the shortest paths are exactly these monotone paths, and the box is a
+           quarter of the disk a breadth-first search of radius d covers;
         2. back from those goals over the moves that go one layer deeper (the shortest
            paths), ``rest[x, h]``: the fewest turns from x, arrived by heading h, to a
            nearest goal (0 at the goals). With ``ahead[x, k] = rest[x + offset_k, k]`` for
@@ -375,37 +379,37 @@ class Walk:
         free = self._free.reshape(-1)
         wanted = np.zeros(free.size, dtype=bool)
         wanted[goals] = True
-        depth = np.full(free.size, -1, dtype=np.int32)
-        depth[self.at] = 0
+        r, c = divmod(self.at, self.width)
+        rows, cols = np.divmod(goals, self.width)
+        manhattan = np.abs(rows - r) + np.abs(cols - c)
+        nearest = manhattan == manhattan.min()
+        box = (
+            min(r, int(rows[nearest].min())),
+            max(r, int(rows[nearest].max())),
+            min(c, int(cols[nearest].min())),
+            max(c, int(cols[nearest].max())),
+        )
+        found = self._layers(wanted, box, int(manhattan.min()))
+        found = found or self._layers(wanted, None, 0)
+        assert found is not None  # without a box the search reaches a goal or raises
+        layers, depth = found
         offsets = np.array(self.offsets, dtype=np.int64)
-        layers = [np.array([self.at], dtype=np.int64)]
-        while not wanted[layers[-1]].any():
-            near = (layers[-1][:, None] + offsets[None, :]).ravel()
-            near = near[free[near]]
-            near = np.unique(near[depth[near] < 0])
-            if len(near) == 0:
-                raise InputError(
-                    f"no free path from cell {self.position}: the free cells are not connected"
-                )
-            depth[near] = len(layers)
-            layers.append(near)
         turn = np.array(_TURNS, dtype=np.int64)  # (heading before, move); row 4: no heading
         never = np.iinfo(np.int64).max // 4
         choice = np.zeros(5 * free.size, dtype=np.int8)  # the best move from (x, heading)
         cells = layers[-1][wanted[layers[-1]]]
         rest = np.zeros((len(cells), 5), dtype=np.int64)
+        headings = np.arange(5)
         for layer in range(len(layers) - 2, -1, -1):
             back = (cells[:, None] - offsets[None, :]).ravel()  # x = y - offset_k, k fastest
-            on = depth[back] == layer
-            moves = np.tile(np.arange(4), len(cells))[on]
-            ahead_turns = rest[on.nonzero()[0] // 4, moves]
+            on = np.flatnonzero(depth[back] == layer)
+            moves = on % 4
             before, slot = np.unique(back[on], return_inverse=True)
             ahead = np.full((len(before), 4), never, dtype=np.int64)
-            ahead[slot, moves] = ahead_turns
+            ahead[slot, moves] = rest[on // 4, moves]
             options = turn[None, :, :] + ahead[:, None, :]  # (x, heading before, move)
-            best = np.argmin(options, axis=2)
-            rest = np.take_along_axis(options, best[:, :, None], axis=2)[:, :, 0]
-            choice[5 * before[:, None] + np.arange(5)[None, :]] = best
+            rest = options.min(axis=2)
+            choice[5 * before[:, None] + headings[None, :]] = options.argmin(axis=2)
             cells = before
         path = []
         index, heading = self.at, self.heading_index
@@ -414,6 +418,47 @@ class Walk:
             index += int(offsets[heading])
             path.append(index)
         return np.array(path, dtype=np.int64)
+
+    def _layers(
+        self, wanted: NDArray[np.bool_], box: tuple[int, int, int, int] | None, moves: int
+    ) -> tuple[list[NDArray[np.int64]], NDArray[np.int32]] | None:
+        """Breadth-first layers from the position until one holds a wanted cell, and the
+        ``depth`` (layer) of every cell reached (-1 elsewhere). With a ``box`` ``(row0,
+        row1, col0, col1)`` only moves away from the position inside it are taken, and
+        ``None`` is returned when no wanted cell is reached in ``moves`` of them.
+
+        Raises
+        ------
+        InputError
+            No wanted cell can be reached (without a box).
+        """
+        free = self._free.reshape(-1)
+        depth = np.full(free.size, -1, dtype=np.int32)
+        depth[self.at] = 0
+        offsets = np.array(self.offsets, dtype=np.int64)
+        layers = [np.array([self.at], dtype=np.int64)]
+        r, c = divmod(self.at, self.width)
+        while not wanted[layers[-1]].any():
+            if box is not None and len(layers) > moves:
+                return None
+            near = (layers[-1][:, None] + offsets[None, :]).ravel()
+            near = near[free[near]]
+            near = near[depth[near] < 0]
+            if box is not None:
+                rows, cols = np.divmod(near, self.width)
+                away = np.abs(rows - r) + np.abs(cols - c) == len(layers)
+                inside = (rows >= box[0]) & (rows <= box[1]) & (cols >= box[2]) & (cols <= box[3])
+                near = near[away & inside]
+            near = np.unique(near)
+            if len(near) == 0:
+                if box is not None:
+                    return None
+                raise InputError(
+                    f"no free path from cell {self.position}: the free cells are not connected"
+                )
+            depth[near] = len(layers)
+            layers.append(near)
+        return layers, depth
 
     def _search(
         self, goal: Callable[[int], bool], estimate: Estimate, *, budget: int
