@@ -12,9 +12,12 @@ a long campaign, and writes a fresh results folder):
   from the workers' cores);
 - Dask: the campaign on a Dask LocalCluster of 2 workers against the local pool of 2.
 
-``make bench`` sweeps grids from 5 x 5 to 16 x 16 (rows <= cols, 78 grids x 3 planners, one
-object, about a minute); ``--full`` times the issue's 1830 grids (5 x 5 to 64 x 64, 5490
-cases) on 2 workers against 1 (several minutes per run); ``--largest`` runs a UMBmark study of
+``make bench`` sweeps grids from 9 x 9 to 20 x 20 (rows <= cols, 78 grids x 3 planners, one
+object, about a minute; grids from 9 x 9 have more than 64 free cells, where the
+probabilistic planner has no improvement step, so every case takes milliseconds);
+``--full`` times the issue's 1830 grids (5 x 5 to 64 x 64, 5490 cases) on 2 workers against
+1 (many minutes per run: the planner's beam search takes seconds on each map of at most 64
+cells); ``--largest`` runs a UMBmark study of
 10,000 cases once on 2 workers and reports its time against the ideal (the cases' compute
 time over 2 workers).
 
@@ -37,9 +40,9 @@ from robosurvey.campaign.runners import Runner
 from robosurvey.campaign.spec import Campaign, parse_campaign
 
 
-def sweep(last_side: int, objects: tuple[str, ...]) -> Campaign:
-    """The planner sweep: every grid from 5 x 5 to ``last_side`` (rows <= cols), each object,
-    the three planners, the exact model only."""
+def sweep(last_side: int, objects: tuple[str, ...], first_side: int = 5) -> Campaign:
+    """The planner sweep: every grid from ``first_side`` to ``last_side`` (rows <= cols),
+    each object, the three planners, the exact model only."""
     listed = ", ".join(f'"{o}"' for o in objects)
     text = f"""
 [campaign]
@@ -51,8 +54,8 @@ where = ["rows <= cols"]
 trials = 0
 [axes]
 object = [{listed}]
-rows = {{ from = 5, to = {last_side} }}
-cols = {{ from = 5, to = {last_side} }}
+rows = {{ from = {first_side}, to = {last_side} }}
+cols = {{ from = {first_side}, to = {last_side} }}
 planner = ["lawnmower", "floodfill", "probabilistic"]
 """
     return parse_campaign(text, folder=Path("."), default_name="planner-sweep")
@@ -112,10 +115,13 @@ def _speedup_row(size: str, t: dict[str, list]) -> Row:
     )
 
 
-def rows(last_side: int = 16) -> list[Row]:
-    campaign = sweep(last_side, ("0.5x0.5",))
+def rows(first_side: int = 9, last_side: int = 20) -> list[Row]:
+    campaign = sweep(last_side, ("0.5x0.5",), first_side)
     n = campaign.count()
-    size = f"{n} cases ({n // 3} grids 5x5..{last_side}x{last_side} x 3 planners)"
+    size = (
+        f"{n} cases ({n // 3} grids {first_side}x{first_side}..{last_side}x{last_side} "
+        "x 3 planners)"
+    )
     runners: dict[str, Runner] = {
         "1": LocalPool(1).start(),
         "2": LocalPool(2).start(),

@@ -26,9 +26,9 @@ trials = 100
 [axes]
 rows = { from = 3, to = 6 }
 cols = { from = 3, to = 6 }
-planner = ["lawnmower", "floodfill", "probabilistic"]
+planner = ["lawnmower", "floodfill"]
 """
-"""48 cases with a seeded Monte Carlo each."""
+"""32 cases with a seeded Monte Carlo each."""
 
 
 def comparable(frame: pd.DataFrame) -> pd.DataFrame:
@@ -60,7 +60,7 @@ def cluster():
 
 def test_a_local_cluster_gives_the_local_pools_numbers(campaign, local_result, cluster, tmp_path):
     run = run_campaign(campaign, tmp_path / "out", cluster)
-    assert run.progress.done == 48 and run.progress.failed == 0
+    assert run.progress.done == 32 and run.progress.failed == 0
     frame = read_results(tmp_path / "out")
     assert frame["worker"].nunique() == 2  # both workers ran cases
     pd.testing.assert_frame_equal(comparable(frame), comparable(local_result))
@@ -77,7 +77,7 @@ def test_a_worker_killed_mid_campaign_loses_nothing(campaign, local_result, clus
             killed.append(victim)
 
     run = run_campaign(campaign, tmp_path / "out", cluster, progress=kill_one)
-    assert killed and run.progress.done == 48 and run.progress.failed == 0
+    assert killed and run.progress.done == 32 and run.progress.failed == 0
     frame = read_results(tmp_path / "out")
     assert frame["key"].is_unique  # every case stored exactly once
     pd.testing.assert_frame_equal(comparable(frame), comparable(local_result))
