@@ -61,15 +61,17 @@ planner = ["lawnmower", "floodfill", "probabilistic"]
     return parse_campaign(text, folder=Path("."), default_name="planner-sweep")
 
 
-def campaign_seconds(campaign: Campaign, runner: Runner) -> tuple[float, float]:
-    """Wall time of the whole campaign into a new results folder, and the CPU time this
-    process (the driver: keys, sending, receiving, Parquet) spent on it [s]."""
+def campaign_seconds(campaign: Campaign, runner: Runner) -> tuple[float, float, float]:
+    """Wall time of the whole campaign into a new results folder, the CPU time this process
+    (the driver: keys, sending, receiving, Parquet) spent on it, and the cases' own compute
+    time summed over the workers [s]."""
     with tempfile.TemporaryDirectory() as folder:
         start, cpu = time.perf_counter(), time.process_time()
         run = run_campaign(campaign, Path(folder) / "out", runner)
         seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
+        busy = float(read_results(Path(folder) / "out")["seconds"].sum())
     assert run.progress.done == run.progress.total and run.progress.failed == 0
-    return seconds, cpu
+    return seconds, cpu, busy
 
 
 def loop_seconds(campaign: Campaign) -> float:
@@ -87,17 +89,34 @@ def _timed_runs(campaign: Campaign, runners: dict[str, Runner], loop: bool) -> d
         loop_seconds(campaign)  # warm this process's caches
     for runner in runners.values():
         campaign_seconds(campaign, runner)  # warm the workers'
-    out: dict[str, list] = {"load": [], "loop": [], **{k: [] for k in runners}, "cpu": []}
+    out: dict[str, list] = {"load": [], "loop": [], "cpu": [], "busy2": []}
+    out.update({k: [] for k in runners})
     for _ in range(RUNS):
         out["load"].append(os.getloadavg()[0])
         if loop:
             out["loop"].append(loop_seconds(campaign))
         for name, runner in runners.items():
-            wall, cpu = campaign_seconds(campaign, runner)
+            wall, cpu, busy = campaign_seconds(campaign, runner)
             out[name].append(wall)
             if name == "1":
                 out["cpu"].append(cpu)
+            if name == "2":
+                out["busy2"].append(busy)
     return out
+
+
+def _occupancy_row(size: str, t: dict[str, list]) -> Row:
+    return Row(
+        name=f"planner sweep campaign, {size}, 2 local workers: time the workers compute",
+        unit="s",
+        figures=tuple(b / 2 for b in t["busy2"]),
+        reference="the campaign's wall time",
+        references=tuple(t["2"]),
+        higher_is_better=True,
+        note="the cases' own compute time over 2 workers against the wall time: the share of "
+        "the run both workers spend computing (1 = never idle, never waiting for the engine); "
+        "unlike the speed-up it does not depend on what else the machine runs",
+    )
 
 
 def _speedup_row(size: str, t: dict[str, list]) -> Row:
@@ -134,6 +153,7 @@ def rows(first_side: int = 9, last_side: int = 20) -> list[Row]:
             runner.close()
     return [
         _speedup_row(size, t),
+        _occupancy_row(size, t),
         Row(
             name=f"campaign overhead per case, {size}, 1 local worker",
             unit="ms",
@@ -174,7 +194,8 @@ def full() -> list[Row]:
     finally:
         for runner in runners.values():
             runner.close()
-    return [_speedup_row(f"{n} cases (1830 grids 5x5..64x64 x 3 planners)", t)]
+    size = f"{n} cases (1830 grids 5x5..64x64 x 3 planners)"
+    return [_speedup_row(size, t), _occupancy_row(size, t)]
 
 
 def largest(models: int = 10_000) -> list[Row]:
