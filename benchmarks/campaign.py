@@ -12,9 +12,12 @@ a long campaign, and writes a fresh results folder):
   from the workers' cores);
 - Dask: the campaign on a Dask LocalCluster of 2 workers against the local pool of 2.
 
-``make bench`` sweeps grids from 5 x 5 to 16 x 16 (rows <= cols, 78 grids x 3 planners, one
-object, about a minute); ``--full`` times the issue's 1830 grids (5 x 5 to 64 x 64, 5490
-cases) on 2 workers against 1 (several minutes per run); ``--largest`` runs a UMBmark study of
+``make bench`` sweeps grids from 9 x 9 to 20 x 20 (rows <= cols, 78 grids x 3 planners, one
+object, about a minute; grids from 9 x 9 have more than 64 free cells, where the
+probabilistic planner has no improvement step, so every case takes milliseconds);
+``--full`` times the issue's 1830 grids (5 x 5 to 64 x 64, 5490 cases) on 2 workers against
+1 (many minutes per run: the planner's beam search takes seconds on each map of at most 64
+cells); ``--largest`` runs a UMBmark study of
 10,000 cases once on 2 workers and reports its time against the ideal (the cases' compute
 time over 2 workers).
 
@@ -37,9 +40,9 @@ from robosurvey.campaign.runners import Runner
 from robosurvey.campaign.spec import Campaign, parse_campaign
 
 
-def sweep(last_side: int, objects: tuple[str, ...]) -> Campaign:
-    """The planner sweep: every grid from 5 x 5 to ``last_side`` (rows <= cols), each object,
-    the three planners, the exact model only."""
+def sweep(last_side: int, objects: tuple[str, ...], first_side: int = 5) -> Campaign:
+    """The planner sweep: every grid from ``first_side`` to ``last_side`` (rows <= cols),
+    each object, the three planners, the exact model only."""
     listed = ", ".join(f'"{o}"' for o in objects)
     text = f"""
 [campaign]
@@ -51,22 +54,24 @@ where = ["rows <= cols"]
 trials = 0
 [axes]
 object = [{listed}]
-rows = {{ from = 5, to = {last_side} }}
-cols = {{ from = 5, to = {last_side} }}
+rows = {{ from = {first_side}, to = {last_side} }}
+cols = {{ from = {first_side}, to = {last_side} }}
 planner = ["lawnmower", "floodfill", "probabilistic"]
 """
     return parse_campaign(text, folder=Path("."), default_name="planner-sweep")
 
 
-def campaign_seconds(campaign: Campaign, runner: Runner) -> tuple[float, float]:
-    """Wall time of the whole campaign into a new results folder, and the CPU time this
-    process (the driver: keys, sending, receiving, Parquet) spent on it [s]."""
+def campaign_seconds(campaign: Campaign, runner: Runner) -> tuple[float, float, float]:
+    """Wall time of the whole campaign into a new results folder, the CPU time this process
+    (the driver: keys, sending, receiving, Parquet) spent on it, and the cases' own compute
+    time summed over the workers [s]."""
     with tempfile.TemporaryDirectory() as folder:
         start, cpu = time.perf_counter(), time.process_time()
         run = run_campaign(campaign, Path(folder) / "out", runner)
         seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
+        busy = float(read_results(Path(folder) / "out")["seconds"].sum())
     assert run.progress.done == run.progress.total and run.progress.failed == 0
-    return seconds, cpu
+    return seconds, cpu, busy
 
 
 def loop_seconds(campaign: Campaign) -> float:
@@ -84,17 +89,34 @@ def _timed_runs(campaign: Campaign, runners: dict[str, Runner], loop: bool) -> d
         loop_seconds(campaign)  # warm this process's caches
     for runner in runners.values():
         campaign_seconds(campaign, runner)  # warm the workers'
-    out: dict[str, list] = {"load": [], "loop": [], **{k: [] for k in runners}, "cpu": []}
+    out: dict[str, list] = {"load": [], "loop": [], "cpu": [], "busy2": []}
+    out.update({k: [] for k in runners})
     for _ in range(RUNS):
         out["load"].append(os.getloadavg()[0])
         if loop:
             out["loop"].append(loop_seconds(campaign))
         for name, runner in runners.items():
-            wall, cpu = campaign_seconds(campaign, runner)
+            wall, cpu, busy = campaign_seconds(campaign, runner)
             out[name].append(wall)
             if name == "1":
                 out["cpu"].append(cpu)
+            if name == "2":
+                out["busy2"].append(busy)
     return out
+
+
+def _occupancy_row(size: str, t: dict[str, list]) -> Row:
+    return Row(
+        name=f"planner sweep campaign, {size}, 2 local workers: time the workers compute",
+        unit="s",
+        figures=tuple(b / 2 for b in t["busy2"]),
+        reference="the campaign's wall time",
+        references=tuple(t["2"]),
+        higher_is_better=True,
+        note="the cases' own compute time over 2 workers against the wall time: the share of "
+        "the run both workers spend computing (1 = never idle, never waiting for the engine); "
+        "unlike the speed-up it does not depend on what else the machine runs",
+    )
 
 
 def _speedup_row(size: str, t: dict[str, list]) -> Row:
@@ -112,10 +134,13 @@ def _speedup_row(size: str, t: dict[str, list]) -> Row:
     )
 
 
-def rows(last_side: int = 16) -> list[Row]:
-    campaign = sweep(last_side, ("0.5x0.5",))
+def rows(first_side: int = 9, last_side: int = 20) -> list[Row]:
+    campaign = sweep(last_side, ("0.5x0.5",), first_side)
     n = campaign.count()
-    size = f"{n} cases ({n // 3} grids 5x5..{last_side}x{last_side} x 3 planners)"
+    size = (
+        f"{n} cases ({n // 3} grids {first_side}x{first_side}..{last_side}x{last_side} "
+        "x 3 planners)"
+    )
     runners: dict[str, Runner] = {
         "1": LocalPool(1).start(),
         "2": LocalPool(2).start(),
@@ -128,6 +153,7 @@ def rows(last_side: int = 16) -> list[Row]:
             runner.close()
     return [
         _speedup_row(size, t),
+        _occupancy_row(size, t),
         Row(
             name=f"campaign overhead per case, {size}, 1 local worker",
             unit="ms",
@@ -168,7 +194,8 @@ def full() -> list[Row]:
     finally:
         for runner in runners.values():
             runner.close()
-    return [_speedup_row(f"{n} cases (1830 grids 5x5..64x64 x 3 planners)", t)]
+    size = f"{n} cases (1830 grids 5x5..64x64 x 3 planners)"
+    return [_speedup_row(size, t), _occupancy_row(size, t)]
 
 
 def largest(models: int = 10_000) -> list[Row]:
