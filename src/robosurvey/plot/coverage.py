@@ -133,8 +133,19 @@ def plot_cdf(
             label=f"{e.name} (E[T] = {e.expected_steps:.2f} steps)",
         )
         if montecarlo and e.montecarlo is not None:
+            # open circles in the middle of each flat step, so they do not hide in its corner
             every = max(1, len(k) // 30)
-            ax.plot(k[::every], e.montecarlo.cdf[::every], ".", color=color, ms=3.5, alpha=0.8)
+            ax.plot(
+                k[::every] + 0.5,
+                e.montecarlo.cdf[::every],
+                "o",
+                mfc="white",
+                mec=color,
+                mew=1.2,
+                ms=4.5,
+                zorder=3,
+                label=f"{e.name}, Monte Carlo ({e.montecarlo.trials} objects)",
+            )
     if limit_steps is not None:
         end = 2 * limit_steps
         ax.plot(
@@ -173,7 +184,7 @@ def plot_pn(ax: Axes, evaluations: Sequence[PathEvaluation]) -> None:
 
 def comparison_figure(comparison: SurveyComparison, *, title: str | None = None) -> Figure:
     """Two panels: the exact (and Monte Carlo) CDF of every path, and the paper's P_n."""
-    fig = Figure(figsize=(10, 4))
+    fig = Figure(figsize=(10, 4.4), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     plot_cdf(ax1, comparison.evaluations, limit_steps=comparison.limit_steps)
     plot_pn(ax2, comparison.evaluations)
@@ -410,7 +421,9 @@ def traversal_figure(
     ax.set_aspect("equal")
     ax.set_xlim(-0.3 * s, (grid.cols + 0.3) * s)
     ax.set_ylim(-0.3 * s, (grid.rows + 0.3) * s)
-    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.05), frameon=False)
+    ax.set_xlabel("x [m] (along the columns)", fontsize=8)
+    ax.set_ylabel("y [m] (along the rows)", fontsize=8)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), frameon=False)
     ax.set_title(f"explored after step {step} of {len(cells) - 1}", fontsize=9)
     return fig
 

@@ -96,6 +96,15 @@ def mission_figure(result: MissionResult) -> Figure:
     twin.set_ylabel("drift |estimate - truth| [cm]", color="#d62728")
     lines = ax2.get_legend_handles_labels()
     more = twin.get_legend_handles_labels()
-    ax2.legend(lines[0] + more[0], lines[1] + more[1], fontsize=7, loc="center right")
+    # below the axes, like the track panel's: inside, the drift curve runs through any spot
+    ax2.legend(
+        lines[0] + more[0],
+        lines[1] + more[1],
+        fontsize=7,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.13),
+        ncol=3,
+        frameon=False,
+    )
     ax2.set_title("cumulative probability of detection, and drift", fontsize=9)
     return fig

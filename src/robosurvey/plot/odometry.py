@@ -244,30 +244,29 @@ def chassis_figure(spec: RobotSpec) -> Figure:
         arrowprops={"arrowstyle": "<->", "color": "0.3"},
     )
     ax.text(-0.5 * w, 0, f"W = {w * 100:g} cm", rotation=90, va="center", ha="right", fontsize=8)
+    # the wheel diameter below the right wheel, clear of the y axis drawn up from C
     ax.annotate(
         "",
-        xy=(d / 2, 0.75 * w),
-        xytext=(-d / 2, 0.75 * w),
+        xy=(d / 2, -0.75 * w),
+        xytext=(-d / 2, -0.75 * w),
         arrowprops={"arrowstyle": "<->", "color": "0.3"},
     )
-    ax.text(0, 0.8 * w, f"D_w = {d * 100:g} cm", ha="center", fontsize=8)
-    ax.annotate(
-        "x (forward)",
-        xy=(1.3 * w, 0),
-        xytext=(0, 0),
-        fontsize=7,
-        arrowprops={"arrowstyle": "->", "color": "#c0392b"},
-    )
-    ax.annotate(
-        "y (left)",
-        xy=(0, 1.05 * w),
-        xytext=(0.02 * w, 0.02 * w),
-        fontsize=7,
-        arrowprops={"arrowstyle": "->", "color": "#c0392b"},
-    )
+    ax.text(0, -0.8 * w, f"D_w = {d * 100:g} cm", ha="center", va="top", fontsize=8)
+    # the body frame (REP 103): arrows from C along x and y, labels at their tips
+    for tip, text, ha, va in (
+        ((1.3 * w, 0.0), "x (forward)", "left", "center"),
+        ((0.0, 1.05 * w), "y (left)", "center", "bottom"),
+    ):
+        ax.annotate(
+            "",
+            xy=tip,
+            xytext=(0.0, 0.0),
+            arrowprops={"arrowstyle": "->", "color": "#c0392b", "shrinkA": 0, "shrinkB": 0},
+        )
+        ax.text(tip[0] + 0.02 * w, tip[1] + 0.02 * w, text, fontsize=8, ha=ha, va=va)
     ax.set_aspect("equal")
-    ax.set_xlim(-0.9 * w, 1.5 * w)
-    ax.set_ylim(-0.9 * w, 1.15 * w)
+    ax.set_xlim(-0.9 * w, 1.75 * w)
+    ax.set_ylim(-1.0 * w, 1.25 * w)
     ax.axis("off")
     ax.set_title(f"robot chassis ({spec.name}): left wheel P1, right wheel P2", fontsize=9)
     return fig
@@ -283,7 +282,13 @@ def left_turn_figure(
     pulses P1 (left) and P2 (right) counted in each (from the simulator)."""
     fig = Figure(figsize=(6.4, 5))
     ax = fig.subplots()
-    for k, (t, pose) in enumerate(zip(times, poses, strict=True)):
+    half = spec.wheel_separation / 2
+    for k, pose in enumerate(poses):
+        # C turns about the stopped left wheel: label each dot on the outside of that circle
+        outward = np.array([np.sin(pose[2]), -np.cos(pose[2])])
+        pivot = pose[:2] - half * outward
+        direction = pose[:2] - pivot
+        direction /= np.hypot(*direction)
         _draw_robot(
             ax,
             pose[0],
@@ -294,16 +299,21 @@ def left_turn_figure(
             body=False,
         )
         ax.annotate(
-            f"t = {t:g} s",
+            str(k),
             xy=pose[:2],
-            xytext=(8, -18 + 14 * k),
+            xytext=tuple(9 * direction),
             textcoords="offset points",
-            fontsize=7,
+            ha="center",
+            va="center",
+            fontsize=8,
+            fontweight="bold",
             color="#c0392b",
         )
-    ax.plot(poses[:, 0], poses[:, 1], color="#c0392b", lw=1.2, label="path of C")
+    ax.plot(poses[:, 0], poses[:, 1], color="#c0392b", lw=1.2, label="path of C; dot k at t = k T")
     table = "\n".join(
-        f"interval {k + 1}: P1 = {counts[k, 0]}, P2 = {counts[k, 1]}" for k in range(len(counts))
+        f"interval {k + 1} (t = {times[k]:g} to {times[k + 1]:g} s): P1 = {counts[k, 0]}, "
+        f"P2 = {counts[k, 1]}"
+        for k in range(min(len(counts), len(times) - 1))
     )
     ax.text(
         0.02,

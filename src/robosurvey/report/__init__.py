@@ -10,6 +10,7 @@ from __future__ import annotations
 from robosurvey.report.build import Section
 from robosurvey.report.calibration import umbmark_sections
 from robosurvey.report.claims import claims_section
+from robosurvey.report.colophon import colophon_section
 from robosurvey.report.fields import irregular_field
 from robosurvey.report.held_out import held_out_section
 from robosurvey.report.mission import mission_section
@@ -28,4 +29,5 @@ SECTIONS: list[Section] = [
     held_out_section,
     mission_section,
     claims_section,
+    colophon_section,
 ]

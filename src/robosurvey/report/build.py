@@ -83,12 +83,14 @@ def run_sections(options: ReportOptions, sections: list[Section]) -> Report:
         if report._pool is not None:
             report._pool.close()
             report._pool = None
-    report.results["meta"] = {
-        "version": __version__,
-        "seed": options.seed,
-        "quick": options.quick,
-        "seconds": round(time.perf_counter() - started, 1),
-    }
+    report.results.setdefault("meta", {}).update(
+        {
+            "version": __version__,
+            "seed": options.seed,
+            "quick": options.quick,
+            "seconds": round(time.perf_counter() - started, 1),
+        }
+    )
     return report
 
 

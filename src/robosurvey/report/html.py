@@ -6,6 +6,7 @@ import base64
 import html
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Final
 
 from matplotlib.figure import Figure
 
@@ -17,6 +18,11 @@ __all__ = ["Page", "figure_png", "table"]
 def figure_png(fig: Figure, *, dpi: int = 110) -> bytes:
     """Render a figure to PNG bytes."""
     return figure_bytes(fig, "png", dpi=dpi)
+
+
+ROUND_OFF: Final = 1e-9
+"""Table floats smaller than this in magnitude are round-off of zero; every quantity the
+report tabulates (cm, m, degrees, steps, per cent) is either zero or far above it."""
 
 
 def table(
@@ -34,7 +40,11 @@ def table(
             return f"<td>{value}</td>"
         if isinstance(value, bool) or not isinstance(value, int | float):
             return f"<td>{html.escape(str(value))}</td>"
-        text = f"{value:.4g}" if isinstance(value, float) else str(value)
+        if isinstance(value, float):
+            # round-off of an exact zero (5.135e-14) is shown as the 0 it is
+            text = "0" if abs(value) < ROUND_OFF else f"{value:.4g}"
+        else:
+            text = str(value)
         return f'<td class="n">{text}</td>'
 
     head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
@@ -81,6 +91,7 @@ class _Section:
     anchor: str
     title: str
     parts: list[str] = field(default_factory=list)
+    subsections: list[tuple[str, str]] = field(default_factory=list)
 
 
 @dataclass
@@ -105,8 +116,11 @@ class Page:
         self.sections[self._current].parts.append(fragment)
 
     def heading(self, title: str) -> None:
-        """A sub-heading."""
-        self._add(f"<h3>{html.escape(title)}</h3>")
+        """A sub-heading, listed under its section in the contents."""
+        section = self.sections[self._current]
+        anchor = f"{section.anchor or 'top'}-{len(section.subsections) + 1}"
+        section.subsections.append((anchor, title))
+        self._add(f'<h3 id="{html.escape(anchor)}">{html.escape(title)}</h3>')
 
     def text(self, paragraph: str) -> None:
         """A paragraph of trusted HTML (the report's own prose)."""
@@ -128,7 +142,18 @@ class Page:
     def render(self) -> str:
         """The whole page."""
         toc = "".join(
-            f'<li><a href="#{html.escape(s.anchor)}">{html.escape(s.title)}</a></li>'
+            f'<li><a href="#{html.escape(s.anchor)}">{html.escape(s.title)}</a>'
+            + (
+                "<ol>"
+                + "".join(
+                    f'<li><a href="#{html.escape(a)}">{html.escape(t)}</a></li>'
+                    for a, t in s.subsections
+                )
+                + "</ol>"
+                if s.subsections
+                else ""
+            )
+            + "</li>"
             for s in self.sections
             if s.anchor
         )

@@ -32,6 +32,13 @@ CELL = 0.3
 DEFAULT_OBJECT = (0.5, 0.25)
 
 
+EFFICIENCY_NOTE = (
+    "; an efficiency above 1 is not better than the limit: the grid model explores the start "
+    "cell at time 0, a head start of about one cell that the continuous limit lacks"
+)
+"""Said under every table that shows a search efficiency."""
+
+
 def SURVEY_TRIALS(quick: bool) -> int:  # noqa: N802 - a constant that depends on the mode
     """Monte Carlo objects per path in the paper-area comparisons."""
     return 4000 if quick else 100_000
@@ -69,7 +76,7 @@ def _comparison_table(c: SurveyComparison) -> str:
             "efficiency (steps)",
         ],
         rows,
-        caption=f"{c.grid.rows} x {c.grid.cols} cells of {c.grid.cell_size:g} m",
+        caption=f"{c.grid.rows} x {c.grid.cols} cells of {c.grid.cell_size:g} m" + EFFICIENCY_NOTE,
     )
 
 
@@ -329,7 +336,7 @@ def planner_sweep(report: Report) -> None:
             ],
             rows,
             caption="expected detection time in steps and in seconds (the paper's robot, "
-            "turns on one wheel), search efficiency against Koopman's limit",
+            "turns on one wheel), search efficiency against Koopman's limit" + EFFICIENCY_NOTE,
         )
     )
     if opts.quick:
