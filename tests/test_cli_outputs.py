@@ -327,3 +327,36 @@ def test_available_memory_reads_meminfo(tmp_path):
 def test_work_too_big_is_refused_before_it_starts(cli, argv, message):
     status, out, err = cli(*argv)
     assert status == 2 and message in one_error_line(err) and out == ""
+
+
+def test_every_command_and_option_is_described_with_its_default():
+    import argparse
+
+    from robosurvey.cli import build_parser
+
+    def leaves(parser, name=""):
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for sub_name, sub in action.choices.items():
+                    yield from leaves(sub, f"{name} {sub_name}".strip())
+                return
+        yield name, parser
+
+    missing = []
+    for name, parser in leaves(build_parser()):
+        if not parser.description:
+            missing.append(f"{name}: no description")
+        for action in parser._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            option = action.option_strings[-1] if action.option_strings else action.dest
+            text = (action.help or "").lower()
+            if not text:
+                missing.append(f"{name} {option}: no help")
+            elif (
+                action.default not in (None, False)
+                and not action.required
+                and "default" not in text
+            ):
+                missing.append(f"{name} {option}: default {action.default!r} not shown")
+    assert not missing, missing

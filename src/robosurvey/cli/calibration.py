@@ -239,7 +239,9 @@ def _run_sources(parser: argparse.ArgumentParser) -> None:
         help="shipped OptiOdom data sets by name (robosurvey.data.OPTIODOM_SETS), or 'all'",
     )
     add_input(source, "--runs", type=Path, nargs="+", metavar="FILE", help="OptiOdom run files")
-    parser.add_argument("--format", choices=("optiodom",), default="optiodom", help="of --runs")
+    parser.add_argument(
+        "--format", choices=("optiodom",), default="optiodom", help="of --runs (default optiodom)"
+    )
     add_input(parser, "--robot", default=None, help="FILE.toml (default: the data sets' robot)")
 
 

@@ -90,7 +90,12 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     )
     summary.set_defaults(handler=run_summary)
 
-    studies = sub.add_parser("studies", help="the studies and the parameters they sweep")
+    studies = sub.add_parser(
+        "studies",
+        help="the studies and the parameters they sweep",
+        description="List the studies a campaign can run and every parameter each one takes, "
+        "with its default (the command line's).",
+    )
     studies.add_argument("name", nargs="?", default=None, help="one study (default: all)")
     studies.set_defaults(handler=run_studies)
 
