@@ -14,6 +14,7 @@ from robosurvey.report.colophon import colophon_section
 from robosurvey.report.fields import irregular_field
 from robosurvey.report.held_out import held_out_section
 from robosurvey.report.mission import mission_section
+from robosurvey.report.optimum import optimum_section
 from robosurvey.report.positioning import odometry_sections
 from robosurvey.report.surveying import model_figures, paper_areas, planner_sweep
 
@@ -23,6 +24,7 @@ SECTIONS: list[Section] = [
     paper_areas,
     model_figures,
     planner_sweep,
+    optimum_section,
     irregular_field,
     odometry_sections,
     umbmark_sections,
