@@ -360,3 +360,22 @@ def test_every_command_and_option_is_described_with_its_default():
             ):
                 missing.append(f"{name} {option}: default {action.default!r} not shown")
     assert not missing, missing
+
+
+def test_ctrl_c_while_the_command_line_imports_is_one_line_and_130(monkeypatch, capsys):
+    import builtins
+
+    from robosurvey import _entry
+
+    real_import = builtins.__import__
+
+    def interrupted(name, *args, **kwargs):
+        if name == "robosurvey.cli":
+            raise KeyboardInterrupt
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", interrupted)
+    with pytest.raises(SystemExit) as exit_:
+        _entry.run()
+    assert exit_.value.code == 130
+    assert capsys.readouterr().err == "robosurvey: interrupted\n"

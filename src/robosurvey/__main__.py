@@ -1,5 +1,5 @@
 """``python -m robosurvey`` runs the command line."""
 
-from robosurvey.cli import run
+from robosurvey._entry import run
 
 run()

@@ -33,7 +33,7 @@ from robosurvey.cli import (
 from robosurvey.cli.common import OneLineParser
 from robosurvey.cli.failures import run_command
 
-__all__ = ["build_parser", "main", "run"]
+__all__ = ["build_parser", "main"]
 
 
 def build_parser() -> OneLineParser:
@@ -69,8 +69,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("robosurvey: interrupted", file=sys.stderr)
         return 130
     return run_command(args)
-
-
-def run() -> None:
-    """Console-script entry point."""
-    sys.exit(main())
