@@ -15,6 +15,7 @@ from robosurvey.odometry.umbmark import (
     calibrate_recorded,
     calibrate_simulated,
     estimate_corrections,
+    simulate_runs,
     simulate_umbmark,
     umbmark_from_runs,
     umbmark_result,
@@ -184,3 +185,17 @@ def test_one_run_per_direction_is_a_measurement_with_a_warning():
     np.testing.assert_allclose(one_each.cg_cw, runs[0].return_error(spec), atol=1e-12)
     assert umbmark_from_runs(runs, spec, side=side).warnings == ()
     assert len(simulate_umbmark(PAPER_ROBOT, runs=1, side=0.5).warnings) == 2
+
+
+def test_simulated_runs_report_each_run_and_the_calibration_shows_progress(capsys):
+    calls = []
+    runs = simulate_runs(
+        PAPER_ROBOT, side=1.0, runs=2, turns="pivot", on_run=lambda: calls.append(1)
+    )
+    assert len(calls) == len(runs) == 4
+    cal = calibrate_simulated(
+        PAPER_ROBOT, errors=REAL_SIZE, side=1.0, runs=2, turns="pivot", iterations=2, progress=True
+    )
+    assert len(cal.history) >= 2
+    err = capsys.readouterr().err  # a bar of at most 2 runs x 2 directions x 3 rounds
+    assert "0/12 [" in err and "run/s" in err

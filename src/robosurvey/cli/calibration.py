@@ -15,6 +15,7 @@ from robosurvey.cli.common import (
     error_ratio,
     length,
     positive_int,
+    progress_wanted,
     seed,
     slip,
 )
@@ -89,6 +90,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="calibrate up to this many times, while E_max,syst improves (default 1)",
     )
     sim.add_argument("--seed", type=seed, default=1, help="slip noise seed (default 1)")
+    sim.add_argument("--quiet", action="store_true", help="no progress bar")
     _output_arguments(sim)
     sim.set_defaults(handler=run_simulate)
 
@@ -298,6 +300,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         turns=args.turns,
         iterations=args.iterations,
         rng=args.seed,
+        progress=progress_wanted(args.quiet),
     )
     doc = result.to_dict()
     doc["truth"] = {"ed": args.ed, "eb": args.eb, "slip": args.slip, "turns": args.turns}

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from tqdm import tqdm
 
 from robosurvey.errors import InputError
 from robosurvey.odometry.runs import TruthRun
@@ -218,6 +219,7 @@ def simulate_umbmark(
     method: str = "midpoint",
     stopping: Stopping = "pulse",
     rng: np.random.Generator | int | None = None,
+    on_run: Callable[[], object] | None = None,
 ) -> UmbmarkResult:
     """Run the bidirectional square-path test on the ground-truth simulator.
 
@@ -237,6 +239,8 @@ def simulate_umbmark(
         How the controller ends a move (see :func:`odometry_driven_program`).
     rng
         Seed or Generator for slip and bumps; each run draws its own.
+    on_run
+        Called after each simulated run (a progress bar's update, say).
     """
     return umbmark_from_runs(
         simulate_runs(
@@ -248,6 +252,7 @@ def simulate_umbmark(
             turns=turns,
             stopping=stopping,
             rng=rng,
+            on_run=on_run,
         ),
         belief,
         side=side,
@@ -265,8 +270,10 @@ def simulate_runs(
     turns: TurnKind = "spin",
     stopping: Stopping = "pulse",
     rng: np.random.Generator | int | None = None,
+    on_run: Callable[[], object] | None = None,
 ) -> list[TruthRun]:
-    """The simulated UMBmark runs (clockwise first), as runs with ground truth."""
+    """The simulated UMBmark runs (clockwise first), as runs with ground truth; ``on_run`` is
+    called after each."""
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
         raise InputError(f"runs must be a positive integer per direction, got {runs!r}")
     built = truth if truth is not None else replace(belief, left_scale=1.0, right_scale=1.0)
@@ -279,6 +286,8 @@ def simulate_runs(
         for k in range(runs):
             sim = simulate(program, built, errors=errors, rng=generator)
             out.append(TruthRun.from_simulation(sim, built, f"simulated {direction} {k + 1}"))
+            if on_run is not None:
+                on_run()
     return out
 
 
@@ -376,27 +385,33 @@ def calibrate_simulated(
     method: str = "midpoint",
     stopping: Stopping = "pulse",
     rng: np.random.Generator | int | None = None,
+    progress: bool = False,
 ) -> UmbmarkCalibration:
     """UMBmark, correct, run UMBmark again with the corrected odometry; up to ``iterations``
-    times, stopping early when E_max,syst stops improving (the best correction is kept)."""
+    times, stopping early when E_max,syst stops improving (the best correction is kept).
+    ``progress`` shows a bar of the simulated runs on stderr."""
     _check_iterations(iterations)
     generator = np.random.default_rng(rng)
     truth = replace(spec, left_scale=1.0, right_scale=1.0)
 
-    def run(belief: RobotSpec) -> UmbmarkResult:
-        return simulate_umbmark(
-            belief,
-            truth=truth,
-            errors=errors,
-            side=side,
-            runs=runs,
-            turns=turns,
-            method=method,
-            stopping=stopping,
-            rng=generator,
-        )
+    total = 2 * runs * (iterations + 1)  # at most: the iterations may stop early
+    with tqdm(total=total, disable=not progress, unit="run", leave=False) as bar:
 
-    return _iterate(spec, run, side, iterations)
+        def run(belief: RobotSpec) -> UmbmarkResult:
+            return simulate_umbmark(
+                belief,
+                truth=truth,
+                errors=errors,
+                side=side,
+                runs=runs,
+                turns=turns,
+                method=method,
+                stopping=stopping,
+                rng=generator,
+                on_run=bar.update,
+            )
+
+        return _iterate(spec, run, side, iterations)
 
 
 def _check_iterations(iterations: int) -> None:
