@@ -1,13 +1,18 @@
 import json
+import math
 import os
 import shutil
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from robosurvey.cli import main
+from robosurvey.coverage.grid import Grid, Target
+from robosurvey.coverage.planners import plan
+from robosurvey.coverage.survey import evaluate_path
 
 
 def test_survey_json_has_the_documented_fields(cli, tmp_path):
@@ -288,3 +293,21 @@ def test_a_partial_path_reports_coverage_and_detection_but_no_efficiency(cli, tm
     assert all(
         "-" not in line.split()[7] for line in out.splitlines()[2:5]
     )  # every planner's path explores everything and has an efficiency
+
+
+def test_efficiency_is_reported_for_a_uniform_object_only():
+    # Koopman's limit assumes a uniform object: a flat prior keeps the efficiency (and the
+    # same number), a prior dense at the start loses it (the lawn mower would beat the limit)
+    grid = Grid(rows=6, cols=6, cell_size=0.3)
+    target = Target.in_cells(0.5, 0.5, cell_size=0.3)
+    cells = plan("lawnmower", grid)
+    uniform = evaluate_path(cells, grid, target)
+    flat = evaluate_path(cells, replace(grid, prior=np.full((6, 6), 2.5)), target)
+    dense = np.ones((6, 6))
+    dense[0, :] = 50.0
+    skewed = evaluate_path(cells, replace(grid, prior=dense), target)
+    assert 0.5 < uniform.efficiency < 1.2
+    assert flat.efficiency == pytest.approx(uniform.efficiency, rel=1e-12)
+    limit = uniform.efficiency * uniform.expected_steps
+    assert skewed.expected_steps < limit  # it beats Koopman's "limit" ...
+    assert math.isnan(skewed.efficiency) and math.isnan(skewed.efficiency_time)  # ... so none

@@ -109,7 +109,9 @@ class PathEvaluation:
         Search efficiency, Koopman's limit over ``expected_steps`` (1.0 for an ideal
         searcher that never overlaps its track); NaN for a path that may miss the object
         (detection probability below :data:`COMPLETE`), whose ``expected_steps`` is a mean
-        over the objects it finds, and for one that sees everything at the start.
+        over the objects it finds, for one that sees everything at the start, and under a
+        non-uniform prior (Koopman's limit assumes a uniform object, so it bounds nothing
+        there; hold such a path against :func:`~robosurvey.coverage.optimum.optimum`).
     efficiency_time
         The same in seconds, where turning time counts against the path.
     pn
@@ -164,6 +166,12 @@ class PathEvaluation:
         return out
 
 
+def _uniform(grid: Grid) -> bool:
+    """True when the object is equally likely in every free cell (no prior, or a flat one)."""
+    weights = grid.cell_weights()[grid.free_mask()]
+    return grid.is_uniform or bool(np.ptp(weights) <= 1e-12 * weights.max())
+
+
 def evaluate_path(
     cells: NDArray[np.int64],
     grid: Grid,
@@ -213,9 +221,10 @@ def evaluate_path(
     times = step_times(cells, grid, robot, turn=turn)
     expected_s = expected_value(probabilities, times)
     expected_steps = expected_value(probabilities, np.arange(len(cells), dtype=np.float64))
-    # efficiency compares with a search that finds every object: it means something only for
-    # a path that does too (a partial path's E[T] is a mean over the objects it finds)
-    complete = float(probabilities.sum()) >= COMPLETE
+    # efficiency compares with a search that finds every uniformly placed object: it means
+    # something only for a path that does too (a partial path's E[T] is a mean over the
+    # objects it finds) and for a uniform prior (under a prior Koopman's limit is no bound)
+    complete = float(probabilities.sum()) >= COMPLETE and _uniform(grid)
     limit_s = koopman_expected_time(grid, target, r, robot.straight_speed)
     limit_steps = limit_s * robot.straight_speed / grid.cell_size
     mc = None
