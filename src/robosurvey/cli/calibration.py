@@ -15,6 +15,7 @@ from robosurvey.cli.common import (
     error_ratio,
     length,
     positive_int,
+    progress_wanted,
     seed,
     slip,
 )
@@ -89,6 +90,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="calibrate up to this many times, while E_max,syst improves (default 1)",
     )
     sim.add_argument("--seed", type=seed, default=1, help="slip noise seed (default 1)")
+    sim.add_argument("--quiet", action="store_true", help="no progress bar")
     _output_arguments(sim)
     sim.set_defaults(handler=run_simulate)
 
@@ -239,7 +241,9 @@ def _run_sources(parser: argparse.ArgumentParser) -> None:
         help="shipped OptiOdom data sets by name (robosurvey.data.OPTIODOM_SETS), or 'all'",
     )
     add_input(source, "--runs", type=Path, nargs="+", metavar="FILE", help="OptiOdom run files")
-    parser.add_argument("--format", choices=("optiodom",), default="optiodom", help="of --runs")
+    parser.add_argument(
+        "--format", choices=("optiodom",), default="optiodom", help="of --runs (default optiodom)"
+    )
     add_input(parser, "--robot", default=None, help="FILE.toml (default: the data sets' robot)")
 
 
@@ -296,6 +300,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         turns=args.turns,
         iterations=args.iterations,
         rng=args.seed,
+        progress=progress_wanted(args.quiet),
     )
     doc = result.to_dict()
     doc["truth"] = {"ed": args.ed, "eb": args.eb, "slip": args.slip, "turns": args.turns}
