@@ -30,13 +30,16 @@ import csv
 from pathlib import Path
 
 import numpy as np
+import polars as pl
 
 from _bench import Row, Target, main, peak_rss_mib, timed
 from robosurvey.coverage.exact import detection_probabilities
-from robosurvey.coverage.grid import Grid
+from robosurvey.coverage.grid import Grid, world_from_cells
 from robosurvey.coverage.grid import Target as ObjectSize
-from robosurvey.coverage.planners import plan, plan_turns
+from robosurvey.coverage.planners import PLANNERS, plan, plan_turns
+from robosurvey.coverage.planners.improve import THOROUGH_BEAM
 from robosurvey.coverage.planners.walks import components
+from robosurvey.io.paths import path_to_csv
 
 # E[T] [steps] of the probabilistic planner of commit 41bc3ef, corner start, R = S / 2, by the
 # exact model: (side, dx, dy) in cells -> expected detection step
@@ -81,17 +84,18 @@ def quality_rows() -> list[Row]:
     for r in csv.DictReader(lines):
         rows, cols, dx, dy = int(r["rows"]), int(r["cols"]), float(r["dx"]), float(r["dy"])
         grid, target = Grid(rows=rows, cols=cols, cell_size=1.0), ObjectSize(dx=dx, dy=dy)
-        value = expected_steps(plan("probabilistic", grid, target), grid, target)
-        out.append(
-            Row(
-                name=f"E[T] probabilistic {rows}x{cols}, object {dx:g}x{dy:g}",
-                unit="steps",
-                figures=(value,),
-                reference="exact optimum",
-                references=(float(r["optimum"]),),
-                targets=(Target(on="ratio", at_most=1.01),),
+        for label, beam in ((f"beam {THOROUGH_BEAM}", THOROUGH_BEAM), ("default", None)):
+            value = expected_steps(plan("probabilistic", grid, target, beam=beam), grid, target)
+            out.append(
+                Row(
+                    name=f"E[T] probabilistic ({label}) {rows}x{cols}, object {dx:g}x{dy:g}",
+                    unit="steps",
+                    figures=(value,),
+                    reference="exact optimum",
+                    references=(float(r["optimum"]),),
+                    targets=(Target(on="ratio", at_most=1.01),),
+                )
             )
-        )
     for (side, dx, dy), before in BEFORE.items():
         grid, target = Grid(rows=side, cols=side, cell_size=1.0), ObjectSize(dx=dx, dy=dy)
         value = expected_steps(plan("probabilistic", grid, target), grid, target)
@@ -126,8 +130,20 @@ def field_with_ponds(side: int) -> Grid:
     return Grid(rows=side, cols=side, cell_size=0.3, free=kept, prior=prior)
 
 
+PONDS_CODE = (
+    "from planners import field_with_ponds, target_cells\n"
+    "from robosurvey.coverage.planners import plan\n"
+    "cells = plan({name!r}, field_with_ponds(1000), target_cells())"
+)
+"""Run in a fresh interpreter by :func:`peak_rss_mib` (the benchmarks folder is on its path)."""
+
+
+def target_cells() -> ObjectSize:
+    return ObjectSize.in_cells(0.5, 0.25, cell_size=0.3)
+
+
 def speed_rows() -> list[Row]:
-    target = ObjectSize.in_cells(0.5, 0.25, cell_size=0.3)
+    target = target_cells()
     big = Grid(rows=1000, cols=1000, cell_size=0.3)
     ponds = field_with_ponds(1000)
     memory = [
@@ -139,20 +155,13 @@ def speed_rows() -> list[Row]:
         for _ in range(5)
     ]
     path_mib = 1_001_000 * 16 / 2**20
-    return [
+    out = [
         timed(
             "plan probabilistic 1000x1000 open",
             lambda: plan("probabilistic", big, target),
             "plan lawnmower 1000x1000 open",
             lambda: plan("lawnmower", big, target),
             targets=(Target(on="figure", at_most=2.0), Target(on="ratio", at_most=10.0)),
-        ),
-        timed(
-            f"plan probabilistic 1000x1000, 25 ponds ({ponds.n_free} free), prior",
-            lambda: plan("probabilistic", ponds, target),
-            "plan lawnmower, same field",
-            lambda: plan("lawnmower", ponds, target),
-            targets=(Target(on="figure", at_most=5.0),),
         ),
         Row(
             name="peak memory, plan probabilistic 1000x1000",
@@ -163,6 +172,44 @@ def speed_rows() -> list[Row]:
             targets=(Target(on="figure", at_most=64.0),),
             note="peak resident memory over the imports, in a fresh interpreter",
         ),
+    ]
+    # every planner on a 1000 x 1000 field with obstacles and a prior: time and memory
+    for name in PLANNERS:
+        out.append(
+            timed(
+                f"plan {name} 1000x1000, 25 ponds ({ponds.n_free} free), prior",
+                lambda name=name: plan(name, ponds, target),
+                "plan lawnmower, same field",
+                lambda: plan("lawnmower", ponds, target),
+                targets=(Target(on="figure", at_most=5.0),),
+            )
+        )
+        field_memory = [peak_rss_mib(PONDS_CODE.format(name=name)) for _ in range(5)]
+        out.append(
+            Row(
+                name=f"peak memory, plan {name} 1000x1000, 25 ponds, prior",
+                unit="bytes/cell",
+                figures=tuple(m * 2**20 / 1e6 for m in field_memory),
+                reference="its path (K x 2 int64)",
+                references=(len(plan(name, ponds, target)) * 16 / 1e6,) * len(field_memory),
+                targets=(Target(on="figure", at_most=64.0),),
+                note="peak resident memory over the imports (the field built in the run), in "
+                "a fresh interpreter",
+            )
+        )
+    lawn = plan("lawnmower", big, target)
+    metric = world_from_cells(lawn, big)
+    plain = {"step": np.arange(len(lawn)), "row": lawn[:, 0], "col": lawn[:, 1]}
+    out.append(
+        timed(
+            "path_to_csv, 1,000,000 cells (plan --out path.csv)",
+            lambda: path_to_csv(lawn, big),
+            "polars write_csv of the same five columns",
+            lambda: pl.DataFrame(plain | {"x_m": metric[:, 0], "y_m": metric[:, 1]}).write_csv(),
+            note="before: 10.5 s best, 11.7 s median (Python string formatting, same machine)",
+        )
+    )
+    out.append(
         timed(
             "plan_turns lawnmower 1000x1000 (2000 turn points)",
             lambda: plan_turns("lawnmower", big, target),
@@ -171,8 +218,9 @@ def speed_rows() -> list[Row]:
             targets=(Target(on="figure", at_most=0.008),),
             note="target: 2x the issue's 0.004 s for a C++ planner (fields2cover does not "
             "install here; see the script's docstring)",
-        ),
-    ]
+        )
+    )
+    return out
 
 
 def rows() -> list[Row]:

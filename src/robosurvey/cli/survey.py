@@ -24,6 +24,7 @@ from robosurvey.cli.common import (
 from robosurvey.cli.field import add_field_arguments, field_from_args, field_summary, uses_field
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
 from robosurvey.coverage.planners import PLANNERS, Start, plan, plan_turns
+from robosurvey.coverage.planners.improve import DEFAULT_BEAM, DEFAULT_BEAM_CELLS, THOROUGH_BEAM
 from robosurvey.coverage.planners.walks import cells_from_turns
 from robosurvey.coverage.survey import COMPLETE, SurveyComparison, compare_planners
 from robosurvey.errors import UnknownNameError
@@ -100,6 +101,16 @@ def _planning_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="SECONDS",
         help="time the probabilistic planner's improvement step may take (default: its own "
         "choice, by the size of the area)",
+    )
+    parser.add_argument(
+        "--beam",
+        type=non_negative_int,
+        default=None,
+        metavar="STATES",
+        help="widest beam of the probabilistic planner's search on areas of at most 64 free "
+        f"cells: reproducible, unlike --budget (default: {DEFAULT_BEAM} up to "
+        f"{DEFAULT_BEAM_CELLS} free cells, none beyond; {THOROUGH_BEAM} is within 1 %% of the "
+        "optimum on 4x4..5x6; 0: no search)",
     )
 
 
@@ -228,6 +239,7 @@ def run_survey(args: argparse.Namespace) -> int:
         progress=progress_wanted(args.quiet),
         start=args.start,
         budget=args.budget,
+        beam=args.beam,
     )
 
     def figure() -> Any:
@@ -293,6 +305,7 @@ def run_plan(args: argparse.Namespace) -> int:
         "sensor_range": check_sensor_range(grid, args.sensor_range),
         "start": args.start,
         "budget": args.budget,
+        "beam": args.beam,
     }
     outputs = args.outputs
     closed_form = args.planner == "lawnmower" and grid.is_open and not outputs.wanted("plot")

@@ -49,6 +49,7 @@ from numpy.typing import NDArray
 from robosurvey.coverage.blocks import block_model, expected_sum
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
 from robosurvey.coverage.planners import PLANNERS, Start, plan
+from robosurvey.coverage.planners.improve import THOROUGH_BEAM
 from robosurvey.coverage.planners.registry import check_connected
 from robosurvey.coverage.walksearch import MAX_CELLS, WalkProblem, search_walks, whole_map
 from robosurvey.errors import InputError
@@ -230,12 +231,15 @@ def _upper_bound(
     revisits: bool,
 ) -> float:
     """The search's upper bound: the lowest E[T] of the planners' walks (the probabilistic
-    planner's includes its beam search) or, for paths entering each cell once, of a beam
-    search without revisits and the planners' paths that qualify; infinite when none does."""
+    planner's with a thorough beam search, :data:`THOROUGH_BEAM`) or, for paths entering
+    each cell once, of a beam search without revisits and the planners' paths that qualify;
+    infinite when none does."""
     model = block_model(grid, target, sensor_range)
     best = math.inf
     for name in PLANNERS:
-        cells = plan(name, grid, target, sensor_range=sensor_range, start=start)
+        cells = plan(
+            name, grid, target, sensor_range=sensor_range, start=start, beam=THOROUGH_BEAM
+        )
         if revisits or len(cells) == grid.n_free:
             best = min(best, expected_sum(model.probabilities(cells)))
     if not revisits:

@@ -309,10 +309,11 @@ def compare_planners(
     progress: bool = False,
     start: Start | None = None,
     budget: float | None = None,
+    beam: int | None = None,
 ) -> SurveyComparison:
     """Plan with each named planner, add the given ``(name, cells)`` paths, evaluate them all.
 
-    ``start`` and ``budget`` go to :func:`~robosurvey.coverage.planners.plan`. The Monte
+    ``start``, ``budget`` and ``beam`` go to :func:`~robosurvey.coverage.planners.plan`. The Monte
     Carlo runs share one generator, seeded once from ``rng``, so a seed gives the same
     numbers on every run.
     """
@@ -320,7 +321,7 @@ def compare_planners(
     r = sensor_range_of(grid, sensor_range)
     generator = np.random.default_rng(rng)
     items = [
-        (name, plan(name, grid, target, sensor_range=r, start=start, budget=budget))
+        (name, plan(name, grid, target, sensor_range=r, start=start, budget=budget, beam=beam))
         for name in planners
     ]
     items += list(paths)

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import csv
-import io
 import json
 import math
 from pathlib import Path
 from typing import Any, Final
 
 import numpy as np
+import polars as pl
 from numpy.typing import NDArray
 
 from robosurvey.coverage.field import Field
@@ -91,22 +91,32 @@ def _positions(
     return metric, field.frame.world_from_metric(metric)
 
 
+def _points_csv(first: str, cells: NDArray[np.int64], grid: Grid, field: Field | None) -> str:
+    """CSV of cells with a counter column ``first``, ``row,col,x_m,y_m`` and, for a
+    geo-referenced ``field``, the input frame's two axes; written by polars' CSV writer (as
+    :mod:`robosurvey.io.trajectories`), metric coordinates rounded to 1e-9 m and world ones to
+    1e-12 (as the JSON formats), so each is written with the fewest digits that read back."""
+    metric, world = _positions(cells, grid, field)
+    metric = metric.round(9)
+    columns: dict[str, Any] = {
+        first: np.arange(len(cells), dtype=np.int64),
+        "row": cells[:, 0],
+        "col": cells[:, 1],
+        "x_m": metric[:, 0],
+        "y_m": metric[:, 1],
+    }
+    if world is not None and field is not None:
+        world = world.round(12)
+        u, v = field.frame.world_axes
+        columns |= {u: world[:, 0], v: world[:, 1]}
+    return pl.DataFrame(columns).write_csv()
+
+
 def path_to_csv(cells: NDArray[np.int64], grid: Grid, *, field: Field | None = None) -> str:
     """CSV text with columns ``step,row,col,x_m,y_m`` (cell centres in the metric frame), and
     the input frame's two axes (``lon,lat`` or ``easting,northing``) for a geo-referenced
     ``field``."""
-    metric, world = _positions(cells, grid, field)
-    out = io.StringIO()
-    if world is None or field is None:
-        out.write("step,row,col,x_m,y_m\n")
-        for k, ((r, c), (x, y)) in enumerate(zip(cells.tolist(), metric.tolist(), strict=True)):
-            out.write(f"{k},{r},{c},{x:.10g},{y:.10g}\n")
-        return out.getvalue()
-    out.write("step,row,col,x_m,y_m,{},{}\n".format(*field.frame.world_axes))
-    rows = zip(cells.tolist(), metric.tolist(), world.tolist(), strict=True)
-    for k, ((r, c), (x, y), (u, v)) in enumerate(rows):
-        out.write(f"{k},{r},{c},{x:.10g},{y:.10g},{u:.12g},{v:.12g}\n")
-    return out.getvalue()
+    return _points_csv("step", cells, grid, field)
 
 
 def _field_properties(field: Field | None) -> dict[str, Any]:
@@ -248,15 +258,9 @@ def turns_text(
     ``point,row,col,x_m,y_m`` (plus the input frame's axes); JSON with ``turns`` ``[[row,
     col], ...]`` and their ``xy_m`` (and ``world``); GeoJSON, one LineString through them.
     Consecutive points share a row or a column, so straight lines join them in every frame."""
-    metric, world = _positions(points, grid, field)
     if fmt == "csv":
-        axes = "" if world is None or field is None else ",{},{}".format(*field.frame.world_axes)
-        out = io.StringIO()
-        out.write(f"point,row,col,x_m,y_m{axes}\n")
-        for k, ((r, c), (x, y)) in enumerate(zip(points.tolist(), metric.tolist(), strict=True)):
-            tail = "" if world is None else ",{:.12g},{:.12g}".format(*world[k])
-            out.write(f"{k},{r},{c},{x:.10g},{y:.10g}{tail}\n")
-        return out.getvalue()
+        return _points_csv("point", points, grid, field)
+    metric, world = _positions(points, grid, field)
     if fmt == "json":
         doc: dict[str, Any] = {
             "grid": {"rows": grid.rows, "cols": grid.cols, "cell_size_m": grid.cell_size},

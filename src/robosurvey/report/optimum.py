@@ -6,8 +6,9 @@ from typing import Any
 
 from robosurvey.coverage.blocks import block_model, expected_sum
 from robosurvey.coverage.grid import Grid, Target
-from robosurvey.coverage.optimum import optimum
+from robosurvey.coverage.optimum import Optimum, optimum
 from robosurvey.coverage.planners import PLANNERS, plan
+from robosurvey.coverage.planners.improve import DEFAULT_BEAM, THOROUGH_BEAM
 from robosurvey.plot.coverage import walks_figure
 from robosurvey.report.build import Report
 from robosurvey.report.html import table
@@ -33,25 +34,33 @@ def optimum_section(report: Report) -> None:
         "cut by a planner's walk above and a submodular bound below (robosurvey optimum; "
         "docs/surveying.md). Cells of side 1, the robot starting in the corner (0, 0); "
         "E[T] in steps, exact. 'Paths once' is the optimum over paths that enter each cell "
-        "once; 'any start' the optimum when the robot may start anywhere."
+        "once; 'any start' the optimum when the robot may start anywhere. The planners run "
+        f"with a beam of {THOROUGH_BEAM} states (plan --beam {THOROUGH_BEAM}, tenths of a "
+        "second a map); the last column is the probabilistic planner at its default (a beam "
+        f"of {DEFAULT_BEAM} states, hundredths of a second)."
     )
     grids = ((4, 4), (4, 5)) if quick else ((4, 4), (4, 5), (4, 6), (5, 5), (5, 6))
     rows: list[list[object]] = []
     records: list[dict[str, Any]] = []
+    optima: dict[tuple[int, int, float, float], Optimum] = {}
     for r, c in grids:
         grid = Grid(rows=r, cols=c, cell_size=1.0)
         for dx, dy in OBJECTS:
             target = Target(dx=dx, dy=dy)
             model = block_model(grid, target)
             planners = {
-                name: expected_sum(model.probabilities(plan(name, grid, target)))
+                name: expected_sum(
+                    model.probabilities(plan(name, grid, target, beam=THOROUGH_BEAM))
+                )
                 for name in PLANNERS
             }
-            best = optimum(grid, target)
+            default = expected_sum(model.probabilities(plan("probabilistic", grid, target)))
+            best = optima[(r, c, dx, dy)] = optimum(grid, target)
             small = grid.n_free <= 20
             once = optimum(grid, target, revisits=False).expected_steps if small else None
             anywhere = optimum(grid, target, start="auto") if small else None
             gap = planners["probabilistic"] / best.expected_steps - 1
+            default_gap = default / best.expected_steps - 1
             records.append(
                 {
                     "grid": [r, c],
@@ -62,6 +71,8 @@ def optimum_section(report: Report) -> None:
                     "optimum_any_start": None if anywhere is None else anywhere.expected_steps,
                     "any_start_cell": None if anywhere is None else list(anywhere.start),
                     "probabilistic_gap": gap,
+                    "probabilistic_default": default,
+                    "probabilistic_default_gap": default_gap,
                     "search_states": best.states,
                     "search_seconds": best.seconds,
                 }
@@ -75,16 +86,21 @@ def optimum_section(report: Report) -> None:
                     "" if once is None else once,
                     "" if anywhere is None else anywhere.expected_steps,
                     f"{gap * 100:+.2f} %",
+                    f"{default_gap * 100:+.2f} %",
                 ]
             )
     worst = max(records, key=lambda rec: rec["probabilistic_gap"])
     met = worst["probabilistic_gap"] <= GAP_TARGET
+    worst_default = max(rec["probabilistic_default_gap"] for rec in records)
     report.results["optimum"] = {
         "grids": records,
         "rule": f"probabilistic within {GAP_TARGET:.0%} of the optimum on every grid",
         "worst_gap": worst["probabilistic_gap"],
         "worst_at": {"grid": worst["grid"], "object_cells": worst["object_cells"]},
         "met": met,
+        "beam": THOROUGH_BEAM,
+        "worst_default_gap": worst_default,
+        "default_met": worst_default <= GAP_TARGET,
     }
     page.raw(
         table(
@@ -96,6 +112,7 @@ def optimum_section(report: Report) -> None:
                 "optimum, paths once",
                 "optimum, any start",
                 "probabilistic above the optimum",
+                "default beam above the optimum",
             ],
             rows,
             caption="expected detection step of each planner and of the exact optima",
@@ -106,13 +123,15 @@ def optimum_section(report: Report) -> None:
         f"{GAP_TARGET:.0%} of the optimum on every grid. Its largest gap is "
         f"{worst['probabilistic_gap'] * 100:.3f} % ({worst['grid'][0]} x {worst['grid'][1]}, "
         f"object {worst['object_cells'][0]:g} x {worst['object_cells'][1]:g} cells): target "
-        f"{'met' if met else 'missed'}."
+        f"{'met' if met else 'missed'}. At the default beam the largest gap is "
+        f"{worst_default * 100:.3f} %: the target is "
+        f"{'met' if worst_default <= GAP_TARGET else 'missed'} there."
     )
     r, c, dx, dy = (4, 5, 0.5, 0.5) if quick else (5, 6, 1.0, 1.0)
     grid, target = Grid(rows=r, cols=c, cell_size=1.0), Target(dx=dx, dy=dy)
-    best = optimum(grid, target)
+    best = optima[(r, c, dx, dy)]
     lawn = plan("lawnmower", grid, target)
-    mine = plan("probabilistic", grid, target)
+    mine = plan("probabilistic", grid, target, beam=THOROUGH_BEAM)
     model = block_model(grid, target)
     report.figure(
         "optimum_walks",

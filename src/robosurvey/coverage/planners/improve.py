@@ -44,7 +44,15 @@ from robosurvey.coverage.walksearch import (
     whole_map,
 )
 
-__all__ = ["WINDOW", "Effort", "default_effort", "improve"]
+__all__ = [
+    "DEFAULT_BEAM",
+    "DEFAULT_BEAM_CELLS",
+    "THOROUGH_BEAM",
+    "WINDOW",
+    "Effort",
+    "default_effort",
+    "improve",
+]
 
 WINDOW: Final = 10
 """New cells re-ordered by one window search."""
@@ -63,18 +71,39 @@ class Effort:
     budget: float | None
 
 
-def default_effort(n_free: int, budget: float | None) -> Effort:
-    """The default effort, which does not depend on the machine (so plans are reproducible):
-    beams of 64, 256 and 1024 states up to 30 free cells (about 2 s), 64 and 256 up to 64
-    cells, nothing beyond (windows found no gain over the layouts on 16 x 16 and 32 x 32:
-    ``benchmarks/planners.py``). A budget instead tries wider beams, or passes of windows,
-    until its time is used up."""
+DEFAULT_BEAM: Final = 64
+"""The default beam, on maps of at most :data:`DEFAULT_BEAM_CELLS` free cells."""
+
+DEFAULT_BEAM_CELLS: Final = 30
+"""The largest map the default searches (64 states a layer: a few hundredths of a second)."""
+
+THOROUGH_BEAM: Final = 1024
+"""A beam that puts the planner within 1 % of the exact optimum on every grid 4 x 4 .. 5 x 6
+(worst +0.11 %, about 0.4 s a map; ``benchmarks/optimum.py``), used by the report's optimum
+section and by :func:`~robosurvey.coverage.optimum.optimum`'s upper bound."""
+
+
+def default_effort(n_free: int, budget: float | None, beam: int | None = None) -> Effort:
+    """How hard to try, which does not depend on the machine unless a budget is given (so
+    plans are reproducible).
+
+    - ``beam``: beams of 64, 256, 1024, ... (each 4x the last) below it, then ``beam``
+      itself, on maps of at most 64 free cells (0: no search);
+    - a ``budget``: wider beams (64 .. 16384), or passes of windows on larger maps, until its
+      time is used up;
+    - neither: one beam of :data:`DEFAULT_BEAM` on maps of at most
+      :data:`DEFAULT_BEAM_CELLS` free cells (within 1.9 % of the optimum on 4 x 4 .. 5 x 6,
+      hundredths of a second), nothing beyond (a beam of 64 on 8 x 8 takes about 0.3 s and
+      gains 0.3-1 %; windows found no gain over the layouts on 16 x 16 and 32 x 32:
+      ``benchmarks/planners.py``).
+    """
+    if beam is not None:
+        widths = [w for w in (64, 256, 1024, 4096, 16384, 65536) if w < beam] + [beam]
+        return Effort(beams=tuple(widths) if beam > 0 else (), passes=0, budget=budget)
     if budget is not None:
         return Effort(beams=(64, 256, 1024, 4096, 16384), passes=8, budget=budget)
-    if n_free <= 30:
-        return Effort(beams=(64, 256, 1024), passes=0, budget=None)
-    if n_free <= MAX_CELLS:
-        return Effort(beams=(64, 256), passes=0, budget=None)
+    if n_free <= DEFAULT_BEAM_CELLS:
+        return Effort(beams=(DEFAULT_BEAM,), passes=0, budget=None)
     return Effort(beams=(), passes=0, budget=None)
 
 

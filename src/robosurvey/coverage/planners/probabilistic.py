@@ -197,7 +197,7 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
             if score < best_score - 1e-12:
                 best, best_score = cells, score
     assert best is not None
-    improved = improve(best, request, default_effort(request.grid.n_free, request.budget))
+    improved = improve(best, request, default_effort(grid.n_free, request.budget, request.beam))
     if improved is not best and expected_time(improved, request) < best_score - 1e-12:
         return improved
     return best

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Final, Literal, get_args
+from typing import Final, Literal, TypedDict, Unpack, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,7 +15,9 @@ from robosurvey.errors import InputError, UnknownNameError
 from robosurvey.robot import TURN_KINDS, RobotSpec, TurnKind
 
 __all__ = [
+    "MAX_BEAM",
     "PLANNERS",
+    "PlanOptions",
     "PlanRequest",
     "Planner",
     "PlannerName",
@@ -32,6 +34,9 @@ __all__ = [
 PlannerName = Literal["lawnmower", "floodfill", "probabilistic"]
 PLANNERS: Final[tuple[PlannerName, ...]] = get_args(PlannerName)
 """The planners' names, in the order the command line and the report list them."""
+
+MAX_BEAM: Final = 1 << 16
+"""The widest beam a request may ask for (a layer of that many states fits in memory)."""
 
 Start = tuple[int, int] | Literal["auto"]
 """A start cell ``(row, col)``, or ``"auto"``: the planner picks the start."""
@@ -56,6 +61,9 @@ class PlanRequest:
         (moves at the robot's straight speed, turns of the given kind), else in steps.
     budget
         Seconds the improvement step may take; ``None`` for the planner's default.
+    beam
+        The widest beam of the improvement step's search on small maps (reproducible, unlike
+        a budget); ``None`` for the planner's default, 0 for no search.
     """
 
     grid: Grid
@@ -65,6 +73,18 @@ class PlanRequest:
     robot: RobotSpec | None = None
     turn: TurnKind = "pivot"
     budget: float | None = None
+    beam: int | None = None
+
+
+class PlanOptions(TypedDict, total=False):
+    """The keyword options :func:`plan` and :func:`plan_turns` share (see :func:`plan`)."""
+
+    sensor_range: float | None
+    start: Start | None
+    robot: RobotSpec | None
+    turn: TurnKind
+    budget: float | None
+    beam: int | None
 
 
 Planner = Callable[[PlanRequest], NDArray[np.int64]]
@@ -151,11 +171,12 @@ def _request(
     grid: Grid,
     target: Target | None,
     *,
-    sensor_range: float | None,
-    start: Start | None,
-    robot: RobotSpec | None,
-    turn: TurnKind,
-    budget: float | None,
+    sensor_range: float | None = None,
+    start: Start | None = None,
+    robot: RobotSpec | None = None,
+    turn: TurnKind = "pivot",
+    budget: float | None = None,
+    beam: int | None = None,
 ) -> PlanRequest:
     """The checked request of :func:`plan` and :func:`plan_turns`."""
     if name not in _REGISTRY:
@@ -163,6 +184,10 @@ def _request(
     target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size) if target is None else target
     if budget is not None and not (isinstance(budget, int | float) and 0 <= budget < 1e9):
         raise InputError(f"budget must be a non-negative number of seconds, got {budget!r}")
+    if beam is not None and (
+        isinstance(beam, bool) or not isinstance(beam, int) or not 0 <= beam <= MAX_BEAM
+    ):
+        raise InputError(f"beam must be a whole number from 0 to {MAX_BEAM}, got {beam!r}")
     if turn not in TURN_KINDS:
         raise InputError(f"turn must be one of {', '.join(TURN_KINDS)}, got {turn!r}")
     check_connected(grid)
@@ -174,33 +199,18 @@ def _request(
         robot=robot,
         turn=turn,
         budget=None if budget is None else float(budget),
+        beam=beam,
     )
 
 
 def plan_turns(
-    name: str,
-    grid: Grid,
-    target: Target | None = None,
-    *,
-    sensor_range: float | None = None,
-    start: Start | None = None,
-    robot: RobotSpec | None = None,
-    turn: TurnKind = "pivot",
-    budget: float | None = None,
+    name: str, grid: Grid, target: Target | None = None, **options: Unpack[PlanOptions]
 ) -> NDArray[np.int64]:
-    """The path of :func:`plan` as its turn points ``(M + 1, 2)`` (start, each cell where the
-    heading changes, end), built without the cells when the planner has a turns function
-    for the request (the lawn mower on an open rectangle from a corner), else from them."""
-    request = _request(
-        name,
-        grid,
-        target,
-        sensor_range=sensor_range,
-        start=start,
-        robot=robot,
-        turn=turn,
-        budget=budget,
-    )
+    """The path of :func:`plan` (same arguments) as its turn points ``(M + 1, 2)`` (start,
+    each cell where the heading changes, end), built without the cells when the planner has
+    a turns function for the request (the lawn mower on an open rectangle from a corner),
+    else from them."""
+    request = _request(name, grid, target, **options)
     fast = _TURNS.get(name)
     points = fast(request) if fast is not None else None
     if points is not None:
@@ -209,15 +219,7 @@ def plan_turns(
 
 
 def plan(
-    name: str,
-    grid: Grid,
-    target: Target | None = None,
-    *,
-    sensor_range: float | None = None,
-    start: Start | None = None,
-    robot: RobotSpec | None = None,
-    turn: TurnKind = "pivot",
-    budget: float | None = None,
+    name: str, grid: Grid, target: Target | None = None, **options: Unpack[PlanOptions]
 ) -> NDArray[np.int64]:
     """Plan a path with the planner registered as ``name`` (one of :data:`PLANNERS`).
 
@@ -229,15 +231,18 @@ def plan(
         The area (any free mask whose free cells are 4-connected; any prior).
     target
         The object the path is optimised for; default half a cell by a quarter cell.
-    sensor_range
-        R [m]; ``None`` for S / 2.
-    start
-        Start cell ``(row, col)``; ``None`` for :func:`default_start`; ``"auto"`` lets the
-        planner choose.
-    robot, turn
-        Optimise the expected detection time in seconds for this robot and turn kind.
-    budget
-        Seconds the improvement step may take (``None``: the planner's default).
+    **options
+        Keywords (:class:`PlanOptions`), all optional:
+
+        - ``sensor_range``: R [m]; ``None`` for S / 2;
+        - ``start``: start cell ``(row, col)``; ``None`` for :func:`default_start`;
+          ``"auto"`` lets the planner choose;
+        - ``robot``, ``turn``: optimise the expected detection time in seconds for this
+          robot and turn kind (default ``"pivot"``);
+        - ``budget``: seconds the improvement step may take (``None``: the planner's
+          default);
+        - ``beam``: the widest beam of the improvement step's search on small maps
+          (``None``: the planner's default; 0: none).
 
     Returns
     -------
@@ -250,19 +255,10 @@ def plan(
         ``name`` is not a planner.
     InputError
         The start cell is outside the grid or blocked, the budget is not a non-negative
-        number of seconds, or the free cells are not 4-connected.
+        number of seconds, the beam not a whole number from 0 to :data:`MAX_BEAM`, or the
+        free cells are not 4-connected.
     """
-    request = _request(
-        name,
-        grid,
-        target,
-        sensor_range=sensor_range,
-        start=start,
-        robot=robot,
-        turn=turn,
-        budget=budget,
-    )
-    return _planned(name, request)
+    return _planned(name, _request(name, grid, target, **options))
 
 
 def _planned(name: str, request: PlanRequest) -> NDArray[np.int64]:
