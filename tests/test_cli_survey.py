@@ -229,6 +229,8 @@ def test_files_are_written_with_ordinary_permissions(tmp_path):
         (["plan", "--start", "1;2"], "invalid start '1;2': expected ROW,COL"),
         (["survey", "--start=-1,0", "--trials", "0"], "start cell (-1, 0) is outside"),
         (["plan", "--budget", "-2"], "invalid number '-2'"),
+        (["plan", "--beam", "-1"], "invalid count '-1'"),
+        (["plan", "--beam", "100000"], "beam must be a whole number from 0 to 65536"),
         (["plan", "--format", "points"], "invalid choice: 'points'"),
     ],
 )
