@@ -6,7 +6,7 @@ from typing import Any
 
 from robosurvey.coverage.blocks import block_model, expected_sum
 from robosurvey.coverage.grid import Grid, Target
-from robosurvey.coverage.optimum import Optimum, optimum
+from robosurvey.coverage.optimum import Optimum, estimate_optimum, optimum
 from robosurvey.coverage.planners import PLANNERS, plan
 from robosurvey.coverage.planners.improve import DEFAULT_BEAM, THOROUGH_BEAM
 from robosurvey.plot.coverage import walks_figure
@@ -40,55 +40,42 @@ def optimum_section(report: Report) -> None:
         f"of {DEFAULT_BEAM} states, hundredths of a second)."
     )
     grids = ((4, 4), (4, 5)) if quick else ((4, 4), (4, 5), (4, 6), (5, 5), (5, 6))
+    cases = [(r, c, dx, dy) for r, c in grids for dx, dy in OBJECTS]
+    solved = _solve_on_pool(report, cases)
     rows: list[list[object]] = []
     records: list[dict[str, Any]] = []
-    optima: dict[tuple[int, int, float, float], Optimum] = {}
-    for r, c in grids:
-        grid = Grid(rows=r, cols=c, cell_size=1.0)
-        for dx, dy in OBJECTS:
-            target = Target(dx=dx, dy=dy)
-            model = block_model(grid, target)
-            planners = {
-                name: expected_sum(
-                    model.probabilities(plan(name, grid, target, beam=THOROUGH_BEAM))
-                )
-                for name in PLANNERS
+    for r, c, dx, dy in cases:
+        planners, default, best, once, anywhere = solved[(r, c, dx, dy)]
+        gap = planners["probabilistic"] / best.expected_steps - 1
+        default_gap = default / best.expected_steps - 1
+        records.append(
+            {
+                "grid": [r, c],
+                "object_cells": [dx, dy],
+                "planners": planners,
+                "optimum": best.expected_steps,
+                "optimum_paths_once": once,
+                "optimum_any_start": None if anywhere is None else anywhere.expected_steps,
+                "any_start_cell": None if anywhere is None else list(anywhere.start),
+                "probabilistic_gap": gap,
+                "probabilistic_default": default,
+                "probabilistic_default_gap": default_gap,
+                "search_states": best.states,
+                "search_seconds": best.seconds,
             }
-            default = expected_sum(model.probabilities(plan("probabilistic", grid, target)))
-            best = optima[(r, c, dx, dy)] = optimum(grid, target)
-            small = grid.n_free <= 20
-            once = optimum(grid, target, revisits=False).expected_steps if small else None
-            anywhere = optimum(grid, target, start="auto") if small else None
-            gap = planners["probabilistic"] / best.expected_steps - 1
-            default_gap = default / best.expected_steps - 1
-            records.append(
-                {
-                    "grid": [r, c],
-                    "object_cells": [dx, dy],
-                    "planners": planners,
-                    "optimum": best.expected_steps,
-                    "optimum_paths_once": once,
-                    "optimum_any_start": None if anywhere is None else anywhere.expected_steps,
-                    "any_start_cell": None if anywhere is None else list(anywhere.start),
-                    "probabilistic_gap": gap,
-                    "probabilistic_default": default,
-                    "probabilistic_default_gap": default_gap,
-                    "search_states": best.states,
-                    "search_seconds": best.seconds,
-                }
-            )
-            rows.append(
-                [
-                    f"{r} x {c}",
-                    f"{dx:g} x {dy:g}",
-                    *(planners[name] for name in PLANNERS),
-                    best.expected_steps,
-                    "" if once is None else once,
-                    "" if anywhere is None else anywhere.expected_steps,
-                    f"{gap * 100:+.2f} %",
-                    f"{default_gap * 100:+.2f} %",
-                ]
-            )
+        )
+        rows.append(
+            [
+                f"{r} x {c}",
+                f"{dx:g} x {dy:g}",
+                *(planners[name] for name in PLANNERS),
+                best.expected_steps,
+                "" if once is None else once,
+                "" if anywhere is None else anywhere.expected_steps,
+                f"{gap * 100:+.2f} %",
+                f"{default_gap * 100:+.2f} %",
+            ]
+        )
     worst = max(records, key=lambda rec: rec["probabilistic_gap"])
     met = worst["probabilistic_gap"] <= GAP_TARGET
     worst_default = max(rec["probabilistic_default_gap"] for rec in records)
@@ -129,7 +116,7 @@ def optimum_section(report: Report) -> None:
     )
     r, c, dx, dy = (4, 5, 0.5, 0.5) if quick else (5, 6, 1.0, 1.0)
     grid, target = Grid(rows=r, cols=c, cell_size=1.0), Target(dx=dx, dy=dy)
-    best = optima[(r, c, dx, dy)]
+    best = solved[(r, c, dx, dy)][2]
     lawn = plan("lawnmower", grid, target)
     mine = plan("probabilistic", grid, target, beam=THOROUGH_BEAM)
     model = block_model(grid, target)
@@ -152,3 +139,43 @@ def optimum_section(report: Report) -> None:
         "strip of the inner rectangle first, leaves the border ring for later (no object lies "
         "outside the area, so border cells are worth less), and fills the strips between last.",
     )
+
+
+Case = tuple[int, int, float, float]
+Solved = tuple[dict[str, float], float, Optimum, float | None, Optimum | None]
+
+
+def solve_case(rows: int, cols: int, dx: float, dy: float) -> Solved:
+    """One grid and object (cells of side 1, corner start): each planner's E[T] with the
+    thorough beam, the probabilistic planner's at its default, the optimum, and on maps of at
+    most 20 cells the optimum over paths entering each cell once and over every start."""
+    grid, target = Grid(rows=rows, cols=cols, cell_size=1.0), Target(dx=dx, dy=dy)
+    model = block_model(grid, target)
+    planners: dict[str, float] = {
+        name: expected_sum(model.probabilities(plan(name, grid, target, beam=THOROUGH_BEAM)))
+        for name in PLANNERS
+    }
+    default = expected_sum(model.probabilities(plan("probabilistic", grid, target)))
+    best = optimum(grid, target)
+    small = grid.n_free <= 20
+    once = optimum(grid, target, revisits=False).expected_steps if small else None
+    anywhere = optimum(grid, target, start="auto") if small else None
+    return planners, default, best, once, anywhere
+
+
+def _solve_on_pool(report: Report, cases: list[Case]) -> dict[Case, Solved]:
+    """:func:`solve_case` for every case on the report's worker processes, each case to the
+    slot with the least estimated work so far (the optimum's own time estimate), the largest
+    first; the results do not depend on where a case ran."""
+    pool = report.pool()
+    cost = {
+        case: estimate_optimum(Grid(rows=case[0], cols=case[1], cell_size=1.0))[2]
+        for case in cases
+    }
+    load = [0.0] * pool.workers
+    futures = {}
+    for case in sorted(cases, key=lambda k: -cost[k]):
+        slot = load.index(min(load))
+        load[slot] += cost[case]
+        futures[case] = pool.submit(slot, solve_case, *case)
+    return {case: future.result() for case, future in futures.items()}
