@@ -177,6 +177,16 @@ def test_probabilistic_beats_both_baselines_for_objects_a_quarter_cell_and_large
     assert worst > 0.005  # at least half a percent on the closest grid
 
 
+def test_probabilistic_at_its_default_is_never_worse_than_a_baseline_on_small_grids():
+    # the sweep's target on a sample (benchmarks/planner_sweep.py counts every grid 3x3 ..
+    # 64x64): the default effort, every object, the smallest grids where ties are likeliest
+    for rows, cols in [(3, 3), (3, 4), (3, 7), (4, 4), (5, 5), (4, 7), (6, 6)]:
+        grid = Grid(rows=rows, cols=cols, cell_size=1.0)
+        for target in OBJECTS:
+            e = {n: expected_steps(plan(n, grid, target), grid, target) for n in PLANNERS}
+            assert e["probabilistic"] <= min(e["lawnmower"], e["floodfill"]) + 1e-9, (rows, cols)
+
+
 @pytest.mark.parametrize(("rows", "cols"), [(5, 6), (8, 8), (13, 7), (64, 64)])
 def test_point_objects_give_every_planner_the_same_expected_step(rows, cols):
     grid = Grid(rows=rows, cols=cols, cell_size=1.0)
