@@ -88,8 +88,12 @@ def test_paper_method_is_the_midpoint_method(seed, quadrature):
 @pytest.mark.parametrize("name", list(METHODS))
 @pytest.mark.parametrize(
     "spec",
-    [PAPER_ROBOT, dataclasses.replace(QUAD, left_scale=1.01, right_scale=0.995)],
-    ids=["single", "quadrature-calibrated"],
+    [
+        PAPER_ROBOT,
+        dataclasses.replace(QUAD, left_scale=1.01, right_scale=0.995),
+        dataclasses.replace(PAPER_ROBOT, scrub=0.2),
+    ],
+    ids=["single", "quadrature-calibrated", "scrub"],
 )
 def test_streaming_and_batch_agree(name, spec):
     rng = np.random.default_rng(5)

@@ -1,41 +1,22 @@
-"""The fast paths give the bits the straightforward ones give: the reworked block integrator
-those of the one before it (hashes in tests/data), chunked integration those of one call, and
-the chunked streaming odometry those of a scalar update per interval."""
+"""The fast paths give the bits the straightforward ones give: chunked integration those of
+one call, the chunked streaming odometry those of a scalar update per interval, and a cached
+heading those of one computed directly. (The integrator's agreement with the one before it is
+in test_odometry_accuracy.py.)"""
 
 import dataclasses
-import hashlib
 import itertools
-import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from robosurvey.odometry.headings import Headings
 from robosurvey.odometry.methods import METHODS, integrate
 from robosurvey.odometry.streaming import Odometry
 from robosurvey.robot import PAPER_ROBOT
 
 QUAD = dataclasses.replace(PAPER_ROBOT, encoder="quadrature")
-GOLDEN = json.loads((Path(__file__).parent / "data" / "odometry_bits.json").read_text())
-
-
-def cases():
-    """The inputs of the stored hashes: a small pair table, signed counts, and counts too
-    spread out for a table (computed per interval)."""
-    rng = np.random.default_rng(20261215)
-    yield "small-table", PAPER_ROBOT, rng.integers(0, 9, 30_000), rng.integers(0, 9, 30_000)
-    yield "signed", QUAD, rng.integers(-40, 41, 30_000), rng.integers(-40, 41, 30_000)
-    yield "no-table", QUAD, rng.integers(-3000, 3000, 20_000), rng.integers(-3000, 3000, 20_000)
-
-
-@pytest.mark.parametrize("method", list(METHODS))
-def test_the_integrator_gives_the_bits_it_gave_before(method):
-    for name, spec, left, right in cases():
-        poses = integrate(left, right, spec, method=method, pose=(0.5, -0.25, 1.0))
-        digest = hashlib.sha256(np.ascontiguousarray(poses).tobytes()).hexdigest()
-        assert digest == GOLDEN["hashes"][f"{name}/{method}"], name
 
 
 @settings(max_examples=25, deadline=None)
@@ -80,3 +61,25 @@ def test_signed_counts_of_a_single_channel_encoder_turn_into_directions():
     np.testing.assert_array_equal(
         [odo.update_signed(a, b) for a, b in zip(left, right, strict=True)], want[1:]
     )
+
+
+def test_a_cached_heading_is_the_one_computed_directly():
+    m = np.random.default_rng(2).integers(-(10**6), 10**6, 5000)
+    scratch = np.empty(len(m), np.int64)
+    cached, direct = Headings.of(0.3, 0.0181), Headings.of(0.3, 0.0181)
+    for name, dtype in (("angles", np.float64), ("units", np.complex128), ("chords", np.float64)):
+        got = getattr(cached, name).take(m, np.empty(len(m), dtype), scratch, 1 << 22)
+        want = getattr(direct, name).take(m, np.empty(len(m), dtype), scratch, 0)  # no cache
+        np.testing.assert_array_equal(got, want)
+        assert [getattr(direct, name).value(int(v), 0) for v in m[:200]] == want[:200].tolist()
+    assert len(cached.units._values) > len(m) and not len(direct.units._values)
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_a_spinning_robot_outruns_the_cache_and_keeps_the_bits(method):
+    # 3000 intervals spinning: the headings span 54,000 half steps, more than the batch caches
+    left, right = np.zeros(3000, np.int64), np.full(3000, 9)
+    whole = integrate(left, right, QUAD, method=method, pose=(0.0, 0.0, 2.0))
+    odo = Odometry(QUAD, method=method, pose=(0.0, 0.0, 2.0))
+    stream = [odo.update(0, 9) for _ in range(3000)]
+    np.testing.assert_array_equal(np.array(stream), whole[1:])

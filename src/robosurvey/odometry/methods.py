@@ -19,15 +19,25 @@ positive ``P_diff = P1 - P2`` is a right turn, eq. 7). The methods differ in the
     wheel, 3 both), ``theta`` by eq. 8, the computation angle ``phi`` by eq. 9,
     ``Q = theta`` for movement 1 and ``phi`` otherwise. With ``phi(0) = theta(0)``, eq. 9 gives
     ``phi(k) = (theta(k) + theta(k-1)) / 2`` by induction, and in movement 1 (``P_diff = 0``)
-    ``theta(k) = phi(k)``: the method *is* the midpoint method (docs/paper.md, section 2).
+    ``theta(k) = theta(k-1) = phi(k)``: the method *is* the midpoint method (docs/paper.md,
+    section 2). Both are computed from the closed form, so they give the same bits.
 ``recursive-half``
     ``Q = phi(k)`` with ``phi(k) = phi(k-1) + dtheta(k) / 2``: the average orientation itself
     accumulated, so it drifts to half the heading. This is the error the paper attributes to
     "Crowley's algorithm"; it is not what Crowley & Reignier wrote.
 
+How headings are computed (a departure from the recursions as written, docs/odometry.md):
+with integer pulse counts every heading above is ``theta(0)`` plus an integer count of half
+steps of one fixed angle (:mod:`~robosurvey.odometry.headings`), from exact integer running
+sums, so no heading carries the rounding of the intervals before it. Each method is then a
+choice of that count: ``2 n(k-1)`` (euler), ``n(k-1) + n(k)`` (midpoint, exact, paper) or
+``n(k)`` (recursive-half), with ``n(k)`` the running sum of ``P_right - P_left``. Wheel
+travel given as real numbers (:func:`integrate_travel`, wheel scrub) has no such lattice:
+its headings are summed in floating point.
+
 Every method exists twice: a vectorised function over ``(N,)`` arrays, returning ``(N + 1, 3)``
 poses, and a scalar step used by :class:`~robosurvey.odometry.streaming.Odometry` for a live
-robot. The two agree to 1e-12 m (tested).
+robot. The two perform the same floating-point operations and agree to the bit (tested).
 """
 
 from __future__ import annotations
@@ -41,6 +51,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robosurvey.errors import InputError, UnknownNameError
+from robosurvey.odometry.headings import Headings, Lattice, chord_ratios, unit_vectors
 from robosurvey.odometry.scrub import scrubbed_travel
 from robosurvey.robot import RobotSpec
 
@@ -48,14 +59,17 @@ __all__ = [
     "METHODS",
     "Block",
     "BlockObserver",
+    "CountSource",
+    "Method",
     "MethodName",
+    "TravelSource",
     "check_counts",
     "classify_movements",
-    "count_fill",
+    "count_source",
     "get_method",
-    "half_rotation",
     "integrate",
     "integrate_travel",
+    "travel_source",
     "wheel_travel",
 ]
 
@@ -65,286 +79,34 @@ METHOD_NAMES: Final[tuple[str, ...]] = get_args(MethodName)
 Pose = tuple[float, float, float]
 Array = NDArray[np.float64]
 Complexes = NDArray[np.complex128]
-# streaming state: x, y, theta, heading e^(i theta), the method's own angle as e^(i phi), and
-# the previous interval's half rotation e^(i dtheta / 2) (eq. 9 needs it)
-State = tuple[float, float, float, complex, complex, complex]
+Integers = NDArray[np.int64]
+Weights = tuple[int, int]
 
-_CHUNK = 1 << 13  # intervals per block, small enough for every intermediate to stay in cache
-
-
-@dataclass(frozen=True, slots=True)
-class _Increments:
-    """What one block of intervals contributes beyond its heading changes and half rotations
-    (which the source writes straight into the integrator's buffers), each entry a function
-    of its interval only; computed on demand.
-
-    ``d`` the axle-centre travel D [m], ``half`` the half rotation e^(i dtheta / 2),
-    ``chord`` the chord of the constant-curvature arc [m], ``straight`` dtheta == 0.
-    """
-
-    d: Array
-    halves: Callable[[], Complexes]
-    chords: Callable[[], Array]
-    straights: Callable[[], NDArray[np.bool_]]
-
-    @property
-    def half(self) -> Complexes:
-        """The half rotation e^(i dtheta / 2) of each interval."""
-        return self.halves()
-
-    @property
-    def chord(self) -> Array:
-        """The chord of each interval's constant-curvature arc [m]."""
-        return self.chords()
-
-    @property
-    def straight(self) -> NDArray[np.bool_]:
-        """Intervals without a heading change (the paper's movement 1)."""
-        return self.straights()
-
-
-def _chords(d: Array, dtheta: Array, half: Complexes) -> Array:
-    """``2 (D / dtheta) sin(dtheta / 2)``, and D where dtheta = 0."""
-    h = 0.5 * dtheta
-    ratio = np.ones_like(h)
-    np.divide(half.imag, h, out=ratio, where=h != 0)
-    chord: Array = d * ratio
-    return chord
-
-
-@dataclass(frozen=True, slots=True)
-class _Computed:
-    """Increments computed from wheel travel: D, dtheta and the half rotation."""
-
-    d: Array
-    dtheta: Array
-    half: Complexes
-
-    @property
-    def chord(self) -> Array:
-        return _chords(self.d, self.dtheta, self.half)
-
-
-def _increments(dl: NDArray[Any], dr: NDArray[Any], separation: float) -> _Computed:
-    d = 0.5 * (dl + dr)
-    dtheta = (dr - dl) / separation
-    half = np.empty(len(d), dtype=np.complex128)
-    np.cos(0.5 * dtheta, out=half.real)
-    np.sin(0.5 * dtheta, out=half.imag)
-    return _Computed(d=d, dtheta=dtheta, half=half)
-
-
-# Every method moves the axle centre by ``distance * direction`` in an interval, ``direction`` a
-# unit complex number. The heading is carried as z = e^(i theta) and turned by the half
-# rotation h = e^(i dtheta / 2) twice an interval: z(k-1) h is the midpoint direction and
-# z(k-1) h h the new heading. No cosine of an accumulated angle is ever taken, only of the
-# per-interval half angles, which integer pulse counts make few. The batch form multiplies
-# in exactly the order of the streaming one (``numpy.multiply.accumulate`` and ``cumsum``
-# round as Python does, one step after the other), so the two agree to the last bit.
-#
-# A source fills one block: it writes the heading changes into the theta row of the output
-# (summed there in place) and the half rotations, twice each, into the heading product
-# buffer, and returns the rest on demand.
-Fill = Callable[[int, int, Array, Complexes], _Increments]
-Carry = tuple[complex, complex, complex]  # the heading z, the method's e^(i phi), previous h
-Direction = Callable[[_Increments, Complexes, complex, complex], tuple[Any, Any, complex, complex]]
-
-
-def _dir_euler(inc: _Increments, z: Complexes, phi: complex, prev: complex) -> Any:
-    return z[0:-1:2], inc.d, phi, prev  # theta(k-1)
-
-
-def _dir_midpoint(inc: _Increments, z: Complexes, phi: complex, prev: complex) -> Any:
-    return z[1::2], inc.d, phi, prev  # theta(k-1) + dtheta / 2
-
-
-def _dir_exact(inc: _Increments, z: Complexes, phi: complex, prev: complex) -> Any:
-    return z[1::2], inc.chord, phi, prev
-
-
-def _dir_recursive_half(inc: _Increments, z: Complexes, phi: complex, prev: complex) -> Any:
-    half = inc.half
-    chain = np.empty(len(half) + 1, dtype=np.complex128)  # phi(k) = phi(k-1) + dtheta(k) / 2
-    chain[0] = phi
-    chain[1:] = half
-    np.multiply.accumulate(chain, out=chain)
-    return chain[1:], inc.d, complex(chain[-1]), prev
-
-
-def _dir_paper(inc: _Increments, z: Complexes, phi: complex, prev: complex) -> Any:
-    # eq. 9: phi(k) = phi(k-1) + dtheta(k) / 2 + dtheta(k-1) / 2, added in that order
-    half = inc.half
-    chain = np.empty(2 * len(half) + 1, dtype=np.complex128)
-    chain[0] = phi
-    chain[1::2] = half
-    chain[2] = prev
-    chain[4::2] = half[:-1]
-    np.multiply.accumulate(chain, out=chain)
-    phi, previous = complex(chain[-1]), complex(half[-1])
-    direction = chain[2::2]  # phi(k), replaced in place where the method takes theta:
-    np.copyto(direction, z[2::2], where=inc.straight)  # movement 1 (P_diff = 0), eq. 10-11
-    return direction, inc.d, phi, previous
-
-
-@dataclass(frozen=True, slots=True)
-class Block:
-    """One block of intervals as the batch integrator has it, for quantities computed beside
-    the poses while they are in cache (the covariance of :mod:`~robosurvey.odometry.uncertainty`).
-
-    ``lo``, ``hi`` the block's intervals; ``d`` the axle-centre travel [m] and ``dtheta`` the
-    heading change [rad] of each (after wheel scrub); ``middle`` e^(i (theta(k-1) + dtheta/2)),
-    the heading mid-interval; ``positions`` x + iy of the poses lo..hi (``hi - lo + 1``).
-    """
-
-    lo: int
-    hi: int
-    d: Array
-    dtheta: Array
-    middle: Complexes
-    positions: Complexes
-
-
-BlockObserver = Callable[[Block], None]
-
-
-def _integrate_blocks(
-    m: Method,
-    fill: Fill,
-    n: int,
-    columns: Array,
-    carry: Carry,
-    observe: BlockObserver | None = None,
-) -> Carry:
-    """Integrate ``n`` intervals into ``columns`` ``(3, n + 1)`` (rows x, y, theta; column 0
-    holds the start, the rest is written), block by block; returns the carry after the
-    last interval. ``observe`` (if given) sees each block once its poses are known."""
-    z, phi, previous = carry
-    products = np.empty(2 * min(n, _CHUNK) + 1, dtype=np.complex128)
-    for lo in range(0, n, _CHUNK):
-        hi = min(n, lo + _CHUNK)
-        theta = columns[2, lo : hi + 1]  # theta[0] is the carried heading, added to first
-        halves = products[: 2 * (hi - lo) + 1]
-        halves[0] = z
-        inc = fill(lo, hi, theta[1:], halves[1:].reshape(hi - lo, 2))
-        dtheta = theta[1:].copy() if observe is not None else None
-        np.cumsum(theta, out=theta)
-        np.multiply.accumulate(halves, out=halves)
-        direction, distance, phi, previous = m.direction(inc, halves, phi, previous)
-        for row, part in ((0, direction.real), (1, direction.imag)):
-            line = columns[row, lo : hi + 1]  # line[0] is the carried coordinate
-            np.multiply(part, distance, out=line[1:])
-            np.cumsum(line, out=line)
-        if observe is not None and dtheta is not None:
-            positions = columns[0, lo : hi + 1] + 1j * columns[1, lo : hi + 1]
-            observe(Block(lo, hi, inc.d, dtheta, halves[1::2], positions))
-        z = complex(halves[-1])
-    return z, phi, previous
-
-
-def _start(pose: Pose) -> tuple[Array, Carry]:
-    x0, y0, theta0 = (float(v) for v in pose)
-    heading = complex(math.cos(theta0), math.sin(theta0))
-    return np.array([x0, y0, theta0]), (heading, heading, 1.0 + 0.0j)
-
-
-def half_rotation(dtheta: float) -> tuple[complex, float]:
-    """e^(i dtheta / 2) and sin(h) / h for one interval, as :func:`_increments` computes them."""
-    h = 0.5 * dtheta
-    half = complex(math.cos(h), math.sin(h))
-    return half, (half.imag / h if h != 0 else 1.0)
-
-
-# The streaming forms: the same products and sums as the batch forms, one interval at a time.
-# Each takes the state, D, dtheta, the half rotation and the chord ratio of the interval.
-Step = Callable[[State, float, float, complex, float], State]
-
-
-def _step_euler(s: State, d: float, dtheta: float, half: complex, ratio: float) -> State:
-    x, y, theta, z, phi, _ = s
-    after = (z * half) * half
-    return (x + z.real * d, y + z.imag * d, theta + dtheta, after, phi, half)
-
-
-def _step_midpoint(s: State, d: float, dtheta: float, half: complex, ratio: float) -> State:
-    x, y, theta, z, phi, _ = s
-    middle = z * half
-    return (x + middle.real * d, y + middle.imag * d, theta + dtheta, middle * half, phi, half)
-
-
-def _step_exact(s: State, d: float, dtheta: float, half: complex, ratio: float) -> State:
-    x, y, theta, z, phi, _ = s
-    middle = z * half
-    length = d * ratio
-    return (
-        x + middle.real * length,
-        y + middle.imag * length,
-        theta + dtheta,
-        middle * half,
-        phi,
-        half,
-    )
-
-
-def _step_recursive_half(s: State, d: float, dtheta: float, half: complex, ratio: float) -> State:
-    x, y, theta, z, phi, _ = s
-    phi = phi * half
-    return (x + phi.real * d, y + phi.imag * d, theta + dtheta, (z * half) * half, phi, half)
-
-
-def _step_paper(s: State, d: float, dtheta: float, half: complex, ratio: float) -> State:
-    x, y, theta, z, phi, previous = s
-    after = (z * half) * half
-    phi = (phi * half) * previous  # eq. 9
-    q = after if dtheta == 0 else phi
-    return (x + q.real * d, y + q.imag * d, theta + dtheta, after, phi, half)
+_CHUNK: Final = 1 << 13  # intervals per block: every intermediate stays in cache
+_MIDDLE: Final[Weights] = (1, 1)
 
 
 @dataclass(frozen=True, slots=True)
 class Method:
-    """One odometry method: the direction (and distance) it moves the axle centre each
-    interval, and the same for one interval at a time (``step``, for streaming)."""
+    """One odometry method: the direction it moves the axle centre in each interval, as
+    ``weights = (a, b)``: the heading ``theta(0) + (a (theta(k-1) - theta(0)) + b (theta(k) -
+    theta(0))) / 2`` (in half steps, ``a n(k-1) + b n(k)``), and whether the distance is the
+    arc's chord (``exact``) rather than D."""
 
     name: str
-    direction: Direction
+    weights: Weights
     summary: str
-    step: Step
-
-    def batch(self, fill: Fill, n: int, pose: Pose, observe: BlockObserver | None = None) -> Array:
-        """``(N + 1, 3)`` poses from ``fill``, the source of each block's increments;
-        ``observe`` sees each :class:`Block`."""
-        start, carry = _start(pose)
-        columns = np.empty((3, n + 1))  # x, y, theta each contiguous; returned transposed
-        columns[:, 0] = start
-        _integrate_blocks(self, fill, n, columns, carry, observe)
-        poses: Array = columns.T
-        return poses
-
-    def resume(self, fill: Fill, n: int, state: State) -> tuple[Array, State]:
-        """``(N, 3)`` poses after ``state`` (a streaming state), and the state after them:
-        batch integration carried on from where an earlier call (or stream) stopped, to the
-        same bits."""
-        x, y, theta, z, phi, previous = state
-        columns = np.empty((3, n + 1))
-        columns[:, 0] = (x, y, theta)
-        z, phi, previous = _integrate_blocks(self, fill, n, columns, (z, phi, previous))
-        last = columns[:, -1].tolist()
-        poses: Array = columns[:, 1:].T
-        return poses, (last[0], last[1], last[2], z, phi, previous)
+    chord: bool = False
 
 
 METHODS: Final[dict[str, Method]] = {
     m.name: m
     for m in (
-        Method("paper", _dir_paper, "eq. 1-11 as written (equals midpoint)", _step_paper),
-        Method("midpoint", _dir_midpoint, "heading theta(k-1) + dtheta/2", _step_midpoint),
-        Method("euler", _dir_euler, "heading theta(k-1)", _step_euler),
-        Method("exact", _dir_exact, "constant-curvature arc (chord)", _step_exact),
-        Method(
-            "recursive-half",
-            _dir_recursive_half,
-            "phi(k) = phi(k-1) + dtheta/2, the paper's 'Crowley' error",
-            _step_recursive_half,
-        ),
+        Method("paper", _MIDDLE, "eq. 1-11 as written (equals midpoint)"),
+        Method("midpoint", _MIDDLE, "heading theta(k-1) + dtheta/2"),
+        Method("euler", (2, 0), "heading theta(k-1)"),
+        Method("exact", _MIDDLE, "constant-curvature arc (chord)", chord=True),
+        Method("recursive-half", (0, 1), "phi(k) = phi(k-1) + dtheta/2 (the paper's 'Crowley')"),
     )
 }
 """Odometry methods by name; the one list the API, CLI, report and tests use."""
@@ -360,6 +122,259 @@ def get_method(name: str) -> Method:
         raise UnknownNameError(
             f"unknown odometry method {name!r}; choose from {', '.join(METHODS)}"
         ) from None
+
+
+def _combine(weights: Weights, v: NDArray[Any], out: NDArray[Any]) -> NDArray[Any]:
+    """``a v[:-1] + b v[1:]`` for ``weights = (a, b)``, one of the methods'."""
+    a, b = weights
+    if a == b == 1:
+        np.add(v[:-1], v[1:], out=out)
+    elif b == 0:
+        np.multiply(v[:-1], a, out=out)
+    elif a == 0:
+        np.multiply(v[1:], b, out=out)
+    else:
+        raise ValueError(f"weights must be (1, 1), (a, 0) or (0, b), got {weights}")
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class Block:
+    """One block of intervals as the batch integrator has it, for quantities computed beside
+    the poses while they are in cache (the covariance of :mod:`~robosurvey.odometry.uncertainty`).
+
+    ``lo``, ``hi`` the block's intervals; ``travel_left``, ``travel_right`` each wheel's travel
+    [m] (after wheel scrub: the travel a rigid robot would need); ``middle``
+    e^(i (theta(k-1) + dtheta/2)), the heading mid-interval, whatever the method; ``positions``
+    x + iy of the poses lo..hi (``hi - lo + 1``). The arrays are valid during the call only.
+    """
+
+    lo: int
+    hi: int
+    travel_left: Array
+    travel_right: Array
+    middle: Complexes
+    positions: Complexes
+
+
+BlockObserver = Callable[[Block], None]
+
+
+class CountSource:
+    """The increments of integer pulse counts, block by block: headings on the lattice of
+    :mod:`~robosurvey.odometry.headings`, their unit vectors from its caches.
+
+    ``n`` and ``q`` are the running turn and travel counts (sums of ``R - L`` and ``R + L``)
+    before the next block; ``headings`` (with the start heading) may be shared with a stream.
+    """
+
+    def __init__(
+        self,
+        left: Integers,
+        right: Integers,
+        lattice: Lattice,
+        headings: Headings,
+        *,
+        n: int = 0,
+        q: int = 0,
+        per_pulse: tuple[float, float] = (0.0, 0.0),
+    ):
+        self.left, self.right = left, right
+        self.lattice, self.headings = lattice, headings
+        self.n, self.q = n, q
+        self._per_pulse = per_pulse
+        size = min(len(left), _CHUNK)
+        self._limit = max(1 << 12, len(left))  # a cache no larger than the direct work
+        self._counts = np.empty(size + 1, np.int64)
+        self._travels = np.empty(size + 1, np.int64)
+        self._turns = np.empty(size, np.int64)
+        self._half_steps = np.empty(size, np.int64)
+        self._scratch = np.empty(size, np.int64)
+        self._sums = np.empty(size, np.int64)
+        self._distance = np.empty(size)
+        self._real = np.empty(size)
+        self._ratio = np.empty(size)
+
+    def fill(self, lo: int, hi: int, method: Method, theta: Array, units: Complexes) -> Array:
+        """Write the headings ``theta(lo+1..hi)`` into ``theta[1:]`` and the unit vector of
+        each interval's direction into ``units``; return the distance of each interval."""
+        k, limit, lat, h = hi - lo, self._limit, self.lattice, self.headings
+        left, right = self.left[lo:hi], self.right[lo:hi]
+        n = self._counts[: k + 1]  # n(lo) .. n(hi)
+        n[0] = self.n
+        np.subtract(right, left, out=n[1:])
+        np.cumsum(n, out=n)
+        self.n = int(n[-1])
+        m, scratch = _combine(method.weights, n, self._half_steps[:k]), self._scratch[:k]
+        np.multiply(n[1:], h.full_step, out=theta[1:])  # theta(k): 2 n(k) half steps
+        theta[1:] += h.start
+        s = np.add(left, right, out=self._sums[:k])
+        distance = np.multiply(s, lat.half_sum, out=self._distance[:k])
+        turns = None
+        if method.chord or lat.skew:  # the turn count of each interval
+            turns = np.subtract(n[1:], n[:-1], out=self._turns[:k])
+        if not lat.skew:
+            h.units.take(m, units, scratch, limit)
+            if turns is not None:
+                distance *= h.chords.take(turns, self._ratio[:k], scratch, limit)
+            return distance
+        # wheels calibrated apart: the travel count adds skew * (its half steps), directly
+        assert turns is not None
+        distance += np.multiply(turns, lat.half_diff, out=self._real[:k])
+        q = self._travels[: k + 1]
+        q[0] = self.q
+        q[1:] = s
+        np.cumsum(q, out=q)
+        self.q = int(q[-1])
+        theta[1:] += np.multiply(np.add(q[1:], q[1:], out=scratch), lat.skew, out=self._real[:k])
+        angles = h.angles.take(m, self._ratio[:k], scratch, limit)
+        angles += np.multiply(_combine(method.weights, q, scratch), lat.skew, out=self._real[:k])
+        unit_vectors(angles, units)
+        if method.chord:
+            half = np.multiply(turns, h.step, out=self._real[:k])
+            half += np.multiply(s, lat.skew, out=self._ratio[:k])
+            distance *= chord_ratios(half, self._ratio[:k])
+        return distance
+
+    def observed(
+        self, lo: int, hi: int, method: Method, units: Complexes
+    ) -> tuple[Array, Array, Complexes]:
+        """The wheel travels and mid-interval headings of the block :meth:`fill` just did."""
+        k = hi - lo
+        travel_left = np.multiply(self.left[lo:hi], self._per_pulse[0], dtype=np.float64)
+        travel_right = np.multiply(self.right[lo:hi], self._per_pulse[1], dtype=np.float64)
+        if method.weights == _MIDDLE:
+            return travel_left, travel_right, units
+        n, q = self._counts[: k + 1], self._travels[: k + 1]
+        m = _combine(_MIDDLE, n, self._half_steps[:k])
+        middle = np.empty(k, np.complex128)
+        if not self.lattice.skew:
+            self.headings.units.take(m, middle, self._scratch[:k], self._limit)
+        else:
+            angles = self.headings.angles.take(m, self._ratio[:k], self._scratch[:k], self._limit)
+            angles += _combine(_MIDDLE, q, self._scratch[:k]) * self.lattice.skew
+            unit_vectors(angles, middle)
+        return travel_left, travel_right, middle
+
+
+class TravelSource:
+    """The increments of wheel travel given as real numbers [m], block by block: the heading
+    changes summed in floating point (no lattice). ``theta`` is the heading before the next
+    block, ``start`` the run's first (recursive-half's phi is halfway from it)."""
+
+    def __init__(
+        self, left: Array, right: Array, separation: float, *, start: float, theta: float
+    ):
+        self.left, self.right, self.separation = left, right, separation
+        self.start, self.theta = start + 0.0, theta + 0.0
+        size = min(len(left), _CHUNK)
+        self._dtheta = np.empty(size)
+        self._angles = np.empty(size)
+        self._distance = np.empty(size)
+        self._ratio = np.empty(size)
+
+    def fill(self, lo: int, hi: int, method: Method, theta: Array, units: Complexes) -> Array:
+        """As :meth:`CountSource.fill`."""
+        k = hi - lo
+        left, right = self.left[lo:hi], self.right[lo:hi]
+        dtheta = np.subtract(right, left, out=self._dtheta[:k])
+        dtheta /= self.separation
+        theta[0] = self.theta
+        theta[1:] = dtheta
+        np.cumsum(theta, out=theta)
+        self.theta = float(theta[-1])
+        unit_vectors(self._direction(method.weights, theta, dtheta, k), units)
+        distance = np.add(left, right, out=self._distance[:k])
+        distance *= 0.5
+        if method.chord:
+            half = np.multiply(dtheta, 0.5, out=self._angles[:k])
+            distance *= chord_ratios(half, self._ratio[:k])
+        return distance
+
+    def _direction(self, weights: Weights, theta: Array, dtheta: Array, k: int) -> Array:
+        out = self._angles[:k]
+        if weights == _MIDDLE:  # theta(k-1) + dtheta / 2
+            return np.add(theta[:-1], np.multiply(dtheta, 0.5, out=out), out=out)
+        if weights[1] == 0:  # theta(k-1)
+            out[:] = theta[:-1]
+            return out
+        # halfway from the start: start + (theta(k) - start) / 2
+        return np.add(np.multiply(theta[1:] - self.start, 0.5, out=out), self.start, out=out)
+
+    def observed(
+        self, lo: int, hi: int, method: Method, units: Complexes, theta: Array
+    ) -> tuple[Array, Array, Complexes]:
+        """The wheel travels and mid-interval headings of the block :meth:`fill` just did."""
+        k = hi - lo
+        middle: Complexes = units
+        if method.weights != _MIDDLE:
+            angles = self._direction(_MIDDLE, theta, self._dtheta[:k], k)
+            middle = unit_vectors(angles, np.empty(k, np.complex128))
+        return self.left[lo:hi], self.right[lo:hi], middle
+
+
+Source = CountSource | TravelSource
+
+
+def run_blocks(
+    method: Method,
+    source: Source,
+    n: int,
+    columns: Array,
+    position: complex,
+    observe: BlockObserver | None = None,
+) -> complex:
+    """Integrate ``n`` intervals from ``source`` into ``columns`` ``(3, n + 1)`` (rows x, y,
+    theta; column 0 holds the pose before, the rest is written), block by block; return the
+    position after the last interval. ``observe`` (if given) sees each block once its poses
+    are known.
+
+    Each block: the source writes the headings and the directions' unit vectors; the steps
+    ``distance * direction`` are summed from the carried position in one complex running sum,
+    which adds x and y each in order, as the streaming form does."""
+    size = min(n, _CHUNK)
+    units = np.empty(size, np.complex128)
+    path = np.empty(size + 1, np.complex128)
+    for lo in range(0, n, _CHUNK):
+        hi = min(n, lo + _CHUNK)
+        k = hi - lo
+        theta = columns[2, lo : hi + 1]
+        direction = units[:k]
+        distance = source.fill(lo, hi, method, theta, direction)
+        positions = path[: k + 1]
+        positions[0] = position
+        np.multiply(direction.real, distance, out=positions[1:].real)
+        np.multiply(direction.imag, distance, out=positions[1:].imag)
+        np.cumsum(positions, out=positions)
+        columns[0, lo : hi + 1] = positions.real
+        columns[1, lo : hi + 1] = positions.imag
+        position = complex(positions[-1])
+        if observe is not None:
+            if isinstance(source, TravelSource):
+                extra = source.observed(lo, hi, method, direction, theta)
+            else:
+                extra = source.observed(lo, hi, method, direction)
+            observe(Block(lo, hi, *extra, positions))
+    return position
+
+
+def batch(
+    method: Method, source: Source, n: int, pose: Pose, observe: BlockObserver | None = None
+) -> Array:
+    """``(N + 1, 3)`` poses from ``pose`` and ``source``; ``observe`` sees each :class:`Block`."""
+    columns = np.empty((3, n + 1))  # x, y, theta each contiguous; returned transposed
+    columns[:, 0] = pose
+    run_blocks(method, source, n, columns, complex(pose[0], pose[1]), observe)
+    poses: Array = columns.T
+    return poses
+
+
+def _headings(spec: RobotSpec, start: float) -> tuple[Lattice, Headings]:
+    lattice = Lattice.of(*spec.meters_per_pulse, spec.wheel_separation)
+    return lattice, Headings.of(start, lattice.step)
+
+
+_COUNT_LIMIT: Final = 2.0**53
 
 
 def check_counts(counts: ArrayLike, name: str, *, signed: bool) -> NDArray[Any]:
@@ -384,6 +399,13 @@ def check_counts(counts: ArrayLike, name: str, *, signed: bool) -> NDArray[Any]:
             i = int(bad[0])
             raise InputError(
                 f"{name} count of interval {i} must be a finite integer, got {array[i].item()!r}"
+            )
+        huge = np.flatnonzero(np.abs(values) > _COUNT_LIMIT)
+        if huge.size:
+            i = int(huge[0])
+            raise InputError(
+                f"{name} count of interval {i} is {array[i].item()!r}: counts must be at most "
+                "2**53 in magnitude"
             )
     if not signed and values.size and values.min() < 0:
         i = int(np.flatnonzero(values < 0)[0])
@@ -449,6 +471,67 @@ def wheel_travel(
     return dl, dr
 
 
+def count_source(
+    counts_left: ArrayLike,
+    counts_right: ArrayLike,
+    spec: RobotSpec,
+    *,
+    directions: ArrayLike | None = None,
+    start: float = 0.0,
+    headings: Headings | None = None,
+    n: int = 0,
+    q: int = 0,
+    theta: float | None = None,
+) -> tuple[Source, int]:
+    """The source of a batch integration of pulse counts (checked as :func:`integrate`
+    checks them) and the number of intervals: a :class:`CountSource` from the running counts
+    ``n``, ``q`` (with ``headings``, default new ones from ``start``), or with wheel scrub a
+    :class:`TravelSource` of the scrubbed travel from the heading ``theta`` (default
+    ``start``)."""
+    if spec.scrub:  # an effective wheelbase that depends on the turn (odometry/scrub.py)
+        dl, dr = scrubbed_travel(
+            *wheel_travel(counts_left, counts_right, spec, directions=directions), spec.scrub
+        )
+        now = start if theta is None else theta
+        return TravelSource(dl, dr, spec.wheel_separation, start=start, theta=now), dl.size
+    left, right = _checked_pair(counts_left, counts_right, spec)
+    sign = _check_directions(directions, left.size, spec.encoder == "quadrature")
+    left = left.astype(np.int64, copy=False)
+    right = right.astype(np.int64, copy=False)
+    if sign is not None:
+        wheel = sign.astype(np.int64)
+        left, right = left * wheel[:, 0], right * wheel[:, 1]
+    lattice, fresh = _headings(spec, start)
+    source = CountSource(
+        left,
+        right,
+        lattice,
+        fresh if headings is None else headings,
+        n=n,
+        q=q,
+        per_pulse=spec.meters_per_pulse,
+    )
+    return source, left.size
+
+
+def travel_source(
+    travel_left: ArrayLike,
+    travel_right: ArrayLike,
+    separation: float,
+    *,
+    start: float = 0.0,
+) -> tuple[TravelSource, int]:
+    """The source of a batch integration of wheel travel [m] (checked as
+    :func:`integrate_travel` checks it) and the number of intervals."""
+    dl = np.asarray(travel_left, dtype=np.float64)
+    dr = np.asarray(travel_right, dtype=np.float64)
+    if dl.ndim != 1 or dl.shape != dr.shape:
+        raise InputError(
+            f"wheel travel must be two (N,) arrays, got shapes {dl.shape} and {dr.shape}"
+        )
+    return TravelSource(dl, dr, separation, start=start, theta=start), dl.size
+
+
 def integrate_travel(
     travel_left: ArrayLike,
     travel_right: ArrayLike,
@@ -461,17 +544,18 @@ def integrate_travel(
     """Poses from wheel travel per interval: ``(N,)`` and ``(N,)`` metres to ``(N + 1, 3)``.
 
     Row 0 is ``pose``; columns are x [m], y [m], theta [rad] (unwrapped). Use this for wheel
-    travel from other sources (joint angles times radius, say). ``observe`` as in
-    :func:`integrate`.
+    travel from other sources (joint angles times radius, say); the headings are the running
+    sum of the heading changes. ``observe`` as in :func:`integrate`.
     """
     chosen = get_method(method)
-    dl = np.asarray(travel_left, dtype=np.float64)
-    dr = np.asarray(travel_right, dtype=np.float64)
-    if dl.ndim != 1 or dl.shape != dr.shape:
-        raise InputError(
-            f"wheel travel must be two (N,) arrays, got shapes {dl.shape} and {dr.shape}"
-        )
-    return chosen.batch(_travel_fill(dl, dr, wheel_separation), dl.size, pose, observe)
+    start = _pose(pose)
+    source, n = travel_source(travel_left, travel_right, wheel_separation, start=start[2])
+    return batch(chosen, source, n, start, observe)
+
+
+def _pose(pose: Pose) -> Pose:
+    x0, y0, theta0 = (float(v) for v in pose)
+    return (x0, y0, theta0 + 0.0)  # -0.0 as +0.0: no sign of zero depends on the path
 
 
 def integrate(
@@ -517,95 +601,11 @@ def integrate(
     [0.3808, 0.0, 0.0]
     """
     chosen = get_method(method)
-    fill, n = count_fill(counts_left, counts_right, spec, directions=directions)
-    return chosen.batch(fill, n, pose, observe)
-
-
-def count_fill(
-    counts_left: ArrayLike,
-    counts_right: ArrayLike,
-    spec: RobotSpec,
-    *,
-    directions: ArrayLike | None = None,
-) -> tuple[Fill, int]:
-    """The source of a batch integration of pulse counts (checked as :func:`integrate`
-    checks them), and the number of intervals."""
-    if spec.scrub:  # an effective wheelbase that depends on the turn (odometry/scrub.py)
-        dl, dr = scrubbed_travel(
-            *wheel_travel(counts_left, counts_right, spec, directions=directions), spec.scrub
-        )
-        return _travel_fill(dl, dr, spec.wheel_separation), dl.size
-    left, right = _checked_pair(counts_left, counts_right, spec)
-    sign = _check_directions(directions, left.size, spec.encoder == "quadrature")
-    if sign is not None:
-        left, right = left * sign[:, 0], right * sign[:, 1]
-    fill = _count_increments(
-        left.astype(np.int64, copy=False), right.astype(np.int64, copy=False), spec
+    start = _pose(pose)
+    source, n = count_source(
+        counts_left, counts_right, spec, directions=directions, start=start[2]
     )
-    return fill, left.size
-
-
-def _travel_fill(dl: NDArray[Any], dr: NDArray[Any], separation: float) -> Fill:
-    """Each block's increments computed from the wheel travel."""
-
-    def fill(lo: int, hi: int, dtheta: Array, pairs: Complexes) -> _Increments:
-        inc = _increments(dl[lo:hi], dr[lo:hi], separation)
-        return _filled(inc, dtheta, pairs)
-
-    return fill
-
-
-def _filled(inc: _Computed, dtheta: Array, pairs: Complexes) -> _Increments:
-    dtheta[:] = inc.dtheta
-    pairs[:, 0] = inc.half
-    pairs[:, 1] = inc.half
-    return _Increments(
-        d=inc.d,
-        halves=lambda: inc.half,
-        chords=lambda: inc.chord,
-        straights=lambda: inc.dtheta == 0,
-    )
-
-
-_TABLE_LIMIT: Final = 1 << 20
-
-
-def _count_increments(left: NDArray[np.int64], right: NDArray[np.int64], spec: RobotSpec) -> Fill:
-    """Increments of integer pulse counts, looked up in a table of every (left, right) pair
-    that occurs between the extremes when that table is small: pulse counts take few values,
-    so each half angle's cosine and sine are computed once, not once an interval."""
-    per_left, per_right = spec.meters_per_pulse
-    separation = spec.wheel_separation
-    if left.size == 0:
-        return _travel_fill(np.zeros(0), np.zeros(0), separation)
-    lo_l, lo_r = int(left.min()), int(right.min())
-    span_l, span_r = int(left.max()) - lo_l + 1, int(right.max()) - lo_r + 1
-    if span_l * span_r > min(_TABLE_LIMIT, max(4096, left.size // 4)):
-        return _travel_fill(left * per_left, right * per_right, separation)
-    grid_l, grid_r = np.meshgrid(
-        np.arange(lo_l, lo_l + span_l), np.arange(lo_r, lo_r + span_r), indexing="ij"
-    )
-    table = _increments(grid_l.ravel() * per_left, grid_r.ravel() * per_right, separation)
-    pairs = np.repeat(table.half, 2).reshape(-1, 2)
-    chords, straight = table.chord, table.dtheta == 0
-    base = lo_l * span_r + lo_r
-    scratch = np.empty(min(left.size, _CHUNK), dtype=np.int64)
-
-    def lookup(lo: int, hi: int, dtheta: Array, pairs_out: Complexes) -> _Increments:
-        index = scratch[: hi - lo]  # (left - lo_l) span_r + (right - lo_r)
-        np.multiply(left[lo:hi], span_r, out=index)
-        index += right[lo:hi]
-        index -= base
-        np.take(table.dtheta, index, out=dtheta, mode="clip")  # in range: no checks needed
-        np.take(pairs, index, axis=0, out=pairs_out, mode="clip")
-        return _Increments(
-            d=table.d.take(index, mode="clip"),
-            halves=lambda: table.half.take(index, mode="clip"),
-            chords=lambda: chords.take(index, mode="clip"),
-            straights=lambda: straight.take(index, mode="clip"),
-        )
-
-    return lookup
+    return batch(chosen, source, n, start, observe)
 
 
 def classify_movements(

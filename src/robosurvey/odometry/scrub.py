@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["scrub_factor", "scrubbed_travel"]
+__all__ = ["scrub_factor", "scrubbed_pair", "scrubbed_travel"]
 
 Array = NDArray[np.float64]
 
@@ -49,4 +49,14 @@ def scrubbed_travel(
     dr = np.asarray(travel_right, dtype=np.float64)
     half_sum = 0.5 * (dl + dr)
     half_diff = 0.5 * (dr - dl) / scrub_factor(dl, dr, scrub)
+    return half_sum - half_diff, half_sum + half_diff
+
+
+def scrubbed_pair(travel_left: float, travel_right: float, scrub: float) -> tuple[float, float]:
+    """:func:`scrubbed_travel` of one interval, with the same floating-point operations (the
+    streaming odometry's form)."""
+    total = abs(travel_left) + abs(travel_right)
+    share = abs(travel_right - travel_left) / total if total > 0 else 0.0
+    half_sum = 0.5 * (travel_left + travel_right)
+    half_diff = 0.5 * (travel_right - travel_left) / (1.0 + scrub * share)
     return half_sum - half_diff, half_sum + half_diff

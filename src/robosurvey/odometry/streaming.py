@@ -1,9 +1,11 @@
 """Streaming odometry: one encoder reading at a time, for a live robot, or one chunk at a
 time, for a log larger than memory.
 
-Each update costs a few scalar operations; a chunk (:meth:`Odometry.update_many`) runs the
-batch integrator of :mod:`robosurvey.odometry.methods` from the running state. Either way the
-poses are bit for bit those of one batch call over the whole log (tested).
+Each update costs a few scalar operations: the running turn and travel counts are integers,
+and the unit vector of a heading comes from the same cache of the integer headings the batch
+integrator uses (:mod:`~robosurvey.odometry.headings`). A chunk (:meth:`Odometry.update_many`)
+runs the batch integrator of :mod:`~robosurvey.odometry.methods` from the running state.
+Either way the poses are bit for bit those of one batch call over the whole log (tested).
 """
 
 from __future__ import annotations
@@ -14,10 +16,33 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robosurvey.errors import InputError
-from robosurvey.odometry.methods import Pose, State, count_fill, get_method, half_rotation
+from robosurvey.odometry.headings import chord_ratios, unit_vectors
+from robosurvey.odometry.methods import (
+    CountSource,
+    Pose,
+    TravelSource,
+    count_source,
+    get_method,
+    run_blocks,
+)
+from robosurvey.odometry.scrub import scrubbed_pair
 from robosurvey.robot import RobotSpec
 
 __all__ = ["Odometry"]
+
+
+def _unit(angle: float) -> complex:
+    """:func:`~robosurvey.odometry.headings.unit_vectors` of one angle."""
+    out = np.empty(1, np.complex128)
+    unit_vectors(np.array([angle]), out)
+    return complex(out[0])
+
+
+def _chord(half: float) -> float:
+    """:func:`~robosurvey.odometry.headings.chord_ratios` of one half angle."""
+    out = np.empty(1)
+    chord_ratios(np.array([half]), out)
+    return float(out[0])
 
 
 class Odometry:
@@ -43,14 +68,20 @@ class Odometry:
     """
 
     __slots__ = (
-        "_halves",
+        "_chord",
+        "_headings",
+        "_lattice",
+        "_method",
+        "_n",
         "_per_left",
         "_per_right",
-        "_scrub",
-        "_separation",
+        "_q",
         "_signed",
-        "_state",
-        "_step",
+        "_start",
+        "_theta",
+        "_weights",
+        "_x",
+        "_y",
         "method",
         "spec",
     )
@@ -59,21 +90,23 @@ class Odometry:
         chosen = get_method(method)
         self.spec = spec
         self.method = chosen.name
-        self._step = chosen.step
+        self._method = chosen
+        self._weights = chosen.weights
+        self._chord = chosen.chord
         self._per_left, self._per_right = spec.meters_per_pulse
-        self._separation = spec.wheel_separation
-        self._scrub = spec.scrub
         self._signed = spec.encoder == "quadrature"
-        self._halves: dict[float, tuple[complex, float]] = {}
         x, y, theta = (float(v) for v in pose)
-        heading = complex(math.cos(theta), math.sin(theta))
-        self._state: State = (x, y, theta, heading, heading, 1.0 + 0.0j)
+        self._x, self._y = x, y
+        self._start = self._theta = theta + 0.0
+        self._n = self._q = 0  # running turn and travel counts (integer headings)
+        source, _ = count_source(np.zeros(0, np.int64), np.zeros(0, np.int64), spec, start=theta)
+        self._lattice = source.lattice if isinstance(source, CountSource) else None
+        self._headings = source.headings if isinstance(source, CountSource) else None
 
     @property
     def pose(self) -> Pose:
         """The current ``(x, y, theta)``."""
-        x, y, theta, *_ = self._state
-        return (x, y, theta)
+        return (self._x, self._y, self._theta)
 
     def update(
         self, p_left: float, p_right: float, *, directions: tuple[int, int] = (1, 1)
@@ -88,7 +121,7 @@ class Odometry:
         InputError
             A count that is not a finite integer, or negative for a single-channel encoder.
         """
-        if not (isinstance(p_left, int) and isinstance(p_right, int)):
+        if not (type(p_left) is int and type(p_right) is int):
             p_left, p_right = _as_count(p_left, "left"), _as_count(p_right, "right")
         if not self._signed:
             if p_left < 0 or p_right < 0:
@@ -97,19 +130,53 @@ class Odometry:
                 )
             p_left *= directions[0]
             p_right *= directions[1]
-        dl = p_left * self._per_left
-        dr = p_right * self._per_right
-        dtheta = (dr - dl) / self._separation
-        if self._scrub and dtheta:  # the effective wheelbase (odometry/scrub.py)
-            dtheta /= 1.0 + self._scrub * abs(dr - dl) / (abs(dl) + abs(dr))
-        halves = self._halves.get(dtheta)
-        if halves is None:  # pulse counts repeat: each half angle's trigonometry once
-            if len(self._halves) > 1 << 16:
-                self._halves.clear()
-            halves = self._halves[dtheta] = half_rotation(dtheta)
-        self._state = self._step(self._state, 0.5 * (dl + dr), dtheta, *halves)
-        x, y, theta, *_ = self._state
-        return (x, y, theta)
+        if self._headings is None:
+            return self._update_travel(p_left * self._per_left, p_right * self._per_right)
+        lattice, headings, (a, b) = self._lattice, self._headings, self._weights
+        assert lattice is not None
+        t, s = p_right - p_left, p_right + p_left
+        n0, n1 = self._n, self._n + t
+        distance = s * lattice.half_sum
+        if lattice.skew:  # as CountSource.fill: the travel count's share, directly
+            distance += t * lattice.half_diff
+            q0, q1 = self._q, self._q + s
+            self._q = q1
+            self._theta = (headings.start + headings.full_step * n1) + (q1 + q1) * lattice.skew
+            angle = headings.angles.value(a * n0 + b * n1) + (a * q0 + b * q1) * lattice.skew
+            unit = _unit(angle)
+            if self._chord:
+                distance *= _chord(t * headings.step + s * lattice.skew)
+        else:
+            self._theta = headings.start + headings.full_step * n1
+            unit = headings.units.value(a * n0 + b * n1)
+            if self._chord:
+                distance *= headings.chords.value(t)
+        self._n = n1
+        self._x += unit.real * distance
+        self._y += unit.imag * distance
+        return (self._x, self._y, self._theta)
+
+    def _update_travel(self, travel_left: float, travel_right: float) -> Pose:
+        """One interval of wheel travel with wheel scrub (no lattice): as TravelSource.fill."""
+        dl, dr = scrubbed_pair(travel_left, travel_right, self.spec.scrub)
+        dtheta = (dr - dl) / self.spec.wheel_separation
+        theta0 = self._theta
+        theta1 = theta0 + dtheta
+        a, b = self._weights
+        if a == b:
+            angle = theta0 + dtheta * 0.5
+        elif b == 0:
+            angle = theta0
+        else:
+            angle = (theta1 - self._start) * 0.5 + self._start
+        unit = _unit(angle)
+        distance = (dl + dr) * 0.5
+        if self._chord:
+            distance *= _chord(dtheta * 0.5)
+        self._theta = theta1
+        self._x += unit.real * distance
+        self._y += unit.imag * distance
+        return (self._x, self._y, self._theta)
 
     def update_many(
         self,
@@ -121,8 +188,26 @@ class Odometry:
         """Add ``(M,)`` intervals' counts at once; returns their ``(M, 3)`` poses (the pose
         after each), the last one becoming :attr:`pose`. Checked and integrated as
         :func:`~robosurvey.odometry.methods.integrate` does."""
-        fill, n = count_fill(counts_left, counts_right, self.spec, directions=directions)
-        poses, self._state = get_method(self.method).resume(fill, n, self._state)
+        source, n = count_source(
+            counts_left,
+            counts_right,
+            self.spec,
+            directions=directions,
+            start=self._start,
+            headings=self._headings,
+            n=self._n,
+            q=self._q,
+            theta=self._theta,
+        )
+        columns = np.empty((3, n + 1))
+        columns[:, 0] = self.pose
+        end = run_blocks(self._method, source, n, columns, complex(self._x, self._y))
+        self._x, self._y, self._theta = end.real, end.imag, float(columns[2, -1])
+        if isinstance(source, CountSource):
+            self._n, self._q = source.n, source.q
+        else:
+            assert isinstance(source, TravelSource)
+        poses: NDArray[np.float64] = columns[:, 1:].T
         return poses
 
     def update_signed_many(

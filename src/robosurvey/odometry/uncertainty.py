@@ -177,12 +177,10 @@ class _Propagator:
         np.multiply(iv, 1j * inv_b, out=iv)
         np.add(z, iv, out=w.u)
         np.subtract(z, iv, out=w.v)
-        np.multiply(block.d, self._k, out=w.d)
-        np.multiply(block.dtheta, self._kt, out=w.t)
-        np.subtract(w.d, w.t, out=w.left_re)  # left and right have zero imaginary parts
-        np.abs(w.left_re, out=w.left_re)
-        np.add(w.d, w.t, out=w.right_re)
-        np.abs(w.right_re, out=w.right_re)
+        np.abs(block.travel_left, out=w.left_re)  # left and right have zero imaginary parts
+        w.left_re *= self._k
+        np.abs(block.travel_right, out=w.right_re)
+        w.right_re *= self._k
         np.multiply(w.left, w.u, out=w.la)
         np.multiply(w.right, w.v, out=w.rb)
         np.subtract(w.la, w.rb, out=w.s1)
@@ -272,10 +270,9 @@ def pose_covariances(
     propagate = _Propagator(out, separation, wheel_noise, _initial(initial))
     positions = p[:, 0] + 1j * p[:, 1]
     middle = np.exp(0.5j * (p[:-1, 2] + p[1:, 2]))
-    d, dtheta = 0.5 * (dl + dr), (dr - dl) / separation
     for lo in range(0, n, _BLOCK):
         hi = min(n, lo + _BLOCK)
-        propagate(Block(lo, hi, d[lo:hi], dtheta[lo:hi], middle[lo:hi], positions[lo : hi + 1]))
+        propagate(Block(lo, hi, dl[lo:hi], dr[lo:hi], middle[lo:hi], positions[lo : hi + 1]))
     compact: Array = out.T
     return compact
 
