@@ -15,12 +15,18 @@ integer count of half steps. The sums are exact (integer arithmetic), so a headi
 the rounding of one product and one sum, however long the run: no rounding accumulates, as it
 does when the heading is summed or turned interval by interval in floating point.
 
-:class:`Headings` holds ``theta(0) + h m`` and its unit vector ``e^(i (theta(0) + h m))``
-for the integers m a run spans, each computed once; integer headings are then one gather.
-Where the span is larger than a run's intervals the values are computed directly
-(:class:`IntegerCache`), with the same formula, so a table changes the speed, never a bit.
+The unit vector of a heading is taken in two digits, ``m = 1024 j + i`` (``0 <= i < 1024``):
+``e^(i (theta(0) + h m)) = e^(i (theta(0) + 1024 h j)) e^(i h i)``, the product of two
+unit vectors each computed once (:class:`Digits`), so a run that turns a thousand times costs
+no more cosines than one that wanders. :class:`Headings` caches those products over the
+integers m a run spans; an integer heading is then one gather. Where the span is larger than
+a run's intervals, the product is formed for each interval (two gathers and a complex
+product). The product is the definition of the unit vector for every m, cached or not
+(:class:`IntegerCache`), so a cache changes the speed, never a bit; its error is that of one
+product of correctly rounded unit vectors, about an ulp, whatever the run's length. With
+the wheels calibrated apart, the travel count's share ``e^(i e u)`` is one more such product.
 For wheel travel given as real numbers (wheel scrub, joint angles), the headings are summed
-instead (:mod:`~robosurvey.odometry.methods`) and the same :func:`unit_vectors` applied.
+instead (:mod:`~robosurvey.odometry.methods`) and :func:`unit_vectors` applied to them.
 """
 
 from __future__ import annotations
@@ -32,13 +38,24 @@ from typing import Any, Final
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Headings", "IntegerCache", "Lattice", "chord_ratios", "unit_vectors"]
+__all__ = [
+    "Digits",
+    "Headings",
+    "IntegerCache",
+    "Lattice",
+    "chord_ratios",
+    "rotate",
+    "rotated",
+    "unit_vectors",
+]
 
 Array = NDArray[np.float64]
 Complexes = NDArray[np.complex128]
 Integers = NDArray[np.int64]
 
 _SLACK: Final = 1 << 10  # entries added beyond what a table is asked to cover, at least
+_DIGIT: Final = 10  # bits of the low digit of a heading's count of half steps
+_LOW: Final = (1 << _DIGIT) - 1
 
 
 def unit_vectors(angles: Array, out: Complexes) -> Complexes:
@@ -49,6 +66,23 @@ def unit_vectors(angles: Array, out: Complexes) -> Complexes:
     np.cos(angles, out=out.real)
     np.sin(angles, out=out.imag)
     return out
+
+
+def rotate(a: Complexes, b: Complexes, out: Complexes) -> Complexes:
+    """The products ``a b`` into ``out``, each part rounded as Python's floats round
+    ``a.real * b.real - a.imag * b.imag`` and ``a.real * b.imag + a.imag * b.real`` (no fused
+    multiply-add), so that :func:`rotated` gives the same bits."""
+    real = np.multiply(a.real, b.real)
+    real -= np.multiply(a.imag, b.imag)
+    imag = np.multiply(a.real, b.imag)
+    imag += np.multiply(a.imag, b.real)
+    out.real, out.imag = real, imag
+    return out
+
+
+def rotated(a: complex, b: complex) -> complex:
+    """One product of :func:`rotate`."""
+    return complex(a.real * b.real - a.imag * b.imag, a.real * b.imag + a.imag * b.real)
 
 
 def chord_ratios(half: Array, out: Array) -> Array:
@@ -91,10 +125,16 @@ class IntegerCache:
     cache changes the speed, never a bit.
     """
 
-    __slots__ = ("_function", "_lo", "_values")
+    __slots__ = ("_function", "_lo", "_scalar", "_values")
 
-    def __init__(self, function: Callable[[Integers, Any], Any], dtype: type[np.generic]):
+    def __init__(
+        self,
+        function: Callable[[Integers, Any], Any],
+        dtype: type[np.generic],
+        scalar: Callable[[int], Any] | None = None,
+    ):
         self._function = function
+        self._scalar = scalar  # the function of one integer, if cheaper than of an array
         self._lo = 0
         self._values: NDArray[Any] = np.empty(0, dtype)
 
@@ -134,46 +174,86 @@ class IntegerCache:
         """The value at one integer m (for streaming), as :meth:`take` gives it."""
         i = m - self._lo
         if not 0 <= i < len(self._values) and not self._covers(m, m, limit):
+            if self._scalar is not None:
+                return self._scalar(m)
             out = np.empty(1, self._values.dtype)
             self._function(np.array([m]), out)
             return out[0].item()
         return self._values[m - self._lo].item()
 
 
+class Digits:
+    """``e^(i (base + step m))`` for integers m as the product of two cached unit vectors,
+    ``high(m >> 10) low(m & 1023)``: ``high(j) = e^(i (base + (1024 step) j))`` and
+    ``low(i) = e^(i step i)``, each :func:`unit_vectors` of its angle."""
+
+    __slots__ = ("_limit", "high", "low")
+
+    def __init__(self, base: float, step: float, limit: int = 1 << 20):
+        coarse = step * (1 << _DIGIT)  # exact: a power of two
+
+        def high(j: Integers, out: Complexes) -> Complexes:
+            return unit_vectors(np.add(np.multiply(j, coarse), base), out)
+
+        def low(i: Integers, out: Complexes) -> Complexes:
+            return unit_vectors(np.multiply(i, step), out)
+
+        self.high = IntegerCache(high, np.complex128)
+        self.low = IntegerCache(low, np.complex128)
+        self._limit = limit
+
+    def __call__(self, m: Integers, out: Complexes) -> Complexes:
+        """The unit vector of each of ``m`` into ``out``."""
+        scratch = np.empty(len(m), np.int64)
+        high = self.high.take(m >> _DIGIT, np.empty(len(m), np.complex128), scratch, self._limit)
+        low = self.low.take(m & _LOW, np.empty(len(m), np.complex128), scratch, self._limit)
+        return rotate(high, low, out)
+
+    def one(self, m: int) -> complex:
+        """The unit vector of one m, as :meth:`__call__` gives it."""
+        high: complex = self.high.value(m >> _DIGIT, self._limit)
+        low: complex = self.low.value(m & _LOW, self._limit)
+        return rotated(high, low)
+
+
 @dataclass(frozen=True, slots=True)
 class Headings:
-    """The integer headings of one run: ``start + step m`` [rad] for a count m of half steps,
-    their unit vectors, and the chord ratio of an interval of turn count t (half heading
-    change ``step t``), each cached (:class:`IntegerCache`). The heading after a turn count n
-    is ``start + full_step n`` (``full_step = 2 step``: the same number as ``step (2 n)``,
-    since doubling is exact)."""
+    """The integer headings of one run: ``start + step m`` [rad] for a count m of half steps
+    and their unit vectors (:class:`Digits`), the chord ratio of an interval of turn count t
+    (half heading change ``step t``), and the unit vectors ``e^(i skew u)`` of a travel count
+    u, each cached (:class:`IntegerCache`). The heading after a turn count n is ``start +
+    full_step n`` (``full_step = 2 step``: the same number as ``step (2 n)``, since doubling
+    is exact)."""
 
     start: float
     step: float
     full_step: float
+    skew: float
     angles: IntegerCache
     units: IntegerCache
     chords: IntegerCache
+    skews: IntegerCache
 
     @classmethod
-    def of(cls, start: float, step: float) -> Headings:
-        """The headings from ``start`` [rad] in half steps of ``step`` [rad]."""
+    def of(cls, start: float, step: float, skew: float = 0.0) -> Headings:
+        """The headings from ``start`` [rad] in half steps of ``step`` [rad], and ``skew``
+        [rad] per half step of the travel count (the wheels' calibrated difference)."""
         start += 0.0  # -0.0 as +0.0, so that no sign of zero depends on the path
 
         def angles(m: Integers, out: Array) -> Array:
             return np.add(np.multiply(m, step, out=out), start, out=out)
 
-        def units(m: Integers, out: Complexes) -> Complexes:
-            return unit_vectors(angles(m, np.empty(len(m))), out)
-
         def chords(t: Integers, out: Array) -> Array:
             return chord_ratios(np.multiply(t, step), out)
 
+        units, skews = Digits(start, step), Digits(0.0, skew)
         return cls(
             start,
             step,
             2.0 * step,
+            skew,
             IntegerCache(angles, np.float64),
-            IntegerCache(units, np.complex128),
+            IntegerCache(units, np.complex128, units.one),
             IntegerCache(chords, np.float64),
+            IntegerCache(skews, np.complex128, skews.one),
         )

@@ -51,7 +51,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robosurvey.errors import InputError, UnknownNameError
-from robosurvey.odometry.headings import Headings, Lattice, chord_ratios, unit_vectors
+from robosurvey.odometry.headings import Headings, Lattice, chord_ratios, rotate, unit_vectors
 from robosurvey.odometry.scrub import scrubbed_travel
 from robosurvey.robot import RobotSpec
 
@@ -184,7 +184,7 @@ class CountSource:
         self.n, self.q = n, q
         self._per_pulse = per_pulse
         size = min(len(left), _CHUNK)
-        self._limit = max(1 << 12, len(left))  # a cache no larger than the direct work
+        self._limit = max(1 << 12, len(left) // 8)  # a cache that pays: entries reused
         self._counts = np.empty(size + 1, np.int64)
         self._travels = np.empty(size + 1, np.int64)
         self._turns = np.empty(size, np.int64)
@@ -194,6 +194,8 @@ class CountSource:
         self._distance = np.empty(size)
         self._real = np.empty(size)
         self._ratio = np.empty(size)
+        self._skewed = np.empty(size, np.complex128)
+        self._observed = np.empty((2, 0))  # the wheel travels, made when first observed
 
     def fill(self, lo: int, hi: int, method: Method, theta: Array, units: Complexes) -> Array:
         """Write the headings ``theta(lo+1..hi)`` into ``theta[1:]`` and the unit vector of
@@ -205,55 +207,61 @@ class CountSource:
         np.subtract(right, left, out=n[1:])
         np.cumsum(n, out=n)
         self.n = int(n[-1])
-        m, scratch = _combine(method.weights, n, self._half_steps[:k]), self._scratch[:k]
+        s = np.add(left, right, out=self._sums[:k])
         np.multiply(n[1:], h.full_step, out=theta[1:])  # theta(k): 2 n(k) half steps
         theta[1:] += h.start
-        s = np.add(left, right, out=self._sums[:k])
         distance = np.multiply(s, lat.half_sum, out=self._distance[:k])
-        turns = None
-        if method.chord or lat.skew:  # the turn count of each interval
-            turns = np.subtract(n[1:], n[:-1], out=self._turns[:k])
-        if not lat.skew:
-            h.units.take(m, units, scratch, limit)
-            if turns is not None:
-                distance *= h.chords.take(turns, self._ratio[:k], scratch, limit)
+        q = None
+        if lat.skew:  # wheels calibrated apart: the travel count adds skew * its half steps
+            q = self._travels[: k + 1]
+            q[0] = self.q
+            q[1:] = s
+            np.cumsum(q, out=q)
+            self.q = int(q[-1])
+            twice = np.add(q[1:], q[1:], out=self._scratch[:k])
+            theta[1:] += np.multiply(twice, lat.skew, out=self._real[:k])
+        self._directions(method.weights, n, q, units)
+        if not (method.chord or lat.skew):
             return distance
-        # wheels calibrated apart: the travel count adds skew * (its half steps), directly
-        assert turns is not None
-        distance += np.multiply(turns, lat.half_diff, out=self._real[:k])
-        q = self._travels[: k + 1]
-        q[0] = self.q
-        q[1:] = s
-        np.cumsum(q, out=q)
-        self.q = int(q[-1])
-        theta[1:] += np.multiply(np.add(q[1:], q[1:], out=scratch), lat.skew, out=self._real[:k])
-        angles = h.angles.take(m, self._ratio[:k], scratch, limit)
-        angles += np.multiply(_combine(method.weights, q, scratch), lat.skew, out=self._real[:k])
-        unit_vectors(angles, units)
-        if method.chord:
+        turns = np.subtract(n[1:], n[:-1], out=self._turns[:k])  # each interval's turn count
+        if lat.skew:
+            distance += np.multiply(turns, lat.half_diff, out=self._real[:k])
+        if method.chord and not lat.skew:
+            distance *= h.chords.take(turns, self._ratio[:k], self._scratch[:k], limit)
+        elif method.chord:
             half = np.multiply(turns, h.step, out=self._real[:k])
             half += np.multiply(s, lat.skew, out=self._ratio[:k])
             distance *= chord_ratios(half, self._ratio[:k])
         return distance
+
+    def _directions(
+        self, weights: Weights, n: Integers, q: Integers | None, out: Complexes
+    ) -> Complexes:
+        """The unit vectors of the headings ``a n(k-1) + b n(k)`` half steps (and the travel
+        count's ``a q(k-1) + b q(k)`` times the skew) into ``out``."""
+        k, h, scratch = len(out), self.headings, self._scratch[: len(out)]
+        m = _combine(weights, n, self._half_steps[:k])
+        h.units.take(m, out, scratch, self._limit)
+        if q is not None:
+            u = _combine(weights, q, self._half_steps[:k])
+            rotate(out, h.skews.take(u, self._skewed[:k], scratch, self._limit), out)
+        return out
 
     def observed(
         self, lo: int, hi: int, method: Method, units: Complexes
     ) -> tuple[Array, Array, Complexes]:
         """The wheel travels and mid-interval headings of the block :meth:`fill` just did."""
         k = hi - lo
-        travel_left = np.multiply(self.left[lo:hi], self._per_pulse[0], dtype=np.float64)
-        travel_right = np.multiply(self.right[lo:hi], self._per_pulse[1], dtype=np.float64)
+        if self._observed.shape[1] < k:
+            self._observed = np.empty((2, len(self._distance)))
+        travel_left = np.multiply(self.left[lo:hi], self._per_pulse[0], out=self._observed[0, :k])
+        travel_right = np.multiply(
+            self.right[lo:hi], self._per_pulse[1], out=self._observed[1, :k]
+        )
         if method.weights == _MIDDLE:
             return travel_left, travel_right, units
-        n, q = self._counts[: k + 1], self._travels[: k + 1]
-        m = _combine(_MIDDLE, n, self._half_steps[:k])
-        middle = np.empty(k, np.complex128)
-        if not self.lattice.skew:
-            self.headings.units.take(m, middle, self._scratch[:k], self._limit)
-        else:
-            angles = self.headings.angles.take(m, self._ratio[:k], self._scratch[:k], self._limit)
-            angles += _combine(_MIDDLE, q, self._scratch[:k]) * self.lattice.skew
-            unit_vectors(angles, middle)
+        q = self._travels[: k + 1] if self.lattice.skew else None
+        middle = self._directions(_MIDDLE, self._counts[: k + 1], q, np.empty(k, np.complex128))
         return travel_left, travel_right, middle
 
 
@@ -371,7 +379,7 @@ def batch(
 
 def _headings(spec: RobotSpec, start: float) -> tuple[Lattice, Headings]:
     lattice = Lattice.of(*spec.meters_per_pulse, spec.wheel_separation)
-    return lattice, Headings.of(start, lattice.step)
+    return lattice, Headings.of(start, lattice.step, lattice.skew)
 
 
 _COUNT_LIMIT: Final = 2.0**53

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robosurvey.errors import InputError
-from robosurvey.odometry.headings import chord_ratios, unit_vectors
+from robosurvey.odometry.headings import chord_ratios, rotated, unit_vectors
 from robosurvey.odometry.methods import (
     CountSource,
     Pose,
@@ -142,8 +142,9 @@ class Odometry:
             q0, q1 = self._q, self._q + s
             self._q = q1
             self._theta = (headings.start + headings.full_step * n1) + (q1 + q1) * lattice.skew
-            angle = headings.angles.value(a * n0 + b * n1) + (a * q0 + b * q1) * lattice.skew
-            unit = _unit(angle)
+            unit = rotated(
+                headings.units.value(a * n0 + b * n1), headings.skews.value(a * q0 + b * q1)
+            )
             if self._chord:
                 distance *= _chord(t * headings.step + s * lattice.skew)
         else:
