@@ -449,30 +449,50 @@ def run_log(args: argparse.Namespace) -> int:
 def _stream_log(
     args: argparse.Namespace, spec: RobotSpec, reader: Any, report: _IssueReport, handle: BinaryIO
 ) -> None:
-    """Read, integrate and write the log chunk by chunk into ``handle``."""
+    """Read, integrate and write the log chunk by chunk into ``handle``.
+
+    The writing (polars' CSV writer, which runs outside the GIL) goes to one background
+    thread, so that formatting a chunk overlaps reading and integrating the next; at most two
+    chunks wait, in order, so memory stays bounded."""
+    from concurrent.futures import Future, ThreadPoolExecutor
+
     from robosurvey.io.trajectories import TrajectoryStream
     from robosurvey.odometry.streaming import Odometry
 
     outputs = args.outputs
     stream = TrajectoryStream(handle, outputs.format("out"), method=args.method)
     odometry = Odometry(spec, method=args.method)
-    for chunk in reader:
-        report.add(chunk.issues)
-        if not len(chunk):
-            continue
-        if stream.lines == 0:
-            start = chunk.start if chunk.start is not None else 0.0
-            stream.write(np.array([start]), np.array([odometry.pose]))
-        if reader.cumulative:  # counter differences: signed, whatever the encoder
-            poses = odometry.update_signed_many(chunk.left, chunk.right)
-        else:
-            poses = odometry.update_many(chunk.left, chunk.right)
-        if chunk.times is not None:
-            stream.write(chunk.times, poses)
-        else:  # sampled every interval of the spec
-            counts = np.arange(stream.lines, stream.lines + len(chunk), dtype=np.float64)
-            stream.write(counts * spec.interval, poses)
-    if stream.lines == 0:
+    lines = 0  # poses handed to the writer
+    pending: list[Future[None]] = []
+    with ThreadPoolExecutor(max_workers=1) as writer:
+
+        def write(times: Any, poses: Any) -> None:
+            while len(pending) >= 2:
+                pending.pop(0).result()  # in order; raises the writer's error here
+            pending.append(writer.submit(stream.write, times, poses))
+
+        for chunk in reader:
+            report.add(chunk.issues)
+            if not len(chunk):
+                continue
+            if lines == 0:
+                start = chunk.start if chunk.start is not None else 0.0
+                write(np.array([start]), np.array([odometry.pose]))
+                lines = 1
+            if reader.cumulative:  # counter differences: signed, whatever the encoder
+                poses = odometry.update_signed_many(chunk.left, chunk.right)
+            else:
+                poses = odometry.update_many(chunk.left, chunk.right)
+            if chunk.times is not None:
+                write(chunk.times, poses)
+            else:  # sampled every interval of the spec
+                write(
+                    np.arange(lines, lines + len(chunk), dtype=np.float64) * spec.interval, poses
+                )
+            lines += len(chunk)
+        for future in pending:
+            future.result()
+    if lines == 0:
         first = f" ({report.first})" if report.first else ""
         raise LogFormatError(f"{args.log}: no usable readings{first}")
     for line in report.lines():
