@@ -3,13 +3,16 @@
 Targets: batch integration of 10,000,000 intervals, median at most 2.5x the memory floor for
 every method (issue 12); the floor is one numpy pass that reads the same two count arrays and
 writes the same ``(N + 1, 3)`` output. Streaming at least 300,000 updates per second
-(issue 3).
+(issue 3). Two rows without a target show the paths the random counts do not take: wheels
+calibrated apart (a second heading factor per interval) and a robot spinning for the whole
+run (headings beyond the cache: the two-digit product per interval).
 
 Run: ``.venv/bin/python benchmarks/odometry.py``
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -48,6 +51,21 @@ def rows() -> list[Row]:
             clock="cpu",
         )
         for name in METHODS
+    ]
+    calibrated = dataclasses.replace(PAPER_ROBOT, left_scale=1.01, right_scale=0.995)
+    spin_left = np.zeros(INTERVALS, np.int64)
+    out += [
+        timed(
+            f"batch odometry midpoint, {INTERVALS / 1e6:g}M intervals, {what} (CPU time)",
+            figure,
+            "memory floor (one numpy pass)",
+            lambda: memory_floor(left, right),
+            clock="cpu",
+        )
+        for what, figure in (
+            ("wheels calibrated apart", lambda: integrate(left, right, calibrated)),
+            ("spinning on the spot", lambda: integrate(spin_left, right, PAPER_ROBOT)),
+        )
     ]
     ll, rr = left[:UPDATES].tolist(), right[:UPDATES].tolist()
 

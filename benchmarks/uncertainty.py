@@ -2,6 +2,7 @@
 
 Target (issue 11): propagating the pose covariance costs at most 2x the plain batch odometry
 (``integrate_with_covariance`` against ``integrate``, median of 5 runs, 2,000,000 intervals).
+Both run on one thread: CPU time, steadier than wall time on the shared machine.
 
 Run: ``.venv/bin/python benchmarks/uncertainty.py``
 """
@@ -27,11 +28,12 @@ def rows() -> list[Row]:
     left, right = rng.integers(-5, 60, INTERVALS), rng.integers(-5, 60, INTERVALS)
     return [
         timed(
-            f"odometry with covariance, {INTERVALS / 1e6:g}M intervals",
+            f"odometry with covariance, {INTERVALS / 1e6:g}M intervals (CPU time)",
             lambda: integrate_with_covariance(left, right, SPEC),
             "plain batch odometry (midpoint) of the same counts",
             lambda: integrate(left, right, SPEC),
             targets=(Target(on="ratio", at_most=2.0),),
+            clock="cpu",
         )
     ]
 
