@@ -5,7 +5,7 @@ import pytest
 
 from robosurvey.data import OPTIODOM_SETS, optiodom_runs, optiodom_set
 from robosurvey.errors import LogFormatError
-from robosurvey.io.optiodom import read_metadata, read_optiodom
+from robosurvey.io.optiodom import read_metadata, read_optiodom, read_run
 from robosurvey.odometry.runs import DRIVE, SPIN, STILL, motion_breaks, motion_classes
 
 
@@ -47,6 +47,18 @@ def test_bad_metadata_is_named(tmp_path):
     folder = _copy_set(tmp_path, "square-231220200045", ("Li,0.2", "Li,-0.2"))
     with pytest.raises(LogFormatError, match=r"metadata Li must be positive, got -0\.2"):
         read_optiodom(sorted(folder.glob("*_run-*.csv")))
+
+
+def test_tick_counts_beyond_exact_floats_are_named(tmp_path):
+    # found by tests/test_fuzz_readers.py: 1.01e19 ticks overflowed the int64 cast
+    meta = "Di,0.1,0.1\nngear,1\nencRes,1024\nLi,0.3\nL,1\n"
+    (tmp_path / "x_metadata.csv").write_text(meta)
+    run = tmp_path / "x_run-01.csv"
+    run.write_text("0,0,0,0,0,0\n1,0.1,0,0,10,10\n2,0.2,0,0,10,101e+17\n")
+    with pytest.raises(LogFormatError, match=r"row 3: tick counts must be within"):
+        read_optiodom([run])
+    run.write_text("0,0,0,0,0,0\n1,0.1,0,0,10,10\n2,0.2,0,0,9007199254740992,10\n")
+    assert read_run(run).ticks[-1, 1] == 2**53  # (left, right): the file holds right first
 
 
 def test_motion_classes_and_breaks_by_hand():

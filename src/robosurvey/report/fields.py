@@ -127,7 +127,8 @@ def irregular_field(report: Report) -> None:
         "within 1e-12 of it tie): "
         + "; ".join(verdicts)
         + ". Koopman's limit assumes a uniform object, so under a prior a path can beat it: "
-        "it is no bound there, and no search efficiency is reported. Monte Carlo against exact on the shipped "
+        "it is no bound there, and no search efficiency is reported. "
+        "Monte Carlo against exact on the shipped "
         f"prior (rule: every step within {AGREEMENT_SIGMAS:g} standard errors): the largest "
         f"deviation is {worst:.2f} sigma, so they {'agree' if agree else 'DISAGREE'}."
     )
