@@ -167,3 +167,17 @@ def test_long_run_headings_stay_within_a_rounding_of_the_exact_sum():
     assert top > 5000
     assert max(new_errors) <= 4 * np.spacing(top)  # a few roundings, however long the run
     assert max(summed_errors) > 20 * max(new_errors)  # summing drifts
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+@pytest.mark.parametrize("spec", [PAPER_ROBOT, QUAD], ids=["single", "quadrature"])
+def test_where_the_previous_integrator_was_exact_the_bits_are_its_bits(method, spec):
+    # driving straight, its rotations were by exactly 1 + 0j: no rounding but the sums of x and
+    # y, which the integer headings must take in the same order
+    counts = np.random.default_rng(5).integers(0, 50, 20_000)
+    old = rotation_product(counts, counts, spec, method, START)
+    new = integrate(counts, counts, spec, method=method, pose=START)
+    assert np.array_equal(new, old)
+    # spinning in place: the position never moves, to the bit
+    spin = integrate(-counts, counts, QUAD, method=method, pose=START)
+    assert np.all(spin[:, :2] == START[:2]) and spin[-1, 2] > 1000
