@@ -2,7 +2,9 @@
 
 Target (issue 12): at least 5,000,000 lines per second for both formats, through polars'
 writer (not Python string formatting). The reference writes the same rows' four float
-columns (t, x, y, theta) with polars directly, so the ratio is what the formats add.
+columns (t, x, y, theta) with polars directly, so the ratio is what the formats add. Two more
+rows, without a target, count the CPU time of all of polars' threads: the machine's load
+slows the wall clock, not this.
 
 Run: ``.venv/bin/python benchmarks/trajectories.py [POSES]``
 """
@@ -43,6 +45,21 @@ def rows(n: int = POSES) -> list[Row]:
                 per=n,
                 unit="lines/s",
                 targets=(Target(on="figure", at_least=5_000_000),),
+            )
+        )
+    for fmt in ("csv", "tum"):  # what the load hides: the work, both of polars' threads summed
+        write = trajectory_writer(fmt, times, poses, method="midpoint")
+        out.append(
+            timed(
+                f"trajectory writer {fmt.upper()}, {n / 1e6:.0f}M poses, per CPU second",
+                lambda write=write: write(io.BytesIO()),
+                "polars writing t, x, y, theta",
+                bare,
+                per=n,
+                unit="lines/s",
+                clock="cpu",
+                note="lines per second of CPU time, every thread of the process counted: the "
+                "wall-clock rate on an idle machine is about this times the cores polars uses",
             )
         )
     return out
