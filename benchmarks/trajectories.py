@@ -59,7 +59,7 @@ def rows(n: int = POSES) -> list[Row]:
                 unit="lines/s",
                 clock="cpu",
                 note="lines per second of CPU time, every thread of the process counted: the "
-                "wall-clock rate on an idle machine is about this times the cores polars uses",
+                "wall-clock rate on an idle machine is at most this times the cores polars uses",
             )
         )
     return out
