@@ -11,3 +11,10 @@ def test_core_packages_do_not_import_matplotlib():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_the_command_line_imports_no_progress_bar_until_one_is_shown():
+    # tqdm's import (with importlib.metadata) is 0.09 s of every command's start
+    code = "import sys, robosurvey.cli; print(sorted(m for m in sys.modules if 'tqdm' in m))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

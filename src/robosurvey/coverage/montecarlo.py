@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from tqdm import tqdm
 
 from robosurvey.coverage.footprint import NEVER, first_steps
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
@@ -146,6 +145,8 @@ def simulate_detections(
         boxes += [("h", edge_offsets, (s / 2 + r, r)), ("v", edge_offsets, (r, s / 2 + r))]
     out = np.empty(trials, dtype=np.int64)
     chunk = max(1, min(_CHUNK, _CHUNK_TESTS // max(len(o) for _, o, _ in boxes)))
+    from tqdm import tqdm  # only here: 0.09 s of import every command would pay
+
     with tqdm(total=trials, disable=not progress, unit="obj", unit_scale=True, leave=False) as bar:
         for start in range(0, trials, chunk):
             n = min(chunk, trials - start)

@@ -30,7 +30,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from tqdm import tqdm
 
 from robosurvey.errors import InputError
 from robosurvey.odometry.runs import TruthRun
@@ -395,6 +394,8 @@ def calibrate_simulated(
     truth = replace(spec, left_scale=1.0, right_scale=1.0)
 
     total = 2 * runs * (iterations + 1)  # at most: the iterations may stop early
+    from tqdm import tqdm  # only here: 0.09 s of import every command would pay
+
     with tqdm(total=total, disable=not progress, unit="run", leave=False) as bar:
 
         def run(belief: RobotSpec) -> UmbmarkResult:
