@@ -20,6 +20,10 @@ from _bench import Row, Target, main, timed
 from robosurvey.io.trajectories import trajectory_writer
 
 POSES = 2_000_001
+CPU_NOTE = (
+    "lines per second of CPU time, every thread of the process counted: the wall-clock rate "
+    "on an idle machine is at most this times the cores polars uses"
+)
 
 
 def rows(n: int = POSES) -> list[Row]:
@@ -34,34 +38,24 @@ def rows(n: int = POSES) -> list[Row]:
         frame.write_csv(io.BytesIO())
 
     out = []
-    for fmt in ("csv", "tum"):
-        write = trajectory_writer(fmt, times, poses, method="midpoint")
-        out.append(
-            timed(
-                f"trajectory writer {fmt.upper()}, {n / 1e6:.0f}M poses",
-                lambda write=write: write(io.BytesIO()),
-                "polars writing t, x, y, theta",
-                bare,
-                per=n,
-                unit="lines/s",
-                targets=(Target(on="figure", at_least=5_000_000),),
+    # then the same per second of CPU: the load slows the wall clock, not the work
+    for clock in ("wall", "cpu"):
+        for fmt in ("csv", "tum"):
+            write = trajectory_writer(fmt, times, poses, method="midpoint")
+            out.append(
+                timed(
+                    f"trajectory writer {fmt.upper()}, {n / 1e6:.3g}M poses"
+                    + (", per CPU second" if clock == "cpu" else ""),
+                    lambda write=write: write(io.BytesIO()),
+                    "polars writing t, x, y, theta",
+                    bare,
+                    per=n,
+                    unit="lines/s",
+                    clock=clock,
+                    targets=(Target(on="figure", at_least=5_000_000),) if clock == "wall" else (),
+                    note=CPU_NOTE if clock == "cpu" else "",
+                )
             )
-        )
-    for fmt in ("csv", "tum"):  # what the load hides: the work, both of polars' threads summed
-        write = trajectory_writer(fmt, times, poses, method="midpoint")
-        out.append(
-            timed(
-                f"trajectory writer {fmt.upper()}, {n / 1e6:.0f}M poses, per CPU second",
-                lambda write=write: write(io.BytesIO()),
-                "polars writing t, x, y, theta",
-                bare,
-                per=n,
-                unit="lines/s",
-                clock="cpu",
-                note="lines per second of CPU time, every thread of the process counted: the "
-                "wall-clock rate on an idle machine is at most this times the cores polars uses",
-            )
-        )
     return out
 
 
