@@ -133,3 +133,44 @@ def test_run_covariance_bad_input_is_one_line(capsys, tmp_path, argv, message):
     err = capsys.readouterr().err
     assert status == 2 and message in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "t.csv").exists() and not (tmp_path / "t.tum").exists()
+
+
+ROBOT_TOML = (
+    'width = "20cm"\nwheel_diameter = "84mm"\npulses_per_revolution = 2796.8\n'
+    'speed = "100rpm"\ninterval = "50ms"\nencoder = "quadrature"\nmax_wheel_speed = "300rpm"\n'
+)
+
+
+@pytest.mark.parametrize("fmt", ["csv", "tum"])
+def test_run_in_small_chunks_writes_the_bytes_of_the_whole_trajectory(tmp_path, monkeypatch, fmt):
+    # the streamed path (chunks read, integrated and formatted in a background thread) against
+    # the log read whole, integrated in one call and written in one go
+    import robosurvey.io.logs as logs
+    from robosurvey.io.trajectories import trajectory_text
+    from robosurvey.robot import robot_from_toml
+
+    spec = robot_from_toml(ROBOT_TOML)
+    rng = np.random.default_rng(4)
+    n = 3000
+    t = np.round(np.arange(n + 1) * 0.05, 2).tolist()
+    left = (np.cumsum(rng.integers(-40, 41, n + 1)) % 65536).tolist()  # wraps the u16 counter
+    right = (np.cumsum(rng.integers(-40, 41, n + 1)) % 65536).tolist()
+    log = tmp_path / "log.csv"
+    rows = "".join(f"{a!r},{b},{c}\n" for a, b, c in zip(t, left, right, strict=True))
+    log.write_text("t,left_total,right_total\n" + rows)
+    whole = logs.read_encoder_log(log, counter="u16", spec=spec)
+    poses = integrate(whole.left, whole.right, spec, method="midpoint")
+    want = trajectory_text(fmt, whole.times, poses, method="midpoint")
+
+    def small_chunks(path, *, columns, counter, spec, strict, max_gap):
+        rules = logs.rules_for_robot(spec, counter=counter, max_gap=max_gap, strict=strict)
+        return logs.LogReader(path, rules, columns=columns, chunk_bytes=600)  # about 30 lines
+
+    monkeypatch.setattr(logs, "iter_encoder_log", small_chunks)
+    robot = tmp_path / "robot.toml"
+    robot.write_text(ROBOT_TOML)
+    out = tmp_path / f"traj.{fmt}"
+    argv = ["odometry", "run", str(log), "--robot", str(robot), "--counter", "u16"]
+    argv += ["--method", "midpoint", "--out"]
+    assert main([*argv, str(out)]) == 0
+    assert len(want) > 100_000 and out.read_text() == want
