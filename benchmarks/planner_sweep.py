@@ -9,10 +9,11 @@ target's full range (1953 grids an object, at the planner's default effort) take
 an object on the loaded reference machine:
 ``.venv/bin/python benchmarks/planner_sweep.py 3 64 0x0 0.25x0.25 0.5x0.25 0.5x0.5 0.9x0.4 1x1``
 
-Measured (corner start, the default beam): worse on 0 of the 11,718 grids (1953 for each of
-the point and the five objects); not strictly better (a tie) on 55 (0.25 x 0.25), 43
-(0.5 x 0.25), 26 (0.5 x 0.5), 19 (0.9 x 0.4) and 0 (1 x 1; smallest margin 7.5 %, 3 x 11)
-grids; a point object ties on every grid, as it must.
+Measured (corner start, at a default of one beam of 64 up to 30 free cells; the default now
+searches wider there, which can only lower the planner's E[T]): worse on 0 of the 11,718
+grids (1953 for each of the point and the five objects); not strictly better (a tie) on 55
+(0.25 x 0.25), 43 (0.5 x 0.25), 26 (0.5 x 0.5), 19 (0.9 x 0.4) and 0 (1 x 1; smallest margin
+7.5 %, 3 x 11) grids; a point object ties on every grid, as it must.
 
 Run: ``.venv/bin/python benchmarks/planner_sweep.py [FROM TO] [DXxDY ...]``
 """

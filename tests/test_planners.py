@@ -199,8 +199,9 @@ def test_point_objects_give_every_planner_the_same_expected_step(rows, cols):
 
 def test_probabilistic_is_within_one_percent_of_the_exact_optimum_on_small_grids():
     # the target's small-grid part: every grid 4x4 .. 5x6 and object, corner start, with the
-    # thorough beam (the default, a beam of 64, is cheaper and misses it: within 1.9 %, and
-    # never above the layouts alone); the optimum (tests/data) is also a lower bound
+    # default (measured: worst +0.38 %) and with the thorough beam (+0.11 %; never above the
+    # default, which is never above the layouts alone); the optimum (tests/data) is a lower
+    # bound of all
     from test_optimum import reference_optima
 
     worst = worst_default = 0.0
@@ -217,7 +218,7 @@ def test_probabilistic_is_within_one_percent_of_the_exact_optimum_on_small_grids
         worst = max(worst, value / best - 1)
         worst_default = max(worst_default, default / best - 1)
     assert worst <= 0.01
-    assert worst_default <= 0.019
+    assert worst_default <= 0.01
 
 
 def test_the_beam_option_is_checked_and_widens_the_search():

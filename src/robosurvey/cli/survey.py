@@ -109,8 +109,8 @@ def _planning_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="STATES",
         help="widest beam of the probabilistic planner's search on areas of at most 64 free "
         f"cells: reproducible, unlike --budget (default: {DEFAULT_BEAM} up to "
-        f"{DEFAULT_BEAM_CELLS} free cells, none beyond; {THOROUGH_BEAM} is within 1 %% of the "
-        "optimum on 4x4..5x6; 0: no search)",
+        f"{DEFAULT_BEAM_CELLS} free cells, within 1 %% of the optimum on 4x4..5x6, none "
+        f"beyond; {THOROUGH_BEAM} is within 0.2 %%; 0: no search)",
     )
 
 

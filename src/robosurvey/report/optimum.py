@@ -36,8 +36,8 @@ def optimum_section(report: Report) -> None:
         "E[T] in steps, exact. 'Paths once' is the optimum over paths that enter each cell "
         "once; 'any start' the optimum when the robot may start anywhere. The planners run "
         f"with a beam of {THOROUGH_BEAM} states (plan --beam {THOROUGH_BEAM}, tenths of a "
-        "second a map); the last column is the probabilistic planner at its default (a beam "
-        f"of {DEFAULT_BEAM} states, hundredths of a second)."
+        "second a map); the last column is the probabilistic planner at its default (beams "
+        f"up to {DEFAULT_BEAM} states, a fifth of a second a map)."
     )
     grids = ((4, 4), (4, 5)) if quick else ((4, 4), (4, 5), (4, 6), (5, 5), (5, 6))
     cases = [(r, c, dx, dy) for r, c in grids for dx, dy in OBJECTS]

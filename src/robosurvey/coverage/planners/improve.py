@@ -71,11 +71,13 @@ class Effort:
     budget: float | None
 
 
-DEFAULT_BEAM: Final = 64
-"""The default beam, on maps of at most :data:`DEFAULT_BEAM_CELLS` free cells."""
+DEFAULT_BEAM: Final = 512
+"""The default widest beam (after 64 and 256), on maps of at most :data:`DEFAULT_BEAM_CELLS`
+free cells: within 1 % of the exact optimum on every grid 4 x 4 .. 5 x 6 (worst +0.38 %; a
+beam of 64 alone is +1.88 %, 256 +1.61 %), 0.2 s a map at the median, 0.5 s at most."""
 
 DEFAULT_BEAM_CELLS: Final = 30
-"""The largest map the default searches (64 states a layer: a few hundredths of a second)."""
+"""The largest map the default searches: beyond it a search costs seconds for little gain."""
 
 THOROUGH_BEAM: Final = 1024
 """A beam that puts the planner within 1 % of the exact optimum on every grid 4 x 4 .. 5 x 6
@@ -87,24 +89,31 @@ def default_effort(n_free: int, budget: float | None, beam: int | None = None) -
     """How hard to try, which does not depend on the machine unless a budget is given (so
     plans are reproducible).
 
-    - ``beam``: beams of 64, 256, 1024, ... (each 4x the last) below it, then ``beam``
-      itself, on maps of at most 64 free cells (0: no search);
+    - ``beam``: :func:`beam_widths` up to ``beam``, on maps of at most 64 free cells (0: no
+      search);
     - a ``budget``: wider beams (64 .. 16384), or passes of windows on larger maps, until its
       time is used up;
-    - neither: one beam of :data:`DEFAULT_BEAM` on maps of at most
-      :data:`DEFAULT_BEAM_CELLS` free cells (within 1.9 % of the optimum on 4 x 4 .. 5 x 6,
-      hundredths of a second), nothing beyond (a beam of 64 on 8 x 8 takes about 0.3 s and
+    - neither: the beams up to :data:`DEFAULT_BEAM` on maps of at most
+      :data:`DEFAULT_BEAM_CELLS` free cells (within 1 % of the optimum on 4 x 4 .. 5 x 6,
+      tenths of a second), nothing beyond (a beam of 64 on 8 x 8 takes about 0.3 s and
       gains 0.3-1 %; windows found no gain over the layouts on 16 x 16 and 32 x 32:
       ``benchmarks/planners.py``).
     """
     if beam is not None:
-        widths = [w for w in (64, 256, 1024, 4096, 16384, 65536) if w < beam] + [beam]
-        return Effort(beams=tuple(widths) if beam > 0 else (), passes=0, budget=budget)
+        return Effort(beams=beam_widths(beam), passes=0, budget=budget)
     if budget is not None:
-        return Effort(beams=(64, 256, 1024, 4096, 16384), passes=8, budget=budget)
+        return Effort(beams=beam_widths(16384), passes=8, budget=budget)
     if n_free <= DEFAULT_BEAM_CELLS:
-        return Effort(beams=(DEFAULT_BEAM,), passes=0, budget=None)
+        return Effort(beams=beam_widths(DEFAULT_BEAM), passes=0, budget=None)
     return Effort(beams=(), passes=0, budget=None)
+
+
+def beam_widths(beam: int) -> tuple[int, ...]:
+    """The beams tried in turn up to ``beam``: 64, 256, 1024, ... (each 4x the last) below
+    it, then ``beam`` itself; none for 0."""
+    if beam == 0:
+        return ()
+    return (*(w for w in (64, 256, 1024, 4096, 16384, 65536) if w < beam), beam)
 
 
 def improve(cells: NDArray[np.int64], request: PlanRequest, effort: Effort) -> NDArray[np.int64]:
