@@ -1,3 +1,5 @@
+import hashlib
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -321,3 +323,23 @@ def test_the_steering_estimate_is_consistent_and_zero_in_its_box():
                     for k, offset in enumerate((1, width, -1, -width)):
                         turn = 0 if heading in (k, 4) else 2 if (heading - k) % 4 == 2 else 1
                         assert here <= (1 << 32 | turn) + estimate(index + offset, k)
+
+
+# sha256 of the int64 path bytes of today's flood fill on open rectangles (commit bd0707b),
+# object 0.5x0.5: a change to ring peeling on masks must leave these bit for bit
+FLOODFILL_OPEN = {
+    (7, 9, (0, 0)): "4b3eb0927f247fad",
+    (7, 9, (3, 4)): "342a7f40d969503c",
+    (7, 9, (1, 2)): "29fb6420862f2e57",
+    (64, 64, (32, 32)): "135661dcdf1649e4",
+    (64, 64, (1, 2)): "1e29697331ae6580",
+    (5, 30, (2, 15)): "094ce99ee726c839",
+}
+
+
+@pytest.mark.parametrize(("rows", "cols", "start"), list(FLOODFILL_OPEN))
+def test_floodfill_on_open_rectangles_is_unchanged_bit_for_bit(rows, cols, start):
+    cells = plan(
+        "floodfill", Grid(rows=rows, cols=cols, cell_size=1.0), Target(dx=0.5, dy=0.5), start=start
+    )
+    assert hashlib.sha256(cells.tobytes()).hexdigest()[:16] == FLOODFILL_OPEN[rows, cols, start]
