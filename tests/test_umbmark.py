@@ -9,7 +9,16 @@ from robosurvey.errors import InputError
 from robosurvey.io.optiodom import read_optiodom
 from robosurvey.odometry.calibration import calibrate_lsq
 from robosurvey.odometry.runs import TruthRun
-from robosurvey.odometry.simulator import RobotErrors, arc, pivot, simulate, spin, straight, wait
+from robosurvey.odometry.simulator import (
+    EDGE,
+    RobotErrors,
+    arc,
+    pivot,
+    simulate,
+    spin,
+    straight,
+    wait,
+)
 from robosurvey.odometry.streaming import Odometry
 from robosurvey.odometry.umbmark import (
     calibrate_recorded,
@@ -44,9 +53,21 @@ def test_first_order_errors_give_back_alpha_and_beta():
     assert scales[1] / scales[0] == pytest.approx(e.ed, rel=1e-12)
 
 
-def test_quantization_floor_of_the_papers_robot_is_a_few_millimetres():
+def test_quantization_alone_leaves_the_square_closed_to_far_below_a_pulse():
+    # every move ends just past an encoder edge and the square stops between moves, so the
+    # counts are exact at every stop and no interval mixes two moves: exact odometry closes
+    # the square to the hair past the edge, whichever way the robot turns
+    hair = EDGE * PAPER_ROBOT.resolution
+    for turns in ("pivot", "spin"):
+        floor = simulate_umbmark(
+            PAPER_ROBOT, errors=RobotErrors(), turns=turns, method="exact"
+        ).emax_syst
+        assert floor == pytest.approx(hair, rel=0.01)
+    # the midpoint method is not exact on the turns' intervals on one wheel: a floor, but far
+    # below a pulse (measured 0.02 mm); a stop a hair short of the edge, which left the last
+    # pulse to floating-point rounding, made it 7.8 mm
     floor = simulate_umbmark(PAPER_ROBOT, errors=RobotErrors(), turns="pivot").emax_syst
-    assert 0.001 < floor < 0.01  # measured: 7.8 mm (0.544 cm per pulse)
+    assert 100 * hair < floor < PAPER_ROBOT.resolution / 20
 
 
 def test_one_calibration_reduces_emax_eight_times_and_three_recover_ed_and_eb():

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Final, Literal
+from typing import Any, Final, Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,12 +29,15 @@ from robosurvey.errors import InputError
 from robosurvey.robot import RobotSpec
 
 __all__ = [
+    "EDGE",
     "Move",
+    "MoveEnd",
     "RobotErrors",
     "Segment",
     "Simulation",
     "Stopping",
     "arc",
+    "end_move",
     "odometry_driven_program",
     "pivot",
     "pulse_count",
@@ -419,34 +422,141 @@ def _movements(kinds: NDArray[np.int64], interval: NDArray[np.int64], n: int) ->
     ).astype(np.int64)
 
 
-# --- the robot drives by its own odometry ---------------------------------------------
-
 Move = tuple[str, float]  # ("straight", m), ("spin" | "pivot", rad) or ("wait", intervals)
 
 
 # --- the robot drives by its own odometry ----------------------------------------------------
 
+EDGE: Final = 1e-6
+"""How far past an encoder edge [pulses] a wheel stops when the controller ends a move at a
+pulse: the pulse is seen, then the wheel stops, so its count is that pulse's whatever the
+floating-point rounding of the simulator's summed rotation (about 1e-12 pulses)."""
 
-def _wheel_events(
-    rate: float, phase: float, per_radian: float, signed: bool, count: int
-) -> tuple[NDArray[np.float64], int]:
-    """Times of the next ``count`` pulses of a wheel turning at ``rate`` [rad/s] from encoder
-    ``phase`` [pulses], and the sign each pulse adds to the count."""
+
+def _pulse_times(rate: float, phase: float, per_radian: float, signed: bool, count: int) -> Any:
+    """Times [s] at which a wheel turning at ``rate`` [rad/s] from encoder ``phase`` [pulses]
+    is :data:`EDGE` past each of its next ``count`` encoder edges (none when it stands)."""
     if rate == 0:
-        return np.full(count, np.inf), 0
+        return np.empty(0)
     speed = abs(rate) * per_radian  # pulses per second
-    rising = rate > 0 or not signed
     now = int(pulse_count(np.array(phase)))
     k = np.arange(1, count + 1)
-    if rising:
-        times = (now + k - 1e-9 - phase) / speed
-    else:
-        times = (phase + 1e-9 - (now - k + 1)) / speed
-    sign = 1 if rate > 0 else -1  # believed direction of the wheel
-    return np.maximum(times, 0.0), sign
+    if rate > 0 or not signed:
+        times = (now + k + EDGE - phase) / speed
+    else:  # a quadrature count falls as the phase goes below each whole number
+        times = (phase + EDGE - (now - k + 1)) / speed
+    return np.maximum(times, 0.0)
 
 
 Stopping = Literal["interpolated", "pulse"]
+STOPPINGS: Final[tuple[str, ...]] = get_args(Stopping)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MoveEnd:
+    """One move driven until the robot's odometry says it is done.
+
+    Attributes
+    ----------
+    segment
+        The move's wheel rates for as long as it lasts; None when the move is nearer done
+        without a single pulse than with one (a heading correction smaller than half a pulse).
+    phase
+        ``(2,)`` encoder phase of each wheel afterwards [pulses]: the cumulative rotation,
+        signed for quadrature encoders, of its absolute value for single-channel ones.
+    travel
+        ``(left, right)`` wheel travel the robot's odometry reads for the move [m], signed:
+        the pulses counted times the believed travel per pulse (``"pulse"``), or the believed
+        travel of the commanded rotation (``"interpolated"``).
+    """
+
+    segment: Segment | None
+    phase: NDArray[np.float64]
+    travel: tuple[float, float]
+
+
+_BUILDERS: Final = {"straight": straight, "spin": spin, "pivot": pivot}
+
+
+def end_move(
+    kind: str,
+    goal: float,
+    belief: RobotSpec,
+    phase: NDArray[np.float64],
+    *,
+    stopping: Stopping = "pulse",
+) -> MoveEnd:
+    """Drive one move (``straight`` [m], ``spin`` or ``pivot`` [rad]) until the odometry of
+    ``belief`` reads ``goal``, from encoder ``phase`` [pulses].
+
+    With ``stopping="interpolated"`` the wheels stop at the rotation the odometry model says
+    completes the move, as a motor controller that integrates wheel speed does. With
+    ``"pulse"`` they stop just past the encoder pulse whose odometry reading is nearest the goal
+    (no pulse at all when that is nearer), so the reading is a whole number of pulses.
+    """
+    if kind not in _BUILDERS:
+        raise InputError(f"unknown move {kind!r}; use straight, spin, pivot or wait")
+    if stopping not in STOPPINGS:
+        raise InputError(f"stopping must be 'interpolated' or 'pulse', got {stopping!r}")
+    per_radian = pulses_per_radian(belief)
+    signed = belief.encoder == "quadrature"
+    if goal == 0:
+        return MoveEnd(segment=None, phase=phase, travel=(0.0, 0.0))
+    nominal = _BUILDERS[kind](belief, goal)
+    rates = np.array([nominal.left, nominal.right])
+    if stopping == "interpolated":
+        rl, rr, _ = _belief(belief)
+        turned = rates * nominal.duration
+        return MoveEnd(
+            segment=nominal,
+            phase=phase + (turned if signed else np.abs(turned)) * per_radian,
+            travel=(float(turned[0] * rl), float(turned[1] * rr)),
+        )
+    per_wheel = np.array(belief.meters_per_pulse)
+    need = (
+        int(
+            abs(goal)
+            / per_wheel.min()
+            * (1 if kind == "straight" else belief.wheel_separation)
+            * 1.5
+        )
+        + 8
+    )
+    times = np.sort(
+        np.concatenate(
+            [
+                _pulse_times(r, p, per_radian, signed, need)
+                for r, p in zip(rates.tolist(), phase.tolist(), strict=True)
+            ]
+        )
+    )
+    # pulses of the two wheels closer together than the hair past an edge (both wheels at
+    # one rate, in phase) are one stop: the robot cannot stop between them
+    hair = 2 * EDGE / (np.abs(rates[rates != 0]).min() * per_radian)
+    stops = times[np.diff(times, append=np.inf) > hair]
+    turned = rates * stops[:, None] * per_radian  # (C, 2) rotation [pulses]
+    after = phase + (turned if signed else np.abs(turned))
+    counted = pulse_count(after) - pulse_count(phase)
+    travel = counted * per_wheel * (1 if signed else np.where(rates < 0, -1, 1))
+    if kind == "straight":
+        progress = np.sign(goal) * 0.5 * (travel[:, 0] + travel[:, 1])
+    else:
+        progress = np.sign(goal) * (travel[:, 1] - travel[:, 0]) / belief.wheel_separation
+    # stop at the pulse whose reading is nearest the goal (the robot brakes in time)
+    past = np.flatnonzero(progress >= abs(goal) - 1e-12)
+    if past.size == 0:  # pragma: no cover - the event budget always suffices
+        raise RuntimeError("odometry never reached the goal")
+    stop = int(past[0])
+    before = progress[stop - 1] if stop > 0 else 0.0
+    if abs(goal) - before < progress[stop] - abs(goal):
+        stop -= 1
+    if stop < 0:
+        return MoveEnd(segment=None, phase=phase, travel=(0.0, 0.0))
+    return MoveEnd(
+        segment=replace(nominal, duration=float(stops[stop])),
+        phase=after[stop],
+        travel=(float(travel[stop, 0]), float(travel[stop, 1])),
+    )
 
 
 def odometry_driven_program(
@@ -454,13 +564,15 @@ def odometry_driven_program(
 ) -> list[Segment]:
     """Motion segments that end when the robot's own odometry says each move is done.
 
-    With ``stopping="interpolated"`` the controller stops each wheel at the rotation its
-    odometry model (``belief``, calibration included) says completes the move, interpolating
-    between encoder pulses as a motor controller that integrates wheel speed does. With
-    ``"pulse"`` it stops at the encoder pulse whose odometry reading is nearest the goal, the
-    encoders' fractional phase carried from move to move: on a coarse encoder (the paper's
-    robot turns 2.1 degrees per pulse on the spot) this adds a turn error of up to half a
-    pulse that changes with the phase, as large as the systematic errors UMBmark measures.
+    Each move is relative (a straight of so many metres, a turn of so many radians) and ends
+    as :func:`end_move` says: with ``stopping="interpolated"`` at the rotation the odometry
+    model (``belief``, calibration included) says completes it; with ``"pulse"`` at the
+    encoder pulse whose odometry reading is nearest the goal, the encoders' fractional phase
+    carried from move to move: on a coarse encoder (the paper's robot turns 2.1 degrees per
+    pulse on the spot) this adds a turn error of up to half a pulse that changes with the
+    phase, as large as the systematic errors UMBmark measures. Nothing closes the loop: the
+    errors of successive moves add up (:mod:`robosurvey.odometry.waypoints` drives to
+    absolute waypoints instead).
 
     Parameters
     ----------
@@ -470,59 +582,16 @@ def odometry_driven_program(
     belief
         What the robot believes about itself (calibration included).
     """
-    per_radian = pulses_per_radian(belief)
-    signed = belief.encoder == "quadrature"
-    per_left, per_right = belief.meters_per_pulse
+    if stopping not in STOPPINGS:
+        raise InputError(f"stopping must be 'interpolated' or 'pulse', got {stopping!r}")
     phase = np.zeros(2)  # encoder phase of each wheel [pulses]
     program: list[Segment] = []
-    builders = {"straight": straight, "spin": spin, "pivot": pivot}
-    if stopping not in ("interpolated", "pulse"):
-        raise InputError(f"stopping must be 'interpolated' or 'pulse', got {stopping!r}")
     for kind, goal in moves:
         if kind == "wait":
             program.append(wait(goal * belief.interval))
             continue
-        if kind not in builders:
-            raise InputError(f"unknown move {kind!r}; use straight, spin, pivot or wait")
-        nominal = builders[kind](belief, goal)
-        if stopping == "interpolated":
-            program.append(nominal)
-            continue
-        rates = (nominal.left, nominal.right)
-        need = (
-            int(
-                abs(goal)
-                / min(per_left, per_right)
-                * (1 if kind == "straight" else belief.wheel_separation)
-                * 1.5
-            )
-            + 8
-        )
-        events = [
-            _wheel_events(r, p, per_radian, signed, need)
-            for r, p in zip(rates, phase, strict=True)
-        ]
-        times = np.concatenate([e[0] for e in events])
-        wheel = np.repeat([0, 1], need)
-        order = np.argsort(times, kind="stable")
-        times, wheel = times[order], wheel[order]
-        finite = np.isfinite(times)
-        times, wheel = times[finite], wheel[finite]
-        d_left = np.cumsum(np.where(wheel == 0, events[0][1] * per_left, 0.0))
-        d_right = np.cumsum(np.where(wheel == 1, events[1][1] * per_right, 0.0))
-        if kind == "straight":
-            progress = np.sign(goal) * 0.5 * (d_left + d_right)
-        else:
-            progress = np.sign(goal) * (d_right - d_left) / belief.wheel_separation
-        # stop at the pulse whose reading is nearest the goal (the robot brakes in time)
-        past = np.flatnonzero(progress >= abs(goal) - 1e-12)
-        if past.size == 0:  # pragma: no cover - the event budget always suffices
-            raise RuntimeError("odometry never reached the goal")
-        stop = int(past[0])
-        if stop > 0 and abs(goal) - progress[stop - 1] < progress[stop] - abs(goal):
-            stop -= 1
-        duration = float(times[stop])
-        program.append(replace(nominal, duration=duration))
-        turned = np.array(rates) * duration * per_radian
-        phase += turned if signed else np.abs(turned)
+        end = end_move(kind, goal, belief, phase, stopping=stopping)
+        if end.segment is not None:
+            program.append(end.segment)
+        phase = end.phase
     return program

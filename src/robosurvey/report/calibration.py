@@ -115,11 +115,12 @@ def umbmark_sections(report: Report) -> None:
     page.text(
         "The encoder quantization of the paper's robot (0.544 cm per pulse, a heading step of "
         f"R/W = {math.degrees(PAPER_ROBOT.resolution / PAPER_ROBOT.wheel_separation):.1f} "
-        f"degrees) sets a floor: with no error at all E_max,syst = {floor.emax_syst * 1000:.1f} "
-        "mm. Turning "
-        "on the spot, a turn ends at a pulse of one wheel while the other is midway through one, "
-        "a heading error of up to that step that changes from turn to turn, as large as the "
-        "errors under test; turning on one wheel keeps the stopped wheel exact."
+        f"degrees) quantizes every move, but the odometry sees it: each move ends just past a "
+        "pulse, so at every stop the counts are exact, and with no error at all E_max,syst = "
+        f"{floor.emax_syst * 1000:.2f} mm. Turning on the spot with wheels the calibration "
+        "made unequal, a turn ends at a pulse of one wheel while the other is midway through "
+        "one, a heading error of up to that step that changes from turn to turn, as large as "
+        "the errors under test; turning on one wheel keeps the stopped wheel exact."
     )
     report.figure(
         "umbmark_simulated",

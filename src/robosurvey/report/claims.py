@@ -309,7 +309,7 @@ def _kinematics(r: dict[str, Any]) -> Claim:
         "it, and the floor is at most one encoder step (0.544 cm); partly if only the first "
         "two; fails otherwise",
         verdict=_judge(governed and floor <= resolution, governed),
-        evidence=f"quantization only: {floor * 1000:.1f} mm; with E_d = 1.001, E_b = 0.995: "
+        evidence=f"quantization only: {floor * 1000:.2f} mm; with E_d = 1.001, E_b = 0.995: "
         f"{before * 100:.1f} cm; after one calibration {after * 100:.1f} cm",
         number={"floor_m": floor, "before_m": before, "after_m": after},
     )
