@@ -6,6 +6,7 @@ import pytest
 
 from robosurvey.cli import main
 from robosurvey.coverage.grid import Grid, world_from_cells
+from robosurvey.coverage.objects import objects_meet_boxes
 from robosurvey.coverage.planners import plan
 from robosurvey.mission import path_moves, run_mission
 from robosurvey.odometry.bounds import interval_error_bound
@@ -37,6 +38,72 @@ def test_compensated_turns_keep_the_robot_on_its_tracks(turns):
     straight = sim.poses[1:][sim.movements == 1, :2] / 0.3 - 0.5
     off_line = np.abs(straight - np.round(straight)).min(axis=1)
     np.testing.assert_allclose(off_line, 0.0, atol=1e-9)
+
+
+def centre_line_offsets(result):
+    """Distance [m] of the true axle centre from the centre line of its leg (the row's when
+    it heads along x, the column's along y), at the samples inside straight stretches."""
+    s = result.grid.cell_size
+    poses = result.simulation.poses[1:][result.simulation.movements == 1]
+    along_x = np.abs(np.cos(poses[:, 2])) > np.abs(np.sin(poses[:, 2]))
+    across = np.where(along_x, poses[:, 1], poses[:, 0]) / s - 0.5
+    return np.abs(across - np.round(across)) * s
+
+
+def plan_detects(result):
+    """Which of the mission's objects the plan's cell model detects: those meeting the node
+    square (half side R) of a cell the path visits (docs/surveying.md)."""
+    objects = np.array([o.object for o in result.objects])
+    s, reach = result.grid.cell_size, result.grid.cell_size / 2
+    centres = (np.unique(result.cells, axis=0)[:, ::-1] + 0.5) * s
+    hits = objects_meet_boxes(
+        objects[:, None, :2] - centres[None], objects[:, 2], result.target, (reach, reach)
+    )
+    return hits.any(axis=1)
+
+
+# the turn to head for a waypoint is ended at the nearest pulse of one wheel: the heading is
+# off by at most half a pulse's turn, R / 2W, over a leg of at most a cell, and the next
+# waypoint is aimed at from where the robot is (the estimate, exact at every stop when the
+# wheels are in step): the true track stays within s R / 2W of its centre line
+ON_LINE = 0.3 * PAPER_ROBOT.resolution / (2 * PAPER_ROBOT.wheel_separation)
+
+
+@pytest.mark.parametrize("planner", ["probabilistic", "lawnmower"])
+@pytest.mark.parametrize("size", [8, 16])
+def test_closed_loop_missions_stay_on_the_centre_lines_and_find_what_the_plan_detects(
+    planner, size
+):
+    grid = Grid(rows=size, cols=size, cell_size=0.3)
+    result = run_mission(grid, PAPER_ROBOT, planner=planner, objects=200, curve_objects=10, rng=4)
+    offsets = centre_line_offsets(result)
+    assert offsets.max() <= ON_LINE * 1.02  # measured: up to 0.99 ON_LINE (0.544 cm)
+    # every cell the plan visits is swept as when the plan is driven exactly (centre lines,
+    # compensated turns, no quantization), which leaves only the pivots' outer corners
+    assert len(result.missed_cells) == 0
+    assert result.explored_fraction == pytest.approx(result.planned_fraction, abs=2e-3)
+    moves = np.diff(result.cells, axis=0)
+    cross = moves[:-1, 0] * moves[1:, 1] - moves[:-1, 1] * moves[1:, 0]
+    pivots = np.sum(cross != 0)  # 90-degree turns
+    corner = 4 / 64  # the 4 of a cell's 8 x 8 samples in its outer W/2 x W/2 corner
+    assert result.planned_fraction >= 1 - pivots * corner / grid.rows / grid.cols
+    found = np.array([o.detected for o in result.objects])
+    detected = plan_detects(result)
+    assert detected.all()  # the plans cover the area
+    np.testing.assert_array_equal(found, detected)
+
+
+def test_the_open_loop_program_drifts_off_the_centre_lines_and_misses_objects():
+    # the same checks on the relative moves of path_moves: each turn's quantization adds up
+    grid = Grid(rows=16, cols=16, cell_size=0.3)
+    result = run_mission(
+        grid, PAPER_ROBOT, objects=200, curve_objects=10, rng=4, drive="open-loop"
+    )
+    assert centre_line_offsets(result).max() > 10 * ON_LINE
+    assert len(result.missed_cells) > 10
+    assert result.explored_fraction < result.planned_fraction - 0.1
+    found = np.array([o.detected for o in result.objects])
+    assert found.sum() < plan_detects(result).sum()
 
 
 def quantization_bound(result, k):

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, Final, Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,11 +54,25 @@ from robosurvey.odometry.uncertainty import (
     nees,
     point_covariances,
 )
+from robosurvey.odometry.waypoints import Waypoint, waypoint_program
 from robosurvey.robot import RobotSpec, TurnKind
 
-__all__ = ["MissionResult", "ObjectReport", "path_moves", "run_mission"]
+__all__ = [
+    "DRIVES",
+    "Drive",
+    "MissionResult",
+    "ObjectReport",
+    "path_moves",
+    "path_waypoints",
+    "run_mission",
+]
 
 Rng = np.random.Generator | int | None
+
+Drive = Literal["closed-loop", "open-loop"]
+"""How the robot drives its plan: steering by its odometry from waypoint to waypoint, or by
+relative moves with nothing to close the loop."""
+DRIVES: Final[tuple[str, ...]] = get_args(Drive)
 
 
 def path_moves(
@@ -129,6 +143,53 @@ def _turn(a: tuple[int, int], b: tuple[int, int]) -> int:
 
 def _paused(moves: list[Move], pause: bool) -> list[Move]:
     return [("wait", 1.0), *moves, ("wait", 1.0)] if pause else moves
+
+
+def path_waypoints(
+    cells: NDArray[np.int64], grid: Grid, spec: RobotSpec, *, turns: TurnKind
+) -> list[Waypoint]:
+    """The cell path as waypoints for :func:`~robosurvey.odometry.waypoints.waypoint_program`.
+
+    Every cell centre the path enters is a waypoint, so that the robot re-aims at each cell
+    (the heading correction along a leg), turning on one wheel to keep its heading; heading
+    corrections are pivots whatever ``turns`` says, since a pivot never runs a wheel
+    backwards. At a corner a robot that pivots stops W/2 short of the centre, pivots towards
+    the next waypoint and arrives on the new centre line W/2 past the centre (the
+    compensation of :func:`path_moves`); a reversal on one wheel is a pivot, a back-up to the
+    point W/2 on the right of the centre, and a pivot. A robot that spins turns at the centre.
+    """
+    moves = np.diff(cells, axis=0)
+    if turns not in ("pivot", "spin"):
+        raise InputError(f"turns must be 'pivot' or 'spin', got {turns!r}")
+    half = spec.wheel_separation / 2
+    if turns == "pivot" and grid.cell_size <= spec.wheel_separation:
+        raise InputError(
+            f"turns on one wheel need cells longer than the robot is wide ({grid.cell_size:g} m "
+            f"<= {spec.wheel_separation:g} m); use spin turns"
+        )
+    centres = world_from_cells(cells, grid)
+    steps = moves.tolist()
+    out: list[Waypoint] = []
+    kind: TurnKind = "pivot"
+    nominal = 0.0  # the planned turn before heading for the next waypoint
+    for i in range(1, len(cells)):
+        centre = centres[i]
+        (a, b), (c, d) = steps[i - 1], steps[min(i, len(steps) - 1)]
+        turn = _turn((a, b), (c, d)) if i < len(steps) else 0
+        if turn == 0 or turns == "spin":
+            out.append(Waypoint(point=(centre[0], centre[1]), turn=kind, nominal=nominal))
+        else:
+            ux, uy = float(b), float(a)  # the leg's heading: a move (drow, dcol) is (dcol, drow)
+            stop = (centre[0] - half * ux, centre[1] - half * uy)
+            out.append(Waypoint(point=stop, turn=kind, nominal=nominal))
+            if turn == 2:  # pivot left, back up W, pivot left
+                back = (centre[0] + half * uy, centre[1] - half * ux)
+                out.append(Waypoint(point=back, nominal=math.pi / 2, backward=True))
+        kind = turns if turn else "pivot"
+        nominal = {0: 0.0, 1: math.pi / 2, -1: -math.pi / 2, 2: math.pi}[turn]
+        if turn == 2 and turns == "pivot":
+            nominal = math.pi / 2
+    return out
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -291,6 +352,7 @@ def run_mission(
     wheel_noise: float | None = None,
     objects: int = 10,
     curve_objects: int = 5000,
+    drive: Drive = "closed-loop",
     rng: Rng = None,
 ) -> MissionResult:
     """Plan, drive, estimate and detect.
@@ -318,11 +380,18 @@ def run_mission(
         Hidden objects to find and report.
     curve_objects
         Objects drawn (from an independent stream) for the true run's detection curve.
+    drive
+        ``closed-loop`` (default): the robot steers by its odometry from waypoint to
+        waypoint (:func:`path_waypoints`, :func:`~robosurvey.odometry.waypoints.waypoint_program`);
+        ``open-loop``: it drives the relative moves of :func:`path_moves`, each ended at the
+        pulse nearest its goal, and the turns' quantization adds up.
     rng
         Seed or Generator for slip, bumps and objects.
     """
     if isinstance(objects, bool) or not isinstance(objects, int) or objects < 0:
         raise InputError(f"objects must be a non-negative integer, got {objects!r}")
+    if drive not in DRIVES:
+        raise InputError(f"drive must be one of {', '.join(DRIVES)}, got {drive!r}")
     generator = np.random.default_rng(rng)
     target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size) if target is None else target
     target.check_fits(grid)
@@ -330,14 +399,19 @@ def run_mission(
     cells = check_cells(
         plan(planner, grid, target, sensor_range=reach, robot=spec, turn=turns), grid
     )
-    moves = path_moves(cells, grid, spec, turns=turns)
-    start_xy = world_from_cells(cells[:1], grid)[0]
-    heading = math.atan2(*(cells[1] - cells[0])) if len(cells) > 1 else 0.0  # (drow, dcol)
-    pose = (float(start_xy[0]), float(start_xy[1]), heading)
-    program = odometry_driven_program(moves, spec) if moves else []
-    truth_spec = truth if truth is not None else replace(spec, left_scale=1.0, right_scale=1.0)
-    if not program:
+    if len(cells) < 2:
         raise InputError("a one-cell area needs no mission")
+    start_xy = world_from_cells(cells[:1], grid)[0]
+    heading = math.atan2(*(cells[1] - cells[0]))  # (drow, dcol)
+    pose = (float(start_xy[0]), float(start_xy[1]), heading)
+    waypoints = path_waypoints(cells, grid, spec, turns=turns)
+    if drive == "closed-loop":
+        driven = waypoint_program(waypoints, spec, pose=pose)
+        moves, program = driven.moves, driven.program
+    else:
+        moves = path_moves(cells, grid, spec, turns=turns)
+        program = odometry_driven_program(moves, spec)
+    truth_spec = truth if truth is not None else replace(spec, left_scale=1.0, right_scale=1.0)
     sim = simulate(program, truth_spec, errors=errors, pose=pose, rng=generator)
     directions = None if spec.encoder == "quadrature" else sim.directions
     noise = spec.wheel_noise if wheel_noise is None else wheel_noise
@@ -385,9 +459,12 @@ def run_mission(
                 covariance=covariance,
             )
         )
-    # explored area: the true run against the same program driven without any error, so that
-    # what drift costs is separated from the gaps that sampling and pivot turns leave anyway
-    planned = simulate(program, truth_spec, pose=pose)
+    # explored area: the true run against the plan driven exactly (on the cell centre lines,
+    # the turns compensated, no pulse quantization, no wheel error), so that what drift and
+    # quantization cost is separated from the corners that pivot turns leave anyway
+    exact = replace(spec, left_scale=1.0, right_scale=1.0)
+    ideal = waypoint_program(waypoints, exact, pose=pose, stopping="interpolated").program
+    planned = simulate(ideal, exact, pose=pose)
     covered = _coverage(grid, sim.poses, reach)
     reference = _coverage(grid, planned.poses, reach)
     missed = np.argwhere(grid.free_mask())[(reference >= 0.5) & (covered < 0.5)]

@@ -530,9 +530,10 @@ def end_move(
             ]
         )
     )
-    # pulses of the two wheels closer together than the hair past an edge (both wheels at
-    # one rate, in phase) are one stop: the robot cannot stop between them
-    hair = 2 * EDGE / (np.abs(rates[rates != 0]).min() * per_radian)
+    # pulses of the two wheels a few hairs apart (both wheels at one rate, in phase; a
+    # quadrature count falls a hair after a wheel stopped past an edge turns back) are one
+    # stop: the robot cannot stop between them
+    hair = 4 * EDGE / (np.abs(rates[rates != 0]).min() * per_radian)
     stops = times[np.diff(times, append=np.inf) > hair]
     turned = rates * stops[:, None] * per_radian  # (C, 2) rotation [pulses]
     after = phase + (turned if signed else np.abs(turned))
