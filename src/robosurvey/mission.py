@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Any, Final, Literal, get_args
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,7 +54,7 @@ from robosurvey.odometry.uncertainty import (
     nees,
     point_covariances,
 )
-from robosurvey.odometry.waypoints import Waypoint, waypoint_program
+from robosurvey.odometry.waypoints import DRIVES, Drive, Waypoint, waypoint_program
 from robosurvey.robot import RobotSpec, TurnKind
 
 __all__ = [
@@ -68,11 +68,6 @@ __all__ = [
 ]
 
 Rng = np.random.Generator | int | None
-
-Drive = Literal["closed-loop", "open-loop"]
-"""How the robot drives its plan: steering by its odometry from waypoint to waypoint, or by
-relative moves with nothing to close the loop."""
-DRIVES: Final[tuple[str, ...]] = get_args(Drive)
 
 
 def path_moves(

@@ -27,6 +27,7 @@ from robosurvey.coverage.planners import PLANNERS
 from robosurvey.errors import UnknownNameError
 from robosurvey.odometry.methods import METHODS
 from robosurvey.odometry.simulator import RobotErrors
+from robosurvey.odometry.waypoints import DRIVES
 from robosurvey.robot import resolve_robot
 
 __all__ = ["add_parsers"]
@@ -84,6 +85,13 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         choices=("pivot", "spin"),
         default="pivot",
         help="pivot on one wheel (the paper) or spin on the spot (default pivot)",
+    )
+    p.add_argument(
+        "--drive",
+        choices=DRIVES,
+        default="closed-loop",
+        help="closed-loop: steer by the odometry from cell to cell (default); open-loop: "
+        "relative moves, each turn's pulse quantization adding up",
     )
     p.add_argument(
         "--method",
@@ -168,6 +176,7 @@ def run(args: argparse.Namespace) -> int:
         target=target,
         sensor_range=args.sensor_range,
         turns=args.turns,
+        drive=args.drive,
         errors=errors,
         method=args.method,
         objects=args.objects,
@@ -183,9 +192,9 @@ def run(args: argparse.Namespace) -> int:
             f"{(err['mean'] or 0) * 100:.2f} cm, max {(err['max'] or 0) * 100:.2f} cm",
             _coverage_line(doc),
             f"drift: final {drift['final_m'] * 100:.2f} cm, max {drift['max_m'] * 100:.2f} cm",
-            f"explored: {explored['true_fraction'] * 100:.1f} % of the area (planned motion "
-            f"without errors: {explored['plan_fraction'] * 100:.1f} %), "
-            f"{len(explored['missed_cells'])} cells missed because of drift",
+            f"explored: {explored['true_fraction'] * 100:.1f} % of the area (the plan driven "
+            f"exactly: {explored['plan_fraction'] * 100:.1f} %), "
+            f"{len(explored['missed_cells'])} cells it sweeps missed",
         ]
     )
 

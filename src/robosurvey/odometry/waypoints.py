@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Final
+from typing import Final, Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,7 +54,13 @@ from robosurvey.odometry.simulator import (
 )
 from robosurvey.robot import TURN_KINDS, RobotSpec, TurnKind
 
-__all__ = ["Waypoint", "WaypointDrive", "waypoint_program"]
+__all__ = ["DRIVES", "Drive", "Waypoint", "WaypointDrive", "waypoint_program"]
+
+Drive = Literal["closed-loop", "open-loop"]
+"""How a robot drives a plan: steering by its odometry from waypoint to waypoint
+(:func:`waypoint_program`), or by relative moves with nothing to close the loop
+(:func:`~robosurvey.odometry.simulator.odometry_driven_program`)."""
+DRIVES: Final[tuple[str, ...]] = get_args(Drive)
 
 _EXACT: Final = get_method("exact").step
 

@@ -69,7 +69,7 @@ def mission_figure(result: MissionResult) -> Figure:
             label=f"95 % ellipse ({inside} of {found} hold the object)",
         )
     if len(result.missed_cells):
-        ax.plot([], [], "s", color="#f5b7b1", label="cell missed by drift")
+        ax.plot([], [], "s", color="#f5b7b1", label="cell missed")
     ax.set_aspect("equal")
     ax.set_xlim(-0.1 * s, (g.cols + 0.1) * s)
     ax.set_ylim(-0.1 * s, (g.rows + 0.1) * s)
