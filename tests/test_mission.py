@@ -8,9 +8,11 @@ from robosurvey.cli import main
 from robosurvey.coverage.grid import Grid, world_from_cells
 from robosurvey.coverage.objects import objects_meet_boxes
 from robosurvey.coverage.planners import plan
-from robosurvey.mission import path_moves, run_mission
+from robosurvey.mission import path_moves, path_waypoints, run_mission
 from robosurvey.odometry.bounds import interval_error_bound
 from robosurvey.odometry.simulator import RobotErrors, odometry_driven_program, simulate
+from robosurvey.odometry.uncertainty import CovarianceOdometry
+from robosurvey.odometry.waypoints import waypoint_program
 from robosurvey.robot import PAPER_ROBOT
 
 GRID = Grid(rows=8, cols=8, cell_size=0.3)
@@ -81,6 +83,9 @@ def test_closed_loop_missions_stay_on_the_centre_lines_and_find_what_the_plan_de
     # every cell the plan visits is swept as when the plan is driven exactly (centre lines,
     # compensated turns, no quantization), which leaves only the pivots' outer corners
     assert len(result.missed_cells) == 0
+    # measured, explored / the plan driven exactly: probabilistic 8 x 8 99.29 / 99.37 %,
+    # 16 x 16 99.74 / 99.77 %; lawnmower 99.10 / 99.12 %, 99.56 / 99.55 %. Open loop falls
+    # 4.1 and 15.6 points short (next test)
     assert result.explored_fraction == pytest.approx(result.planned_fraction, abs=2e-3)
     moves = np.diff(result.cells, axis=0)
     cross = moves[:-1, 0] * moves[1:, 1] - moves[:-1, 1] * moves[1:, 0]
@@ -93,17 +98,25 @@ def test_closed_loop_missions_stay_on_the_centre_lines_and_find_what_the_plan_de
     np.testing.assert_array_equal(found, detected)
 
 
-def test_the_open_loop_program_drifts_off_the_centre_lines_and_misses_objects():
-    # the same checks on the relative moves of path_moves: each turn's quantization adds up
-    grid = Grid(rows=16, cols=16, cell_size=0.3)
+# the closed-loop test's scenario driven open loop (the default planner, seed 4, 200 objects):
+# the same checks fail. Measured, closed loop / open loop: 8 x 8 explored 99.29 / 95.24 %
+# (the plan driven exactly 99.37 %), off the centre lines at most 0.89 / 17.5 ON_LINE, 0 / 0
+# cells missed, 200 / 200 objects found; 16 x 16 explored 99.74 / 84.13 % (plan 99.77 %), off
+# the lines 0.94 / 27.5 ON_LINE, 0 / 16 cells missed, 200 / 198 objects found
+@pytest.mark.parametrize(("size", "shortfall", "missed"), [(8, 0.03, 0), (16, 0.1, 10)])
+def test_the_open_loop_program_drifts_off_the_centre_lines_and_misses_objects(
+    size, shortfall, missed
+):
+    grid = Grid(rows=size, cols=size, cell_size=0.3)
     result = run_mission(
         grid, PAPER_ROBOT, objects=200, curve_objects=10, rng=4, drive="open-loop"
     )
-    assert centre_line_offsets(result).max() > 10 * ON_LINE
-    assert len(result.missed_cells) > 10
-    assert result.explored_fraction < result.planned_fraction - 0.1
+    assert centre_line_offsets(result).max() > 10 * ON_LINE  # closed loop: <= 1.02 ON_LINE
+    assert result.explored_fraction < result.planned_fraction - shortfall  # closed: 2e-3
     found = np.array([o.detected for o in result.objects])
-    assert found.sum() < plan_detects(result).sum()
+    if size == 16:  # on 8 x 8 the missing area holds none of the 200 objects
+        assert len(result.missed_cells) > missed
+        assert found.sum() < plan_detects(result).sum() == len(found)
 
 
 def quantization_bound(result, k):
@@ -270,3 +283,72 @@ def test_mission_prints_its_ellipse_coverage(capsys, tmp_path, assert_figure):
     assert_figure(tmp_path / "m.png")
     assert main(argv[:-2]) == 0
     assert "95 % ellipses: none (no wheel noise" in capsys.readouterr().out
+
+
+def test_the_controller_and_the_odometry_agree_on_the_closed_loop_mission():
+    """The controller steers by its own per-move estimate; the mission reports with the
+    odometry of the pulses per interval T (batch), which a robot could run as a stream."""
+    grid = Grid(rows=16, cols=16, cell_size=0.3)
+    k = 1e-4
+    for errors in (RobotErrors(), RobotErrors(ed=1.003, slip=0.01)):
+        result = run_mission(
+            grid, PAPER_ROBOT, errors=errors, wheel_noise=k, objects=10, curve_objects=10, rng=4
+        )
+        sim = result.simulation
+        pose = (
+            *world_from_cells(result.cells[:1], grid)[0],
+            math.atan2(*(result.cells[1] - result.cells[0])),
+        )
+        drive = waypoint_program(
+            path_waypoints(result.cells, grid, PAPER_ROBOT, turns="pivot"), PAPER_ROBOT, pose=pose
+        )
+        # the encoders count what the controller counted, whatever the wheels' errors
+        np.testing.assert_array_equal(sim.counts.sum(axis=0), drive.counts)
+        truth_gap = math.dist(sim.end_pose[:2], drive.estimates[-1, :2])
+        if errors.ed == 1:  # the controller's estimate is the truth, to the hair past the edge
+            assert truth_gap < 1e-6
+        else:  # unequal wheels move the truth away unseen (measured 3.5 m)
+            assert truth_gap > 1.0
+        # the batch odometry: the same heading (the count difference), and a position off by
+        # the intervals that join two moves, not one arc (eq. 16's e_max each at most)
+        mixed = int(np.sum(sim.movements == 3))
+        e_max = interval_error_bound(PAPER_ROBOT, kinematics="correct").emax
+        assert result.estimate[-1, 2] == pytest.approx(drive.estimates[-1, 2], abs=1e-9)
+        gap = math.dist(result.estimate[-1, :2], drive.estimates[-1, :2])
+        assert 1e-4 < gap < mixed * e_max  # measured 1.99 mm; 189 mixed intervals
+        # the streaming odometry with its covariance gives the batch poses and covariances
+        stream = CovarianceOdometry(PAPER_ROBOT, method="exact", pose=pose, wheel_noise=k)
+        poses, covariances = [], []
+        for counts, directions in zip(sim.counts.tolist(), sim.directions.tolist(), strict=True):
+            p, c = stream.update(*counts, directions=tuple(directions))
+            poses.append(p)
+            covariances.append(c)
+        np.testing.assert_allclose(poses, result.estimate[1:], rtol=0, atol=1e-12)
+        assert result.covariances is not None
+        np.testing.assert_allclose(covariances, result.covariances[1:], rtol=1e-9, atol=1e-15)
+
+
+def test_a_mission_shows_its_stages_when_asked(capsys):
+    grid = Grid(rows=4, cols=5, cell_size=0.3)
+    quiet = run_mission(grid, PAPER_ROBOT, objects=5, curve_objects=10, rng=1)
+    assert capsys.readouterr().err == ""
+    shown = run_mission(grid, PAPER_ROBOT, objects=5, curve_objects=10, rng=1, progress=True)
+    err = capsys.readouterr().err
+    assert "plan: " in err and "0/5 [" in err and "stage" in err
+    assert shown.to_dict() == quiet.to_dict()
+
+
+def test_ctrl_c_during_a_mission_leaves_its_outputs_untouched(tmp_path, capsys, monkeypatch):
+    import robosurvey.mission as mission
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    old = {name: f"old {name}" for name in ("m.json", "m.png")}
+    for name, text in old.items():
+        (tmp_path / name).write_text(text)
+    monkeypatch.setattr(mission, "_reports", interrupted)
+    argv = ["mission", "--rows", "4", "--cols", "5", "--json", str(tmp_path / "m.json")]
+    assert main([*argv, "--plot", str(tmp_path / "m.png")]) == 130
+    assert "interrupted" in capsys.readouterr().err
+    assert {p.name: p.read_text() for p in tmp_path.iterdir()} == old

@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from tqdm import tqdm
 
 from robosurvey.coverage.exact import detection_probabilities
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of, world_from_cells
@@ -349,6 +350,7 @@ def run_mission(
     curve_objects: int = 5000,
     drive: Drive = "closed-loop",
     rng: Rng = None,
+    progress: bool = False,
 ) -> MissionResult:
     """Plan, drive, estimate and detect.
 
@@ -382,6 +384,9 @@ def run_mission(
         pulse nearest its goal, and the turns' quantization adds up.
     rng
         Seed or Generator for slip, bumps and objects.
+    progress
+        Show a bar of the mission's stages on stderr (plan, drive and estimate, detect the
+        objects, the explored area, the detection curve).
     """
     if isinstance(objects, bool) or not isinstance(objects, int) or objects < 0:
         raise InputError(f"objects must be a non-negative integer, got {objects!r}")
@@ -391,41 +396,111 @@ def run_mission(
     target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size) if target is None else target
     target.check_fits(grid)
     reach = sensor_range_of(grid, sensor_range)
-    cells = check_cells(
-        plan(planner, grid, target, sensor_range=reach, robot=spec, turn=turns), grid
-    )
-    if len(cells) < 2:
-        raise InputError("a one-cell area needs no mission")
-    start_xy = world_from_cells(cells[:1], grid)[0]
-    heading = math.atan2(*(cells[1] - cells[0]))  # (drow, dcol)
-    pose = (float(start_xy[0]), float(start_xy[1]), heading)
-    waypoints = path_waypoints(cells, grid, spec, turns=turns)
-    if drive == "closed-loop":
-        driven = waypoint_program(waypoints, spec, pose=pose)
-        moves, program = driven.moves, driven.program
-    else:
-        moves = path_moves(cells, grid, spec, turns=turns)
-        program = odometry_driven_program(moves, spec)
-    truth_spec = truth if truth is not None else replace(spec, left_scale=1.0, right_scale=1.0)
-    sim = simulate(program, truth_spec, errors=errors, pose=pose, rng=generator)
-    directions = None if spec.encoder == "quadrature" else sim.directions
-    noise = spec.wheel_noise if wheel_noise is None else wheel_noise
-    estimate, propagated = integrate_with_covariance(
-        sim.counts[:, 0],
-        sim.counts[:, 1],
-        spec,
-        method=method,
-        directions=directions,
-        pose=pose,
-        wheel_noise=noise,
-    )
-    covariances = propagated if noise > 0 else None
-    hidden = random_objects(grid, objects, generator)
+    stages = ("plan", "drive and estimate", "detect objects", "explored area", "detection curve")
+    with tqdm(total=len(stages), disable=not progress, unit="stage", leave=False) as bar:
+        bar.set_description(stages[0])
+        cells = check_cells(
+            plan(planner, grid, target, sensor_range=reach, robot=spec, turn=turns), grid
+        )
+        if len(cells) < 2:
+            raise InputError("a one-cell area needs no mission")
+        start_xy = world_from_cells(cells[:1], grid)[0]
+        heading = math.atan2(*(cells[1] - cells[0]))  # (drow, dcol)
+        pose = (float(start_xy[0]), float(start_xy[1]), heading)
+        bar.update()
+        bar.set_description(stages[1])
+        waypoints = path_waypoints(cells, grid, spec, turns=turns)
+        if drive == "closed-loop":
+            driven = waypoint_program(waypoints, spec, pose=pose)
+            moves, program = driven.moves, driven.program
+        else:
+            moves = path_moves(cells, grid, spec, turns=turns)
+            program = odometry_driven_program(moves, spec)
+        truth_spec = truth if truth is not None else replace(spec, left_scale=1.0, right_scale=1.0)
+        sim = simulate(program, truth_spec, errors=errors, pose=pose, rng=generator)
+        directions = None if spec.encoder == "quadrature" else sim.directions
+        noise = spec.wheel_noise if wheel_noise is None else wheel_noise
+        estimate, propagated = integrate_with_covariance(
+            sim.counts[:, 0],
+            sim.counts[:, 1],
+            spec,
+            method=method,
+            directions=directions,
+            pose=pose,
+            wheel_noise=noise,
+        )
+        covariances = propagated if noise > 0 else None
+        bar.update()
+        bar.set_description(stages[2])
+        hidden = random_objects(grid, objects, generator)
+        reports = _reports(hidden, target, reach, grid, sim, estimate, covariances)
+        bar.update()
+        bar.set_description(stages[3])
+        # explored area: the true run against the plan driven exactly (on the cell centre lines,
+        # the turns compensated, no pulse quantization, no wheel error), so that what drift and
+        # quantization cost is separated from the corners that pivot turns leave anyway
+        exact = replace(spec, left_scale=1.0, right_scale=1.0)
+        ideal = waypoint_program(waypoints, exact, pose=pose, stopping="interpolated").program
+        planned = simulate(ideal, exact, pose=pose)
+        covered = _coverage(grid, sim.poses, reach)
+        reference = _coverage(grid, planned.poses, reach)
+        missed = np.argwhere(grid.free_mask())[(reference >= 0.5) & (covered < 0.5)]
+        bar.update()
+        bar.set_description(stages[4])
+        # detection curves over time: the plan's exact curve, the true run's by Monte Carlo
+        p = detection_probabilities(cells, grid, target, sensor_range=reach)
+        plan_times = step_times(cells, grid, spec, turn=turns)
+        curve_rng = np.random.default_rng(generator.integers(2**63))
+        sample = random_objects(grid, curve_objects, curve_rng)
+        hit = first_contacts(sample, target, sim.poses, reach, grid.cell_size)
+        found_times = np.sort(sim.times[hit[hit >= 0]])
+        grid_times = sim.times
+        true_cdf = np.searchsorted(found_times, grid_times, side="right") / max(curve_objects, 1)
+        bar.update()
+        return MissionResult(
+            grid=grid,
+            target=target,
+            planner=planner,
+            cells=cells,
+            moves=moves,
+            simulation=sim,
+            estimate=estimate,
+            objects=tuple(reports),
+            explored_fraction=float(covered.mean()),
+            planned_fraction=float(reference.mean()),
+            missed_cells=missed,
+            plan_curve=(plan_times, np.cumsum(p)),
+            true_curve=(grid_times, true_cdf),
+            covariances=covariances,
+        )
+
+
+def _reports(
+    hidden: NDArray[np.float64],
+    target: Target,
+    reach: float,
+    grid: Grid,
+    sim: Simulation,
+    estimate: NDArray[np.float64],
+    covariances: NDArray[np.float64] | None,
+) -> tuple[ObjectReport, ...]:
+    """Each hidden object's report: found at the first sample whose true footprint meets it,
+    its nearest point measured from the true pose (in the robot's frame, as the sensor sees
+    it) and placed with the estimated pose; all found objects at once."""
     first = first_contacts(hidden, target, sim.poses, reach, grid.cell_size)
-    reports = []
-    for obj, k in zip(hidden, first, strict=True):
-        if k < 0:
-            reports.append(
+    k = first[first >= 0]
+    true_pose, est_pose = sim.poses[k], estimate[k]
+    points = nearest_points(hidden[first >= 0], target, true_pose[:, :2])
+    offsets = _turned(points - true_pose[:, :2], -true_pose[:, 2])  # what the sensor measures
+    seen = _turned(offsets, est_pose[:, 2])
+    reported = est_pose[:, :2] + seen
+    point_cov = None if covariances is None else point_covariances(covariances[k], seen)
+    times = sim.times[k]
+    out = []
+    j = 0
+    for obj, hit in zip(hidden.tolist(), (first >= 0).tolist(), strict=True):
+        if not hit:
+            out.append(
                 ObjectReport(
                     object=tuple(obj),
                     detected=False,
@@ -435,66 +510,25 @@ def run_mission(
                 )
             )
             continue
-        true_pose, est_pose = sim.poses[k], estimate[k]
-        point = nearest_points(obj[None], target, true_pose[None, :2])[0]
-        offset = _to_robot(point - true_pose[:2], true_pose[2])  # what the sensor measures
-        seen = _to_world(offset, est_pose[2])
-        reported = est_pose[:2] + seen
         covariance = None
-        if covariances is not None:
-            (xx, xy), (_, yy) = point_covariances(covariances[k : k + 1], seen[None])[0]
-            covariance = (float(xx), float(xy), float(yy))
-        reports.append(
+        if point_cov is not None:
+            (xx, xy), (_, yy) = point_cov[j].tolist()
+            covariance = (xx, xy, yy)
+        out.append(
             ObjectReport(
-                object=(float(obj[0]), float(obj[1]), float(obj[2])),
+                object=tuple(obj),
                 detected=True,
-                detection_time=float(sim.times[k]),
-                true_point=(float(point[0]), float(point[1])),
-                reported_point=(float(reported[0]), float(reported[1])),
+                detection_time=float(times[j]),
+                true_point=tuple(points[j].tolist()),
+                reported_point=tuple(reported[j].tolist()),
                 covariance=covariance,
             )
         )
-    # explored area: the true run against the plan driven exactly (on the cell centre lines,
-    # the turns compensated, no pulse quantization, no wheel error), so that what drift and
-    # quantization cost is separated from the corners that pivot turns leave anyway
-    exact = replace(spec, left_scale=1.0, right_scale=1.0)
-    ideal = waypoint_program(waypoints, exact, pose=pose, stopping="interpolated").program
-    planned = simulate(ideal, exact, pose=pose)
-    covered = _coverage(grid, sim.poses, reach)
-    reference = _coverage(grid, planned.poses, reach)
-    missed = np.argwhere(grid.free_mask())[(reference >= 0.5) & (covered < 0.5)]
-    # detection curves over time: the plan's exact curve, the true run's by Monte Carlo
-    p = detection_probabilities(cells, grid, target, sensor_range=reach)
-    plan_times = step_times(cells, grid, spec, turn=turns)
-    curve_rng = np.random.default_rng(generator.integers(2**63))
-    sample = random_objects(grid, curve_objects, curve_rng)
-    hit = first_contacts(sample, target, sim.poses, reach, grid.cell_size)
-    found_times = np.sort(sim.times[hit[hit >= 0]])
-    grid_times = sim.times
-    true_cdf = np.searchsorted(found_times, grid_times, side="right") / max(curve_objects, 1)
-    return MissionResult(
-        grid=grid,
-        target=target,
-        planner=planner,
-        cells=cells,
-        moves=moves,
-        simulation=sim,
-        estimate=estimate,
-        objects=tuple(reports),
-        explored_fraction=float(covered.mean()),
-        planned_fraction=float(reference.mean()),
-        missed_cells=missed,
-        plan_curve=(plan_times, np.cumsum(p)),
-        true_curve=(grid_times, true_cdf),
-        covariances=covariances,
-    )
+        j += 1
+    return tuple(out)
 
 
-def _to_robot(v: NDArray[np.float64], theta: float) -> NDArray[np.float64]:
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])
-
-
-def _to_world(v: NDArray[np.float64], theta: float) -> NDArray[np.float64]:
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+def _turned(v: NDArray[np.float64], theta: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(M, 2)`` vectors turned by ``(M,)`` angles [rad]."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1]], axis=1)

@@ -17,6 +17,7 @@ from robosurvey.cli.common import (
     non_negative_int,
     positive_int,
     probability,
+    progress_wanted,
     seed,
     slip,
     target_from_text,
@@ -130,6 +131,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="hidden objects placed at random (default 10)",
     )
     p.add_argument("--seed", type=seed, default=1, help="random seed (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_output(p, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
     add_output(
         p,
@@ -181,6 +183,7 @@ def run(args: argparse.Namespace) -> int:
         method=args.method,
         objects=args.objects,
         rng=args.seed,
+        progress=progress_wanted(args.quiet),
     )
     doc = result.to_dict()
     found = sum(o["detected"] for o in doc["objects"])
