@@ -334,7 +334,7 @@ def test_a_mission_shows_its_stages_when_asked(capsys):
     assert capsys.readouterr().err == ""
     shown = run_mission(grid, PAPER_ROBOT, objects=5, curve_objects=10, rng=1, progress=True)
     err = capsys.readouterr().err
-    assert "plan: " in err and "0/5 [" in err and "stage" in err
+    assert "plan: " in err and "detect objects: " in err and "0/5 [" in err and "step" in err
     assert shown.to_dict() == quiet.to_dict()
 
 

@@ -70,6 +70,9 @@ __all__ = [
 
 Rng = np.random.Generator | int | None
 
+_CHUNK = 100_000
+"""Objects detected and reported at a time: a step of the progress bar."""
+
 
 def path_moves(
     cells: NDArray[np.int64], grid: Grid, spec: RobotSpec, *, turns: TurnKind
@@ -386,7 +389,7 @@ def run_mission(
         Seed or Generator for slip, bumps and objects.
     progress
         Show a bar of the mission's stages on stderr (plan, drive and estimate, detect the
-        objects, the explored area, the detection curve).
+        objects a hundred thousand at a time, the explored area, the detection curve).
     """
     if isinstance(objects, bool) or not isinstance(objects, int) or objects < 0:
         raise InputError(f"objects must be a non-negative integer, got {objects!r}")
@@ -397,7 +400,10 @@ def run_mission(
     target.check_fits(grid)
     reach = sensor_range_of(grid, sensor_range)
     stages = ("plan", "drive and estimate", "detect objects", "explored area", "detection curve")
-    with tqdm(total=len(stages), disable=not progress, unit="stage", leave=False) as bar:
+    chunks = max(1, -(-objects // _CHUNK))  # the objects are detected a chunk at a time
+    with tqdm(
+        total=len(stages) - 1 + chunks, disable=not progress, unit="step", leave=False
+    ) as bar:
         bar.set_description(stages[0])
         cells = check_cells(
             plan(planner, grid, target, sensor_range=reach, robot=spec, turn=turns), grid
@@ -433,8 +439,11 @@ def run_mission(
         bar.update()
         bar.set_description(stages[2])
         hidden = random_objects(grid, objects, generator)
-        reports = _reports(hidden, target, reach, grid, sim, estimate, covariances)
-        bar.update()
+        reports: list[ObjectReport] = []
+        for chunk in range(chunks):
+            part = hidden[chunk * _CHUNK : (chunk + 1) * _CHUNK]
+            reports.extend(_reports(part, target, reach, grid, sim, estimate, covariances))
+            bar.update()
         bar.set_description(stages[3])
         # explored area: the true run against the plan driven exactly (on the cell centre lines,
         # the turns compensated, no pulse quantization, no wheel error), so that what drift and
