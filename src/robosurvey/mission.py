@@ -251,6 +251,7 @@ class MissionResult:
     grid: Grid
     target: Target
     planner: str
+    drive: Drive
     cells: NDArray[np.int64]
     moves: list[Move]
     simulation: Simulation
@@ -289,6 +290,7 @@ class MissionResult:
                 "cell_size_m": self.grid.cell_size,
             },
             "planner": self.planner,
+            "drive": self.drive,
             "duration_s": float(self.simulation.times[-1]),
             "objects": [o.to_dict() for o in self.objects],
             "reporting_error_m": {
@@ -470,6 +472,7 @@ def run_mission(
             grid=grid,
             target=target,
             planner=planner,
+            drive=drive,
             cells=cells,
             moves=moves,
             simulation=sim,

@@ -190,14 +190,16 @@ def run(args: argparse.Namespace) -> int:
     err, drift, explored = doc["reporting_error_m"], doc["drift"], doc["explored"]
     summary = "\n".join(
         [
-            f"mission: {args.planner} on {args.rows} x {args.cols}, {doc['duration_s']:.0f} s",
+            f"mission: {args.planner} on {args.rows} x {args.cols}, "
+            f"{args.drive.replace('-', ' ')}, {doc['duration_s']:.0f} s",
             f"objects found: {found} of {len(doc['objects'])}; reporting error mean "
             f"{(err['mean'] or 0) * 100:.2f} cm, max {(err['max'] or 0) * 100:.2f} cm",
             _coverage_line(doc),
-            f"drift: final {drift['final_m'] * 100:.2f} cm, max {drift['max_m'] * 100:.2f} cm",
+            f"drift of the estimate from the truth: final {drift['final_m'] * 100:.2f} cm, "
+            f"max {drift['max_m'] * 100:.2f} cm",
             f"explored: {explored['true_fraction'] * 100:.1f} % of the area (the plan driven "
-            f"exactly: {explored['plan_fraction'] * 100:.1f} %), "
-            f"{len(explored['missed_cells'])} cells it sweeps missed",
+            f"exactly: {explored['plan_fraction'] * 100:.1f} %); cells missed that the plan "
+            f"sweeps: {len(explored['missed_cells'])}",
         ]
     )
 

@@ -53,6 +53,8 @@ def mission_figure(result: MissionResult) -> Figure:
             )
             ax.plot(*o.reported_point, "x", color="#d62728", ms=6, zorder=5)
     ax.plot([], [], "s", color="#2ca02c", label="object (found)")
+    if not all(o.detected for o in result.objects):
+        ax.plot([], [], "s", color="0.6", label="object (not found)")
     ax.plot([], [], "x", color="#d62728", label="reported position")
     reported = [
         (o.reported_point, o.covariance)
@@ -76,7 +78,11 @@ def mission_figure(result: MissionResult) -> Figure:
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, frameon=False)
-    ax.set_title(f"{result.planner} on {g.rows} x {g.cols}: true and estimated tracks", fontsize=9)
+    ax.set_title(
+        f"{result.planner} on {g.rows} x {g.cols}, {result.drive.replace('-', ' ')}: true and "
+        "estimated tracks",
+        fontsize=9,
+    )
     (pt, pc), (tt, tc) = result.plan_curve, result.true_curve
     ax2.step(pt, pc, where="post", color="#2ca02c", label="plan (exact, step-time model)")
     ax2.plot(tt, tc, color="black", lw=1.2, label="true run (Monte Carlo)")
