@@ -14,6 +14,7 @@ from robosurvey.odometry.simulator import RobotErrors, odometry_driven_program, 
 from robosurvey.odometry.uncertainty import CovarianceOdometry
 from robosurvey.odometry.waypoints import waypoint_program
 from robosurvey.robot import PAPER_ROBOT
+from test_waypoints import assert_on_its_tracks
 
 GRID = Grid(rows=8, cols=8, cell_size=0.3)
 
@@ -30,16 +31,7 @@ def test_compensated_turns_keep_the_robot_on_its_tracks(turns):
     start = world_from_cells(cells[:1], grid)[0]
     program = odometry_driven_program(moves, PAPER_ROBOT, stopping="interpolated")
     sim = simulate(program, PAPER_ROBOT, pose=(start[0], start[1], 0.0))
-    end = world_from_cells(cells[-1:], grid)[0]
-    np.testing.assert_allclose(sim.end_pose[:2], end, atol=1e-9)
-    drow, dcol = cells[-1] - cells[-2]
-    assert math.remainder(sim.end_pose[2] - math.atan2(drow, dcol), 2 * math.pi) == pytest.approx(
-        0, abs=1e-9
-    )
-    # on the straight legs the axle centre is on a row or a column centre line
-    straight = sim.poses[1:][sim.movements == 1, :2] / 0.3 - 0.5
-    off_line = np.abs(straight - np.round(straight)).min(axis=1)
-    np.testing.assert_allclose(off_line, 0.0, atol=1e-9)
+    assert_on_its_tracks(sim, cells, grid)
 
 
 def centre_line_offsets(result):

@@ -35,6 +35,21 @@ def believed_segment_ends(drive, spec, pose):
     return integrate_travel(left, right, spec.wheel_separation, method="exact", pose=pose)
 
 
+def assert_on_its_tracks(sim, cells, grid):
+    """The simulated robot ends on the last cell's centre, heading along the last step, and
+    on the straight legs its axle centre is on a row or a column centre line."""
+    end = world_from_cells(cells[-1:], grid)[0]
+    np.testing.assert_allclose(sim.end_pose[:2], end, atol=1e-9)
+    drow, dcol = cells[-1] - cells[-2]
+    assert math.remainder(sim.end_pose[2] - math.atan2(drow, dcol), 2 * math.pi) == pytest.approx(
+        0, abs=1e-9
+    )
+    s = grid.cell_size
+    straight = sim.poses[1:][sim.movements == 1, :2] / s - 0.5
+    off_line = np.abs(straight - np.round(straight)).min(axis=1)
+    np.testing.assert_allclose(off_line * s, 0.0, atol=1e-9)
+
+
 @pytest.mark.parametrize("turns", ["pivot", "spin"])
 @pytest.mark.parametrize("path", ["lawnmower", "reversal"])
 def test_waypoints_driven_exactly_keep_the_robot_on_its_tracks(turns, path):
@@ -44,16 +59,7 @@ def test_waypoints_driven_exactly_keep_the_robot_on_its_tracks(turns, path):
     waypoints = path_waypoints(cells, grid, PAPER_ROBOT, turns=turns)
     drive = waypoint_program(waypoints, PAPER_ROBOT, pose=pose, stopping="interpolated")
     sim = simulate(drive.program, PAPER_ROBOT, pose=pose)
-    end = world_from_cells(cells[-1:], grid)[0]
-    np.testing.assert_allclose(sim.end_pose[:2], end, atol=1e-9)
-    drow, dcol = cells[-1] - cells[-2]
-    assert math.remainder(sim.end_pose[2] - math.atan2(drow, dcol), 2 * math.pi) == pytest.approx(
-        0, abs=1e-9
-    )
-    # on the straight legs the axle centre is on a row or a column centre line
-    straight = sim.poses[1:][sim.movements == 1, :2] / 0.3 - 0.5
-    off_line = np.abs(straight - np.round(straight)).min(axis=1)
-    np.testing.assert_allclose(off_line, 0.0, atol=1e-9)
+    assert_on_its_tracks(sim, cells, grid)
     # and the controller's estimate is the truth: every waypoint reached
     reached = drive.estimates[1:, :2]
     np.testing.assert_allclose(reached, [w.point for w in waypoints], atol=1e-9)

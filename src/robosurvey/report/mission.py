@@ -25,8 +25,11 @@ def mission_section(report: Report) -> None:
     page.text(
         "The paper's conclusion couples its two halves. Here the probabilistic planner's path "
         "on 8 x 8 cells of 30 cm is driven by the paper's robot (turns on one wheel, "
-        "compensated to stay on the cell centre lines); objects are found by the true sensor "
-        "footprint and reported at the odometry's estimated pose."
+        "compensated to stay on the cell centre lines), steering by its odometry from cell "
+        "centre to cell centre (closed loop, so the turns' pulse quantization does not add "
+        "up); objects are found by the true sensor footprint and reported at the odometry's "
+        "estimated pose. The wheel errors move the true robot away from the estimate it "
+        "steers by, unseen: that drift is what calibration removes."
     )
     grid = Grid(rows=8, cols=8, cell_size=0.3)
     n_objects = 20 if opts.quick else 100
