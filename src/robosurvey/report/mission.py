@@ -76,9 +76,10 @@ def mission_section(report: Report) -> None:
             report.figure(
                 f"mission_{len(rows)}",
                 mission_figure(mission),
-                f"Mission, {label}: the true track and the estimate, objects and where "
-                "the robot reported them (red), cells the drift made it miss; right, "
-                "the plan's and the true run's detection curves and the drift.",
+                f"Mission, {label}: the true track and the estimate (which the robot "
+                "steers along the cell centre lines), objects and where the robot reported "
+                "them (red), cells the drift made it miss; right, the plan's and the true "
+                "run's detection curves and the drift.",
             )
     page.raw(
         table(
