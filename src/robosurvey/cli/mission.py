@@ -40,8 +40,9 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "mission",
         help="plan, drive, count pulses, estimate, detect and report objects",
         description="A surveying mission on the ground-truth simulator: the planned path is "
-        "driven by the true robot, its pulses integrated by the odometry, hidden objects found "
-        "by the true sensor footprint and reported at the estimated pose.",
+        "driven by the true robot, steering by its odometry from cell to cell (--drive), its "
+        "pulses integrated by the odometry, hidden objects found by the true sensor footprint "
+        "and reported at the estimated pose. A progress bar shows on a terminal (--quiet).",
     )
     p.add_argument("--rows", type=positive_int, default=8, help="cells along y (default 8)")
     p.add_argument("--cols", type=positive_int, default=8, help="cells along x (default 8)")
