@@ -25,6 +25,7 @@ on one wheel is pivot, back up W, pivot. Turns on the spot need no compensation.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass, replace
 from typing import Any
@@ -403,9 +404,7 @@ def run_mission(
     reach = sensor_range_of(grid, sensor_range)
     stages = ("plan", "drive and estimate", "detect objects", "explored area", "detection curve")
     chunks = max(1, -(-objects // _CHUNK))  # the objects are detected a chunk at a time
-    with tqdm(
-        total=len(stages) - 1 + chunks, disable=not progress, unit="step", leave=False
-    ) as bar:
+    with _stage_bar(progress, total=len(stages) - 1 + chunks) as bar:
         bar.set_description(stages[0])
         cells = check_cells(
             plan(planner, grid, target, sensor_range=reach, robot=spec, turn=turns), grid
@@ -485,6 +484,24 @@ def run_mission(
             true_curve=(grid_times, true_cdf),
             covariances=covariances,
         )
+
+
+class _NoBar:
+    """A progress bar not shown: no ``tqdm`` at all, whose first bar makes a multiprocessing
+    lock, left as a leaked semaphore when a campaign's worker running missions is stopped."""
+
+    def update(self, n: float = 1) -> None:
+        """Nothing to advance."""
+
+    def set_description(self, desc: str) -> None:
+        """Nothing to name."""
+
+
+def _stage_bar(shown: bool, *, total: int) -> tqdm[Any] | contextlib.nullcontext[_NoBar]:
+    """The mission's progress bar on stderr (steps of ``total``), or none."""
+    if shown:
+        return tqdm(total=total, unit="step", leave=False)
+    return contextlib.nullcontext(_NoBar())
 
 
 def _reports(
