@@ -275,6 +275,11 @@ class MissionResult:
         return sum(inside), len(inside)
 
     @property
+    def reporting_errors(self) -> NDArray[np.float64]:
+        """The reporting error [m] of each found object, in order."""
+        return np.array([o.error for o in self.objects if o.error is not None], dtype=np.float64)
+
+    @property
     def drift(self) -> NDArray[np.float64]:
         """``(N + 1,)`` distance between estimated and true position at each sample [m]."""
         d: NDArray[np.float64] = np.hypot(*(self.estimate[:, :2] - self.simulation.poses[:, :2]).T)
@@ -283,7 +288,7 @@ class MissionResult:
     def to_dict(self) -> dict[str, Any]:
         """The JSON of ``robosurvey mission``."""
         drift = self.drift
-        errors = [o.error for o in self.objects if o.error is not None]
+        errors = self.reporting_errors
         return {
             "grid": {
                 "rows": self.grid.rows,
@@ -295,8 +300,8 @@ class MissionResult:
             "duration_s": float(self.simulation.times[-1]),
             "objects": [o.to_dict() for o in self.objects],
             "reporting_error_m": {
-                "mean": float(np.mean(errors)) if errors else None,
-                "max": float(np.max(errors)) if errors else None,
+                "mean": float(np.mean(errors)) if len(errors) else None,
+                "max": float(np.max(errors)) if len(errors) else None,
             },
             "drift": {"final_m": float(drift[-1]), "max_m": float(drift.max())},
             "ellipse_coverage": None

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from robosurvey.cli.budgets import check_mission
 from robosurvey.cli.common import (
@@ -30,6 +30,9 @@ from robosurvey.odometry.methods import METHODS
 from robosurvey.odometry.simulator import RobotErrors
 from robosurvey.odometry.waypoints import DRIVES
 from robosurvey.robot import resolve_robot
+
+if TYPE_CHECKING:
+    from robosurvey.mission import MissionResult
 
 __all__ = ["add_parsers"]
 
@@ -186,21 +189,29 @@ def run(args: argparse.Namespace) -> int:
         rng=args.seed,
         progress=progress_wanted(args.quiet),
     )
-    doc = result.to_dict()
-    found = sum(o["detected"] for o in doc["objects"])
-    err, drift, explored = doc["reporting_error_m"], doc["drift"], doc["explored"]
+    # the JSON of a million objects takes longer than the mission: built only when asked for
+    doc = result.to_dict() if args.outputs.wanted("json") else None
+    reporting, drift = result.reporting_errors, result.drift
+    found = len(reporting)
+    error_line = (
+        f"reporting error mean {reporting.mean() * 100:.2f} cm, max {reporting.max() * 100:.2f} cm"
+        if found
+        else "no reporting error (nothing found)"
+    )
+    explored = (
+        f"explored: {result.explored_fraction * 100:.1f} % of the area (the plan driven "
+        f"exactly: {result.planned_fraction * 100:.1f} %); cells missed that the plan "
+        f"sweeps: {len(result.missed_cells)}"
+    )
     summary = "\n".join(
         [
             f"mission: {args.planner} on {args.rows} x {args.cols}, "
-            f"{args.drive.replace('-', ' ')}, {doc['duration_s']:.0f} s",
-            f"objects found: {found} of {len(doc['objects'])}; reporting error mean "
-            f"{(err['mean'] or 0) * 100:.2f} cm, max {(err['max'] or 0) * 100:.2f} cm",
-            _coverage_line(doc),
-            f"drift of the estimate from the truth: final {drift['final_m'] * 100:.2f} cm, "
-            f"max {drift['max_m'] * 100:.2f} cm",
-            f"explored: {explored['true_fraction'] * 100:.1f} % of the area (the plan driven "
-            f"exactly: {explored['plan_fraction'] * 100:.1f} %); cells missed that the plan "
-            f"sweeps: {len(explored['missed_cells'])}",
+            f"{args.drive.replace('-', ' ')}, {result.simulation.times[-1]:.0f} s",
+            f"objects found: {found} of {len(result.objects)}; {error_line}",
+            _coverage_line(result),
+            f"drift of the estimate from the truth: final {drift[-1] * 100:.2f} cm, "
+            f"max {drift.max() * 100:.2f} cm",
+            explored,
         ]
     )
 
@@ -212,17 +223,17 @@ def run(args: argparse.Namespace) -> int:
     return emit(args, doc, summary, figure)
 
 
-def _coverage_line(doc: dict[str, Any]) -> str:
-    coverage = doc["ellipse_coverage"]
+def _coverage_line(result: MissionResult) -> str:
+    coverage = result.ellipse_coverage
     if coverage is None:
         return (
             "95 % ellipses: none (no wheel noise: give --wheel-noise or wheel_noise in the spec)"
         )
-    if not coverage["found"]:
+    inside, found = coverage
+    if not found:
         return "95 % ellipses: no object found"
-    sizes = [o["ellipse_95"]["semi_major_m"] for o in doc["objects"] if o["ellipse_95"]]
+    sizes = [e.major for o in result.objects if (e := o.ellipse) is not None]
     return (
         f"95 % ellipses (semi-major {min(sizes) * 100:.2f}-{max(sizes) * 100:.2f} cm) hold "
-        f"the true point of {coverage['inside']} of {coverage['found']} found objects "
-        f"({coverage['fraction'] * 100:.0f} %)"
+        f"the true point of {inside} of {found} found objects ({inside / found * 100:.0f} %)"
     )
