@@ -364,3 +364,21 @@ def test_a_mission_without_its_bar_makes_no_multiprocessing_lock():
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.split() == ["False", "True"]
+
+
+@pytest.mark.parametrize("drive", ["closed-loop", "open-loop"])
+def test_the_mission_summary_says_what_its_json_says(capsys, tmp_path, drive):
+    argv = ["mission", "--rows", "6", "--cols", "6", "--objects", "30", "--drive", drive]
+    assert main([*argv, "--json", str(tmp_path / "m.json")]) == 0
+    out = capsys.readouterr().out
+    doc = json.loads((tmp_path / "m.json").read_text())
+    found = sum(o["detected"] for o in doc["objects"])
+    err, drift, explored = doc["reporting_error_m"], doc["drift"], doc["explored"]
+    assert doc["drive"] == drive
+    assert f"mission: probabilistic on 6 x 6, {drive.replace('-', ' ')}, " in out
+    assert f"objects found: {found} of 30; reporting error mean {err['mean'] * 100:.2f} cm" in out
+    assert f"final {drift['final_m'] * 100:.2f} cm, max {drift['max_m'] * 100:.2f} cm" in out
+    assert f"explored: {explored['true_fraction'] * 100:.1f} % of the area" in out
+    assert f"sweeps: {len(explored['missed_cells'])}" in out
+    assert main(argv) == 0  # without --json, the same summary
+    assert capsys.readouterr().out == out
