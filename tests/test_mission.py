@@ -379,6 +379,6 @@ def test_the_mission_summary_says_what_its_json_says(capsys, tmp_path, drive):
     assert f"objects found: {found} of 30; reporting error mean {err['mean'] * 100:.2f} cm" in out
     assert f"final {drift['final_m'] * 100:.2f} cm, max {drift['max_m'] * 100:.2f} cm" in out
     assert f"explored: {explored['true_fraction'] * 100:.1f} % of the area" in out
-    assert f"sweeps: {len(explored['missed_cells'])}" in out
+    assert f"left less than half explored: {len(explored['missed_cells'])}" in out
     assert main(argv) == 0  # without --json, the same summary
     assert capsys.readouterr().out == out

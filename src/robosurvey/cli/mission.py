@@ -200,8 +200,8 @@ def run(args: argparse.Namespace) -> int:
     )
     explored = (
         f"explored: {result.explored_fraction * 100:.1f} % of the area (the plan driven "
-        f"exactly: {result.planned_fraction * 100:.1f} %); cells missed that the plan "
-        f"sweeps: {len(result.missed_cells)}"
+        f"exactly: {result.planned_fraction * 100:.1f} %); cells it sweeps left less than "
+        f"half explored: {len(result.missed_cells)}"
     )
     summary = "\n".join(
         [
