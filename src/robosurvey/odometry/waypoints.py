@@ -41,8 +41,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.errors import InputError
-from robosurvey.odometry.methods import Pose, State, get_method, half_rotation
-from robosurvey.odometry.scrub import scrubbed_travel
+from robosurvey.odometry.methods import Pose, integrate_travel
+from robosurvey.odometry.scrub import scrubbed_pair
 from robosurvey.odometry.simulator import (
     STOPPINGS,
     Move,
@@ -61,8 +61,6 @@ Drive = Literal["closed-loop", "open-loop"]
 (:func:`waypoint_program`), or by relative moves with nothing to close the loop
 (:func:`~robosurvey.odometry.simulator.odometry_driven_program`)."""
 DRIVES: Final[tuple[str, ...]] = get_args(Drive)
-
-_EXACT: Final = get_method("exact").step
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -155,17 +153,16 @@ def waypoint_program(
         raise InputError(f"stopping must be 'interpolated' or 'pulse', got {stopping!r}")
     phase = np.zeros(2)
     x, y, theta = (float(v) for v in pose)
-    heading = complex(math.cos(theta), math.sin(theta))
-    state: State = (x, y, theta, heading, heading, 1.0 + 0.0j)
+    state: Pose = (x, y, theta)
     program: list[Segment] = []
     moves: list[Move] = []
-    estimates = [state[:3]]
+    estimates = [state]
     for waypoint in waypoints:
-        turn = _aim(state[:3], waypoint, belief)
+        turn = _aim(state, waypoint, belief)
         phase, state = _drive(waypoint.turn, turn, belief, phase, state, stopping, program, moves)
-        straight = _remaining(state[:3], waypoint.point)
+        straight = _remaining(state, waypoint.point)
         phase, state = _drive("straight", straight, belief, phase, state, stopping, program, moves)
-        estimates.append(state[:3])
+        estimates.append(state)
     return WaypointDrive(
         program=program,
         moves=moves,
@@ -179,11 +176,11 @@ def _drive(
     goal: float,
     belief: RobotSpec,
     phase: NDArray[np.float64],
-    state: State,
+    state: Pose,
     stopping: Stopping,
     program: list[Segment],
     moves: list[Move],
-) -> tuple[NDArray[np.float64], State]:
+) -> tuple[NDArray[np.float64], Pose]:
     """One move, appended to ``program`` and ``moves`` (with the stops a single-channel
     encoder needs around a wheel running backwards); the encoder phase and estimate after."""
     end = end_move(kind, goal, belief, phase, stopping=stopping)
@@ -233,12 +230,11 @@ def _remaining(pose: Pose, point: tuple[float, float]) -> float:
     return (point[0] - x) * math.cos(theta) + (point[1] - y) * math.sin(theta)
 
 
-def _advance(state: State, travel: tuple[float, float], belief: RobotSpec) -> State:
+def _advance(pose: Pose, travel: tuple[float, float], belief: RobotSpec) -> Pose:
     """The estimate after one move: its wheel travel [m] integrated as one arc (the exact
     method of :mod:`robosurvey.odometry.methods`, with the robot's wheel scrub)."""
     dl, dr = travel
     if belief.scrub:
-        left, right = scrubbed_travel([dl], [dr], belief.scrub)
-        dl, dr = float(left[0]), float(right[0])
-    dtheta = (dr - dl) / belief.wheel_separation
-    return _EXACT(state, 0.5 * (dl + dr), dtheta, *half_rotation(dtheta))
+        dl, dr = scrubbed_pair(dl, dr, belief.scrub)
+    end = integrate_travel([dl], [dr], belief.wheel_separation, method="exact", pose=pose)[-1]
+    return (float(end[0]), float(end[1]), float(end[2]))
