@@ -11,7 +11,8 @@ cell and is as short as the free space allows).
 from __future__ import annotations
 
 import heapq
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
+from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,6 +20,10 @@ from numpy.typing import NDArray
 from robosurvey.errors import InputError, PathError
 
 __all__ = [
+    "LOCAL",
+    "MOVES",
+    "NO_HEADING",
+    "STEER",
     "Run",
     "Walk",
     "cells_from_turns",
@@ -29,10 +34,29 @@ __all__ = [
 ]
 
 Cell = tuple[int, int]
+Estimate = Callable[[int, int], int]
+"""A search's estimate of the rest of a path from ``(index, heading)``, packed as a cost."""
 Run = tuple[int, int, int]
 """A maximal free run of one row: ``(row, first column, last column)``, inclusive."""
 
-_MOVES = ((0, 1), (1, 0), (0, -1), (-1, 0))
+MOVES: Final = ((0, 1), (1, 0), (0, -1), (-1, 0))
+"""The four moves ``(drow, dcol)``, in the order every search tries them: east, south, west,
+north."""
+NO_HEADING: Final = 4
+"""The heading of a walk before its first move."""
+# turns between the heading before a move (a MOVES index, or NO_HEADING) and the move:
+# none straight on or at the start, two for a reversal, one otherwise
+_TURNS: Final = tuple(
+    tuple(0 if came in (k, NO_HEADING) else 2 if (came - k) % 4 == 2 else 1 for k in range(4))
+    for came in range(5)
+)
+LOCAL: Final = 64
+"""States a transfer's first search (unsteered) expands: enough for goals a few moves away."""
+STEERED: Final = 4
+"""States per move of the estimate that the steered search may expand (plus 64 moves' worth)."""
+STEER: Final = 8
+"""Goals a transfer's second search steers by (the nearest by Manhattan distance)."""
+_STEP: Final = 1 << 32  # one move in a packed cost (steps << 32 | turns)
 
 
 def row_runs(mask: NDArray[np.bool_]) -> list[Run]:
@@ -156,6 +180,11 @@ def cells_from_turns(points: NDArray[np.int64]) -> NDArray[np.int64]:
 class Walk:
     """A walk under construction on a free mask: appended cells, visited cells, position.
 
+    The walk works on *indices*: cell ``(row, col)`` is ``(row + 1) * (cols + 2) + col + 1``
+    in the mask padded by one blocked cell on every side (:meth:`index`), so a move is one
+    addition and never leaves the grid. Its path is a growing ``int32``/``int64`` buffer of
+    indices (4 or 8 bytes a step), turned into cells once by :meth:`cells`.
+
     Parameters
     ----------
     free
@@ -166,117 +195,362 @@ class Walk:
 
     def __init__(self, free: NDArray[np.bool_], start: Cell) -> None:
         self.free = free
-        self.rows, self.cols = free.shape
-        self.visited = np.zeros(free.shape, dtype=bool)
-        self.pieces: list[NDArray[np.int64]] = []
-        self.position = (int(start[0]), int(start[1]))
-        self.heading: Cell | None = None
-        self.remaining = int(free.sum())
-        self._append(np.array([start], dtype=np.int64))
+        self.rows, self.cols = (int(n) for n in free.shape)
+        self.width: int = self.cols + 2
+        self._free = np.pad(free, 1)
+        self._seen = np.zeros(self._free.shape, dtype=bool)
+        self.visited = self._seen[1:-1, 1:-1]
+        """``(rows, cols)`` cells visited so far (a view the walk updates)."""
+        self.free_at = self._free.reshape(-1).data
+        """Whether each index is free (a flat view, fast to index one by one)."""
+        self.visited_flat = self._seen.reshape(-1)
+        """Whether each index has been visited (a flat view the walk updates)."""
+        self.seen_at = self.visited_flat.data
+        """:attr:`visited_flat` as a memoryview, fast to index one by one."""
+        self.offsets = (1, self.width, -1, -self.width)
+        """Index offset of each move of :data:`MOVES`."""
+        self._heading_of = {offset: k for k, offset in enumerate(self.offsets)}
+        self._dtype = np.int32 if self._free.size < 2**31 else np.int64
+        self._path = np.empty(1024, dtype=self._dtype)
+        self._length = 0
+        self.at = self.index(start)
+        """The index of the position."""
+        self.heading_index = NO_HEADING
+        """The last move (an index into :data:`MOVES`), :data:`NO_HEADING` before any."""
+        self.remaining = int(np.count_nonzero(free))
+        self.advance(self.at)
+        self.heading_index = NO_HEADING
 
-    def _append(self, cells: NDArray[np.int64]) -> None:
-        """Append a piece: a sweep, a shortest path or one cell, so no cell repeats in it."""
-        if len(cells) == 0:
+    def index(self, cell: Cell) -> int:
+        """The index of a cell."""
+        return (int(cell[0]) + 1) * self.width + int(cell[1]) + 1
+
+    def cell(self, index: int) -> Cell:
+        """The cell of an index."""
+        row, col = divmod(index, self.width)
+        return (row - 1, col - 1)
+
+    def padded(self, values: NDArray[np.int64], fill: int) -> NDArray[np.int32]:
+        """``values`` ``(rows, cols)`` as a flat ``int32`` array by index (``fill`` on the
+        border)."""
+        out = np.full(self._free.shape, fill, dtype=np.int32)
+        out[1:-1, 1:-1] = values
+        return out.reshape(-1)
+
+    @property
+    def position(self) -> Cell:
+        """The cell the walk is in."""
+        return self.cell(self.at)
+
+    @property
+    def heading(self) -> Cell | None:
+        """The last move ``(drow, dcol)``, ``None`` before the first."""
+        return None if self.heading_index == NO_HEADING else MOVES[self.heading_index]
+
+    @heading.setter
+    def heading(self, move: Cell | None) -> None:
+        self.heading_index = NO_HEADING if move is None else MOVES.index(move)
+
+    def advance(self, index: int) -> None:
+        """Move to ``index``, a 4-neighbour of the position (or the position itself at the
+        start)."""
+        if not self.seen_at[index]:
+            self.seen_at[index] = True
+            self.remaining -= 1
+        if self._length == len(self._path):
+            self._path = np.concatenate([self._path, np.empty_like(self._path)])
+        self._path[self._length] = index
+        self._length += 1
+        self.heading_index = self._heading_of.get(index - self.at, self.heading_index)
+        self.at = index
+
+    def _append(self, indices: NDArray[np.int64]) -> None:
+        """Append a piece of consecutive indices (a sweep or a shortest path, so no index
+        repeats in it)."""
+        n = len(indices)
+        if n == 0:
             return
-        self.pieces.append(cells)
-        new = ~self.visited[cells[:, 0], cells[:, 1]]
-        self.remaining -= int(np.count_nonzero(new))
-        self.visited[cells[:, 0], cells[:, 1]] = True
-        if len(self.pieces) > 1 or len(cells) > 1:
-            last = cells[-1] - (cells[-2] if len(cells) > 1 else self.pieces[-2][-1])
-            self.heading = (int(last[0]), int(last[1]))
-        self.position = (int(cells[-1, 0]), int(cells[-1, 1]))
+        seen = self.visited_flat
+        self.remaining -= int(np.count_nonzero(~seen[indices]))
+        seen[indices] = True
+        if self._length + n > len(self._path):
+            grown = np.empty(max(2 * len(self._path), self._length + n), dtype=self._dtype)
+            grown[: self._length] = self._path[: self._length]
+            self._path = grown
+        self._path[self._length : self._length + n] = indices
+        self._length += n
+        last = int(indices[-1])
+        before = int(indices[-2]) if n > 1 else self.at
+        self.heading_index = self._heading_of[last - before]
+        self.at = last
 
     def step(self, cell: Cell) -> None:
         """Move to a 4-neighbour of the position."""
-        self._append(np.array([cell], dtype=np.int64))
+        self.advance(self.index(cell))
 
     def sweep(self, row: int, first: int, last: int) -> None:
         """Walk row ``row`` from column ``first`` to ``last`` (inclusive), which must start
         at or next to the position; a start at the position itself is not repeated."""
         step = 1 if last >= first else -1
-        cols = np.arange(first, last + step, step, dtype=np.int64)
-        cells = np.stack([np.full(len(cols), row, dtype=np.int64), cols], axis=1)
-        if (row, first) == self.position:
-            cells = cells[1:]
-        self._append(cells)
+        base = (row + 1) * self.width + 1
+        indices = np.arange(base + first, base + last + step, step, dtype=np.int64)
+        if indices[0] == self.at:
+            indices = indices[1:]
+        self._append(indices)
 
     def go_to_run(self, run: Run) -> int:
         """Transfer to the nearer end of a run (by shortest path) and return the other end's
         column, so that ``sweep(row, end, other)`` follows."""
         row, a, b = run
-        ends = {(row, a), (row, b)}
-        reached = self.transfer(lambda cell: cell in ends, toward=[(row, a), (row, b)])
-        return b if reached[1] == a else a
+        ends = (self.index((row, a)), self.index((row, b)))
+        reached = self.transfer(ends.__contains__, lambda: np.array(ends, dtype=np.int64))
+        return b if self.cell(reached)[1] == a else a
 
-    def transfer(self, goal: Callable[[Cell], bool], *, toward: list[Cell] | None = None) -> Cell:
-        """Walk a shortest path through free cells to the nearest cell where ``goal`` holds
-        (nothing when the position already satisfies it); return that cell. ``toward`` lists
-        goal cells to steer by (A*: the search then finds a shortest path to the goal cells
-        nearest by the Manhattan distance, exploring far fewer cells on large maps)."""
-        if goal(self.position):
-            return self.position
-        path = self._search(goal, toward)
+    def transfer_to(self, cell: Cell) -> None:
+        """Walk a shortest path to ``cell``."""
+        end = self.index(cell)
+        self.transfer(end.__eq__, lambda: np.array([end], dtype=np.int64))
+
+    def transfer(self, goal: Callable[[int], bool], goals: Callable[[], NDArray[np.int64]]) -> int:
+        """Walk a shortest path through free cells to the nearest goal, with the fewest turns
+        among the shortest (a reversal counts two); nothing when the position is a goal.
+        Return the index reached.
+
+        ``goal(index)`` tells whether an index is a goal; ``goals()`` lists them all (indices
+        of free cells), and is called only when no goal is near. Three searches, each taken
+        only when the one before gives up:
+
+        1. A* with no estimate (Dijkstra), up to :data:`LOCAL` states: exact, for the goals a
+           few moves away (most transfers: a ring that continues diagonally, the next strip);
+        2. A* steered by the Manhattan distance to the box around the :data:`STEER` goals
+           nearest that way, up to ``4 d + 256`` states (d that distance at the start): on
+           open ground it expands little more than the path, and it reaches the nearest of
+           those goals (or a nearer goal met on the way);
+        3. a dynamic program over the exact distance to the nearest goal
+           (:meth:`_fewest_turns`), one numpy pass per step of the path: when obstacles, or
+           ties between many shortest paths, make A* expand too much.
+        """
+        if goal(self.at):
+            return self.at
+        path = self._search(goal, _nothing, budget=LOCAL)
+        if path is None:
+            every = goals()
+            r, c = divmod(self.at, self.width)
+            rows, cols = np.divmod(every, self.width)
+            if len(every) > STEER:
+                near = np.argpartition(np.abs(rows - r) + np.abs(cols - c), STEER)[:STEER]
+                rows, cols = rows[near], cols[near]
+            box = (int(rows.min()), int(rows.max()), int(cols.min()), int(cols.max()))
+            path = self._search(
+                goal,
+                _to_box(box, self.width),
+                budget=STEERED * ((_to_box(box, self.width)(self.at, 0) >> 32) + 64),
+            )
+            if path is None:
+                indices = self._fewest_turns(every)
+                self._append(indices)
+                return int(indices[-1])
         self._append(np.array(path[1:], dtype=np.int64))
         return path[-1]
 
-    def _search(self, goal: Callable[[Cell], bool], toward: list[Cell] | None) -> list[Cell]:
-        """Shortest path from the position to the nearest goal cell, with the fewest turns
-        among the shortest (a reversal counts two): Dijkstra on (cell, heading) with the cost
-        ``(steps, turns)`` compared in that order; moves are tried in a fixed order, so the
-        walk is deterministic."""
-        free, rows, cols = self.free, self.rows, self.cols
-        start = self.position
-        heading = self.heading if self.heading is not None else (0, 0)
-        if toward:
-            targets = list(toward)
+    def _fewest_turns(self, goals: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The indices after the position of a shortest path to the nearest of ``goals``, with
+        the fewest turns among the shortest (ties: the first move in :data:`MOVES` order).
 
-            def estimate(cell: Cell) -> int:
-                return min(abs(cell[0] - r) + abs(cell[1] - c) for r, c in targets)
+        Two numpy passes, one array operation per layer of cells:
 
-        else:
+        1. breadth-first from the position until a layer holds a goal (:meth:`_layers`):
+           ``depth`` of every cell up to there; that layer's goals are the nearest, L moves
+           away. It first tries the moves away from the position inside the box around it
+           and the goals nearest by Manhattan distance d: when a goal is reached in d such
+           moves, the shortest paths are exactly these monotone paths, and the box is a
+           quarter of the disk a breadth-first search of radius d covers;
+        2. back from those goals over the moves that go one layer deeper (the shortest
+           paths), ``rest[x, h]``: the fewest turns from x, arrived by heading h, to a
+           nearest goal (0 at the goals). With ``ahead[x, k] = rest[x + offset_k, k]`` for
+           the moves k on a shortest path, ``rest[x, h]`` is the least over k of the turn
+           from h to k plus ``ahead[x, k]``; the best k is kept to trace the path forward.
 
-            def estimate(cell: Cell) -> int:
-                return 0
+        Raises
+        ------
+        InputError
+            No goal can be reached.
+        """
+        free = self._free.reshape(-1)
+        wanted = np.zeros(free.size, dtype=bool)
+        wanted[goals] = True
+        r, c = divmod(self.at, self.width)
+        rows, cols = np.divmod(goals, self.width)
+        manhattan = np.abs(rows - r) + np.abs(cols - c)
+        nearest = manhattan == manhattan.min()
+        box = (
+            min(r, int(rows[nearest].min())),
+            max(r, int(rows[nearest].max())),
+            min(c, int(cols[nearest].min())),
+            max(c, int(cols[nearest].max())),
+        )
+        found = self._layers(wanted, box, int(manhattan.min()))
+        found = found or self._layers(wanted, None, 0)
+        assert found is not None  # without a box the search reaches a goal or raises
+        layers, depth = found
+        offsets = np.array(self.offsets, dtype=np.int64)
+        turn = np.array(_TURNS, dtype=np.int64)  # (heading before, move); row 4: no heading
+        never = np.iinfo(np.int64).max // 4
+        choice = np.zeros(5 * free.size, dtype=np.int8)  # the best move from (x, heading)
+        cells = layers[-1][wanted[layers[-1]]]
+        rest = np.zeros((len(cells), 5), dtype=np.int64)
+        headings = np.arange(5)
+        for layer in range(len(layers) - 2, -1, -1):
+            back = (cells[:, None] - offsets[None, :]).ravel()  # x = y - offset_k, k fastest
+            on = np.flatnonzero(depth[back] == layer)
+            moves = on % 4
+            before, slot = np.unique(back[on], return_inverse=True)
+            ahead = np.full((len(before), 4), never, dtype=np.int64)
+            ahead[slot, moves] = rest[on // 4, moves]
+            options = turn[None, :, :] + ahead[:, None, :]  # (x, heading before, move)
+            rest = options.min(axis=2)
+            choice[5 * before[:, None] + headings[None, :]] = options.argmin(axis=2)
+            cells = before
+        path = []
+        index, heading = self.at, self.heading_index
+        while not wanted[index] or index == self.at:
+            heading = int(choice[5 * index + heading])
+            index += int(offsets[heading])
+            path.append(index)
+        return np.array(path, dtype=np.int64)
 
-        best: dict[tuple[Cell, Cell], tuple[int, int]] = {(start, heading): (0, 0)}
-        parent: dict[tuple[Cell, Cell], tuple[Cell, Cell]] = {}
-        queue = [((estimate(start), 0), 0, start, heading)]
+    def _layers(
+        self, wanted: NDArray[np.bool_], box: tuple[int, int, int, int] | None, moves: int
+    ) -> tuple[list[NDArray[np.int64]], NDArray[np.int32]] | None:
+        """Breadth-first layers from the position until one holds a wanted cell, and the
+        ``depth`` (layer) of every cell reached (-1 elsewhere). With a ``box`` ``(row0,
+        row1, col0, col1)`` only moves away from the position inside it are taken, and
+        ``None`` is returned when no wanted cell is reached in ``moves`` of them.
+
+        Raises
+        ------
+        InputError
+            No wanted cell can be reached (without a box).
+        """
+        free = self._free.reshape(-1)
+        depth = np.full(free.size, -1, dtype=np.int32)
+        depth[self.at] = 0
+        offsets = np.array(self.offsets, dtype=np.int64)
+        layers = [np.array([self.at], dtype=np.int64)]
+        r, c = divmod(self.at, self.width)
+        while not wanted[layers[-1]].any():
+            if box is not None and len(layers) > moves:
+                return None
+            near = (layers[-1][:, None] + offsets[None, :]).ravel()
+            near = near[free[near]]
+            near = near[depth[near] < 0]
+            if box is not None:
+                rows, cols = np.divmod(near, self.width)
+                away = np.abs(rows - r) + np.abs(cols - c) == len(layers)
+                inside = (rows >= box[0]) & (rows <= box[1]) & (cols >= box[2]) & (cols <= box[3])
+                near = near[away & inside]
+            near = np.unique(near)
+            if len(near) == 0:
+                if box is not None:
+                    return None
+                raise InputError(
+                    f"no free path from cell {self.position}: the free cells are not connected"
+                )
+            depth[near] = len(layers)
+            layers.append(near)
+        return layers, depth
+
+    def _search(
+        self, goal: Callable[[int], bool], estimate: Estimate, *, budget: int
+    ) -> list[int] | None:
+        """Shortest path from the position to the nearest goal, with the fewest turns
+        among the shortest (a reversal counts two): A* on (index, heading) with the cost
+        ``(steps, turns)`` compared in that order, plus ``estimate(index, heading)``, a
+        lower bound on the rest that is consistent in that order. Among equal priorities the
+        deeper state goes first, then the one pushed first, so the walk is deterministic.
+        ``None`` when more than ``budget`` states are expanded.
+
+        States are ``5 index + heading`` and costs ``steps * 2^32 + turns``, plain integers
+        (the search runs in Python; these keep each step to a few operations)."""
+        free, offsets = self.free_at, self.offsets
+        start = self.at
+        first = 5 * start + self.heading_index
+        best = {first: 0}
+        parent: dict[int, int] = {}
+        queue = [(estimate(start, self.heading_index), 0, 0, first, 0)]
         order = 0
+        expanded = 0
         while queue:
-            _, _, cell, came = heapq.heappop(queue)
-            cost = best[(cell, came)]
-            if cell != start and goal(cell):
-                path = [cell]
-                state = (cell, came)
+            _, _, _, state, cost = heapq.heappop(queue)
+            if best[state] != cost:
+                continue  # a stale entry: the state was reached more cheaply since
+            index, came = divmod(state, 5)
+            if index != start and goal(index):
+                path = [index]
                 while state in parent:
                     state = parent[state]
-                    path.append(state[0])
+                    path.append(state // 5)
                 return path[::-1]
-            r, c = cell
-            for move in _MOVES:
-                nxt = (r + move[0], c + move[1])
-                if not (0 <= nxt[0] < rows and 0 <= nxt[1] < cols) or not free[nxt]:
+            expanded += 1
+            if expanded > budget:
+                return None
+            turns_from = _TURNS[came]
+            for k in range(4):
+                nxt = index + offsets[k]
+                if not free[nxt]:
                     continue
-                turns = 0 if came in ((0, 0), move) else (2 if came == (-move[0], -move[1]) else 1)
-                new = (cost[0] + 1, cost[1] + turns)
-                if (nxt, move) not in best or new < best[(nxt, move)]:
-                    best[(nxt, move)] = new
-                    parent[(nxt, move)] = (cell, came)
+                new = cost + _STEP + turns_from[k]
+                key = 5 * nxt + k
+                old = best.get(key)
+                if old is None or new < old:
+                    best[key] = new
+                    parent[key] = state
                     order += 1
-                    priority = (new[0] + estimate(nxt), new[1])
-                    heapq.heappush(queue, (priority, order, nxt, move))
-        raise InputError(f"no free path from cell {start}: the free cells are not connected")
-
-    def unvisited_neighbours(self, cell: Cell, allowed: NDArray[np.bool_]) -> Iterable[Cell]:
-        """4-neighbours of ``cell`` where ``allowed`` holds that the walk has not visited."""
-        r, c = cell
-        for dr, dc in _MOVES:
-            nr, nc = r + dr, c + dc
-            inside = 0 <= nr < self.rows and 0 <= nc < self.cols
-            if inside and allowed[nr, nc] and not self.visited[nr, nc]:
-                yield (nr, nc)
+                    priority = new + estimate(nxt, k)
+                    heapq.heappush(queue, (priority, -(new >> 32), order, key, new))
+        raise InputError(
+            f"no free path from cell {self.position}: the free cells are not connected"
+        )
 
     def cells(self) -> NDArray[np.int64]:
         """The walk as an ``(K, 2)`` int64 array of ``(row, col)``."""
-        return np.concatenate(self.pieces) if len(self.pieces) > 1 else self.pieces[0].copy()
+        out = np.empty((self._length, 2), dtype=np.int64)
+        path = self._path[: self._length]
+        np.floor_divide(path, self.width, out=out[:, 0], casting="unsafe")
+        np.remainder(path, self.width, out=out[:, 1], casting="unsafe")
+        out -= 1
+        return out
+
+
+def _nothing(index: int, heading: int) -> int:
+    """The estimate of an unsteered search."""
+    return 0
+
+
+def _to_box(box: tuple[int, int, int, int], width: int) -> Estimate:
+    """The estimate steering toward the box ``(row0, row1, col0, col1)`` of cells, packed as
+    a cost (``steps << 32 | turns``): the Manhattan distance to the box, and the fewest turns
+    of a path that long from the heading (none when the box is straight ahead, one when it
+    lies to one side or ahead and to one side, two when behind; a first move is free).
+
+    Both bound what any goal inside the box costs, and neither drops by more than what a
+    move toward the box costs (a move away adds a step), so A* with it is exact."""
+    r0, r1, c0, c1 = box
+
+    def estimate(index: int, heading: int) -> int:
+        r, c = divmod(index, width)
+        # the moves the box needs: south (1) or north (3), east (0) or west (2); -1 for none
+        down, across = (1, r0 - r) if r < r0 else (3, r - r1) if r > r1 else (-1, 0)
+        side, along = (0, c0 - c) if c < c0 else (2, c - c1) if c > c1 else (-1, 0)
+        steps = across + along
+        if down < 0 or side < 0:
+            need = side if down < 0 else down
+            if need < 0 or heading in (need, NO_HEADING):
+                turns = 0
+            else:
+                turns = 2 if (heading - need) % 4 == 2 else 1
+        else:
+            turns = 1 if heading in (down, side, NO_HEADING) else 2
+        return steps << 32 | turns
+
+    return estimate
