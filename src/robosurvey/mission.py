@@ -28,11 +28,10 @@ from __future__ import annotations
 import contextlib
 import math
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
-from tqdm import tqdm
 
 from robosurvey.coverage.exact import detection_probabilities
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of, world_from_cells
@@ -58,6 +57,9 @@ from robosurvey.odometry.uncertainty import (
 )
 from robosurvey.odometry.waypoints import DRIVES, Drive, Waypoint, waypoint_program
 from robosurvey.robot import RobotSpec, TurnKind
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 __all__ = [
     "DRIVES",
@@ -505,6 +507,8 @@ class _NoBar:
 def _stage_bar(shown: bool, *, total: int) -> tqdm[Any] | contextlib.nullcontext[_NoBar]:
     """The mission's progress bar on stderr (steps of ``total``), or none."""
     if shown:
+        from tqdm import tqdm  # only here, as in umbmark: 0.09 s of import a mission would pay
+
         return tqdm(total=total, unit="step", leave=False)
     return contextlib.nullcontext(_NoBar())
 
