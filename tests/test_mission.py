@@ -1,7 +1,5 @@
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -346,24 +344,6 @@ def test_ctrl_c_during_a_mission_leaves_its_outputs_untouched(tmp_path, capsys, 
     assert main([*argv, "--plot", str(tmp_path / "m.png")]) == 130
     assert "interrupted" in capsys.readouterr().err
     assert {p.name: p.read_text() for p in tmp_path.iterdir()} == old
-
-
-def test_a_mission_without_its_bar_makes_no_multiprocessing_lock():
-    # tqdm's first bar (even a disabled one) makes a multiprocessing lock, which a campaign's
-    # worker stopped by Ctrl-C leaves as a leaked semaphore (a warning on stderr)
-    code = (
-        "from tqdm import tqdm\n"
-        "from robosurvey.coverage.grid import Grid\n"
-        "from robosurvey.mission import run_mission\n"
-        "from robosurvey.robot import PAPER_ROBOT\n"
-        "grid = Grid(rows=3, cols=4, cell_size=0.3)\n"
-        "run_mission(grid, PAPER_ROBOT, planner='lawnmower', objects=2, curve_objects=5)\n"
-        "print(hasattr(tqdm, '_lock'))\n"
-        "run_mission(grid, PAPER_ROBOT, planner='lawnmower', objects=2, progress=True)\n"
-        "print(hasattr(tqdm, '_lock'))\n"
-    )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert done.stdout.split() == ["False", "True"]
 
 
 @pytest.mark.parametrize("drive", ["closed-loop", "open-loop"])

@@ -25,10 +25,9 @@ on one wheel is pivot, back up W, pivot. Turns on the spot need no compensation.
 
 from __future__ import annotations
 
-import contextlib
 import math
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -56,10 +55,8 @@ from robosurvey.odometry.uncertainty import (
     point_covariances,
 )
 from robosurvey.odometry.waypoints import DRIVES, Drive, Waypoint, waypoint_program
+from robosurvey.progress import progress_bar
 from robosurvey.robot import RobotSpec, TurnKind
-
-if TYPE_CHECKING:
-    from tqdm import tqdm
 
 __all__ = [
     "DRIVES",
@@ -411,7 +408,7 @@ def run_mission(
     reach = sensor_range_of(grid, sensor_range)
     stages = ("plan", "drive and estimate", "detect objects", "explored area", "detection curve")
     chunks = max(1, -(-objects // _CHUNK))  # the objects are detected a chunk at a time
-    with _stage_bar(progress, total=len(stages) - 1 + chunks) as bar:
+    with progress_bar(progress, total=len(stages) - 1 + chunks, unit="step") as bar:
         bar.set_description(stages[0])
         cells = check_cells(
             plan(planner, grid, target, sensor_range=reach, robot=spec, turn=turns), grid
@@ -491,26 +488,6 @@ def run_mission(
             true_curve=(grid_times, true_cdf),
             covariances=covariances,
         )
-
-
-class _NoBar:
-    """A progress bar not shown: no ``tqdm`` at all, whose first bar makes a multiprocessing
-    lock, left as a leaked semaphore when a campaign's worker running missions is stopped."""
-
-    def update(self, n: float = 1) -> None:
-        """Nothing to advance."""
-
-    def set_description(self, desc: str) -> None:
-        """Nothing to name."""
-
-
-def _stage_bar(shown: bool, *, total: int) -> tqdm[Any] | contextlib.nullcontext[_NoBar]:
-    """The mission's progress bar on stderr (steps of ``total``), or none."""
-    if shown:
-        from tqdm import tqdm  # only here, as in umbmark: 0.09 s of import a mission would pay
-
-        return tqdm(total=total, unit="step", leave=False)
-    return contextlib.nullcontext(_NoBar())
 
 
 def _reports(

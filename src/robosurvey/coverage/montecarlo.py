@@ -20,6 +20,7 @@ from robosurvey.coverage.footprint import NEVER, first_steps
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
 from robosurvey.coverage.objects import objects_meet_boxes, random_objects
 from robosurvey.errors import InputError
+from robosurvey.progress import progress_bar
 
 __all__ = ["MonteCarloResult", "empirical_cdf", "montecarlo_tests", "simulate_detections"]
 
@@ -145,9 +146,7 @@ def simulate_detections(
         boxes += [("h", edge_offsets, (s / 2 + r, r)), ("v", edge_offsets, (r, s / 2 + r))]
     out = np.empty(trials, dtype=np.int64)
     chunk = max(1, min(_CHUNK, _CHUNK_TESTS // max(len(o) for _, o, _ in boxes)))
-    from tqdm import tqdm  # only here: 0.09 s of import every command would pay
-
-    with tqdm(total=trials, disable=not progress, unit="obj", unit_scale=True, leave=False) as bar:
+    with progress_bar(progress, total=trials, unit="obj", unit_scale=True) as bar:
         for start in range(0, trials, chunk):
             n = min(chunk, trials - start)
             objects = random_objects(grid, n, generator)

@@ -41,6 +41,7 @@ from robosurvey.odometry.simulator import (
     simulate,
 )
 from robosurvey.odometry.square import square_moves
+from robosurvey.progress import progress_bar
 from robosurvey.robot import RobotSpec, TurnKind
 
 __all__ = [
@@ -394,9 +395,7 @@ def calibrate_simulated(
     truth = replace(spec, left_scale=1.0, right_scale=1.0)
 
     total = 2 * runs * (iterations + 1)  # at most: the iterations may stop early
-    from tqdm import tqdm  # only here: 0.09 s of import every command would pay
-
-    with tqdm(total=total, disable=not progress, unit="run", leave=False) as bar:
+    with progress_bar(progress, total=total, unit="run") as bar:
 
         def run(belief: RobotSpec) -> UmbmarkResult:
             return simulate_umbmark(
