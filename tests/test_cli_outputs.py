@@ -379,3 +379,18 @@ def test_ctrl_c_while_the_command_line_imports_is_one_line_and_130(monkeypatch, 
         _entry.run()
     assert exit_.value.code == 130
     assert capsys.readouterr().err == "robosurvey: interrupted\n"
+
+
+def test_a_mission_counts_the_memory_of_its_json(monkeypatch):
+    # measured: 1,000,000 objects peak at 0.65 GB without --json and 4.25 GB with it
+    import robosurvey.resources as resources
+    from robosurvey.cli.budgets import check_mission
+    from robosurvey.coverage.grid import Grid
+
+    monkeypatch.setattr(resources, "available_memory", lambda: 12 * 2**30)
+    grid = Grid(rows=8, cols=8, cell_size=0.3)
+    check_mission(grid, objects=1_500_000)  # about 2.9 GiB: fits
+    check_mission(grid, objects=1_500_000, json=True)  # about 7.2 GiB: fits
+    with pytest.raises(ResourceError, match=r"2500000 objects as JSON needs about 11.9 GiB"):
+        check_mission(grid, objects=2_500_000, json=True)
+    check_mission(grid, objects=2_500_000)  # the same without the JSON fits

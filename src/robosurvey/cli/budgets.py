@@ -36,6 +36,9 @@ MISSION_BYTES_PER_CELL: Final = 16384.0
 MISSION_SECONDS_PER_CELL: Final = 4e-3
 MISSION_BYTES_PER_OBJECT: Final = 2048.0
 MISSION_SECONDS_PER_OBJECT: Final = 1.2e-4
+# its JSON: 4.25 GB peak and 47 s for 1,000,000 objects (0.65 GB and 10 s without)
+MISSION_JSON_BYTES_PER_OBJECT: Final = 3072.0
+MISSION_JSON_SECONDS_PER_OBJECT: Final = 1e-4
 # UMBmark simulation: 2 s and 210 MB for two 4 km squares (820,000 intervals)
 UMBMARK_BYTES_PER_INTERVAL: Final = 512.0
 UMBMARK_SECONDS_PER_INTERVAL: Final = 5e-6
@@ -71,12 +74,15 @@ def check_plan(grid: Grid) -> None:
     check_time(cells * PLAN_SECONDS_PER_CELL, f"a plan of {_cells(grid)}")
 
 
-def check_mission(grid: Grid, *, objects: int) -> None:
-    """``mission``: the simulated drive over every cell and the ``objects`` hidden ones."""
+def check_mission(grid: Grid, *, objects: int, json: bool = False) -> None:
+    """``mission``: the simulated drive over every cell and the ``objects`` hidden ones (and,
+    with ``json``, a JSON document that lists every object)."""
     cells = float(grid.rows) * grid.cols
-    what = f"a mission over {_cells(grid)} with {objects} objects"
-    check_memory(cells * MISSION_BYTES_PER_CELL + objects * MISSION_BYTES_PER_OBJECT, what)
-    check_time(cells * MISSION_SECONDS_PER_CELL + objects * MISSION_SECONDS_PER_OBJECT, what)
+    what = f"a mission over {_cells(grid)} with {objects} objects" + (" as JSON" if json else "")
+    per_object = MISSION_BYTES_PER_OBJECT + (MISSION_JSON_BYTES_PER_OBJECT if json else 0.0)
+    check_memory(cells * MISSION_BYTES_PER_CELL + objects * per_object, what)
+    seconds = MISSION_SECONDS_PER_OBJECT + (MISSION_JSON_SECONDS_PER_OBJECT if json else 0.0)
+    check_time(cells * MISSION_SECONDS_PER_CELL + objects * seconds, what)
 
 
 def check_square(spec: RobotSpec, *, side: float, methods: int) -> None:

@@ -162,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
     grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
     target = target_from_text(args.object, grid)
     check_sensor_range(grid, args.sensor_range)
-    check_mission(grid, objects=args.objects)
+    check_mission(grid, objects=args.objects, json=args.outputs.wanted("json"))
     errors = RobotErrors(
         ed=args.ed,
         eb=args.eb,
