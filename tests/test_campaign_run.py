@@ -6,6 +6,8 @@ import json
 import os
 import shutil
 import signal
+import subprocess
+import sys
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
@@ -500,3 +502,23 @@ area = ["l.csv", "r.csv"]
     (tmp_path / "r.csv").write_text("1,1,1\n1,1,1\n")
     after = {c.key for c in load_campaign(tmp_path / "campaign.toml").cases()}
     assert len(before & after) == 1
+
+
+def test_a_pool_whose_workers_die_as_they_start_is_refused_in_one_error(tmp_path):
+    # a script without the __main__ guard: each worker imports it again and dies starting a
+    # pool of its own; the pool must say so, not restart workers until the stack overflows
+    script = tmp_path / "unguarded.py"
+    script.write_text(
+        "from robosurvey.campaign import LocalPool\n"
+        "from robosurvey.campaign.runners import RunnerError\n"
+        "try:\n"
+        "    LocalPool(1).start()\n"
+        "except RunnerError as error:\n"
+        "    print('refused:', error)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0
+    assert done.stdout.startswith("refused: the local pool's worker process died")
+    assert "__main__" in done.stdout

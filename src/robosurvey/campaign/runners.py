@@ -155,7 +155,17 @@ class LocalPool:
                 )
                 for k in missing
             }
-            concurrent.futures.wait([e.submit(os.getpid) for e in started.values()])
+            ready = [e.submit(os.getpid) for e in started.values()]
+            concurrent.futures.wait(ready)
+            broken = [f.exception() for f in ready if f.exception() is not None]
+            if broken:
+                for executor in started.values():
+                    executor.shutdown(wait=False, cancel_futures=True)
+                raise RunnerError(
+                    f"the local pool's worker process died as it started ({broken[0]}); a "
+                    "script that runs a campaign must start it under "
+                    "'if __name__ == \"__main__\":' (its processes import the script again)"
+                )
             for k, executor in started.items():
                 self._executors[k] = executor
         finally:
