@@ -6,11 +6,15 @@ import pytest
 
 from robosurvey.cli import main
 from robosurvey.coverage.grid import Grid, world_from_cells
+from robosurvey.coverage.objects import objects_meet_boxes
 from robosurvey.coverage.planners import plan
-from robosurvey.mission import path_moves, run_mission
+from robosurvey.mission import path_moves, path_waypoints, run_mission
 from robosurvey.odometry.bounds import interval_error_bound
 from robosurvey.odometry.simulator import RobotErrors, odometry_driven_program, simulate
+from robosurvey.odometry.uncertainty import CovarianceOdometry
+from robosurvey.odometry.waypoints import waypoint_program
 from robosurvey.robot import PAPER_ROBOT
+from test_waypoints import assert_on_its_tracks
 
 GRID = Grid(rows=8, cols=8, cell_size=0.3)
 
@@ -27,16 +31,84 @@ def test_compensated_turns_keep_the_robot_on_its_tracks(turns):
     start = world_from_cells(cells[:1], grid)[0]
     program = odometry_driven_program(moves, PAPER_ROBOT, stopping="interpolated")
     sim = simulate(program, PAPER_ROBOT, pose=(start[0], start[1], 0.0))
-    end = world_from_cells(cells[-1:], grid)[0]
-    np.testing.assert_allclose(sim.end_pose[:2], end, atol=1e-9)
-    drow, dcol = cells[-1] - cells[-2]
-    assert math.remainder(sim.end_pose[2] - math.atan2(drow, dcol), 2 * math.pi) == pytest.approx(
-        0, abs=1e-9
+    assert_on_its_tracks(sim, cells, grid)
+
+
+def centre_line_offsets(result):
+    """Distance [m] of the true axle centre from the centre line of its leg (the row's when
+    it heads along x, the column's along y), at the samples inside straight stretches."""
+    s = result.grid.cell_size
+    poses = result.simulation.poses[1:][result.simulation.movements == 1]
+    along_x = np.abs(np.cos(poses[:, 2])) > np.abs(np.sin(poses[:, 2]))
+    across = np.where(along_x, poses[:, 1], poses[:, 0]) / s - 0.5
+    return np.abs(across - np.round(across)) * s
+
+
+def plan_detects(result):
+    """Which of the mission's objects the plan's cell model detects: those meeting the node
+    square (half side R) of a cell the path visits (docs/surveying.md)."""
+    objects = np.array([o.object for o in result.objects])
+    s, reach = result.grid.cell_size, result.grid.cell_size / 2
+    centres = (np.unique(result.cells, axis=0)[:, ::-1] + 0.5) * s
+    hits = objects_meet_boxes(
+        objects[:, None, :2] - centres[None], objects[:, 2], result.target, (reach, reach)
     )
-    # on the straight legs the axle centre is on a row or a column centre line
-    straight = sim.poses[1:][sim.movements == 1, :2] / 0.3 - 0.5
-    off_line = np.abs(straight - np.round(straight)).min(axis=1)
-    np.testing.assert_allclose(off_line, 0.0, atol=1e-9)
+    return hits.any(axis=1)
+
+
+# the turn to head for a waypoint is ended at the nearest pulse of one wheel: the heading is
+# off by at most half a pulse's turn, R / 2W, over a leg of at most a cell, and the next
+# waypoint is aimed at from where the robot is (the estimate, exact at every stop when the
+# wheels are in step): the true track stays within s R / 2W of its centre line
+ON_LINE = 0.3 * PAPER_ROBOT.resolution / (2 * PAPER_ROBOT.wheel_separation)
+
+
+@pytest.mark.parametrize("planner", ["probabilistic", "lawnmower"])
+@pytest.mark.parametrize("size", [8, 16])
+def test_closed_loop_missions_stay_on_the_centre_lines_and_find_what_the_plan_detects(
+    planner, size
+):
+    grid = Grid(rows=size, cols=size, cell_size=0.3)
+    result = run_mission(grid, PAPER_ROBOT, planner=planner, objects=200, curve_objects=10, rng=4)
+    offsets = centre_line_offsets(result)
+    assert offsets.max() <= ON_LINE * 1.02  # measured: up to 0.99 ON_LINE (0.544 cm)
+    # every cell the plan visits is swept as when the plan is driven exactly (centre lines,
+    # compensated turns, no quantization), which leaves only the pivots' outer corners
+    assert len(result.missed_cells) == 0
+    # measured, explored / the plan driven exactly: probabilistic 8 x 8 99.29 / 99.37 %,
+    # 16 x 16 99.74 / 99.77 %; lawnmower 99.10 / 99.12 %, 99.56 / 99.55 %. Open loop falls
+    # 4.1 and 15.6 points short (next test)
+    assert result.explored_fraction == pytest.approx(result.planned_fraction, abs=2e-3)
+    moves = np.diff(result.cells, axis=0)
+    cross = moves[:-1, 0] * moves[1:, 1] - moves[:-1, 1] * moves[1:, 0]
+    pivots = np.sum(cross != 0)  # 90-degree turns
+    corner = 4 / 64  # the 4 of a cell's 8 x 8 samples in its outer W/2 x W/2 corner
+    assert result.planned_fraction >= 1 - pivots * corner / grid.rows / grid.cols
+    found = np.array([o.detected for o in result.objects])
+    detected = plan_detects(result)
+    assert detected.all()  # the plans cover the area
+    np.testing.assert_array_equal(found, detected)
+
+
+# the closed-loop test's scenario driven open loop (the default planner, seed 4, 200 objects):
+# the same checks fail. Measured, closed loop / open loop: 8 x 8 explored 99.29 / 95.24 %
+# (the plan driven exactly 99.37 %), off the centre lines at most 0.89 / 17.5 ON_LINE, 0 / 0
+# cells missed, 200 / 200 objects found; 16 x 16 explored 99.74 / 84.13 % (plan 99.77 %), off
+# the lines 0.94 / 27.5 ON_LINE, 0 / 16 cells missed, 200 / 198 objects found
+@pytest.mark.parametrize(("size", "shortfall", "missed"), [(8, 0.03, 0), (16, 0.1, 10)])
+def test_the_open_loop_program_drifts_off_the_centre_lines_and_misses_objects(
+    size, shortfall, missed
+):
+    grid = Grid(rows=size, cols=size, cell_size=0.3)
+    result = run_mission(
+        grid, PAPER_ROBOT, objects=200, curve_objects=10, rng=4, drive="open-loop"
+    )
+    assert centre_line_offsets(result).max() > 10 * ON_LINE  # closed loop: <= 1.02 ON_LINE
+    assert result.explored_fraction < result.planned_fraction - shortfall  # closed: 2e-3
+    found = np.array([o.detected for o in result.objects])
+    if size == 16:  # on 8 x 8 the missing area holds none of the 200 objects
+        assert len(result.missed_cells) > missed
+        assert found.sum() < plan_detects(result).sum() == len(found)
 
 
 def quantization_bound(result, k):
@@ -203,3 +275,90 @@ def test_mission_prints_its_ellipse_coverage(capsys, tmp_path, assert_figure):
     assert_figure(tmp_path / "m.png")
     assert main(argv[:-2]) == 0
     assert "95 % ellipses: none (no wheel noise" in capsys.readouterr().out
+
+
+def test_the_controller_and_the_odometry_agree_on_the_closed_loop_mission():
+    """The controller steers by its own per-move estimate; the mission reports with the
+    odometry of the pulses per interval T (batch), which a robot could run as a stream."""
+    grid = Grid(rows=16, cols=16, cell_size=0.3)
+    k = 1e-4
+    for errors in (RobotErrors(), RobotErrors(ed=1.003, slip=0.01)):
+        result = run_mission(
+            grid, PAPER_ROBOT, errors=errors, wheel_noise=k, objects=10, curve_objects=10, rng=4
+        )
+        sim = result.simulation
+        pose = (
+            *world_from_cells(result.cells[:1], grid)[0],
+            math.atan2(*(result.cells[1] - result.cells[0])),
+        )
+        drive = waypoint_program(
+            path_waypoints(result.cells, grid, PAPER_ROBOT, turns="pivot"), PAPER_ROBOT, pose=pose
+        )
+        # the encoders count what the controller counted, whatever the wheels' errors
+        np.testing.assert_array_equal(sim.counts.sum(axis=0), drive.counts)
+        truth_gap = math.dist(sim.end_pose[:2], drive.estimates[-1, :2])
+        if errors.ed == 1:  # the controller's estimate is the truth, to the hair past the edge
+            assert truth_gap < 1e-6
+        else:  # unequal wheels move the truth away unseen (measured 3.5 m)
+            assert truth_gap > 1.0
+        # the batch odometry: the same heading (the count difference), and a position off by
+        # the intervals that join two moves, not one arc (eq. 16's e_max each at most)
+        mixed = int(np.sum(sim.movements == 3))
+        e_max = interval_error_bound(PAPER_ROBOT, kinematics="correct").emax
+        assert result.estimate[-1, 2] == pytest.approx(drive.estimates[-1, 2], abs=1e-9)
+        gap = math.dist(result.estimate[-1, :2], drive.estimates[-1, :2])
+        assert 1e-4 < gap < mixed * e_max  # measured 1.99 mm; 189 mixed intervals
+        # the streaming odometry with its covariance gives the batch poses and covariances
+        stream = CovarianceOdometry(PAPER_ROBOT, method="exact", pose=pose, wheel_noise=k)
+        poses, covariances = [], []
+        for counts, directions in zip(sim.counts.tolist(), sim.directions.tolist(), strict=True):
+            p, c = stream.update(*counts, directions=tuple(directions))
+            poses.append(p)
+            covariances.append(c)
+        np.testing.assert_allclose(poses, result.estimate[1:], rtol=0, atol=1e-12)
+        assert result.covariances is not None
+        np.testing.assert_allclose(covariances, result.covariances[1:], rtol=1e-9, atol=1e-15)
+
+
+def test_a_mission_shows_its_stages_when_asked(capsys):
+    grid = Grid(rows=4, cols=5, cell_size=0.3)
+    quiet = run_mission(grid, PAPER_ROBOT, objects=5, curve_objects=10, rng=1)
+    assert capsys.readouterr().err == ""
+    shown = run_mission(grid, PAPER_ROBOT, objects=5, curve_objects=10, rng=1, progress=True)
+    err = capsys.readouterr().err
+    assert "plan: " in err and "detect objects: " in err and "0/5 [" in err and "step" in err
+    assert shown.to_dict() == quiet.to_dict()
+
+
+def test_ctrl_c_during_a_mission_leaves_its_outputs_untouched(tmp_path, capsys, monkeypatch):
+    import robosurvey.mission as mission
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    old = {name: f"old {name}" for name in ("m.json", "m.png")}
+    for name, text in old.items():
+        (tmp_path / name).write_text(text)
+    monkeypatch.setattr(mission, "_reports", interrupted)
+    argv = ["mission", "--rows", "4", "--cols", "5", "--json", str(tmp_path / "m.json")]
+    assert main([*argv, "--plot", str(tmp_path / "m.png")]) == 130
+    assert "interrupted" in capsys.readouterr().err
+    assert {p.name: p.read_text() for p in tmp_path.iterdir()} == old
+
+
+@pytest.mark.parametrize("drive", ["closed-loop", "open-loop"])
+def test_the_mission_summary_says_what_its_json_says(capsys, tmp_path, drive):
+    argv = ["mission", "--rows", "6", "--cols", "6", "--objects", "30", "--drive", drive]
+    assert main([*argv, "--json", str(tmp_path / "m.json")]) == 0
+    out = capsys.readouterr().out
+    doc = json.loads((tmp_path / "m.json").read_text())
+    found = sum(o["detected"] for o in doc["objects"])
+    err, drift, explored = doc["reporting_error_m"], doc["drift"], doc["explored"]
+    assert doc["drive"] == drive
+    assert f"mission: probabilistic on 6 x 6, {drive.replace('-', ' ')}, " in out
+    assert f"objects found: {found} of 30; reporting error mean {err['mean'] * 100:.2f} cm" in out
+    assert f"final {drift['final_m'] * 100:.2f} cm, max {drift['max_m'] * 100:.2f} cm" in out
+    assert f"explored: {explored['true_fraction'] * 100:.1f} % of the area" in out
+    assert f"left less than half explored: {len(explored['missed_cells'])}" in out
+    assert main(argv) == 0  # without --json, the same summary
+    assert capsys.readouterr().out == out

@@ -54,11 +54,24 @@ from robosurvey.odometry.uncertainty import (
     nees,
     point_covariances,
 )
+from robosurvey.odometry.waypoints import DRIVES, Drive, Waypoint, waypoint_program
+from robosurvey.progress import progress_bar
 from robosurvey.robot import RobotSpec, TurnKind
 
-__all__ = ["MissionResult", "ObjectReport", "path_moves", "run_mission"]
+__all__ = [
+    "DRIVES",
+    "Drive",
+    "MissionResult",
+    "ObjectReport",
+    "path_moves",
+    "path_waypoints",
+    "run_mission",
+]
 
 Rng = np.random.Generator | int | None
+
+_CHUNK = 100_000
+"""Objects detected and reported at a time: a step of the progress bar."""
 
 
 def path_moves(
@@ -131,6 +144,53 @@ def _paused(moves: list[Move], pause: bool) -> list[Move]:
     return [("wait", 1.0), *moves, ("wait", 1.0)] if pause else moves
 
 
+def path_waypoints(
+    cells: NDArray[np.int64], grid: Grid, spec: RobotSpec, *, turns: TurnKind
+) -> list[Waypoint]:
+    """The cell path as waypoints for :func:`~robosurvey.odometry.waypoints.waypoint_program`.
+
+    Every cell centre the path enters is a waypoint, so that the robot re-aims at each cell
+    (the heading correction along a leg), turning on one wheel to keep its heading; heading
+    corrections are pivots whatever ``turns`` says, since a pivot never runs a wheel
+    backwards. At a corner a robot that pivots stops W/2 short of the centre, pivots towards
+    the next waypoint and arrives on the new centre line W/2 past the centre (the
+    compensation of :func:`path_moves`); a reversal on one wheel is a pivot, a back-up to the
+    point W/2 on the right of the centre, and a pivot. A robot that spins turns at the centre.
+    """
+    moves = np.diff(cells, axis=0)
+    if turns not in ("pivot", "spin"):
+        raise InputError(f"turns must be 'pivot' or 'spin', got {turns!r}")
+    half = spec.wheel_separation / 2
+    if turns == "pivot" and grid.cell_size <= spec.wheel_separation:
+        raise InputError(
+            f"turns on one wheel need cells longer than the robot is wide ({grid.cell_size:g} m "
+            f"<= {spec.wheel_separation:g} m); use spin turns"
+        )
+    centres = world_from_cells(cells, grid)
+    steps = moves.tolist()
+    out: list[Waypoint] = []
+    kind: TurnKind = "pivot"
+    nominal = 0.0  # the planned turn before heading for the next waypoint
+    for i in range(1, len(cells)):
+        centre = centres[i]
+        (a, b), (c, d) = steps[i - 1], steps[min(i, len(steps) - 1)]
+        turn = _turn((a, b), (c, d)) if i < len(steps) else 0
+        if turn == 0 or turns == "spin":
+            out.append(Waypoint(point=(centre[0], centre[1]), turn=kind, nominal=nominal))
+        else:
+            ux, uy = float(b), float(a)  # the leg's heading: a move (drow, dcol) is (dcol, drow)
+            stop = (centre[0] - half * ux, centre[1] - half * uy)
+            out.append(Waypoint(point=stop, turn=kind, nominal=nominal))
+            if turn == 2:  # pivot left, back up W, pivot left
+                back = (centre[0] + half * uy, centre[1] - half * ux)
+                out.append(Waypoint(point=back, nominal=math.pi / 2, backward=True))
+        kind = turns if turn else "pivot"
+        nominal = {0: 0.0, 1: math.pi / 2, -1: -math.pi / 2, 2: math.pi}[turn]
+        if turn == 2 and turns == "pivot":
+            nominal = math.pi / 2
+    return out
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ObjectReport:
     """One hidden object: where it is, when it was found, where the robot says it is."""
@@ -191,6 +251,7 @@ class MissionResult:
     grid: Grid
     target: Target
     planner: str
+    drive: Drive
     cells: NDArray[np.int64]
     moves: list[Move]
     simulation: Simulation
@@ -213,6 +274,11 @@ class MissionResult:
         return sum(inside), len(inside)
 
     @property
+    def reporting_errors(self) -> NDArray[np.float64]:
+        """The reporting error [m] of each found object, in order."""
+        return np.array([o.error for o in self.objects if o.error is not None], dtype=np.float64)
+
+    @property
     def drift(self) -> NDArray[np.float64]:
         """``(N + 1,)`` distance between estimated and true position at each sample [m]."""
         d: NDArray[np.float64] = np.hypot(*(self.estimate[:, :2] - self.simulation.poses[:, :2]).T)
@@ -221,7 +287,7 @@ class MissionResult:
     def to_dict(self) -> dict[str, Any]:
         """The JSON of ``robosurvey mission``."""
         drift = self.drift
-        errors = [o.error for o in self.objects if o.error is not None]
+        errors = self.reporting_errors
         return {
             "grid": {
                 "rows": self.grid.rows,
@@ -229,11 +295,12 @@ class MissionResult:
                 "cell_size_m": self.grid.cell_size,
             },
             "planner": self.planner,
+            "drive": self.drive,
             "duration_s": float(self.simulation.times[-1]),
             "objects": [o.to_dict() for o in self.objects],
             "reporting_error_m": {
-                "mean": float(np.mean(errors)) if errors else None,
-                "max": float(np.max(errors)) if errors else None,
+                "mean": float(np.mean(errors)) if len(errors) else None,
+                "max": float(np.max(errors)) if len(errors) else None,
             },
             "drift": {"final_m": float(drift[-1]), "max_m": float(drift.max())},
             "ellipse_coverage": None
@@ -291,7 +358,9 @@ def run_mission(
     wheel_noise: float | None = None,
     objects: int = 10,
     curve_objects: int = 5000,
+    drive: Drive = "closed-loop",
     rng: Rng = None,
+    progress: bool = False,
 ) -> MissionResult:
     """Plan, drive, estimate and detect.
 
@@ -318,45 +387,135 @@ def run_mission(
         Hidden objects to find and report.
     curve_objects
         Objects drawn (from an independent stream) for the true run's detection curve.
+    drive
+        ``closed-loop`` (default): the robot steers by its odometry from waypoint to
+        waypoint (:func:`path_waypoints`, :func:`~robosurvey.odometry.waypoints.waypoint_program`);
+        ``open-loop``: it drives the relative moves of :func:`path_moves`, each ended at the
+        pulse nearest its goal, and the turns' quantization adds up.
     rng
         Seed or Generator for slip, bumps and objects.
+    progress
+        Show a bar of the mission's stages on stderr (plan, drive and estimate, detect the
+        objects a hundred thousand at a time, the explored area, the detection curve).
     """
     if isinstance(objects, bool) or not isinstance(objects, int) or objects < 0:
         raise InputError(f"objects must be a non-negative integer, got {objects!r}")
+    if drive not in DRIVES:
+        raise InputError(f"drive must be one of {', '.join(DRIVES)}, got {drive!r}")
     generator = np.random.default_rng(rng)
     target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size) if target is None else target
     target.check_fits(grid)
     reach = sensor_range_of(grid, sensor_range)
-    cells = check_cells(
-        plan(planner, grid, target, sensor_range=reach, robot=spec, turn=turns), grid
-    )
-    moves = path_moves(cells, grid, spec, turns=turns)
-    start_xy = world_from_cells(cells[:1], grid)[0]
-    heading = math.atan2(*(cells[1] - cells[0])) if len(cells) > 1 else 0.0  # (drow, dcol)
-    pose = (float(start_xy[0]), float(start_xy[1]), heading)
-    program = odometry_driven_program(moves, spec) if moves else []
-    truth_spec = truth if truth is not None else replace(spec, left_scale=1.0, right_scale=1.0)
-    if not program:
-        raise InputError("a one-cell area needs no mission")
-    sim = simulate(program, truth_spec, errors=errors, pose=pose, rng=generator)
-    directions = None if spec.encoder == "quadrature" else sim.directions
-    noise = spec.wheel_noise if wheel_noise is None else wheel_noise
-    estimate, propagated = integrate_with_covariance(
-        sim.counts[:, 0],
-        sim.counts[:, 1],
-        spec,
-        method=method,
-        directions=directions,
-        pose=pose,
-        wheel_noise=noise,
-    )
-    covariances = propagated if noise > 0 else None
-    hidden = random_objects(grid, objects, generator)
+    stages = ("plan", "drive and estimate", "detect objects", "explored area", "detection curve")
+    chunks = max(1, -(-objects // _CHUNK))  # the objects are detected a chunk at a time
+    with progress_bar(progress, total=len(stages) - 1 + chunks, unit="step") as bar:
+        bar.set_description(stages[0])
+        cells = check_cells(
+            plan(planner, grid, target, sensor_range=reach, robot=spec, turn=turns), grid
+        )
+        if len(cells) < 2:
+            raise InputError("a one-cell area needs no mission")
+        start_xy = world_from_cells(cells[:1], grid)[0]
+        heading = math.atan2(*(cells[1] - cells[0]))  # (drow, dcol)
+        pose = (float(start_xy[0]), float(start_xy[1]), heading)
+        bar.update()
+        bar.set_description(stages[1])
+        waypoints = path_waypoints(cells, grid, spec, turns=turns)
+        if drive == "closed-loop":
+            driven = waypoint_program(waypoints, spec, pose=pose)
+            moves, program = driven.moves, driven.program
+        else:
+            moves = path_moves(cells, grid, spec, turns=turns)
+            program = odometry_driven_program(moves, spec)
+        truth_spec = truth if truth is not None else replace(spec, left_scale=1.0, right_scale=1.0)
+        sim = simulate(program, truth_spec, errors=errors, pose=pose, rng=generator)
+        directions = None if spec.encoder == "quadrature" else sim.directions
+        noise = spec.wheel_noise if wheel_noise is None else wheel_noise
+        estimate, propagated = integrate_with_covariance(
+            sim.counts[:, 0],
+            sim.counts[:, 1],
+            spec,
+            method=method,
+            directions=directions,
+            pose=pose,
+            wheel_noise=noise,
+        )
+        covariances = propagated if noise > 0 else None
+        bar.update()
+        bar.set_description(stages[2])
+        hidden = random_objects(grid, objects, generator)
+        reports: list[ObjectReport] = []
+        for chunk in range(chunks):
+            part = hidden[chunk * _CHUNK : (chunk + 1) * _CHUNK]
+            reports.extend(_reports(part, target, reach, grid, sim, estimate, covariances))
+            bar.update()
+        bar.set_description(stages[3])
+        # explored area: the true run against the plan driven exactly (on the cell centre lines,
+        # the turns compensated, no pulse quantization, no wheel error), so that what drift and
+        # quantization cost is separated from the corners that pivot turns leave anyway
+        exact = replace(spec, left_scale=1.0, right_scale=1.0)
+        ideal = waypoint_program(waypoints, exact, pose=pose, stopping="interpolated").program
+        planned = simulate(ideal, exact, pose=pose)
+        covered = _coverage(grid, sim.poses, reach)
+        reference = _coverage(grid, planned.poses, reach)
+        missed = np.argwhere(grid.free_mask())[(reference >= 0.5) & (covered < 0.5)]
+        bar.update()
+        bar.set_description(stages[4])
+        # detection curves over time: the plan's exact curve, the true run's by Monte Carlo
+        p = detection_probabilities(cells, grid, target, sensor_range=reach)
+        plan_times = step_times(cells, grid, spec, turn=turns)
+        curve_rng = np.random.default_rng(generator.integers(2**63))
+        sample = random_objects(grid, curve_objects, curve_rng)
+        hit = first_contacts(sample, target, sim.poses, reach, grid.cell_size)
+        found_times = np.sort(sim.times[hit[hit >= 0]])
+        grid_times = sim.times
+        true_cdf = np.searchsorted(found_times, grid_times, side="right") / max(curve_objects, 1)
+        bar.update()
+        return MissionResult(
+            grid=grid,
+            target=target,
+            planner=planner,
+            drive=drive,
+            cells=cells,
+            moves=moves,
+            simulation=sim,
+            estimate=estimate,
+            objects=tuple(reports),
+            explored_fraction=float(covered.mean()),
+            planned_fraction=float(reference.mean()),
+            missed_cells=missed,
+            plan_curve=(plan_times, np.cumsum(p)),
+            true_curve=(grid_times, true_cdf),
+            covariances=covariances,
+        )
+
+
+def _reports(
+    hidden: NDArray[np.float64],
+    target: Target,
+    reach: float,
+    grid: Grid,
+    sim: Simulation,
+    estimate: NDArray[np.float64],
+    covariances: NDArray[np.float64] | None,
+) -> tuple[ObjectReport, ...]:
+    """Each hidden object's report: found at the first sample whose true footprint meets it,
+    its nearest point measured from the true pose (in the robot's frame, as the sensor sees
+    it) and placed with the estimated pose; all found objects at once."""
     first = first_contacts(hidden, target, sim.poses, reach, grid.cell_size)
-    reports = []
-    for obj, k in zip(hidden, first, strict=True):
-        if k < 0:
-            reports.append(
+    k = first[first >= 0]
+    true_pose, est_pose = sim.poses[k], estimate[k]
+    points = nearest_points(hidden[first >= 0], target, true_pose[:, :2])
+    offsets = _turned(points - true_pose[:, :2], -true_pose[:, 2])  # what the sensor measures
+    seen = _turned(offsets, est_pose[:, 2])
+    reported = est_pose[:, :2] + seen
+    point_cov = None if covariances is None else point_covariances(covariances[k], seen)
+    times = sim.times[k]
+    out = []
+    j = 0
+    for obj, hit in zip(hidden.tolist(), (first >= 0).tolist(), strict=True):
+        if not hit:
+            out.append(
                 ObjectReport(
                     object=tuple(obj),
                     detected=False,
@@ -366,63 +525,25 @@ def run_mission(
                 )
             )
             continue
-        true_pose, est_pose = sim.poses[k], estimate[k]
-        point = nearest_points(obj[None], target, true_pose[None, :2])[0]
-        offset = _to_robot(point - true_pose[:2], true_pose[2])  # what the sensor measures
-        seen = _to_world(offset, est_pose[2])
-        reported = est_pose[:2] + seen
         covariance = None
-        if covariances is not None:
-            (xx, xy), (_, yy) = point_covariances(covariances[k : k + 1], seen[None])[0]
-            covariance = (float(xx), float(xy), float(yy))
-        reports.append(
+        if point_cov is not None:
+            (xx, xy), (_, yy) = point_cov[j].tolist()
+            covariance = (xx, xy, yy)
+        out.append(
             ObjectReport(
-                object=(float(obj[0]), float(obj[1]), float(obj[2])),
+                object=tuple(obj),
                 detected=True,
-                detection_time=float(sim.times[k]),
-                true_point=(float(point[0]), float(point[1])),
-                reported_point=(float(reported[0]), float(reported[1])),
+                detection_time=float(times[j]),
+                true_point=tuple(points[j].tolist()),
+                reported_point=tuple(reported[j].tolist()),
                 covariance=covariance,
             )
         )
-    # explored area: the true run against the same program driven without any error, so that
-    # what drift costs is separated from the gaps that sampling and pivot turns leave anyway
-    planned = simulate(program, truth_spec, pose=pose)
-    covered = _coverage(grid, sim.poses, reach)
-    reference = _coverage(grid, planned.poses, reach)
-    missed = np.argwhere(grid.free_mask())[(reference >= 0.5) & (covered < 0.5)]
-    # detection curves over time: the plan's exact curve, the true run's by Monte Carlo
-    p = detection_probabilities(cells, grid, target, sensor_range=reach)
-    plan_times = step_times(cells, grid, spec, turn=turns)
-    curve_rng = np.random.default_rng(generator.integers(2**63))
-    sample = random_objects(grid, curve_objects, curve_rng)
-    hit = first_contacts(sample, target, sim.poses, reach, grid.cell_size)
-    found_times = np.sort(sim.times[hit[hit >= 0]])
-    grid_times = sim.times
-    true_cdf = np.searchsorted(found_times, grid_times, side="right") / max(curve_objects, 1)
-    return MissionResult(
-        grid=grid,
-        target=target,
-        planner=planner,
-        cells=cells,
-        moves=moves,
-        simulation=sim,
-        estimate=estimate,
-        objects=tuple(reports),
-        explored_fraction=float(covered.mean()),
-        planned_fraction=float(reference.mean()),
-        missed_cells=missed,
-        plan_curve=(plan_times, np.cumsum(p)),
-        true_curve=(grid_times, true_cdf),
-        covariances=covariances,
-    )
+        j += 1
+    return tuple(out)
 
 
-def _to_robot(v: NDArray[np.float64], theta: float) -> NDArray[np.float64]:
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])
-
-
-def _to_world(v: NDArray[np.float64], theta: float) -> NDArray[np.float64]:
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+def _turned(v: NDArray[np.float64], theta: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(M, 2)`` vectors turned by ``(M,)`` angles [rad]."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1]], axis=1)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from robosurvey.cli.budgets import check_mission
 from robosurvey.cli.common import (
@@ -17,6 +17,7 @@ from robosurvey.cli.common import (
     non_negative_int,
     positive_int,
     probability,
+    progress_wanted,
     seed,
     slip,
     target_from_text,
@@ -27,7 +28,11 @@ from robosurvey.coverage.planners import PLANNERS
 from robosurvey.errors import UnknownNameError
 from robosurvey.odometry.methods import METHODS
 from robosurvey.odometry.simulator import RobotErrors
+from robosurvey.odometry.waypoints import DRIVES
 from robosurvey.robot import resolve_robot
+
+if TYPE_CHECKING:
+    from robosurvey.mission import MissionResult
 
 __all__ = ["add_parsers"]
 
@@ -38,8 +43,9 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "mission",
         help="plan, drive, count pulses, estimate, detect and report objects",
         description="A surveying mission on the ground-truth simulator: the planned path is "
-        "driven by the true robot, its pulses integrated by the odometry, hidden objects found "
-        "by the true sensor footprint and reported at the estimated pose.",
+        "driven by the true robot, steering by its odometry from cell to cell (--drive), its "
+        "pulses integrated by the odometry, hidden objects found by the true sensor footprint "
+        "and reported at the estimated pose. A progress bar shows on a terminal (--quiet).",
     )
     p.add_argument("--rows", type=positive_int, default=8, help="cells along y (default 8)")
     p.add_argument("--cols", type=positive_int, default=8, help="cells along x (default 8)")
@@ -86,6 +92,13 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="pivot on one wheel (the paper) or spin on the spot (default pivot)",
     )
     p.add_argument(
+        "--drive",
+        choices=DRIVES,
+        default="closed-loop",
+        help="closed-loop: steer by the odometry from cell to cell (default); open-loop: "
+        "relative moves, each turn's pulse quantization adding up",
+    )
+    p.add_argument(
         "--method",
         default="exact",
         help=f"odometry: one of {', '.join(METHODS)} (default exact)",
@@ -122,6 +135,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="hidden objects placed at random (default 10)",
     )
     p.add_argument("--seed", type=seed, default=1, help="random seed (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_output(p, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
     add_output(
         p,
@@ -148,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
     grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
     target = target_from_text(args.object, grid)
     check_sensor_range(grid, args.sensor_range)
-    check_mission(grid, objects=args.objects)
+    check_mission(grid, objects=args.objects, json=args.outputs.wanted("json"))
     errors = RobotErrors(
         ed=args.ed,
         eb=args.eb,
@@ -168,24 +182,36 @@ def run(args: argparse.Namespace) -> int:
         target=target,
         sensor_range=args.sensor_range,
         turns=args.turns,
+        drive=args.drive,
         errors=errors,
         method=args.method,
         objects=args.objects,
         rng=args.seed,
+        progress=progress_wanted(args.quiet),
     )
-    doc = result.to_dict()
-    found = sum(o["detected"] for o in doc["objects"])
-    err, drift, explored = doc["reporting_error_m"], doc["drift"], doc["explored"]
+    # the JSON of a million objects takes longer than the mission: built only when asked for
+    doc = result.to_dict() if args.outputs.wanted("json") else None
+    reporting, drift = result.reporting_errors, result.drift
+    found = len(reporting)
+    error_line = (
+        f"reporting error mean {reporting.mean() * 100:.2f} cm, max {reporting.max() * 100:.2f} cm"
+        if found
+        else "no reporting error (nothing found)"
+    )
+    explored = (
+        f"explored: {result.explored_fraction * 100:.1f} % of the area (the plan driven "
+        f"exactly: {result.planned_fraction * 100:.1f} %); cells it sweeps left less than "
+        f"half explored: {len(result.missed_cells)}"
+    )
     summary = "\n".join(
         [
-            f"mission: {args.planner} on {args.rows} x {args.cols}, {doc['duration_s']:.0f} s",
-            f"objects found: {found} of {len(doc['objects'])}; reporting error mean "
-            f"{(err['mean'] or 0) * 100:.2f} cm, max {(err['max'] or 0) * 100:.2f} cm",
-            _coverage_line(doc),
-            f"drift: final {drift['final_m'] * 100:.2f} cm, max {drift['max_m'] * 100:.2f} cm",
-            f"explored: {explored['true_fraction'] * 100:.1f} % of the area (planned motion "
-            f"without errors: {explored['plan_fraction'] * 100:.1f} %), "
-            f"{len(explored['missed_cells'])} cells missed because of drift",
+            f"mission: {args.planner} on {args.rows} x {args.cols}, "
+            f"{args.drive.replace('-', ' ')}, {result.simulation.times[-1]:.0f} s",
+            f"objects found: {found} of {len(result.objects)}; {error_line}",
+            _coverage_line(result),
+            f"drift of the estimate from the truth: final {drift[-1] * 100:.2f} cm, "
+            f"max {drift.max() * 100:.2f} cm",
+            explored,
         ]
     )
 
@@ -197,17 +223,17 @@ def run(args: argparse.Namespace) -> int:
     return emit(args, doc, summary, figure)
 
 
-def _coverage_line(doc: dict[str, Any]) -> str:
-    coverage = doc["ellipse_coverage"]
+def _coverage_line(result: MissionResult) -> str:
+    coverage = result.ellipse_coverage
     if coverage is None:
         return (
             "95 % ellipses: none (no wheel noise: give --wheel-noise or wheel_noise in the spec)"
         )
-    if not coverage["found"]:
+    inside, found = coverage
+    if not found:
         return "95 % ellipses: no object found"
-    sizes = [o["ellipse_95"]["semi_major_m"] for o in doc["objects"] if o["ellipse_95"]]
+    sizes = [e.major for o in result.objects if (e := o.ellipse) is not None]
     return (
         f"95 % ellipses (semi-major {min(sizes) * 100:.2f}-{max(sizes) * 100:.2f} cm) hold "
-        f"the true point of {coverage['inside']} of {coverage['found']} found objects "
-        f"({coverage['fraction'] * 100:.0f} %)"
+        f"the true point of {inside} of {found} found objects ({inside / found * 100:.0f} %)"
     )

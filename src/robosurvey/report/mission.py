@@ -25,8 +25,11 @@ def mission_section(report: Report) -> None:
     page.text(
         "The paper's conclusion couples its two halves. Here the probabilistic planner's path "
         "on 8 x 8 cells of 30 cm is driven by the paper's robot (turns on one wheel, "
-        "compensated to stay on the cell centre lines); objects are found by the true sensor "
-        "footprint and reported at the odometry's estimated pose."
+        "compensated to stay on the cell centre lines), steering by its odometry from cell "
+        "centre to cell centre (closed loop, so the turns' pulse quantization does not add "
+        "up); objects are found by the true sensor footprint and reported at the odometry's "
+        "estimated pose. The wheel errors move the true robot away from the estimate it "
+        "steers by, unseen: that drift is what calibration removes."
     )
     grid = Grid(rows=8, cols=8, cell_size=0.3)
     n_objects = 20 if opts.quick else 100
@@ -73,9 +76,10 @@ def mission_section(report: Report) -> None:
             report.figure(
                 f"mission_{len(rows)}",
                 mission_figure(mission),
-                f"Mission, {label}: the true track and the estimate, objects and where "
-                "the robot reported them (red), cells the drift made it miss; right, "
-                "the plan's and the true run's detection curves and the drift.",
+                f"Mission, {label}: the true track and the estimate (which the robot "
+                "steers along the cell centre lines), objects and where the robot reported "
+                "them (red), cells the drift made it miss; right, the plan's and the true "
+                "run's detection curves and the drift.",
             )
     page.raw(
         table(
