@@ -16,8 +16,7 @@ a long campaign, and writes a fresh results folder):
 object, about a minute; grids from 9 x 9 have more than 64 free cells, where the
 probabilistic planner has no improvement step, so every case takes milliseconds);
 ``--full`` times the issue's 1830 grids (5 x 5 to 64 x 64, 5490 cases) on 2 workers against
-1 (many minutes per run: the planner's beam search takes seconds on each map of at most 64
-cells); ``--largest`` runs a UMBmark study of
+1 (about a minute a run on 2 workers); ``--largest`` runs a UMBmark study of
 10,000 cases once on 2 workers and reports its time against the ideal (the cases' compute
 time over 2 workers).
 
