@@ -130,9 +130,7 @@ class TrajectoryStream:
                 self.handle.write(TUM_HEADER.encode() + b"\n")
             # z, qx, qy: one literal "0 0 0" column (a tenth faster than three numeric zeros)
             frame = pl.DataFrame(data).select("t", "x", "y", pl.lit("0 0 0"), "qz", "qw")
-            frame.write_csv(
-                self.handle, separator=" ", include_header=False, quote_style="never"
-            )
+            frame.write_csv(self.handle, separator=" ", include_header=False, quote_style="never")
         else:
             data["theta"] = poses[:, 2]
             frame = pl.DataFrame(data).with_columns(method=pl.lit(self.method))
