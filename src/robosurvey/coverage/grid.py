@@ -70,7 +70,8 @@ class Grid:
         ``(rows, cols)`` relative density of the object's centre per cell (non-negative,
         finite, positive somewhere on a free cell; the object's centre is uniform inside a
         cell). ``None`` (the default) is uniform over the free cells. Values on blocked cells
-        are ignored. Stored read-only, as given; :meth:`cell_weights` normalises it.
+        are ignored. Stored read-only, as given (``None`` when it is the same on every free
+        cell, as a mask with every cell free is); :meth:`cell_weights` normalises it.
 
     Grids compare by identity (they hold arrays); use :meth:`same_as` to compare contents.
 
@@ -127,7 +128,8 @@ class Grid:
             if not prior.sum() > 0:
                 raise InputError("the prior sums to zero over the free cells")
             prior.setflags(write=False)
-            object.__setattr__(self, "prior", prior)
+            flat = np.all(prior[mask] == prior[mask][0])  # the same everywhere: uniform
+            object.__setattr__(self, "prior", None if flat else prior)
 
     @classmethod
     def with_blocked(
@@ -163,7 +165,7 @@ class Grid:
 
     @property
     def is_uniform(self) -> bool:
-        """True when the object's centre is uniform over the free area (no prior)."""
+        """True when the object's centre is uniform over the free area (no prior or a flat one)."""
         return self.prior is None
 
     @property

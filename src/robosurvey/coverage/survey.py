@@ -166,12 +166,6 @@ class PathEvaluation:
         return out
 
 
-def _uniform(grid: Grid) -> bool:
-    """True when the object is equally likely in every free cell (no prior, or a flat one)."""
-    weights = grid.cell_weights()[grid.free_mask()]
-    return grid.is_uniform or bool(np.ptp(weights) <= 1e-12 * weights.max())
-
-
 def evaluate_path(
     cells: NDArray[np.int64],
     grid: Grid,
@@ -224,7 +218,7 @@ def evaluate_path(
     # efficiency compares with a search that finds every uniformly placed object: it means
     # something only for a path that does too (a partial path's E[T] is a mean over the
     # objects it finds) and for a uniform prior (under a prior Koopman's limit is no bound)
-    complete = float(probabilities.sum()) >= COMPLETE and _uniform(grid)
+    complete = float(probabilities.sum()) >= COMPLETE and grid.is_uniform
     limit_s = koopman_expected_time(grid, target, r, robot.straight_speed)
     limit_steps = limit_s * robot.straight_speed / grid.cell_size
     mc = None

@@ -138,18 +138,54 @@ def path_to_json(
 ) -> str:
     """JSON text with the grid, the cells ``[[row, col], ...]``, ``xy_m`` centres (metric
     frame) and, for a geo-referenced ``field``, ``world`` centres in the input's frame."""
-    metric, world = _positions(cells, grid, field)
+    return _points_json("cells", cells, grid, field, extra)
+
+
+def _points_json(
+    key: str, points: NDArray[np.int64], grid: Grid, field: Field | None, extra: dict[str, Any]
+) -> str:
+    """JSON of cells under ``key`` with their ``xy_m`` centres (and ``world`` ones)."""
+    metric, world = _positions(points, grid, field)
     doc: dict[str, Any] = {
         "grid": {"rows": grid.rows, "cols": grid.cols, "cell_size_m": grid.cell_size},
         **_field_properties(field),
         **extra,
-        "cells": cells.tolist(),
+        key: points.tolist(),
         "xy_m": metric.round(9).tolist(),
     }
     if world is not None and field is not None:
         doc["world_axes"] = list(field.frame.world_axes)
         doc["world"] = world.round(12).tolist()
     return json.dumps(doc, indent=1) + "\n"
+
+
+def _coordinates(
+    points: NDArray[np.int64], grid: Grid, field: Field | None
+) -> NDArray[np.float64]:
+    """The GeoJSON coordinates of cell centres: in the input's frame for a geo-referenced
+    ``field``, else in the local metric frame."""
+    metric, world = _positions(points, grid, field)
+    return metric.round(9) if world is None else world.round(12)
+
+
+def _feature_collection(
+    features: list[dict[str, Any]], field: Field | None, properties: dict[str, Any]
+) -> str:
+    """GeoJSON text of ``features``, its ``properties`` naming the frame (and a ``crs``
+    member for a frame other than longitude/latitude)."""
+    frame = (
+        "local metric: x along columns, y along rows, metres"
+        if field is None
+        else field.frame.describe()
+    )
+    doc: dict[str, Any] = {
+        "type": "FeatureCollection",
+        "properties": {"frame": frame, **properties, **_field_properties(field)},
+        "features": features,
+    }
+    if field is not None and field.frame.crs not in (None, LONLAT):
+        doc["crs"] = {"type": "name", "properties": {"name": field.frame.crs}}
+    return json.dumps(doc) + "\n"
 
 
 def path_to_geojson(
@@ -164,8 +200,7 @@ def path_to_geojson(
     (metres; for a plain grid x along columns, y along rows from the corner of cell (0, 0)),
     which the collection's ``properties`` say; GIS tools draw them as a local projected frame.
     """
-    metric, world = _positions(cells, grid, field)
-    xy = (metric if world is None else world).round(12 if world is not None else 9)
+    xy = _coordinates(cells, grid, field)
     visits: dict[tuple[int, int], list[int]] = {}
     for k, cell in enumerate(map(tuple, cells.tolist())):
         visits.setdefault(cell, []).append(k)
@@ -190,25 +225,8 @@ def path_to_geojson(
                 },
             }
         )
-    frame = (
-        "local metric: x along columns, y along rows, metres"
-        if field is None
-        else field.frame.describe()
-    )
-    doc: dict[str, Any] = {
-        "type": "FeatureCollection",
-        "properties": {
-            "frame": frame,
-            "rows": grid.rows,
-            "cols": grid.cols,
-            "cell_size_m": grid.cell_size,
-            **_field_properties(field),
-        },
-        "features": features,
-    }
-    if field is not None and field.frame.crs not in (None, LONLAT):
-        doc["crs"] = {"type": "name", "properties": {"name": field.frame.crs}}
-    return json.dumps(doc) + "\n"
+    grid_properties = {"rows": grid.rows, "cols": grid.cols, "cell_size_m": grid.cell_size}
+    return _feature_collection(features, field, grid_properties)
 
 
 PATH_FORMATS: Final = ("csv", "json", "geojson")
@@ -260,37 +278,16 @@ def turns_text(
     Consecutive points share a row or a column, so straight lines join them in every frame."""
     if fmt == "csv":
         return _points_csv("point", points, grid, field)
-    metric, world = _positions(points, grid, field)
     if fmt == "json":
-        doc: dict[str, Any] = {
-            "grid": {"rows": grid.rows, "cols": grid.cols, "cell_size_m": grid.cell_size},
-            **_field_properties(field),
-            **extra,
-            "turns": points.tolist(),
-            "xy_m": metric.round(9).tolist(),
-        }
-        if world is not None and field is not None:
-            doc["world_axes"] = list(field.frame.world_axes)
-            doc["world"] = world.round(12).tolist()
-        return json.dumps(doc, indent=1) + "\n"
+        return _points_json("turns", points, grid, field, extra)
     if fmt == "geojson":
-        xy = (metric if world is None else world).round(12 if world is not None else 9)
-        frame = (
-            "local metric: x along columns, y along rows, metres"
-            if field is None
-            else field.frame.describe()
-        )
         line = {
             "type": "Feature",
-            "geometry": {"type": "LineString", "coordinates": xy.tolist()},
+            "geometry": {
+                "type": "LineString",
+                "coordinates": _coordinates(points, grid, field).tolist(),
+            },
             "properties": {"kind": "turn points", "points": len(points), **extra},
         }
-        collection: dict[str, Any] = {
-            "type": "FeatureCollection",
-            "properties": {"frame": frame, **_field_properties(field)},
-            "features": [line],
-        }
-        if field is not None and field.frame.crs not in (None, LONLAT):
-            collection["crs"] = {"type": "name", "properties": {"name": field.frame.crs}}
-        return json.dumps(collection) + "\n"
+        return _feature_collection([line], field, {})
     raise InputError(f"path format must be one of {', '.join(PATH_FORMATS)}, got {fmt!r}")
