@@ -61,28 +61,94 @@ def peel(
 
     The wall following runs on the walk's indices (one addition a move, see
     :class:`~robosurvey.coverage.planners.walks.Walk`), the ring of every index read from one
-    padded copy of ``depth``."""
+    padded copy of ``depth``. Most cells of a ring have exactly two 4-neighbours on it (a
+    ring is a thin loop); where the walk arrives at one of them from the other, the rule has
+    one choice, and :func:`_forced_run` follows it in a tight loop to the first cell where
+    the rule has to look around again. Transfers between pieces of a ring break ties their
+    own way (``ties="ends"``, see :meth:`~robosurvey.coverage.planners.walks.Walk.transfer`),
+    except the one from the start to the first ring, which stays the searches' choice."""
     if rings is None:
         rings = range(int(depth.max()) + 1)
     flat = walk.padded(depth, fill=-1)
     labels = flat.data
     visited = walk.visited_flat
+    # for a cell with exactly two 4-neighbours on its ring, their indices XOR-ed (else 0):
+    # the one not arrived from is this XOR the one arrived from
+    others = np.zeros(flat.size, dtype=np.int32)
+    offsets = np.array(walk.offsets, dtype=np.int64)
     for k in rings:
         cells = np.flatnonzero(flat == k)
+        near = cells[:, None] + offsets[None, :]
+        on = flat[near] == k
+        two = on.sum(axis=1) == 2
+        pairs = near[two][on[two]].reshape(-1, 2)
+        others[cells[two]] = pairs[:, 0] ^ pairs[:, 1]
         left = int(np.count_nonzero(~visited[cells]))
-        while left:
+        while left > 0:
             nxt = _next_on_ring(walk, labels, k, sense)
-            if nxt is None:
-                cells = cells[~visited[cells]]
+            if nxt is None:  # left > 0 is a lower bound on the unvisited cells of ring k
+                before = walk.moves
                 walk.transfer(
                     _unvisited_on(labels, walk.seen_at, k),
-                    lambda cells=cells: cells,  # type: ignore[misc]
+                    lambda cells=cells: cells[~visited[cells]],  # type: ignore[misc]
+                    ties="ends" if before else "search",
                 )
-                left = int(np.count_nonzero(~visited[cells]))
+                # at most this many cells of the ring were new (some may have been visited)
+                left -= int(np.count_nonzero(flat[walk.path_indices(before + 1)] == k))
             else:
+                previous = walk.at
                 walk.advance(nxt)
                 sense = 0
-                left -= 1
+                run, new = _forced_run(
+                    others.data, labels, walk.seen_at, previous, nxt, k, walk.width
+                )
+                if run:
+                    walk.extend(np.array(run, dtype=np.int64), new=new)
+                left -= 1 + new
+            if left <= 0:  # exact again (a transfer may have crossed visited cells of it)
+                left = int(np.count_nonzero(~visited[cells]))
+        others[cells] = 0
+
+
+def _forced_run(
+    others: memoryview,
+    labels: memoryview,
+    seen: memoryview,
+    previous: int,
+    at: int,
+    k: int,
+    width: int,
+) -> tuple[list[int], int]:
+    """The indices the rule walks from ``at`` (arrived from ``previous``) while it has one
+    choice, marked visited, and how many of them are new.
+
+    The rule has one choice at a cell with exactly two 4-neighbours on ring ``k`` when the
+    walk arrived from one of them: the other, taken while it is unvisited. When it is
+    visited (a transfer crossed the ring there) and the ring goes on straight ahead beyond
+    it, the transfer of the rule is the hop through it: no goal is one move away (the two
+    neighbours on the ring are visited), and the straight hop costs no turn while every
+    other path two moves long turns, so :meth:`~robosurvey.coverage.planners.walks.Walk.
+    transfer` would take that same hop."""
+    run: list[int] = []
+    new = 0
+    while True:
+        pair = others[at]
+        if not pair:
+            return run, new
+        nxt = pair ^ previous
+        step = nxt - at
+        if (step != 1 and step != -1 and step != width and step != -width) or labels[nxt] != k:
+            return run, new  # not arrived from a neighbour on the ring
+        if seen[nxt]:
+            beyond = nxt + step
+            if at - previous != step or labels[beyond] != k or seen[beyond]:
+                return run, new
+            run.append(nxt)
+            previous, nxt = nxt, beyond
+        seen[nxt] = True
+        run.append(nxt)
+        new += 1
+        previous, at = at, nxt
 
 
 def _unvisited_on(labels: memoryview, seen: memoryview, k: int) -> Callable[[int], bool]:

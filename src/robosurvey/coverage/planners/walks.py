@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import heapq
 from collections.abc import Callable
-from typing import Final
+from typing import Any, Final, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,6 +37,8 @@ Cell = tuple[int, int]
 Estimate = Callable[[int, int], int]
 """A search's estimate of the rest of a path from ``(index, heading)``, packed as a cost."""
 Run = tuple[int, int, int]
+Ties = Literal["search", "ends"]
+"""How a transfer chooses among equally cheap straight runs and Ls (see ``Walk._direct``)."""
 """A maximal free run of one row: ``(row, first column, last column)``, inclusive."""
 
 MOVES: Final = ((0, 1), (1, 0), (0, -1), (-1, 0))
@@ -57,6 +59,8 @@ STEERED: Final = 4
 STEER: Final = 8
 """Goals a transfer's second search steers by (the nearest by Manhattan distance)."""
 _STEP: Final = 1 << 32  # one move in a packed cost (steps << 32 | turns)
+_RING_OF_TWO: Final = ((0, 2), (1, 1), (2, 0), (1, -1), (0, -2), (-1, -1), (-2, 0), (-1, 1))
+"""The cells two moves from a cell ``(drow, dcol)``."""
 
 
 def row_runs(mask: NDArray[np.bool_]) -> list[Run]:
@@ -238,6 +242,11 @@ class Walk:
         return out.reshape(-1)
 
     @property
+    def moves(self) -> int:
+        """Moves walked so far."""
+        return self._length - 1
+
+    @property
     def position(self) -> Cell:
         """The cell the walk is in."""
         return self.cell(self.at)
@@ -284,6 +293,17 @@ class Walk:
         self.heading_index = self._heading_of[last - before]
         self.at = last
 
+    def extend(self, indices: NDArray[np.int64], *, new: int) -> None:
+        """Walk consecutive indices (the first a 4-neighbour of the position, each after it a
+        4-neighbour of the one before) that the caller has marked visited already in
+        :attr:`seen_at`, ``new`` of them for the first time."""
+        self.remaining -= new
+        self._append(indices)
+
+    def path_indices(self, start: int = 0) -> NDArray[np.signedinteger[Any]]:
+        """The indices of the walk from step ``start`` on (a view of the walk's buffer)."""
+        return np.asarray(self._path[start : self._length], dtype=self._dtype)
+
     def step(self, cell: Cell) -> None:
         """Move to a 4-neighbour of the position."""
         self.advance(self.index(cell))
@@ -311,14 +331,22 @@ class Walk:
         end = self.index(cell)
         self.transfer(end.__eq__, lambda: np.array([end], dtype=np.int64))
 
-    def transfer(self, goal: Callable[[int], bool], goals: Callable[[], NDArray[np.int64]]) -> int:
+    def transfer(
+        self,
+        goal: Callable[[int], bool],
+        goals: Callable[[], NDArray[np.int64]],
+        *,
+        ties: Ties = "search",
+    ) -> int:
         """Walk a shortest path through free cells to the nearest goal, with the fewest turns
         among the shortest (a reversal counts two); nothing when the position is a goal.
         Return the index reached.
 
         ``goal(index)`` tells whether an index is a goal; ``goals()`` lists them all (indices
-        of free cells), and is called only when no goal is near. Three searches, each taken
-        only when the one before gives up:
+        of free cells), and is called only when no goal is two moves away. First a straight
+        run or an L to a goal nearest by Manhattan distance, when it provably costs least
+        (:meth:`_direct`; ``ties`` says what to do when several such cost the same); failing
+        that, three searches, each taken only when the one before gives up:
 
         1. A* with no estimate (Dijkstra), up to :data:`LOCAL` states: exact, for the goals a
            few moves away (most transfers: a ring that continues diagonally, the next strip);
@@ -332,7 +360,15 @@ class Walk:
         """
         if goal(self.at):
             return self.at
+        direct = self._direct(goal, goals, ties)
+        if direct is not None:
+            self._append(direct)
+            return int(direct[-1])
         path = self._search(goal, _nothing, budget=LOCAL)
+        if path is None and ties == "ends":
+            indices = self._traced(goals())
+            self._append(indices)
+            return int(indices[-1])
         if path is None:
             every = goals()
             r, c = divmod(self.at, self.width)
@@ -352,6 +388,166 @@ class Walk:
                 return int(indices[-1])
         self._append(np.array(path[1:], dtype=np.int64))
         return path[-1]
+
+    def _direct(
+        self,
+        goal: Callable[[int], bool],
+        goals: Callable[[], NDArray[np.int64]],
+        ties: Ties,
+    ) -> NDArray[np.int64] | None:
+        """The indices after the position of a transfer made of straight legs, when one
+        provably costs least; ``None`` when the searches of :meth:`transfer` must decide.
+
+        A path of Manhattan length to a goal is a shortest path (no path is shorter than the
+        Manhattan distance to the nearest goal). Some of them are listed here, each with its
+        cost ``(steps, turns)``: straight runs and Ls (one turn) to the goals nearest by
+        Manhattan distance, and with ``ties="ends"`` Zs (two turns) too. Every unlisted
+        shortest path to a goal in line with the position is none (the straight run is the
+        only one); to a diagonal goal it turns at least twice (``"search"``) or three times
+        (``"ends"``) plus the turn onto its first move (:meth:`_unlisted`). The cheapest
+        listed path is taken when it costs less than that bound for every goal (``"ends"``:
+        no more) and, with ``ties="search"``, no other listed path costs as little: then it
+        is *the* cheapest transfer, and every search of :meth:`transfer` finds that same
+        path (their tie rules never come into play), so the walks are the searches' own.
+
+        ``ties="ends"`` (a planner's own rule for equally cheap transfers): of the cheapest
+        listed paths, those with fewer legs first, then the one to the goal with the fewest
+        goals among its 4 neighbours (the end of a chain of goals, so a walk along them
+        leaves no tail behind), then the first listed; a Z turns as late as it can. When no
+        listed path reaches a nearest goal (an obstacle between), the next goals by
+        Manhattan distance are tried, up to :data:`STEER` distances in all, and the first
+        distance with a listed path gives the transfer: a shortest path to that goal, though
+        a goal behind the obstacle may be nearer by a detour.
+
+        Goals two moves away (the hop past a visited cell, most transfers of ring peeling)
+        are found from the twelve cells around the position with ``goal``, without listing
+        the goals; farther ones from ``goals()``.
+        """
+        at, width = self.at, self.width
+        r, c = divmod(at, width)
+        if any(goal(at + offset) for offset in self.offsets):
+            return None  # a goal one move away: the local search takes it
+        near = [
+            (r + dr, c + dc)
+            for dr, dc in _RING_OF_TWO
+            if self._inside(r + dr, c + dc) and goal((r + dr) * width + c + dc)
+        ]
+        if near:
+            return self._cheapest_legs(goal, near, ties)[0]
+        every = goals()
+        if len(every) == 0:
+            return None
+        rows, cols = np.divmod(every, width)
+        manhattan = np.abs(rows - r) + np.abs(cols - c)
+        few = min(STEER, len(every)) - 1
+        for distance in np.unique(np.partition(manhattan, few)[: few + 1]).tolist():
+            nearest = np.flatnonzero(manhattan == distance)
+            if len(nearest) > STEER:
+                return None  # many goals tie: leave it to the searches
+            near = list(zip(rows[nearest].tolist(), cols[nearest].tolist(), strict=True))
+            found, listed = self._cheapest_legs(goal, near, ties)
+            if listed or ties == "search":
+                return found
+        return None
+
+    def _cheapest_legs(
+        self, goal: Callable[[int], bool], near: list[tuple[int, int]], ties: Ties
+    ) -> tuple[NDArray[np.int64] | None, bool]:
+        """The cheapest listed path of :meth:`_direct` to padded goals ``near``, all at one
+        Manhattan distance, or ``None`` (see there); and whether any path was listed."""
+        r, c = divmod(self.at, self.width)
+        turns = _TURNS[self.heading_index]
+        cheapest: list[tuple[int, int, list[tuple[int, int]]]] = []  # (cost, legs, corners)
+        bound = 1 << 30
+        for gr, gc in near:
+            down = 1 if gr > r else 3
+            across = 0 if gc > c else 2
+            if gr == r or gc == c:
+                options = [(turns[across if gr == r else down], [(gr, gc)])]
+            else:
+                bound = min(bound, self._unlisted(r, c, gr, gc, turns, down, across, ties))
+                options = [(turns[across] + 1, [(r, gc), (gr, gc)])]
+                options.append((turns[down] + 1, [(gr, c), (gr, gc)]))
+                if ties == "ends":
+                    x = _z_turn(self._free, r, c, gr, gc)
+                    if x is not None:
+                        options.append((turns[across] + 2, [(r, x), (gr, x), (gr, gc)]))
+                    y = _z_turn(self._free.T, c, r, gc, gr)
+                    if y is not None:
+                        options.append((turns[down] + 2, [(y, c), (y, gc), (gr, gc)]))
+            for cost, corners in options:
+                if len(corners) == 3 or self._clear(r, c, corners):
+                    cheapest.append((cost, len(corners), corners))
+        if not cheapest:
+            return None, False
+        least = min(cost for cost, _, _ in cheapest)
+        cheapest = [option for option in cheapest if option[0] == least]
+        if least > bound or (ties == "search" and (least == bound or len(cheapest) > 1)):
+            return None, True
+        if len(cheapest) > 1:
+            cheapest.sort(key=lambda o: (o[1], self._goal_neighbours(goal, *o[2][-1])))
+        return self._along(r, c, cheapest[0][2]), True
+
+    def _unlisted(
+        self,
+        r: int,
+        c: int,
+        gr: int,
+        gc: int,
+        turns: tuple[int, ...],
+        down: int,
+        across: int,
+        ties: Ties,
+    ) -> int:
+        """A lower bound on the turns of every shortest path from padded ``(r, c)`` to the
+        diagonal goal ``(gr, gc)`` that :meth:`_direct` does not list: three turns plus the
+        turn onto its first move with ``ties="ends"``; else two plus that turn (a Z), at
+        least 3 unless a Z leaves straight ahead."""
+        if ties == "ends":
+            return 3 + min(turns[down], turns[across])
+        if turns[across] == 0 and _z_turn(self._free, r, c, gr, gc) is not None:
+            return 2
+        if turns[down] == 0 and _z_turn(self._free.T, c, r, gc, gr) is not None:
+            return 2
+        return 2 + max(1, min(turns[down], turns[across]))
+
+    def _goal_neighbours(self, goal: Callable[[int], bool], row: int, col: int) -> int:
+        """How many of the 4 neighbours of padded ``(row, col)`` are goals."""
+        index = row * self.width + col
+        return sum(goal(index + offset) for offset in self.offsets)
+
+    def _inside(self, row: int, col: int) -> bool:
+        """Whether padded ``(row, col)`` lies on the padded mask."""
+        return 0 <= row < self.rows + 2 and 0 <= col < self.width
+
+    def _clear(self, r: int, c: int, corners: list[tuple[int, int]]) -> bool:
+        """Whether the straight legs from padded ``(r, c)`` through padded ``corners`` run
+        through free cells only."""
+        free = self._free
+        for row, col in corners:
+            if row == r:
+                lo, hi = min(c, col), max(c, col)
+                if not free[r, lo : hi + 1].all():
+                    return False
+            elif not free[min(r, row) : max(r, row) + 1, c].all():
+                return False
+            r, c = row, col
+        return True
+
+    def _along(self, r: int, c: int, corners: list[tuple[int, int]]) -> NDArray[np.int64]:
+        """The indices after padded ``(r, c)`` of the straight legs through ``corners``."""
+        pieces = []
+        for row, col in corners:
+            if row == r:
+                step = 1 if col > c else -1
+                cols = np.arange(c + step, col + step, step, dtype=np.int64)
+                pieces.append(r * self.width + cols)
+            else:
+                step = 1 if row > r else -1
+                rows = np.arange(r + step, row + step, step, dtype=np.int64)
+                pieces.append(rows * self.width + c)
+            r, c = row, col
+        return np.concatenate(pieces)
 
     def _fewest_turns(self, goals: NDArray[np.int64]) -> NDArray[np.int64]:
         """The indices after the position of a shortest path to the nearest of ``goals``, with
@@ -419,11 +615,36 @@ class Walk:
             path.append(index)
         return np.array(path, dtype=np.int64)
 
+    def _traced(self, goals: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The indices after the position of a shortest path to the nearest of ``goals``,
+        traced back from the first nearest goal over the breadth-first layers
+        (:meth:`_layers`), keeping the direction of the step before when it can (few turns,
+        though not always the fewest: the one numpy pass of :meth:`_fewest_turns` is
+        skipped)."""
+        wanted = np.zeros(self._free.size, dtype=bool)
+        wanted[goals] = True
+        found = self._layers(wanted, None, 0)
+        assert found is not None  # without a box the search reaches a goal or raises
+        layers, depth = found
+        last = layers[-1]
+        index = int(last[wanted[last]][0])
+        path = [index]
+        move = 0
+        offsets = self.offsets
+        for layer in range(len(layers) - 2, 0, -1):
+            for k in (move, 0, 1, 2, 3):
+                if depth[index - offsets[k]] == layer:
+                    move = k
+                    break
+            index -= offsets[move]
+            path.append(index)
+        return np.array(path[::-1], dtype=np.int64)
+
     def _layers(
         self, wanted: NDArray[np.bool_], box: tuple[int, int, int, int] | None, moves: int
     ) -> tuple[list[NDArray[np.int64]], NDArray[np.int32]] | None:
         """Breadth-first layers from the position until one holds a wanted cell, and the
-        ``depth`` (layer) of every cell reached (-1 elsewhere). With a ``box`` ``(row0,
+        ``depth`` (layer) of every cell reached (negative elsewhere). With a ``box`` ``(row0,
         row1, col0, col1)`` only moves away from the position inside it are taken, and
         ``None`` is returned when no wanted cell is reached in ``moves`` of them.
 
@@ -433,23 +654,29 @@ class Walk:
             No wanted cell can be reached (without a box).
         """
         free = self._free.reshape(-1)
-        depth = np.full(free.size, -1, dtype=np.int32)
+        depth = np.where(free, np.int32(-1), np.int32(-2))  # -1: free, not reached yet
         depth[self.at] = 0
         offsets = np.array(self.offsets, dtype=np.int64)
         layers = [np.array([self.at], dtype=np.int64)]
         r, c = divmod(self.at, self.width)
+        counts = np.arange(4, dtype=np.int32)
         while not wanted[layers[-1]].any():
             if box is not None and len(layers) > moves:
                 return None
             near = (layers[-1][:, None] + offsets[None, :]).ravel()
-            near = near[free[near]]
-            near = near[depth[near] < 0]
+            near = near[depth[near] == -1]
             if box is not None:
                 rows, cols = np.divmod(near, self.width)
                 away = np.abs(rows - r) + np.abs(cols - c) == len(layers)
                 inside = (rows >= box[0]) & (rows <= box[1]) & (cols >= box[2]) & (cols <= box[3])
                 near = near[away & inside]
-            near = np.unique(near)
+            if len(counts) < len(near):
+                counts = np.arange(2 * len(near), dtype=np.int32)
+            # keep one of each cell: tag each with its place (the last write wins), keep
+            # those whose tag stayed
+            tags = -3 - counts[: len(near)]
+            depth[near] = tags
+            near = near[depth[near] == tags]
             if len(near) == 0:
                 if box is not None:
                     return None
@@ -520,6 +747,22 @@ class Walk:
         np.remainder(path, self.width, out=out[:, 1], casting="unsafe")
         out -= 1
         return out
+
+
+def _z_turn(free: NDArray[np.bool_], r: int, c: int, gr: int, gc: int) -> int | None:
+    """The column of the Z through ``free`` from ``(r, c)`` to ``(gr, gc)`` (both rows and
+    columns differ) that turns last: along row ``r`` to a column strictly between, along
+    that column to row ``gr``, along row ``gr`` to ``gc``; ``None`` when no Z is free."""
+    step = 1 if gc > c else -1
+    if abs(gc - c) < 2:
+        return None
+    between = slice(c + step, gc, step)
+    first = np.logical_and.accumulate(free[r, between])  # row r clear up to the column
+    last = np.logical_and.accumulate(free[gr, between][::-1])[::-1]  # row gr clear from it
+    lo, hi = min(r, gr), max(r, gr)
+    down = free[lo : hi + 1, between].all(axis=0)
+    ok = np.flatnonzero(first & last & down)
+    return None if len(ok) == 0 else c + step * (1 + int(ok[-1]))
 
 
 def _nothing(index: int, heading: int) -> int:
