@@ -14,6 +14,7 @@ most, else a shortest transfer to the nearest unvisited cell of the ring, then o
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -53,7 +54,7 @@ def spiral(rows: int, cols: int) -> NDArray[np.int64]:
 
 
 def peel(
-    walk: Walk, depth: NDArray[np.int64], rings: range | None = None, *, sense: int = 0
+    walk: Walk, depth: NDArray[np.integer[Any]], rings: range | None = None, *, sense: int = 0
 ) -> None:
     """Visit every free cell of the given rings (default all), ring by ring from the outside,
     each followed like a wall (see the module docstring). ``sense`` +1 (-1) makes the first
@@ -67,14 +68,16 @@ def peel(
     the rule has to look around again. Transfers between pieces of a ring break ties their
     own way (``ties="ends"``, see :meth:`~robosurvey.coverage.planners.walks.Walk.transfer`),
     except the one from the start to the first ring, which stays the searches' choice."""
+    _peel(walk, walk.padded(depth, fill=-1), rings, sense)
+
+
+def _peel(walk: Walk, flat: NDArray[np.int32], rings: range | None, sense: int) -> None:
+    """:func:`peel` on the rings as a flat array by the walk's indices (-1 off the free
+    cells), so the caller need not keep the unpadded rings."""
     if rings is None:
-        rings = range(int(depth.max()) + 1)
-    flat = walk.padded(depth, fill=-1)
+        rings = range(int(flat.max()) + 1)
     labels = flat.data
     visited = walk.visited_flat
-    # for a cell with exactly two 4-neighbours on its ring, their indices XOR-ed (else 0):
-    # the one not arrived from is this XOR the one arrived from
-    others = np.zeros(flat.size, dtype=np.int32)
     offsets = np.array(walk.offsets, dtype=np.int64)
     for k in rings:
         cells = np.flatnonzero(flat == k)
@@ -82,15 +85,18 @@ def peel(
         on = flat[near] == k
         two = on.sum(axis=1) == 2
         pairs = near[two][on[two]].reshape(-1, 2)
-        others[cells[two]] = pairs[:, 0] ^ pairs[:, 1]
-        left = int(np.count_nonzero(~visited[cells]))
+        # for a cell with exactly two 4-neighbours on the ring, their indices XOR-ed: the
+        # one not arrived from is this XOR the one arrived from
+        others = dict(zip(cells[two].tolist(), (pairs[:, 0] ^ pairs[:, 1]).tolist(), strict=True))
+        pending = _Pending(cells, visited)
+        left = len(pending.unvisited())
         while left > 0:
             nxt = _next_on_ring(walk, labels, k, sense)
             if nxt is None:  # left > 0 is a lower bound on the unvisited cells of ring k
                 before = walk.moves
                 walk.transfer(
                     _unvisited_on(labels, walk.seen_at, k),
-                    lambda cells=cells: cells[~visited[cells]],  # type: ignore[misc]
+                    pending.unvisited,
                     ties="ends" if before else "search",
                 )
                 # at most this many cells of the ring were new (some may have been visited)
@@ -99,19 +105,16 @@ def peel(
                 previous = walk.at
                 walk.advance(nxt)
                 sense = 0
-                run, new = _forced_run(
-                    others.data, labels, walk.seen_at, previous, nxt, k, walk.width
-                )
+                run, new = _forced_run(others, labels, walk.seen_at, previous, nxt, k, walk.width)
                 if run:
                     walk.extend(np.array(run, dtype=np.int64), new=new)
                 left -= 1 + new
             if left <= 0:  # exact again (a transfer may have crossed visited cells of it)
-                left = int(np.count_nonzero(~visited[cells]))
-        others[cells] = 0
+                left = len(pending.unvisited())
 
 
 def _forced_run(
-    others: memoryview,
+    others: dict[int, int],
     labels: memoryview,
     seen: memoryview,
     previous: int,
@@ -132,8 +135,8 @@ def _forced_run(
     run: list[int] = []
     new = 0
     while True:
-        pair = others[at]
-        if not pair:
+        pair = others.get(at)
+        if pair is None:
             return run, new
         nxt = pair ^ previous
         step = nxt - at
@@ -149,6 +152,19 @@ def _forced_run(
         run.append(nxt)
         new += 1
         previous, at = at, nxt
+
+
+class _Pending:
+    """The cells of a ring not yet visited, kept shorter each time they are asked for."""
+
+    def __init__(self, cells: NDArray[np.int64], visited: NDArray[np.bool_]) -> None:
+        self.cells = cells
+        self.visited = visited
+
+    def unvisited(self) -> NDArray[np.int64]:
+        """The indices of the ring's cells not visited yet."""
+        self.cells = self.cells[~self.visited[self.cells]]
+        return self.cells
 
 
 def _unvisited_on(labels: memoryview, seen: memoryview, k: int) -> Callable[[int], bool]:
@@ -196,7 +212,7 @@ def _floodfill_from(free: NDArray[np.bool_], start: Cell) -> NDArray[np.int64]:
     walk = Walk(free, start)
     # the first move runs along the strips (the frame's rows) when it can
     walk.heading = (0, 1) if start[1] < cols - 1 - start[1] else (0, -1)
-    peel(walk, ring_depth(free))
+    _peel(walk, walk.padded(ring_depth(free), fill=-1), None, 0)
     return walk.cells()
 
 

@@ -59,8 +59,13 @@ STEERED: Final = 4
 STEER: Final = 8
 """Goals a transfer's second search steers by (the nearest by Manhattan distance)."""
 _STEP: Final = 1 << 32  # one move in a packed cost (steps << 32 | turns)
-_RING_OF_TWO: Final = ((0, 2), (1, 1), (2, 0), (1, -1), (0, -2), (-1, -1), (-2, 0), (-1, 1))
-"""The cells two moves from a cell ``(drow, dcol)``."""
+NEAR: Final = 4
+"""Goals up to this many moves away are looked for cell by cell, without listing the goals."""
+_DIAMONDS: Final = tuple(
+    tuple(sorted({(dr, sign * (d - abs(dr))) for dr in range(-d, d + 1) for sign in (1, -1)}))
+    for d in range(2, NEAR + 1)
+)
+"""The cells ``(drow, dcol)`` 2, 3, ... :data:`NEAR` moves from a cell (Manhattan distance)."""
 
 
 def row_runs(mask: NDArray[np.bool_]) -> list[Run]:
@@ -108,28 +113,28 @@ def components(free: NDArray[np.bool_]) -> list[list[Run]]:
     return sorted(groups.values(), key=lambda g: -sum(b - a + 1 for _, a, b in g))
 
 
-def ring_depth(free: NDArray[np.bool_]) -> NDArray[np.int64]:
+def ring_depth(free: NDArray[np.bool_]) -> NDArray[np.int32]:
     """Ring of every free cell: its chessboard distance to the nearest cell that is blocked or
     outside the grid, minus one (0 on the border of the free space; -1 on blocked cells).
 
     Peeling the free space ring by ring (ring 0, then the border of what remains, ...) gives
     these rings. Computed by the two-pass chamfer transform with unit weights on all eight
     neighbours, which is exact for the chessboard distance (Rosenfeld and Pfaltz 1966); each
-    row's left-to-right recurrence is a running minimum.
+    row's left-to-right recurrence is a running minimum. ``int32`` (4 bytes a cell).
     """
     rows, cols = free.shape
     if free.all():  # an open rectangle: the distance to the nearest side
         across = np.arange(rows)[:, None]
         along = np.arange(cols)[None, :]
-        side: NDArray[np.int64] = np.minimum(
+        side: NDArray[np.int32] = np.minimum(
             np.minimum(across, rows - 1 - across), np.minimum(along, cols - 1 - along)
-        ).astype(np.int64)
+        ).astype(np.int32)
         return side
     big = rows + cols + 2
-    d = np.where(np.pad(free, 1, constant_values=False), big, 0).astype(np.int64)
-    index = np.arange(cols + 2)
+    d = np.where(np.pad(free, 1, constant_values=False), np.int32(big), np.int32(0))
+    index = np.arange(cols + 2, dtype=np.int32)
 
-    def sweep_row(row: NDArray[np.int64], previous: NDArray[np.int64]) -> None:
+    def sweep_row(row: NDArray[np.int32], previous: NDArray[np.int32]) -> None:
         from_above = np.minimum(previous, np.minimum(np.roll(previous, 1), np.roll(previous, -1)))
         from_above[0] = from_above[-1] = big
         np.minimum(row, from_above + 1, out=row)
@@ -234,7 +239,7 @@ class Walk:
         row, col = divmod(index, self.width)
         return (row - 1, col - 1)
 
-    def padded(self, values: NDArray[np.int64], fill: int) -> NDArray[np.int32]:
+    def padded(self, values: NDArray[np.integer[Any]], fill: int) -> NDArray[np.int32]:
         """``values`` ``(rows, cols)`` as a flat ``int32`` array by index (``fill`` on the
         border)."""
         out = np.full(self._free.shape, fill, dtype=np.int32)
@@ -267,7 +272,7 @@ class Walk:
             self.seen_at[index] = True
             self.remaining -= 1
         if self._length == len(self._path):
-            self._path = np.concatenate([self._path, np.empty_like(self._path)])
+            self._path = np.concatenate([self._path, np.empty(len(self._path) // 2, self._dtype)])
         self._path[self._length] = index
         self._length += 1
         self.heading_index = self._heading_of.get(index - self.at, self.heading_index)
@@ -283,7 +288,8 @@ class Walk:
         self.remaining -= int(np.count_nonzero(~seen[indices]))
         seen[indices] = True
         if self._length + n > len(self._path):
-            grown = np.empty(max(2 * len(self._path), self._length + n), dtype=self._dtype)
+            # by half again: a walk of K steps holds at most 1.5 K indices
+            grown = np.empty(max(3 * len(self._path) // 2, self._length + n), dtype=self._dtype)
             grown[: self._length] = self._path[: self._length]
             self._path = grown
         self._path[self._length : self._length + n] = indices
@@ -419,21 +425,22 @@ class Walk:
         distance with a listed path gives the transfer: a shortest path to that goal, though
         a goal behind the obstacle may be nearer by a detour.
 
-        Goals two moves away (the hop past a visited cell, most transfers of ring peeling)
-        are found from the twelve cells around the position with ``goal``, without listing
-        the goals; farther ones from ``goals()``.
+        Goals up to :data:`NEAR` moves away (the hop past a visited cell, most transfers of
+        ring peeling) are found from the cells around the position with ``goal``, without
+        listing the goals; farther ones from ``goals()``.
         """
         at, width = self.at, self.width
         r, c = divmod(at, width)
         if any(goal(at + offset) for offset in self.offsets):
             return None  # a goal one move away: the local search takes it
-        near = [
-            (r + dr, c + dc)
-            for dr, dc in _RING_OF_TWO
-            if self._inside(r + dr, c + dc) and goal((r + dr) * width + c + dc)
-        ]
-        if near:
-            return self._cheapest_legs(goal, near, ties)[0]
+        for diamond in _DIAMONDS:
+            near = [
+                (r + dr, c + dc)
+                for dr, dc in diamond
+                if self._inside(r + dr, c + dc) and goal((r + dr) * width + c + dc)
+            ]
+            if near:
+                return self._cheapest_legs(goal, near, ties)[0]
         every = goals()
         if len(every) == 0:
             return None
@@ -468,16 +475,15 @@ class Walk:
                 bound = min(bound, self._unlisted(r, c, gr, gc, turns, down, across, ties))
                 options = [(turns[across] + 1, [(r, gc), (gr, gc)])]
                 options.append((turns[down] + 1, [(gr, c), (gr, gc)]))
-                if ties == "ends":
-                    x = _z_turn(self._free, r, c, gr, gc)
-                    if x is not None:
-                        options.append((turns[across] + 2, [(r, x), (gr, x), (gr, gc)]))
-                    y = _z_turn(self._free.T, c, r, gc, gr)
-                    if y is not None:
-                        options.append((turns[down] + 2, [(y, c), (y, gc), (gr, gc)]))
             for cost, corners in options:
-                if len(corners) == 3 or self._clear(r, c, corners):
+                if self._clear(r, c, corners):
                     cheapest.append((cost, len(corners), corners))
+                elif ties == "ends" and len(corners) == 2:
+                    # a Z leaving the same way costs one turn more than the L: it can be
+                    # among the cheapest only when the L is blocked
+                    z = self._z(r, c, gr, gc, across_first=corners[0][0] == r)
+                    if z is not None:
+                        cheapest.append((cost + 1, 3, z))
         if not cheapest:
             return None, False
         least = min(cost for cost, _, _ in cheapest)
@@ -487,6 +493,17 @@ class Walk:
         if len(cheapest) > 1:
             cheapest.sort(key=lambda o: (o[1], self._goal_neighbours(goal, *o[2][-1])))
         return self._along(r, c, cheapest[0][2]), True
+
+    def _z(
+        self, r: int, c: int, gr: int, gc: int, *, across_first: bool
+    ) -> list[tuple[int, int]] | None:
+        """The corners of the free Z from padded ``(r, c)`` to ``(gr, gc)`` that turns last,
+        leaving along the row (``across_first``) or the column; ``None`` when none is free."""
+        if across_first:
+            x = _z_turn(self._free, r, c, gr, gc)
+            return None if x is None else [(r, x), (gr, x), (gr, gc)]
+        y = _z_turn(self._free.T, c, r, gc, gr)
+        return None if y is None else [(y, c), (y, gc), (gr, gc)]
 
     def _unlisted(
         self,
@@ -623,15 +640,14 @@ class Walk:
         skipped)."""
         wanted = np.zeros(self._free.size, dtype=bool)
         wanted[goals] = True
-        found = self._layers(wanted, None, 0)
+        found = self._layers(wanted, None, 0, keep=False)
         assert found is not None  # without a box the search reaches a goal or raises
-        layers, depth = found
-        last = layers[-1]
+        (last,), depth = found
         index = int(last[wanted[last]][0])
         path = [index]
         move = 0
         offsets = self.offsets
-        for layer in range(len(layers) - 2, 0, -1):
+        for layer in range(int(depth[index]) - 1, 0, -1):
             for k in (move, 0, 1, 2, 3):
                 if depth[index - offsets[k]] == layer:
                     move = k
@@ -641,12 +657,18 @@ class Walk:
         return np.array(path[::-1], dtype=np.int64)
 
     def _layers(
-        self, wanted: NDArray[np.bool_], box: tuple[int, int, int, int] | None, moves: int
+        self,
+        wanted: NDArray[np.bool_],
+        box: tuple[int, int, int, int] | None,
+        moves: int,
+        *,
+        keep: bool = True,
     ) -> tuple[list[NDArray[np.int64]], NDArray[np.int32]] | None:
         """Breadth-first layers from the position until one holds a wanted cell, and the
         ``depth`` (layer) of every cell reached (negative elsewhere). With a ``box`` ``(row0,
         row1, col0, col1)`` only moves away from the position inside it are taken, and
-        ``None`` is returned when no wanted cell is reached in ``moves`` of them.
+        ``None`` is returned when no wanted cell is reached in ``moves`` of them. Without
+        ``keep`` only the last layer is returned (the depths say the rest).
 
         Raises
         ------
@@ -657,17 +679,20 @@ class Walk:
         depth = np.where(free, np.int32(-1), np.int32(-2))  # -1: free, not reached yet
         depth[self.at] = 0
         offsets = np.array(self.offsets, dtype=np.int64)
-        layers = [np.array([self.at], dtype=np.int64)]
+        last = np.array([self.at], dtype=np.int64)
+        layers = [last]
+        layer = 0  # of last
         r, c = divmod(self.at, self.width)
         counts = np.arange(4, dtype=np.int32)
-        while not wanted[layers[-1]].any():
-            if box is not None and len(layers) > moves:
+        while not wanted[last].any():
+            layer += 1
+            if box is not None and layer > moves:
                 return None
-            near = (layers[-1][:, None] + offsets[None, :]).ravel()
+            near = (last[:, None] + offsets[None, :]).ravel()
             near = near[depth[near] == -1]
             if box is not None:
                 rows, cols = np.divmod(near, self.width)
-                away = np.abs(rows - r) + np.abs(cols - c) == len(layers)
+                away = np.abs(rows - r) + np.abs(cols - c) == layer
                 inside = (rows >= box[0]) & (rows <= box[1]) & (cols >= box[2]) & (cols <= box[3])
                 near = near[away & inside]
             if len(counts) < len(near):
@@ -683,9 +708,11 @@ class Walk:
                 raise InputError(
                     f"no free path from cell {self.position}: the free cells are not connected"
                 )
-            depth[near] = len(layers)
-            layers.append(near)
-        return layers, depth
+            depth[near] = layer
+            last = near
+            if keep:
+                layers.append(near)
+        return (layers if keep else [last]), depth
 
     def _search(
         self, goal: Callable[[int], bool], estimate: Estimate, *, budget: int
