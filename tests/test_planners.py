@@ -1,4 +1,6 @@
 import hashlib
+import importlib
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -12,8 +14,18 @@ from robosurvey.coverage.planners.floodfill import peel, spiral
 from robosurvey.coverage.planners.improve import THOROUGH_BEAM
 from robosurvey.coverage.planners.lawnmower import boustrophedon, decompose, sweep_runs, sweeps
 from robosurvey.coverage.planners.registry import MAX_BEAM
-from robosurvey.coverage.planners.walks import MOVES, STEER, Walk, _to_box, components, ring_depth
+from robosurvey.coverage.planners.walks import (
+    MOVES,
+    STEER,
+    Walk,
+    _to_box,
+    _z_turn,
+    components,
+    ring_depth,
+)
 from robosurvey.errors import InputError, UnknownNameError
+
+FLOODFILL = importlib.import_module("robosurvey.coverage.planners.floodfill")
 
 OBJECTS = [
     Target(dx=0, dy=0),
@@ -343,3 +355,194 @@ def test_floodfill_on_open_rectangles_is_unchanged_bit_for_bit(rows, cols, start
         "floodfill", Grid(rows=rows, cols=cols, cell_size=1.0), Target(dx=0.5, dy=0.5), start=start
     )
     assert hashlib.sha256(cells.tobytes()).hexdigest()[:16] == FLOODFILL_OPEN[rows, cols, start]
+
+
+# --- flood fill on masks, fast (issue 10's 1000 x 1000 target) --------------------------
+
+
+def pond_field(side, ponds, seed):
+    """A side x side field with round ponds and a prior rising across it (the largest
+    4-connected part of the free cells), like the benchmark's field, small."""
+    rng = np.random.default_rng(seed)
+    r, c = np.mgrid[0:side, 0:side]
+    free = np.ones((side, side), dtype=bool)
+    for _ in range(ponds):
+        cy, cx = rng.integers(side, size=2)
+        free &= (r - cy) ** 2 + (c - cx) ** 2 > rng.integers(1, max(2, side // 6)) ** 2
+    kept = np.zeros_like(free)
+    for row, a, b in components(free)[0]:
+        kept[row, a : b + 1] = True
+    return Grid(rows=side, cols=side, cell_size=1.0, free=kept, prior=1.0 + c / side)
+
+
+@st.composite
+def pond_fields(draw):
+    """A field with ponds and a free start cell in it."""
+    grid = pond_field(draw(st.integers(6, 36)), draw(st.integers(0, 8)), draw(st.integers(0, 999)))
+    cells = np.argwhere(grid.free_mask())
+    return grid, tuple(int(v) for v in cells[draw(st.integers(0, len(cells) - 1))])
+
+
+# sha256 of the int64 path bytes of the lawn mower and the probabilistic planner (budget 0)
+# on pond fields, from the code before the fast transfers (commit fe5dddd): a transfer of
+# straight legs is taken only when it is the searches' own, so these stay bit for bit
+OTHERS_ON_PONDS = {
+    (24, 4, 1, "lawnmower"): "c05c2cfc17f3754e",
+    (24, 4, 1, "probabilistic"): "c63d8fcd08b9c3ca",
+    (40, 6, 2, "lawnmower"): "e42ec5539ede1e67",
+    (40, 6, 2, "probabilistic"): "408b49194f52369d",
+    (61, 9, 3, "lawnmower"): "be6c6fd38401a0bf",
+    (61, 9, 3, "probabilistic"): "eb9fb9fc5ffd10d1",
+}
+
+
+@pytest.mark.parametrize(("side", "ponds", "seed", "name"), list(OTHERS_ON_PONDS))
+def test_the_other_planners_on_pond_fields_are_unchanged_bit_for_bit(side, ponds, seed, name):
+    cells = plan(name, pond_field(side, ponds, seed), Target(dx=0.5, dy=0.5), budget=0)
+    digest = hashlib.sha256(cells.tobytes()).hexdigest()[:16]
+    assert digest == OTHERS_ON_PONDS[side, ponds, seed, name]
+
+
+@settings(max_examples=60, deadline=None)
+@given(case=pond_fields())
+def test_floodfill_covers_pond_fields_from_any_start(case):
+    grid, start = case
+    cells = plan("floodfill", grid, Target(dx=0.5, dy=0.25), start=start)
+    check_cells(cells, grid, start=start)  # starts there, 4-neighbour moves, never blocked
+    seen = np.zeros(grid.shape, dtype=bool)
+    seen[cells[:, 0], cells[:, 1]] = True
+    np.testing.assert_array_equal(seen, grid.free_mask())
+
+
+@settings(max_examples=60, deadline=None)
+@given(case=pond_fields())
+def test_the_forced_runs_walk_what_the_rule_walks_cell_by_cell(case):
+    grid, start = case
+    free = grid.free_mask()
+    depth = ring_depth(free)
+
+    def peeled():
+        walk = Walk(free, start)
+        walk.heading = (0, 1)
+        peel(walk, depth, ties="ends")
+        return walk.cells()
+
+    fast = peeled()
+    with mock.patch.object(FLOODFILL, "_forced_run", return_value=([], 0)):
+        slow = peeled()
+    np.testing.assert_array_equal(fast, slow)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    case=connected_masks(max_side=11),
+    heading=st.sampled_from([None, 0, 1, 2, 3]),
+    picks=st.lists(st.integers(0, 10**6), min_size=1, max_size=STEER),
+)
+def test_a_transfer_of_straight_legs_is_the_searches_own_path(case, heading, picks):
+    free, start = case
+    cells = [tuple(int(v) for v in c) for c in np.argwhere(free)]
+    goals = {cells[p % len(cells)] for p in picks} - {start}
+    if not goals:
+        return
+
+    def transferred(direct):
+        walk = Walk(free, start)
+        walk.heading = None if heading is None else MOVES[heading]
+        indices = np.array(sorted(walk.index(g) for g in goals))
+        with mock.patch.object(Walk, "_direct", direct):
+            walk.transfer(set(indices.tolist()).__contains__, lambda: indices)
+        return walk.cells()
+
+    np.testing.assert_array_equal(
+        transferred(Walk._direct), transferred(lambda self, goal, goals, ties: None)
+    )
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    case=connected_masks(max_side=11),
+    heading=st.sampled_from([None, 0, 1, 2, 3]),
+    picks=st.lists(st.integers(0, 10**6), min_size=1, max_size=STEER),
+)
+def test_flood_fill_transfers_are_shortest_and_cheapest_to_the_goals_they_reach(
+    case, heading, picks
+):
+    free, start = case
+    cells = [tuple(int(v) for v in c) for c in np.argwhere(free)]
+    goals = {cells[p % len(cells)] for p in picks} - {start}
+    if not goals:
+        return
+    reference = fewest_turns_reference(free, start, heading, goals)
+    walk = Walk(free, start)
+    walk.heading = None if heading is None else MOVES[heading]
+    at = walk.at
+    indices = np.array(sorted(walk.index(g) for g in goals))
+    wanted = set(indices.tolist())
+    manhattan = {g: abs(g[0] - start[0]) + abs(g[1] - start[1]) for g in goals}
+    direct = walk._direct(wanted.__contains__, lambda: indices, "ends")
+    if direct is not None:
+        end = walk.cell(int(direct[-1]))
+        assert end in goals
+        steps, _ = path_cost(walk, at, heading, direct.tolist())
+        assert steps == manhattan[end]  # straight legs: a shortest path to its goal
+        if steps == min(manhattan.values()):  # a nearest goal: the cheapest transfer
+            assert path_cost(walk, at, heading, direct.tolist()) == reference
+    # the breadth-first trace: a shortest path to a nearest goal
+    traced = walk._traced(indices).tolist()
+    assert walk.cell(traced[-1]) in goals
+    assert path_cost(walk, at, heading, traced)[0] == reference[0]
+    # the transfer itself: a valid path to a goal, no shorter than the shortest
+    walk.transfer(wanted.__contains__, lambda: indices, ties="ends")
+    walked = [walk.index(tuple(c)) for c in walk.cells()[1:].tolist()]
+    assert walk.cell(walked[-1]) in goals
+    assert path_cost(walk, at, heading, walked)[0] >= reference[0]
+
+
+def test_a_z_turns_as_late_as_the_free_cells_allow():
+    free = np.ones((5, 7), dtype=bool)
+    free[1:4, 5] = False  # a wall in column 5: the Z from (0, 0) to (4, 6) turns before it
+    assert _z_turn(free, 0, 0, 4, 6) == 4
+    free[1:4, 1:5] = False  # and now only the column right of the start is clear
+    assert _z_turn(free, 0, 0, 4, 6) is None  # column 0 or 6 would be an L, not a Z
+    free[1:4, 2] = True
+    assert _z_turn(free, 0, 0, 4, 6) == 2
+    assert _z_turn(free, 4, 6, 0, 0) == 2  # the same Z walked back
+
+
+def test_a_transfer_of_straight_legs_is_taken_only_when_nothing_else_costs_as_little():
+    # from (0, 0) heading east to (3, 3) with (0, 3) blocked: the L down first costs two
+    # turns (one onto its first move), as much as a Z that leaves straight ahead: the
+    # searches' tie rules decide ("search"), or the fewer legs ("ends")
+    free = np.ones((4, 5), dtype=bool)
+    free[0, 3] = False
+    walk = Walk(free, (0, 0))
+    walk.heading = (0, 1)
+    goal = walk.index((3, 3))
+    assert walk._direct(goal.__eq__, lambda: np.array([goal]), "search") is None
+    ends = walk._direct(goal.__eq__, lambda: np.array([goal]), "ends")
+    assert [walk.cell(i) for i in ends.tolist()] == [
+        (1, 0),
+        (2, 0),
+        (3, 0),
+        (3, 1),
+        (3, 2),
+        (3, 3),
+    ]
+    # from (4, 4) heading east, goals (6, 6) and (2, 2) four moves away: every L and Z to
+    # (6, 6) is blocked but a staircase east, south, east, south (3 turns) is free; to
+    # (2, 2) only the Z west first (a reversal and two turns: 4) is free. The cheapest is
+    # the staircase, which is not listed, so the searches must decide
+    free = np.ones((9, 9), dtype=bool)
+    for cell in [(4, 6), (6, 4), (6, 5), (5, 4), (3, 2), (2, 4)]:
+        free[cell] = False
+    walk = Walk(free, (4, 4))
+    walk.heading = (0, 1)
+    goals = np.array(sorted([walk.index((6, 6)), walk.index((2, 2))]))
+    wanted = set(goals.tolist())
+    assert walk._direct(wanted.__contains__, lambda: goals, "ends") is None
+    assert fewest_turns_reference(free, (4, 4), 0, {(6, 6), (2, 2)}) == (4, 3)
+    at = walk.at
+    walk.transfer(wanted.__contains__, lambda: goals, ties="ends")
+    walked = [walk.index(tuple(c)) for c in walk.cells()[1:].tolist()]
+    assert path_cost(walk, at, 0, walked) == (4, 3)

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from robosurvey.coverage.planners.registry import PlanRequest, register
 from robosurvey.coverage.planners.starts import best_of_starts, corner_flip, strip_frame
-from robosurvey.coverage.planners.walks import MOVES, NO_HEADING, Walk, ring_depth
+from robosurvey.coverage.planners.walks import MOVES, NO_HEADING, Ties, Walk, ring_depth
 
 __all__ = ["floodfill", "peel", "spiral"]
 
@@ -54,24 +54,32 @@ def spiral(rows: int, cols: int) -> NDArray[np.int64]:
 
 
 def peel(
-    walk: Walk, depth: NDArray[np.integer[Any]], rings: range | None = None, *, sense: int = 0
+    walk: Walk,
+    depth: NDArray[np.integer[Any]],
+    rings: range | None = None,
+    *,
+    sense: int = 0,
+    ties: Ties = "search",
 ) -> None:
     """Visit every free cell of the given rings (default all), ring by ring from the outside,
     each followed like a wall (see the module docstring). ``sense`` +1 (-1) makes the first
-    choice between two turns a left (right) turn, 0 the turn that hugs the outside.
+    choice between two turns a left (right) turn, 0 the turn that hugs the outside. ``ties``
+    is how transfers between pieces of a ring choose among equally short ones (see
+    :meth:`~robosurvey.coverage.planners.walks.Walk.transfer`); the first transfer, from a
+    walk that has not moved yet, always leaves them to the searches.
 
     The wall following runs on the walk's indices (one addition a move, see
     :class:`~robosurvey.coverage.planners.walks.Walk`), the ring of every index read from one
     padded copy of ``depth``. Most cells of a ring have exactly two 4-neighbours on it (a
     ring is a thin loop); where the walk arrives at one of them from the other, the rule has
     one choice, and :func:`_forced_run` follows it in a tight loop to the first cell where
-    the rule has to look around again. Transfers between pieces of a ring break ties their
-    own way (``ties="ends"``, see :meth:`~robosurvey.coverage.planners.walks.Walk.transfer`),
-    except the one from the start to the first ring, which stays the searches' choice."""
-    _peel(walk, walk.padded(depth, fill=-1), rings, sense)
+    the rule has to look around again."""
+    _peel(walk, walk.padded(depth, fill=-1), rings, sense, ties)
 
 
-def _peel(walk: Walk, flat: NDArray[np.int32], rings: range | None, sense: int) -> None:
+def _peel(
+    walk: Walk, flat: NDArray[np.int32], rings: range | None, sense: int, ties: Ties
+) -> None:
     """:func:`peel` on the rings as a flat array by the walk's indices (-1 off the free
     cells), so the caller need not keep the unpadded rings."""
     if rings is None:
@@ -97,7 +105,7 @@ def _peel(walk: Walk, flat: NDArray[np.int32], rings: range | None, sense: int) 
                 walk.transfer(
                     _unvisited_on(labels, walk.seen_at, k),
                     pending.unvisited,
-                    ties="ends" if before else "search",
+                    ties=ties if before else "search",
                 )
                 # at most this many cells of the ring were new (some may have been visited)
                 left -= int(np.count_nonzero(flat[walk.path_indices(before + 1)] == k))
@@ -212,7 +220,7 @@ def _floodfill_from(free: NDArray[np.bool_], start: Cell) -> NDArray[np.int64]:
     walk = Walk(free, start)
     # the first move runs along the strips (the frame's rows) when it can
     walk.heading = (0, 1) if start[1] < cols - 1 - start[1] else (0, -1)
-    _peel(walk, walk.padded(ring_depth(free), fill=-1), None, 0)
+    _peel(walk, walk.padded(ring_depth(free), fill=-1), None, 0, "ends")
     return walk.cells()
 
 
