@@ -9,6 +9,15 @@ ring_depth` (ring 0 is every free cell next to a blocked cell or the grid's edge
 border of what remains, ...), and each ring is followed like a wall: straight on while the
 next cell is an unvisited cell of the ring, else the unvisited ring cell that hugs the outside
 most, else a shortest transfer to the nearest unvisited cell of the ring, then of the next.
+
+Every ring of the whole field is walked before the next (peeling region by region was
+measured 7-38 % worse in expected detection time). On a field with many ponds each ring
+breaks into a loop around every pond and the transfers between them cut the deeper rings, so
+transfers are most of the work: they are made of straight legs where that is provably
+cheapest, and flood fill breaks ties between equally cheap ones by its own rule (``ties=
+"ends"`` of :meth:`~robosurvey.coverage.planners.walks.Walk.transfer`), which makes its paths
+on masks differ from those of the searches alone (``docs/surveying.md`` gives the expected
+detection times before and after). Open rectangles keep their paths from every start.
 """
 
 from __future__ import annotations
