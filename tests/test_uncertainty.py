@@ -55,10 +55,10 @@ def test_prefix_sums_equal_the_recursion():
     ref = _recursion(poses, dl, dr, SPEC.wheel_separation, SPEC.wheel_noise, P0)
     got = covariance_matrices(covs)
     scale = np.abs(ref).max(axis=(1, 2))[:, None, None]
-    assert np.max(np.abs(got - ref) / scale) < 1e-11
+    assert np.max(np.abs(got - ref) / scale) < 1e-12
     # any source of poses: the standalone form equals the fused one
     alone = pose_covariances(poses, dl, dr, SPEC.wheel_separation, SPEC.wheel_noise, initial=P0)
-    np.testing.assert_allclose(alone, covs, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(alone, covs, rtol=1e-12, atol=1e-18)
 
 
 def test_batch_and_streaming_covariances_agree():
@@ -69,9 +69,9 @@ def test_batch_and_streaming_covariances_agree():
     for k, (a, b) in enumerate(zip(left.tolist(), right.tolist(), strict=True), start=1):
         pose, cov = odo.update(a, b)
         if k % 4999 == 0:
-            np.testing.assert_allclose(cov, covs[k], rtol=1e-9, atol=1e-18)
+            np.testing.assert_allclose(cov, covs[k], rtol=1e-11, atol=1e-18)
     np.testing.assert_allclose(pose, poses[-1], atol=1e-12)
-    np.testing.assert_allclose(cov, covs[-1], rtol=1e-9)
+    np.testing.assert_allclose(cov, covs[-1], rtol=1e-11)
     assert np.all(np.linalg.eigvalsh(covariance_matrices(covs[1:])) > -1e-15)  # semi-definite
 
 

@@ -145,8 +145,9 @@ class Block:
 
     ``lo``, ``hi`` the block's intervals; ``travel_left``, ``travel_right`` each wheel's travel
     [m] (after wheel scrub: the travel a rigid robot would need); ``middle``
-    e^(i (theta(k-1) + dtheta/2)), the heading mid-interval, whatever the method; ``positions``
-    x + iy of the poses lo..hi (``hi - lo + 1``). The arrays are valid during the call only.
+    e^(i (theta(k-1) + dtheta/2)), the heading mid-interval, whatever the method; ``x``, ``y``
+    the positions of the poses lo..hi (``hi - lo + 1`` each, contiguous rows of the poses). The
+    arrays are valid during the call only.
     """
 
     lo: int
@@ -154,7 +155,8 @@ class Block:
     travel_left: Array
     travel_right: Array
     middle: Complexes
-    positions: Complexes
+    x: Array
+    y: Array
 
 
 BlockObserver = Callable[[Block], None]
@@ -354,15 +356,16 @@ def run_blocks(
         np.multiply(direction.real, distance, out=positions[1:].real)
         np.multiply(direction.imag, distance, out=positions[1:].imag)
         np.cumsum(positions, out=positions)
-        columns[0, lo : hi + 1] = positions.real
-        columns[1, lo : hi + 1] = positions.imag
+        x, y = columns[0, lo : hi + 1], columns[1, lo : hi + 1]
+        np.copyto(x, positions.real)
+        np.copyto(y, positions.imag)
         position = complex(positions[-1])
         if observe is not None:
             if isinstance(source, TravelSource):
                 extra = source.observed(lo, hi, method, direction, theta)
             else:
                 extra = source.observed(lo, hi, method, direction)
-            observe(Block(lo, hi, *extra, positions))
+            observe(Block(lo, hi, *extra, x, y))
     return position
 
 

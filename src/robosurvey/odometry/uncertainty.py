@@ -109,116 +109,139 @@ def _compact(matrix: ArrayLike) -> Array:
 
 class _Buffers:
     """The propagator's work arrays for blocks of ``n`` intervals (views of the first ``n``
-    entries of ``full``'s when given), and the views it writes through, made once."""
+    entries of ``full``'s when given), made once: real rows and the three complex running sums,
+    each row padded so that no two rows share their cache sets."""
 
-    _COMPLEX: Final = ("a3", "e", "s1", "iv", "tmp", "rel", "u", "v", "la", "rb", "left", "right")
-    _VIEWS: Final = ("a3_re", "a3_im", "left_re", "right_re", "la_re", "rb_re", "u_im", "v_im")
-    __slots__ = (*_COMPLEX, *_VIEWS, "d", "t")
-    a3: Complexes
+    _REAL: Final = ("mx", "my", "ux", "uy", "vx", "vy", "left", "right", "tx", "ty")
+    __slots__ = (*_REAL, "px", "py", "h", "e", "a")
+    px: Array  # one longer: the positions about the block's first one
+    py: Array
+    mx: Array
+    my: Array
+    ux: Array
+    uy: Array
+    vx: Array
+    vy: Array
+    left: Array
+    right: Array
+    tx: Array
+    ty: Array
+    h: Complexes
     e: Complexes
-    s1: Complexes
-    iv: Complexes
-    tmp: Complexes
-    rel: Complexes  # one longer: the positions, the block's first included
-    u: Complexes
-    v: Complexes
-    la: Complexes
-    rb: Complexes
-    left: Complexes  # the wheel variances in the real parts; the imaginary parts stay 0
-    right: Complexes
-    d: Array
-    t: Array
+    a: Complexes
 
     def __init__(self, n: int, full: _Buffers | None = None):
-        for name in self._COMPLEX:
-            size = n + (name == "rel")
-            whole = None if full is None else getattr(full, name)
-            setattr(self, name, np.zeros(size, np.complex128) if whole is None else whole[:size])
-        self.d = np.empty(n) if full is None else full.d[:n]
-        self.t = np.empty(n) if full is None else full.t[:n]
-        self.a3_re, self.a3_im = self.a3.real, self.a3.imag
-        self.left_re, self.right_re = self.left.real, self.right.real
-        self.la_re, self.rb_re = self.la.real, self.rb.real
-        self.u_im, self.v_im = self.u.imag, self.v.imag
+        if full is None:
+            real = np.empty((len(self._REAL) + 2, n + 1 + _PAD))
+            sums = np.empty((3, n + _PAD), np.complex128)
+            rows: list[Array] = list(real[:, : n + 1])
+            self.px, self.py = rows[0], rows[1]
+            for name, row in zip(self._REAL, rows[2:], strict=True):
+                setattr(self, name, row[:n])
+            self.h, self.e, self.a = sums[:, :n]
+            return
+        self.px, self.py = full.px[: n + 1], full.py[: n + 1]
+        for name in (*self._REAL, "h", "e", "a"):
+            setattr(self, name, getattr(full, name)[:n])
+
+
+_PAD: Final = 24  # doubles added to each work row: rows 8192 apart would share cache sets
 
 
 class _Propagator:
     """Covariances of the poses of each block the integrator shows it, into ``out`` (6, N+1).
 
-    Per interval (complex x + iy, positions about the block's first one): ``iv = i (p(k) +
-    p(k+1)) / b`` (twice the midpoint, turned), ``U = z + iv`` and ``V = z - iv`` (2u and 2v
-    of the module docstring), the wheel variances over 4 ``l = k |d_l| / 4``,
-    ``r = k |d_r| / 4``. The three complex running sums are ``a3 = sum (l + r) + i (l U_x
-    U_y + r V_x V_y)`` (S0 / 4 and S2_xy), ``s1 = sum l U - r V`` (S1 / 2) and ``e = sum l
-    (U_x^2 + i U_y^2) + r (V_x^2 + i V_y^2)`` (S2_xx + i S2_yy), started at the carry.
+    Per interval, in real arrays: the positions ``p`` about the block's first one, ``M = p(k) +
+    p(k+1)`` (twice the midpoint m), ``U = b z + i M`` and ``V = b z - i M`` (2b u and 2b v of
+    the module docstring) and the wheel weights ``l = k |d_l| / (4 b^2)``, ``r = k |d_r| /
+    (4 b^2)``. Three complex running sums, started at the carry, hold the six numbers:
+    ``h = sum r V - l U`` (``T = -S1 / b = 2 h``), ``e = sum l (U_x^2 + i U_y^2) + r (V_x^2 +
+    i V_y^2)`` (``S2_xx + i S2_yy``) and ``a = sum (l + r) + i (l U_x U_y + r V_x V_y)``
+    (``A = S0 / b^2 = 4 a.real``, ``S2_xy = a.imag``). The module docstring's formula with
+    ``w = -i p / b`` is then, at each pose,
+
+    ``tt = A``, ``xt = T_x - A p_y``, ``yt = T_y + A p_x``, ``xx = S2_xx - p_y (T_x + xt)``,
+    ``yy = S2_yy + p_x (T_y + yt)``, ``xy = S2_xy + T_x p_x - p_y yt``.
+
+    The scales (b, 1/4) are chosen so that every constant factor falls on a pass that copies
+    anyway: 29 array passes build the sums, 3 running sums, 17 passes write the six rows.
     """
 
-    __slots__ = ("_full", "_k", "_kt", "_sep", "carry", "out")
+    __slots__ = ("_c", "_full", "_sep", "carry", "out")
 
     def __init__(self, out: Array, separation: float, wheel_noise: float, initial: Array):
         self.out = out
         self._sep = separation
-        self._k = 0.25 * wheel_noise
-        self._kt = 0.5 * separation * self._k
+        self._c = 0.25 * wheel_noise / (separation * separation)
         self._full: _Buffers | None = None
         self.carry = initial  # the compact covariance at the next block's first pose
         out[:, 0] = initial
 
     def __call__(self, block: Block) -> None:
         n = block.hi - block.lo
-        if self._full is None or len(self._full.d) < n:
+        if self._full is None or len(self._full.mx) < n:
             self._full = _Buffers(n)
-        w = self._full if len(self._full.d) == n else _Buffers(n, self._full)
-        b = self._sep
-        inv_b = 1.0 / b
-        z, xy, rel, iv = block.middle, block.positions, w.rel, w.iv
-        np.subtract(xy, xy[0], out=rel)
-        np.add(rel[:-1], rel[1:], out=iv)
-        np.multiply(iv, 1j * inv_b, out=iv)
-        np.add(z, iv, out=w.u)
-        np.subtract(z, iv, out=w.v)
-        np.abs(block.travel_left, out=w.left_re)  # left and right have zero imaginary parts
-        w.left_re *= self._k
-        np.abs(block.travel_right, out=w.right_re)
-        w.right_re *= self._k
-        np.multiply(w.left, w.u, out=w.la)
-        np.multiply(w.right, w.v, out=w.rb)
-        np.subtract(w.la, w.rb, out=w.s1)
-        e_f, tmp = w.e.view(np.float64), w.tmp
-        np.multiply(w.la.view(np.float64), w.u.view(np.float64), out=e_f)
-        np.multiply(w.rb.view(np.float64), w.v.view(np.float64), out=tmp.view(np.float64))
-        np.add(w.e, tmp, out=w.e)
-        np.multiply(w.la_re, w.u_im, out=w.a3_im)
-        np.multiply(w.rb_re, w.v_im, out=tmp.real)
-        np.add(w.a3_im, tmp.real, out=w.a3_im)
-        np.add(w.left_re, w.right_re, out=w.a3_re)
+        w = self._full if len(self._full.mx) == n else _Buffers(n, self._full)
+        px, py, mx, my, ux, uy, vx, vy = w.px, w.py, w.mx, w.my, w.ux, w.uy, w.vx, w.vy
+        left, right, tx, ty, h, e, a = w.left, w.right, w.tx, w.ty, w.h, w.e, w.a
+        x, y, z, b = block.x, block.y, block.middle, self._sep
+        np.subtract(x, x[0], out=px)
+        np.subtract(y, y[0], out=py)
+        np.add(px[:-1], px[1:], out=mx)
+        np.add(py[:-1], py[1:], out=my)
+        np.multiply(z.real, b, out=vx)
+        np.multiply(z.imag, b, out=vy)
+        np.subtract(vx, my, out=ux)  # U = b z + i M, V = b z - i M
+        np.add(vx, my, out=vx)
+        np.add(vy, mx, out=uy)
+        np.subtract(vy, mx, out=vy)
+        np.abs(block.travel_left, out=left)
+        left *= self._c
+        np.abs(block.travel_right, out=right)
+        right *= self._c
+        np.add(left, right, out=a.real)
+        lux, luy, rvx, rvy = left, my, right, mx  # l U and r V, over what is no longer needed
+        np.multiply(left, uy, out=luy)
+        np.multiply(left, ux, out=lux)
+        np.multiply(right, vy, out=rvy)
+        np.multiply(right, vx, out=rvx)
+        np.subtract(rvx, lux, out=h.real)
+        np.subtract(rvy, luy, out=h.imag)
+        np.multiply(lux, uy, out=tx)
+        np.multiply(rvx, vy, out=ty)
+        np.add(tx, ty, out=a.imag)
+        np.multiply(lux, ux, out=ux)
+        np.multiply(rvx, vx, out=vx)
+        np.add(ux, vx, out=e.real)
+        np.multiply(luy, uy, out=uy)
+        np.multiply(rvy, vy, out=vy)
+        np.add(uy, vy, out=e.imag)
         c = self.carry  # the covariance at the block's first pose, as the sums' start values
-        w.a3[0] += complex(0.25 * b * b * c[5], c[1])
-        w.s1[0] += -0.5 * b * complex(c[2], c[4])
-        w.e[0] += complex(c[0], c[3])
-        np.cumsum(w.a3, out=w.a3)
-        np.cumsum(w.s1, out=w.s1)
-        np.cumsum(w.e, out=w.e)
-        # each pose: omega = 2 w = -2 i p / b, G = s1 + S0/4 omega, H = G + s1
-        omega = iv
-        np.multiply(rel[1:], -2j * inv_b, out=omega)
-        g = tmp
-        np.multiply(w.a3_re, omega.real, out=g.real)
-        np.multiply(w.a3_re, omega.imag, out=g.imag)
-        np.add(g, w.s1, out=g)
+        h[0] += complex(0.5 * c[2], 0.5 * c[4])
+        e[0] += complex(c[0], c[3])
+        a[0] += complex(0.25 * c[5], c[1])
+        np.cumsum(h, out=h)
+        np.cumsum(e, out=e)
+        np.cumsum(a, out=a)
         o = self.out[:, block.lo + 1 : block.hi + 1]
-        np.multiply(g.real, -2.0 * inv_b, out=o[2])
-        np.multiply(g.imag, -2.0 * inv_b, out=o[4])
-        np.multiply(w.a3_re, 4.0 * inv_b * inv_b, out=o[5])
-        h = w.la
-        np.add(g, w.s1, out=h)
-        np.multiply(omega.real, h.real, out=o[0])
-        np.add(o[0], w.e.real, out=o[0])
-        np.multiply(omega.imag, h.imag, out=o[3])
-        np.add(o[3], w.e.imag, out=o[3])
-        np.multiply(omega, h, out=w.rb)
-        np.multiply(w.rb.imag, 0.5, out=o[1])
-        np.add(o[1], w.a3_im, out=o[1])
+        qx, qy, tt, xt, yt = px[1:], py[1:], o[5], o[2], o[4]
+        np.multiply(a.real, 4.0, out=tt)
+        np.multiply(h.real, 2.0, out=tx)  # T
+        np.multiply(h.imag, 2.0, out=ty)
+        np.multiply(tt, qy, out=ux)
+        np.subtract(tx, ux, out=xt)
+        np.multiply(tt, qx, out=uy)
+        np.add(ty, uy, out=yt)
+        np.add(tx, xt, out=ux)
+        ux *= qy
+        np.subtract(e.real, ux, out=o[0])
+        np.add(ty, yt, out=uy)
+        uy *= qx
+        np.add(e.imag, uy, out=o[3])
+        np.multiply(tx, qx, out=ux)
+        np.add(a.imag, ux, out=ux)
+        np.multiply(qy, yt, out=uy)
+        np.subtract(ux, uy, out=o[1])
         self.carry = o[:, -1].copy()
 
 
@@ -268,11 +291,12 @@ def pose_covariances(
     _check_noise(wheel_noise)
     out = np.empty((6, n + 1))
     propagate = _Propagator(out, separation, wheel_noise, _initial(initial))
-    positions = p[:, 0] + 1j * p[:, 1]
+    x, y = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
     middle = np.exp(0.5j * (p[:-1, 2] + p[1:, 2]))
     for lo in range(0, n, _BLOCK):
         hi = min(n, lo + _BLOCK)
-        propagate(Block(lo, hi, dl[lo:hi], dr[lo:hi], middle[lo:hi], positions[lo : hi + 1]))
+        rows = slice(lo, hi + 1)
+        propagate(Block(lo, hi, dl[lo:hi], dr[lo:hi], middle[lo:hi], x[rows], y[rows]))
     compact: Array = out.T
     return compact
 
@@ -371,27 +395,24 @@ def _step(
     c: tuple[float, ...], z: complex, rel: complex, d: float, dtheta: float, b: float, k: float
 ) -> tuple[float, ...]:
     """One interval of :class:`_Propagator` in scalars: the compact covariance after it."""
-    iv = rel * 1j / b
-    u, v = z + iv, z - iv
     t = 0.5 * b * dtheta
-    left, right = 0.25 * k * abs(d - t), 0.25 * k * abs(d + t)
-    a3 = complex(0.25 * b * b * c[5], c[1]) + complex(
-        left + right, left * u.real * u.imag + right * v.real * v.imag
-    )
-    s1 = -0.5 * b * complex(c[2], c[4]) + (left * u - right * v)
-    e = complex(c[0], c[3]) + complex(
-        left * u.real**2 + right * v.real**2, left * u.imag**2 + right * v.imag**2
-    )
-    omega = rel * -2j / b
-    g = a3.real * omega + s1
-    h = g + s1
+    weight = 0.25 * k / (b * b)
+    left, right = weight * abs(d - t), weight * abs(d + t)
+    u, v = b * z + 1j * rel, b * z - 1j * rel  # M = p(0) + p(1) = rel about the first pose
+    h = complex(0.5 * c[2], 0.5 * c[4]) + right * v - left * u
+    e_x = c[0] + left * u.real**2 + right * v.real**2
+    e_y = c[3] + left * u.imag**2 + right * v.imag**2
+    e_xy = c[1] + left * u.real * u.imag + right * v.real * v.imag
+    tt = 4.0 * (0.25 * c[5] + left + right)
+    tx, ty, px, py = 2.0 * h.real, 2.0 * h.imag, rel.real, rel.imag
+    xt, yt = tx - tt * py, ty + tt * px
     return (
-        omega.real * h.real + e.real,
-        0.5 * (omega * h).imag + a3.imag,
-        -2.0 * g.real / b,
-        omega.imag * h.imag + e.imag,
-        -2.0 * g.imag / b,
-        4.0 * a3.real / (b * b),
+        e_x - py * (tx + xt),
+        e_xy + tx * px - py * yt,
+        xt,
+        e_y + px * (ty + yt),
+        yt,
+        tt,
     )
 
 
