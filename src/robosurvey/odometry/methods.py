@@ -143,17 +143,20 @@ class Block:
     """One block of intervals as the batch integrator has it, for quantities computed beside
     the poses while they are in cache (the covariance of :mod:`~robosurvey.odometry.uncertainty`).
 
-    ``lo``, ``hi`` the block's intervals; ``travel_left``, ``travel_right`` each wheel's travel
-    [m] (after wheel scrub: the travel a rigid robot would need); ``middle``
-    e^(i (theta(k-1) + dtheta/2)), the heading mid-interval, whatever the method; ``x``, ``y``
-    the positions of the poses lo..hi (``hi - lo + 1`` each, contiguous rows of the poses). The
-    arrays are valid during the call only.
+    ``lo``, ``hi`` the block's intervals; ``wheel_left``, ``wheel_right`` each wheel's
+    increments as the source has them (signed pulse counts, or travel [m] after wheel scrub:
+    the travel a rigid robot would need) and ``per_unit`` the metres per increment of each, so
+    that a wheel's travel is ``wheel * per_unit`` (made by whoever needs it, in the form it
+    needs); ``middle`` e^(i (theta(k-1) + dtheta/2)), the heading mid-interval, whatever the
+    method; ``x``, ``y`` the positions of the poses lo..hi (``hi - lo + 1`` each, contiguous
+    rows of the poses). The arrays are valid during the call only.
     """
 
     lo: int
     hi: int
-    travel_left: Array
-    travel_right: Array
+    wheel_left: NDArray[Any]
+    wheel_right: NDArray[Any]
+    per_unit: tuple[float, float]
     middle: Complexes
     x: Array
     y: Array
@@ -197,7 +200,6 @@ class CountSource:
         self._real = np.empty(size)
         self._ratio = np.empty(size)
         self._skewed = np.empty(size, np.complex128)
-        self._observed = np.empty((2, 0))  # the wheel travels, made when first observed
 
     def fill(self, lo: int, hi: int, method: Method, theta: Array, units: Complexes) -> Array:
         """Write the headings ``theta(lo+1..hi)`` into ``theta[1:]`` and the unit vector of
@@ -251,20 +253,16 @@ class CountSource:
 
     def observed(
         self, lo: int, hi: int, method: Method, units: Complexes
-    ) -> tuple[Array, Array, Complexes]:
-        """The wheel travels and mid-interval headings of the block :meth:`fill` just did."""
+    ) -> tuple[Integers, Integers, tuple[float, float], Complexes]:
+        """The wheel counts, metres per pulse and mid-interval headings of the block
+        :meth:`fill` just did."""
         k = hi - lo
-        if self._observed.shape[1] < k:
-            self._observed = np.empty((2, len(self._distance)))
-        travel_left = np.multiply(self.left[lo:hi], self._per_pulse[0], out=self._observed[0, :k])
-        travel_right = np.multiply(
-            self.right[lo:hi], self._per_pulse[1], out=self._observed[1, :k]
-        )
+        counts = self.left[lo:hi], self.right[lo:hi], self._per_pulse
         if method.weights == _MIDDLE:
-            return travel_left, travel_right, units
+            return (*counts, units)
         q = self._travels[: k + 1] if self.lattice.skew else None
         middle = self._directions(_MIDDLE, self._counts[: k + 1], q, np.empty(k, np.complex128))
-        return travel_left, travel_right, middle
+        return (*counts, middle)
 
 
 class TravelSource:
@@ -313,14 +311,15 @@ class TravelSource:
 
     def observed(
         self, lo: int, hi: int, method: Method, units: Complexes, theta: Array
-    ) -> tuple[Array, Array, Complexes]:
-        """The wheel travels and mid-interval headings of the block :meth:`fill` just did."""
+    ) -> tuple[Array, Array, tuple[float, float], Complexes]:
+        """The wheel travels [m] (so 1 m per unit) and mid-interval headings of the block
+        :meth:`fill` just did."""
         k = hi - lo
         middle: Complexes = units
         if method.weights != _MIDDLE:
             angles = self._direction(_MIDDLE, theta, self._dtheta[:k], k)
             middle = unit_vectors(angles, np.empty(k, np.complex128))
-        return self.left[lo:hi], self.right[lo:hi], middle
+        return self.left[lo:hi], self.right[lo:hi], (1.0, 1.0), middle
 
 
 Source = CountSource | TravelSource
@@ -361,11 +360,13 @@ def run_blocks(
         np.copyto(y, positions.imag)
         position = complex(positions[-1])
         if observe is not None:
+            extra: tuple[NDArray[Any], NDArray[Any], tuple[float, float], Complexes]
             if isinstance(source, TravelSource):
                 extra = source.observed(lo, hi, method, direction, theta)
             else:
                 extra = source.observed(lo, hi, method, direction)
-            observe(Block(lo, hi, *extra, x, y))
+            wheel_left, wheel_right, per_unit, middle = extra
+            observe(Block(lo, hi, wheel_left, wheel_right, per_unit, middle, x, y))
     return position
 
 

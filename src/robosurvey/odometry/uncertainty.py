@@ -195,10 +195,10 @@ class _Propagator:
         np.add(vx, my, out=vx)
         np.add(vy, mx, out=uy)
         np.subtract(vy, mx, out=vy)
-        np.abs(block.travel_left, out=left)
-        left *= self._c
-        np.abs(block.travel_right, out=right)
-        right *= self._c
+        np.abs(block.wheel_left, out=left)  # pulses or metres, as the source has them
+        left *= self._c * block.per_unit[0]
+        np.abs(block.wheel_right, out=right)
+        right *= self._c * block.per_unit[1]
         np.add(left, right, out=a.real)
         lux, luy, rvx, rvy = left, my, right, mx  # l U and r V, over what is no longer needed
         np.multiply(left, uy, out=luy)
@@ -296,7 +296,7 @@ def pose_covariances(
     for lo in range(0, n, _BLOCK):
         hi = min(n, lo + _BLOCK)
         rows = slice(lo, hi + 1)
-        propagate(Block(lo, hi, dl[lo:hi], dr[lo:hi], middle[lo:hi], x[rows], y[rows]))
+        propagate(Block(lo, hi, dl[lo:hi], dr[lo:hi], (1.0, 1.0), middle[lo:hi], x[rows], y[rows]))
     compact: Array = out.T
     return compact
 
