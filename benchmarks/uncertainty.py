@@ -1,7 +1,8 @@
 """Odometry with its covariance against the plain batch odometry of the same counts.
 
 Target (issue 11): propagating the pose covariance costs at most 2x the plain batch odometry
-(``integrate_with_covariance`` against ``integrate``, median of 5 runs, 2,000,000 intervals).
+(``integrate_with_covariance`` against ``integrate``: the midpoint method of both, the same
+counts, 10,000,000 intervals, best and median of 5 interleaved runs).
 Both run on one thread: CPU time, steadier than wall time on the shared machine.
 
 Run: ``.venv/bin/python benchmarks/uncertainty.py``
@@ -16,7 +17,7 @@ from robosurvey.odometry.methods import integrate
 from robosurvey.odometry.uncertainty import integrate_with_covariance
 from robosurvey.robot import robot_from_toml
 
-INTERVALS = 2_000_000
+INTERVALS = 10_000_000
 SPEC = robot_from_toml(
     'width = "20cm"\nwheel_diameter = "84mm"\npulses_per_revolution = 2796.8\n'
     'speed = "40rpm"\ninterval = "50ms"\nencoder = "quadrature"\nwheel_noise = "1e-5m"\n'
