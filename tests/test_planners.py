@@ -11,6 +11,7 @@ from robosurvey.coverage.planners import PLANNERS, PlanRequest, plan
 from robosurvey.coverage.planners.floodfill import peel, spiral
 from robosurvey.coverage.planners.improve import THOROUGH_BEAM
 from robosurvey.coverage.planners.lawnmower import boustrophedon, decompose, sweep_runs, sweeps
+from robosurvey.coverage.planners.probabilistic import EVALUATED, strip_layout
 from robosurvey.coverage.planners.registry import MAX_BEAM
 from robosurvey.coverage.planners.walks import MOVES, STEER, Walk, _to_box, components, ring_depth
 from robosurvey.errors import InputError, UnknownNameError
@@ -343,3 +344,30 @@ def test_floodfill_on_open_rectangles_is_unchanged_bit_for_bit(rows, cols, start
         "floodfill", Grid(rows=rows, cols=cols, cell_size=1.0), Target(dx=0.5, dy=0.5), start=start
     )
     assert hashlib.sha256(cells.tobytes()).hexdigest()[:16] == FLOODFILL_OPEN[rows, cols, start]
+
+
+def test_strips_four_apart_first_pay_only_for_objects_that_reach_across_a_cell():
+    # a 1 x 1 object turned by 45 degrees spans 1.41 cells: the second pass of spacing 4 sees
+    # from the side what the first left of the rows beside it; a 0.5 x 0.5 object never does
+    grid = Grid(rows=32, cols=32, cell_size=1.0)
+    free = grid.free_mask()
+    for target, four_lower in ((Target(dx=1, dy=1), True), (Target(dx=0.5, dy=0.5), False)):
+        e = {
+            k: expected_steps(
+                strip_layout(free, (0, 0), parity=1, sense=1, spacing=k), grid, target
+            )
+            for k in (2, 4)
+        }
+        assert (e[4] < 0.98 * e[2]) if four_lower else (e[4] > e[2]), (target, e)
+        assert (
+            expected_steps(plan("probabilistic", grid, target), grid, target)
+            <= min(e.values()) + 1e-9
+        )
+
+
+def test_maps_too_large_to_score_take_the_spacing_that_wins_on_the_proxy():
+    grid = Grid(rows=201, cols=201, cell_size=1.0)  # 40,401 free cells: not scored
+    assert grid.n_free > EVALUATED
+    for target, spacing in ((Target(dx=1, dy=1), 4), (Target(dx=0.5, dy=0.5), 2)):
+        expected = strip_layout(grid.free_mask(), (0, 0), parity=1, sense=1, spacing=spacing)
+        np.testing.assert_array_equal(plan("probabilistic", grid, target), expected)

@@ -16,7 +16,8 @@ order that follows (13 of the 15 optimal walks on 4x5 .. 5x6 have it):
 3. the strips between, by short hops through visited cells (revisits are cheap by then).
 
 The planner builds this layout on any free mask (strips along either side, phase one on
-either parity of rows, the ring in either sense) beside the lawn mower and flood fill paths
+either parity of rows and in one pass of strips two apart or two passes of strips four apart,
+the ring in either sense) beside the lawn mower and flood fill paths
 and the paper-style interleaved layout, keeps the one with the lowest exact expected
 detection time, and improves it (:mod:`robosurvey.coverage.planners.improve`).
 """
@@ -29,6 +30,7 @@ from typing import Final
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.coverage.grid import Grid
 from robosurvey.coverage.planners.floodfill import floodfill, peel
 from robosurvey.coverage.planners.improve import default_effort, improve
 from robosurvey.coverage.planners.lawnmower import (
@@ -43,20 +45,25 @@ from robosurvey.coverage.planners.scoring import expected_time
 from robosurvey.coverage.planners.starts import StripFrame, corner_flip, free_corners, strip_frame
 from robosurvey.coverage.planners.walks import Run, Walk, ring_depth
 
-__all__ = ["layouts", "probabilistic", "strip_layout"]
+__all__ = ["PROXY", "SPACINGS", "layouts", "probabilistic", "strip_layout"]
 
 Cell = tuple[int, int]
 
 
-def _every_second_row(mask: NDArray[np.bool_], parity: int) -> list[list[Run]]:
-    """Boustrophedon cells of the rows ``parity, parity + 2, ...`` of ``mask``, as if those
-    rows were consecutive (runs in rows two apart that overlap continue one cell)."""
-    cells = decompose(mask[parity::2])
-    return [[(parity + 2 * row, a, b) for row, a, b in cell] for cell in cells]
+def _every_kth_row(mask: NDArray[np.bool_], phase: int, spacing: int) -> list[list[Run]]:
+    """Boustrophedon cells of the rows ``phase, phase + spacing, ...`` of ``mask``, as if those
+    rows were consecutive (runs in rows ``spacing`` apart that overlap continue through the
+    column between)."""
+    cells = decompose(mask[phase::spacing])
+    return [[(phase + spacing * row, a, b) for row, a, b in cell] for cell in cells]
+
+
+SPACINGS: Final = (2, 4)
+"""Spacings of the first pass's strips the planner tries (see :func:`strip_layout`)."""
 
 
 def strip_layout(
-    free: NDArray[np.bool_], start: Cell, *, parity: int, sense: int
+    free: NDArray[np.bool_], start: Cell, *, parity: int, sense: int, spacing: int = 2
 ) -> NDArray[np.int64]:
     """The three-phase layout of the module docstring, in the strip frame (strips are rows).
 
@@ -70,13 +77,26 @@ def strip_layout(
         Phase one sweeps the inner runs of the rows of this parity (0 or 1).
     sense
         +1 or -1: the ring is entered turning left or right.
+    spacing
+        2: phase one sweeps every second row in one pass. 4: in two passes, first every
+        fourth row (``parity, parity + 4, ...``), then the rows halfway between (``parity + 2,
+        parity + 6, ...``). The two leave the same rows for phase three, but when an object
+        can reach across a whole cell (a 1 x 1 object turned by 45 degrees spans 1.41 cells)
+        the second pass also sees, from the side, what the first pass left of the rows beside
+        it, so the rows swept last hold almost nothing: for 1 x 1 objects E[T] is 2.2 % lower
+        than at spacing 2 on 32 x 32 and 4.5 % on 64 x 64; for 0.5 x 0.5 and 0.9 x 0.4 objects,
+        which never span a cell, it is 1.3-2.6 % higher (strips four apart cost more
+        transfers for nothing).
     """
     depth = ring_depth(free)
     walk = Walk(free, start)
-    sweep_runs(walk, _every_second_row(depth >= 1, parity))
+    inner = depth >= 1
+    sweep_runs(walk, _every_kth_row(inner, parity, spacing))
+    for phase in range(parity + 2, parity + spacing, 2):  # the later passes of spacing 4
+        sweep_runs(walk, _every_kth_row(inner & ~walk.visited, phase, spacing))
     peel(walk, depth, range(1), sense=sense)
     rest = free & ~walk.visited
-    sweep_runs(walk, _every_second_row(rest, 0) + _every_second_row(rest, 1))
+    sweep_runs(walk, _every_kth_row(rest, 0, 2) + _every_kth_row(rest, 1, 2))
     if walk.remaining:  # cells of the inner space off the strips (masks): peel the rest
         peel(walk, np.where(walk.visited, -1, depth))
     return walk.cells()
@@ -127,9 +147,16 @@ def layouts(request: PlanRequest, start: Cell) -> list[NDArray[np.int64]]:
     for rows_first in (grid.cols >= grid.rows, grid.cols < grid.rows):
         frame = strip_frame(grid, rows_first)
         s = frame.to(start)
-        for parity in (1, 0):
-            for sense in (1, -1):
-                out.append(frame.back(strip_layout(frame.free, s, parity=parity, sense=sense)))
+        for spacing in SPACINGS:
+            for parity in (1, 0):
+                for sense in (1, -1):
+                    out.append(
+                        frame.back(
+                            strip_layout(
+                                frame.free, s, parity=parity, sense=sense, spacing=spacing
+                            )
+                        )
+                    )
         if grid.is_open:
             out += _corner_interleaved(frame, s)
     out += [lawnmower(fixed), sweeps(fixed, along="short"), floodfill(fixed)]
@@ -149,18 +176,34 @@ EVALUATED: Final = 40_000
 on larger maps it builds the layout that wins on every measured grid (see :func:`_by_rule`)."""
 
 
+PROXY: Final = 64
+"""Side of the open square on which the rule for maps too large to score picks the spacing."""
+
+
 def _by_rule(request: PlanRequest) -> NDArray[np.int64]:
     """The layout that wins the exact comparison on the grids measured (open rectangles 32 x 32
     to 64 x 64, objects 0.25 x 0.25 to 1 x 1, ``benchmarks/planners.py``): strips along the
-    longer side, phase one on the odd rows (the first inner row next to the border); the lawn
-    mower for a point object, for which every order that enters each cell once ties.
-    ``start="auto"`` starts in the first free corner."""
+    longer side, phase one on the odd rows (the first inner row next to the border), at the
+    spacing (:data:`SPACINGS`) with the lower exact E[T] on an open :data:`PROXY` x
+    :data:`PROXY` grid for the same object, sensor range, cell size and robot (two scores of
+    4096 cells, a few hundredths of a second); the lawn mower for a point object, for which
+    every order that enters each cell once ties. ``start="auto"`` starts in the first free
+    corner."""
     grid = request.grid
     start = free_corners(grid)[0] if request.start == "auto" else request.start
     if request.target.is_point:
         return lawnmower(replace(request, start=start))
+    proxy = replace(request, grid=Grid(rows=PROXY, cols=PROXY, cell_size=grid.cell_size))
+    square = np.ones((PROXY, PROXY), dtype=bool)
+    spacing = min(
+        SPACINGS,
+        key=lambda k: expected_time(
+            strip_layout(square, (0, 0), parity=1, sense=1, spacing=k), proxy
+        ),
+    )
     frame = strip_frame(grid, grid.cols >= grid.rows)
-    return frame.back(strip_layout(frame.free, frame.to(start), parity=1, sense=1))
+    cells = strip_layout(frame.free, frame.to(start), parity=1, sense=1, spacing=spacing)
+    return frame.back(cells)
 
 
 @register("probabilistic")
