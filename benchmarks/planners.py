@@ -38,6 +38,7 @@ from robosurvey.coverage.grid import Grid, world_from_cells
 from robosurvey.coverage.grid import Target as ObjectSize
 from robosurvey.coverage.planners import PLANNERS, plan, plan_turns
 from robosurvey.coverage.planners.improve import THOROUGH_BEAM
+from robosurvey.coverage.planners.probabilistic import strip_layout
 from robosurvey.coverage.planners.walks import components
 from robosurvey.io.paths import path_to_csv
 
@@ -108,6 +109,45 @@ def quality_rows() -> list[Row]:
                 reference="planner of 41bc3ef",
                 references=(before,),
                 targets=(Target(on="ratio", at_most=0.97 if big else 1.0),),
+            )
+        )
+    return out
+
+
+def spacing_rows() -> list[Row]:
+    """E[T] of the layout with strips four apart first against strips two apart, and the
+    planner's time on 64 x 64 (both spacings and every other candidate scored)."""
+    out = []
+    for side in (32, 64):
+        grid = Grid(rows=side, cols=side, cell_size=1.0)
+        for dx, dy in ((0.5, 0.5), (0.9, 0.4), (1.0, 1.0)):
+            target = ObjectSize(dx=dx, dy=dy)
+            e = {
+                k: expected_steps(
+                    strip_layout(grid.free_mask(), (0, 0), parity=1, sense=1, spacing=k),
+                    grid,
+                    target,
+                )
+                for k in (2, 4)
+            }
+            out.append(
+                Row(
+                    name=f"E[T] strips four apart first, {side}x{side}, object {dx:g}x{dy:g}",
+                    unit="steps",
+                    figures=(e[4],),
+                    reference="strips two apart first",
+                    references=(e[2],),
+                )
+            )
+    grid = Grid(rows=64, cols=64, cell_size=1.0)
+    for dx, dy in ((0.5, 0.5), (1.0, 1.0)):
+        target = ObjectSize(dx=dx, dy=dy)
+        out.append(
+            timed(
+                f"plan probabilistic 64x64, object {dx:g}x{dy:g}",
+                lambda target=target: plan("probabilistic", grid, target),
+                "plan lawnmower 64x64",
+                lambda target=target: plan("lawnmower", grid, target),
             )
         )
     return out
@@ -224,7 +264,7 @@ def speed_rows() -> list[Row]:
 
 
 def rows() -> list[Row]:
-    return speed_rows() + quality_rows()
+    return speed_rows() + quality_rows() + spacing_rows()
 
 
 if __name__ == "__main__":
