@@ -4,7 +4,7 @@ from unittest import mock
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from robosurvey.coverage.exact import detection_probabilities
@@ -248,6 +248,19 @@ def test_the_beam_option_is_checked_and_widens_the_search():
     assert steps[0] > steps[1] > steps[2]  # measured: 4.245, 4.133, 3.975
 
 
+@st.composite
+def transfer_cases(draw):
+    """A connected mask, a start cell in it, the heading before a transfer (a MOVES index or
+    None) and the transfer's goals (free cells other than the start)."""
+    free, start = draw(connected_masks(max_side=11))
+    heading = draw(st.sampled_from([None, 0, 1, 2, 3]))
+    picks = draw(st.lists(st.integers(0, 10**6), min_size=1, max_size=STEER))
+    cells = [tuple(int(v) for v in c) for c in np.argwhere(free)]
+    goals = {cells[p % len(cells)] for p in picks} - {start}
+    assume(goals)
+    return free, start, heading, goals
+
+
 def fewest_turns_reference(free, start, heading, goals):
     """(steps, turns) of the best path to the nearest goal: plain Dijkstra on (cell, heading)
     with the cost (steps, turns), a reversal two turns; heading None before any move."""
@@ -276,6 +289,16 @@ def fewest_turns_reference(free, start, heading, goals):
     raise AssertionError("no goal reachable")
 
 
+def ready_to_transfer(case):
+    """For a transfer case: the reference (steps, turns), a walk at its start with its
+    heading, and the goals' indices (sorted)."""
+    free, start, heading, goals = case
+    walk = Walk(free, start)
+    walk.heading = None if heading is None else MOVES[heading]
+    indices = np.array(sorted(walk.index(g) for g in goals))
+    return fewest_turns_reference(free, start, heading, goals), walk, indices
+
+
 def path_cost(walk, start_index, heading, indices):
     """(steps, turns) of a path of walk indices from start_index, checking its moves."""
     turns, came = 0, heading
@@ -288,22 +311,11 @@ def path_cost(walk, start_index, heading, indices):
 
 
 @settings(max_examples=150, deadline=None)
-@given(
-    case=connected_masks(max_side=11),
-    heading=st.sampled_from([None, 0, 1, 2, 3]),
-    picks=st.lists(st.integers(0, 10**6), min_size=1, max_size=STEER),
-)
-def test_every_transfer_search_finds_a_shortest_path_with_the_fewest_turns(case, heading, picks):
-    free, start = case
-    cells = [tuple(int(v) for v in c) for c in np.argwhere(free)]
-    goals = {cells[p % len(cells)] for p in picks} - {start}
-    if not goals:
-        return
-    reference = fewest_turns_reference(free, start, heading, goals)
-    walk = Walk(free, start)
-    walk.heading = None if heading is None else MOVES[heading]
+@given(case=transfer_cases())
+def test_every_transfer_search_finds_a_shortest_path_with_the_fewest_turns(case):
+    _, _, heading, goals = case
+    reference, walk, indices = ready_to_transfer(case)
     at = walk.at
-    indices = np.array(sorted(walk.index(g) for g in goals))
     # the dynamic program alone, the exact A* alone, and the transfer that chains them
     found = walk._fewest_turns(indices).tolist()
     assert walk.cell(found[-1]) in goals
@@ -435,17 +447,9 @@ def test_the_forced_runs_walk_what_the_rule_walks_cell_by_cell(case):
 
 
 @settings(max_examples=150, deadline=None)
-@given(
-    case=connected_masks(max_side=11),
-    heading=st.sampled_from([None, 0, 1, 2, 3]),
-    picks=st.lists(st.integers(0, 10**6), min_size=1, max_size=STEER),
-)
-def test_a_transfer_of_straight_legs_is_the_searches_own_path(case, heading, picks):
-    free, start = case
-    cells = [tuple(int(v) for v in c) for c in np.argwhere(free)]
-    goals = {cells[p % len(cells)] for p in picks} - {start}
-    if not goals:
-        return
+@given(case=transfer_cases())
+def test_a_transfer_of_straight_legs_is_the_searches_own_path(case):
+    free, start, heading, goals = case
 
     def transferred(direct):
         walk = Walk(free, start)
@@ -461,24 +465,11 @@ def test_a_transfer_of_straight_legs_is_the_searches_own_path(case, heading, pic
 
 
 @settings(max_examples=200, deadline=None)
-@given(
-    case=connected_masks(max_side=11),
-    heading=st.sampled_from([None, 0, 1, 2, 3]),
-    picks=st.lists(st.integers(0, 10**6), min_size=1, max_size=STEER),
-)
-def test_flood_fill_transfers_are_shortest_and_cheapest_to_the_goals_they_reach(
-    case, heading, picks
-):
-    free, start = case
-    cells = [tuple(int(v) for v in c) for c in np.argwhere(free)]
-    goals = {cells[p % len(cells)] for p in picks} - {start}
-    if not goals:
-        return
-    reference = fewest_turns_reference(free, start, heading, goals)
-    walk = Walk(free, start)
-    walk.heading = None if heading is None else MOVES[heading]
+@given(case=transfer_cases())
+def test_flood_fill_transfers_are_shortest_and_cheapest_to_the_goals_they_reach(case):
+    _, start, heading, goals = case
+    reference, walk, indices = ready_to_transfer(case)
     at = walk.at
-    indices = np.array(sorted(walk.index(g) for g in goals))
     wanted = set(indices.tolist())
     manhattan = {g: abs(g[0] - start[0]) + abs(g[1] - start[1]) for g in goals}
     direct = walk._direct(wanted.__contains__, lambda: indices, "ends")
