@@ -466,29 +466,25 @@ def test_a_transfer_of_straight_legs_is_the_searches_own_path(case):
 
 @settings(max_examples=200, deadline=None)
 @given(case=transfer_cases())
-def test_flood_fill_transfers_are_shortest_and_cheapest_to_the_goals_they_reach(case):
-    _, start, heading, goals = case
+def test_flood_fill_transfers_are_shortest_paths_to_a_nearest_goal(case):
+    _, _, heading, goals = case
     reference, walk, indices = ready_to_transfer(case)
     at = walk.at
     wanted = set(indices.tolist())
-    manhattan = {g: abs(g[0] - start[0]) + abs(g[1] - start[1]) for g in goals}
+    # straight legs, when taken: the cheapest transfer (steps, then turns)
     direct = walk._direct(wanted.__contains__, lambda: indices, "ends")
     if direct is not None:
-        end = walk.cell(int(direct[-1]))
-        assert end in goals
-        steps, _ = path_cost(walk, at, heading, direct.tolist())
-        assert steps == manhattan[end]  # straight legs: a shortest path to its goal
-        if steps == min(manhattan.values()):  # a nearest goal: the cheapest transfer
-            assert path_cost(walk, at, heading, direct.tolist()) == reference
+        assert walk.cell(int(direct[-1])) in goals
+        assert path_cost(walk, at, heading, direct.tolist()) == reference
     # the breadth-first trace: a shortest path to a nearest goal
     traced = walk._traced(indices).tolist()
     assert walk.cell(traced[-1]) in goals
     assert path_cost(walk, at, heading, traced)[0] == reference[0]
-    # the transfer itself: a valid path to a goal, no shorter than the shortest
+    # the transfer itself, whichever way it goes
     walk.transfer(wanted.__contains__, lambda: indices, ties="ends")
     walked = [walk.index(tuple(c)) for c in walk.cells()[1:].tolist()]
     assert walk.cell(walked[-1]) in goals
-    assert path_cost(walk, at, heading, walked)[0] >= reference[0]
+    assert path_cost(walk, at, heading, walked)[0] == reference[0]
 
 
 def test_a_z_turns_as_late_as_the_free_cells_allow():

@@ -363,6 +363,10 @@ class Walk:
         3. a dynamic program over the exact distance to the nearest goal
            (:meth:`_fewest_turns`), one numpy pass per step of the path: when obstacles, or
            ties between many shortest paths, make A* expand too much.
+
+        With ``ties="ends"`` the second and third become one breadth-first search traced
+        back (:meth:`_traced`): a shortest path to a nearest goal with few turns, not always
+        the fewest. Every transfer is a shortest path to a nearest goal.
         """
         if goal(self.at):
             return self.at
@@ -419,11 +423,7 @@ class Walk:
         ``ties="ends"`` (a planner's own rule for equally cheap transfers): of the cheapest
         listed paths, those with fewer legs first, then the one to the goal with the fewest
         goals among its 4 neighbours (the end of a chain of goals, so a walk along them
-        leaves no tail behind), then the first listed; a Z turns as late as it can. When no
-        listed path reaches a nearest goal (an obstacle between), the next goals by
-        Manhattan distance are tried, up to :data:`STEER` distances in all, and the first
-        distance with a listed path gives the transfer: a shortest path to that goal, though
-        a goal behind the obstacle may be nearer by a detour.
+        leaves no tail behind), then the first listed; a Z turns as late as it can.
 
         Goals up to :data:`NEAR` moves away (the hop past a visited cell, most transfers of
         ring peeling) are found from the cells around the position with ``goal``, without
@@ -440,28 +440,23 @@ class Walk:
                 if self._inside(r + dr, c + dc) and goal((r + dr) * width + c + dc)
             ]
             if near:
-                return self._cheapest_legs(goal, near, ties)[0]
+                return self._cheapest_legs(goal, near, ties)
         every = goals()
         if len(every) == 0:
             return None
         rows, cols = np.divmod(every, width)
         manhattan = np.abs(rows - r) + np.abs(cols - c)
-        few = min(STEER, len(every)) - 1
-        for distance in np.unique(np.partition(manhattan, few)[: few + 1]).tolist():
-            nearest = np.flatnonzero(manhattan == distance)
-            if len(nearest) > STEER:
-                return None  # many goals tie: leave it to the searches
-            near = list(zip(rows[nearest].tolist(), cols[nearest].tolist(), strict=True))
-            found, listed = self._cheapest_legs(goal, near, ties)
-            if listed or ties == "search":
-                return found
-        return None
+        nearest = np.flatnonzero(manhattan == manhattan.min())
+        if len(nearest) > STEER:
+            return None  # many goals tie: leave it to the searches
+        near = list(zip(rows[nearest].tolist(), cols[nearest].tolist(), strict=True))
+        return self._cheapest_legs(goal, near, ties)
 
     def _cheapest_legs(
         self, goal: Callable[[int], bool], near: list[tuple[int, int]], ties: Ties
-    ) -> tuple[NDArray[np.int64] | None, bool]:
+    ) -> NDArray[np.int64] | None:
         """The cheapest listed path of :meth:`_direct` to padded goals ``near``, all at one
-        Manhattan distance, or ``None`` (see there); and whether any path was listed."""
+        Manhattan distance, or ``None`` (see there)."""
         r, c = divmod(self.at, self.width)
         turns = _TURNS[self.heading_index]
         cheapest: list[tuple[int, int, list[tuple[int, int]]]] = []  # (cost, legs, corners)
@@ -485,14 +480,14 @@ class Walk:
                     if z is not None:
                         cheapest.append((cost + 1, 3, z))
         if not cheapest:
-            return None, False
+            return None
         least = min(cost for cost, _, _ in cheapest)
         cheapest = [option for option in cheapest if option[0] == least]
         if least > bound or (ties == "search" and (least == bound or len(cheapest) > 1)):
-            return None, True
+            return None
         if len(cheapest) > 1:
             cheapest.sort(key=lambda o: (o[1], self._goal_neighbours(goal, *o[2][-1])))
-        return self._along(r, c, cheapest[0][2]), True
+        return self._along(r, c, cheapest[0][2])
 
     def _z(
         self, r: int, c: int, gr: int, gc: int, *, across_first: bool
