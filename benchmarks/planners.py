@@ -33,6 +33,7 @@ import numpy as np
 import polars as pl
 
 from _bench import Row, Target, main, peak_rss_mib, timed
+from robosurvey.coverage.bounds import detection_time_bound
 from robosurvey.coverage.exact import detection_probabilities
 from robosurvey.coverage.grid import Grid, world_from_cells
 from robosurvey.coverage.grid import Target as ObjectSize
@@ -158,6 +159,30 @@ def spacing_rows() -> list[Row]:
     return out
 
 
+def bound_rows() -> list[Row]:
+    """Lower bounds on E[T] (``coverage/bounds.py``) against the 3 % target where it is
+    missed (32 x 32 and 64 x 64, 0.5 x 0.5 and 0.9 x 0.4 objects; 1 x 1 and larger span a cell,
+    for which the bound is loose): a ratio above 1 puts the target out of reach of every walk
+    of that kind."""
+    out = []
+    for (side, dx, dy), before in BEFORE.items():
+        if side < 32 or (dx, dy) not in ((0.5, 0.5), (0.9, 0.4)):
+            continue
+        grid, target = Grid(rows=side, cols=side, cell_size=1.0), ObjectSize(dx=dx, dy=dy)
+        bound = detection_time_bound(grid, target)
+        for kind, value in (("entering each cell once", bound.once), ("any", bound.any_walk)):
+            out.append(
+                Row(
+                    name=f"lower bound on E[T], walks {kind}, {side}x{side}, object {dx:g}x{dy:g}",
+                    unit="steps",
+                    figures=(value,),
+                    reference="3 % below 41bc3ef",
+                    references=(0.97 * before,),
+                )
+            )
+    return out
+
+
 def field_with_ponds(side: int) -> Grid:
     """A side x side field with 25 round ponds and a prior rising 10-fold across it, keeping
     the largest 4-connected part of the free cells."""
@@ -269,7 +294,7 @@ def speed_rows() -> list[Row]:
 
 
 def rows() -> list[Row]:
-    return speed_rows() + quality_rows() + spacing_rows()
+    return speed_rows() + quality_rows() + bound_rows() + spacing_rows()
 
 
 if __name__ == "__main__":
