@@ -19,7 +19,10 @@ The planner builds this layout on any free mask (strips along either side, phase
 either parity of rows and in one pass of strips two apart or two passes of strips four apart,
 the ring in either sense) beside the lawn mower and flood fill paths
 and the paper-style interleaved layout, keeps the one with the lowest exact expected
-detection time, and improves it (:mod:`robosurvey.coverage.planners.improve`).
+detection time, shortens its hops between the strips of phase three when that lowers it
+(:mod:`robosurvey.coverage.planners.defer`: a strip's end cell taken by phase one's join
+costs the hop a second move through explored cells; stopping the strip short and collecting
+the cell at the end saves it), and improves it (:mod:`robosurvey.coverage.planners.improve`).
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.coverage.grid import Grid
+from robosurvey.coverage.planners.defer import defer_hop_cells
 from robosurvey.coverage.planners.floodfill import floodfill, peel
 from robosurvey.coverage.planners.improve import default_effort, improve
 from robosurvey.coverage.planners.lawnmower import (
@@ -212,7 +216,10 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
 
     Among the candidate layouts (:func:`layouts`) it keeps the one with the lowest exact
     expected detection time (in seconds when the request has a robot, so turns count), the
-    first among equals; ``start="auto"`` tries the corners of the free space. For a point
+    first among equals, and then the same with its hops shortened
+    (:func:`~robosurvey.coverage.planners.defer.defer_hop_cells`) if that scores lower;
+    ``start="auto"`` tries the corners of the free space. Maps too large to score take the
+    layout of :func:`_by_rule` as it is. For a point
     object on an open rectangle every path that enters each cell once has the same curve,
     so it is the lawn mower path.
 
@@ -240,6 +247,12 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
             if score < best_score - 1e-12:
                 best, best_score = cells, score
     assert best is not None
+    # the best layout with its hops shortened (planners/defer.py), when that scores lower
+    deferred = defer_hop_cells(best, grid.free_mask())
+    if deferred is not best:
+        score = expected_time(deferred, request)
+        if score < best_score - 1e-12:
+            best, best_score = deferred, score
     improved = improve(best, request, default_effort(grid.n_free, request.budget, request.beam))
     if improved is not best and expected_time(improved, request) < best_score - 1e-12:
         return improved

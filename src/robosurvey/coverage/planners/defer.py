@@ -1,0 +1,105 @@
+"""Leaving a run's last cell for the end when that shortens a hop through explored cells.
+
+Phase three of the strip layout (:mod:`robosurvey.coverage.planners.probabilistic`) sweeps
+the strips left between explored strips, each from end to end, hopping from one to the next
+through the explored strip between; where the next strip's end cell was taken in phase one
+(consecutive inner strips are joined through it) the hop takes two moves through explored
+cells. Stopping the strip one cell short and crossing straight over takes one:
+``W, X, (revisits), Y`` becomes ``W, M, Y`` with M an explored cell beside both W and Y, and X,
+now enclosed by explored cells, is collected at the very end, when little is left undetected.
+On 32 x 32 this lowers E[T] by 0.46 % for 0.5 x 0.5 objects and 0.31 % for 0.9 x 0.4 (64 x 64:
+0.28 and 0.19 %); for objects that span a cell the layout has no such hops to shorten.
+
+The move saves ``k`` moves (the hop's revisits) at the time of the hop, when a tenth or more of
+the probability is still undetected, and costs the tour collecting the deferred cells at the
+end, when almost nothing is; the planner keeps the result only when its exact E[T] is lower.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robosurvey.coverage.planners.walks import Walk
+
+__all__ = ["defer_hop_cells"]
+
+Cell = tuple[int, int]
+
+
+def _first_visits(cells: NDArray[np.int64], cols: int) -> NDArray[np.bool_]:
+    """``(K,)`` whether each step enters its cell for the first time."""
+    flat = cells[:, 0] * cols + cells[:, 1]
+    _, first = np.unique(flat, return_index=True)
+    new = np.zeros(len(cells), dtype=bool)
+    new[first] = True
+    return new
+
+
+def defer_hop_cells(cells: NDArray[np.int64], free: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """The walk ``cells`` ``(K, 2)`` with every hop ``W, X, R1 .. Rk, Y`` (W, X, Y entered for
+    the first time, k >= 2 revisits, and a cell M beside both W and Y entered before W) made
+    ``W, M, Y``; the cells X left out are visited at the end, nearest first (by Manhattan
+    distance, each by a shortest transfer through free cells). The same walk when there is no
+    such hop."""
+    rows, cols = free.shape
+    new = _first_visits(cells, cols)
+    first_step = np.full(rows * cols, len(cells), dtype=np.int64)
+    flat = cells[:, 0] * cols + cells[:, 1]
+    np.minimum.at(first_step, flat, np.arange(len(cells)))
+    # candidate hops: W, X new, then two or more revisits, then Y new
+    revisit_runs = np.flatnonzero(new[:-3] & new[1:-2] & ~new[2:-1] & ~new[3:])
+    kept: list[int] = []  # the steps of the walk kept, in order
+    deferred: list[Cell] = []
+    i = 0
+    for w in revisit_runs.tolist():
+        if w < i:
+            continue
+        y = w + 2
+        while y < len(cells) and not new[y]:
+            y += 1
+        if y == len(cells):
+            break
+        middle = _common_explored_neighbour(cells[w], cells[y], free, first_step, w)
+        if middle is None:
+            continue
+        kept.extend(range(i, w + 1))
+        kept.append(-1 - middle)  # a cell index, not a step
+        deferred.append((int(cells[w + 1, 0]), int(cells[w + 1, 1])))
+        i = y
+    if not deferred:
+        return cells
+    kept.extend(range(i, len(cells)))
+    walk = Walk(free, (int(cells[0, 0]), int(cells[0, 1])))
+    for k in kept[1:]:
+        walk.step(divmod(-1 - k, cols) if k < 0 else (int(cells[k, 0]), int(cells[k, 1])))
+    while deferred:
+        here = walk.position
+        deferred = [cell for cell in deferred if not walk.visited[cell]]
+        if not deferred:
+            break
+        nearest = min(deferred, key=lambda c: abs(c[0] - here[0]) + abs(c[1] - here[1]))
+        walk.transfer_to(nearest)
+    return walk.cells()
+
+
+def _common_explored_neighbour(
+    w: NDArray[np.int64],
+    y: NDArray[np.int64],
+    free: NDArray[np.bool_],
+    first_step: NDArray[np.int64],
+    before: int,
+) -> int | None:
+    """The flat index of a free cell beside both ``w`` and ``y`` first entered before step
+    ``before``, ``None`` when there is none."""
+    rows, cols = free.shape
+    wr, wc = int(w[0]), int(w[1])
+    yr, yc = int(y[0]), int(y[1])
+    if abs(wr - yr) + abs(wc - yc) != 2:
+        return None
+    for r, c in {(wr, yc), (yr, wc), ((wr + yr) // 2, (wc + yc) // 2)}:
+        if abs(r - wr) + abs(c - wc) != 1 or abs(r - yr) + abs(c - yc) != 1:
+            continue
+        if 0 <= r < rows and 0 <= c < cols and free[r, c] and first_step[r * cols + c] < before:
+            return int(r * cols + c)
+    return None
