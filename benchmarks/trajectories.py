@@ -2,7 +2,9 @@
 
 Target (issue 12): at least 5,000,000 lines per second for both formats, through polars'
 writer (not Python string formatting). The reference writes the same rows' four float
-columns (t, x, y, theta) with polars directly, so the ratio is what the formats add. Two more
+columns (t, x, y, theta) with polars directly, so the ratio is what the formats add; one more
+row holds TUM against polars writing TUM's own five float columns bare (the engine's floor
+for the format). Two more
 rows, without a target, count the CPU time of all of polars' threads: the machine's load
 slows the wall clock, not this.
 
@@ -37,7 +39,31 @@ def rows(n: int = POSES) -> list[Row]:
         frame = pl.DataFrame({"t": times, "x": poses[:, 0], "y": poses[:, 1], "z": poses[:, 2]})
         frame.write_csv(io.BytesIO())
 
-    out = []
+    def five() -> None:  # TUM's own five float columns, bare
+        half = 0.5 * poses[:, 2]
+        frame = pl.DataFrame(
+            {
+                "t": times,
+                "x": poses[:, 0],
+                "y": poses[:, 1],
+                "qz": np.sin(half),
+                "qw": np.cos(half),
+            }
+        )
+        frame.write_csv(io.BytesIO(), separator=" ", include_header=False)
+
+    tum = trajectory_writer("tum", times, poses, method="midpoint")
+    out = [
+        timed(
+            f"trajectory writer TUM, {n / 1e6:.3g}M poses, against its own columns",
+            lambda: tum(io.BytesIO()),
+            "polars writing t, x, y, qz, qw (quaternion computed)",
+            five,
+            per=n,
+            unit="lines/s",
+            note="the engine's floor for TUM: what the format costs polars, bare",
+        )
+    ]
     # then the same per second of CPU: the load slows the wall clock, not the work
     for clock in ("wall", "cpu"):
         for fmt in ("csv", "tum"):
