@@ -397,15 +397,16 @@ def pond_fields(draw):
 
 
 # sha256 of the int64 path bytes of the lawn mower and the probabilistic planner (budget 0)
-# on pond fields, from the code before the fast transfers (commit fe5dddd): a transfer of
-# straight legs is taken only when it is the searches' own, so these stay bit for bit
+# on pond fields, from the code without the fast transfers (lawn mower: commit fe5dddd; the
+# probabilistic planner as main has it at commit 6210288): a transfer of straight legs is
+# taken only when it is the searches' own, so these stay bit for bit
 OTHERS_ON_PONDS = {
     (24, 4, 1, "lawnmower"): "c05c2cfc17f3754e",
-    (24, 4, 1, "probabilistic"): "c63d8fcd08b9c3ca",
+    (24, 4, 1, "probabilistic"): "f4ee3ced44641b96",
     (40, 6, 2, "lawnmower"): "e42ec5539ede1e67",
-    (40, 6, 2, "probabilistic"): "408b49194f52369d",
+    (40, 6, 2, "probabilistic"): "c37fe4f6c8a3f0f4",
     (61, 9, 3, "lawnmower"): "be6c6fd38401a0bf",
-    (61, 9, 3, "probabilistic"): "eb9fb9fc5ffd10d1",
+    (61, 9, 3, "probabilistic"): "f6f0ab80a6cd0846",
 }
 
 
