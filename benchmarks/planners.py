@@ -11,6 +11,8 @@ five runs, each against a reference measured in the same run.
   which gives the numbers of 41bc3ef bit for bit on grids without a prior);
 - 1000 x 1000 open under 2 s and at most 10x the lawn mower; with obstacles and a prior under
   5 s; peak memory at most 64 bytes per cell;
+- flood fill's E[T] on smaller fields with ponds at most 0.5 % above that of commit fe5dddd
+  (before its fast transfers; frozen below);
 - ``plan --format turns`` for a 1000 x 1000 lawn mower: at most 2x a C++ planner measured side
   by side. No C++ coverage planner installs here from PyPI: ``fields2cover`` 2.1.0 ships only
   a source archive whose build needs TinyXML2, GDAL, Eigen and GEOS (Debian has them) and the
@@ -293,8 +295,57 @@ def speed_rows() -> list[Row]:
     return out
 
 
+# E[T] [steps] of flood fill on field_with_ponds(side) at commit fe5dddd (before its fast
+# transfers), object target_cells(), R = S / 2, by the exact model: (side, start) -> steps
+FLOODFILL_BEFORE = {
+    (100, "first free cell"): 5265.39920146355,
+    (100, "middle free cell"): 5332.565221038577,
+    (100, "free cell a third in"): 5308.47965365709,
+    (150, "first free cell"): 12144.47123153962,
+    (150, "middle free cell"): 12097.969685104119,
+    (150, "free cell a third in"): 12310.539032511117,
+    (200, "first free cell"): 21468.797465622876,
+    (200, "middle free cell"): 21462.385559225288,
+    (200, "free cell a third in"): 21664.343540622544,
+}
+FLOODFILL_AT_MOST = 1.005
+"""Flood fill's E[T] on masks may be at most this fraction of its E[T] before its fast
+transfers (their tie rule moves it both ways; issue 10 asks for no worse than a fraction of a
+percent)."""
+
+
+def floodfill_rows() -> list[Row]:
+    """Flood fill's E[T] on smaller fields with ponds, from three starts (the free cells in
+    row-major order: the first, the one a third in, the middle one), against commit fe5dddd."""
+    out = []
+    target = target_cells()
+    for side in sorted({side for side, _ in FLOODFILL_BEFORE}):
+        grid = field_with_ponds(side)
+        cells = np.argwhere(grid.free_mask())
+        at = {
+            "first free cell": 0,
+            "middle free cell": len(cells) // 2,
+            "free cell a third in": len(cells) // 3,
+        }
+        for label, i in at.items():
+            start = (int(cells[i, 0]), int(cells[i, 1]))
+            value = expected_steps(plan("floodfill", grid, target, start=start), grid, target)
+            out.append(
+                Row(
+                    name=f"E[T] floodfill, {side}x{side} with 25 ponds, from the {label}",
+                    unit="steps",
+                    figures=(value,),
+                    reference="flood fill of fe5dddd",
+                    references=(FLOODFILL_BEFORE[side, label],),
+                    targets=(Target(on="ratio", at_most=FLOODFILL_AT_MOST),),
+                    note="" if out else f"target: ratio <= {FLOODFILL_AT_MOST} (0.5 % above)",
+                )
+            )
+    return out
+
+
 def rows() -> list[Row]:
-    return speed_rows() + quality_rows() + bound_rows() + spacing_rows()
+    return speed_rows() + floodfill_rows() + quality_rows() + bound_rows() + spacing_rows()
 
 
 if __name__ == "__main__":
