@@ -523,3 +523,18 @@ def test_the_readers_raise_value_errors_for_the_api(tmp_path):
         load_field(cell_size=1.0, area=tmp_path / "a.wkt")
     with pytest.raises(InputError, match="give an area file, or the rows and cols"):
         load_field(cell_size=1.0)
+
+
+@pytest.mark.parametrize("with_prior", [True, False])
+def test_survey_says_why_a_prior_has_no_efficiency(cli, with_prior):
+    prior = ["--prior", str(FIELDS_DIR / "l-field-prior.geojson")] if with_prior else []
+    status, out, err = cli(
+        "survey", "--area", str(FIELDS_DIR / "l-field.geojson"), "--cell", "5m", *prior
+    )
+    assert status == 0, err
+    efficiency = [line.split()[7] for line in out.splitlines() if line.startswith("lawnmower")]
+    assert ("efficiency: none under a prior" in out) is with_prior
+    if with_prior:
+        assert efficiency == ["-"]
+    else:
+        assert len(efficiency) == 1 and 0.5 < float(efficiency[0]) < 1.2

@@ -287,6 +287,11 @@ def format_comparison(comparison: SurveyComparison) -> str:
         f"{'Koopman limit':<16}{'':>21}{1.0:>10.3f}{comparison.limit_steps:>11.2f}"
         f"{comparison.limit_s:>9.1f}{1.0:>11.3f}"
     )
+    if not comparison.grid.is_uniform:
+        lines.append(
+            "efficiency: none under a prior (Koopman's limit assumes a uniformly placed "
+            "object; the row above is that object's, for reference)"
+        )
     if partial:
         lines.append(
             f"{', '.join(partial)}: explores only part of the area (coverage "
