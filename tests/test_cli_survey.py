@@ -313,3 +313,19 @@ def test_efficiency_is_reported_for_a_uniform_object_only():
     limit = uniform.efficiency * uniform.expected_steps
     assert skewed.expected_steps < limit  # it beats Koopman's "limit" ...
     assert math.isnan(skewed.efficiency) and math.isnan(skewed.efficiency_time)  # ... so none
+
+
+@pytest.mark.parametrize("skewed", [False, True])
+def test_the_figure_labels_koopman_as_no_bound_under_a_prior(skewed):
+    from robosurvey.coverage.survey import compare_planners
+    from robosurvey.plot.coverage import comparison_figure
+
+    prior = np.ones((5, 5))
+    prior[0] = 9.0 if skewed else 1.0
+    grid = Grid(rows=5, cols=5, cell_size=0.3, prior=prior)
+    comparison = compare_planners(grid, Target.in_cells(0.5, 0.5, cell_size=0.3))
+    legend = comparison_figure(comparison).axes[0].get_legend()
+    labels = [text.get_text() for text in legend.get_texts()]
+    koopman = [label for label in labels if label.startswith("Koopman")]
+    assert len(koopman) == 1
+    assert ("no bound under the prior" in koopman[0]) is skewed  # a flat prior is uniform

@@ -18,6 +18,7 @@ __all__ = [
     "comparison_figure",
     "draw_arrows",
     "grid_figure",
+    "limit_label",
     "object_cases_figure",
     "paths_figure",
     "planner_sweep_figure",
@@ -115,12 +116,14 @@ def plot_cdf(
     evaluations: Sequence[PathEvaluation],
     *,
     limit_steps: float | None = None,
+    limit_label: str = "Koopman limit",
     montecarlo: bool = True,
 ) -> None:
     """Cumulative probability of detection against step, one curve per path.
 
     Monte Carlo empirical CDFs, where present, are drawn as dots over the exact curves;
-    ``limit_steps`` draws Koopman's exhaustive-search line (slope 1 / (2 E[T])).
+    ``limit_steps`` draws Koopman's exhaustive-search line (slope 1 / (2 E[T])), labelled
+    ``limit_label`` (see :func:`limit_label`).
     """
     for i, e in enumerate(evaluations):
         color = _color(e.name, i)
@@ -155,7 +158,7 @@ def plot_cdf(
             color="0.4",
             ls="--",
             lw=1,
-            label=f"Koopman limit (E[T] = {limit_steps:.2f})",
+            label=f"{limit_label} (E[T] = {limit_steps:.2f})",
         )
     ax.set_xlabel("step (cells moved)")
     ax.set_ylabel("P(detected by step)")
@@ -183,11 +186,23 @@ def plot_pn(ax: Axes, evaluations: Sequence[PathEvaluation]) -> None:
     ax.legend(fontsize=7, loc="upper left")
 
 
+def limit_label(comparison: SurveyComparison) -> str:
+    """The legend of Koopman's line: under a prior it is the uniform object's, and no bound."""
+    if comparison.grid.is_uniform:
+        return "Koopman limit"
+    return "Koopman limit for a uniform object, no bound under the prior"
+
+
 def comparison_figure(comparison: SurveyComparison, *, title: str | None = None) -> Figure:
     """Two panels: the exact (and Monte Carlo) CDF of every path, and the paper's P_n."""
     fig = Figure(figsize=(10, 4.4), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
-    plot_cdf(ax1, comparison.evaluations, limit_steps=comparison.limit_steps)
+    plot_cdf(
+        ax1,
+        comparison.evaluations,
+        limit_steps=comparison.limit_steps,
+        limit_label=limit_label(comparison),
+    )
     plot_pn(ax2, comparison.evaluations)
     g, t = comparison.grid, comparison.target
     ax1.set_title("cumulative probability of detection", fontsize=9)

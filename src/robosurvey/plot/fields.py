@@ -17,7 +17,7 @@ from shapely.geometry.base import BaseGeometry
 
 from robosurvey.coverage.field import Field
 from robosurvey.coverage.survey import PathEvaluation, SurveyComparison
-from robosurvey.plot.coverage import _color, draw_arrows, plot_cdf
+from robosurvey.plot.coverage import _color, draw_arrows, limit_label, plot_cdf
 
 __all__ = ["field_comparison_figure", "field_figure", "plot_field"]
 
@@ -160,7 +160,12 @@ def field_comparison_figure(
     fig = Figure(figsize=(4.2 * max(n, 2), 3.6 + 4.0 * min(aspect, 1.6)), layout="constrained")
     grid = fig.add_gridspec(2, max(n, 2), height_ratios=[3.2, 4.0 * min(aspect, 1.6)])
     ax_cdf = fig.add_subplot(grid[0, :])
-    plot_cdf(ax_cdf, evaluations, limit_steps=comparison.limit_steps)
+    plot_cdf(
+        ax_cdf,
+        evaluations,
+        limit_steps=comparison.limit_steps,
+        limit_label=limit_label(comparison),
+    )
     ax_cdf.set_title("cumulative probability of detection", fontsize=9)
     for i, e in enumerate(evaluations):
         ax = fig.add_subplot(grid[1, i])
