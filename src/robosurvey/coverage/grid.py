@@ -125,7 +125,7 @@ class Grid:
                     f"{float(prior[r, c])!r} at cell ({r}, {c})"
                 )
             prior[~mask] = 0.0
-            if not prior.sum() > 0:
+            if not prior.max() > 0:
                 raise InputError("the prior sums to zero over the free cells")
             prior.setflags(write=False)
             flat = np.all(prior[mask] == prior[mask][0])  # the same everywhere: uniform
@@ -196,7 +196,13 @@ class Grid:
         0 on blocked cells): the normalised prior, or ``1 / n_free`` on every free cell."""
         if self.prior is None:
             return self.free_mask() / float(self.n_free)
-        weights: NDArray[np.float64] = self.prior / self.prior.sum()
+        prior = self.prior
+        with np.errstate(over="ignore"):
+            total = prior.sum()
+        if not np.isfinite(total):  # finite values whose sum overflows (1e308 twice): scale
+            prior = prior / prior.max()
+            total = prior.sum()
+        weights: NDArray[np.float64] = prior / total
         return weights
 
     def is_free(self, cell: tuple[int, int]) -> bool:

@@ -1,0 +1,341 @@
+"""Hostile checks of the planners, the lower bound and the plan command on odd masks and
+priors: one cell, one row, corridors, combs, rings, ponds, a one-cell bridge; priors that
+vanish almost everywhere or span 600 decades."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from robosurvey.coverage.bounds import detection_time_bound
+from robosurvey.coverage.grid import Grid, Target, sensor_range_of
+from robosurvey.coverage.planners import PLANNERS, PlanRequest, plan
+from robosurvey.coverage.planners.lawnmower import decompose, sweep_runs
+from robosurvey.coverage.planners.scoring import expected_time
+from robosurvey.coverage.planners.walks import Walk, components
+from robosurvey.errors import InputError
+
+TARGET = Target(dx=0.5, dy=0.25)
+
+
+def snake(rows, cols):
+    """A one-cell-wide corridor winding row by row."""
+    m = np.zeros((rows, cols), dtype=bool)
+    m[::2, :] = True
+    for i, r in enumerate(range(1, rows, 2)):
+        m[r, cols - 1 if i % 2 == 0 else 0] = True
+    return m
+
+
+def spiral_corridor(n):
+    """A one-cell-wide corridor spiralling inwards from (0, 0)."""
+    m = np.zeros((n, n), dtype=bool)
+    r, c, d, length, segment = 0, 0, 0, n - 1, 0
+    m[0, 0] = True
+    moves = [(0, 1), (1, 0), (0, -1), (-1, 0)]
+    while length > 0:
+        for _ in range(length):
+            r, c = r + moves[d][0], c + moves[d][1]
+            m[r, c] = True
+        d, segment = (d + 1) % 4, segment + 1
+        if segment >= 2 and segment % 2 == 0:
+            length -= 2
+    return m
+
+
+def comb(rows, cols):
+    m = np.zeros((rows, cols), dtype=bool)
+    m[0, :] = True
+    m[:, ::2] = True
+    return m
+
+
+def ring(n, hole):
+    m = np.ones((n, n), dtype=bool)
+    a = (n - hole) // 2
+    m[a : a + hole, a : a + hole] = False
+    return m
+
+
+def ponds(n, seed):
+    """Many one-cell ponds (at odd rows and columns, so the rest stays connected)."""
+    rng = np.random.default_rng(seed)
+    m = np.ones((n, n), dtype=bool)
+    m[1::2, 1::2] = rng.random(m[1::2, 1::2].shape) < 0.6
+    m[1::2, 1::2] = ~m[1::2, 1::2]
+    return m
+
+
+def checker(n):
+    """Every cell at odd row and odd column blocked: 4-connected, a hole at every other cell."""
+    m = np.ones((n, n), dtype=bool)
+    m[1::2, 1::2] = False
+    return m
+
+
+def bridge(n):
+    """Two n x n squares joined by a single cell."""
+    m = np.zeros((n, 2 * n + 1), dtype=bool)
+    m[:, :n] = True
+    m[:, n + 1 :] = True
+    m[n // 2, n] = True
+    return m
+
+
+MASKS = {
+    "one cell": np.ones((1, 1), dtype=bool),
+    "one row": np.ones((1, 9), dtype=bool),
+    "one column": np.ones((9, 1), dtype=bool),
+    "snake": snake(9, 7),
+    "spiral": spiral_corridor(11),
+    "comb": comb(7, 9),
+    "ring": ring(10, 6),
+    "ponds": ponds(12, 1),
+    "checker": checker(9),
+    "bridge": bridge(5),
+}
+
+
+def kinds_of_start(free):
+    """A dead end, a corridor cell, a corner, a cell next to a blocked cell, an inner cell
+    (those the mask has), and 'auto'."""
+    padded = np.pad(free, 1)
+    degree = (
+        padded[:-2, 1:-1].astype(int) + padded[2:, 1:-1] + padded[1:-1, :-2] + padded[1:-1, 2:]
+    )
+    blocked_near = ~np.pad(free, 1, constant_values=True)
+    near_hole = (
+        blocked_near[:-2, 1:-1] | blocked_near[2:, 1:-1] | blocked_near[1:-1, :-2]
+    ) | blocked_near[1:-1, 2:]
+    found = {}
+    for name, where in [
+        ("dead end", free & (degree == 1)),
+        ("corridor", free & (degree == 2)),
+        ("junction", free & (degree >= 3)),
+        ("next to a hole", free & near_hole),
+        ("last", free),
+    ]:
+        cells = np.argwhere(where)
+        if len(cells):
+            found[name] = tuple(int(v) for v in cells[len(cells) // 2 if name != "last" else -1])
+    return [*sorted(set(found.values())), "auto"]
+
+
+def request(grid, start):
+    return PlanRequest(
+        grid=grid, target=TARGET, sensor_range=sensor_range_of(grid, None), start=start
+    )
+
+
+def check_walk(path, free, start):
+    """The planner's promises, checked here independently of plan()'s own check."""
+    assert path.ndim == 2 and path.shape[1] == 2 and path.dtype == np.int64
+    if start != "auto":
+        assert tuple(path[0]) == start
+    steps = np.abs(np.diff(path, axis=0)).sum(axis=1)
+    assert np.all(steps == 1), "a move that is not to a 4-neighbour"
+    assert free[path[:, 0], path[:, 1]].all(), "a blocked cell entered"
+    seen = np.zeros_like(free)
+    seen[path[:, 0], path[:, 1]] = True
+    assert np.array_equal(seen, free), "a free cell left unvisited"
+
+
+CASES = [
+    (mask_name, name, start)
+    for mask_name, free in MASKS.items()
+    for name in PLANNERS
+    for start in kinds_of_start(free)
+]
+
+
+@pytest.mark.parametrize(("mask_name", "name", "start"), CASES)
+def test_every_planner_walks_odd_masks_from_every_kind_of_start(mask_name, name, start):
+    free = MASKS[mask_name]
+    grid = Grid(rows=free.shape[0], cols=free.shape[1], cell_size=1.0, free=free)
+    path = plan(name, grid, TARGET, start=start)
+    check_walk(path, free, start)
+    assert np.array_equal(path, plan(name, grid, TARGET, start=start)), "not deterministic"
+    # a one-cell-wide corridor from a dead end: every planner goes once along it
+    if mask_name in ("one row", "one column", "snake", "spiral") and start == (0, 0):
+        assert len(path) == free.sum()
+    bound = detection_time_bound(grid, TARGET)
+    e = expected_time(path, request(grid, start))
+    assert bound.any_walk <= e + 1e-9
+    if len(path) == free.sum():  # entered each cell once
+        assert bound.once <= e + 1e-9
+
+
+def odd_priors(free, kind, seed):
+    cells = np.argwhere(free)
+    rng = np.random.default_rng(seed)
+    prior = np.zeros(free.shape)
+    if kind == "hot cell":
+        prior[tuple(cells[rng.integers(len(cells))])] = 1.0
+    elif kind == "two hot cells":
+        prior[tuple(cells[rng.integers(len(cells))])] = 1.0
+        prior[tuple(cells[rng.integers(len(cells))])] = 1e-3
+    elif kind == "600 decades":
+        prior = 10.0 ** rng.uniform(-300, 0, free.shape)
+    elif kind == "zero at the start":
+        prior[:] = rng.random(free.shape)
+        prior[tuple(cells[0])] = 0.0
+    elif kind == "near overflow":  # every value finite, their sum is not
+        prior[:] = 1e308
+        prior[tuple(cells[-1])] = 1.0
+    return prior
+
+
+PRIOR_KINDS = ["hot cell", "two hot cells", "600 decades", "zero at the start", "near overflow"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    mask_name=st.sampled_from(sorted(MASKS)),
+    kind=st.sampled_from(PRIOR_KINDS),
+    seed=st.integers(0, 2**16),
+    name=st.sampled_from(PLANNERS),
+    target=st.sampled_from([TARGET, Target(dx=0, dy=0), Target(dx=0.9, dy=0.4)]),
+)
+def test_the_bound_is_below_every_planners_expected_time_under_odd_priors(
+    mask_name, kind, seed, name, target
+):
+    free = MASKS[mask_name]
+    prior = odd_priors(free, kind, seed)
+    if not prior[free].max() > 0:  # a one-cell mask with the start's zero: refused, rightly
+        with pytest.raises(InputError, match="sums to zero"):
+            Grid(rows=free.shape[0], cols=free.shape[1], cell_size=1.0, free=free, prior=prior)
+        return
+    grid = Grid(rows=free.shape[0], cols=free.shape[1], cell_size=1.0, free=free, prior=prior)
+    weights = grid.cell_weights()
+    assert np.isfinite(weights).all() and weights.sum() == pytest.approx(1.0)
+    start = tuple(int(v) for v in np.argwhere(free)[0])
+    path = plan(name, grid, target, start=start)
+    check_walk(path, free, start)
+    bound = detection_time_bound(grid, target)
+    req = PlanRequest(grid=grid, target=target, sensor_range=0.5, start=start)
+    e = expected_time(path, req)
+    assert np.isfinite(e)
+    assert bound.any_walk <= e + 1e-9 * max(1.0, e)
+    if len(path) == free.sum():
+        assert bound.once <= e + 1e-9 * max(1.0, e)
+
+
+def test_a_prior_whose_sum_overflows_still_weighs_the_cells():
+    """Finite values of 1e308 sum to inf; the weights were 0 / inf = 0 everywhere, the
+    bound came out 0 and the probabilistic planner failed an assertion."""
+    prior = np.full((3, 4), 1e308)
+    prior[0, 0] = 1.0
+    grid = Grid(rows=3, cols=4, cell_size=1.0, prior=prior)
+    weights = grid.cell_weights()
+    assert weights[0, 0] == pytest.approx(1e-308 / 11, rel=1e-6, abs=0)
+    assert weights[1, 1] == pytest.approx(1 / 11)
+    assert detection_time_bound(grid, TARGET).any_walk > 1.0
+    check_walk(plan("probabilistic", grid, TARGET), grid.free_mask(), (0, 0))
+
+
+def reference_sweep_runs(walk, cells):
+    """The nearest-cell-first rule of sweep_runs written out pair by pair (as it was)."""
+    todo = list(range(len(cells)))
+    while todo:
+
+        def entry(k, r0=walk.position[0], c0=walk.position[1]):
+            first, last = cells[k][0], cells[k][-1]
+            d_top = abs(first[0] - r0) + min(abs(first[1] - c0), abs(first[2] - c0))
+            d_bottom = abs(last[0] - r0) + min(abs(last[1] - c0), abs(last[2] - c0))
+            return (min(d_top, d_bottom), k, d_bottom < d_top)
+
+        _, k, upward = min(entry(k) for k in todo)
+        todo.remove(k)
+        for run in reversed(cells[k]) if upward else cells[k]:
+            row, a, b = run
+            if walk.visited[row, a : b + 1].all():
+                continue
+            other = walk.go_to_run(run)
+            walk.sweep(row, walk.position[1], other)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    side=st.integers(2, 14),
+    density=st.sampled_from([0.6, 0.8, 0.95]),
+    seed=st.integers(0, 2**32 - 1),
+    pick=st.integers(0, 10**6),
+)
+def test_sweep_runs_takes_the_cells_in_the_order_of_the_pairwise_rule(side, density, seed, pick):
+    """The vectorised nearest-cell search (one numpy pass per cell instead of a Python
+    loop over every pair: 164 s -> 14 s for the lawn mower on a 300 x 300 checker mask)
+    keeps the order, ties included."""
+    mask = np.random.default_rng(seed).random((side, side + 1)) < density
+    mask[0, 0] = True
+    free = np.zeros_like(mask)
+    for r, a, b in components(mask)[0]:  # the largest 4-connected part
+        free[r, a : b + 1] = True
+    cells = np.argwhere(free)
+    start = tuple(int(v) for v in cells[pick % len(cells)])
+    ours, theirs = Walk(free, start), Walk(free, start)
+    sweep_runs(ours, decompose(free))
+    reference_sweep_runs(theirs, decompose(free))
+    assert np.array_equal(ours.cells(), theirs.cells())
+
+
+def test_the_bound_refuses_what_the_block_model_cannot_place():
+    grid = Grid(rows=4, cols=5, cell_size=1.0)
+    for sensor_range in (-1.0, float("nan"), float("inf"), 0.1, 3.0, "1", True):
+        with pytest.raises(InputError):
+            detection_time_bound(grid, TARGET, sensor_range)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="3 x 3 block"):
+        detection_time_bound(grid, Target(dx=5, dy=5))
+
+
+@pytest.fixture
+def ring_csv(tmp_path):
+    path = tmp_path / "ring.csv"
+    path.write_text("1,1,1\n1,0,1\n1,1,1\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--start", "1,1"], "start cell (1, 1) is blocked"),
+        (["--start", "5,5"], "outside the 3x3 grid"),
+        (["--start", "a,b"], "invalid start 'a,b'"),
+        (["--start", "0.5,1"], "invalid start '0.5,1'"),
+        (["--prior", "{zero}"], "the prior is zero on every free cell"),
+        (["--prior", "{small}"], "has 2 rows x 2 columns"),
+        (["--prior", "{nan}"], "nan is not allowed in a prior"),
+        (["--planner", "nope"], "unknown planner 'nope'"),
+        (["--budget", "nan"], "must be finite"),
+        (["--beam", "70000"], "70000"),
+    ],
+)
+def test_bad_plan_values_exit_2_with_one_line_and_write_nothing(
+    ring_csv, tmp_path, cli, extra, message
+):
+    files = {
+        "zero": "0,0,0\n0,1,0\n0,0,0\n",
+        "small": "1,1\n1,1\n",
+        "nan": "1,nan,1\n1,0,1\n1,1,1\n",
+    }
+    for key, text in files.items():
+        (tmp_path / f"{key}.csv").write_text(text)
+    extra = [v.format(**{k: str(tmp_path / f"{k}.csv") for k in files}) for v in extra]
+    out = tmp_path / "out.csv"
+    status, _, err_text = cli("plan", "--area", str(ring_csv), "--out", str(out), *extra)
+    assert status == 2
+    err = err_text.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+    assert not out.exists()
+
+
+def test_a_split_mask_is_refused_naming_both_parts(tmp_path, cli):
+    area = tmp_path / "split.csv"
+    area.write_text("1,0,1\n1,0,1\n")
+    out = tmp_path / "out.csv"
+    status, _, err_text = cli(
+        "survey", "--area", str(area), "--json", str(out), "--quiet", "--trials", "0"
+    )
+    assert status == 2
+    err = err_text.strip().splitlines()
+    assert len(err) == 1 and "(0, 0)" in err[0] and "(0, 2)" in err[0]
+    assert not out.exists()
