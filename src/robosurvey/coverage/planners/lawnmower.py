@@ -63,20 +63,22 @@ def decompose(mask: NDArray[np.bool_]) -> list[list[Run]]:
 def sweep_runs(walk: Walk, cells: list[list[Run]]) -> None:
     """Sweep boustrophedon cells (lists of runs in consecutive rows), nearest cell first: each
     cell entered at the corner nearest the robot (by Manhattan distance) and swept row by row
-    from there, each run from its end nearer the robot; transfers are shortest paths."""
-    todo = list(range(len(cells)))
-    while todo:
+    from there, each run from its end nearer the robot; transfers are shortest paths.
 
-        def entry(
-            k: int, r0: int = walk.position[0], c0: int = walk.position[1]
-        ) -> tuple[int, int, bool]:
-            first, last = cells[k][0], cells[k][-1]
-            d_top = abs(first[0] - r0) + min(abs(first[1] - c0), abs(first[2] - c0))
-            d_bottom = abs(last[0] - r0) + min(abs(last[1] - c0), abs(last[2] - c0))
-            return (min(d_top, d_bottom), k, d_bottom < d_top)
-
-        _, k, upward = min(entry(k) for k in todo)
-        todo.remove(k)
+    The nearest cell is found with one numpy pass over the cells left (the first among
+    equals), so a mask cut into many cells (a field of ponds) costs no Python loop per pair."""
+    if not cells:
+        return
+    # each cell's top and bottom run, (row, first col, last col) twice: (n, 6)
+    ends = np.array([cell[0] + cell[-1] for cell in cells], dtype=np.int64)
+    order = np.arange(len(cells))
+    while len(order):
+        r0, c0 = walk.position
+        rows, firsts, lasts = ends[:, 0::3].T, ends[:, 1::3].T, ends[:, 2::3].T  # (2, n)
+        d = np.abs(rows - r0) + np.minimum(np.abs(firsts - c0), np.abs(lasts - c0))
+        i = int(np.argmin(d.min(axis=0)))
+        k, upward = int(order[i]), bool(d[1, i] < d[0, i])
+        ends, order = np.delete(ends, i, axis=0), np.delete(order, i)
         for run in reversed(cells[k]) if upward else cells[k]:
             row, a, b = run
             if walk.visited[row, a : b + 1].all():
