@@ -3,7 +3,7 @@ import numpy as np
 from robosurvey.coverage.blocks import block_model, expected_sum
 from robosurvey.coverage.grid import Grid, Target, check_cells
 from robosurvey.coverage.planners import plan
-from robosurvey.coverage.planners.defer import defer_hop_cells
+from robosurvey.coverage.planners.defer import collect_on_the_way, defer_hop_cells, walk_through
 from robosurvey.coverage.planners.lawnmower import boustrophedon
 from robosurvey.coverage.planners.probabilistic import strip_layout
 
@@ -80,3 +80,80 @@ def test_deferred_walks_stay_on_a_mask_and_cover_it():
             deferred = defer_hop_cells(strips, free)
             check_cells(deferred, grid, start=start)
             assert covers(deferred, grid)
+
+
+def first_step(cells, cell):
+    return [tuple(c) for c in cells.tolist()].index(cell)
+
+
+def test_a_deferred_cell_beside_the_rings_way_back_is_collected_there():
+    grid, target = Grid(rows=16, cols=16, cell_size=1.0), Target(dx=0.5, dy=0.5)
+    free = grid.free_mask()
+    deferred = defer_hop_cells(strip_layout(free, (0, 0), parity=1, sense=1, spacing=2), free)
+    collected = collect_on_the_way(deferred, free, lambda c: expected(c, grid, target))
+    check_cells(collected, grid, start=(0, 0))
+    assert covers(collected, grid)
+    # the ring comes down the last column to (12, 15) and crossed (13, 15), (14, 15), both
+    # explored, to the first strip of phase three; now it enters (12, 14), left for the tour
+    # at the end, and crosses one explored cell, (13, 14)
+    assert [tuple(c) for c in deferred[164:168].tolist()] == [
+        (11, 15),
+        (12, 15),
+        (13, 15),
+        (14, 15),
+    ]
+    assert first_step(deferred, (12, 14)) == 286
+    assert [tuple(c) for c in collected[164:169].tolist()] == [
+        (11, 15),
+        (12, 15),
+        (12, 14),
+        (13, 14),
+        (14, 14),
+    ]
+    # both reach (14, 14) at step 168, with one move through explored cells fewer
+    assert first_step(collected, (14, 14)) == first_step(deferred, (14, 14)) == 168
+    assert revisits_before(collected, 168) == revisits_before(deferred, 168) - 1
+    assert (
+        expected(collected, grid, target) < expected(deferred, grid, target) - 0.05
+    )  # 88.602 -> 88.514
+    planned = expected(plan("probabilistic", grid, target), grid, target)
+    assert planned <= expected(collected, grid, target) + 1e-9
+
+
+def test_collecting_on_the_way_never_scores_above_the_walk_it_started_from():
+    free = np.ones((14, 18), dtype=bool)
+    free[5:9, 6:10] = False  # a pond
+    free[0, :4] = False  # a notch in the border
+    prior = np.ones((14, 18))
+    prior[:, [1, 16]] = 40.0  # heavy where the strips' end cells are deferred
+    for p in (None, prior):
+        grid = Grid(rows=14, cols=18, cell_size=1.0, free=free, prior=p)
+        for target in (Target(dx=0.5, dy=0.5), Target(dx=0.9, dy=0.4)):
+            for parity in (0, 1):
+                strips = strip_layout(free, (1, 0), parity=parity, sense=1, spacing=2)
+                walk = defer_hop_cells(strips, free)
+                collected = collect_on_the_way(
+                    walk, free, lambda c, g=grid, t=target: expected(c, g, t)
+                )
+                check_cells(collected, grid, start=(1, 0))
+                assert covers(collected, grid)
+                assert expected(collected, grid, target) <= expected(walk, grid, target)
+
+
+def test_only_a_strictly_lower_score_replaces_the_walk():
+    grid = Grid(rows=16, cols=16, cell_size=1.0)
+    free = grid.free_mask()
+    deferred = defer_hop_cells(strip_layout(free, (0, 0), parity=1, sense=1, spacing=2), free)
+    assert collect_on_the_way(deferred, free, lambda c: 1.0) is deferred  # every try ties
+
+
+def test_walk_through_enters_the_cells_in_the_order_given():
+    free = np.ones((4, 5), dtype=bool)
+    order = [(0, 0), (0, 1), (1, 1), (3, 4), (2, 4), (0, 4)]
+    cells = walk_through(order, free)
+    assert [tuple(c) for c in cells[:3].tolist()] == order[:3]
+    steps = [first_step(cells, c) for c in order]
+    assert steps == sorted(steps)
+    assert (np.abs(np.diff(cells, axis=0)).sum(axis=1) == 1).all()
+    # shortest transfers: (1, 1) -> (3, 4) takes 5 moves, (2, 4) -> (0, 4) two
+    assert len(cells) == 3 + 5 + 1 + 2

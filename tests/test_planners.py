@@ -398,15 +398,17 @@ def pond_fields(draw):
 
 # sha256 of the int64 path bytes of the lawn mower and the probabilistic planner (budget 0)
 # on pond fields, from the code without the fast transfers (lawn mower: commit fe5dddd; the
-# probabilistic planner as main has it at commit 6210288): a transfer of straight legs is
-# taken only when it is the searches' own, so these stay bit for bit
+# probabilistic planner as main has it at commit 6210288, then with its lone first visits
+# collected on the way, planners/defer.py: E[T] 195.47, 519.90, 1108.81 -> 195.44, 519.26,
+# 1106.33): a transfer of straight legs is taken only when it is the searches' own, so these
+# stay bit for bit
 OTHERS_ON_PONDS = {
     (24, 4, 1, "lawnmower"): "c05c2cfc17f3754e",
-    (24, 4, 1, "probabilistic"): "f4ee3ced44641b96",
+    (24, 4, 1, "probabilistic"): "1a8154f49b066da8",
     (40, 6, 2, "lawnmower"): "e42ec5539ede1e67",
-    (40, 6, 2, "probabilistic"): "c37fe4f6c8a3f0f4",
+    (40, 6, 2, "probabilistic"): "dfe0dff1b1896284",
     (61, 9, 3, "lawnmower"): "be6c6fd38401a0bf",
-    (61, 9, 3, "probabilistic"): "f6f0ab80a6cd0846",
+    (61, 9, 3, "probabilistic"): "e2568592a426a104",
 }
 
 

@@ -17,12 +17,14 @@ end, when almost nothing is; the planner keeps the result only when its exact E[
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+
 import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.coverage.planners.walks import Walk
 
-__all__ = ["defer_hop_cells"]
+__all__ = ["collect_on_the_way", "defer_hop_cells", "walk_through"]
 
 Cell = tuple[int, int]
 
@@ -81,6 +83,72 @@ def defer_hop_cells(cells: NDArray[np.int64], free: NDArray[np.bool_]) -> NDArra
         nearest = min(deferred, key=lambda c: abs(c[0] - here[0]) + abs(c[1] - here[1]))
         walk.transfer_to(nearest)
     return walk.cells()
+
+
+def walk_through(order: Sequence[Cell], free: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """The walk from ``order[0]`` that enters the cells of ``order`` in turn, each by a move
+    when it is beside the position, else by a shortest transfer through free cells; a cell
+    that a transfer entered before its turn is skipped."""
+    walk = Walk(free, order[0])
+    for cell in order[1:]:
+        if walk.visited[cell]:
+            continue
+        r, c = walk.position
+        if abs(r - cell[0]) + abs(c - cell[1]) == 1:
+            walk.step(cell)
+        else:
+            walk.transfer_to(cell)
+    return walk.cells()
+
+
+def collect_on_the_way(
+    cells: NDArray[np.int64],
+    free: NDArray[np.bool_],
+    score: Callable[[NDArray[np.int64]], float],
+) -> NDArray[np.int64]:
+    """The walk ``cells`` ``(K, 2)`` with its lone first visits collected earlier where that
+    lowers ``score`` (the exact E[T]).
+
+    A *lone* first visit enters a cell between moves through explored cells (the cells that
+    :func:`defer_hop_cells` leaves for the end). Each, last first, is tried after the first
+    visit of each of its neighbours that the walk leaves through an explored cell (where the
+    walk passes beside it and a move into it may replace a move through explored cells); the
+    walk is rebuilt from its order of first visits (:func:`walk_through`) and kept when its
+    score is strictly lower. One pass, no randomness: the result depends on the walk alone,
+    and its score is never above that of ``cells``.
+    """
+    cols = free.shape[1]
+    best, best_score = cells, score(cells)
+    new = _first_visits(cells, cols)
+    lone = [
+        (int(cells[k, 0]), int(cells[k, 1]))
+        for k in range(1, len(cells))
+        if new[k] and not new[k - 1] and (k + 1 == len(cells) or not new[k + 1])
+    ]
+    order, steps, new = _order(best, cols)
+    for x in reversed(lone):
+        where = {cell: q for q, cell in enumerate(order)}
+        i = where[x]
+        for dr, dc in ((0, 1), (1, 0), (0, -1), (-1, 0)):
+            q = where.get((x[0] + dr, x[1] + dc), i)
+            if q >= i or steps[q] + 1 >= len(best) or new[steps[q] + 1]:
+                continue
+            trial = walk_through([*order[: q + 1], x, *order[q + 1 : i], *order[i + 1 :]], free)
+            trial_score = score(trial)
+            if trial_score < best_score - 1e-12:
+                best, best_score = trial, trial_score
+                order, steps, new = _order(best, cols)
+                break
+    return best
+
+
+def _order(cells: NDArray[np.int64], cols: int) -> tuple[list[Cell], list[int], NDArray[np.bool_]]:
+    """The cells of a walk in the order first entered, the step of each first entry, and
+    whether each step is a first entry."""
+    new = _first_visits(cells, cols)
+    steps = np.flatnonzero(new)
+    order = [(int(r), int(c)) for r, c in cells[steps].tolist()]
+    return order, steps.tolist(), new
 
 
 def _common_explored_neighbour(

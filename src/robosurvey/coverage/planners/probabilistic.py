@@ -22,7 +22,9 @@ and the paper-style interleaved layout, keeps the one with the lowest exact expe
 detection time, shortens its hops between the strips of phase three when that lowers it
 (:mod:`robosurvey.coverage.planners.defer`: a strip's end cell taken by phase one's join
 costs the hop a second move through explored cells; stopping the strip short and collecting
-the cell at the end saves it), and improves it (:mod:`robosurvey.coverage.planners.improve`).
+the cell at the end saves it; on maps of at most :data:`COLLECTED` free cells such a cell is
+then collected earlier where the walk passes beside it and that lowers E[T]), and improves
+it (:mod:`robosurvey.coverage.planners.improve`).
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.coverage.grid import Grid
-from robosurvey.coverage.planners.defer import defer_hop_cells
+from robosurvey.coverage.planners.defer import collect_on_the_way, defer_hop_cells
 from robosurvey.coverage.planners.floodfill import floodfill, peel
 from robosurvey.coverage.planners.improve import default_effort, improve
 from robosurvey.coverage.planners.lawnmower import (
@@ -180,6 +182,12 @@ EVALUATED: Final = 40_000
 on larger maps it builds the layout that wins on every measured grid (see :func:`_by_rule`)."""
 
 
+COLLECTED: Final = 4096
+"""Free cells up to which the planner tries collecting its lone first visits earlier
+(:func:`~robosurvey.coverage.planners.defer.collect_on_the_way`: a rebuilt walk and an exact
+score a try, about a tenth of a second on 32 x 32)."""
+
+
 PROXY: Final = 64
 """Side of the open square on which the rule for maps too large to score picks the spacing."""
 
@@ -217,7 +225,10 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
     Among the candidate layouts (:func:`layouts`) it keeps the one with the lowest exact
     expected detection time (in seconds when the request has a robot, so turns count), the
     first among equals, and then the same with its hops shortened
-    (:func:`~robosurvey.coverage.planners.defer.defer_hop_cells`) if that scores lower;
+    (:func:`~robosurvey.coverage.planners.defer.defer_hop_cells`) if that scores lower, and
+    its lone first visits collected on the way where that scores lower
+    (:func:`~robosurvey.coverage.planners.defer.collect_on_the_way`, maps of at most
+    :data:`COLLECTED` free cells);
     ``start="auto"`` tries the corners of the free space. Maps too large to score take the
     layout of :func:`_by_rule` as it is. For a point
     object on an open rectangle every path that enters each cell once has the same curve,
@@ -253,6 +264,9 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
         score = expected_time(deferred, request)
         if score < best_score - 1e-12:
             best, best_score = deferred, score
+    if grid.n_free <= COLLECTED:  # lone first visits collected on the way (planners/defer.py)
+        best = collect_on_the_way(best, grid.free_mask(), lambda c: expected_time(c, request))
+        best_score = expected_time(best, request)
     improved = improve(best, request, default_effort(grid.n_free, request.budget, request.beam))
     if improved is not best and expected_time(improved, request) < best_score - 1e-12:
         return improved
