@@ -43,10 +43,7 @@ def test_deferring_a_strips_end_cell_shortens_each_hop_and_lowers_e_t():
     assert revisits_before(deferred, late[0][1]) == 10  # 2 + 7 hops of one, and the tour's first
     assert (
         expected(deferred, grid, target) < expected(strips, grid, target) - 0.5
-    )  # 89.13 -> 88.60
-    # the planner keeps it: at or below both
-    planned = expected(plan("probabilistic", grid, target), grid, target)
-    assert planned <= expected(deferred, grid, target) + 1e-9
+    )  # 89.13 -> 88.60 (the planner goes lower still: the test below)
 
 
 def test_deferring_loses_when_the_prior_sits_on_the_deferred_cells():
@@ -116,6 +113,7 @@ def test_a_deferred_cell_beside_the_rings_way_back_is_collected_there():
     assert (
         expected(collected, grid, target) < expected(deferred, grid, target) - 0.05
     )  # 88.602 -> 88.514
+    # the planner keeps it: at or below both
     planned = expected(plan("probabilistic", grid, target), grid, target)
     assert planned <= expected(collected, grid, target) + 1e-9
 
