@@ -65,20 +65,39 @@ def sweep_runs(walk: Walk, cells: list[list[Run]]) -> None:
     cell entered at the corner nearest the robot (by Manhattan distance) and swept row by row
     from there, each run from its end nearer the robot; transfers are shortest paths.
 
-    The nearest cell is found with one numpy pass over the cells left (the first among
-    equals), so a mask cut into many cells (a field of ponds) costs no Python loop per pair."""
+    The nearest cell is searched among the cells with an end row within w rows of the robot
+    (every other cell is more than w away), w doubled until the nearest found is within w;
+    ties go to the first cell. So the search costs about the cells near the robot, not all
+    of them (a Python loop over every cell left made a field of many ponds quadratic)."""
     if not cells:
         return
     # each cell's top and bottom run, (row, first col, last col) twice: (n, 6)
     ends = np.array([cell[0] + cell[-1] for cell in cells], dtype=np.int64)
-    order = np.arange(len(cells))
-    while len(order):
+    by_top, by_bottom = np.argsort(ends[:, 0]), np.argsort(ends[:, 3])
+    tops, bottoms = ends[by_top, 0], ends[by_bottom, 3]
+    done = np.zeros(len(cells), dtype=bool)
+    for _ in range(len(cells)):
         r0, c0 = walk.position
-        rows, firsts, lasts = ends[:, 0::3].T, ends[:, 1::3].T, ends[:, 2::3].T  # (2, n)
-        d = np.abs(rows - r0) + np.minimum(np.abs(firsts - c0), np.abs(lasts - c0))
-        i = int(np.argmin(d.min(axis=0)))
-        k, upward = int(order[i]), bool(d[1, i] < d[0, i])
-        ends, order = np.delete(ends, i, axis=0), np.delete(order, i)
+        w = 1
+        while True:
+            window = [r0 - w, r0 + w + 1]
+            near = np.concatenate(  # a cell may come twice: harmless
+                [
+                    by_top[slice(*np.searchsorted(tops, window))],
+                    by_bottom[slice(*np.searchsorted(bottoms, window))],
+                ]
+            )
+            near = near[~done[near]]
+            rows, firsts, lasts = (ends[near][:, j::3].T for j in range(3))  # (2, m) each
+            d = np.abs(rows - r0) + np.minimum(np.abs(firsts - c0), np.abs(lasts - c0))
+            if len(near) and d.min() <= w:
+                break
+            w *= 2
+        nearest = d.min(axis=0)
+        tied = np.flatnonzero(nearest == nearest.min())
+        i = int(tied[np.argmin(near[tied])])  # the first cell among equals
+        k, upward = int(near[i]), bool(d[1, i] < d[0, i])
+        done[k] = True
         for run in reversed(cells[k]) if upward else cells[k]:
             row, a, b = run
             if walk.visited[row, a : b + 1].all():
