@@ -339,3 +339,26 @@ def test_a_split_mask_is_refused_naming_both_parts(tmp_path, cli):
     err = err_text.strip().splitlines()
     assert len(err) == 1 and "(0, 0)" in err[0] and "(0, 2)" in err[0]
     assert not out.exists()
+
+
+def test_plan_takes_a_prior_file_of_values_near_the_largest_float(tmp_path, cli):
+    """Values of 1e308 are finite and allowed; reading them summed them to inf (an overflow
+    warning, an internal error under -W error) and the weights came out 0."""
+    area, prior, out = tmp_path / "snake.csv", tmp_path / "prior.csv", tmp_path / "out.csv"
+    free = snake(5, 4)
+    np.savetxt(area, free, fmt="%d", delimiter=",")
+    np.savetxt(prior, np.where(free, 1e308, 0.0), delimiter=",")
+    status, _, err = cli(
+        "plan",
+        "--area",
+        str(area),
+        "--prior",
+        str(prior),
+        "--out",
+        str(out),
+        "--planner",
+        "probabilistic",
+    )
+    assert (status, err) == (0, "")
+    steps = np.loadtxt(out, delimiter=",", skiprows=1, usecols=(1, 2))
+    assert len(steps) == free.sum() and tuple(steps[0]) == (0, 0)

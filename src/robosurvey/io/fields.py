@@ -294,7 +294,7 @@ def read_cell_values(
             f"{source}: {at(r, c)}: {values[r, c]:g} is not allowed in a prior; every value "
             "must be a finite number >= 0"
         )
-    if not values.sum() > 0:
+    if not np.any(values > 0):  # not the sum: finite values near 1e308 overflow it
         raise InputError(f"{source}: the prior sums to zero; give a positive value somewhere")
     return values
 
@@ -334,7 +334,7 @@ def read_prior(path: str | Path, field: Field) -> NDArray[np.float64]:
                 f"{path}: the prior has {values.shape[0]} rows x {values.shape[1]} columns, but "
                 f"the field's grid has {g.rows} x {g.cols}; give one value per cell"
             )
-        if not (values * g.free_mask()).sum() > 0:
+        if not np.any((values > 0) & g.free_mask()):
             raise InputError(f"{path}: the prior is zero on every free cell")
         return values
     shapes = read_shapes(path, what="prior")
