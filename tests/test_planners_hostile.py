@@ -343,7 +343,7 @@ def test_a_split_mask_is_refused_naming_both_parts(tmp_path, cli):
 
 def test_plan_takes_a_prior_file_of_values_near_the_largest_float(tmp_path, cli):
     """Values of 1e308 are finite and allowed; reading them summed them to inf (an overflow
-    warning, an internal error under -W error) and the weights came out 0."""
+    RuntimeWarning: an internal error, exit 1, under -W error as in this suite)."""
     area, prior, out = tmp_path / "snake.csv", tmp_path / "prior.csv", tmp_path / "out.csv"
     free = snake(5, 4)
     np.savetxt(area, free, fmt="%d", delimiter=",")
