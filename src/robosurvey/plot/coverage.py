@@ -446,7 +446,7 @@ def traversal_figure(
 
 def planner_sweep_figure(sides: Sequence[int], margins: Mapping[str, Sequence[float]]) -> Figure:
     """Advantage of the probabilistic planner over the best baseline against the grid side."""
-    fig = Figure(figsize=(7, 4))
+    fig = Figure(figsize=(7.6, 4), layout="constrained")
     ax = fig.subplots()
     for label, values in margins.items():
         ax.plot(sides, np.array(values) * 100, "-o", ms=3, label=label)
@@ -454,8 +454,15 @@ def planner_sweep_figure(sides: Sequence[int], margins: Mapping[str, Sequence[fl
     ax.set_xlabel("grid side n (n x n cells)")
     ax.set_ylabel("E[T] advantage over the best baseline [%]")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, title="object (cells)", title_fontsize=7)
-    ax.set_title("the probabilistic planner's advantage grows with the area", fontsize=9)
+    # beside the axes, so no curve runs under it
+    ax.legend(
+        fontsize=7,
+        title="object (cells)",
+        title_fontsize=7,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+    )
+    ax.set_title("the probabilistic planner's E[T] advantage, by grid side", fontsize=9)
     return fig
 
 
