@@ -67,7 +67,7 @@ def test_a_cached_heading_is_the_one_computed_directly():
     m = np.random.default_rng(2).integers(-(10**6), 10**6, 5000)
     scratch = np.empty(len(m), np.int64)
     cached, direct = Headings.of(0.3, 0.0181), Headings.of(0.3, 0.0181)
-    for name, dtype in (("angles", np.float64), ("units", np.complex128), ("chords", np.float64)):
+    for name, dtype in (("units", np.complex128), ("chords", np.float64)):
         got = getattr(cached, name).take(m, np.empty(len(m), dtype), scratch, 1 << 22)
         want = getattr(direct, name).take(m, np.empty(len(m), dtype), scratch, 0)  # no cache
         np.testing.assert_array_equal(got, want)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -463,12 +464,12 @@ def _stream_log(
     stream = TrajectoryStream(handle, outputs.format("out"), method=args.method)
     odometry = Odometry(spec, method=args.method)
     lines = 0  # poses handed to the writer
-    pending: list[Future[None]] = []
+    pending: deque[Future[None]] = deque()
     with ThreadPoolExecutor(max_workers=1) as writer:
 
         def write(times: Any, poses: Any) -> None:
             while len(pending) >= 2:
-                pending.pop(0).result()  # in order; raises the writer's error here
+                pending.popleft().result()  # in order; raises the writer's error here
             pending.append(writer.submit(stream.write, times, poses))
 
         for chunk in reader:

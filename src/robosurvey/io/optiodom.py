@@ -157,8 +157,9 @@ def read_run(path: Path, meta: OptiodomMetadata | None = None) -> TruthRun:
     if not np.all(np.isfinite(data)):
         row = int(np.flatnonzero(~np.all(np.isfinite(data), axis=1))[0])
         raise LogFormatError(f"{path}: row {row + 1}: values must be finite", line=row + 1)
-    if np.any(np.abs(ticks) > 2**53):  # beyond it a float is no longer an exact count
-        row = int(np.flatnonzero(np.any(np.abs(ticks) > 2**53, axis=1))[0]) + 1
+    big = np.abs(ticks) > 2**53  # beyond it a float is no longer an exact count
+    if big.any():
+        row = int(np.flatnonzero(big.any(axis=1))[0]) + 1
         raise LogFormatError(
             f"{path}: row {row + 1}: tick counts must be within +-2**53", line=row + 1
         )

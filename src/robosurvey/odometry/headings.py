@@ -228,8 +228,6 @@ class Headings:
     start: float
     step: float
     full_step: float
-    skew: float
-    angles: IntegerCache
     units: IntegerCache
     chords: IntegerCache
     skews: IntegerCache
@@ -240,9 +238,6 @@ class Headings:
         [rad] per half step of the travel count (the wheels' calibrated difference)."""
         start += 0.0  # -0.0 as +0.0, so that no sign of zero depends on the path
 
-        def angles(m: Integers, out: Array) -> Array:
-            return np.add(np.multiply(m, step, out=out), start, out=out)
-
         def chords(t: Integers, out: Array) -> Array:
             return chord_ratios(np.multiply(t, step), out)
 
@@ -251,8 +246,6 @@ class Headings:
             start,
             step,
             2.0 * step,
-            skew,
-            IntegerCache(angles, np.float64),
             IntegerCache(units, np.complex128, units.one),
             IntegerCache(chords, np.float64),
             IntegerCache(skews, np.complex128, skews.one),

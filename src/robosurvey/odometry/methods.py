@@ -67,9 +67,10 @@ __all__ = [
     "classify_movements",
     "count_source",
     "get_method",
+    "headings_of",
     "integrate",
     "integrate_travel",
-    "travel_source",
+    "lattice_of",
     "wheel_travel",
 ]
 
@@ -381,9 +382,14 @@ def batch(
     return poses
 
 
-def _headings(spec: RobotSpec, start: float) -> tuple[Lattice, Headings]:
-    lattice = Lattice.of(*spec.meters_per_pulse, spec.wheel_separation)
-    return lattice, Headings.of(start, lattice.step, lattice.skew)
+def lattice_of(spec: RobotSpec) -> Lattice:
+    """The integer-heading lattice of a robot's counts (:class:`Lattice`)."""
+    return Lattice.of(*spec.meters_per_pulse, spec.wheel_separation)
+
+
+def headings_of(lattice: Lattice, start: float) -> Headings:
+    """The cached headings of one run from ``start`` [rad] on ``lattice``."""
+    return Headings.of(start, lattice.step, lattice.skew)
 
 
 _COUNT_LIMIT: Final = 2.0**53
@@ -513,12 +519,12 @@ def count_source(
     if sign is not None:
         wheel = sign.astype(np.int64)
         left, right = left * wheel[:, 0], right * wheel[:, 1]
-    lattice, fresh = _headings(spec, start)
+    lattice = lattice_of(spec)
     source = CountSource(
         left,
         right,
         lattice,
-        fresh if headings is None else headings,
+        headings_of(lattice, start) if headings is None else headings,
         n=n,
         q=q,
         per_pulse=spec.meters_per_pulse,

@@ -452,6 +452,12 @@ Stopping = Literal["interpolated", "pulse"]
 STOPPINGS: Final[tuple[str, ...]] = get_args(Stopping)
 
 
+def check_stopping(stopping: str) -> None:
+    """Refuse a ``stopping`` rule other than those of :data:`STOPPINGS`."""
+    if stopping not in STOPPINGS:
+        raise InputError(f"stopping must be 'interpolated' or 'pulse', got {stopping!r}")
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class MoveEnd:
     """One move driven until the robot's odometry says it is done.
@@ -496,8 +502,7 @@ def end_move(
     """
     if kind not in _BUILDERS:
         raise InputError(f"unknown move {kind!r}; use straight, spin, pivot or wait")
-    if stopping not in STOPPINGS:
-        raise InputError(f"stopping must be 'interpolated' or 'pulse', got {stopping!r}")
+    check_stopping(stopping)
     per_radian = pulses_per_radian(belief)
     signed = belief.encoder == "quadrature"
     if goal == 0:
@@ -583,8 +588,7 @@ def odometry_driven_program(
     belief
         What the robot believes about itself (calibration included).
     """
-    if stopping not in STOPPINGS:
-        raise InputError(f"stopping must be 'interpolated' or 'pulse', got {stopping!r}")
+    check_stopping(stopping)
     phase = np.zeros(2)  # encoder phase of each wheel [pulses]
     program: list[Segment] = []
     for kind, goal in moves:

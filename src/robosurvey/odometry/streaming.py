@@ -20,9 +20,10 @@ from robosurvey.odometry.headings import chord_ratios, rotated, unit_vectors
 from robosurvey.odometry.methods import (
     CountSource,
     Pose,
-    TravelSource,
     count_source,
     get_method,
+    headings_of,
+    lattice_of,
     run_blocks,
 )
 from robosurvey.odometry.scrub import scrubbed_pair
@@ -99,9 +100,9 @@ class Odometry:
         self._x, self._y = x, y
         self._start = self._theta = theta + 0.0
         self._n = self._q = 0  # running turn and travel counts (integer headings)
-        source, _ = count_source(np.zeros(0, np.int64), np.zeros(0, np.int64), spec, start=theta)
-        self._lattice = source.lattice if isinstance(source, CountSource) else None
-        self._headings = source.headings if isinstance(source, CountSource) else None
+        # integer headings for counts; wheel scrub integrates the travel instead (no lattice)
+        self._lattice = None if spec.scrub else lattice_of(spec)
+        self._headings = None if self._lattice is None else headings_of(self._lattice, theta)
 
     @property
     def pose(self) -> Pose:
@@ -206,8 +207,6 @@ class Odometry:
         self._x, self._y, self._theta = end.real, end.imag, float(columns[2, -1])
         if isinstance(source, CountSource):
             self._n, self._q = source.n, source.q
-        else:
-            assert isinstance(source, TravelSource)
         poses: NDArray[np.float64] = columns[:, 1:].T
         return poses
 

@@ -44,10 +44,10 @@ from robosurvey.errors import InputError
 from robosurvey.odometry.methods import Pose, integrate_travel
 from robosurvey.odometry.scrub import scrubbed_pair
 from robosurvey.odometry.simulator import (
-    STOPPINGS,
     Move,
     Segment,
     Stopping,
+    check_stopping,
     end_move,
     pulse_count,
     wait,
@@ -149,8 +149,7 @@ def waypoint_program(
     InputError
         A waypoint a pivot cannot head for (within half a wheelbase of the stopped wheel).
     """
-    if stopping not in STOPPINGS:
-        raise InputError(f"stopping must be 'interpolated' or 'pulse', got {stopping!r}")
+    check_stopping(stopping)
     phase = np.zeros(2)
     x, y, theta = (float(v) for v in pose)
     state: Pose = (x, y, theta)
