@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from robosurvey.coverage.planners.walks import Walk
 
-__all__ = ["collect_on_the_way", "defer_hop_cells", "walk_through"]
+__all__ = ["collect_on_the_way", "collected", "defer_hop_cells", "walk_through"]
 
 Cell = tuple[int, int]
 
@@ -117,17 +117,27 @@ def collect_on_the_way(
     score is strictly lower. One pass, no randomness: the result depends on the walk alone,
     and its score is never above that of ``cells``.
     """
+    return collected(cells, free, score, score(cells))[0]
+
+
+def collected(
+    cells: NDArray[np.int64],
+    free: NDArray[np.bool_],
+    score: Callable[[NDArray[np.int64]], float],
+    cells_score: float,
+) -> tuple[NDArray[np.int64], float]:
+    """:func:`collect_on_the_way` of a walk whose score is known, ``cells_score``, and the
+    score of the walk it returns (so a caller scores neither again)."""
     cols = free.shape[1]
-    best, best_score = cells, score(cells)
-    new = _first_visits(cells, cols)
+    best, best_score = cells, cells_score
+    order, steps, new = _order(best, cols)
     lone = [
         (int(cells[k, 0]), int(cells[k, 1]))
         for k in range(1, len(cells))
         if new[k] and not new[k - 1] and (k + 1 == len(cells) or not new[k + 1])
     ]
-    order, steps, new = _order(best, cols)
+    where = {cell: q for q, cell in enumerate(order)}
     for x in reversed(lone):
-        where = {cell: q for q, cell in enumerate(order)}
         i = where[x]
         for dr, dc in ((0, 1), (1, 0), (0, -1), (-1, 0)):
             q = where.get((x[0] + dr, x[1] + dc), i)
@@ -138,8 +148,9 @@ def collect_on_the_way(
             if trial_score < best_score - 1e-12:
                 best, best_score = trial, trial_score
                 order, steps, new = _order(best, cols)
+                where = {cell: q for q, cell in enumerate(order)}
                 break
-    return best
+    return best, best_score
 
 
 def _order(cells: NDArray[np.int64], cols: int) -> tuple[list[Cell], list[int], NDArray[np.bool_]]:

@@ -29,6 +29,7 @@ it (:mod:`robosurvey.coverage.planners.improve`).
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 from typing import Final
 
@@ -36,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.coverage.grid import Grid
-from robosurvey.coverage.planners.defer import collect_on_the_way, defer_hop_cells
+from robosurvey.coverage.planners.defer import collected, defer_hop_cells
 from robosurvey.coverage.planners.floodfill import floodfill, peel
 from robosurvey.coverage.planners.improve import default_effort, improve
 from robosurvey.coverage.planners.lawnmower import (
@@ -153,16 +154,9 @@ def layouts(request: PlanRequest, start: Cell) -> list[NDArray[np.int64]]:
     for rows_first in (grid.cols >= grid.rows, grid.cols < grid.rows):
         frame = strip_frame(grid, rows_first)
         s = frame.to(start)
-        for spacing in SPACINGS:
-            for parity in (1, 0):
-                for sense in (1, -1):
-                    out.append(
-                        frame.back(
-                            strip_layout(
-                                frame.free, s, parity=parity, sense=sense, spacing=spacing
-                            )
-                        )
-                    )
+        for spacing, parity, sense in itertools.product(SPACINGS, (1, 0), (1, -1)):
+            layout = strip_layout(frame.free, s, parity=parity, sense=sense, spacing=spacing)
+            out.append(frame.back(layout))
         if grid.is_open:
             out += _corner_interleaved(frame, s)
     out += [lawnmower(fixed), sweeps(fixed, along="short"), floodfill(fixed)]
@@ -265,8 +259,9 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
         if score < best_score - 1e-12:
             best, best_score = deferred, score
     if grid.n_free <= COLLECTED:  # lone first visits collected on the way (planners/defer.py)
-        best = collect_on_the_way(best, grid.free_mask(), lambda c: expected_time(c, request))
-        best_score = expected_time(best, request)
+        best, best_score = collected(
+            best, grid.free_mask(), lambda c: expected_time(c, request), best_score
+        )
     improved = improve(best, request, default_effort(grid.n_free, request.budget, request.beam))
     if improved is not best and expected_time(improved, request) < best_score - 1e-12:
         return improved

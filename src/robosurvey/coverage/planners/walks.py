@@ -37,9 +37,9 @@ Cell = tuple[int, int]
 Estimate = Callable[[int, int], int]
 """A search's estimate of the rest of a path from ``(index, heading)``, packed as a cost."""
 Run = tuple[int, int, int]
+"""A maximal free run of one row: ``(row, first column, last column)``, inclusive."""
 Ties = Literal["search", "ends"]
 """How a transfer chooses among equally cheap straight runs and Ls (see ``Walk._direct``)."""
-"""A maximal free run of one row: ``(row, first column, last column)``, inclusive."""
 
 MOVES: Final = ((0, 1), (1, 0), (0, -1), (-1, 0))
 """The four moves ``(drow, dcol)``, in the order every search tries them: east, south, west,
