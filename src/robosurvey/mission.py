@@ -74,6 +74,17 @@ _CHUNK = 100_000
 """Objects detected and reported at a time: a step of the progress bar."""
 
 
+def _check_turns(grid: Grid, spec: RobotSpec, turns: str) -> None:
+    """Refuse a turn kind other than pivot or spin, and pivots in cells too narrow for them."""
+    if turns not in ("pivot", "spin"):
+        raise InputError(f"turns must be 'pivot' or 'spin', got {turns!r}")
+    if turns == "pivot" and grid.cell_size <= spec.wheel_separation:
+        raise InputError(
+            f"turns on one wheel need cells longer than the robot is wide ({grid.cell_size:g} m "
+            f"<= {spec.wheel_separation:g} m); use spin turns"
+        )
+
+
 def path_moves(
     cells: NDArray[np.int64], grid: Grid, spec: RobotSpec, *, turns: TurnKind
 ) -> list[Move]:
@@ -87,14 +98,8 @@ def path_moves(
     moves = np.diff(cells, axis=0)
     if len(moves) == 0:
         return []
-    if turns not in ("pivot", "spin"):
-        raise InputError(f"turns must be 'pivot' or 'spin', got {turns!r}")
+    _check_turns(grid, spec, turns)
     s, half = grid.cell_size, spec.wheel_separation / 2
-    if turns == "pivot" and s <= spec.wheel_separation:
-        raise InputError(
-            f"turns on one wheel need cells longer than the robot is wide ({s:g} m <= "
-            f"{spec.wheel_separation:g} m); use spin turns"
-        )
     # legs: (direction, number of cells)
     legs: list[tuple[tuple[int, int], int]] = []
     for m in map(tuple, moves.tolist()):
@@ -157,24 +162,17 @@ def path_waypoints(
     compensation of :func:`path_moves`); a reversal on one wheel is a pivot, a back-up to the
     point W/2 on the right of the centre, and a pivot. A robot that spins turns at the centre.
     """
-    moves = np.diff(cells, axis=0)
-    if turns not in ("pivot", "spin"):
-        raise InputError(f"turns must be 'pivot' or 'spin', got {turns!r}")
+    _check_turns(grid, spec, turns)
     half = spec.wheel_separation / 2
-    if turns == "pivot" and grid.cell_size <= spec.wheel_separation:
-        raise InputError(
-            f"turns on one wheel need cells longer than the robot is wide ({grid.cell_size:g} m "
-            f"<= {spec.wheel_separation:g} m); use spin turns"
-        )
     centres = world_from_cells(cells, grid)
-    steps = moves.tolist()
+    steps = np.diff(cells, axis=0).tolist()
     out: list[Waypoint] = []
     kind: TurnKind = "pivot"
     nominal = 0.0  # the planned turn before heading for the next waypoint
     for i in range(1, len(cells)):
         centre = centres[i]
-        (a, b), (c, d) = steps[i - 1], steps[min(i, len(steps) - 1)]
-        turn = _turn((a, b), (c, d)) if i < len(steps) else 0
+        a, b = steps[i - 1]
+        turn = _turn((a, b), (steps[i][0], steps[i][1])) if i < len(steps) else 0
         if turn == 0 or turns == "spin":
             out.append(Waypoint(point=(centre[0], centre[1]), turn=kind, nominal=nominal))
         else:
@@ -270,7 +268,7 @@ class MissionResult:
         """(found objects whose true point is inside their 95 % ellipse, found objects)."""
         if self.covariances is None:
             return None
-        inside = [o.inside for o in self.objects if o.inside is not None]
+        inside = [i for o in self.objects if (i := o.inside) is not None]
         return sum(inside), len(inside)
 
     @property
@@ -427,7 +425,8 @@ def run_mission(
         else:
             moves = path_moves(cells, grid, spec, turns=turns)
             program = odometry_driven_program(moves, spec)
-        truth_spec = truth if truth is not None else replace(spec, left_scale=1.0, right_scale=1.0)
+        exact = replace(spec, left_scale=1.0, right_scale=1.0)  # the spec without wheel error
+        truth_spec = truth if truth is not None else exact
         sim = simulate(program, truth_spec, errors=errors, pose=pose, rng=generator)
         directions = None if spec.encoder == "quadrature" else sim.directions
         noise = spec.wheel_noise if wheel_noise is None else wheel_noise
@@ -453,7 +452,6 @@ def run_mission(
         # explored area: the true run against the plan driven exactly (on the cell centre lines,
         # the turns compensated, no pulse quantization, no wheel error), so that what drift and
         # quantization cost is separated from the corners that pivot turns leave anyway
-        exact = replace(spec, left_scale=1.0, right_scale=1.0)
         ideal = waypoint_program(waypoints, exact, pose=pose, stopping="interpolated").program
         planned = simulate(ideal, exact, pose=pose)
         covered = _coverage(grid, sim.poses, reach)
@@ -503,9 +501,10 @@ def _reports(
     its nearest point measured from the true pose (in the robot's frame, as the sensor sees
     it) and placed with the estimated pose; all found objects at once."""
     first = first_contacts(hidden, target, sim.poses, reach, grid.cell_size)
-    k = first[first >= 0]
+    found = first >= 0
+    k = first[found]
     true_pose, est_pose = sim.poses[k], estimate[k]
-    points = nearest_points(hidden[first >= 0], target, true_pose[:, :2])
+    points = nearest_points(hidden[found], target, true_pose[:, :2])
     offsets = _turned(points - true_pose[:, :2], -true_pose[:, 2])  # what the sensor measures
     seen = _turned(offsets, est_pose[:, 2])
     reported = est_pose[:, :2] + seen
@@ -513,7 +512,7 @@ def _reports(
     times = sim.times[k]
     out = []
     j = 0
-    for obj, hit in zip(hidden.tolist(), (first >= 0).tolist(), strict=True):
+    for obj, hit in zip(hidden.tolist(), found.tolist(), strict=True):
         if not hit:
             out.append(
                 ObjectReport(

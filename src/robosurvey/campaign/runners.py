@@ -157,7 +157,7 @@ class LocalPool:
             }
             ready = [e.submit(os.getpid) for e in started.values()]
             concurrent.futures.wait(ready)
-            broken = [f.exception() for f in ready if f.exception() is not None]
+            broken = [e for f in ready if (e := f.exception()) is not None]
             if broken:
                 for executor in started.values():
                     executor.shutdown(wait=False, cancel_futures=True)
