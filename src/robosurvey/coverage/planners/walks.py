@@ -272,11 +272,19 @@ class Walk:
             self.seen_at[index] = True
             self.remaining -= 1
         if self._length == len(self._path):
-            self._path = np.concatenate([self._path, np.empty(len(self._path) // 2, self._dtype)])
+            self._reserve(1)
         self._path[self._length] = index
         self._length += 1
         self.heading_index = self._heading_of.get(index - self.at, self.heading_index)
         self.at = index
+
+    def _reserve(self, n: int) -> None:
+        """Room for ``n`` more indices in the path buffer, grown by half again when it is full
+        (a walk of K steps holds at most 1.5 K indices)."""
+        if self._length + n > len(self._path):
+            grown = np.empty(max(3 * len(self._path) // 2, self._length + n), dtype=self._dtype)
+            grown[: self._length] = self._path[: self._length]
+            self._path = grown
 
     def _append(self, indices: NDArray[np.int64]) -> None:
         """Append a piece of consecutive indices (a sweep or a shortest path, so no index
@@ -287,11 +295,7 @@ class Walk:
         seen = self.visited_flat
         self.remaining -= int(np.count_nonzero(~seen[indices]))
         seen[indices] = True
-        if self._length + n > len(self._path):
-            # by half again: a walk of K steps holds at most 1.5 K indices
-            grown = np.empty(max(3 * len(self._path) // 2, self._length + n), dtype=self._dtype)
-            grown[: self._length] = self._path[: self._length]
-            self._path = grown
+        self._reserve(n)
         self._path[self._length : self._length + n] = indices
         self._length += n
         last = int(indices[-1])
