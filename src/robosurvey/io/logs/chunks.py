@@ -12,9 +12,13 @@ from __future__ import annotations
 
 import io
 import itertools
+import threading
+from collections import deque
 from collections.abc import Iterator, Mapping
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import replace
 from pathlib import Path
-from typing import IO, Any, Final
+from typing import IO, Any, Final, NamedTuple
 
 import numpy as np
 import polars as pl
@@ -24,7 +28,7 @@ from robosurvey.errors import LogFormatError
 from robosurvey.io.logs.layout import Layout, LogIssue, find_header, layout_from_header
 from robosurvey.io.logs.rules import Readings
 
-__all__ = ["CHUNK_BYTES", "open_log", "parse_block"]
+__all__ = ["CHUNK_BYTES", "Parsed", "open_log", "parse_ahead", "parse_block"]
 
 CHUNK_BYTES: Final = 1 << 22
 """Bytes of the file read at a time (4 MiB, measured faster than 8 or 16 on 2 cores: each
@@ -65,6 +69,75 @@ def open_log(
     raise LogFormatError(f"{path}: empty log, expected a header line naming the columns")
 
 
+class Parsed(NamedTuple):
+    """One block parsed: its readings, the issues of its other lines, its size in bytes and
+    whether it is the file's last."""
+
+    readings: Readings
+    found: list[LogIssue]
+    size: int
+    last: bool
+
+
+def parse_ahead(
+    blocks: Iterator[bytes], first_line: int, layout: Layout, *, workers: int = 2
+) -> Iterator[Parsed]:
+    """The blocks parsed in order (the first starting on line ``first_line``), the next few
+    parsed by ``workers`` threads while the caller works on this one.
+
+    polars and numpy parse and count a block without holding the interpreter, so on two
+    cores the parsing of two blocks and what the caller does with the readings (the rules)
+    overlap. A block is parsed with its lines numbered from 1 and renumbered here, in order,
+    once the lines of the blocks before it are known. At most ``workers + 1`` blocks are held
+    at a time, so memory stays bounded.
+    """
+    local = threading.local()  # each worker's newline mask, reused from block to block
+
+    def parse(block: bytes) -> tuple[Readings, list[LogIssue], int]:
+        scratch = getattr(local, "scratch", None)
+        if scratch is None or len(scratch) < len(block):
+            scratch = local.scratch = np.empty(len(block) + (len(block) >> 4), dtype=bool)
+        return parse_block(block, 1, layout, scratch)
+
+    line = first_line
+    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="log-parser") as pool:
+        pending: deque[tuple[Future[tuple[Readings, list[LogIssue], int]], int, bool]] = deque()
+
+        def done() -> Parsed:
+            nonlocal line
+            future, size, last = pending.popleft()
+            readings, found, count = future.result()
+            if line != 1:
+                lines = readings.lines  # a fresh array: renumbered in place
+                lines += line - 1
+                found = [replace(issue, line=issue.line + line - 1) for issue in found]
+            line += count
+            return Parsed(readings, found, size, last)
+
+        try:
+            for block, last in _with_last(blocks):
+                pending.append((pool.submit(parse, block), len(block), last))
+                del block
+                if len(pending) > workers:
+                    yield done()
+            while pending:
+                yield done()
+        finally:
+            for future, _, _ in pending:
+                future.cancel()
+
+
+def _with_last(blocks: Iterator[bytes]) -> Iterator[tuple[bytes, bool]]:
+    """Each block and whether it is the last (the next one read ahead)."""
+    previous = next(blocks, None)
+    for block in blocks:
+        assert previous is not None
+        yield previous, False
+        previous = block
+    if previous is not None:
+        yield previous, True
+
+
 def _blocks(handle: IO[bytes], chunk_bytes: int, path: str | Path) -> Iterator[bytes]:
     """Line-aligned blocks of about ``chunk_bytes``; the last one gets a newline if the file
     lacks it. Closes ``handle`` when done."""
@@ -80,13 +153,15 @@ def _blocks(handle: IO[bytes], chunk_bytes: int, path: str | Path) -> Iterator[b
                 if rest:
                     yield rest + b"\n"
                 return
-            data = rest + data if rest else data
             cut = data.rfind(b"\n") + 1
-            if cut == 0:  # a line longer than a block: read on
-                rest = data
+            if cut == 0:  # no line ends in this block: read on
+                rest += data
                 continue
+            if not rest and cut == len(data):
+                yield data
+            else:  # the lines begun before this block and ending in it, copied once
+                yield b"".join((rest, memoryview(data)[:cut]))
             rest = data[cut:]
-            yield data[:cut] if rest else data
 
 
 def _newlines(block: bytes, scratch: NDArray[np.bool_] | None = None) -> int:
@@ -101,7 +176,7 @@ def parse_block(
 ) -> tuple[Readings, list[LogIssue], int]:
     """The readings of a block's good lines, the issues of the others (wrong column counts;
     blank and ``#`` lines are skipped silently), and the number of lines in the block.
-    ``scratch``: a boolean buffer as long as the blocks, reused from block to block."""
+    ``scratch``: a boolean buffer as long as the block, reused from block to block."""
     body = _commas(block) if layout.whitespace else block
     count = _newlines(body, scratch)
     if body.find(b"#") < 0:

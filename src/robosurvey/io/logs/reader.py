@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.errors import LogFormatError
-from robosurvey.io.logs.chunks import CHUNK_BYTES, open_log, parse_block
+from robosurvey.io.logs.chunks import CHUNK_BYTES, open_log, parse_ahead
 from robosurvey.io.logs.layout import ISSUE_NAMES, SKIPPED, Layout, LogIssue
 from robosurvey.io.logs.rules import (
     CountChunk,
@@ -152,7 +152,6 @@ class LogReader:
                 f"they hold counter readings, say so: --columns left_total={left},"
                 f"right_total={right}"
             )
-        self._chunk_bytes = chunk_bytes
         self._first_line = self.layout.header_line + 1
         self.size = Path(path).stat().st_size
         self.bytes_done = 0
@@ -166,17 +165,15 @@ class LogReader:
 
     def __iter__(self) -> Iterator[CountChunk]:
         state = RuleState(cumulative=self.layout.cumulative)
-        line = self._first_line
-        scratch = np.empty(self._chunk_bytes + (self._chunk_bytes >> 4), dtype=bool)
         try:
-            for block, last in _with_last(self._blocks):  # one raw block read ahead
-                readings, found, count = parse_block(block, line, self.layout, scratch)
-                line += count
-                chunk = apply_rules(self.rules, state, readings, found, final=last)
-                self.bytes_done += len(block)
+            for parsed in parse_ahead(self._blocks, self._first_line, self.layout):
+                chunk = apply_rules(
+                    self.rules, state, parsed.readings, parsed.found, final=parsed.last
+                )
+                self.bytes_done += parsed.size
                 self.issue_counts.update(i.kind for i in chunk.issues)
                 self.intervals += len(chunk)
-                del readings, found
+                del parsed
                 yield chunk
         except LogFormatError as err:
             raise LogFormatError(f"{self.path}: {err}", line=err.line) from err
@@ -184,17 +181,6 @@ class LogReader:
     def summary(self) -> str:
         """One line: intervals read so far, and how many of each kind of issue."""
         return summarize(self.intervals, self.issue_counts)
-
-
-def _with_last(blocks: Iterator[bytes]) -> Iterator[tuple[bytes, bool]]:
-    """Each block and whether it is the last (the next one read ahead)."""
-    previous = next(blocks, None)
-    for block in blocks:
-        assert previous is not None
-        yield previous, False
-        previous = block
-    if previous is not None:
-        yield previous, True
 
 
 def iter_encoder_log(
