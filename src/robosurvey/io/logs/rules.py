@@ -267,12 +267,15 @@ def _report(issues: list[LogIssue], lines: NDArray[np.int64], kind: str, message
 
 
 class _Accepted(NamedTuple):
-    """The readings that passed rules 1-3: lines, times [s] (None without), integer counts."""
+    """The readings that passed rules 1-3: lines, times [s] (None without), integer counts,
+    and the time since the accepted reading before each (the first since ``last_time``);
+    None when not yet known (some reading was skipped, or there is no time)."""
 
     lines: NDArray[np.int64]
     times: NDArray[np.float64] | None
     left: NDArray[np.int64]
     right: NDArray[np.int64]
+    steps: NDArray[np.float64] | None
 
 
 def _accepted(
@@ -302,16 +305,16 @@ def _accepted(
                     )
                 )
             bad = outside if bad is None else bad | outside
-    times = None
+    times = steps = None
     if readings.time is not None:
         raw = readings.time
         if bad is not None:  # a skipped line's time must not raise the running maximum
             lowest = -np.inf if raw.dtype.kind == "f" else np.iinfo(np.int64).min
             raw = np.where(bad, lowest, raw)
         times = _seconds(raw) if readings.stamps_ns else raw.astype(np.float64, copy=False)
-        found_times = _backwards(times, state.last_time)
-        if found_times is not None:
-            backwards, repeated = found_times
+        steps = differences(times, state.last_time) if bad is None else None
+        if steps is None or not steps.min(initial=np.inf) > 0:  # a time not after the last
+            backwards, repeated = _backwards(times, state.last_time)
             if bad is not None:
                 backwards &= ~bad
                 repeated &= ~bad
@@ -322,7 +325,8 @@ def _accepted(
         keep = ~bad
         lines, left, right = lines[keep], left[keep], right[keep]
         times = times[keep] if times is not None else None
-    return _Accepted(lines, times, _integers(left), _integers(right))
+        steps = None
+    return _Accepted(lines, times, _integers(left), _integers(right), steps)
 
 
 def _not_numbers(
@@ -339,6 +343,8 @@ def _not_numbers(
             if count and (low <= -EXACT or high >= EXACT):
                 wrong = np.abs(values) >= EXACT
                 bad = wrong if bad is None else bad | wrong
+            continue
+        if not count and math.isfinite(values.sum()):  # a NaN or an infinity would show
             continue
         finite = np.isfinite(values)
         if count:
@@ -376,11 +382,9 @@ def _seconds(stamps: NDArray[Any]) -> NDArray[np.float64]:
 
 def _backwards(
     times: NDArray[np.float64], last: float
-) -> tuple[NDArray[np.bool_], NDArray[np.bool_]] | None:
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
     """Times earlier than one before them (or than ``last``), and times equal to the latest
-    before them; None when there is neither."""
-    if times.size == 0 or (times[0] > last and bool(np.all(times[1:] > times[:-1]))):
-        return None
+    before them."""
     running = np.maximum.accumulate(times)
     before = np.empty_like(running)
     before[0] = last
@@ -392,16 +396,25 @@ def _integers(values: NDArray[Any]) -> NDArray[np.int64]:
     return values.astype(np.int64, copy=False)
 
 
-def _unwrap(steps: NDArray[np.int64], counter: str | None) -> NDArray[np.int64]:
-    """Each step the shortest way round a wrapping counter, in [-half, half)."""
-    if counter is None:
-        return steps
-    bits, _ = COUNTERS[counter]
-    half = 1 << (bits - 1)
-    steps += half
-    steps &= (1 << bits) - 1  # two's complement: the step modulo 2**bits
-    steps -= half
-    return steps
+def differences(
+    values: NDArray[Any], previous: float | None, counter: str | None = None
+) -> NDArray[Any]:
+    """Each value minus the one before it, the first minus ``previous`` (None: from the
+    second value on). With a wrapping ``counter`` (rule 4), each step the shortest way round
+    it, in [-half, half): readings in the counter's range (rule 2) are taken in the counter's
+    own width, whose subtraction wraps as the counter does; the steps come out as int64."""
+    out = np.empty(len(values) - (previous is None), dtype=values.dtype)
+    if not out.size:
+        return out
+    if counter is not None:
+        width = np.dtype(f"int{COUNTERS[counter][0]}")
+        values = values.astype(width)  # the same values modulo 2**bits
+    skip = previous is None
+    if not skip:
+        before = np.array([previous]).astype(values.dtype)
+        np.subtract(values[:1], before, out=out[:1], dtype=values.dtype)
+    np.subtract(values[1:], values[:-1], out=out[1 - skip :], dtype=values.dtype)
+    return out
 
 
 def _extend(state: RuleState, times: NDArray[np.float64] | None, previous: float | None) -> None:
@@ -409,9 +422,9 @@ def _extend(state: RuleState, times: NDArray[np.float64] | None, previous: float
     the reading before ``times``, None at the first); the median once the window is full."""
     if state.median is not None or times is None or times.size == 0:
         return
-    steps = np.diff(times) if previous is None else np.diff(times, prepend=previous)
     room = MEDIAN_WINDOW - len(state.window)
-    state.window.extend(steps[:room].tolist())
+    steps = differences(times[: room + 1], previous)[:room]
+    state.window.extend(steps.tolist())
     if len(state.window) >= MEDIAN_WINDOW:
         state.median = float(np.median(state.window))
 
@@ -471,6 +484,8 @@ def _check_intervals(
 def _gaps(
     issues: list[LogIssue], lines: NDArray[np.int64], dt: NDArray[np.float64], gap: float
 ) -> None:
+    if not dt.size or dt.max() <= gap:  # the usual case: no mask
+        return
     for k in np.flatnonzero(dt > gap):
         issues.append(
             LogIssue(
@@ -492,7 +507,7 @@ def _counter_intervals(
     rules: LogRules, state: RuleState, accepted: _Accepted, issues: list[LogIssue], final: bool
 ) -> CountChunk:
     """Rules 4-6 for cumulative counter readings: intervals between accepted readings."""
-    lines, times, left, right = accepted
+    lines, times, left, right, steps = accepted
     n = len(lines)
     start = None
     if times is not None and (state.readings or n):
@@ -503,13 +518,14 @@ def _counter_intervals(
     if n == 0:
         pass
     elif state.readings == 0:
-        steps_l, steps_r = np.diff(left), np.diff(right)
-        dt = np.diff(times) if times is not None else None
+        chunk_left = differences(left, None, rules.counter)
+        chunk_right = differences(right, None, rules.counter)
+        dt = _time_steps(times, steps, None)
         lines_out, ends = lines[1:], (times[1:] if times is not None else None)
     else:
-        steps_l = np.diff(left, prepend=state.last_left)
-        steps_r = np.diff(right, prepend=state.last_right)
-        dt = np.diff(times, prepend=state.last_time) if times is not None else None
+        chunk_left = differences(left, state.last_left, rules.counter)
+        chunk_right = differences(right, state.last_right, rules.counter)
+        dt = _time_steps(times, steps, state.last_time)
         lines_out, ends = lines, times
     if n == 0:
         empty = np.zeros(0, dtype=np.int64)
@@ -517,8 +533,6 @@ def _counter_intervals(
         if times is not None:
             ends = np.zeros(0)
     else:
-        chunk_left = _unwrap(steps_l, rules.counter)
-        chunk_right = _unwrap(steps_r, rules.counter)
         _check_intervals(rules, state, chunk_left, chunk_right, dt, lines_out, issues)
         state.last_left, state.last_right = int(left[-1]), int(right[-1])
         if times is not None:
@@ -535,12 +549,24 @@ def _counter_intervals(
     )
 
 
+def _time_steps(
+    times: NDArray[np.float64] | None, steps: NDArray[np.float64] | None, previous: float | None
+) -> NDArray[np.float64] | None:
+    """The durations of the intervals ending at ``times`` (the first from ``previous``; None:
+    from the first time), reusing ``steps`` (since the reading before each) when known."""
+    if times is None:
+        return None
+    if steps is None:
+        return differences(times, previous)
+    return steps[1:] if previous is None else steps
+
+
 def _count_intervals(
     rules: LogRules, state: RuleState, accepted: _Accepted, issues: list[LogIssue], final: bool
 ) -> CountChunk:
     """Rules 5-6 for counts per interval: each accepted line ends an interval. The first
     interval lasts the median step, so the readings are held back until it is known."""
-    lines, times, left, right = accepted
+    lines, times, left, right, steps = accepted
     if times is not None and state.readings == 0:
         held = state.held
         _extend(state, times, state.last_time if held.lines else None)
@@ -563,12 +589,12 @@ def _count_intervals(
         state.held = _Held()
         first = state.median if state.median is not None else (rules.interval or 0.0)
         start = float(times[0]) - first
-        dt = np.diff(times, prepend=start)
+        dt: NDArray[np.float64] | None = differences(times, start)
     elif times is not None:
         start = state.last_time
         _extend(state, times, start)
         _settle(state, final)
-        dt = np.diff(times, prepend=start) if len(lines) else np.zeros(0)
+        dt = _time_steps(times, steps, start)
     else:
         start, dt = None, None
     left, right = left.copy(), right.copy()  # the jump rule writes zeros
