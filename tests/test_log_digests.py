@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from robosurvey.io.logs import COUNTERS, EncoderLog, LogReader, LogRules, read_encoder_log
+from robosurvey.io.logs.columns import Columns, fresh_array
 from robosurvey.robot import PAPER_ROBOT
 from robosurvey.units import RPM
 
@@ -22,12 +23,13 @@ def faulty_log(seed, n, *, cumulative, time_role, counter=None, whitespace=False
     repeat, jumps, gaps, blank and comment lines (``time_role``: None, ``t`` or ``stamp_ns``)."""
     rng = np.random.default_rng(seed)
     dt = np.full(n, 0.05)
-    dt[rng.integers(0, n, n // 400)] = 3.0  # gaps
+    dt[rng.integers(0, n, n // 400)] = rng.choice([0.26, 0.3, 3.0], n // 400)  # gaps
     dt[rng.integers(0, n, n // 500)] = -0.2  # backwards
     dt[rng.integers(0, n, n // 600)] = 0.0  # repeats
     t = np.round(np.cumsum(dt) + 100.0, 3)
     steps = rng.integers(-15, 16, (n, 2))
-    steps[rng.integers(0, n, n // 300), 0] = 20_000  # jumps
+    jumps = rng.integers(0, n, n // 300)
+    steps[jumps, jumps % 2] = rng.choice([22, -23, 20_000], len(jumps))  # jumps, small and large
     if cumulative:
         values = np.cumsum(steps, axis=0) + 30_000
         if counter is not None:
@@ -82,32 +84,32 @@ CASES = {
     "u16 counters, t, 300k lines (two blocks)": (
         {"seed": 1, "n": 300_000, "cumulative": True, "time_role": "t", "counter": "u16"},
         LogRules(counter="u16", max_pulse_rate=400.0),
-        "a87b0313f6578ce8",
+        "55d9d75e7b72c624",
     ),
     "i16 counters, stamp_ns": (
         {"seed": 2, "n": 6000, "cumulative": True, "time_role": "stamp_ns", "counter": "i16"},
         LogRules(counter="i16", max_pulse_rate=400.0, max_gap=1.0),
-        "b55dc7bf3537657a",
+        "a1ae678a0203d491",
     ),
     "u32 counters, whitespace": (
         {"seed": 3, "n": 6000, "cumulative": True, "time_role": "t", "counter": "u32"},
         LogRules(counter="u32", max_pulse_rate=400.0),
-        "a5b90367acf7aebe",
+        "2c44fe6fef248aca",
     ),
     "unwrapped counters, no times": (
         {"seed": 4, "n": 6000, "cumulative": True, "time_role": None},
         LIMIT,
-        "012641166bc4a6f4",
+        "1584f5c8dd76ba88",
     ),
     "counts per interval, t": (
         {"seed": 5, "n": 6000, "cumulative": False, "time_role": "t"},
         LIMIT,
-        "229d4d1e95211360",
+        "237e670a61933074",
     ),
     "counts per interval, no times": (
         {"seed": 6, "n": 6000, "cumulative": False, "time_role": None},
         LIMIT,
-        "23b8e918b0f399a1",
+        "0fd40031767f9ab5",
     ),
 }
 
@@ -130,4 +132,43 @@ def test_the_public_reading_is_unchanged(tmp_path):
     path.write_text(faulty_log(7, 20_000, cumulative=True, time_role="t", counter="u16"))
     log = read_encoder_log(path, counter="u16", spec=ROBOT)
     assert any(i.kind == "jump" for i in log.issues)
-    assert digest(log) == "4460a8aec85e3084"
+    assert digest(log) == "5a9dc522f811cd51"
+
+
+def test_the_whole_logs_arrays_grow_when_the_first_chunk_was_sparse(tmp_path):
+    """The arrays are sized from the first chunk's density: a first chunk of long comments
+    and few readings sizes them short, and they grow without losing a value."""
+    path = tmp_path / "log.csv"
+    text = faulty_log(8, 3000, cumulative=True, time_role="t", counter="u16")
+    lines = text.split("\n")  # a comment, the header, then readings: notes after three
+    notes = [f"# {'a long note ' * 15}{k}" for k in range(20)]
+    path.write_text("\n".join(lines[:5] + notes + lines[5:]))
+    rules = LogRules(counter="u16", max_pulse_rate=400.0)
+    whole = EncoderLog.gather(LogReader(path, rules))
+    grown = EncoderLog.gather(LogReader(path, rules, chunk_bytes=4096))
+    assert digest(grown) == digest(whole)
+    assert len(whole.left) > 2900
+
+
+def test_columns_hand_out_slots_that_keep_their_values_as_the_arrays_grow():
+    columns = Columns(lambda n: 1)  # sized for one interval: every take grows the arrays
+    taken = []
+    for k in range(1, 6):
+        slots = columns.take(k, timed=True)
+        slots.left[:] = slots.right[:] = slots.lines[:] = np.arange(k) + 10 * k
+        slots.times[:] = np.arange(k) + 0.5 * k
+        taken.append(slots)
+    result = columns.result(start=-1.0)
+    want = np.concatenate([np.arange(k) + 10 * k for k in range(1, 6)])
+    for values in (result.left, result.right, result.lines):
+        np.testing.assert_array_equal(values, want)
+    times = np.concatenate([[-1.0], *[np.arange(k) + 0.5 * k for k in range(1, 6)]])
+    np.testing.assert_array_equal(result.times, times)
+    np.testing.assert_array_equal(taken[0].left, [10])  # an early slot still holds its value
+    assert Columns(lambda n: n).result(start=None) is None
+
+
+def test_large_arrays_are_fresh_writable_memory():
+    values = fresh_array(np.int64, 1 << 18)  # 2 MiB: mapped where the platform can
+    values[:] = np.arange(1 << 18)
+    assert values.flags.writeable and values.dtype == np.int64 and values[-1] == (1 << 18) - 1

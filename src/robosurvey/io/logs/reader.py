@@ -7,13 +7,13 @@ from collections import Counter
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.errors import LogFormatError
 from robosurvey.io.logs.chunks import CHUNK_BYTES, open_log, parse_ahead
+from robosurvey.io.logs.columns import Columns
 from robosurvey.io.logs.layout import ISSUE_NAMES, SKIPPED, Layout, LogIssue
 from robosurvey.io.logs.rules import (
     CountChunk,
@@ -78,46 +78,36 @@ class EncoderLog:
 
     @classmethod
     def gather(cls, reader: LogReader) -> EncoderLog:
-        """Every chunk of ``reader`` in one log (arrays allocated once, at the size the first
-        chunk's density predicts).
+        """Every chunk of ``reader`` in one log: the rules write each chunk's intervals
+        straight into the log's arrays, allocated once at the size the first chunk's density
+        predicts.
 
         Raises
         ------
         LogFormatError
             The log has no usable reading.
         """
-        path = reader.path
-        columns_out: dict[str, _Growing] = {}
+
+        def expect(n: int) -> int:  # intervals in the whole file, from the first n
+            return math.ceil(n * 1.02 * reader.size / max(reader.bytes_done, 1)) + 64
+
+        columns = Columns(expect)
         issues: list[LogIssue] = []
         start = None
-        for chunk in reader:
+        for chunk in reader.chunks(into=columns):
             issues += chunk.issues
-            if not len(chunk):
-                continue
-            if not columns_out:  # size the arrays once, from the first chunk's density
+            if start is None and len(chunk):
                 start = chunk.start
-                done = max(reader.bytes_done, 1)
-                room = math.ceil(len(chunk) * 1.02 * reader.size / done) + 64
-                columns_out = {
-                    "left": _Growing(np.int64, room),
-                    "right": _Growing(np.int64, room),
-                    "lines": _Growing(np.int64, room),
-                }
-                if chunk.times is not None:
-                    columns_out["times"] = _Growing(np.float64, room + 1)
-                    columns_out["times"].add(np.array([start], dtype=np.float64))
-            for name, column in columns_out.items():
-                column.add(getattr(chunk, name))
-        if not columns_out:
+        result = columns.result(start)
+        if result is None:
             first = f" ({issues[0]})" if issues else ""
-            raise LogFormatError(f"{path}: no usable readings{first}")
+            raise LogFormatError(f"{reader.path}: no usable readings{first}")
         issues.sort(key=lambda i: i.line)  # a gap among the first readings is settled late
-        times = columns_out["times"].result() if "times" in columns_out else None
         return cls(
-            left=columns_out["left"].result(),
-            right=columns_out["right"].result(),
-            times=times,
-            lines=columns_out["lines"].result(),
+            left=result.left,
+            right=result.right,
+            times=result.times,
+            lines=result.lines,
             issues=tuple(issues),
             cumulative=reader.cumulative,
         )
@@ -164,13 +154,18 @@ class LogReader:
         return self.layout.cumulative
 
     def __iter__(self) -> Iterator[CountChunk]:
+        return self.chunks()
+
+    def chunks(self, into: Columns | None = None) -> Iterator[CountChunk]:
+        """The chunks (as iterating the reader gives them), their intervals written into
+        ``into`` (see :meth:`EncoderLog.gather`) or into arrays of their own (None)."""
         state = RuleState(cumulative=self.layout.cumulative)
         try:
             for parsed in parse_ahead(self._blocks, self._first_line, self.layout):
-                chunk = apply_rules(
-                    self.rules, state, parsed.readings, parsed.found, final=parsed.last
-                )
                 self.bytes_done += parsed.size
+                chunk = apply_rules(
+                    self.rules, state, parsed.readings, parsed.found, final=parsed.last, into=into
+                )
                 self.issue_counts.update(i.kind for i in chunk.issues)
                 self.intervals += len(chunk)
                 del parsed
@@ -239,26 +234,6 @@ def read_encoder_log(
         path, columns=columns, counter=counter, spec=spec, strict=strict, max_gap=max_gap
     )
     return EncoderLog.gather(reader)
-
-
-class _Growing:
-    """An array filled chunk by chunk, allocated once at its expected size (grown by half
-    when that was short, trimmed in place at the end)."""
-
-    def __init__(self, dtype: type[np.generic], room: int) -> None:
-        self.data: NDArray[Any] = np.empty(room, dtype=dtype)
-        self.size = 0
-
-    def add(self, values: NDArray[Any]) -> None:
-        end = self.size + len(values)
-        if end > len(self.data):
-            self.data.resize(max(end, len(self.data) * 3 // 2), refcheck=False)
-        self.data[self.size : end] = values
-        self.size = end
-
-    def result(self) -> NDArray[Any]:
-        self.data.resize(self.size, refcheck=False)
-        return self.data
 
 
 def read_counts_csv(path: str | Path, *, spec: RobotSpec | None = None) -> EncoderLog:

@@ -46,6 +46,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.errors import LogFormatError
+from robosurvey.io.logs.columns import Columns, Slots, fresh_slots
 from robosurvey.io.logs.layout import LogIssue
 from robosurvey.robot import RobotSpec
 from robosurvey.units import RPM
@@ -238,11 +239,13 @@ def apply_rules(
     found: Sequence[LogIssue] = (),
     *,
     final: bool = False,
+    into: Columns | None = None,
 ) -> CountChunk:
     """Check a batch of readings, turn the accepted ones into intervals and update ``state``.
 
     ``found`` are issues the parser found in the same lines (wrong column counts), merged in
-    line order; ``final`` says no batch follows (everything held back is settled).
+    line order; ``final`` says no batch follows (everything held back is settled); ``into``
+    holds the arrays the intervals are written to (None: arrays of the chunk's own).
 
     Raises
     ------
@@ -252,9 +255,9 @@ def apply_rules(
     issues = list(found)
     accepted = _accepted(rules, state, readings, issues)
     if state.cumulative:
-        chunk = _counter_intervals(rules, state, accepted, issues, final)
+        chunk = _counter_intervals(rules, state, accepted, issues, final, into)
     else:
-        chunk = _count_intervals(rules, state, accepted, issues, final)
+        chunk = _count_intervals(rules, state, accepted, issues, final, into)
     if rules.strict:
         serious = next((i for i in chunk.issues if i.kind != "gap"), None)
         if serious is not None:
@@ -397,13 +400,18 @@ def _integers(values: NDArray[Any]) -> NDArray[np.int64]:
 
 
 def differences(
-    values: NDArray[Any], previous: float | None, counter: str | None = None
+    values: NDArray[Any],
+    previous: float | None,
+    counter: str | None = None,
+    out: NDArray[Any] | None = None,
 ) -> NDArray[Any]:
     """Each value minus the one before it, the first minus ``previous`` (None: from the
-    second value on). With a wrapping ``counter`` (rule 4), each step the shortest way round
-    it, in [-half, half): readings in the counter's range (rule 2) are taken in the counter's
-    own width, whose subtraction wraps as the counter does; the steps come out as int64."""
-    out = np.empty(len(values) - (previous is None), dtype=values.dtype)
+    second value on), in ``out`` if given. With a wrapping ``counter`` (rule 4), each step
+    the shortest way round it, in [-half, half): readings in the counter's range (rule 2) are
+    taken in the counter's own width, whose subtraction wraps as the counter does; the steps
+    come out in the values' type (int64)."""
+    if out is None:
+        out = np.empty(len(values) - (previous is None), dtype=values.dtype)
     if not out.size:
         return out
     if counter is not None:
@@ -504,7 +512,12 @@ def _settle_gaps(rules: LogRules, state: RuleState, issues: list[LogIssue]) -> N
 
 
 def _counter_intervals(
-    rules: LogRules, state: RuleState, accepted: _Accepted, issues: list[LogIssue], final: bool
+    rules: LogRules,
+    state: RuleState,
+    accepted: _Accepted,
+    issues: list[LogIssue],
+    final: bool,
+    into: Columns | None,
 ) -> CountChunk:
     """Rules 4-6 for cumulative counter readings: intervals between accepted readings."""
     lines, times, left, right, steps = accepted
@@ -515,38 +528,35 @@ def _counter_intervals(
     _extend(state, times, state.last_time if state.readings else None)
     _settle(state, final)
     _settle_gaps(rules, state, issues)
-    if n == 0:
-        pass
-    elif state.readings == 0:
-        chunk_left = differences(left, None, rules.counter)
-        chunk_right = differences(right, None, rules.counter)
-        dt = _time_steps(times, steps, None)
-        lines_out, ends = lines[1:], (times[1:] if times is not None else None)
-    else:
-        chunk_left = differences(left, state.last_left, rules.counter)
-        chunk_right = differences(right, state.last_right, rules.counter)
-        dt = _time_steps(times, steps, state.last_time)
-        lines_out, ends = lines, times
-    if n == 0:
-        empty = np.zeros(0, dtype=np.int64)
-        chunk_left, chunk_right, lines_out, ends = empty, empty.copy(), empty, None
-        if times is not None:
-            ends = np.zeros(0)
-    else:
-        _check_intervals(rules, state, chunk_left, chunk_right, dt, lines_out, issues)
+    begun = state.readings > 0  # the batch's first reading ends an interval begun before it
+    first = 0 if begun else 1
+    out = _slots(into, max(n - first, 0), times is not None)
+    if len(out.left):
+        differences(left, state.last_left if begun else None, rules.counter, out=out.left)
+        differences(right, state.last_right if begun else None, rules.counter, out=out.right)
+        out.lines[:] = lines[first:]
+        if out.times is not None and times is not None:
+            out.times[:] = times[first:]
+        dt = _time_steps(times, steps, state.last_time if begun else None)
+        _check_intervals(rules, state, out.left, out.right, dt, out.lines, issues)
+    if n:
         state.last_left, state.last_right = int(left[-1]), int(right[-1])
         if times is not None:
             state.last_time = float(times[-1])
         state.readings += n
     issues.sort(key=lambda i: i.line)
     return CountChunk(
-        left=chunk_left,
-        right=chunk_right,
+        left=out.left,
+        right=out.right,
         start=start,
-        times=ends,
-        lines=lines_out,
+        times=out.times,
+        lines=out.lines,
         issues=tuple(issues),
     )
+
+
+def _slots(into: Columns | None, n: int, timed: bool) -> Slots:
+    return into.take(n, timed) if into is not None else fresh_slots(n, timed)
 
 
 def _time_steps(
@@ -562,7 +572,12 @@ def _time_steps(
 
 
 def _count_intervals(
-    rules: LogRules, state: RuleState, accepted: _Accepted, issues: list[LogIssue], final: bool
+    rules: LogRules,
+    state: RuleState,
+    accepted: _Accepted,
+    issues: list[LogIssue],
+    final: bool,
+    into: Columns | None,
 ) -> CountChunk:
     """Rules 5-6 for counts per interval: each accepted line ends an interval. The first
     interval lasts the median step, so the readings are held back until it is known."""
@@ -597,10 +612,15 @@ def _count_intervals(
         dt = _time_steps(times, steps, start)
     else:
         start, dt = None, None
-    left, right = left.copy(), right.copy()  # the jump rule writes zeros
-    _check_intervals(rules, state, left, right, dt, lines, issues)
+    out = _slots(into, len(lines), times is not None)  # a copy: the jump rule writes zeros
+    out.left[:] = left
+    out.right[:] = right
+    out.lines[:] = lines
+    if out.times is not None and times is not None:
+        out.times[:] = times
+    _check_intervals(rules, state, out.left, out.right, dt, out.lines, issues)
     if rules.unsigned:
-        _check_unsigned(rules, left, right, lines)
+        _check_unsigned(rules, out.left, out.right, out.lines)
     _settle_gaps(rules, state, issues)
     if len(lines):
         state.readings += len(lines)
@@ -608,7 +628,12 @@ def _count_intervals(
             state.last_time = float(times[-1])
     issues.sort(key=lambda i: i.line)
     return CountChunk(
-        left=left, right=right, start=start, times=times, lines=lines, issues=tuple(issues)
+        left=out.left,
+        right=out.right,
+        start=start,
+        times=out.times,
+        lines=out.lines,
+        issues=tuple(issues),
     )
 
 
@@ -631,12 +656,5 @@ def _check_unsigned(
 
 
 def _empty_chunk(timed: bool, issues: tuple[LogIssue, ...]) -> CountChunk:
-    empty = np.zeros(0, dtype=np.int64)
-    return CountChunk(
-        left=empty,
-        right=empty.copy(),
-        start=None,
-        times=np.zeros(0) if timed else None,
-        lines=empty.copy(),
-        issues=issues,
-    )
+    left, right, lines, times = fresh_slots(0, timed)
+    return CountChunk(left=left, right=right, start=None, times=times, lines=lines, issues=issues)
