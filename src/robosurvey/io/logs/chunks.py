@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import io
 import itertools
+import os
 import threading
 from collections import deque
 from collections.abc import Iterator, Mapping
@@ -34,6 +35,9 @@ CHUNK_BYTES: Final = 1 << 22
 """Bytes of the file read at a time (4 MiB, measured faster than 8 or 16 on 2 cores: each
 block's arrays stay in cache): the reader's memory does not grow with the
 file beyond a few times this."""
+
+PARSERS: Final = min(4, os.cpu_count() or 1)
+"""Threads parsing blocks ahead of the rules: one a core, at most four (each holds a block)."""
 
 NEWLINE, COMMA, HASH = 10, 44, 35
 BLANKS: Final = (32, 9, 13)  # space, tab, carriage return
@@ -80,16 +84,17 @@ class Parsed(NamedTuple):
 
 
 def parse_ahead(
-    blocks: Iterator[bytes], first_line: int, layout: Layout, *, workers: int = 2
+    blocks: Iterator[bytes], first_line: int, layout: Layout, *, workers: int = PARSERS
 ) -> Iterator[Parsed]:
     """The blocks parsed in order (the first starting on line ``first_line``), the next few
     parsed by ``workers`` threads while the caller works on this one.
 
     polars and numpy parse and count a block without holding the interpreter, so on two
     cores the parsing of two blocks and what the caller does with the readings (the rules)
-    overlap. A block is parsed with its lines numbered from 1 and renumbered here, in order,
-    once the lines of the blocks before it are known. At most ``workers + 1`` blocks are held
-    at a time, so memory stays bounded.
+    overlap (a 10M-line log: 1.0-1.2 s of CPU in all, 0.65 s of it parsing). A block is
+    parsed with its lines numbered from 1 and renumbered here, in order, once the lines of
+    the blocks before it are known. At most ``workers + 1`` blocks are held at a time, so
+    memory stays bounded.
     """
     local = threading.local()  # each worker's newline mask, reused from block to block
 
