@@ -159,12 +159,12 @@ class LogReader:
     def chunks(self, into: Columns | None = None) -> Iterator[CountChunk]:
         """The chunks (as iterating the reader gives them), their intervals written into
         ``into`` (see :meth:`EncoderLog.gather`) or into arrays of their own (None)."""
-        state = RuleState(cumulative=self.layout.cumulative)
+        state = RuleState(cumulative=self.layout.cumulative, into=into)
         try:
             for parsed in parse_ahead(self._blocks, self._first_line, self.layout):
                 self.bytes_done += parsed.size
                 chunk = apply_rules(
-                    self.rules, state, parsed.readings, parsed.found, final=parsed.last, into=into
+                    self.rules, state, parsed.readings, parsed.found, final=parsed.last
                 )
                 self.issue_counts.update(i.kind for i in chunk.issues)
                 self.intervals += len(chunk)

@@ -219,9 +219,12 @@ class _Held:
 
 @dataclass(slots=True)
 class RuleState:
-    """What the rules carry from one batch to the next."""
+    """What the rules carry from one batch to the next, and where they write the intervals
+    (``into``: the whole log's arrays, see :class:`~robosurvey.io.logs.columns.Columns`;
+    None: arrays of each chunk's own)."""
 
     cumulative: bool
+    into: Columns | None = None
     readings: int = 0
     last_time: float = -math.inf
     last_left: int = 0
@@ -239,13 +242,11 @@ def apply_rules(
     found: Sequence[LogIssue] = (),
     *,
     final: bool = False,
-    into: Columns | None = None,
 ) -> CountChunk:
     """Check a batch of readings, turn the accepted ones into intervals and update ``state``.
 
     ``found`` are issues the parser found in the same lines (wrong column counts), merged in
-    line order; ``final`` says no batch follows (everything held back is settled); ``into``
-    holds the arrays the intervals are written to (None: arrays of the chunk's own).
+    line order; ``final`` says no batch follows (everything held back is settled).
 
     Raises
     ------
@@ -255,9 +256,9 @@ def apply_rules(
     issues = list(found)
     accepted = _accepted(rules, state, readings, issues)
     if state.cumulative:
-        chunk = _counter_intervals(rules, state, accepted, issues, final, into)
+        chunk = _counter_intervals(rules, state, accepted, issues, final)
     else:
-        chunk = _count_intervals(rules, state, accepted, issues, final, into)
+        chunk = _count_intervals(rules, state, accepted, issues, final)
     if rules.strict:
         serious = next((i for i in chunk.issues if i.kind != "gap"), None)
         if serious is not None:
@@ -512,12 +513,7 @@ def _settle_gaps(rules: LogRules, state: RuleState, issues: list[LogIssue]) -> N
 
 
 def _counter_intervals(
-    rules: LogRules,
-    state: RuleState,
-    accepted: _Accepted,
-    issues: list[LogIssue],
-    final: bool,
-    into: Columns | None,
+    rules: LogRules, state: RuleState, accepted: _Accepted, issues: list[LogIssue], final: bool
 ) -> CountChunk:
     """Rules 4-6 for cumulative counter readings: intervals between accepted readings."""
     lines, times, left, right, steps = accepted
@@ -530,7 +526,7 @@ def _counter_intervals(
     _settle_gaps(rules, state, issues)
     begun = state.readings > 0  # the batch's first reading ends an interval begun before it
     first = 0 if begun else 1
-    out = _slots(into, max(n - first, 0), times is not None)
+    out = _slots(state.into, max(n - first, 0), times is not None)
     if len(out.left):
         differences(left, state.last_left if begun else None, rules.counter, out=out.left)
         differences(right, state.last_right if begun else None, rules.counter, out=out.right)
@@ -544,6 +540,14 @@ def _counter_intervals(
         if times is not None:
             state.last_time = float(times[-1])
         state.readings += n
+    return _chunk(out, start, issues)
+
+
+def _slots(into: Columns | None, n: int, timed: bool) -> Slots:
+    return into.take(n, timed) if into is not None else fresh_slots(n, timed)
+
+
+def _chunk(out: Slots, start: float | None, issues: list[LogIssue]) -> CountChunk:
     issues.sort(key=lambda i: i.line)
     return CountChunk(
         left=out.left,
@@ -553,10 +557,6 @@ def _counter_intervals(
         lines=out.lines,
         issues=tuple(issues),
     )
-
-
-def _slots(into: Columns | None, n: int, timed: bool) -> Slots:
-    return into.take(n, timed) if into is not None else fresh_slots(n, timed)
 
 
 def _time_steps(
@@ -572,12 +572,7 @@ def _time_steps(
 
 
 def _count_intervals(
-    rules: LogRules,
-    state: RuleState,
-    accepted: _Accepted,
-    issues: list[LogIssue],
-    final: bool,
-    into: Columns | None,
+    rules: LogRules, state: RuleState, accepted: _Accepted, issues: list[LogIssue], final: bool
 ) -> CountChunk:
     """Rules 5-6 for counts per interval: each accepted line ends an interval. The first
     interval lasts the median step, so the readings are held back until it is known."""
@@ -593,11 +588,9 @@ def _count_intervals(
             state.last_time = float(times[-1])
         _settle(state, final)
         if state.median is None and not final:
-            issues.sort(key=lambda i: i.line)
-            return _empty_chunk(times is not None, tuple(issues))
+            return _chunk(fresh_slots(0, True), None, issues)
         if not held.lines:
-            issues.sort(key=lambda i: i.line)
-            return _empty_chunk(True, tuple(issues))
+            return _chunk(fresh_slots(0, True), None, issues)
         lines = np.concatenate(held.lines)
         times = np.concatenate(held.times)
         left, right = np.concatenate(held.left), np.concatenate(held.right)
@@ -612,7 +605,7 @@ def _count_intervals(
         dt = _time_steps(times, steps, start)
     else:
         start, dt = None, None
-    out = _slots(into, len(lines), times is not None)  # a copy: the jump rule writes zeros
+    out = _slots(state.into, len(lines), times is not None)  # a copy: the jump rule writes 0s
     out.left[:] = left
     out.right[:] = right
     out.lines[:] = lines
@@ -626,15 +619,7 @@ def _count_intervals(
         state.readings += len(lines)
         if times is not None:
             state.last_time = float(times[-1])
-    issues.sort(key=lambda i: i.line)
-    return CountChunk(
-        left=out.left,
-        right=out.right,
-        start=start,
-        times=out.times,
-        lines=out.lines,
-        issues=tuple(issues),
-    )
+    return _chunk(out, start, issues)
 
 
 def _check_unsigned(
@@ -653,8 +638,3 @@ def _check_unsigned(
             'signed counts set encoder = "quadrature" in its file',
             line=line,
         )
-
-
-def _empty_chunk(timed: bool, issues: tuple[LogIssue, ...]) -> CountChunk:
-    left, right, lines, times = fresh_slots(0, timed)
-    return CountChunk(left=left, right=right, start=None, times=times, lines=lines, issues=issues)
