@@ -9,12 +9,19 @@ The calibration's own error (the systematic term J C J^T, ``parameter_covariance
 default and then the propagator is exactly the one above (no other code runs); its cost when
 on is the second row: the covariance with the systematic term against the covariance without.
 
+Two more rows show what no numpy propagator can avoid, each against the plain odometry: the
+output alone (a new (6, N + 1) float64 array, 480 MB for 10M intervals, written once: the
+kernel's first touch of its pages and the writes), and the three complex running sums of
+every block alone (the six numbers per interval, ``np.cumsum`` over blocks of 8192). The
+covariance's ratio cannot fall below 1 plus theirs before a single other pass is made.
+
 Run: ``.venv/bin/python benchmarks/uncertainty.py``
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from _bench import Row, Target, main, timed
 from robosurvey.odometry.methods import integrate
@@ -30,6 +37,22 @@ SPEC = robot_from_toml(
     'width = "20cm"\nwheel_diameter = "84mm"\npulses_per_revolution = 2796.8\n'
     'speed = "40rpm"\ninterval = "50ms"\nencoder = "quadrature"\nwheel_noise = "1e-5m"\n'
 )
+
+
+BLOCK = 8192
+"""Intervals per block of the integrator and the propagator (`odometry.methods._CHUNK`)."""
+
+
+def written_output() -> None:
+    """The covariance's (6, N + 1) output alone: allocated and written once."""
+    np.empty((6, INTERVALS + 1)).fill(1.0)
+
+
+def running_sums(sums: NDArray[np.complex128]) -> None:
+    """The propagator's three complex running sums over every block, alone."""
+    for _ in range(-(-INTERVALS // BLOCK)):
+        for row in sums:
+            np.cumsum(row, out=row)
 
 
 def rows() -> list[Row]:
@@ -49,6 +72,20 @@ def rows() -> list[Row]:
             lambda: integrate_with_covariance(left, right, SPEC, parameter_covariance=PARAMETERS),
             "odometry with covariance, wheel noise only",
             lambda: integrate_with_covariance(left, right, SPEC),
+            clock="cpu",
+        ),
+        timed(
+            f"the covariance's output alone, {INTERVALS / 1e6:g}M x 6 float64 written once",
+            written_output,
+            "plain batch odometry (midpoint) of the same counts",
+            lambda: integrate(left, right, SPEC),
+            clock="cpu",
+        ),
+        timed(
+            f"the propagator's 3 complex running sums alone, blocks of {BLOCK}",
+            lambda: running_sums(np.zeros((3, BLOCK), np.complex128)),
+            "plain batch odometry (midpoint) of the same counts",
+            lambda: integrate(left, right, SPEC),
             clock="cpu",
         ),
     ]
