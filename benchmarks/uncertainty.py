@@ -66,6 +66,11 @@ def rows() -> list[Row]:
             lambda: integrate(left, right, SPEC),
             targets=(Target(on="ratio", at_most=2.0),),
             clock="cpu",
+            note=(
+                "includes the first touch of the 480 MB output, 0.09 s when the kernel has "
+                "free huge pages and up to about 1 s when it must compact memory first: the "
+                "output-alone row of the same run shows which"
+            ),
         ),
         timed(
             f"with the calibration's error (systematic term), {INTERVALS / 1e6:g}M intervals",
