@@ -550,8 +550,8 @@ PINNED = {
     ),
 }
 """Compact covariances of the run of :func:`test_covariances_equal_the_pinned_ones` at
-``PINNED_AT``, as computed at commit 997847f (before the propagator was rewritten for speed):
-a rewrite keeps them to rounding."""
+``PINNED_AT``, as computed at commit 997847f: any rewrite of the propagator for speed keeps
+them to rounding."""
 
 
 @pytest.mark.parametrize("case", sorted(PINNED))
