@@ -1,3 +1,4 @@
+import dataclasses
 import hashlib
 import importlib
 from unittest import mock
@@ -14,7 +15,9 @@ from robosurvey.coverage.planners.floodfill import floodfill, peel, spiral
 from robosurvey.coverage.planners.improve import THOROUGH_BEAM
 from robosurvey.coverage.planners.lawnmower import boustrophedon, decompose, sweep_runs, sweeps
 from robosurvey.coverage.planners.probabilistic import EVALUATED, strip_layout
-from robosurvey.coverage.planners.registry import MAX_BEAM
+from robosurvey.coverage.planners.registry import MAX_BEAM, default_start
+from robosurvey.coverage.planners.scoring import expected_time
+from robosurvey.coverage.planners.starts import strip_frame
 from robosurvey.coverage.planners.walks import (
     MOVES,
     STEER,
@@ -24,7 +27,9 @@ from robosurvey.coverage.planners.walks import (
     components,
     ring_depth,
 )
+from robosurvey.data import FIELDS_DIR
 from robosurvey.errors import InputError, UnknownNameError
+from robosurvey.io.fields import load_field
 
 FLOODFILL = importlib.import_module("robosurvey.coverage.planners.floodfill")
 
@@ -456,6 +461,63 @@ def test_the_forced_runs_walk_what_the_rule_walks_cell_by_cell(case):
     with mock.patch.object(FLOODFILL, "_forced_run", return_value=([], 0)):
         slow = peeled()
     np.testing.assert_array_equal(fast, slow)
+
+
+def peeled_with(grid, start, ties):
+    """Flood fill's rings walked from ``start`` with one tie rule (the planner's frame)."""
+    frame = strip_frame(grid, grid.cols >= grid.rows)
+    return frame.back(FLOODFILL._floodfill_from(frame.free, frame.to(start), ties))
+
+
+def test_floodfill_keeps_the_better_tie_rule_on_the_axis_aligned_l_field_with_its_prior():
+    # the report's L-field with its prior on a grid along the map's axes (no --grid-angle),
+    # from its first free cell as plan() starts: flood fill's own tie rule walks to E[T]
+    # 79.302 steps, the searches' rule to 77.962
+    field = load_field(
+        cell_size=5.0,
+        area=FIELDS_DIR / "l-field.geojson",
+        obstacles=FIELDS_DIR / "l-field-pond.geojson",
+        prior=FIELDS_DIR / "l-field-prior.geojson",
+    )
+    start = default_start(field.grid)
+    request = PlanRequest(
+        grid=field.grid,
+        target=Target.in_cells(0.5, 0.25, cell_size=5.0),
+        sensor_range=2.5,
+        start=start,
+    )
+    scores = {
+        ties: expected_time(peeled_with(field.grid, start, ties), request)
+        for ties in ("ends", "search")
+    }
+    assert scores == pytest.approx({"ends": 79.302, "search": 77.962}, abs=5e-4)
+    assert expected_time(floodfill(request), request) == pytest.approx(scores["search"], 1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(case=pond_fields(), rising=st.booleans())
+def test_floodfill_is_never_worse_than_either_tie_rule_on_small_maps(case, rising):
+    grid, start = case
+    if not rising:
+        grid = dataclasses.replace(grid, prior=None)
+    request = PlanRequest(grid=grid, target=Target(dx=0.5, dy=0.25), sensor_range=0.5, start=start)
+    chosen = expected_time(floodfill(request), request)
+    for ties in ("ends", "search"):
+        assert chosen <= expected_time(peeled_with(grid, start, ties), request) + 1e-9
+
+
+def test_floodfill_walks_only_its_own_tie_rule_beyond_the_scored_size():
+    # a 20 x 20 field where the searches' tie rule is better: E[T] 178.498 against 179.961
+    grid = pond_field(20, 6, 2)
+    request = PlanRequest(
+        grid=grid, target=Target(dx=0.5, dy=0.25), sensor_range=0.5, start=(0, 0)
+    )
+    own, searches = (peeled_with(grid, (0, 0), ties) for ties in ("ends", "search"))
+    assert expected_time(own, request) == pytest.approx(179.961, abs=5e-4)
+    assert expected_time(searches, request) == pytest.approx(178.498, abs=5e-4)
+    np.testing.assert_array_equal(floodfill(request), searches)
+    with mock.patch.object(FLOODFILL, "SCORED_TIES", grid.n_free - 1):
+        np.testing.assert_array_equal(floodfill(request), own)
 
 
 @settings(max_examples=150, deadline=None)

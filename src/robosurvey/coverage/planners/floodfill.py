@@ -17,24 +17,37 @@ transfers are most of the work: they are made of straight legs where that is pro
 cheapest, and flood fill breaks ties between equally cheap ones by its own rule (``ties=
 "ends"`` of :meth:`~robosurvey.coverage.planners.walks.Walk.transfer`), which makes its paths
 on masks differ from those of the searches alone (``docs/surveying.md`` gives the expected
-detection times before and after). Open rectangles keep their paths from every start.
+detection times before and after). Neither tie rule is better on every map (on the report's
+L-field with its prior, axis-aligned from the corner, the searches' rule gives an expected
+detection time of 77.96 steps and flood fill's own 79.30), so on maps of at most
+:data:`SCORED_TIES` free cells flood fill walks the rings with both and keeps the path with
+the lower exact expected detection time (:func:`~robosurvey.coverage.planners.scoring.
+expected_time`, its own rule among equals): never worse than either rule there. Open
+rectangles keep their paths from every start.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.coverage.planners.registry import PlanRequest, register
+from robosurvey.coverage.planners.scoring import expected_time
 from robosurvey.coverage.planners.starts import best_of_starts, corner_flip, strip_frame
 from robosurvey.coverage.planners.walks import MOVES, NO_HEADING, Ties, Walk, ring_depth
 
-__all__ = ["floodfill", "peel", "spiral"]
+__all__ = ["SCORED_TIES", "floodfill", "peel", "spiral"]
 
 Cell = tuple[int, int]
+
+SCORED_TIES: Final = 50_000
+"""Flood fill walks its rings with both tie rules on maps of at most this many free cells and
+keeps the better path by the exact model (the second walk costs as much as the first: up to
+about 0.7 s at this size; beyond it the scoring is skipped, so a 1000 x 1000 field costs
+what one walk costs)."""
 
 
 def spiral(rows: int, cols: int) -> NDArray[np.int64]:
@@ -221,7 +234,7 @@ def _outside_contacts(index: int, walk: Walk, labels: memoryview, k: int) -> int
     )
 
 
-def _floodfill_from(free: NDArray[np.bool_], start: Cell) -> NDArray[np.int64]:
+def _floodfill_from(free: NDArray[np.bool_], start: Cell, ties: Ties) -> NDArray[np.int64]:
     rows, cols = free.shape
     flip = corner_flip(start, rows, cols)
     if free.all() and flip is not None:
@@ -229,8 +242,23 @@ def _floodfill_from(free: NDArray[np.bool_], start: Cell) -> NDArray[np.int64]:
     walk = Walk(free, start)
     # the first move runs along the strips (the frame's rows) when it can
     walk.heading = (0, 1) if start[1] < cols - 1 - start[1] else (0, -1)
-    _peel(walk, walk.padded(ring_depth(free), fill=-1), None, 0, "ends")
+    _peel(walk, walk.padded(ring_depth(free), fill=-1), None, 0, ties)
     return walk.cells()
+
+
+def _better_tie_rule(
+    request: PlanRequest, build: Callable[[Ties], NDArray[np.int64]]
+) -> NDArray[np.int64]:
+    """The ring peeling ``build(ties)`` with flood fill's own tie rule ``"ends"``; on a map of
+    at most :data:`SCORED_TIES` free cells also with the searches' ``"search"``, keeping the
+    path with the lower exact expected detection time (``"ends"`` among equals)."""
+    own = build("ends")
+    if request.grid.n_free > SCORED_TIES:
+        return own
+    other = build("search")
+    if np.array_equal(own, other) or expected_time(own, request) <= expected_time(other, request):
+        return own
+    return other
 
 
 @register("floodfill")
@@ -239,7 +267,9 @@ def floodfill(request: PlanRequest) -> NDArray[np.int64]:
 
     It starts along the longer side. From a start inside the area the robot follows the rings
     from the outside in all the same, reaching ring 0 first by a shortest transfer.
-    ``start="auto"`` tries the corners of the free space.
+    ``start="auto"`` tries the corners of the free space. On maps of at most
+    :data:`SCORED_TIES` free cells both tie rules are walked and the better kept (see the
+    module).
 
     Examples
     --------
@@ -250,6 +280,10 @@ def floodfill(request: PlanRequest) -> NDArray[np.int64]:
     """
     grid = request.grid
     frame = strip_frame(grid, grid.cols >= grid.rows)
-    return best_of_starts(
-        request, lambda start: frame.back(_floodfill_from(frame.free, frame.to(start)))
-    )
+
+    def from_start(start: Cell) -> NDArray[np.int64]:
+        return _better_tie_rule(
+            request, lambda ties: frame.back(_floodfill_from(frame.free, frame.to(start), ties))
+        )
+
+    return best_of_starts(request, from_start)
