@@ -14,6 +14,7 @@ from robosurvey.coverage.planners import PLANNERS, PlanRequest, plan
 from robosurvey.coverage.planners.floodfill import floodfill, peel, spiral
 from robosurvey.coverage.planners.improve import THOROUGH_BEAM
 from robosurvey.coverage.planners.lawnmower import boustrophedon, decompose, sweep_runs, sweeps
+from robosurvey.coverage.planners.meeting import fewest_turns_meeting
 from robosurvey.coverage.planners.probabilistic import EVALUATED, strip_layout
 from robosurvey.coverage.planners.registry import MAX_BEAM, default_start
 from robosurvey.coverage.planners.scoring import expected_time
@@ -318,6 +319,60 @@ def path_cost(walk, start_index, heading, indices):
         turns += 0 if came in (None, k) else 2 if (came - k) % 4 == 2 else 1
         came = k
     return (len(indices), turns)
+
+
+@settings(max_examples=300, deadline=None)
+@given(case=transfer_cases())
+def test_the_search_from_both_ends_walks_the_layers_own_path(case):
+    walk, indices = walk_to_transfer(case)
+    met = fewest_turns_meeting(
+        walk.free_at, walk.offsets, walk.at, walk.heading_index, indices.tolist()
+    )
+    assert met is not None  # an 11 x 11 mask stays within the slack
+    assert met == walk._fewest_turns_by_layers(indices).tolist()
+
+
+def fragmented_mask(kind, side):
+    """The fragmented fields of benchmarks/planners.py, small: a comb of one-cell teeth, a
+    comb of ditches every tenth column, a checker, posts every third cell."""
+    free = np.ones((side, side), dtype=bool)
+    blocked = {"comb": np.s_[1:, 1::2], "ditches": np.s_[:-1, 9::10], "checker": np.s_[1::2, 1::2]}
+    free[blocked.get(kind, np.s_[1::3, 1::3])] = False
+    return free
+
+
+@pytest.mark.parametrize("kind", ["comb", "ditches", "checker", "posts"])
+def test_the_search_from_both_ends_walks_the_layers_own_path_up_and_down_teeth(kind):
+    # the long transfers of the lawn mower on fragmented masks, at 60 x 60: the two
+    # searches meet, and their path is the layers' own
+    walk = Walk(fragmented_mask(kind, 60), (0, 0))
+    cases = [
+        ((0, 4), (0, 2), 2),
+        ((59, 0), (59, 58), 1),
+        ((30, 0), (0, 59), 0),
+        ((0, 8), (0, 10), 4),
+    ]
+    for start, goal, heading in cases:
+        walk.at, walk.heading_index = walk.index(start), heading
+        goals = np.array([walk.index(goal)])
+        if not (walk.free_at[walk.at] and walk.free_at[goals[0]]):
+            continue
+        met = fewest_turns_meeting(walk.free_at, walk.offsets, walk.at, heading, goals.tolist())
+        assert met is not None
+        assert met == walk._fewest_turns_by_layers(goals).tolist()
+
+
+def test_the_search_from_both_ends_gives_up_on_wide_fronts_and_unreachable_goals():
+    walk = Walk(np.ones((200, 200), dtype=bool), (0, 0))
+    far = [walk.index((199, 199))]
+    assert fewest_turns_meeting(walk.free_at, walk.offsets, walk.at, 4, far) is None
+    assert walk.transfer(far[0].__eq__, lambda: np.array(far)) == far[0]  # by the layers
+    free = np.ones((5, 5), dtype=bool)
+    free[:, 2] = False
+    walk = Walk(free, (0, 0))
+    assert (
+        fewest_turns_meeting(walk.free_at, walk.offsets, walk.at, 4, [walk.index((0, 4))]) is None
+    )
 
 
 @settings(max_examples=150, deadline=None)

@@ -18,6 +18,8 @@ from typing import Any, Final, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.coverage.planners.meeting import SLACK as MEETING_GOALS
+from robosurvey.coverage.planners.meeting import fewest_turns_meeting
 from robosurvey.errors import InputError, PathError
 
 __all__ = [
@@ -692,7 +694,26 @@ class Walk:
         """The indices after the position of a shortest path to the nearest of ``goals``, with
         the fewest turns among the shortest (ties: the first move in :data:`MOVES` order).
 
-        Two numpy passes, one array operation per layer of cells:
+        First searched from both ends until they meet
+        (:func:`~robosurvey.coverage.planners.meeting.fewest_turns_meeting`: cheap when the
+        fronts stay narrow, as up and down the teeth of a comb); when that gives up, by
+        :meth:`_fewest_turns_by_layers`. Both give the same path.
+
+        Raises
+        ------
+        InputError
+            No goal can be reached.
+        """
+        if len(goals) <= MEETING_GOALS:
+            met = fewest_turns_meeting(
+                self.free_at, self.offsets, self.at, self.heading_index, goals.tolist()
+            )
+            if met is not None:
+                return np.array(met, dtype=np.int64)
+        return self._fewest_turns_by_layers(goals)
+
+    def _fewest_turns_by_layers(self, goals: NDArray[np.int64]) -> NDArray[np.int64]:
+        """:meth:`_fewest_turns` by two numpy passes, one array operation per layer of cells:
 
         1. breadth-first from the position until a layer holds a goal (:meth:`_layers`):
            ``depth`` of every cell up to there; that layer's goals are the nearest, L moves
