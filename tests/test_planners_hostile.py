@@ -430,6 +430,32 @@ def test_the_lawnmower_on_fragmented_masks_walks_its_pinned_path(mask_name, star
     assert digest == PINNED_LAWNMOWER[mask_name, start]
 
 
+@settings(max_examples=100, deadline=None)
+@given(
+    rows=st.integers(1, 9),
+    cols=st.integers(1, 9),
+    density=st.sampled_from([0.2, 0.5, 0.9, 1.0]),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_run_array_lists_every_maximal_free_run_row_by_row(rows, cols, density, seed):
+    mask = np.random.default_rng(seed).random((rows, cols)) < density
+    expected = []
+    for r in range(rows):
+        c = 0
+        while c < cols:
+            if mask[r, c]:
+                first = c
+                while c + 1 < cols and mask[r, c + 1]:
+                    c += 1
+                expected.append((r, first, c))
+            c += 1
+    runs = walks.run_array(mask)
+    assert runs.dtype == np.int32 and runs.shape == (len(expected), 3)
+    assert [tuple(run) for run in runs.tolist()] == expected
+    # and on a view that is not contiguous (a planner's transposed frame)
+    assert walks.run_array(mask.T).tolist() == walks.run_array(mask.T.copy()).tolist()
+
+
 def reference_decompose(mask):
     """The boustrophedon cells by the rule written out run by run (as it was)."""
     runs = row_runs(mask)

@@ -46,14 +46,14 @@ class Pieces:
     Attributes
     ----------
     runs
-        ``(n, 3)`` int64 runs ``(row, first column, last column)``, cell after cell (24
+        ``(n, 3)`` int32 runs ``(row, first column, last column)``, cell after cell (12
         bytes a run: a list of tuples takes about 150, too much on a mask cut into many
         pieces).
     bounds
         ``(m + 1,)`` int64, where each of the m cells begins in ``runs`` (and its end).
     """
 
-    runs: NDArray[np.int64]
+    runs: NDArray[np.int32]
     bounds: NDArray[np.int64]
 
     def __len__(self) -> int:
@@ -263,17 +263,27 @@ def _lawnmower_from(free: NDArray[np.bool_], start: Cell) -> NDArray[np.int64]:
     cells = decompose(free)
     # begin with the decomposition cell holding the start, from its nearest corner (the
     # sweep of that cell then goes from there: top down from a top corner, else bottom up)
-    runs = cells.runs
-    holds = (runs[:, 0] == start[0]) & (runs[:, 1] <= start[1]) & (runs[:, 2] >= start[1])
-    home = int(np.searchsorted(cells.bounds, np.flatnonzero(holds)[0], side="right")) - 1
+    home = _holding(cells, start)
     top, bottom = cells[home][0], cells[home][-1]
     corners = [(top[0], top[1]), (top[0], top[2]), (bottom[0], bottom[1]), (bottom[0], bottom[2])]
     nearest = min(corners, key=lambda c: abs(c[0] - start[0]) + abs(c[1] - start[1]))
     walk.transfer_to(nearest)
     first = np.arange(len(cells)) == home
+    rest = cells.select(~first)
     sweep_runs(walk, cells.select(first))
-    sweep_runs(walk, cells.select(~first))
+    # only the rest is kept while it is swept (the decomposition twice over is the peak of
+    # memory on a mask cut into many pieces, with the path)
+    del cells, first
+    sweep_runs(walk, rest)
+    del rest
     return walk.cells()
+
+
+def _holding(cells: Pieces, cell: Cell) -> int:
+    """The decomposition cell of ``cells`` that holds the grid cell ``cell``."""
+    runs = cells.runs
+    holds = (runs[:, 0] == cell[0]) & (runs[:, 1] <= cell[1]) & (runs[:, 2] >= cell[1])
+    return int(np.searchsorted(cells.bounds, np.flatnonzero(holds)[0], side="right")) - 1
 
 
 @register("lawnmower")

@@ -85,15 +85,21 @@ def row_runs(mask: NDArray[np.bool_]) -> list[Run]:
     return list(zip(*(runs[:, j].tolist() for j in range(3)), strict=True))
 
 
-def run_array(mask: NDArray[np.bool_]) -> NDArray[np.int64]:
-    """:func:`row_runs` as an ``(n, 3)`` int64 array of ``(row, first column, last column)``
-    (24 bytes a run; a list of tuples takes about 150)."""
-    padded = np.zeros((mask.shape[0], mask.shape[1] + 2), dtype=np.int8)
-    padded[:, 1:-1] = mask
-    change = np.diff(padded, axis=1)
-    starts_r, starts_c = np.nonzero(change == 1)
-    _, ends_c = np.nonzero(change == -1)
-    runs: NDArray[np.int64] = np.stack([starts_r, starts_c, ends_c - 1], axis=1)
+def run_array(mask: NDArray[np.bool_]) -> NDArray[np.int32]:
+    """:func:`row_runs` as an ``(n, 3)`` int32 array of ``(row, first column, last column)``
+    (12 bytes a run; a list of tuples takes about 150)."""
+    rows, cols = mask.shape
+    padded = np.zeros((rows, cols + 1), dtype=np.int8)  # a blocked cell after each row
+    padded[:, :-1] = mask
+    change = np.diff(padded.reshape(-1), prepend=np.int8(0))
+    del padded
+    firsts = np.flatnonzero(change == 1)
+    runs = np.empty((len(firsts), 3), dtype=np.int32)
+    np.floor_divide(firsts, cols + 1, out=runs[:, 0], casting="unsafe")
+    np.remainder(firsts, cols + 1, out=runs[:, 1], casting="unsafe")
+    del firsts
+    np.remainder(np.flatnonzero(change == -1), cols + 1, out=runs[:, 2], casting="unsafe")
+    runs[:, 2] -= 1
     return runs
 
 
@@ -111,7 +117,7 @@ def components(free: NDArray[np.bool_]) -> list[list[Run]]:
     return [groups[i] for i in ranked]
 
 
-def component_labels(free: NDArray[np.bool_]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+def component_labels(free: NDArray[np.bool_]) -> tuple[NDArray[np.int32], NDArray[np.int64]]:
     """The row runs of ``free`` (:func:`run_array`) and, for each, the first run of its
     4-connected component.
 
@@ -120,7 +126,7 @@ def component_labels(free: NDArray[np.bool_]) -> tuple[NDArray[np.int64], NDArra
     root under the smaller label, then pointer jumping (:func:`roots`) points every run at
     its root; the labels only fall, so the rounds end, with every run labelled by the first
     run of its component. A few numpy passes a round instead of a Python loop over the
-    runs (and 24 bytes a run instead of a tuple's 150)."""
+    runs (and 12 bytes a run instead of a tuple's 150)."""
     runs = run_array(free)
     lo, count = overlapping_runs(runs, free.shape[1], -1)
     below = np.repeat(np.arange(len(runs)), count)
@@ -137,19 +143,26 @@ def component_labels(free: NDArray[np.bool_]) -> tuple[NDArray[np.int64], NDArra
 
 
 def overlapping_runs(
-    runs: NDArray[np.int64], cols: int, shift: int
+    runs: NDArray[np.int32], cols: int, shift: int
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """For each of the row-major ``runs`` ``(n, 3)`` of a mask with ``cols`` columns, the
     first of the runs ``shift`` rows away that overlap it, and how many there are.
 
     The runs of a row that overlap a given run form a contiguous block of the row-major
-    list, found for every run at once by binary search on the runs' first and last cells."""
-    row, first, last = runs.T
+    list, found for every run at once by binary search on the runs' first and last cells
+    (int64 keys, updated in place: a few arrays of n, however many runs)."""
     width = cols + 1
-    starts, ends = row * width + first, row * width + last  # both ascending
-    lo = np.searchsorted(ends, (row + shift) * width + first, side="left")
-    hi = np.searchsorted(starts, (row + shift) * width + last, side="right")
-    return lo, hi - lo
+    starts = runs[:, 0] * np.int64(width)  # row * width + first column: ascending
+    starts += runs[:, 1]
+    ends = starts + runs[:, 2]
+    ends -= runs[:, 1]  # row * width + last column: ascending
+    starts += shift * width  # the same cells shift rows away
+    lo = np.searchsorted(ends, starts, side="left")
+    starts -= shift * width
+    ends += shift * width
+    hi = np.searchsorted(starts, ends, side="right")
+    hi -= lo
+    return lo, hi
 
 
 def roots(parent: NDArray[np.int64]) -> NDArray[np.int64]:
