@@ -499,8 +499,9 @@ class Walk:
            open ground it expands little more than the path, and it reaches the nearest of
            those goals (or a nearer goal met on the way);
         3. a dynamic program over the exact distance to the nearest goal
-           (:meth:`_fewest_turns`), one numpy pass per step of the path: when obstacles, or
-           ties between many shortest paths, make A* expand too much.
+           (:meth:`_fewest_turns`; searched from both ends in Python while the fronts stay
+           narrow, else one numpy pass per step of the path): when obstacles, or ties
+           between many shortest paths, make A* expand too much.
 
         With ``ties="ends"`` the second and third become one breadth-first search traced
         back (:meth:`_traced`): a shortest path to a nearest goal with few turns, not always
