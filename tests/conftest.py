@@ -1,4 +1,4 @@
-"""Fixtures shared by the command-line tests."""
+"""Fixtures shared by the tests: the command line, figures, the shipped field."""
 
 from collections.abc import Callable
 from pathlib import Path
@@ -8,6 +8,9 @@ import numpy as np
 import pytest
 
 from robosurvey.cli import main
+from robosurvey.coverage.field import Field
+from robosurvey.data import FIELDS_DIR
+from robosurvey.io.fields import load_field
 
 
 @pytest.fixture
@@ -32,6 +35,23 @@ def assert_figure() -> Callable[[Path], None]:
         assert np.ptp(image[..., :3]) > 0.5, "the figure is blank"
 
     return check
+
+
+@pytest.fixture
+def shipped_l_field() -> Callable[..., Field]:
+    """The shipped L-field with its pond and prior at 5 m cells: ``shipped_l_field(angle)``
+    (``"auto"`` along the field, as the report has it; default 0, the map's axes)."""
+
+    def load(angle: float | str = 0.0) -> Field:
+        return load_field(
+            cell_size=5.0,
+            area=FIELDS_DIR / "l-field.geojson",
+            obstacles=FIELDS_DIR / "l-field-pond.geojson",
+            prior=FIELDS_DIR / "l-field-prior.geojson",
+            angle=angle,  # type: ignore[arg-type]
+        )
+
+    return load
 
 
 def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:

@@ -105,14 +105,8 @@ def test_a_lonlat_field_rasterises_like_its_metric_polygon(tmp_path):
     assert field.frame.is_georeferenced and field.frame.world_axes == ("lon", "lat")
 
 
-def test_the_shipped_l_field_with_its_pond_and_prior():
-    field = load_field(
-        cell_size=5.0,
-        area=FIELDS_DIR / "l-field.geojson",
-        obstacles=FIELDS_DIR / "l-field-pond.geojson",
-        prior=FIELDS_DIR / "l-field-prior.geojson",
-        angle="auto",
-    )
+def test_the_shipped_l_field_with_its_pond_and_prior(shipped_l_field):
+    field = shipped_l_field("auto")
     g = field.grid
     # 80 m x 60 m L, a 40 m x 30 m notch, turned 20 degrees; at 5 m: 16 x 12 cells, the
     # notch 8 x 6 of them, the pond (16 x 10 m ellipse) blocks 4

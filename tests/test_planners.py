@@ -28,9 +28,7 @@ from robosurvey.coverage.planners.walks import (
     components,
     ring_depth,
 )
-from robosurvey.data import FIELDS_DIR
 from robosurvey.errors import InputError, UnknownNameError
-from robosurvey.io.fields import load_field
 
 FLOODFILL = importlib.import_module("robosurvey.coverage.planners.floodfill")
 
@@ -524,16 +522,13 @@ def peeled_with(grid, start, ties):
     return frame.back(FLOODFILL._floodfill_from(frame.free, frame.to(start), ties))
 
 
-def test_floodfill_keeps_the_better_tie_rule_on_the_axis_aligned_l_field_with_its_prior():
+def test_floodfill_keeps_the_better_tie_rule_on_the_axis_aligned_l_field_with_its_prior(
+    shipped_l_field,
+):
     # the report's L-field with its prior on a grid along the map's axes (no --grid-angle),
     # from its first free cell as plan() starts: flood fill's own tie rule walks to E[T]
     # 79.302 steps, the searches' rule to 77.962
-    field = load_field(
-        cell_size=5.0,
-        area=FIELDS_DIR / "l-field.geojson",
-        obstacles=FIELDS_DIR / "l-field-pond.geojson",
-        prior=FIELDS_DIR / "l-field-prior.geojson",
-    )
+    field = shipped_l_field()
     start = default_start(field.grid)
     request = PlanRequest(
         grid=field.grid,

@@ -430,30 +430,19 @@ def test_the_lawnmower_on_fragmented_masks_walks_its_pinned_path(mask_name, star
     assert digest == PINNED_LAWNMOWER[mask_name, start]
 
 
-@settings(max_examples=100, deadline=None)
-@given(
-    rows=st.integers(1, 9),
-    cols=st.integers(1, 9),
-    density=st.sampled_from([0.2, 0.5, 0.9, 1.0]),
-    seed=st.integers(0, 2**32 - 1),
-)
-def test_run_array_lists_every_maximal_free_run_row_by_row(rows, cols, density, seed):
-    mask = np.random.default_rng(seed).random((rows, cols)) < density
-    expected = []
-    for r in range(rows):
+def reference_runs(mask):
+    """The maximal free runs of each row, cell by cell (as tuples)."""
+    runs = []
+    for r, row in enumerate(mask.tolist()):
         c = 0
-        while c < cols:
-            if mask[r, c]:
+        while c < len(row):
+            if row[c]:
                 first = c
-                while c + 1 < cols and mask[r, c + 1]:
+                while c + 1 < len(row) and row[c + 1]:
                     c += 1
-                expected.append((r, first, c))
+                runs.append((r, first, c))
             c += 1
-    runs = walks.run_array(mask)
-    assert runs.dtype == np.int32 and runs.shape == (len(expected), 3)
-    assert [tuple(run) for run in runs.tolist()] == expected
-    # and on a view that is not contiguous (a planner's transposed frame)
-    assert walks.run_array(mask.T).tolist() == walks.run_array(mask.T.copy()).tolist()
+    return runs
 
 
 def reference_decompose(mask):
@@ -506,9 +495,13 @@ def reference_components(mask):
     seed=st.integers(0, 2**32 - 1),
 )
 def test_decompose_and_components_agree_with_the_rules_written_out(rows, cols, density, seed):
-    """The numpy passes over the runs (binary search for the overlapping runs, pointer
-    jumping, hooking) give the cells and the components of the rules run by run."""
+    """The numpy passes over the runs (the runs from the changes along each row, binary
+    search for the overlapping runs, pointer jumping, hooking) give the runs, the cells and
+    the components of the rules written out."""
     mask = np.random.default_rng(seed).random((rows, cols)) < density
+    runs = walks.run_array(mask)
+    assert runs.dtype == np.int32 and [tuple(run) for run in runs.tolist()] == reference_runs(mask)
+    assert walks.row_runs(mask.T) == reference_runs(mask.T)  # on a view, not contiguous
     assert list(decompose(mask)) == reference_decompose(mask)
     ours = [{(r, c) for r, a, b in part for c in range(a, b + 1)} for part in components(mask)]
     assert ours == reference_components(mask)
