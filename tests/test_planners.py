@@ -1,3 +1,4 @@
+import dataclasses
 import hashlib
 import importlib
 from unittest import mock
@@ -13,8 +14,11 @@ from robosurvey.coverage.planners import PLANNERS, PlanRequest, plan
 from robosurvey.coverage.planners.floodfill import floodfill, peel, spiral
 from robosurvey.coverage.planners.improve import THOROUGH_BEAM
 from robosurvey.coverage.planners.lawnmower import boustrophedon, decompose, sweep_runs, sweeps
+from robosurvey.coverage.planners.meeting import fewest_turns_meeting
 from robosurvey.coverage.planners.probabilistic import EVALUATED, strip_layout
-from robosurvey.coverage.planners.registry import MAX_BEAM
+from robosurvey.coverage.planners.registry import MAX_BEAM, default_start
+from robosurvey.coverage.planners.scoring import expected_time
+from robosurvey.coverage.planners.starts import strip_frame
 from robosurvey.coverage.planners.walks import (
     MOVES,
     STEER,
@@ -315,6 +319,60 @@ def path_cost(walk, start_index, heading, indices):
     return (len(indices), turns)
 
 
+@settings(max_examples=300, deadline=None)
+@given(case=transfer_cases())
+def test_the_search_from_both_ends_walks_the_layers_own_path(case):
+    walk, indices = walk_to_transfer(case)
+    met = fewest_turns_meeting(
+        walk.free_at, walk.offsets, walk.at, walk.heading_index, indices.tolist()
+    )
+    assert met is not None  # an 11 x 11 mask stays within the slack
+    assert met == walk._fewest_turns_by_layers(indices).tolist()
+
+
+def fragmented_mask(kind, side):
+    """The fragmented fields of benchmarks/planners.py, small: a comb of one-cell teeth, a
+    comb of ditches every tenth column, a checker, posts every third cell."""
+    free = np.ones((side, side), dtype=bool)
+    blocked = {"comb": np.s_[1:, 1::2], "ditches": np.s_[:-1, 9::10], "checker": np.s_[1::2, 1::2]}
+    free[blocked.get(kind, np.s_[1::3, 1::3])] = False
+    return free
+
+
+@pytest.mark.parametrize("kind", ["comb", "ditches", "checker", "posts"])
+def test_the_search_from_both_ends_walks_the_layers_own_path_up_and_down_teeth(kind):
+    # the long transfers of the lawn mower on fragmented masks, at 60 x 60: the two
+    # searches meet, and their path is the layers' own
+    walk = Walk(fragmented_mask(kind, 60), (0, 0))
+    cases = [
+        ((0, 4), (0, 2), 2),
+        ((59, 0), (59, 58), 1),
+        ((30, 0), (0, 59), 0),
+        ((0, 8), (0, 10), 4),
+    ]
+    for start, goal, heading in cases:
+        walk.at, walk.heading_index = walk.index(start), heading
+        goals = np.array([walk.index(goal)])
+        if not (walk.free_at[walk.at] and walk.free_at[goals[0]]):
+            continue
+        met = fewest_turns_meeting(walk.free_at, walk.offsets, walk.at, heading, goals.tolist())
+        assert met is not None
+        assert met == walk._fewest_turns_by_layers(goals).tolist()
+
+
+def test_the_search_from_both_ends_gives_up_on_wide_fronts_and_unreachable_goals():
+    walk = Walk(np.ones((200, 200), dtype=bool), (0, 0))
+    far = [walk.index((199, 199))]
+    assert fewest_turns_meeting(walk.free_at, walk.offsets, walk.at, 4, far) is None
+    assert walk.transfer(far[0].__eq__, lambda: np.array(far)) == far[0]  # by the layers
+    free = np.ones((5, 5), dtype=bool)
+    free[:, 2] = False
+    walk = Walk(free, (0, 0))
+    assert (
+        fewest_turns_meeting(walk.free_at, walk.offsets, walk.at, 4, [walk.index((0, 4))]) is None
+    )
+
+
 @settings(max_examples=150, deadline=None)
 @given(case=transfer_cases())
 def test_every_transfer_search_finds_a_shortest_path_with_the_fewest_turns(case):
@@ -456,6 +514,60 @@ def test_the_forced_runs_walk_what_the_rule_walks_cell_by_cell(case):
     with mock.patch.object(FLOODFILL, "_forced_run", return_value=([], 0)):
         slow = peeled()
     np.testing.assert_array_equal(fast, slow)
+
+
+def peeled_with(grid, start, ties):
+    """Flood fill's rings walked from ``start`` with one tie rule (the planner's frame)."""
+    frame = strip_frame(grid, grid.cols >= grid.rows)
+    return frame.back(FLOODFILL._floodfill_from(frame.free, frame.to(start), ties))
+
+
+def test_floodfill_keeps_the_better_tie_rule_on_the_axis_aligned_l_field_with_its_prior(
+    shipped_l_field,
+):
+    # the report's L-field with its prior on a grid along the map's axes (no --grid-angle),
+    # from its first free cell as plan() starts: flood fill's own tie rule walks to E[T]
+    # 79.302 steps, the searches' rule to 77.962
+    field = shipped_l_field()
+    start = default_start(field.grid)
+    request = PlanRequest(
+        grid=field.grid,
+        target=Target.in_cells(0.5, 0.25, cell_size=5.0),
+        sensor_range=2.5,
+        start=start,
+    )
+    scores = {
+        ties: expected_time(peeled_with(field.grid, start, ties), request)
+        for ties in ("ends", "search")
+    }
+    assert scores == pytest.approx({"ends": 79.302, "search": 77.962}, abs=5e-4)
+    assert expected_time(floodfill(request), request) == pytest.approx(scores["search"], 1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(case=pond_fields(), rising=st.booleans())
+def test_floodfill_is_never_worse_than_either_tie_rule_on_small_maps(case, rising):
+    grid, start = case
+    if not rising:
+        grid = dataclasses.replace(grid, prior=None)
+    request = PlanRequest(grid=grid, target=Target(dx=0.5, dy=0.25), sensor_range=0.5, start=start)
+    chosen = expected_time(floodfill(request), request)
+    for ties in ("ends", "search"):
+        assert chosen <= expected_time(peeled_with(grid, start, ties), request) + 1e-9
+
+
+def test_floodfill_walks_only_its_own_tie_rule_beyond_the_scored_size():
+    # a 20 x 20 field where the searches' tie rule is better: E[T] 178.498 against 179.961
+    grid = pond_field(20, 6, 2)
+    request = PlanRequest(
+        grid=grid, target=Target(dx=0.5, dy=0.25), sensor_range=0.5, start=(0, 0)
+    )
+    own, searches = (peeled_with(grid, (0, 0), ties) for ties in ("ends", "search"))
+    assert expected_time(own, request) == pytest.approx(179.961, abs=5e-4)
+    assert expected_time(searches, request) == pytest.approx(178.498, abs=5e-4)
+    np.testing.assert_array_equal(floodfill(request), searches)
+    with mock.patch.object(FLOODFILL, "SCORED_TIES", grid.n_free - 1):
+        np.testing.assert_array_equal(floodfill(request), own)
 
 
 @settings(max_examples=150, deadline=None)
