@@ -138,8 +138,11 @@ def first_contacts(
 
     Objects are ``(N, 3)`` (x, y, angle); poses ``(M, 3)`` (x, y, heading); each footprint is
     the square of half side ``reach`` [m] centred on the pose and turned with its heading.
-    Poses and objects are binned by cells of side ``cell`` so that each object is tested only
-    against poses near it.
+    Poses and objects are binned by cells of side ``cell``; an object can meet a footprint
+    only if their centres are within ``reach sqrt 2`` plus the object's circumradius, so each
+    object is tested only against the poses of the bins within that distance of its own,
+    found by :func:`_poses_near` (a sorted index of the poses' bins) in time that does not
+    grow with the number of poses elsewhere. The result is that of testing every pair.
     """
     out = np.full(len(objects), -1, dtype=np.int64)
     if len(objects) == 0 or len(poses) == 0:
@@ -149,12 +152,12 @@ def first_contacts(
     span = math.ceil(near / cell)
     pose_bins = np.floor(poses[:, :2] / cell).astype(np.int64)
     object_bins = np.floor(objects[:, :2] / cell).astype(np.int64)
-    keys, inverse = np.unique(object_bins, axis=0, return_inverse=True)
-    for g, (bx, by) in enumerate(keys.tolist()):
-        members = np.flatnonzero(inverse.ravel() == g)
-        close = np.flatnonzero(
-            (np.abs(pose_bins[:, 0] - bx) <= span) & (np.abs(pose_bins[:, 1] - by) <= span)
-        )
+    keys, inverse, counts = np.unique(object_bins, axis=0, return_inverse=True, return_counts=True)
+    by_bin = np.argsort(inverse.ravel(), kind="stable")  # the objects, bin after bin
+    ends = np.cumsum(counts).tolist()
+    for members, close in zip(
+        np.split(by_bin, ends[:-1]), _poses_near(pose_bins, keys, span), strict=True
+    ):
         if close.size == 0:
             continue
         hits = _oriented_hits(objects[members], half, poses[close], reach)
@@ -162,6 +165,32 @@ def first_contacts(
         first = np.argmax(hits, axis=1)
         out[members[any_hit]] = close[first[any_hit]]
     return out
+
+
+def _poses_near(
+    pose_bins: NDArray[np.int64], bins: NDArray[np.int64], span: int
+) -> list[NDArray[np.intp]]:
+    """For each of the ``(G, 2)`` ``bins``, the indices (increasing) of the poses whose bin
+    (``(M, 2)`` ``pose_bins``) is within ``span`` of it along both axes.
+
+    The bins are numbered row by row with room for ``span`` on every side, so the bins of
+    one row within ``span`` of a bin have consecutive numbers: the poses sorted by bin
+    number give them as one slice per row, ``2 span + 1`` binary searches per bin.
+    """
+    both = np.concatenate([pose_bins, bins])
+    low = both.min(axis=0) - span
+    width = int(both[:, 1].max() - low[1]) + span + 1
+    pose_keys = (pose_bins[:, 0] - low[0]) * width + (pose_bins[:, 1] - low[1])
+    order = np.argsort(pose_keys, kind="stable")
+    sorted_keys = pose_keys[order]
+    rows = np.arange(-span, span + 1)
+    firsts = (bins[:, :1] + rows - low[0]) * width + (bins[:, 1:] - span - low[1])
+    starts = np.searchsorted(sorted_keys, firsts, side="left").tolist()
+    stops = np.searchsorted(sorted_keys, firsts + 2 * span, side="right").tolist()
+    return [
+        np.sort(np.concatenate([order[a:b] for a, b in zip(lo, hi, strict=True)]))
+        for lo, hi in zip(starts, stops, strict=True)
+    ]
 
 
 def nearest_points(
