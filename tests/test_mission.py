@@ -506,3 +506,44 @@ def test_the_drift_curve_of_a_long_run_keeps_each_stretchs_peak():
     assert d.max() == drift.max() and d.min() > 0.9  # the peaks, not the swings to 0
     short = times[: 2 * _BINS], drift[: 2 * _BINS]
     assert all(a is b for a, b in zip(_envelope(*short), short, strict=True))
+
+
+@pytest.mark.parametrize("drive", ["closed-loop", "open-loop"])
+@pytest.mark.parametrize("on_the_clock", [True, False])
+def test_the_plans_curve_runs_on_the_program_the_robot_drives(drive, on_the_clock):
+    # the plan's last cell is reached when the program the robot drives ends (the waits of
+    # the clock included): the mission's duration, to within the last sample's interval
+    result = run_mission(
+        GRID,
+        PAPER_ROBOT,
+        objects=0,
+        curve_objects=10,
+        rng=2,
+        drive=drive,
+        on_the_clock=on_the_clock,
+    )
+    times = result.plan_curve[0]
+    assert len(times) == len(result.cells)
+    assert times[0] == 0
+    assert np.all(np.diff(times) > 0)
+    assert times[-1] == pytest.approx(result.simulation.times[-1], abs=PAPER_ROBOT.interval)
+
+
+def test_the_plans_detection_curve_agrees_with_the_missions_monte_carlo():
+    # The plan's curve, the exact probability of each cell (node squares, docs/surveying.md) at
+    # the instant the robot reaches it, against the true run's Monte Carlo curve (n objects
+    # found by the true footprint at each estimation instant). The Monte Carlo CDF is within
+    # eps of the truth everywhere with probability 0.999 (Dvoretzky-Kiefer-Wolfowitz, with
+    # Massart's constant: P(sup |F_n - F| > eps) <= 2 exp(-2 n eps^2)); the footprint sweeps
+    # continuously, so an object the plan counts on reaching a cell is found on the way to it:
+    # one cell's probability more. Measured sup: 0.0098; with the step-time model the plan's
+    # curve ran 167 s short of the 2387 s mission (its waits on the clock left out): 0.037.
+    n = 20_000
+    grid = Grid(rows=32, cols=32, cell_size=0.3)
+    result = run_mission(grid, PAPER_ROBOT, objects=0, curve_objects=n, rng=3)
+    (plan_times, plan_cdf), (times, cdf) = result.plan_curve, result.true_curve
+    reached = np.searchsorted(plan_times, times, side="right") - 1
+    predicted = plan_cdf[reached]  # the start cell is reached at 0, the first instant
+    eps = math.sqrt(math.log(2 / 0.001) / (2 * n))
+    one_cell = np.diff(plan_cdf).max()
+    assert np.abs(predicted - cdf).max() <= eps + one_cell

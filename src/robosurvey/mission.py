@@ -35,13 +35,13 @@ from numpy.typing import NDArray
 
 from robosurvey.coverage.exact import detection_probabilities
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of, world_from_cells
-from robosurvey.coverage.metrics import step_times
 from robosurvey.coverage.objects import first_contacts, nearest_points, random_objects
 from robosurvey.coverage.planners import Start, plan
 from robosurvey.errors import InputError
 from robosurvey.odometry.simulator import (
     NO_ERRORS,
     STOP,
+    STRAIGHT,
     Move,
     RobotErrors,
     Segment,
@@ -101,9 +101,25 @@ def path_moves(
     any move that runs a wheel backwards (a spin, a back-up), so that no interval mixes a
     wheel's directions, which such encoders cannot tell apart.
     """
+    return _legs(cells, grid, spec, turns=turns)[0]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Leg:
+    """One straight leg of :func:`path_moves`: its length [m] and how far along it [m] lies
+    the centre of each cell it enters (a cell side apart, less a pivot's compensation)."""
+
+    length: float
+    centres: NDArray[np.float64]
+
+
+def _legs(
+    cells: NDArray[np.int64], grid: Grid, spec: RobotSpec, *, turns: TurnKind
+) -> tuple[list[Move], list[_Leg]]:
+    """:func:`path_moves` and its legs, in order."""
     moves = np.diff(cells, axis=0)
     if len(moves) == 0:
-        return []
+        return [], []
     _check_turns(grid, spec, turns)
     s, half = grid.cell_size, spec.wheel_separation / 2
     # legs: (direction, number of cells)
@@ -115,15 +131,18 @@ def path_moves(
             legs.append((m, 1))
     pause = spec.encoder == "single"
     out: list[Move] = []
+    straights: list[_Leg] = []
     shorten_next = 0.0
     for i, (direction, count) in enumerate(legs):
         length = count * s - shorten_next
+        centres = np.arange(1.0, count + 1) * s - shorten_next
         shorten_next = 0.0
         turn = _turn(direction, legs[i + 1][0]) if i + 1 < len(legs) else 0
         if turn and turns == "pivot":
             length -= half
             shorten_next = half
         out.append(("straight", length))
+        straights.append(_Leg(length=length, centres=centres))
         if not turn:
             continue
         if turns == "spin":
@@ -134,7 +153,7 @@ def path_moves(
             out += _paused(
                 [("pivot", math.pi / 2), ("straight", -2 * half), ("pivot", math.pi / 2)], pause
             )
-    return out
+    return out, straights
 
 
 _HAIR: Final = 1e-9
@@ -152,10 +171,20 @@ def started_on_the_clock(program: Sequence[Segment], interval: float) -> list[Se
     which the odometry integrates without the error of an interval that is no arc (eq. 16's
     bound each). The waits change no pulse and no pose, only when things happen.
     """
+    return _timed(program, interval)[0]
+
+
+def _timed(
+    program: Sequence[Segment], interval: float | None
+) -> tuple[list[Segment], NDArray[np.float64]]:
+    """``program`` as the robot drives it, and when ``(len(program),)`` each of its segments
+    ends [s]: with the waits of :func:`started_on_the_clock` when ``interval`` [s] is given,
+    as it is driven otherwise (each segment started when the one before ends)."""
     out: list[Segment] = []
+    ends: list[float] = []
     t = 0.0  # summed as the simulator sums the durations
     for segment in program:
-        if segment.movement != STOP and segment.duration > 0:
+        if interval is not None and segment.movement != STOP and segment.duration > 0:
             k = math.floor(t / interval)
             if t - k * interval > 2 * _HAIR:  # after the tick by more than a hair: wait
                 gap = (k + 1) * interval + _HAIR - t
@@ -163,7 +192,43 @@ def started_on_the_clock(program: Sequence[Segment], interval: float) -> list[Se
                 t += gap
         out.append(segment)
         t += segment.duration
-    return out
+        ends.append(t)
+    return out, np.array(ends, dtype=np.float64)
+
+
+def _arrivals_closed_loop(
+    waypoints: Sequence[Waypoint], reached: NDArray[np.int64], ends: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``(K,)`` when the robot reaches each cell of the path [s], the start cell at 0: the end
+    of the last segment driven on reaching the cell's waypoint (the back-up waypoints of a
+    reversal are no cell's), from ``ends`` (:func:`_timed`) and
+    :attr:`~robosurvey.odometry.waypoints.WaypointDrive.reached`."""
+    steps = reached[[not w.backward for w in waypoints]]
+    driven = np.concatenate([[0.0], ends])
+    return np.concatenate([[0.0], driven[steps]])
+
+
+def _arrivals_open_loop(
+    legs: Sequence[_Leg], program: Sequence[Segment], ends: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``(K,)`` when the robot reaches each cell of the path [s], the start cell at 0: along
+    each leg's straight segment (the forward straights of ``program``, one a leg, in order),
+    at constant wheel rates, the time is in proportion to the distance to the cell's centre,
+    up to the leg's end (a pivot's stop, W/2 short of the centre)."""
+    forward = [
+        i for i, g in enumerate(program) if g.movement == STRAIGHT and g.left > 0 and g.right > 0
+    ]
+    if len(forward) != len(legs):  # pragma: no cover - a leg shorter than half a pulse
+        raise InputError(
+            f"a leg of the path is too short for the encoder to drive ({len(forward)} straight "
+            f"segments for {len(legs)} legs)"
+        )
+    times = [0.0]
+    for leg, i in zip(legs, forward, strict=True):
+        duration = program[i].duration
+        start = ends[i] - duration
+        times += (start + np.minimum(leg.centres / leg.length, 1.0) * duration).tolist()
+    return np.array(times, dtype=np.float64)
 
 
 def _turn(a: tuple[int, int], b: tuple[int, int]) -> int:
@@ -304,7 +369,11 @@ class MissionResult:
     planned_fraction: float
     missed_cells: NDArray[np.int64]
     plan_curve: tuple[NDArray[np.float64], NDArray[np.float64]]
+    """``(K,)`` when the driven program reaches each cell of the path [s], and the plan's
+    exact probability of detection by then (the cumulative sum over the cells)."""
     true_curve: tuple[NDArray[np.float64], NDArray[np.float64]]
+    """``(N + 1,)`` the estimation instants [s], and the fraction of the Monte Carlo objects
+    the true footprint had met by each."""
     covariances: NDArray[np.float64] | None = None
     """``(N + 1, 6)`` compact covariances of the estimate, when the robot knows its noise."""
 
@@ -522,14 +591,17 @@ def run_mission(
         bar.update()
         bar.set_description(stages[1])
         waypoints = path_waypoints(cells, grid, spec, turns=turns)
+        clock = spec.interval if on_the_clock else None
         if drive == "closed-loop":
             driven = waypoint_program(waypoints, spec, pose=pose)
-            moves, program = driven.moves, driven.program
+            moves = driven.moves
+            program, ends = _timed(driven.program, clock)
+            plan_times = _arrivals_closed_loop(waypoints, driven.reached, ends)
         else:
-            moves = path_moves(cells, grid, spec, turns=turns)
-            program = odometry_driven_program(moves, spec)
-        if on_the_clock:
-            program = started_on_the_clock(program, spec.interval)
+            moves, legs = _legs(cells, grid, spec, turns=turns)
+            untimed = odometry_driven_program(moves, spec)
+            program, ends = _timed(untimed, clock)
+            plan_times = _arrivals_open_loop(legs, untimed, ends)
         exact = replace(spec, left_scale=1.0, right_scale=1.0)  # the spec without wheel error
         truth_spec = truth if truth is not None else exact
         sim = simulate(program, truth_spec, errors=errors, pose=pose, rng=generator)
@@ -566,7 +638,6 @@ def run_mission(
         bar.set_description(stages[4])
         # detection curves over time: the plan's exact curve, the true run's by Monte Carlo
         p = detection_probabilities(cells, grid, target, sensor_range=reach)
-        plan_times = step_times(cells, grid, spec, turn=turns)
         curve_rng = np.random.default_rng(generator.integers(2**63))
         sample = random_objects(grid, curve_objects, curve_rng)
         hit = first_contacts(sample, target, sim.poses, reach, grid.cell_size)

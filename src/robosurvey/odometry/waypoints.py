@@ -111,12 +111,16 @@ class WaypointDrive:
     counts
         ``(2,)`` pulses (left, right) the encoders count over the program (of the absolute
         rotation for single-channel encoders), as the simulator counts them.
+    reached
+        ``(K,)`` segments of :attr:`program` driven on reaching each waypoint (the robot is
+        at waypoint k when ``program[: reached[k]]`` has been driven).
     """
 
     program: list[Segment]
     moves: list[Move]
     estimates: NDArray[np.float64]
     counts: NDArray[np.int64]
+    reached: NDArray[np.int64]
 
 
 def waypoint_program(
@@ -156,17 +160,20 @@ def waypoint_program(
     program: list[Segment] = []
     moves: list[Move] = []
     estimates = [state]
+    reached: list[int] = []
     for waypoint in waypoints:
         turn = _aim(state, waypoint, belief)
         phase, state = _drive(waypoint.turn, turn, belief, phase, state, stopping, program, moves)
         straight = _remaining(state, waypoint.point)
         phase, state = _drive("straight", straight, belief, phase, state, stopping, program, moves)
         estimates.append(state)
+        reached.append(len(program))
     return WaypointDrive(
         program=program,
         moves=moves,
         estimates=np.array(estimates, dtype=np.float64),
         counts=pulse_count(phase),
+        reached=np.array(reached, dtype=np.int64),
     )
 
 

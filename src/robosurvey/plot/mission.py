@@ -105,7 +105,8 @@ def mission_figure(result: MissionResult) -> Figure:
         fontsize=9,
     )
     (pt, pc), (tt, tc) = result.plan_curve, result.true_curve
-    ax2.step(pt, pc, where="post", color="#2ca02c", label="plan (exact, step-time model)")
+    plan_label = "plan (exact, at the cells' arrival times)"
+    ax2.step(pt, pc, where="post", color="#2ca02c", label=plan_label)
     ax2.plot(tt, tc, color="black", lw=1.2, label="true run (Monte Carlo)")
     ax2.set_xlabel("time [s]")
     ax2.set_ylabel("P(detected by t)")
