@@ -7,6 +7,10 @@
   difference over the objects) against the budget that refuses missions too big for the
   machine (``robosurvey.cli.budgets.MISSION_SECONDS_PER_OBJECT``), and the same on 64 x 64
   with 200,000 objects, where each occupied cell is tested against more poses.
+- The detection alone (``first_contacts``) of the 5,000 objects of a detection curve against
+  the true run's poses of a 64 x 64 mission, against the same on 8 x 8 (per object, CPU
+  time): the cost of an object must not grow with the map (it did, 7.6x at the median, when
+  every occupied bin scanned every pose and every object).
 - A mission's ellipse coverage and its JSON document (``MissionResult.ellipse_coverage``,
   ``MissionResult.to_dict``) for 20,000 found-or-missed objects with their 95 % ellipses,
   against the mission itself (was one eigen-decomposition and one inside test per object:
@@ -19,9 +23,14 @@ Run: ``.venv/bin/python benchmarks/mission.py``
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
+import numpy as np
+
 from _bench import Row, Target, main, timed
 from robosurvey.cli.budgets import MISSION_SECONDS_PER_OBJECT
 from robosurvey.coverage.grid import Grid
+from robosurvey.coverage.objects import first_contacts, random_objects
 from robosurvey.mission import MissionResult, run_mission
 from robosurvey.odometry.simulator import RobotErrors
 from robosurvey.robot import PAPER_ROBOT
@@ -29,6 +38,7 @@ from robosurvey.robot import PAPER_ROBOT
 OBJECTS = 200_000
 LARGE_OBJECTS = 200_000
 ELLIPSE_OBJECTS = 20_000
+CURVE_OBJECTS = 5_000
 NOISE = 1e-4
 """Wheel noise [m] of the simulated robot and of its estimate, so every report has an ellipse."""
 
@@ -68,6 +78,28 @@ def objects_rows(grid: Grid, objects: int) -> list[Row]:
     return [row, per_object]
 
 
+def detection_row() -> Row:
+    """Detecting a curve's objects on the poses of a 64 x 64 mission against an 8 x 8 one,
+    per object."""
+
+    def detect(size: int) -> Callable[[], object]:
+        grid = Grid(rows=size, cols=size, cell_size=0.3)
+        result = run_mission(grid, PAPER_ROBOT, objects=0, curve_objects=10, rng=1)
+        sample = random_objects(grid, CURVE_OBJECTS, np.random.default_rng(2))
+        poses, reach = result.simulation.poses, grid.cell_size / 2
+        return lambda: first_contacts(sample, result.target, poses, reach, grid.cell_size)
+
+    return timed(
+        f"detection of {CURVE_OBJECTS:,} objects, 64 x 64 mission (one thread)",
+        detect(64),
+        "the same on 8 x 8",
+        detect(8),
+        targets=(Target(on="ratio", at_most=2.0),),
+        note="the same objects per map, so the ratio is that of the cost of one object",
+        clock="cpu",
+    )
+
+
 def rows() -> list[Row]:
     small, large = Grid(rows=8, cols=8, cell_size=0.3), Grid(rows=16, cols=16, cell_size=0.3)
     result = noisy(small, ELLIPSE_OBJECTS)
@@ -86,6 +118,7 @@ def rows() -> list[Row]:
         ),
         *objects_rows(small, OBJECTS),
         *objects_rows(Grid(rows=64, cols=64, cell_size=0.3), LARGE_OBJECTS),
+        detection_row(),
         timed(
             "mission, 16 x 16, closed loop, 10 objects",
             lambda: run_mission(large, PAPER_ROBOT, objects=10, rng=1),

@@ -3,13 +3,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robosurvey.coverage.grid import Target
-from robosurvey.coverage.objects import _oriented_hits, first_contacts
+from robosurvey.coverage.objects import _oriented_hits, _with_turns, first_contacts
 
 
 def every_pair(objects, target, poses, reach):
     """The first contact of each object found by testing it against every pose: what the
     binned search must reproduce."""
-    hits = _oriented_hits(objects, (target.dx / 2, target.dy / 2), poses, reach)
+    half = (target.dx / 2, target.dy / 2)
+    hits = _oriented_hits(
+        _with_turns(objects)[:, :, None], half, _with_turns(poses)[:, None], reach
+    )
     if hits.size == 0:
         return np.full(len(objects), -1)
     return np.where(hits.any(axis=1), np.argmax(hits, axis=1), -1)

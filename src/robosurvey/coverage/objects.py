@@ -106,25 +106,39 @@ def _oriented_hits(
     poses: NDArray[np.float64],
     reach: float,
 ) -> NDArray[np.bool_]:
-    """``(N, M)`` True where object n (x, y, angle) meets the footprint square of half-side
-    ``reach`` centred on pose m and turned with it (separating axes of two rectangles)."""
-    d = objects[:, None, :2] - poses[None, :, :2]
-    a, t = objects[:, None, 2], poses[None, :, 2]
-    ca, sa, ct, st = np.cos(a), np.sin(a), np.cos(t), np.sin(t)
+    """True where object ``(4, ...)`` meets the footprint square of half-side ``reach``
+    centred on pose ``(4, ...)`` and turned with it (separating axes of two rectangles); the
+    four rows are x [m], y [m], cos and sin of the angle (:func:`_with_turns`), and the two
+    arrays broadcast, element by element."""
+    x, y, ca, sa = objects
+    px, py, ct, st = poses
+    dx, dy = x - px, y - py
     hx, hy = half
     cross_c = np.abs(ca * ct + sa * st)  # |cos(a - t)|
     cross_s = np.abs(sa * ct - ca * st)  # |sin(a - t)|
     # footprint axes
-    along = np.abs(d[..., 0] * ct + d[..., 1] * st)
-    side = np.abs(-d[..., 0] * st + d[..., 1] * ct)
+    along = np.abs(dx * ct + dy * st)
+    side = np.abs(-dx * st + dy * ct)
     ok: NDArray[np.bool_] = along <= reach + hx * cross_c + hy * cross_s
     ok &= side <= reach + hx * cross_s + hy * cross_c
     # object axes
-    u = np.abs(d[..., 0] * ca + d[..., 1] * sa)
-    v = np.abs(-d[..., 0] * sa + d[..., 1] * ca)
+    u = np.abs(dx * ca + dy * sa)
+    v = np.abs(-dx * sa + dy * ca)
     ok &= u <= hx + reach * (cross_c + cross_s)
     ok &= v <= hy + reach * (cross_s + cross_c)
     return ok
+
+
+def _with_turns(xya: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(N, 3)`` rows (x, y, angle [rad]) as ``(4, N)`` rows x, y, cos, sin, for
+    :func:`_oriented_hits`."""
+    return np.stack([xya[:, 0], xya[:, 1], np.cos(xya[:, 2]), np.sin(xya[:, 2])])
+
+
+_PAIRS = 1 << 12
+"""Object-pose pairs tested at a time by :func:`first_contacts`: few enough that the test's
+temporaries stay in the processor's cache (2.3x faster than 2**18 at a time, measured with
+``benchmarks/mission.py``'s 8 x 8 detection)."""
 
 
 def first_contacts(
@@ -140,9 +154,9 @@ def first_contacts(
     the square of half side ``reach`` [m] centred on the pose and turned with its heading.
     Poses and objects are binned by cells of side ``cell``; an object can meet a footprint
     only if their centres are within ``reach sqrt 2`` plus the object's circumradius, so each
-    object is tested only against the poses of the bins within that distance of its own,
-    found by :func:`_poses_near` (a sorted index of the poses' bins) in time that does not
-    grow with the number of poses elsewhere. The result is that of testing every pair.
+    object is tested only against the poses of the bins within that distance of its own
+    (:func:`_near_poses`, a sorted index of the poses' bins): an object costs what the poses
+    near it cost, however many poses lie elsewhere. The result is that of testing every pair.
     """
     out = np.full(len(objects), -1, dtype=np.int64)
     if len(objects) == 0 or len(poses) == 0:
@@ -150,32 +164,42 @@ def first_contacts(
     half = (target.dx / 2, target.dy / 2)
     near = reach * math.sqrt(2) + target.circumradius
     span = math.ceil(near / cell)
-    pose_bins = np.floor(poses[:, :2] / cell).astype(np.int64)
-    object_bins = np.floor(objects[:, :2] / cell).astype(np.int64)
-    keys, inverse, counts = np.unique(object_bins, axis=0, return_inverse=True, return_counts=True)
-    by_bin = np.argsort(inverse.ravel(), kind="stable")  # the objects, bin after bin
-    ends = np.cumsum(counts).tolist()
-    for members, close in zip(
-        np.split(by_bin, ends[:-1]), _poses_near(pose_bins, keys, span), strict=True
-    ):
-        if close.size == 0:
-            continue
-        hits = _oriented_hits(objects[members], half, poses[close], reach)
-        any_hit = hits.any(axis=1)
-        first = np.argmax(hits, axis=1)
-        out[members[any_hit]] = close[first[any_hit]]
+    order, starts, stops = _near_poses(
+        np.floor(poses[:, :2] / cell).astype(np.int64),
+        np.floor(objects[:, :2] / cell).astype(np.int64),
+        span,
+    )
+    lengths = stops - starts
+    turned_objects, turned_poses = _with_turns(objects), _with_turns(poses)
+    before = np.concatenate([[0], np.cumsum(lengths.sum(axis=1))])  # pairs before each object
+    a = 0
+    while a < len(objects):  # objects a batch at a time, at most _PAIRS pairs (or one object)
+        b = max(a + 1, int(np.searchsorted(before, before[a] + _PAIRS, side="right")) - 1)
+        b = min(b, len(objects))
+        pose = order[_ranges(starts[a:b].ravel(), lengths[a:b].ravel())]
+        counts = before[a + 1 : b + 1] - before[a:b]
+        hit = _oriented_hits(
+            np.repeat(turned_objects[:, a:b], counts, axis=1), half, turned_poses[:, pose], reach
+        )
+        some = np.flatnonzero(counts)  # objects with poses near them; pairs grouped by object
+        if some.size:
+            candidates = np.where(hit, pose, len(poses))
+            first = np.minimum.reduceat(candidates, (before[a:b] - before[a])[some])
+            out[a + some] = np.where(first < len(poses), first, -1)
+        a = b
     return out
 
 
-def _poses_near(
+def _near_poses(
     pose_bins: NDArray[np.int64], bins: NDArray[np.int64], span: int
-) -> list[NDArray[np.intp]]:
-    """For each of the ``(G, 2)`` ``bins``, the indices (increasing) of the poses whose bin
-    (``(M, 2)`` ``pose_bins``) is within ``span`` of it along both axes.
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp]]:
+    """The poses whose bin (``(M, 2)`` ``pose_bins``) is within ``span`` of each of the
+    ``(N, 2)`` ``bins`` along both axes: ``order[starts[n, r]:stops[n, r]]`` over the
+    ``2 span + 1`` rows ``r`` are those of bin n.
 
     The bins are numbered row by row with room for ``span`` on every side, so the bins of
     one row within ``span`` of a bin have consecutive numbers: the poses sorted by bin
-    number give them as one slice per row, ``2 span + 1`` binary searches per bin.
+    number (``order``) give them as one slice per row, two binary searches each.
     """
     both = np.concatenate([pose_bins, bins])
     low = both.min(axis=0) - span
@@ -185,12 +209,18 @@ def _poses_near(
     sorted_keys = pose_keys[order]
     rows = np.arange(-span, span + 1)
     firsts = (bins[:, :1] + rows - low[0]) * width + (bins[:, 1:] - span - low[1])
-    starts = np.searchsorted(sorted_keys, firsts, side="left").tolist()
-    stops = np.searchsorted(sorted_keys, firsts + 2 * span, side="right").tolist()
-    return [
-        np.sort(np.concatenate([order[a:b] for a, b in zip(lo, hi, strict=True)]))
-        for lo, hi in zip(starts, stops, strict=True)
-    ]
+    starts = np.searchsorted(sorted_keys, firsts, side="left")
+    stops = np.searchsorted(sorted_keys, firsts + 2 * span, side="right")
+    return order, starts, stops
+
+
+def _ranges(starts: NDArray[np.intp], lengths: NDArray[np.intp]) -> NDArray[np.intp]:
+    """``concatenate([arange(s, s + n) for s, n in zip(starts, lengths)])``, without a loop."""
+    ends = np.cumsum(lengths)
+    steps: NDArray[np.intp] = np.arange(int(ends[-1]) if len(ends) else 0) + np.repeat(
+        starts - (ends - lengths), lengths
+    )
+    return steps
 
 
 def nearest_points(
