@@ -547,3 +547,38 @@ def test_the_plans_detection_curve_agrees_with_the_missions_monte_carlo():
     eps = math.sqrt(math.log(2 / 0.001) / (2 * n))
     one_cell = np.diff(plan_cdf).max()
     assert np.abs(predicted - cdf).max() <= eps + one_cell
+
+
+def test_the_found_objects_covariances_are_built_once(monkeypatch):
+    # the (M, 2, 2) blocks are built with the result, from each report's (xx, xy, yy), and
+    # the ellipses, the ellipse coverage and the JSON all use that one array
+    import dataclasses
+
+    import robosurvey.mission as mission
+
+    result = run_mission(
+        GRID,
+        PAPER_ROBOT,
+        errors=RobotErrors(wheel_noise=1e-4),
+        wheel_noise=1e-4,
+        objects=300,
+        curve_objects=10,
+        rng=5,
+    )
+    blocks = result.found_covariances
+    found = [o for o in result.objects if o.detected]
+    assert blocks is not None and blocks.shape == (len(found), 2, 2)
+    for block, report in zip(blocks.tolist(), found, strict=True):
+        xx, xy, yy = report.covariance
+        assert block == [[xx, xy], [xy, yy]]
+    used = []
+    nees, ellipses = mission.nees, mission.ellipses
+    monkeypatch.setattr(mission, "nees", lambda e, c: used.append(c) or nees(e, c))
+    monkeypatch.setattr(mission, "ellipses", lambda c: used.append(c) or ellipses(c))
+    assert result.ellipses is not None and result.ellipse_coverage is not None
+    result.to_dict()
+    assert len(used) == 4 and all(c is blocks for c in used)
+    again = dataclasses.replace(result, planner="again")
+    np.testing.assert_array_equal(again.found_covariances, blocks)
+    quiet = run_mission(GRID, PAPER_ROBOT, objects=5, curve_objects=10, rng=5)
+    assert quiet.found_covariances is None and quiet.ellipses is None

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any, Final
 
 import numpy as np
@@ -376,24 +376,26 @@ class MissionResult:
     the true footprint had met by each."""
     covariances: NDArray[np.float64] | None = None
     """``(N + 1, 6)`` compact covariances of the estimate, when the robot knows its noise."""
+    found_covariances: NDArray[np.float64] | None = field(init=False, repr=False, compare=False)
+    """``(M, 2, 2)`` covariances [m^2] of the found objects' reported points (from each
+    report's (xx, xy, yy), built once with the result), or None when the robot knows no
+    wheel noise: what :attr:`ellipses`, :attr:`ellipse_coverage` and :meth:`to_dict` use."""
+
+    def __post_init__(self) -> None:
+        blocks = None
+        if self.covariances is not None:
+            compact = np.array(
+                [o.covariance for o in self.objects if o.detected], dtype=np.float64
+            ).reshape(-1, 3)
+            blocks = np.empty((len(compact), 2, 2))
+            blocks[:, 0, 0], blocks[:, 1, 1] = compact[:, 0], compact[:, 2]
+            blocks[:, 0, 1] = blocks[:, 1, 0] = compact[:, 1]
+        object.__setattr__(self, "found_covariances", blocks)
 
     @property
     def found(self) -> NDArray[np.intp]:
         """``(M,)`` indices into :attr:`objects` of the found objects, in order."""
         return np.flatnonzero([o.detected for o in self.objects])
-
-    def _found_blocks(self) -> NDArray[np.float64] | None:
-        """``(M, 2, 2)`` covariances [m^2] of the found objects' reported points, or None
-        when the robot knows no wheel noise."""
-        if self.covariances is None:
-            return None
-        compact = np.array(
-            [o.covariance for o in self.objects if o.detected], dtype=np.float64
-        ).reshape(-1, 3)
-        blocks = np.empty((len(compact), 2, 2))
-        blocks[:, 0, 0], blocks[:, 1, 1] = compact[:, 0], compact[:, 2]
-        blocks[:, 0, 1] = blocks[:, 1, 0] = compact[:, 1]
-        return blocks
 
     def _inside(self, blocks: NDArray[np.float64]) -> NDArray[np.bool_]:
         """``(M,)`` whether each found object's true point lies inside its 95 % ellipse
@@ -408,13 +410,13 @@ class MissionResult:
         """``(M, 3)`` semi-major [m], semi-minor [m] and angle [rad] of the found objects'
         95 % ellipses (:attr:`ObjectReport.ellipse`, one eigen-decomposition of them all),
         or None when the robot knows no wheel noise."""
-        blocks = self._found_blocks()
+        blocks = self.found_covariances
         return None if blocks is None else ellipses(blocks)
 
     @property
     def ellipse_coverage(self) -> tuple[int, int] | None:
         """(found objects whose true point is inside their 95 % ellipse, found objects)."""
-        blocks = self._found_blocks()
+        blocks = self.found_covariances
         if blocks is None:
             return None
         return int(np.count_nonzero(self._inside(blocks))), len(blocks)
@@ -438,7 +440,7 @@ class MissionResult:
         axes: list[tuple[float, float, float] | None] = [None] * len(self.objects)
         inside: list[bool | None] = [None] * len(self.objects)
         coverage = None
-        blocks = self._found_blocks()
+        blocks = self.found_covariances
         if blocks is not None:
             held = self._inside(blocks)
             rows = zip(self.found.tolist(), ellipses(blocks).tolist(), held.tolist(), strict=True)
