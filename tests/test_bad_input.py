@@ -404,6 +404,9 @@ CASES: list[Case] = [
     Case([*SURVEY, "--object", "infx1"], "object"),
     Case([*SURVEY, "--object", "-1x1"], "object length dx must be non-negative"),
     Case([*SURVEY, "--object", "1x1x1"], "object"),
+    # a unit on one side only: refused, saying how to write it (7.5 would be cells)
+    Case([*SURVEY, "--object", "15cmx7.5"], "'15cmx7.5' gives one side a unit"),
+    Case([*BASE["mission"], "--object", "5cmx0.25"], "or 15cmx7.5cm"),
     Case([*SURVEY, "--range", "100m"], "range"),
     Case([*SURVEY, "--planners", "nosuch"], "nosuch"),
     Case([*SURVEY, "--planners", ","], "--planners"),

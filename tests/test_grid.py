@@ -105,3 +105,12 @@ def test_bad_path_names_the_file_line():
     with pytest.raises(PathError, match="line 7") as info:
         check_cells([(0, 0), (0, 1), (1, 2)], grid, lines=np.array([2, 5, 7]))
     assert info.value.line == 7
+
+
+@pytest.mark.parametrize("text", ["15cmx7.5", "0.5x2cm", "15 cm x 7.5"])
+def test_an_object_with_a_unit_on_one_side_only_is_refused(text):
+    # the unitless side would be read in cells (7.5 cells, not 7.5 cm): refused, not guessed
+    with pytest.raises(ValueError, match="both sides in cells or both with units"):
+        Target.from_text(text, cell_size=0.3)
+    assert Target.from_text("15cmx7.5cm", cell_size=0.3) == Target(dx=0.15, dy=0.075)
+    assert Target.from_text("0.5x0.25", cell_size=0.3) == Target(dx=0.15, dy=0.075)

@@ -248,22 +248,36 @@ class Target:
 
     @classmethod
     def from_text(cls, text: str, *, cell_size: float, name: str = "object") -> Target:
-        """Read ``DXxDY``: in cell sides when unitless (``0.5x0.25``), else with units
-        (``15cmx7.5cm``); the form of ``--object`` and of a campaign's ``object`` axis.
+        """Read ``DXxDY``: in cell sides when unitless (``0.5x0.25``), else with units on both
+        sides (``15cmx7.5cm``); the form of ``--object`` and of a campaign's ``object`` axis.
         ``name`` is what error messages call the text.
 
-        >>> Target.from_text("15cmx0.25", cell_size=0.3)
+        A side with a unit and one without (``15cmx7.5``) is refused, not guessed: the
+        unitless side would be read in cells (7.5 cells, 2.25 m on 30 cm cells) where the
+        writer most likely meant the other side's unit.
+
+        >>> Target.from_text("15cmx7.5cm", cell_size=0.3)
         Target(dx=0.15, dy=0.075)
         """
+        forms = "0.5x0.25 (cells) or 15cmx7.5cm"
         parts = text.lower().replace("\N{MULTIPLICATION SIGN}", "x").split("x")
         if len(parts) != 2 or not all(p.strip() for p in parts):
-            raise InputError(f"{name} must look like 0.5x0.25 (cells) or 15cmx7.5cm, got {text!r}")
-        sides = []
+            raise InputError(f"{name} must look like {forms}, got {text!r}")
+        cells: list[float | None] = []
         for part in parts:
             try:
-                sides.append(float(part) * cell_size)
+                cells.append(float(part))
             except ValueError:
-                sides.append(parse_length(part.strip()))
+                cells.append(None)
+        if (cells[0] is None) != (cells[1] is None):
+            raise InputError(
+                f"{name} {text!r} gives one side a unit and the other none; write both sides "
+                f"in cells or both with units, like {forms}"
+            )
+        sides = [
+            c * cell_size if c is not None else parse_length(p.strip())
+            for c, p in zip(cells, parts, strict=True)
+        ]
         return cls(dx=sides[0], dy=sides[1])
 
     @property
