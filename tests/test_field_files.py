@@ -96,6 +96,35 @@ def test_wkt_lines_are_parts_in_a_local_frame(tmp_path):
     assert shapes.geometry.area == pytest.approx(1.5)
 
 
+def ewkt_polygon(ring, srid):
+    """An EWKT line: ``SRID=srid;POLYGON ((x y, ...))``."""
+    return f"SRID={srid};POLYGON (({', '.join(f'{x!r} {y!r}' for x, y in ring)}))"
+
+
+@pytest.mark.parametrize("srid", [4326, 32629])
+def test_ewkt_with_an_srid_reads_as_geojson_in_that_crs(tmp_path, srid):
+    # the SRID names the file's frame as a GeoJSON's crs member does (4326: lon/lat, x first)
+    ring = lonlat_ring(rect(-15, -10, 15, 10))
+    doc: dict = {"type": "Polygon", "coordinates": [ring]}
+    if srid != 4326:
+        to_crs = Transformer.from_crs(LONLAT, f"EPSG:{srid}", always_xy=True)
+        ring = np.stack(to_crs.transform(*np.array(ring).T), 1).tolist()
+        doc = {**doc, "coordinates": [ring]}
+        doc["crs"] = {"type": "name", "properties": {"name": f"EPSG:{srid}"}}
+    (tmp_path / "a.geojson").write_text(json.dumps(doc))
+    (tmp_path / "a.wkt").write_text(f"# the same area\n{ewkt_polygon(ring, srid)}\n")
+    (tmp_path / "o.wkt").write_text(ewkt_polygon(ring[:3] + ring[:1], srid).lower() + "\n")
+    shapes = read_shapes(tmp_path / "a.wkt")
+    assert shapes.crs == (LONLAT if srid == 4326 else f"EPSG:{srid}")
+    fields = [
+        load_field(cell_size=2.0, area=tmp_path / a, obstacles=tmp_path / "o.wkt")
+        for a in ("a.geojson", "a.wkt")
+    ]
+    assert fields[0].grid.same_as(fields[1].grid) and 0 < fields[1].grid.n_free < 150
+    assert fields[1].frame.is_georeferenced
+    assert fields[1].frame.projection == fields[0].frame.projection
+
+
 def test_a_lonlat_field_rasterises_like_its_metric_polygon(tmp_path):
     area = geojson_file(tmp_path / "a.geojson", [(rect(-15, -10, 15, 10), {})])
     field = load_field(cell_size=1.0, area=area)
@@ -491,6 +520,33 @@ BAD = [
         },
         ["--prior", "w.geojson"],
         "no weight on any free cell",
+    ),
+    (
+        "ewkt frames mixed",
+        {"a.wkt": "SRID=4326;POLYGON ((0 0, 1 0, 1 1, 0 0))\nPOLYGON ((0 0, 9 0, 9 9, 0 0))\n"},
+        [],
+        "line 2 is in metres (no SRID) but line 1 in SRID=4326; the polygons of one file",
+    ),
+    (
+        "ewkt srid unknown",
+        {"a.wkt": "SRID=99999;POLYGON ((0 0, 1 0, 1 1, 0 0))\n"},
+        [],
+        "line 1: SRID=99999: unknown coordinate reference system 'EPSG:99999'",
+    ),
+    (
+        "ewkt srid not a code",
+        {"a.wkt": "SRID=wgs84;POLYGON ((0 0, 1 0, 1 1, 0 0))\n"},
+        [],
+        "SRID=wgs84 is not an EPSG code",
+    ),
+    (
+        "ewkt obstacles on a metric area",
+        {
+            "a.wkt": "POLYGON ((0 0, 90 0, 90 90, 0 90, 0 0))\n",
+            "o.wkt": "SRID=4326;POLYGON ((0 0, 1 0, 1 1, 0 0))\n",
+        },
+        ["--obstacles", "o.wkt"],
+        "cannot mix a geo-referenced file with one in a local metric frame",
     ),
     ("grid angle", {"a.geojson": AREA}, ["--grid-angle", "north"], "invalid grid angle"),
     ("min free", {"a.geojson": AREA}, ["--min-free", "0"], "must be in (0, 1]"),

@@ -49,7 +49,8 @@ def add_field_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         default=None,
         metavar="FILE",
-        help="the area: a polygon (.geojson in lon/lat or with a crs member, .wkt in metres) "
+        help="the area: a polygon (.geojson in lon/lat or with a crs member, .wkt in metres "
+        "or with an SRID=EPSG; prefix) "
         "or a free-cell mask (.csv or .npy, 1 free, row 0 first); replaces --rows/--cols",
     )
     add_input(

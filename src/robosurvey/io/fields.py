@@ -7,7 +7,9 @@ Formats, chosen by the file's suffix (``docs/fields.md``):
   has a ``crs`` member (GeoJSON 2008) naming another CRS pyproj knows
   (``{"type": "name", "properties": {"name": "EPSG:32629"}}``). A prior's features carry a
   numeric ``weight`` property.
-- ``.wkt``: one WKT Polygon or MultiPolygon per line, in a local metric frame (metres).
+- ``.wkt``: one WKT Polygon or MultiPolygon per line, in a local metric frame (metres), or
+  all in the CRS an extended-WKT prefix names (``SRID=4326;POLYGON(...)``, PostGIS's EWKT:
+  EPSG's code, coordinates in x, y order, so 4326 is longitude/latitude).
 - ``.csv`` / ``.npy``: a value per cell, row 0 on the first line: a free-cell mask (1 free,
   0 blocked) or a prior (finite, non-negative).
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 import io
 import json
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Final, Literal
@@ -64,7 +67,7 @@ class Shapes:
         The file name, for messages.
     crs
         The file's CRS (:data:`~robosurvey.coverage.frames.LONLAT` for RFC 7946 GeoJSON), or
-        ``None`` for a local metric frame (WKT).
+        ``None`` for a local metric frame (WKT without an SRID).
     parts
         One Polygon or MultiPolygon per feature (GeoJSON) or line (WKT).
     properties
@@ -182,23 +185,56 @@ def _geojson(text: str, source: str) -> Shapes:
     )
 
 
+_SRID: Final = re.compile(r"\s*srid\s*=\s*([^;]*?)\s*;(.*)", re.IGNORECASE | re.DOTALL)
+"""The prefix of an extended WKT (EWKT, PostGIS) geometry: ``SRID=4326;POLYGON(...)``."""
+
+
+def _srid_crs(srid: str, where: str) -> str:
+    """The CRS an EWKT prefix ``SRID=srid`` names: EPSG's code, its coordinates in x, y order
+    (PostGIS's), so 4326 is WGS 84 longitude/latitude (:data:`LONLAT`)."""
+    if not srid.isdigit():
+        raise InputError(f"{where}: SRID={srid} is not an EPSG code; write e.g. SRID=4326;")
+    if int(srid) == 4326:
+        return LONLAT
+    try:
+        check_crs(f"EPSG:{int(srid)}")
+    except InputError as err:
+        raise InputError(f"{where}: SRID={srid}: {err}") from None
+    return f"EPSG:{int(srid)}"
+
+
 def _wkt(text: str, source: str) -> Shapes:
     parts = []
+    frames: list[tuple[int, str | None, str]] = []  # (line, CRS or None, as said) per polygon
     for line_no, line in enumerate(text.splitlines(), start=1):
         if not line.strip() or line.lstrip().startswith("#"):
             continue
+        where = f"{source}: line {line_no}"
+        prefix = _SRID.fullmatch(line)
+        body = prefix.group(2) if prefix else line
+        crs = _srid_crs(prefix.group(1), where) if prefix else None
+        said = f"SRID={prefix.group(1)}" if prefix else "metres (no SRID)"
+        if frames and frames[0][1] != crs:
+            first, _, had = frames[0]
+            raise InputError(
+                f"{where} is in {said} but line {first} in {had}; the polygons of one file "
+                "are in one frame"
+            )
         try:
-            geometry = shapely.from_wkt(line.strip())
+            geometry = shapely.from_wkt(body.strip())
         except shapely.errors.ShapelyError as err:
             raise LogFormatError(
-                f"{source}: line {line_no}: not WKT ({str(err).splitlines()[0]})", line=line_no
+                f"{where}: not WKT ({str(err).splitlines()[0]})", line=line_no
             ) from None
         if geometry is None:
-            raise LogFormatError(f"{source}: line {line_no}: not WKT", line=line_no)
-        parts.append(_checked_polygon(geometry, f"{source}: line {line_no}"))
+            raise LogFormatError(f"{where}: not WKT", line=line_no)
+        parts.append(_checked_polygon(geometry, where))
+        frames.append((line_no, crs, said))
     if not parts:
         raise InputError(f"{source}: no WKT polygon in the file")
-    return Shapes(source=source, crs=None, parts=tuple(parts), properties=({},) * len(parts))
+    return Shapes(
+        source=source, crs=frames[0][1], parts=tuple(parts), properties=({},) * len(parts)
+    )
 
 
 def read_shapes(path: str | Path, *, what: str = "area") -> Shapes:
@@ -386,7 +422,7 @@ def _check_not_degrees(
         raise InputError(
             f"{where}: the area is {outline.area:.3g} m^2, smaller than one cell: WKT is "
             f"read in metres; if ({lon0:g}, {lat0:g}) is longitude and latitude, give the area "
-            "as GeoJSON, else use a smaller --cell"
+            "as GeoJSON or its WKT lines an SRID=4326; prefix, else use a smaller --cell"
         )
 
 
