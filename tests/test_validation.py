@@ -391,3 +391,22 @@ def test_calibration_scatter_is_the_weighted_jackknife():
     assert calibration_scatter(runs[:1], spec, method="fit") is None  # one set
     # squares of one direction only: UMBmark cannot calibrate, so no scatter
     assert calibration_scatter(runs, spec, method="umbmark") is None
+
+
+def test_the_docs_coverage_table_names_the_checks_and_path_types_as_printed():
+    # docs/calibration.md's table of the real held-out coverage: its columns are the checks
+    # under the labels the CLI and the report print, its rows the path types as printed
+    from pathlib import Path
+
+    from robosurvey.io.optiodom import PATH_TYPES
+    from robosurvey.odometry.validation import COVERAGE_LABELS
+
+    text = (Path(__file__).resolve().parents[1] / "docs/calibration.md").read_text()
+    lines = [line for line in text.splitlines() if line.startswith("| held-out runs |")]
+    assert len(lines) == 1
+    after = text.split(lines[0], 1)[1].splitlines()[2:]  # below the header and its rule
+    rows = after[: next((i for i, r in enumerate(after) if not r.startswith("|")), len(after))]
+    header = [cell.strip() for cell in lines[0].strip("|").split("|")]
+    assert header[1:] == list(COVERAGE_LABELS.values())
+    names = [r.strip("|").split("|")[0].strip().split(" (")[0] for r in rows]
+    assert sorted(names) == sorted([*PATH_TYPES, "all"])
