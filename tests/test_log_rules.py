@@ -23,6 +23,7 @@ def reference(text, rules, cumulative, time_role):
     names = [h.strip() for h in lines[header].split(",")]
     count_names = ("left_total", "right_total") if cumulative else ("left", "right")
     accepted, issues, last = [], [], -math.inf
+    carry = None  # (line, left, right): counts per interval of repeated times, for the next
     for number, line in enumerate(lines[header + 1 :], start=header + 2):
         if not line.strip() or line.startswith("#"):
             continue
@@ -45,9 +46,16 @@ def reference(text, rules, cumulative, time_role):
         if t is not None:
             if t <= last:
                 issues.append((number, "time"))
+                if t == last and not cumulative:  # its pulses go to the next interval
+                    held = carry[1:] if carry is not None else (0, 0)
+                    carry = (number, held[0] + left, held[1] + right)
                 continue
             last = t
+        if carry is not None:
+            left, right, carry = left + carry[1], right + carry[2], None
         accepted.append((number, t, left, right))
+    if carry is not None:  # no interval follows: reported again
+        issues.append((carry[0], "time"))
     times = [a[1] for a in accepted] if time_role else None
     steps = [b - a for a, b in itertools.pairwise(times)] if times else []
     median = statistics.median(steps[:MEDIAN_WINDOW]) if steps else None

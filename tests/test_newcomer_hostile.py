@@ -48,6 +48,34 @@ def test_a_repeated_time_is_skipped_and_reported_so_no_pulse_is_lost(tmp_path, c
     assert valid, details
 
 
+@pytest.mark.parametrize("chunk_bytes", [16, 1 << 20])
+def test_a_repeated_time_in_counts_per_interval_keeps_its_pulses(tmp_path, chunk_bytes):
+    """Counts per interval with a repeated stamp: the line is skipped (no 0 s interval) and
+    its pulses are added to the next interval, as a counter would count them; the same
+    log as counter readings gives the same intervals. At the end of the log, with no
+    interval after them, they are reported again."""
+    from robosurvey.io.logs import LogReader, rules_for_robot
+
+    counts = tmp_path / "counts.csv"
+    counts.write_text("t,left,right\n0.25,6,5\n0.5,6,6\n0.5,4,3\n0.75,6,7\n1.0,1,1\n1.0,2,3\n")
+    totals = tmp_path / "totals.csv"
+    totals.write_text(
+        "t,left_total,right_total\n0,0,0\n0.25,6,5\n0.5,12,11\n0.5,16,14\n0.75,22,21\n"
+        "1.0,23,22\n1.0,25,25\n"
+    )
+    rules = rules_for_robot(LIMITED)
+    chunks = list(LogReader(counts, rules, chunk_bytes=chunk_bytes))
+    left = np.concatenate([c.left for c in chunks]).tolist()
+    right = np.concatenate([c.right for c in chunks]).tolist()
+    assert (left, right) == ([6, 6, 10, 1], [5, 6, 10, 1])  # line 4's (4, 3) in line 5's
+    issues = [(i.line, i.kind, i.message) for c in chunks for i in c.issues]
+    assert [i[:2] for i in issues] == [(4, "time"), (7, "time"), (7, "time")]
+    assert "its pulses go to the next interval" in issues[0][2]
+    assert "its pulses (2, 3) are not integrated" in issues[2][2]
+    counter = read_encoder_log(totals, spec=LIMITED)
+    assert counter.left.tolist() == [6, 6, 10, 1] and counter.right.tolist() == [5, 6, 10, 1]
+
+
 # --- robot files -------------------------------------------------------------------------
 ROBOT = 'width = "15cm"\nwheel_diameter = "5cm"\nspeed = "60rpm"\ninterval = "0.25s"\n'
 

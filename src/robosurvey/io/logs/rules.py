@@ -11,7 +11,11 @@ in this order; a reading that fails a check is skipped and reported with its lin
 3. **time**: a time is later than every one already accepted (``stamp_ns`` nanoseconds are
    converted to seconds exactly: whole seconds, then the remainder); a repeated time is
    skipped like one going backwards, so no interval lasts 0 s (the jump limit would reject
-   its pulses, and evo refuses a TUM file with two equal stamps);
+   its pulses, and evo refuses a TUM file with two equal stamps). A cumulative counter's
+   next step holds the skipped reading's pulses; in a log of counts per interval they are
+   added to the next accepted interval, as a counter would count them (a time that goes
+   backwards is not trusted, and its counts are dropped). Pulses with no interval after
+   them, at the end of the log, are reported again and not integrated;
 
 then the accepted readings become intervals:
 
@@ -229,6 +233,7 @@ class RuleState:
     median: float | None = None
     unsettled: list[tuple[int, float]] = field(default_factory=list)  # (line, dt) before median
     held: _Held = field(default_factory=_Held)
+    carry: tuple[int, int, int] | None = None  # (last line, left, right) of repeated times
 
 
 def apply_rules(
@@ -251,6 +256,17 @@ def apply_rules(
     """
     issues = list(found)
     accepted = _accepted(rules, state, readings, issues)
+    if final and state.carry is not None:
+        line, left, right = state.carry
+        issues.append(
+            LogIssue(
+                line=line,
+                kind="time",
+                message=f"no interval follows the repeated time; its pulses ({left}, {right}) "
+                "are not integrated",
+            )
+        )
+        state.carry = None
     if state.cumulative:
         chunk = _counter_intervals(rules, state, accepted, issues, final)
     else:
@@ -302,7 +318,7 @@ def _accepted(
                     )
                 )
             bad = outside if bad is None else bad | outside
-    times = None
+    times = repeated = None
     if readings.time is not None:
         raw = readings.time
         if bad is not None:  # a skipped line's time must not raise the running maximum
@@ -316,13 +332,51 @@ def _accepted(
                 backwards &= ~bad
                 repeated &= ~bad
             _report(issues, lines[backwards], "time", "the time goes backwards")
-            _report(issues, lines[repeated], "time", "the time repeats (an interval of 0 s)")
+            said = "" if state.cumulative else "; its pulses go to the next interval"
+            _report(
+                issues, lines[repeated], "time", f"the time repeats (an interval of 0 s){said}"
+            )
             bad = (backwards | repeated) if bad is None else bad | backwards | repeated
+    if not state.cumulative and (repeated is not None or state.carry is not None):
+        left, right = _carried(state, lines, left, right, repeated, bad)
     if bad is not None:
         keep = ~bad
         lines, left, right = lines[keep], left[keep], right[keep]
         times = times[keep] if times is not None else None
     return _Accepted(lines, times, _integers(left), _integers(right))
+
+
+def _carried(
+    state: RuleState,
+    lines: NDArray[np.int64],
+    left: NDArray[Any],
+    right: NDArray[Any],
+    repeated: NDArray[np.bool_] | None,
+    bad: NDArray[np.bool_] | None,
+) -> tuple[NDArray[Any], NDArray[Any]]:
+    """Rule 3 in a log of counts per interval: the pulses of each line skipped for a repeated
+    time (``repeated``), and those carried from earlier batches (``state.carry``), added to
+    the next line kept (not ``bad``); what no kept line follows is carried on."""
+    left, right = left.copy(), right.copy()
+    kept = np.flatnonzero(~bad) if bad is not None else np.arange(len(lines))
+    if state.carry is not None and kept.size:
+        _, carry_left, carry_right = state.carry
+        left[kept[0]] += carry_left
+        right[kept[0]] += carry_right
+        state.carry = None
+    sources = np.flatnonzero(repeated) if repeated is not None else np.zeros(0, dtype=np.intp)
+    for k, into in zip(sources.tolist(), np.searchsorted(kept, sources).tolist(), strict=True):
+        if into < kept.size:
+            left[kept[into]] += left[k]
+            right[kept[into]] += right[k]
+        else:
+            _, carry_left, carry_right = state.carry or (0, 0, 0)
+            state.carry = (
+                int(lines[k]),
+                carry_left + int(left[k]),
+                carry_right + int(right[k]),
+            )
+    return left, right
 
 
 def _not_numbers(
