@@ -44,8 +44,10 @@ MISSION_SECONDS_PER_CELL: Final = 4e-3
 MISSION_BYTES_PER_OBJECT: Final = 2048.0
 # each object, best / median of 5 (`benchmarks/mission.py`: the mission with 200,000 objects
 # less the same with 10, wheel noise known; commit 85cb618, load 2.9 on 2 cores): 1.21e-5 /
-# 1.33e-5 s on 8 x 8, 1.32e-5 / 2.17e-5 s on 64 x 64 (7.7e-6 s on 8 x 8 on a quiet machine);
-# more on larger maps, where each occupied cell is tested against more poses. Was 1.2e-4.
+# 1.33e-5 s on 8 x 8, 1.32e-5 / 2.17e-5 s on 64 x 64 (7.7e-6 s on 8 x 8 on a quiet machine).
+# Since each object is tested only against the poses near it (coverage.objects.first_contacts,
+# load 5 on 2 cores): 1.06e-5 / 1.35e-5 s on 8 x 8, 2.3e-6 / 9.7e-6 s on 64 x 64; the
+# detection alone costs an object 1.49x as much on 64 x 64 as on 8 x 8 (was 23.5x). Was 1.2e-4.
 MISSION_SECONDS_PER_OBJECT: Final = 4e-5
 # its JSON (`robosurvey mission --wheel-noise 1e-4m --objects N`, /usr/bin/time, quiet
 # machine): 1.58 GB peak and 19.4 s for 400,000 objects against 0.416 GB and 5.2 s without
