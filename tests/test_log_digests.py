@@ -1,7 +1,9 @@
 """The log reader's results pinned bit for bit: digests of every array (values and dtypes) and
 of every issue (line, kind, message) on generated logs with every kind of problem, read whole
 and in small chunks. The digests were taken from the reader before it was made faster
-(commit 997847f); a speed-up must not change a bit of what the caller sees."""
+(commit 997847f; the per-interval log with times from main at d87ac2d, whose rule 3 gives a
+repeated time's pulses to the next interval); a speed-up must not change a bit of what the
+caller sees."""
 
 import dataclasses
 import hashlib
@@ -104,7 +106,7 @@ CASES = {
     "counts per interval, t": (
         {"seed": 5, "n": 6000, "cumulative": False, "time_role": "t"},
         LIMIT,
-        "237e670a61933074",
+        "abbbc130bdeb1202",
     ),
     "counts per interval, no times": (
         {"seed": 6, "n": 6000, "cumulative": False, "time_role": None},
