@@ -48,6 +48,7 @@ from robosurvey.coverage.planners import PLANNERS, plan, plan_turns
 from robosurvey.coverage.planners.improve import THOROUGH_BEAM
 from robosurvey.coverage.planners.probabilistic import strip_layout
 from robosurvey.coverage.planners.walks import components
+from robosurvey.coverage.walksearch import WalkProblem, search_walks
 from robosurvey.io.paths import path_to_csv
 
 # E[T] [steps] of the probabilistic planner of commit 41bc3ef, corner start, R = S / 2, by the
@@ -206,6 +207,57 @@ def bound_rows() -> list[Row]:
                     else "a ratio below 1 against the target: this relaxation cannot rule it out",
                 )
             )
+    return out
+
+
+TORUS = (4, 6)
+"""Rows and columns of the torus of :func:`torus_rows` (24 cells: both optima in about a
+minute; a 4 x 8 torus takes 375 s for the paths entering each cell once alone)."""
+
+
+def torus_problem(rows: int, cols: int, target: ObjectSize) -> WalkProblem:
+    """The walk search over a ``rows x cols`` torus (each side wraps round to the other), R =
+    S / 2, no prior: every cell is as far from a border as a cell can be, so what revisits
+    buy there is not a border effect. The block table is the grid's (it depends on the object
+    and R alone); each cell's 3 x 3 block and 4-neighbours are taken modulo the sides."""
+    table = block_model(Grid(rows=3, cols=3, cell_size=1.0), target).table
+    r, c = np.divmod(np.arange(rows * cols), cols)
+
+    def index(dr: int, dc: int) -> np.ndarray:
+        return ((r + dr) % rows) * cols + (c + dc) % cols
+
+    return WalkProblem(
+        neighbours=np.stack([index(*d) for d in ((0, 1), (1, 0), (0, -1), (-1, 0))], axis=1),
+        xs_weight=np.full(rows * cols, 1 / (rows * cols)),
+        xs_cells=np.stack([index(*d) for d in BLOCK], axis=1),
+        xs_base=np.zeros(rows * cols, dtype=np.int64),
+        table=table,
+    )
+
+
+def torus_rows() -> list[Row]:
+    """The exact optimum over all walks against that over paths entering each cell once, on
+    the :data:`TORUS` torus, from cell 0 (every cell alike): whether walks through explored
+    cells gain far from any border (the 3 % target on 64 x 64 needs 1.3 % below the best path
+    entering each cell once)."""
+    out: list[Row] = []
+    for dx, dy in ((0.5, 0.5), (0.9, 0.4)):
+        problem = torus_problem(*TORUS, ObjectSize(dx=dx, dy=dy))
+        start = np.zeros(1, dtype=np.int64)
+        once = search_walks(problem, start, revisits=False)
+        assert once is not None and once.exact
+        walks = search_walks(problem, start, upper_bound=once.cost)
+        assert walks is not None and walks.exact
+        out.append(
+            Row.once(
+                f"exact optimum, any walk, {TORUS[0]}x{TORUS[1]} torus, object {dx:g}x{dy:g}",
+                "steps",
+                walks.cost,
+                "exact optimum, paths entering each cell once",
+                once.cost,
+                note=f"{len(walks.walk) - len(walks.order)} moves through explored cells",
+            )
+        )
     return out
 
 
@@ -507,6 +559,7 @@ def rows() -> list[Row]:
         + floodfill_rows()
         + quality_rows()
         + bound_rows()
+        + torus_rows()
         + spacing_rows()
     )
 
