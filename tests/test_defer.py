@@ -1,9 +1,15 @@
 import numpy as np
 
 from robosurvey.coverage.blocks import block_model, expected_sum
+from robosurvey.coverage.exact import detection_probabilities
 from robosurvey.coverage.grid import Grid, Target, check_cells
 from robosurvey.coverage.planners import plan
-from robosurvey.coverage.planners.defer import collect_on_the_way, defer_hop_cells, walk_through
+from robosurvey.coverage.planners.defer import (
+    collect_on_the_way,
+    dead_ends_last,
+    defer_hop_cells,
+    walk_through,
+)
 from robosurvey.coverage.planners.lawnmower import boustrophedon
 from robosurvey.coverage.planners.probabilistic import strip_layout
 
@@ -143,6 +149,76 @@ def test_only_a_strictly_lower_score_replaces_the_walk():
     free = grid.free_mask()
     deferred = defer_hop_cells(strip_layout(free, (0, 0), parity=1, sense=1, spacing=2), free)
     assert collect_on_the_way(deferred, free, lambda c: 1.0) is deferred  # every try ties
+
+
+def collected_16x16(target, prior=None):
+    """The 16 x 16 strip layout with its hops shortened and its lone first visits collected
+    on the way (the planner's walk before its dead ends are left for the end)."""
+    grid = Grid(rows=16, cols=16, cell_size=1.0, prior=prior)
+    free = grid.free_mask()
+    deferred = defer_hop_cells(strip_layout(free, (0, 0), parity=1, sense=1, spacing=2), free)
+    return grid, collect_on_the_way(deferred, free, lambda c: expected(c, grid, target))
+
+
+def exact_expected(cells, grid, target):
+    """E[T] by the polygon-clipping model (not the block table the step scores with)."""
+    p = detection_probabilities(cells, grid, target)
+    return float(np.dot(np.arange(len(p)), p))
+
+
+def test_the_rings_closing_cell_is_left_for_the_end_and_e_t_drops():
+    target = Target(dx=0.5, dy=0.5)
+    grid, walk = collected_16x16(target)
+    free = grid.free_mask()
+    before = [tuple(c) for c in walk.tolist()]
+    # the ring closes beside the start: (1, 0) entered, then back through (0, 0) and (0, 1)
+    k = before.index((1, 0))
+    assert before[k - 1 : k + 4] == [(2, 0), (1, 0), (0, 0), (0, 1), (0, 2)]
+    result, score = dead_ends_last(
+        walk, free, lambda c: expected(c, grid, target), expected(walk, grid, target)
+    )
+    check_cells(result, grid, start=(0, 0))
+    assert covers(result, grid)
+    after = [tuple(c) for c in result.tolist()]
+    # now the ring turns into the strip beside it and crosses one explored cell, (1, 2)
+    assert after[k - 1 : k + 5] == [(2, 0), (2, 1), (2, 2), (1, 2), (0, 2), (0, 3)]
+    assert revisits_before(result, k + 5) == revisits_before(walk, k + 5) - 1
+    assert after[-1] == (1, 0) and after.count((1, 0)) == 1  # entered last, once
+    # the score it returns is the walk's, and both models agree on the drop
+    assert score == expected(result, grid, target)
+    assert abs(exact_expected(result, grid, target) - score) < 1e-9
+    assert exact_expected(result, grid, target) < exact_expected(walk, grid, target) - 0.15
+    # 88.514 -> 88.344; the planner keeps it
+    planned = expected(plan("probabilistic", grid, target), grid, target)
+    assert planned <= score + 1e-9
+
+
+def test_a_dead_end_where_the_prior_is_heavy_stays_where_it_is():
+    target = Target(dx=0.5, dy=0.5)
+    prior = np.ones((16, 16))
+    prior[1, 0] = 100.0  # the cell where the ring closes
+    grid, walk = collected_16x16(target, prior)
+    tries = []
+
+    def score(cells):
+        tries.append(1)
+        return expected(cells, grid, target)
+
+    result, value = dead_ends_last(walk, grid.free_mask(), score, expected(walk, grid, target))
+    assert tries  # the dead ends were tried, and none scored lower
+    assert result is walk and value == expected(walk, grid, target)
+
+
+def test_a_dead_end_whose_blocking_splits_the_free_space_is_not_tried():
+    # two rooms joined by (0, 2): the walk enters it, backs out, and crosses it later
+    free = np.zeros((2, 4), dtype=bool)
+    free[:, :2] = True
+    free[0, 2:] = True
+    walk = np.array(
+        [(0, 0), (1, 0), (1, 1), (0, 1), (0, 2), (0, 1), (1, 1), (0, 1), (0, 2), (0, 3)]
+    )
+    result, value = dead_ends_last(walk, free, lambda c: 0.0, 5.0)
+    assert result is walk and value == 5.0  # a score of 0 would have been taken
 
 
 def test_walk_through_enters_the_cells_in_the_order_given():

@@ -405,15 +405,16 @@ def pond_fields(draw):
 # on pond fields, from the code without the fast transfers (lawn mower: commit fe5dddd; the
 # probabilistic planner as main has it at commit 6210288, then with its lone first visits
 # collected on the way, planners/defer.py: E[T] 195.47, 519.90, 1108.81 -> 195.44, 519.26,
-# 1106.33): a transfer of straight legs is taken only when it is the searches' own, so these
+# 1106.33; then with its dead ends left for the end, same module: -> 195.23, 514.53,
+# 1099.52): a transfer of straight legs is taken only when it is the searches' own, so these
 # stay bit for bit
 OTHERS_ON_PONDS = {
     (24, 4, 1, "lawnmower"): "c05c2cfc17f3754e",
-    (24, 4, 1, "probabilistic"): "1a8154f49b066da8",
+    (24, 4, 1, "probabilistic"): "c49b3e20cc5c27f9",
     (40, 6, 2, "lawnmower"): "e42ec5539ede1e67",
-    (40, 6, 2, "probabilistic"): "dfe0dff1b1896284",
+    (40, 6, 2, "probabilistic"): "53e00cf542033e67",
     (61, 9, 3, "lawnmower"): "be6c6fd38401a0bf",
-    (61, 9, 3, "probabilistic"): "e2568592a426a104",
+    (61, 9, 3, "probabilistic"): "274de181c04c323d",
 }
 
 

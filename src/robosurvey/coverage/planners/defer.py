@@ -1,4 +1,5 @@
-"""Leaving a run's last cell for the end when that shortens a hop through explored cells.
+"""Leaving cells for the end: a run's last cell when that shortens a hop through explored
+cells (below), a dead end when that lowers E[T] (:func:`dead_ends_last`).
 
 Phase three of the strip layout (:mod:`robosurvey.coverage.planners.probabilistic`) sweeps
 the strips left between explored strips, each from end to end, hopping from one to the next
@@ -23,9 +24,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.coverage.planners.improve import first_visits
-from robosurvey.coverage.planners.walks import Walk
+from robosurvey.coverage.planners.walks import Walk, component_labels
 
-__all__ = ["collect_on_the_way", "collected", "defer_hop_cells", "walk_through"]
+__all__ = ["collect_on_the_way", "collected", "dead_ends_last", "defer_hop_cells", "walk_through"]
 
 Cell = tuple[int, int]
 
@@ -143,6 +144,63 @@ def collected(
                 where = {cell: q for q, cell in enumerate(order)}
                 break
     return best, best_score
+
+
+def dead_ends_last(
+    cells: NDArray[np.int64],
+    free: NDArray[np.bool_],
+    score: Callable[[NDArray[np.int64]], float],
+    cells_score: float,
+) -> tuple[NDArray[np.int64], float]:
+    """The walk ``cells`` ``(K, 2)`` with its dead ends left for the end where that lowers
+    ``score`` (the exact E[T]), and the score of the walk it returns.
+
+    A *dead end* is a cell the walk enters for the first time and leaves by two or more moves
+    through explored cells. The strip layout has one where its border ring closes beside the
+    start: ``(2, 0), (1, 0)``, then back through ``(0, 0), (0, 1)`` to ``(0, 2)``. Leaving
+    ``(1, 0)`` out, the ring turns into the unexplored strip beside it, ``(2, 1), (2, 2),
+    (2, 3)``, and crosses the first strip once, at ``(1, 3)``, to the border; ``(1, 0)`` waits
+    for the end, when almost nothing is left undetected. Exact E[T] from the corner, 0.5 x 0.5
+    objects: 22.691 -> 22.504 on 8 x 8, 88.514 -> 88.344 on 16 x 16, 350.466 -> 350.265 on
+    32 x 32; 0.9 x 0.4 on 32 x 32: 301.928 -> 301.823.
+
+    Each dead end, the last first, is taken out of the walk's order of first visits; the walk
+    is rebuilt from that order (:func:`walk_through`) with the cell blocked, so that no
+    transfer enters it, and then collected by a shortest transfer at the end. The result is
+    kept when its score is strictly lower, and the dead ends are found again on it; each cell
+    is tried once (a cell whose blocking would split the free space is not tried). No
+    randomness: the result depends on the walk alone, its score never above ``cells_score``.
+    """
+    best, best_score = cells, cells_score
+    parts = _components(free)
+    tried: set[Cell] = set()
+    while True:
+        order, steps, new = _order(best)
+        dead = [
+            order[q]
+            for q, k in enumerate(steps)
+            if k + 2 < len(best) and not new[k + 1] and not new[k + 2] and order[q] not in tried
+        ]
+        if not dead:
+            return best, best_score
+        x = dead[-1]
+        tried.add(x)
+        blocked = free.copy()
+        blocked[x] = False
+        if _components(blocked) != parts:
+            continue
+        rest = walk_through([cell for cell in order if cell != x], blocked)
+        tail = Walk(free, (int(rest[-1, 0]), int(rest[-1, 1])))
+        tail.transfer_to(x)
+        trial = np.concatenate([rest, tail.cells()[1:]])
+        trial_score = score(trial)
+        if trial_score < best_score - 1e-12:
+            best, best_score = trial, trial_score
+
+
+def _components(free: NDArray[np.bool_]) -> int:
+    """The number of 4-connected components of ``free``."""
+    return len(np.unique(component_labels(free)[1]))
 
 
 def _order(cells: NDArray[np.int64]) -> tuple[list[Cell], list[int], NDArray[np.bool_]]:

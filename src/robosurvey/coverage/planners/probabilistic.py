@@ -23,8 +23,10 @@ detection time, shortens its hops between the strips of phase three when that lo
 (:mod:`robosurvey.coverage.planners.defer`: a strip's end cell taken by phase one's join
 costs the hop a second move through explored cells; stopping the strip short and collecting
 the cell at the end saves it; on maps of at most :data:`COLLECTED` free cells such a cell is
-then collected earlier where the walk passes beside it and that lowers E[T]), and improves
-it (:mod:`robosurvey.coverage.planners.improve`).
+then collected earlier where the walk passes beside it and that lowers E[T], and a cell the
+walk enters only to back out of it, such as where the ring closes beside the start, is left
+for the end where that lowers E[T]), and improves it
+(:mod:`robosurvey.coverage.planners.improve`).
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.coverage.grid import Grid
-from robosurvey.coverage.planners.defer import collected, defer_hop_cells
+from robosurvey.coverage.planners.defer import collected, dead_ends_last, defer_hop_cells
 from robosurvey.coverage.planners.floodfill import floodfill, peel
 from robosurvey.coverage.planners.improve import default_effort, improve
 from robosurvey.coverage.planners.lawnmower import (
@@ -179,7 +181,8 @@ on larger maps it builds the layout that wins on every measured grid (see :func:
 COLLECTED: Final = 4096
 """Free cells up to which the planner tries collecting its lone first visits earlier
 (:func:`~robosurvey.coverage.planners.defer.collect_on_the_way`: a rebuilt walk and an exact
-score a try, about a tenth of a second on 32 x 32)."""
+score a try, about a tenth of a second on 32 x 32) and leaving its dead ends for the end
+(:func:`~robosurvey.coverage.planners.defer.dead_ends_last`, the same per try)."""
 
 
 PROXY: Final = 64
@@ -221,8 +224,10 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
     first among equals, and then the same with its hops shortened
     (:func:`~robosurvey.coverage.planners.defer.defer_hop_cells`) if that scores lower, and
     its lone first visits collected on the way where that scores lower
-    (:func:`~robosurvey.coverage.planners.defer.collect_on_the_way`, maps of at most
-    :data:`COLLECTED` free cells);
+    (:func:`~robosurvey.coverage.planners.defer.collect_on_the_way`) and its dead ends left
+    for the end where that scores lower
+    (:func:`~robosurvey.coverage.planners.defer.dead_ends_last`), both on maps of at most
+    :data:`COLLECTED` free cells;
     ``start="auto"`` tries the corners of the free space. Maps too large to score take the
     layout of :func:`_by_rule` as it is. For a point
     object on an open rectangle every path that enters each cell once has the same curve,
@@ -258,8 +263,12 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
         score = expected_time(deferred, request)
         if score < best_score - 1e-12:
             best, best_score = deferred, score
-    if grid.n_free <= COLLECTED:  # lone first visits collected on the way (planners/defer.py)
+    if grid.n_free <= COLLECTED:  # lone first visits collected on the way, dead ends left
+        # for the end (planners/defer.py)
         best, best_score = collected(
+            best, grid.free_mask(), lambda c: expected_time(c, request), best_score
+        )
+        best, best_score = dead_ends_last(
             best, grid.free_mask(), lambda c: expected_time(c, request), best_score
         )
     improved = improve(best, request, default_effort(grid.n_free, request.budget, request.beam))
