@@ -6,8 +6,8 @@ from robosurvey.coverage.grid import Grid, Target, check_cells
 from robosurvey.coverage.planners import plan
 from robosurvey.coverage.planners.defer import (
     collect_on_the_way,
-    dead_ends_last,
     defer_hop_cells,
+    left_for_the_end,
     walk_through,
 )
 from robosurvey.coverage.planners.lawnmower import boustrophedon
@@ -174,7 +174,7 @@ def test_the_rings_closing_cell_is_left_for_the_end_and_e_t_drops():
     # the ring closes beside the start: (1, 0) entered, then back through (0, 0) and (0, 1)
     k = before.index((1, 0))
     assert before[k - 1 : k + 4] == [(2, 0), (1, 0), (0, 0), (0, 1), (0, 2)]
-    result, score = dead_ends_last(
+    result, score = left_for_the_end(
         walk, free, lambda c: expected(c, grid, target), expected(walk, grid, target)
     )
     check_cells(result, grid, start=(0, 0))
@@ -183,14 +183,39 @@ def test_the_rings_closing_cell_is_left_for_the_end_and_e_t_drops():
     # now the ring turns into the strip beside it and crosses one explored cell, (1, 2)
     assert after[k - 1 : k + 5] == [(2, 0), (2, 1), (2, 2), (1, 2), (0, 2), (0, 3)]
     assert revisits_before(result, k + 5) == revisits_before(walk, k + 5) - 1
-    assert after[-1] == (1, 0) and after.count((1, 0)) == 1  # entered last, once
+    # entered once, at the end: only cells left out at hops (below) are entered after it
+    assert after.count((1, 0)) == 1
+    firsts = list(dict.fromkeys(after))
+    assert firsts.index((1, 0)) >= len(firsts) - 8
     # the score it returns is the walk's, and both models agree on the drop
     assert score == expected(result, grid, target)
     assert abs(exact_expected(result, grid, target) - score) < 1e-9
-    assert exact_expected(result, grid, target) < exact_expected(walk, grid, target) - 0.15
-    # 88.514 -> 88.344; the planner keeps it
+    assert exact_expected(result, grid, target) < exact_expected(walk, grid, target) - 0.2
+    # 88.514 -> 88.283 (88.344 with the dead end alone); the planner keeps it
     planned = expected(plan("probabilistic", grid, target), grid, target)
     assert planned <= score + 1e-9
+
+
+def test_a_hop_of_phase_three_crosses_one_cell_further_in():
+    target = Target(dx=0.5, dy=0.5)
+    grid, walk = collected_16x16(target)
+    result, _ = left_for_the_end(
+        walk, grid.free_mask(), lambda c: expected(c, grid, target), expected(walk, grid, target)
+    )
+    before = [tuple(c) for c in walk.tolist()]
+    after = [tuple(c) for c in result.tolist()]
+    # the strip of row 12 ended at (12, 13), which sees only its own pieces (every neighbour
+    # explored), and the hop entered row 10 at (10, 13), one fresh edge
+    k = before.index((12, 12))
+    assert before[k : k + 4] == [(12, 12), (12, 13), (11, 13), (10, 13)]
+    # now both wait for the end, and the hop enters row 10 at (10, 12), two fresh edges
+    k = after.index((12, 12))
+    assert after[k : k + 4] == [(12, 12), (11, 12), (10, 12), (10, 11)]
+    assert revisits_before(result, k + 3) == revisits_before(walk, k + 4) - 1  # the dead end
+    late = set(after[first_step(result, (1, 0)) :])
+    assert {(12, 13), (10, 13)} <= late
+    check_cells(result, grid, start=(0, 0))
+    assert covers(result, grid)
 
 
 def test_a_dead_end_where_the_prior_is_heavy_stays_where_it_is():
@@ -204,20 +229,30 @@ def test_a_dead_end_where_the_prior_is_heavy_stays_where_it_is():
         tries.append(1)
         return expected(cells, grid, target)
 
-    result, value = dead_ends_last(walk, grid.free_mask(), score, expected(walk, grid, target))
-    assert tries  # the dead ends were tried, and none scored lower
-    assert result is walk and value == expected(walk, grid, target)
+    result, value = left_for_the_end(walk, grid.free_mask(), score, expected(walk, grid, target))
+    assert tries
+    assert value <= expected(walk, grid, target)
+    # the ring still closes through (1, 0) (the hops of phase three may still change)
+    k = [tuple(c) for c in walk.tolist()].index((1, 0))
+    assert [tuple(c) for c in result[k - 1 : k + 4].tolist()] == [
+        (2, 0),
+        (1, 0),
+        (0, 0),
+        (0, 1),
+        (0, 2),
+    ]
 
 
 def test_a_dead_end_whose_blocking_splits_the_free_space_is_not_tried():
-    # two rooms joined by (0, 2): the walk enters it, backs out, and crosses it later
-    free = np.zeros((2, 4), dtype=bool)
+    # two rooms joined by (0, 2): the walk enters it, backs out, and crosses it later; leaving
+    # out (0, 2), or (0, 2) and (0, 3), would cut (0, 3) or (0, 4) off
+    free = np.zeros((2, 5), dtype=bool)
     free[:, :2] = True
     free[0, 2:] = True
     walk = np.array(
-        [(0, 0), (1, 0), (1, 1), (0, 1), (0, 2), (0, 1), (1, 1), (0, 1), (0, 2), (0, 3)]
+        [(0, 0), (1, 0), (1, 1), (0, 1), (0, 2), (0, 1), (1, 1), (0, 1), (0, 2), (0, 3), (0, 4)]
     )
-    result, value = dead_ends_last(walk, free, lambda c: 0.0, 5.0)
+    result, value = left_for_the_end(walk, free, lambda c: 0.0, 5.0)
     assert result is walk and value == 5.0  # a score of 0 would have been taken
 
 

@@ -405,16 +405,16 @@ def pond_fields(draw):
 # on pond fields, from the code without the fast transfers (lawn mower: commit fe5dddd; the
 # probabilistic planner as main has it at commit 6210288, then with its lone first visits
 # collected on the way, planners/defer.py: E[T] 195.47, 519.90, 1108.81 -> 195.44, 519.26,
-# 1106.33; then with its dead ends left for the end, same module: -> 195.23, 514.53,
-# 1099.52): a transfer of straight legs is taken only when it is the searches' own, so these
-# stay bit for bit
+# 1106.33; then with the first visits beside its moves through explored cells left for the
+# end, same module: -> 195.19, 512.57, 1096.75): a transfer of straight legs is taken only
+# when it is the searches' own, so these stay bit for bit
 OTHERS_ON_PONDS = {
     (24, 4, 1, "lawnmower"): "c05c2cfc17f3754e",
-    (24, 4, 1, "probabilistic"): "c49b3e20cc5c27f9",
+    (24, 4, 1, "probabilistic"): "e7ce9aca7d52d66e",
     (40, 6, 2, "lawnmower"): "e42ec5539ede1e67",
-    (40, 6, 2, "probabilistic"): "53e00cf542033e67",
+    (40, 6, 2, "probabilistic"): "88a45ebcbaed6522",
     (61, 9, 3, "lawnmower"): "be6c6fd38401a0bf",
-    (61, 9, 3, "probabilistic"): "274de181c04c323d",
+    (61, 9, 3, "probabilistic"): "6205869af54e5c7a",
 }
 
 

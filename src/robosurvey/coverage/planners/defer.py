@@ -1,5 +1,6 @@
 """Leaving cells for the end: a run's last cell when that shortens a hop through explored
-cells (below), a dead end when that lowers E[T] (:func:`dead_ends_last`).
+cells (below), first visits beside moves through explored cells when that lowers E[T]
+(:func:`left_for_the_end`).
 
 Phase three of the strip layout (:mod:`robosurvey.coverage.planners.probabilistic`) sweeps
 the strips left between explored strips, each from end to end, hopping from one to the next
@@ -26,7 +27,13 @@ from numpy.typing import NDArray
 from robosurvey.coverage.planners.improve import first_visits
 from robosurvey.coverage.planners.walks import Walk, component_labels
 
-__all__ = ["collect_on_the_way", "collected", "dead_ends_last", "defer_hop_cells", "walk_through"]
+__all__ = [
+    "collect_on_the_way",
+    "collected",
+    "defer_hop_cells",
+    "left_for_the_end",
+    "walk_through",
+]
 
 Cell = tuple[int, int]
 
@@ -146,56 +153,92 @@ def collected(
     return best, best_score
 
 
-def dead_ends_last(
+def left_for_the_end(
     cells: NDArray[np.int64],
     free: NDArray[np.bool_],
     score: Callable[[NDArray[np.int64]], float],
     cells_score: float,
 ) -> tuple[NDArray[np.int64], float]:
-    """The walk ``cells`` ``(K, 2)`` with its dead ends left for the end where that lowers
-    ``score`` (the exact E[T]), and the score of the walk it returns.
+    """The walk ``cells`` ``(K, 2)`` with first visits beside its moves through explored cells
+    left for the end where that lowers ``score`` (the exact E[T]), and the score of the walk
+    it returns.
 
-    A *dead end* is a cell the walk enters for the first time and leaves by two or more moves
-    through explored cells. The strip layout has one where its border ring closes beside the
-    start: ``(2, 0), (1, 0)``, then back through ``(0, 0), (0, 1)`` to ``(0, 2)``. Leaving
-    ``(1, 0)`` out, the ring turns into the unexplored strip beside it, ``(2, 1), (2, 2),
-    (2, 3)``, and crosses the first strip once, at ``(1, 3)``, to the border; ``(1, 0)`` waits
-    for the end, when almost nothing is left undetected. Exact E[T] from the corner, 0.5 x 0.5
-    objects: 22.691 -> 22.504 on 8 x 8, 88.514 -> 88.344 on 16 x 16, 350.466 -> 350.265 on
-    32 x 32; 0.9 x 0.4 on 32 x 32: 301.928 -> 301.823.
+    Where the walk leaves a first visit W by moves through explored cells to the next first
+    visit Y, two sets are tried:
 
-    Each dead end, the last first, is taken out of the walk's order of first visits; the walk
-    is rebuilt from that order (:func:`walk_through`) with the cell blocked, so that no
-    transfer enters it, and then collected by a shortest transfer at the end. The result is
-    kept when its score is strictly lower, and the dead ends are found again on it; each cell
-    is tried once (a cell whose blocking would split the free space is not tried). No
-    randomness: the result depends on the walk alone, its score never above ``cells_score``.
+    - W alone, when two or more such moves follow it (a *dead end*). The strip layout has one
+      where its border ring closes beside the start: ``(2, 0), (1, 0)``, then back through
+      ``(0, 0), (0, 1)`` to ``(0, 2)``. Without ``(1, 0)`` the ring turns into the unexplored
+      strip beside it at ``(2, 1)`` and crosses the first strip once to the border.
+    - W and Y. At a hop of phase three, W is the last cell of a strip between explored strips
+      (all its neighbours explored: it sees only its own pieces) and Y the first of the next;
+      without them the hop crosses one cell further in, the same one move, and enters the
+      next strip at a cell that still has two unexplored neighbours (two fresh edges, where Y
+      had one), while W and Y, each seeing only its own pieces by then, wait for the end.
+
+    The dead ends are tried first, found again on the walk after each one kept, each cell
+    once; then the pairs of the walk that results, each once. A set is taken out of the
+    walk's order of first visits, the walk rebuilt from that order (:func:`walk_through`)
+    with its cells blocked, so that no transfer enters them, and they are collected at the
+    end by shortest transfers; the result is kept when its score is strictly lower. The last
+    set is tried first; a set whose blocking would split the free space is not tried. Exact
+    E[T] from the corner, 0.5 x 0.5 objects: 22.691 -> 22.504 on 8 x 8, 88.514 -> 88.344 ->
+    88.283 on 16 x 16 (after the dead ends, after the pairs), 350.466 -> 350.265 -> 350.042 on
+    32 x 32. No randomness: the result depends on the walk alone, its score never above
+    ``cells_score``.
     """
-    best, best_score = cells, cells_score
     parts = _components(free)
-    tried: set[Cell] = set()
-    while True:
+    best, best_score = cells, cells_score
+    tried: set[tuple[Cell, ...]] = set()
+    while True:  # dead ends
         order, steps, new = _order(best)
         dead = [
-            order[q]
-            for q, k in enumerate(steps)
-            if k + 2 < len(best) and not new[k + 1] and not new[k + 2] and order[q] not in tried
+            (order[q],)
+            for q in range(1, len(order) - 1)
+            if steps[q] + 2 < len(best) and not new[steps[q] + 1] and not new[steps[q] + 2]
         ]
+        dead = [xs for xs in dead if xs not in tried]
         if not dead:
-            return best, best_score
-        x = dead[-1]
-        tried.add(x)
-        blocked = free.copy()
+            break
+        tried.add(dead[-1])
+        best, best_score = _left_out(best, best_score, dead[-1], free, parts, score)
+    order, steps, new = _order(best)
+    pairs = [(order[q], order[q + 1]) for q in range(1, len(order) - 1) if not new[steps[q] + 1]]
+    left: set[Cell] = set()
+    for xs in reversed(pairs):
+        if not left.intersection(xs):
+            kept = _left_out(best, best_score, xs, free, parts, score)
+            if kept[0] is not best:
+                left.update(xs)
+            best, best_score = kept
+    return best, best_score
+
+
+def _left_out(
+    cells: NDArray[np.int64],
+    cells_score: float,
+    xs: tuple[Cell, ...],
+    free: NDArray[np.bool_],
+    parts: int,
+    score: Callable[[NDArray[np.int64]], float],
+) -> tuple[NDArray[np.int64], float]:
+    """The walk rebuilt without the cells ``xs`` and then through them (see
+    :func:`left_for_the_end`) and its score when that is strictly lower than ``cells_score``,
+    else ``cells`` and ``cells_score``."""
+    blocked = free.copy()
+    for x in xs:
         blocked[x] = False
-        if _components(blocked) != parts:
-            continue
-        rest = walk_through([cell for cell in order if cell != x], blocked)
-        tail = Walk(free, (int(rest[-1, 0]), int(rest[-1, 1])))
+    if _components(blocked) != parts:
+        return cells, cells_score
+    rest = walk_through([cell for cell in _order(cells)[0] if cell not in xs], blocked)
+    tail = Walk(free, (int(rest[-1, 0]), int(rest[-1, 1])))
+    for x in xs:
         tail.transfer_to(x)
-        trial = np.concatenate([rest, tail.cells()[1:]])
-        trial_score = score(trial)
-        if trial_score < best_score - 1e-12:
-            best, best_score = trial, trial_score
+    trial = np.concatenate([rest, tail.cells()[1:]])
+    trial_score = score(trial)
+    if trial_score < cells_score - 1e-12:
+        return trial, trial_score
+    return cells, cells_score
 
 
 def _components(free: NDArray[np.bool_]) -> int:

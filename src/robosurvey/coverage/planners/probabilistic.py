@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.coverage.grid import Grid
-from robosurvey.coverage.planners.defer import collected, dead_ends_last, defer_hop_cells
+from robosurvey.coverage.planners.defer import collected, defer_hop_cells, left_for_the_end
 from robosurvey.coverage.planners.floodfill import floodfill, peel
 from robosurvey.coverage.planners.improve import default_effort, improve
 from robosurvey.coverage.planners.lawnmower import (
@@ -182,7 +182,7 @@ COLLECTED: Final = 4096
 """Free cells up to which the planner tries collecting its lone first visits earlier
 (:func:`~robosurvey.coverage.planners.defer.collect_on_the_way`: a rebuilt walk and an exact
 score a try, about a tenth of a second on 32 x 32) and leaving its dead ends for the end
-(:func:`~robosurvey.coverage.planners.defer.dead_ends_last`, the same per try)."""
+(:func:`~robosurvey.coverage.planners.defer.left_for_the_end`, the same per try)."""
 
 
 PROXY: Final = 64
@@ -226,7 +226,7 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
     its lone first visits collected on the way where that scores lower
     (:func:`~robosurvey.coverage.planners.defer.collect_on_the_way`) and its dead ends left
     for the end where that scores lower
-    (:func:`~robosurvey.coverage.planners.defer.dead_ends_last`), both on maps of at most
+    (:func:`~robosurvey.coverage.planners.defer.left_for_the_end`), both on maps of at most
     :data:`COLLECTED` free cells;
     ``start="auto"`` tries the corners of the free space. Maps too large to score take the
     layout of :func:`_by_rule` as it is. For a point
@@ -268,7 +268,7 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
         best, best_score = collected(
             best, grid.free_mask(), lambda c: expected_time(c, request), best_score
         )
-        best, best_score = dead_ends_last(
+        best, best_score = left_for_the_end(
             best, grid.free_mask(), lambda c: expected_time(c, request), best_score
         )
     improved = improve(best, request, default_effort(grid.n_free, request.budget, request.beam))
