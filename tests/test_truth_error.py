@@ -6,9 +6,10 @@ import pytest
 
 from robosurvey.errors import InputError
 from robosurvey.odometry.runs import TruthRun
-from robosurvey.odometry.simulator import RobotErrors, simulate, spin, straight, wait
+from robosurvey.odometry.simulator import RobotErrors, arc, simulate, spin, straight, wait
 from robosurvey.odometry.truth_error import (
     TruthError,
+    clock_drift,
     clock_offset,
     estimate_truth_error,
     jitter,
@@ -160,6 +161,61 @@ def test_truth_error_estimated_from_simulated_sets():
     shifted = retimed(moving, 0.03).truth
     np.testing.assert_allclose(shifted[1:], moving.truth[1:] - 0.03 * np.array([0.2, 0, 0.1]))
     np.testing.assert_allclose(shifted[0], moving.truth[0])
+
+
+def test_clock_drift_recovers_a_known_rate():
+    # a free-path-like run: starts, stops and turns of both signs over about 40 s
+    program = [wait(1)]
+    for k in range(6):
+        program += [straight(FINE, 0.4), arc(FINE, 0.3, (-1) ** k * 1.5), wait(0.5)]
+    run = TruthRun.from_simulation(simulate(program, FINE, rng=8), FINE, "free-like")
+    span = run.times[-1] - run.times[0]
+    assert span > 30
+    # the truth at t is the true pose at t + 20 ms + 2 ms/s (t - t_mid): a lag of 20 +- 40 ms
+    t_mid = run.times.mean()
+    true_time = run.times + 0.02 + 2e-3 * (run.times - t_mid)
+    drifting = dataclasses.replace(
+        run,
+        truth=np.column_stack(
+            [np.interp(true_time, run.times, c) for c in np.unwrap(run.truth, axis=0).T]
+        ),
+    )
+    d, rate, se_d, se_rate = clock_drift(drifting, FINE)
+    assert d == pytest.approx(0.02, abs=2e-3) and rate == pytest.approx(2e-3, abs=2e-4)
+    assert se_d < 2e-3 and se_rate < 2e-4
+    # the offset alone finds the mean lag and not the drift; the exact truth has neither
+    assert clock_offset(drifting, FINE)[0] == pytest.approx(0.02, abs=3e-3)
+    d0, rate0, _, _ = clock_drift(run, FINE)
+    assert abs(d0) < 2e-3 and abs(rate0) < 2e-4
+
+    # moving the truth back onto the encoders' clock undoes the drift (up to the linear
+    # interpolation's error at the speed steps, v dt / 4 = 2.5 mm); the offset alone does not
+    def rms(truth):
+        return float(np.sqrt(np.mean((truth[:, :2] - run.truth[:, :2]) ** 2)))
+
+    before = rms(drifting.truth)
+    assert rms(retimed(drifting, d, rate).truth) < 0.1 * before
+    assert rms(retimed(drifting, clock_offset(drifting, FINE)[0]).truth) > 0.4 * before
+    # a run that never moves determines neither
+    still = TruthRun.from_simulation(simulate([wait(3)], FINE, rng=1), FINE, "still")
+    assert clock_drift(still, FINE)[2:] == (math.inf, math.inf)
+
+
+def test_retimed_with_a_rate_is_hand_derived():
+    # a truth moving at 0.2 m/s: retimed by offset d and rate r it is the recorded truth at
+    # q = (t - d + r t_mid) / (1 + r)
+    t = np.arange(21) * 0.05
+    run = TruthRun(
+        name="line",
+        ticks=np.zeros((20, 2), dtype=np.int64),
+        truth=np.column_stack([0.2 * t, np.zeros(21), np.zeros(21)]),
+        times=t,
+    )
+    d, r = 0.01, 0.05
+    q = (t - d + r * 0.5) / (1 + r)
+    inside = (q >= 0) & (q <= 1)
+    np.testing.assert_allclose(retimed(run, d, r).truth[inside, 0], 0.2 * q[inside], atol=1e-15)
+    np.testing.assert_allclose(retimed(run, d).truth, retimed(run, d, 0.0).truth)
 
 
 def test_jitter_is_the_scatter_in_stops():

@@ -198,6 +198,7 @@ def test_cli_fit_and_validate(cli, tmp_path, assert_figure):
     assert coverage["all"]["runs"] == sum(c["runs"] for c in coverage["by_path_type"].values())
     assert set(coverage["ape_on_encoder_clock"]) >= set(coverage["by_path_type"])
     assert all(c["encoder_clock"] > 0 for c in coverage["ape_on_encoder_clock"].values())
+    assert all(c["encoder_clock_rate"] > 0 for c in coverage["ape_on_encoder_clock"].values())
     # the same numbers as the API's, which calibrates each held-out set itself
     from robosurvey.odometry.validation import coverage_summary, held_out_coverage
 

@@ -635,9 +635,11 @@ def _coverage_lines(coverage: dict[str, Any]) -> list[str]:
     clock = coverage.get("ape_on_encoder_clock", {})
     if clock:
         lines.append(
-            "  median held-out APE with each run's truth on the encoders' clock [cm]: "
+            "  median held-out APE with each run's truth on the encoders' clock [cm], as "
+            "recorded -> offset -> offset and rate: "
             + ", ".join(
-                f"{p} {c['recorded'] * 100:.2f} -> {c['encoder_clock'] * 100:.2f}"
+                f"{p} {c['recorded'] * 100:.2f} -> {c['encoder_clock'] * 100:.2f} -> "
+                f"{c['encoder_clock_rate'] * 100:.2f}"
                 for p, c in clock.items()
             )
         )

@@ -40,6 +40,16 @@ Clock offset
     and stops): ``d = sum(e' . v') / sum(|v'|^2)``. A new run's ``d`` is unknown with the
     scatter of the runs' offsets (mean and standard deviation; runs whose own estimate has a
     standard error above :data:`CLOCK_SE_LIMIT`, those that barely move, are not used).
+Clock rate (a diagnostic, not in :class:`TruthError`)
+    The two time bases also run at slightly different rates: the offset grows through a run,
+    ``d(t) = d + r (t - t_mid)`` (:func:`clock_drift`: the same regression with the
+    high-passed ``(t - t_mid) v`` as a second regressor). On the shipped squares and free
+    paths ``r`` is -0.3 to -2.6 ms per second (all 22 runs negative; circles -1.2 to +0.5),
+    and the truth's heading against the odometry's turn rate gives the same figures (an
+    independent signature). On a free path it moves the truth by up to ``v |r| T / 2``: 1.7
+    cm on a 98 s run at 2.6 ms/s and 0.13 m/s (docs/calibration.md, "What the free paths'
+    residual is"). It moves a truth onto the encoders' clock (:func:`retimed`) in the
+    held-out check, not in the ellipses.
 Jitter
     The truth scatters about a standing robot: ``position_sd`` per axis and ``heading_sd``,
     measured in stops of at least :data:`STILL_SAMPLES` intervals (their first two samples,
@@ -81,6 +91,7 @@ __all__ = [
     "STRAIGHT_LENGTH",
     "STRAIGHT_TURN",
     "TruthError",
+    "clock_drift",
     "clock_offset",
     "estimate_truth_error",
     "jitter",
@@ -246,21 +257,57 @@ def _highpass(x: Array, window: int) -> Array:
     return out
 
 
+def _clock_regression(
+    run: TruthRun, spec: RobotSpec, window: int, *, rate: bool
+) -> tuple[Array, Array]:
+    """Coefficients and standard errors (residuals taken as independent) of the high-passed
+    position error ``truth - odometry`` regressed on the high-passed odometry velocity ``v``
+    and, with ``rate``, on the high-passed ``(t - t_mid) v``."""
+    odometry = run.odometry(spec)
+    velocity = np.gradient(odometry[:, :2], run.times, axis=0)
+    columns = [velocity]
+    if rate:
+        columns.append(velocity * (run.times - run.times.mean())[:, None])
+    design = np.column_stack([_highpass(c, window).ravel() for c in columns])
+    error = _highpass(run.truth[:, :2] - odometry[:, :2], window).ravel()
+    normal = design.T @ design
+    k = design.shape[1]
+    if np.linalg.matrix_rank(normal) < k:
+        return np.zeros(k), np.full(k, math.inf)
+    coefficients = np.asarray(np.linalg.solve(normal, design.T @ error), dtype=np.float64)
+    residual = error - design @ coefficients
+    variance = float(residual @ residual) / (len(error) - k)
+    se = np.asarray(np.sqrt(variance * np.diag(np.linalg.inv(normal))), dtype=np.float64)
+    return coefficients, se
+
+
 def clock_offset(
     run: TruthRun, spec: RobotSpec, *, window: int = CLOCK_WINDOW
 ) -> tuple[float, float]:
     """The run's clock offset ``d`` [s] (the truth at t is the true pose at ``t + d``) and
     its standard error (residuals taken as independent): the high-passed position error
     ``truth - odometry`` regressed on the high-passed odometry velocity."""
-    odometry = run.odometry(spec)
-    velocity = _highpass(np.gradient(odometry[:, :2], run.times, axis=0), window).ravel()
-    error = _highpass(run.truth[:, :2] - odometry[:, :2], window).ravel()
-    power = float(velocity @ velocity)
-    if power == 0:
-        return 0.0, math.inf
-    d = float(velocity @ error) / power
-    residual = error - d * velocity
-    return d, math.sqrt(float(residual @ residual) / (len(error) - 1) / power)
+    (d,), (se,) = _clock_regression(run, spec, window, rate=False)
+    return float(d), float(se)
+
+
+def clock_drift(
+    run: TruthRun, spec: RobotSpec, *, window: int = CLOCK_WINDOW
+) -> tuple[float, float, float, float]:
+    """The run's clock offset ``d`` [s] at its mid-time ``t_mid`` (the mean of its times), the
+    clock rate ``r`` [s/s] and their standard errors: the truth at t is the true pose at
+    ``t + d + r (t - t_mid)``. The regression of :func:`clock_offset` with the high-passed
+    ``(t - t_mid) v`` as a second regressor: the rate shows in the steps of the error at the
+    motion's starts, stops and turns, growing through the run, which no constant scale or
+    heading error of the odometry makes (those accumulate smoothly and the high-pass removes
+    them).
+
+    Returns
+    -------
+    (d, r, se_d, se_r); infinite errors when the run does not move enough to tell them apart.
+    """
+    (d, r), (se_d, se_r) = _clock_regression(run, spec, window, rate=True)
+    return float(d), float(r), float(se_d), float(se_r)
 
 
 def jitter(runs: Sequence[TruthRun]) -> tuple[float, float]:
@@ -311,18 +358,20 @@ def estimate_truth_error(runs: Sequence[TruthRun], spec: RobotSpec) -> TruthErro
     )
 
 
-def retimed(run: TruthRun, offset: float) -> TruthRun:
+def retimed(run: TruthRun, offset: float, rate: float = 0.0) -> TruthRun:
     """``run`` with its truth moved onto the encoders' clock: the truth at ``t`` becomes the
-    recorded truth at ``t - offset`` (linear interpolation, headings unwrapped; held at the
-    ends)."""
+    recorded truth at the ``q`` with ``q + offset + rate (q - t_mid) = t`` (``t_mid`` the mean
+    of the run's times; :func:`clock_drift`), by linear interpolation, headings unwrapped,
+    held at the ends. With ``rate`` 0 that is the recorded truth at ``t - offset``."""
     from dataclasses import replace
 
     t = run.times
+    q = (t - offset + rate * t.mean()) / (1.0 + rate)
     truth = np.column_stack(
         [
-            np.interp(t - offset, t, run.truth[:, 0]),
-            np.interp(t - offset, t, run.truth[:, 1]),
-            np.interp(t - offset, t, np.unwrap(run.truth[:, 2])),
+            np.interp(q, t, run.truth[:, 0]),
+            np.interp(q, t, run.truth[:, 1]),
+            np.interp(q, t, np.unwrap(run.truth[:, 2])),
         ]
     )
     return replace(run, truth=truth)

@@ -32,6 +32,7 @@ robot drives, the truth's clock offset and its jitter), not to the odometry's el
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -48,6 +49,7 @@ from robosurvey.odometry.trajectory_fit import fit_trajectories
 from robosurvey.odometry.truth_error import (
     CLOCK_SE_LIMIT,
     TruthError,
+    clock_drift,
     clock_offset,
     estimate_truth_error,
     retimed,
@@ -538,30 +540,45 @@ def coverage_summary(rows: Sequence[CoverageRow]) -> dict[str, Any]:
 def clock_corrected_ape(
     validation: Validation, runs: Sequence[TruthRun], method: str
 ) -> dict[str, dict[str, float]]:
-    """Median held-out APE [m] per path type under ``method``, against the truth as recorded
-    and against the truth moved onto the encoders' clock by each run's own clock offset
-    (:func:`~robosurvey.odometry.truth_error.clock_offset`, measured with the spec trained
-    without the run's set; a run whose offset it cannot determine keeps its truth): how much
-    of the held-out error is the truth's clock, not the odometry."""
-    found: dict[str, list[tuple[float, float]]] = {}
+    """Median held-out APE [m] per path type under ``method``: against the truth as recorded
+    (``recorded``); against the truth moved onto the encoders' clock by each run's own clock
+    offset (``encoder_clock``; :func:`~robosurvey.odometry.truth_error.clock_offset`, measured
+    with the spec trained without the run's set; a run whose offset it cannot determine keeps
+    its truth); and by its offset and clock rate (``encoder_clock_rate``;
+    :func:`~robosurvey.odometry.truth_error.clock_drift`, the rate used when the lag it
+    implies at the run's ends is known to :data:`CLOCK_SE_LIMIT`, ``se_r T / 2 <= limit``,
+    else the offset alone); ``rate`` is the median rate used [s/s] (0 when none). How much of
+    the held-out error is the truth's clock, not the odometry."""
+    found: dict[str, list[tuple[float, float, float, float]]] = {}
     for run in runs:
         trained = validation.specs.get(run.data_set, {}).get(method)
         if trained is None:
             continue
-        d, se = clock_offset(run, trained)
         odometry = run.odometry(trained)
         recorded = trajectory_errors(odometry, run.truth).ape
+        d, se = clock_offset(run, trained)
         moved = (
             recorded
             if se > CLOCK_SE_LIMIT
             else trajectory_errors(odometry, retimed(run, d).truth).ape
         )
-        found.setdefault(run.path_type or "unknown", []).append((recorded, moved))
-    return {
-        p: {
+        d2, rate, se_d2, se_rate = clock_drift(run, trained)
+        half = 0.5 * float(run.times[-1] - run.times[0])
+        if se_d2 <= CLOCK_SE_LIMIT and se_rate * half <= CLOCK_SE_LIMIT:
+            drifted = trajectory_errors(odometry, retimed(run, d2, rate).truth).ape
+        else:
+            rate, drifted = math.nan, moved
+        found.setdefault(run.path_type or "unknown", []).append((recorded, moved, drifted, rate))
+    out: dict[str, dict[str, float]] = {}
+    for p, v in found.items():
+        a = np.array(v)
+        rates = a[:, 3][np.isfinite(a[:, 3])]
+        out[p] = {
             "runs": len(v),
-            "recorded": float(np.median([a for a, _ in v])),
-            "encoder_clock": float(np.median([b for _, b in v])),
+            "recorded": float(np.median(a[:, 0])),
+            "encoder_clock": float(np.median(a[:, 1])),
+            "encoder_clock_rate": float(np.median(a[:, 2])),
+            "rate": float(np.median(rates)) if len(rates) else 0.0,
+            "rate_runs": len(rates),
         }
-        for p, v in found.items()
-    }
+    return out

@@ -287,6 +287,10 @@ def held_out_section(report: Report) -> None:
             f"{c['recorded'] * 100:.2f} to {c['encoder_clock'] * 100:.2f} cm ({p})"
             for p, c in clock.items()
         )
+        + "; by its offset and its clock rate (the two clocks drift apart, median rate "
+        + ", ".join(f"{c['rate'] * 1e3:.2f} ms/s ({p})" for p, c in clock.items())
+        + ") to "
+        + ", ".join(f"{c['encoder_clock_rate'] * 100:.2f} cm ({p})" for p, c in clock.items())
         + "."
     )
     example = next((r for r in runs if r.path_type == "free"), runs[0])
