@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import heapq
 from collections.abc import Callable
-from itertools import pairwise
+from itertools import chain, pairwise
 from typing import Any, Final, Literal
 
 import numpy as np
@@ -281,7 +281,11 @@ class Walk:
         self.offsets = (1, self.width, -1, -self.width)
         """Index offset of each move of :data:`MOVES`."""
         self._heading_of = {offset: k for k, offset in enumerate(self.offsets)}
+        self._diamond_steps = tuple(
+            tuple(dr * self.width + dc for dr, dc in diamond) for diamond in _DIAMONDS
+        )
         self._wide = np.pad(free, WINDOW + 1)
+        self._unreached: NDArray[np.int32] | None = None  # _layers' depths before a search
         self._memory: dict[tuple[object, ...], tuple[int, ...]] = {}
         self._dtype = np.int32 if self._free.size < 2**31 else np.int64
         self._path = np.empty(1024, dtype=self._dtype)
@@ -574,16 +578,25 @@ class Walk:
         """
         at, width = self.at, self.width
         r, c = divmod(at, width)
-        if any(goal(at + offset) for offset in self.offsets):
-            return None  # a goal one move away: the local search takes it
-        for diamond in _DIAMONDS:
-            near = [
-                (r + dr, c + dc)
-                for dr, dc in diamond
-                if self._inside(r + dr, c + dc) and goal((r + dr) * width + c + dc)
-            ]
-            if near:
-                return self._cheapest_legs(goal, near, ties)
+        for offset in self.offsets:
+            if goal(at + offset):
+                return None  # a goal one move away: the local search takes it
+        if NEAR <= r < self.rows + 2 - NEAR and NEAR <= c < width - NEAR:
+            # every cell of the diamonds is on the padded mask: test indices alone
+            for steps in self._diamond_steps:
+                hits = [step for step in steps if goal(at + step)]
+                if hits:
+                    near = [divmod(at + step, width) for step in hits]
+                    return self._cheapest_legs(goal, near, ties)
+        else:
+            for diamond in _DIAMONDS:
+                near = [
+                    (r + dr, c + dc)
+                    for dr, dc in diamond
+                    if self._inside(r + dr, c + dc) and goal((r + dr) * width + c + dc)
+                ]
+                if near:
+                    return self._cheapest_legs(goal, near, ties)
         every = goals()
         if len(every) == 0:
             return None
@@ -677,32 +690,30 @@ class Walk:
 
     def _clear(self, r: int, c: int, corners: list[tuple[int, int]]) -> bool:
         """Whether the straight legs from padded ``(r, c)`` through padded ``corners`` run
-        through free cells only."""
-        free = self._free
+        through free cells only (each leg's flags sliced from :attr:`free_at` at once)."""
+        free, width = self.free_at, self.width
+        at = r * width + c
         for row, col in corners:
-            if row == r:
-                lo, hi = min(c, col), max(c, col)
-                if not free[r, lo : hi + 1].all():
-                    return False
-            elif not free[min(r, row) : max(r, row) + 1, c].all():
+            end = row * width + col
+            stride = 1 if row == r else width
+            if b"\x00" in free[min(at, end) : max(at, end) + 1 : stride].tobytes():
                 return False
-            r, c = row, col
+            at, r = end, row
         return True
 
     def _along(self, r: int, c: int, corners: list[tuple[int, int]]) -> NDArray[np.int64]:
         """The indices after padded ``(r, c)`` of the straight legs through ``corners``."""
-        pieces = []
+        width = self.width
+        at = r * width + c
+        legs: list[range] = []
         for row, col in corners:
-            if row == r:
-                step = 1 if col > c else -1
-                cols = np.arange(c + step, col + step, step, dtype=np.int64)
-                pieces.append(r * self.width + cols)
-            else:
-                step = 1 if row > r else -1
-                rows = np.arange(r + step, row + step, step, dtype=np.int64)
-                pieces.append(rows * self.width + c)
-            r, c = row, col
-        return np.concatenate(pieces)
+            end = row * width + col
+            step = (1 if row == r else width) * (1 if end > at else -1)
+            legs.append(range(at + step, end + step, step))
+            at, r = end, row
+        return np.fromiter(
+            chain.from_iterable(legs), dtype=np.int64, count=sum(len(leg) for leg in legs)
+        )
 
     def _fewest_turns(self, goals: NDArray[np.int64]) -> NDArray[np.int64]:
         """The indices after the position of a shortest path to the nearest of ``goals``, with
@@ -840,15 +851,16 @@ class Walk:
         InputError
             No wanted cell can be reached (without a box).
         """
-        free = self._free.reshape(-1)
-        depth = np.where(free, np.int32(-1), np.int32(-2))  # -1: free, not reached yet
+        if self._unreached is None:
+            self._unreached = np.where(self._free.reshape(-1), np.int32(-1), np.int32(-2))
+        depth = self._unreached.copy()  # -1: free, not reached yet; -2: blocked
         depth[self.at] = 0
         offsets = np.array(self.offsets, dtype=np.int64)
         last = np.array([self.at], dtype=np.int64)
         layers = [last]
         layer = 0  # of last
         r, c = divmod(self.at, self.width)
-        counts = np.arange(4, dtype=np.int32)
+        tags = np.arange(-3, -7, -1, dtype=np.int32)  # a distinct tag for each place
         while not wanted[last].any():
             layer += 1
             if box is not None and layer > moves:
@@ -860,13 +872,13 @@ class Walk:
                 away = np.abs(rows - r) + np.abs(cols - c) == layer
                 inside = (rows >= box[0]) & (rows <= box[1]) & (cols >= box[2]) & (cols <= box[3])
                 near = near[away & inside]
-            if len(counts) < len(near):
-                counts = np.arange(2 * len(near), dtype=np.int32)
+            n = len(near)
+            if len(tags) < n:
+                tags = np.arange(-3, -3 - 2 * n, -1, dtype=np.int32)
             # keep one of each cell: tag each with its place (the last write wins), keep
             # those whose tag stayed
-            tags = -3 - counts[: len(near)]
-            depth[near] = tags
-            near = near[depth[near] == tags]
+            depth[near] = tags[:n]
+            near = near[depth[near] == tags[:n]]
             if len(near) == 0:
                 if box is not None:
                     return None
