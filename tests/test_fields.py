@@ -387,3 +387,33 @@ def test_bad_prior_polygons_are_refused(polygons, message):
     field = field_from_polygon(box(0, 0, 3, 2), cell_size=1.0)
     with pytest.raises(InputError, match=message):
         prior_from_polygons(field, polygons)
+
+
+def test_the_docs_table_of_the_shipped_field_gives_the_exact_model_s_numbers():
+    # docs/fields.md's "Measured" table (prior, start, one column per planner) holds the
+    # expected detection steps the report computes, to the two decimals printed
+    from pathlib import Path
+
+    from robosurvey.coverage.grid import Target
+    from robosurvey.coverage.planners import PLANNERS
+    from robosurvey.report.fields import (
+        FIELD_CELL,
+        STARTS,
+        expected_steps_by_case,
+        prior_scenarios,
+        shipped_field,
+    )
+    from robosurvey.report.surveying import DEFAULT_OBJECT
+
+    text = (Path(__file__).resolve().parents[1] / "docs/fields.md").read_text()
+    lines = text.splitlines()
+    head = lines.index("| prior | start | " + " | ".join(PLANNERS) + " |")
+    rows = [line.strip("|").split("|") for line in lines[head + 2 : head + 8]]
+    target = Target.in_cells(*DEFAULT_OBJECT, cell_size=FIELD_CELL)
+    results = expected_steps_by_case(prior_scenarios(shipped_field()), target)
+    cases = [(scenario, label) for scenario in results for label, _ in STARTS]
+    assert len(rows) == len(cases) == 6
+    for row, (scenario, label) in zip(rows, cases, strict=True):
+        printed = [float(cell) for cell in row[2:]]
+        computed = [results[scenario][label][name] for name in PLANNERS]
+        assert printed == pytest.approx(computed, abs=0.005 + 1e-9), (scenario, label)

@@ -22,7 +22,16 @@ from robosurvey.report.surveying import (
     _mc_agreement,
 )
 
-__all__ = ["FIELD_CELL", "irregular_field", "lowest", "montecarlo_agrees"]
+__all__ = [
+    "FIELD_CELL",
+    "STARTS",
+    "expected_steps_by_case",
+    "irregular_field",
+    "lowest",
+    "montecarlo_agrees",
+    "prior_scenarios",
+    "shipped_field",
+]
 
 FIELD_CELL = 5.0
 """Cell side [m] of the field section: the shipped field is 80 m x 60 m."""
@@ -39,13 +48,7 @@ def irregular_field(report: Report) -> None:
     opts = report.options
     page = report.page
     page.section("field", "Surveying a real field: an L-shape, a pond and a prior")
-    field = load_field(
-        cell_size=FIELD_CELL,
-        area=FIELDS_DIR / "l-field.geojson",
-        obstacles=FIELDS_DIR / "l-field-pond.geojson",
-        prior=FIELDS_DIR / "l-field-prior.geojson",
-        angle="auto",
-    )
+    field = shipped_field()
     g = field.grid
     target = Target.in_cells(*DEFAULT_OBJECT, cell_size=FIELD_CELL)
     page.text(
@@ -86,7 +89,8 @@ def irregular_field(report: Report) -> None:
     worst = max((float(a["max_cdf_z"]) for a in agreement), default=float("nan"))
     agree = montecarlo_agrees(worst)
     # the same field with the prior along the far edge instead, and with none
-    north = field.with_prior(_far_edge_prior(field))
+    scenarios = prior_scenarios(field)
+    north = scenarios["prior near the far edge"]
     far = compare_planners(north.grid, target, planners=list(PLANNERS))
     report.figure(
         "field_planners_far_prior",
@@ -94,18 +98,8 @@ def irregular_field(report: Report) -> None:
         "The same field with the prior mirrored: four times as dense within 10 m of the far "
         "(north-west) edge, twice as dense to 20 m; every planner from cell (0, 0).",
     )
-    scenarios = {
-        "prior near the start's edge": field,
-        "prior near the far edge": north,
-        "uniform": field.with_prior(None),
-    }
     labels = [label for label, _ in STARTS]
-    results: dict[str, dict[str, dict[str, float]]] = {}
-    for name, case in scenarios.items():
-        results[name] = {}
-        for label, start in STARTS:
-            c = compare_planners(case.grid, target, planners=list(PLANNERS), start=start)
-            results[name][label] = {e.name: e.expected_steps for e in c.evaluations}
+    results = expected_steps_by_case(scenarios, target)
     page.raw(
         table(
             ["planner"] + [f"{name}, {label}" for name in scenarios for label in labels],
@@ -139,6 +133,42 @@ def irregular_field(report: Report) -> None:
         "montecarlo_max_cdf_z": worst,
         "montecarlo_agrees": agree,
     }
+
+
+def shipped_field() -> Field:
+    """The shipped L-field with its pond and prior, at :data:`FIELD_CELL` cells along its
+    long side."""
+    return load_field(
+        cell_size=FIELD_CELL,
+        area=FIELDS_DIR / "l-field.geojson",
+        obstacles=FIELDS_DIR / "l-field-pond.geojson",
+        prior=FIELDS_DIR / "l-field-prior.geojson",
+        angle="auto",
+    )
+
+
+def prior_scenarios(field: Field) -> dict[str, Field]:
+    """The field under its own prior, under that prior mirrored to the far edge, and uniform
+    (the three cases of the section's table and of ``docs/fields.md``)."""
+    return {
+        "prior near the start's edge": field,
+        "prior near the far edge": field.with_prior(_far_edge_prior(field)),
+        "uniform": field.with_prior(None),
+    }
+
+
+def expected_steps_by_case(
+    scenarios: dict[str, Field], target: Target
+) -> dict[str, dict[str, dict[str, float]]]:
+    """Exact expected detection step of every planner in each scenario from each of
+    :data:`STARTS`: ``[scenario][start label][planner]``."""
+    results: dict[str, dict[str, dict[str, float]]] = {}
+    for name, case in scenarios.items():
+        results[name] = {}
+        for label, start in STARTS:
+            c = compare_planners(case.grid, target, planners=list(PLANNERS), start=start)
+            results[name][label] = {e.name: e.expected_steps for e in c.evaluations}
+    return results
 
 
 def lowest(expected: dict[str, float]) -> tuple[list[str], float]:
