@@ -285,7 +285,6 @@ class Walk:
             tuple(dr * self.width + dc for dr, dc in diamond) for diamond in _DIAMONDS
         )
         self._wide = np.pad(free, WINDOW + 1)
-        self._unreached: NDArray[np.int32] | None = None  # _layers' depths before a search
         self._memory: dict[tuple[object, ...], tuple[int, ...]] = {}
         self._dtype = np.int32 if self._free.size < 2**31 else np.int64
         self._path = np.empty(1024, dtype=self._dtype)
@@ -851,9 +850,8 @@ class Walk:
         InputError
             No wanted cell can be reached (without a box).
         """
-        if self._unreached is None:
-            self._unreached = np.where(self._free.reshape(-1), np.int32(-1), np.int32(-2))
-        depth = self._unreached.copy()  # -1: free, not reached yet; -2: blocked
+        # -1: free, not reached yet; -2: blocked (one pass, a tenth of np.where's time)
+        depth = np.subtract(self._free.reshape(-1), np.int32(2), dtype=np.int32)
         depth[self.at] = 0
         offsets = np.array(self.offsets, dtype=np.int64)
         last = np.array([self.at], dtype=np.int64)
