@@ -534,6 +534,19 @@ BAD = [
         "SRID=wgs84 is not an EPSG code",
     ),
     (
+        # str.isdigit takes these, int() reads the first as 32629 and fails on the second
+        "ewkt srid in other digits",
+        {"a.wkt": "SRID=\N{ARABIC-INDIC DIGIT THREE}2629;POLYGON ((0 0, 1 0, 1 1, 0 0))\n"},
+        [],
+        "is not an EPSG code",
+    ),
+    (
+        "ewkt srid superscript",
+        {"a.wkt": "SRID=4326\N{SUPERSCRIPT TWO};POLYGON ((0 0, 1 0, 1 1, 0 0))\n"},
+        [],
+        "is not an EPSG code",
+    ),
+    (
         "ewkt obstacles on a metric area",
         {
             "a.wkt": "POLYGON ((0 0, 90 0, 90 90, 0 90, 0 0))\n",

@@ -192,7 +192,7 @@ _SRID: Final = re.compile(r"\s*srid\s*=\s*([^;]*?)\s*;(.*)", re.IGNORECASE | re.
 def _srid_crs(srid: str, where: str) -> str:
     """The CRS an EWKT prefix ``SRID=srid`` names: EPSG's code, its coordinates in x, y order
     (PostGIS's), so 4326 is WGS 84 longitude/latitude (:data:`LONLAT`)."""
-    if not srid.isdigit():
+    if not (srid.isascii() and srid.isdigit()):  # not Unicode's other digits: '²', '٣'...
         raise InputError(f"{where}: SRID={srid} is not an EPSG code; write e.g. SRID=4326;")
     if int(srid) == 4326:
         return LONLAT
