@@ -547,6 +547,16 @@ BAD = [
         "is not an EPSG code",
     ),
     (
+        # the advice for lon/lat out of range names WKT's way to say the frame, too
+        "ewkt lonlat out of range",
+        {
+            "a.wkt": "SRID=4326;POLYGON ((500000 5500000, 500090 5500000, 500090 5500090, "
+            "500000 5500000))\n"
+        },
+        [],
+        "(a GeoJSON 'crs' member or a WKT SRID=EPSG; prefix)",
+    ),
+    (
         "ewkt obstacles on a metric area",
         {
             "a.wkt": "POLYGON ((0 0, 90 0, 90 90, 0 90, 0 0))\n",

@@ -294,8 +294,9 @@ def frame_for(area: BaseGeometry, crs: str | None) -> Frame:
             f"coordinate ({x:g}, {y:g}) is not in the frame {crs}"
             + (
                 ": longitude must be in [-180, 180] and latitude in [-90, 90] (RFC 7946 "
-                "GeoJSON is WGS 84 lon/lat; for metric coordinates name their CRS in a 'crs' "
-                "member, or give the area as WKT in metres)"
+                "GeoJSON and SRID=4326 are WGS 84 lon/lat; for metric coordinates name their "
+                "CRS (a GeoJSON 'crs' member or a WKT SRID=EPSG; prefix), or give the area as "
+                "WKT in metres)"
                 if crs == LONLAT
                 else ""
             )
