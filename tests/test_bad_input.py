@@ -407,6 +407,8 @@ CASES: list[Case] = [
     # a unit on one side only: refused, saying how to write it (7.5 would be cells)
     Case([*SURVEY, "--object", "15cmx7.5"], "'15cmx7.5' gives one side a unit"),
     Case([*BASE["mission"], "--object", "5cmx0.25"], "or 15cmx7.5cm"),
+    # a side that does not read as a length: the message names the option and its text
+    Case([*SURVEY, "--object", "15cmx7.5in"], "--object '15cmx7.5in': unknown unit 'in'"),
     Case([*SURVEY, "--range", "100m"], "range"),
     Case([*SURVEY, "--planners", "nosuch"], "nosuch"),
     Case([*SURVEY, "--planners", ","], "--planners"),

@@ -274,10 +274,13 @@ class Target:
                 f"{name} {text!r} gives one side a unit and the other none; write both sides "
                 f"in cells or both with units, like {forms}"
             )
-        sides = [
-            c * cell_size if c is not None else parse_length(p.strip())
-            for c, p in zip(cells, parts, strict=True)
-        ]
+        try:
+            sides = [
+                c * cell_size if c is not None else parse_length(p.strip())
+                for c, p in zip(cells, parts, strict=True)
+            ]
+        except InputError as err:
+            raise InputError(f"{name} {text!r}: {err}") from None
         return cls(dx=sides[0], dy=sides[1])
 
     @property
