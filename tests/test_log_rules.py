@@ -55,7 +55,7 @@ def reference(text, rules, cumulative, time_role):
             left, right, carry = left + carry[1], right + carry[2], None
         accepted.append((number, t, left, right))
     if carry is not None:  # no interval follows: reported again
-        issues.append((carry[0], "time"))
+        issues.append((carry[0], "carried"))
     times = [a[1] for a in accepted] if time_role else None
     steps = [b - a for a, b in itertools.pairwise(times)] if times else []
     median = statistics.median(steps[:MEDIAN_WINDOW]) if steps else None

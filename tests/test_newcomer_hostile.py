@@ -69,11 +69,27 @@ def test_a_repeated_time_in_counts_per_interval_keeps_its_pulses(tmp_path, chunk
     right = np.concatenate([c.right for c in chunks]).tolist()
     assert (left, right) == ([6, 6, 10, 1], [5, 6, 10, 1])  # line 4's (4, 3) in line 5's
     issues = [(i.line, i.kind, i.message) for c in chunks for i in c.issues]
-    assert [i[:2] for i in issues] == [(4, "time"), (7, "time"), (7, "time")]
+    assert [i[:2] for i in issues] == [(4, "time"), (7, "time"), (7, "carried")]
     assert "its pulses go to the next interval" in issues[0][2]
     assert "its pulses (2, 3) are not integrated" in issues[2][2]
     counter = read_encoder_log(totals, spec=LIMITED)
     assert counter.left.tolist() == [6, 6, 10, 1] and counter.right.tolist() == [5, 6, 10, 1]
+
+
+def test_a_repeated_last_time_counts_as_one_skipped_line(tmp_path, cli):
+    """A log of counts per interval ending on a repeated time: its line is skipped once (the
+    second report, that its pulses are left over, is of another kind), and the summary
+    names both."""
+    path = tmp_path / "counts.csv"
+    path.write_text("t,left,right\n0.25,6,5\n0.5,6,6\n0.75,4,3\n0.75,6,7\n")
+    log = read_encoder_log(path, spec=LIMITED)
+    assert len(log.left) == 3 and log.skipped == 1
+    status, _, err = cli(
+        "odometry", "run", str(path), "--robot", "paper", "--out", str(tmp_path / "t.csv")
+    )
+    assert status == 0
+    assert "1 time going backwards or repeated" in err
+    assert "1 repeated time's pulses left at the end (not integrated)" in err
 
 
 # --- robot files -------------------------------------------------------------------------

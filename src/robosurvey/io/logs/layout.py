@@ -25,14 +25,15 @@ ROLES: Final = ("t", "stamp_ns", "left", "right", "left_total", "right_total")
 per interval (``left``, ``right``) or cumulative counter readings (``left_total``,
 ``right_total``)."""
 
-IssueKind = Literal["columns", "number", "range", "time", "jump", "gap"]
+IssueKind = Literal["columns", "number", "range", "time", "jump", "gap", "carried"]
 ISSUE_NAMES: Final[dict[str, str]] = {
     "columns": "wrong column count",
     "number": "not a number",
     "range": "counter value out of range",
-    "time": "time going backwards",
+    "time": "time going backwards or repeated",
     "jump": "impossible jump (not integrated)",
     "gap": "gap",
+    "carried": "repeated time's pulses left at the end (not integrated)",
 }
 """Each kind of issue as the summaries name it, in the order they list them."""
 SKIPPED: Final = frozenset({"columns", "number", "range", "time"})

@@ -64,7 +64,8 @@ class EncoderLog:
 
     @property
     def skipped(self) -> int:
-        """Lines skipped (wrong columns, not numbers, out of range, time going backwards)."""
+        """Lines skipped (wrong columns, not numbers, out of range, time going backwards or
+        repeated)."""
         return sum(i.kind in SKIPPED for i in self.issues)
 
     @property

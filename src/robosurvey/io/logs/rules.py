@@ -265,7 +265,7 @@ def apply_rules(
         issues.append(
             LogIssue(
                 line=line,
-                kind="time",
+                kind="carried",  # the line is already counted as skipped, under "time"
                 message=f"no interval follows the repeated time; its pulses ({left}, {right}) "
                 "are not integrated",
             )
