@@ -3,11 +3,13 @@ import numpy as np
 from robosurvey.coverage.blocks import block_model, expected_sum
 from robosurvey.coverage.exact import detection_probabilities
 from robosurvey.coverage.grid import Grid, Target, check_cells
-from robosurvey.coverage.planners import plan
+from robosurvey.coverage.planners import defer, plan
 from robosurvey.coverage.planners.defer import (
+    _latency_descent,
     collect_on_the_way,
     defer_hop_cells,
     left_for_the_end,
+    ordered_tail,
     walk_through,
 )
 from robosurvey.coverage.planners.lawnmower import boustrophedon
@@ -266,3 +268,102 @@ def test_walk_through_enters_the_cells_in_the_order_given():
     assert (np.abs(np.diff(cells, axis=0)).sum(axis=1) == 1).all()
     # shortest transfers: (1, 1) -> (3, 4) takes 5 moves, (2, 4) -> (0, 4) two
     assert len(cells) == 3 + 5 + 1 + 2
+
+
+def arrival_sum(distance, perm):
+    legs = distance[np.concatenate([[0], perm[:-1]]), perm]
+    return float(legs @ np.arange(len(perm), 0, -1))
+
+
+def test_the_latency_descent_leaves_no_reversal_or_move_that_lowers_the_sum():
+    rng = np.random.default_rng(7)
+    for _ in range(60):
+        n = int(rng.integers(3, 11))
+        points = rng.integers(0, 9, (n, 2))
+        distance = np.abs(points[:, None] - points[None]).sum(axis=2).astype(float)
+        perm = _latency_descent(distance)
+        assert sorted(perm.tolist()) == list(range(1, n))
+        best = arrival_sum(distance, perm)
+        assert best <= arrival_sum(distance, np.arange(1, n)) + 1e-9
+        m = n - 1
+        for i in range(m):  # by brute force, against the scores it computes from prefix sums
+            for j in range(i + 2, m + 1):
+                reversed_ = np.concatenate([perm[:i], perm[i:j][::-1], perm[j:]])
+                assert arrival_sum(distance, reversed_) >= best - 1e-9
+            for b in range(m):
+                moved = np.insert(np.delete(perm, i), b, perm[i])
+                assert arrival_sum(distance, moved) >= best - 1e-9
+
+
+def test_points_on_a_line_are_collected_from_the_nearest_out():
+    # from 0 the points at 3, 1, 4, 2 along a line: the sum of arrival times is least going
+    # out once, 1 + 2 + 3 + 4 = 10 (the order given costs 3 + 5 + 8 + 10 = 26)
+    at = np.array([0, 3, 1, 4, 2])
+    distance = np.abs(at[:, None] - at[None]).astype(float)
+    perm = _latency_descent(distance)
+    assert at[perm].tolist() == [1, 2, 3, 4]
+    assert arrival_sum(distance, perm) == 10.0
+
+
+def tail_moves(cells, tail):
+    """Moves of the walk from its last first visit outside ``tail`` to its end."""
+    firsts = list(dict.fromkeys(tuple(c) for c in cells.tolist()))
+    last = next(c for c in reversed(firsts) if c not in tail)
+    return len(cells) - 1 - [tuple(c) for c in cells.tolist()].index(last)
+
+
+def left_unordered_16x16(monkeypatch, target):
+    """:func:`collected_16x16` with its cells left for the end, collected in the order they
+    were left (``left_for_the_end`` without its last step), and its score."""
+    grid, walk = collected_16x16(target)
+    with monkeypatch.context() as m:
+        m.setattr(defer, "ordered_tail", lambda cells, free, score, value: (cells, value))
+        left, value = left_for_the_end(
+            walk,
+            grid.free_mask(),
+            lambda c: expected(c, grid, target),
+            expected(walk, grid, target),
+        )
+    return grid, walk, left, value
+
+
+def test_the_cells_left_for_the_end_are_collected_in_a_shorter_order_and_e_t_drops(
+    monkeypatch,
+):
+    target = Target(dx=0.5, dy=0.5)
+    grid, walk, left, left_score = left_unordered_16x16(monkeypatch, target)
+    free = grid.free_mask()
+
+    def score(c):
+        return expected(c, grid, target)
+
+    result, value = ordered_tail(left, free, score, left_score)
+    check_cells(result, grid, start=(0, 0))
+    assert covers(result, grid)
+    assert value == score(result)
+    # 88.283 -> 88.234, by both models
+    assert exact_expected(result, grid, target) < exact_expected(left, grid, target) - 0.04
+    assert abs(exact_expected(result, grid, target) - value) < 1e-9
+    # the same walk up to the tail, the same cells in it, reached in fewer moves
+    firsts = list(dict.fromkeys(tuple(c) for c in left.tolist()))
+    after = list(dict.fromkeys(tuple(c) for c in result.tolist()))
+    k = next(q for q in range(len(firsts)) if firsts[q] != after[q])
+    assert set(firsts[k:]) == set(after[k:]) and len(firsts) - k >= 3
+    tail = set(firsts[k:])
+    assert tail_moves(result, tail) < tail_moves(left, tail)
+    # the planner's walk is this one
+    assert left_for_the_end(walk, free, score, score(walk))[1] == value
+
+
+def test_a_tail_order_that_does_not_score_strictly_lower_is_not_taken(monkeypatch):
+    target = Target(dx=0.5, dy=0.5)
+    grid, _, left, _ = left_unordered_16x16(monkeypatch, target)
+    tries = []
+
+    def tie(cells):
+        tries.append(cells)
+        return 1.0
+
+    result, value = ordered_tail(left, grid.free_mask(), tie, 1.0)
+    assert len(tries) == 1 and not np.array_equal(tries[0], left)  # a new order was tried
+    assert result is left and value == 1.0

@@ -464,15 +464,16 @@ def pond_fields(draw):
 # probabilistic planner as main has it at commit 6210288, then with its lone first visits
 # collected on the way, planners/defer.py: E[T] 195.47, 519.90, 1108.81 -> 195.44, 519.26,
 # 1106.33; then with the first visits beside its moves through explored cells left for the
-# end, same module: -> 195.19, 512.57, 1096.75): a transfer of straight legs is taken only
-# when it is the searches' own, so these stay bit for bit
+# end, same module: -> 195.19, 512.57, 1096.75; then with the cells left for the end
+# collected in a short latency order, same module: -> 194.96, 512.33, 1096.06): a transfer
+# of straight legs is taken only when it is the searches' own, so these stay bit for bit
 OTHERS_ON_PONDS = {
     (24, 4, 1, "lawnmower"): "c05c2cfc17f3754e",
-    (24, 4, 1, "probabilistic"): "e7ce9aca7d52d66e",
+    (24, 4, 1, "probabilistic"): "2729b0111d455dba",
     (40, 6, 2, "lawnmower"): "e42ec5539ede1e67",
-    (40, 6, 2, "probabilistic"): "88a45ebcbaed6522",
+    (40, 6, 2, "probabilistic"): "9e5090edd6aa6234",
     (61, 9, 3, "lawnmower"): "be6c6fd38401a0bf",
-    (61, 9, 3, "probabilistic"): "6205869af54e5c7a",
+    (61, 9, 3, "probabilistic"): "54562994505b6674",
 }
 
 

@@ -1,6 +1,6 @@
 """Leaving cells for the end: a run's last cell when that shortens a hop through explored
 cells (below), first visits beside moves through explored cells when that lowers E[T]
-(:func:`left_for_the_end`).
+(:func:`left_for_the_end`), and the order they are collected in (:func:`ordered_tail`).
 
 Phase three of the strip layout (:mod:`robosurvey.coverage.planners.probabilistic`) sweeps
 the strips left between explored strips, each from end to end, hopping from one to the next
@@ -32,6 +32,7 @@ __all__ = [
     "collected",
     "defer_hop_cells",
     "left_for_the_end",
+    "ordered_tail",
     "walk_through",
 ]
 
@@ -181,11 +182,12 @@ def left_for_the_end(
     walk's order of first visits, the walk rebuilt from that order (:func:`walk_through`)
     with its cells blocked, so that no transfer enters them, and they are collected at the
     end by shortest transfers; the result is kept when its score is strictly lower. The last
-    set is tried first; a set whose blocking would split the free space is not tried. Exact
-    E[T] from the corner, 0.5 x 0.5 objects: 22.691 -> 22.504 on 8 x 8, 88.514 -> 88.344 ->
-    88.283 on 16 x 16 (after the dead ends, after the pairs), 350.466 -> 350.265 -> 350.042 on
-    32 x 32. No randomness: the result depends on the walk alone, its score never above
-    ``cells_score``.
+    set is tried first; a set whose blocking would split the free space is not tried. Last,
+    the cells left for the end are collected in a short latency order (:func:`ordered_tail`).
+    Exact E[T] from the corner, 0.5 x 0.5 objects: 22.691 -> 22.504 on 8 x 8, 88.514 ->
+    88.344 -> 88.283 -> 88.234 on 16 x 16 (after the dead ends, after the pairs, after the
+    order), 350.466 -> 350.265 -> 350.042 -> 349.833 on 32 x 32. No randomness: the result
+    depends on the walk alone, its score never above ``cells_score``.
     """
     parts = _components(free)
     best, best_score = cells, cells_score
@@ -211,7 +213,145 @@ def left_for_the_end(
             if kept[0] is not best:
                 left.update(xs)
             best, best_score = kept
-    return best, best_score
+    return ordered_tail(best, free, score, best_score)
+
+
+def ordered_tail(
+    cells: NDArray[np.int64],
+    free: NDArray[np.bool_],
+    score: Callable[[NDArray[np.int64]], float],
+    cells_score: float,
+) -> tuple[NDArray[np.int64], float]:
+    """The walk ``cells`` with the cells it enters last collected in the order of a short
+    *latency* tour, when that lowers ``score`` (the exact E[T]), and the score of the walk
+    it returns.
+
+    The *tail* is the longest run at the end of the walk's order of first visits in which
+    no cell has more than one free neighbour in the run: the cells left for the end
+    (:func:`defer_hop_cells`, :func:`left_for_the_end`), alone or in pairs. Each sees, by
+    then, about the same small probability of its own, so the tail costs about that
+    probability times the sum of the moves at which its cells are reached: the order
+    minimising that sum is the minimum latency tour of the cells (Blum et al. 1994),
+    approached here from the order they were left in by descent over segment reversals
+    (2-opt, Lin 1965) and moves of one cell (or-opt, Or 1976), with distances through free
+    cells (:func:`_latency_descent`). The walk is kept only when its exact score is strictly
+    lower. On 32 x 32, 0.5 x 0.5 objects, E[T] 350.042 -> 349.833: without it the cells are
+    collected in the order they were left, hopping from one side of the field to the other.
+    """
+    order, steps, _ = _order(cells)
+    t0 = len(order)
+    beside: dict[Cell, int] = {}  # cells of the tail -> their neighbours in the tail
+    while t0 > 1:
+        r, c = order[t0 - 1]
+        near = [x for x in ((r, c + 1), (r + 1, c), (r, c - 1), (r - 1, c)) if x in beside]
+        if len(near) > 1 or any(beside[x] > 0 for x in near):
+            break
+        beside[(r, c)] = len(near)
+        for x in near:
+            beside[x] += 1
+        t0 -= 1
+    if len(order) - t0 < 3:
+        return cells, cells_score
+    points = order[t0 - 1 :]
+    distance = _distances(points, free)
+    perm = _latency_descent(distance)
+    prefix = cells[: steps[t0 - 1] + 1]
+    walk = Walk(free, points[0])
+    for i in perm.tolist():
+        if not walk.visited[points[i]]:
+            walk.transfer_to(points[i])
+    trial = np.concatenate([prefix, walk.cells()[1:]])
+    trial_score = score(trial)
+    if trial_score < cells_score - 1e-12:
+        return trial, trial_score
+    return cells, cells_score
+
+
+def _distances(points: list[Cell], free: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """``(k, k)`` moves between the ``points`` through ``free`` cells (inf between parts),
+    by a breadth-first search from all of them at once, one numpy dilation a move."""
+    rows = np.array([p[0] for p in points])
+    cols = np.array([p[1] for p in points])
+    k = len(points)
+    reached = np.zeros((k, *free.shape), dtype=bool)
+    reached[np.arange(k), rows, cols] = True
+    out = np.full((k, k), np.inf)
+    for moves in range(free.size):
+        found = reached[:, rows, cols] & np.isinf(out)
+        out[found] = moves
+        grown = reached.copy()
+        grown[:, 1:] |= reached[:, :-1]
+        grown[:, :-1] |= reached[:, 1:]
+        grown[:, :, 1:] |= reached[:, :, :-1]
+        grown[:, :, :-1] |= reached[:, :, 1:]
+        grown &= free
+        if np.isfinite(out).all() or (grown == reached).all():
+            break
+        reached = grown
+    return out
+
+
+def _latency_descent(distance: NDArray[np.float64]) -> NDArray[np.int64]:
+    """An order of the points ``1 .. n - 1`` from point 0 whose sum of arrival times (by a
+    symmetric ``distance``, ``(n, n)``) no reversal of a segment and no move of one point
+    lowers, found by descent from ``1, 2, ..., n - 1``: the best reversal while one lowers
+    the sum, else the best move of a point.
+
+    With ``f`` the order with point 0 in front and ``d_p`` the length of leg p (from
+    ``f[p]`` to ``f[p + 1]``, p = 0 .. m - 1, m = n - 1), the sum is ``sum_p w_p d_p``,
+    ``w_p = m - p``. Reversing ``f[i + 1 .. j]`` changes the legs ``i`` and ``j`` and moves
+    each leg p between them to ``i + j - p``, its weight by ``2 p - i - j``; moving a point
+    changes the legs beside where it was and where it goes, and shifts the legs between by
+    one place, their weights by one. Every candidate is thus scored at once from prefix
+    sums of ``d_p`` and ``p d_p``.
+    """
+    m = len(distance) - 1
+    if m < 2:
+        return np.arange(1, m + 1, dtype=np.int64)
+    w = np.arange(m, -1, -1, dtype=np.float64)  # w[m] = 0: no leg after the last point
+    i, j = np.triu_indices(m + 1, k=2)  # reverse f[i + 1 .. j]
+    src, dst = (v.ravel() + 1 for v in np.indices((m, m)))  # f[src] goes to place dst
+    later, earlier = src < dst, src > dst
+    perm = np.arange(1, m + 1, dtype=np.int64)
+    while True:
+        f = np.concatenate([[0], perm, [0]])  # f[m + 1]: a stand-in, its legs weigh 0
+        d = distance[f[:-1], f[1:]]  # d[m]: the stand-in leg
+        d[m] = 0.0
+        s0 = np.concatenate([[0.0], np.cumsum(d)])
+        s1 = np.concatenate([[0.0], np.cumsum(np.arange(m + 1) * d)])
+        reversal = (
+            w[i] * (distance[f[i], f[j]] - d[i])
+            + w[j] * (distance[f[i + 1], f[j + 1]] - d[j])
+            + 2 * (s1[j] - s1[i + 1])
+            - (i + j) * (s0[j] - s0[i + 1])
+        )
+        r = int(np.argmin(reversal))
+        if reversal[r] < -1e-9:
+            perm = np.concatenate([perm[: i[r]], perm[i[r] : j[r]][::-1], perm[j[r] :]])
+            continue
+        x, a, b = f[src], src, dst
+        out = w[a - 1] * (distance[f[a - 1], f[a + 1]] - d[a - 1]) - w[a] * d[a]
+        moving = np.where(
+            later,
+            out
+            + (s0[b] - s0[a + 1])
+            + w[b - 1] * distance[f[b], x]
+            + w[b] * (distance[x, f[b + 1]] - d[b]),
+            0.0,
+        )
+        moving = np.where(
+            earlier,
+            w[b - 1] * (distance[f[b - 1], x] - d[b - 1])
+            + w[b] * distance[x, f[b]]
+            - (s0[a - 1] - s0[b])
+            - w[a - 1] * d[a - 1]
+            + w[a] * (distance[f[a - 1], f[a + 1]] - d[a]),
+            moving,
+        )
+        k = int(np.argmin(moving))
+        if moving[k] >= -1e-9:
+            return perm
+        perm = np.insert(np.delete(perm, src[k] - 1), dst[k] - 1, perm[src[k] - 1])
 
 
 def _left_out(

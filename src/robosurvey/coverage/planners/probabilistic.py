@@ -25,7 +25,8 @@ costs the hop a second move through explored cells; stopping the strip short and
 the cell at the end saves it; on maps of at most :data:`COLLECTED` free cells such a cell is
 then collected earlier where the walk passes beside it and that lowers E[T], and a cell the
 walk enters only to back out of it, such as where the ring closes beside the start, is left
-for the end where that lowers E[T]), and improves it
+for the end where that lowers E[T], the cells left for the end then collected in a short
+latency order where that lowers E[T]), and improves it
 (:mod:`robosurvey.coverage.planners.improve`).
 """
 
