@@ -367,3 +367,26 @@ def test_a_tail_order_that_does_not_score_strictly_lower_is_not_taken(monkeypatc
     result, value = ordered_tail(left, grid.free_mask(), tie, 1.0)
     assert len(tries) == 1 and not np.array_equal(tries[0], left)  # a new order was tried
     assert result is left and value == 1.0
+
+
+def test_left_for_the_end_scores_a_bounded_number_of_sets():
+    """On a checker of one-cell holes almost every first visit is a dead end (300 sets
+    scored on 32 x 32 without a cap; 1080 on 64 x 64, 43 s): the default cap scores 256
+    there, ``tries`` fewer, and each result is still never above the walk's score."""
+    free = np.ones((32, 32), dtype=bool)
+    free[1::2, 1::2] = False
+    grid, target = Grid(rows=32, cols=32, cell_size=1.0, free=free), Target(dx=0.5, dy=0.5)
+    walk = plan("probabilistic", grid, target, beam=0)
+    calls = []
+
+    def score(cells):
+        calls.append(len(cells))
+        return expected(cells, grid, target)
+
+    base = expected(walk, grid, target)
+    for tries, scored in ((None, 256), (5, 5), (0, 0)):
+        calls.clear()
+        cells, cells_score = left_for_the_end(walk, free, score, base, tries=tries)
+        assert scored <= len(calls) <= scored + 1  # + 1: the tail's order, scored once
+        assert cells_score <= base
+        np.testing.assert_allclose(cells_score, expected(cells, grid, target), rtol=1e-12)

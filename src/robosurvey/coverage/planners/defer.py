@@ -20,6 +20,7 @@ end, when almost nothing is; the planner keeps the result only when its exact E[
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +29,7 @@ from robosurvey.coverage.planners.improve import first_visits
 from robosurvey.coverage.planners.walks import Walk, component_labels
 
 __all__ = [
+    "TRIES_PER_CELLS",
     "collect_on_the_way",
     "collected",
     "defer_hop_cells",
@@ -37,6 +39,15 @@ __all__ = [
 ]
 
 Cell = tuple[int, int]
+
+TRIES_PER_CELLS: Final = 8
+""":func:`left_for_the_end` scores at most one set per this many free cells (and at least
+256), so its cost is bounded by a fixed share of the exact scores a walk has cells. Open
+rectangles need about one per 22-44 free cells (46 sets on 32 x 32, 94 on 64 x 64), fields
+with ponds one per 6-11 (81, 183 and 274 sets on the tests' pond fields of 525, 1393 and
+3029 cells); on a mask where nearly every first visit is a dead end it would score one per
+3 cells (a checker of one-cell holes, 64 x 64, 0.5 x 0.5 objects: 1080 sets in 43 s, E[T]
+1405.15 -> 1328.33)."""
 
 
 def defer_hop_cells(cells: NDArray[np.int64], free: NDArray[np.bool_]) -> NDArray[np.int64]:
@@ -159,10 +170,12 @@ def left_for_the_end(
     free: NDArray[np.bool_],
     score: Callable[[NDArray[np.int64]], float],
     cells_score: float,
+    tries: int | None = None,
 ) -> tuple[NDArray[np.int64], float]:
     """The walk ``cells`` ``(K, 2)`` with first visits beside its moves through explored cells
     left for the end where that lowers ``score`` (the exact E[T]), and the score of the walk
-    it returns.
+    it returns; at most ``tries`` sets are scored (default one per :data:`TRIES_PER_CELLS`
+    free cells, at least 256), so the time stays a bounded number of exact scores.
 
     Where the walk leaves a first visit W by moves through explored cells to the next first
     visit Y, two sets are tried:
@@ -190,9 +203,10 @@ def left_for_the_end(
     depends on the walk alone, its score never above ``cells_score``.
     """
     parts = _components(free)
+    cap = max(256, int(free.sum()) // TRIES_PER_CELLS) if tries is None else tries
     best, best_score = cells, cells_score
     tried: set[tuple[Cell, ...]] = set()
-    while True:  # dead ends
+    while len(tried) < cap:  # dead ends
         order, steps, new = _order(best)
         dead = [
             (order[q],)
@@ -207,8 +221,12 @@ def left_for_the_end(
     order, steps, new = _order(best)
     pairs = [(order[q], order[q + 1]) for q in range(1, len(order) - 1) if not new[steps[q] + 1]]
     left: set[Cell] = set()
+    cap -= len(tried)
     for xs in reversed(pairs):
+        if cap <= 0:
+            break
         if not left.intersection(xs):
+            cap -= 1
             kept = _left_out(best, best_score, xs, free, parts, score)
             if kept[0] is not best:
                 left.update(xs)
