@@ -84,10 +84,16 @@ class Parsed(NamedTuple):
 
 
 def parse_ahead(
-    blocks: Iterator[bytes], first_line: int, layout: Layout, *, workers: int = PARSERS
+    blocks: Iterator[bytes],
+    first_line: int,
+    layout: Layout,
+    *,
+    counter: str | None = None,
+    workers: int = PARSERS,
 ) -> Iterator[Parsed]:
     """The blocks parsed in order (the first starting on line ``first_line``), the next few
-    parsed by ``workers`` threads while the caller works on this one.
+    parsed by ``workers`` threads while the caller works on this one; ``counter``: see
+    :func:`parse_block`.
 
     polars and numpy parse and count a block without holding the interpreter, so on two
     cores the parsing of two blocks and what the caller does with the readings (the rules)
@@ -102,7 +108,7 @@ def parse_ahead(
         scratch = getattr(local, "scratch", None)
         if scratch is None or len(scratch) < len(block):
             scratch = local.scratch = np.empty(len(block) + (len(block) >> 4), dtype=bool)
-        return parse_block(block, 1, layout, scratch)
+        return parse_block(block, 1, layout, scratch, counter=counter)
 
     line = first_line
     with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="log-parser") as pool:
@@ -177,15 +183,26 @@ def _newlines(block: bytes, scratch: NDArray[np.bool_] | None = None) -> int:
 
 
 def parse_block(
-    block: bytes, first_line: int, layout: Layout, scratch: NDArray[np.bool_] | None = None
+    block: bytes,
+    first_line: int,
+    layout: Layout,
+    scratch: NDArray[np.bool_] | None = None,
+    *,
+    counter: str | None = None,
 ) -> tuple[Readings, list[LogIssue], int]:
     """The readings of a block's good lines, the issues of the others (wrong column counts;
     blank and ``#`` lines are skipped silently), and the number of lines in the block.
-    ``scratch``: a boolean buffer as long as the block, reused from block to block."""
+    ``scratch``: a boolean buffer as long as the block, reused from block to block.
+
+    ``counter`` (``u16``, ``i16``, ``u32``, ``i32``; None: 64-bit integers): the width of a
+    cumulative log's counters. Their readings are then parsed in that type, so that a block of
+    good lines hands the rules counts a quarter (or half) the size of 64-bit ones and whose
+    range needs no check; a reading outside the range fails the typed parse and sends the
+    block through the line-by-line path, where the rules report it as before."""
     body = _commas(block) if layout.whitespace else block
     count = _newlines(body, scratch)
     if body.find(b"#") < 0:
-        frame = _typed(body, layout)
+        frame = _typed(body, layout, counter if layout.cumulative else None)
         # polars refuses a line with too many fields and reads a missing field or a blank
         # line as null: with no null, and a row for every line, every line is a reading
         if frame is not None and frame.height == count and not any(frame.null_count().row(0)):
@@ -201,9 +218,10 @@ def parse_block(
     return _converted(text, lines, layout), issues, count
 
 
-def _typed(block: bytes, layout: Layout) -> pl.DataFrame | None:
-    """The block parsed with the role columns typed; None when any value does not parse."""
-    types = {name: _dtype(role) for role, name in layout.roles.items()}
+def _typed(block: bytes, layout: Layout, counter: str | None) -> pl.DataFrame | None:
+    """The block parsed with the role columns typed (counter readings in the ``counter``'s
+    own type); None when any value does not parse."""
+    types = {name: _dtype(role, counter) for role, name in layout.roles.items()}
     schema = {name: types.get(name, pl.String) for name in layout.names}
     try:
         return pl.read_csv(block, has_header=False, schema=schema, quote_char=None)
@@ -216,9 +234,15 @@ def _indices(layout: Layout) -> list[int]:
     return sorted(layout.names.index(name) for name in layout.roles.values())
 
 
-def _dtype(role: str) -> Any:
+COUNTER_TYPES: Final = {"u16": pl.UInt16, "i16": pl.Int16, "u32": pl.UInt32, "i32": pl.Int32}
+"""The polars type of each counter width's readings (polars refuses a value outside it)."""
+
+
+def _dtype(role: str, counter: str | None) -> Any:
     if role == "t":
         return pl.Float64
+    if counter is not None and role in ("left_total", "right_total"):
+        return COUNTER_TYPES[counter]
     return pl.Int64
 
 

@@ -162,7 +162,9 @@ class LogReader:
         ``into`` (see :meth:`EncoderLog.gather`) or into arrays of their own (None)."""
         state = RuleState(cumulative=self.layout.cumulative, into=into)
         try:
-            for parsed in parse_ahead(self._blocks, self._first_line, self.layout):
+            counter = self.rules.counter if self.layout.cumulative else None
+            blocks = parse_ahead(self._blocks, self._first_line, self.layout, counter=counter)
+            for parsed in blocks:
                 self.bytes_done += parsed.size
                 chunk = apply_rules(
                     self.rules, state, parsed.readings, parsed.found, final=parsed.last

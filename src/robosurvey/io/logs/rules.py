@@ -168,8 +168,9 @@ class Readings:
     ``lines`` ``(M,)`` 1-based line numbers; ``time`` ``(M,)`` the time column as parsed
     (``t`` float seconds or ``stamp_ns`` integer nanoseconds; None without timestamps);
     ``left``, ``right`` ``(M,)`` counts or counter readings, int64 or float64 (NaN where a
-    value did not parse); ``unreadable`` ``(M,)`` True where some value did not parse (None:
-    every value did).
+    value did not parse), or a wrapping counter's readings in its own integer type (the file
+    reader's typed parse: every value then in its range); ``unreadable`` ``(M,)`` True where
+    some value did not parse (None: every value did).
     """
 
     lines: NDArray[np.int64]
@@ -287,14 +288,15 @@ def _report(issues: list[LogIssue], lines: NDArray[np.int64], kind: str, message
 
 
 class _Accepted(NamedTuple):
-    """The readings that passed rules 1-3: lines, times [s] (None without), integer counts,
-    and the time since the accepted reading before each (the first since ``last_time``);
-    None when not yet known (some reading was skipped, or there is no time)."""
+    """The readings that passed rules 1-3: lines, times [s] (None without), integer counts
+    (int64, or a wrapping counter's readings in its own type), and the time since the
+    accepted reading before each (the first since ``last_time``); None when not yet known
+    (some reading was skipped, or there is no time)."""
 
     lines: NDArray[np.int64]
     times: NDArray[np.float64] | None
-    left: NDArray[np.int64]
-    right: NDArray[np.int64]
+    left: NDArray[Any]
+    right: NDArray[Any]
     steps: NDArray[np.float64] | None
 
 
@@ -416,7 +418,12 @@ def _not_numbers(
 
 
 def _extremes(values: NDArray[Any]) -> tuple[float, float]:
-    """The smallest and largest finite value ((0, 0) for none)."""
+    """The smallest and largest finite value ((0, 0) for none), or for integers narrower
+    than 64 bits (a counter's readings parsed in its own type) their type's range, which
+    holds every value and is within every limit the rules check, without a pass."""
+    if values.dtype.kind in "iu" and values.dtype.itemsize < 8:
+        info = np.iinfo(values.dtype)
+        return (info.min, info.max)
     if values.dtype.kind == "f":
         values = values[np.isfinite(values)]
     if values.size == 0:
@@ -450,8 +457,10 @@ def _backwards(
     return times < before, times == before
 
 
-def _integers(values: NDArray[Any]) -> NDArray[np.int64]:
-    return values.astype(np.int64, copy=False)
+def _integers(values: NDArray[Any]) -> NDArray[Any]:
+    """Counts as integers: integers as they are (a counter's readings in its own type, for
+    :func:`differences`), numbers checked whole as int64."""
+    return values if values.dtype.kind in "iu" else values.astype(np.int64)
 
 
 def differences(
@@ -471,7 +480,10 @@ def differences(
         return out
     if counter is not None:
         width = np.dtype(f"int{COUNTERS[counter][0]}")
-        values = values.astype(width)  # the same values modulo 2**bits
+        if values.dtype.itemsize == width.itemsize:  # read in the counter's own type
+            values = values.view(width)  # the same values modulo 2**bits
+        else:
+            values = values.astype(width)
     skip = previous is None
     if not skip:
         before = np.array([previous]).astype(values.dtype)
