@@ -235,3 +235,31 @@ def test_a_negative_count_from_a_single_channel_encoder_names_its_line(tmp_path)
     totals.write_text("t,left_total,right_total\n0,10,10\n0.25,12,13\n0.5,9,16\n")
     log = read_encoder_log(totals, spec=PAPER_ROBOT)
     np.testing.assert_array_equal(log.left, [2, -3])
+
+
+@pytest.mark.parametrize("counter", ["u16", "i16", "u32", "i32"])
+def test_counter_readings_are_parsed_in_the_counters_type_and_one_past_its_range_reported(
+    tmp_path, counter
+):
+    from robosurvey.io.logs import COUNTERS
+    from robosurvey.io.logs.chunks import open_log, parse_block
+
+    bits, low = COUNTERS[counter]
+    high = low + 2**bits - 1
+    good = f"left_total,right_total\n{high - 1},{low}\n{high},{low + 1}\n{low},{high}\n"
+    path = tmp_path / "log.csv"
+    path.write_text(good)
+    layout, blocks = open_log(path, {})
+    readings, _, count = parse_block(next(blocks), 2, layout, counter=counter)
+    kind = {"u": "uint", "i": "int"}[counter[0]]
+    assert count == 3 and readings.left.dtype == np.dtype(f"{kind}{bits}")
+    log = read_encoder_log(path, counter=counter)
+    assert log.issues == ()
+    np.testing.assert_array_equal(log.left, [1, 1])  # high - 1 -> high -> low: wraps by one
+    np.testing.assert_array_equal(log.right, [1, -2])  # low + 1 -> high: wraps back by two
+    assert log.left.dtype == np.int64 and log.right.dtype == np.int64
+    path.write_text(good + f"{high + 1},{high}\n{low},{low - 1}\n{low + 1},{high}\n")
+    log = read_encoder_log(path, counter=counter)
+    assert [(i.line, i.kind) for i in log.issues] == [(5, "range"), (6, "range")]
+    np.testing.assert_array_equal(log.left, [1, 1, 1])
+    np.testing.assert_array_equal(log.right, [1, -2, 0])
