@@ -263,3 +263,30 @@ def test_counter_readings_are_parsed_in_the_counters_type_and_one_past_its_range
     assert [(i.line, i.kind) for i in log.issues] == [(5, "range"), (6, "range")]
     np.testing.assert_array_equal(log.left, [1, 1, 1])
     np.testing.assert_array_equal(log.right, [1, -2, 0])
+
+
+@pytest.mark.parametrize("chunk", [64, 5000, 1 << 22])
+def test_a_log_read_through_a_pipe_gives_what_the_file_gives(tmp_path, chunk):
+    import os
+    import threading
+
+    from robosurvey.io.logs import EncoderLog, LogReader, rules_for_robot
+
+    path = tmp_path / "log.csv"
+    counter_log(path, simulated_counts(), "u16", 65000)
+    lines = path.read_text().splitlines()
+    lines.insert(20, "# " + "a note longer than the look-ahead " * 300)  # 10 kB
+    lines.insert(50, "1.0,2")  # a line short of a column, line 51
+    path.write_text("\n".join(lines))  # and the last line without its newline
+    pipe = tmp_path / "pipe"
+    os.mkfifo(pipe)
+    feeder = threading.Thread(target=lambda: pipe.write_bytes(path.read_bytes()))
+    feeder.start()
+    rules = rules_for_robot(QUAD, counter="u16")
+    piped = EncoderLog.gather(LogReader(pipe, rules, chunk_bytes=chunk))
+    feeder.join()
+    read = EncoderLog.gather(LogReader(path, rules, chunk_bytes=chunk))
+    assert [(i.line, i.kind) for i in piped.issues] == [(51, "columns")]
+    assert piped.issues == read.issues and len(read.left) == len(lines) - 4
+    for name in ("left", "right", "lines", "times"):
+        np.testing.assert_array_equal(getattr(piped, name), getattr(read, name))

@@ -151,28 +151,65 @@ def _with_last(blocks: Iterator[bytes]) -> Iterator[tuple[bytes, bool]]:
 
 def _blocks(handle: IO[bytes], chunk_bytes: int, path: str | Path) -> Iterator[bytes]:
     """Line-aligned blocks of about ``chunk_bytes``; the last one gets a newline if the file
-    lacks it. Closes ``handle`` when done."""
+    lacks it. Closes ``handle`` when done.
+
+    From a file that can seek, each block is read in one piece that ends at the first
+    newline at or after ``chunk_bytes`` (found in a short read ahead first), so no block is
+    copied after it is read; from a pipe, a block is the lines that end in ``chunk_bytes``
+    read, joined to what the block before left over."""
     with handle:
-        rest = b""
+        try:
+            aligned = handle.seekable()
+            yield from (_aligned(handle, chunk_bytes) if aligned else _joined(handle, chunk_bytes))
+        except OSError as err:
+            reason = err.strerror or str(err)
+            raise LogFormatError(f"cannot read log {str(path)!r}: {reason}") from err
+
+
+LOOK_AHEAD: Final = 4096
+"""Bytes read past a block's nominal end at a time, to find the newline that ends it."""
+
+
+def _aligned(handle: IO[bytes], chunk_bytes: int) -> Iterator[bytes]:
+    start = handle.tell()
+    while True:
+        end = start + max(chunk_bytes, 1) - 1  # the block ends at the first newline from here
         while True:
-            try:
-                data = handle.read(chunk_bytes)
-            except OSError as err:
-                reason = err.strerror or str(err)
-                raise LogFormatError(f"cannot read log {str(path)!r}: {reason}") from err
-            if not data:
-                if rest:
-                    yield rest + b"\n"
-                return
-            cut = data.rfind(b"\n") + 1
-            if cut == 0:  # no line ends in this block: read on
-                rest += data
-                continue
-            if not rest and cut == len(data):
-                yield data
-            else:  # the lines begun before this block and ending in it, copied once
-                yield b"".join((rest, memoryview(data)[:cut]))
-            rest = data[cut:]
+            handle.seek(end)
+            ahead = handle.read(LOOK_AHEAD)
+            found = ahead.find(b"\n")
+            if found >= 0 or len(ahead) < LOOK_AHEAD:  # a newline, or the end of the file
+                end += found + 1 if found >= 0 else len(ahead)
+                break
+            end += len(ahead)
+        handle.seek(start)
+        data = handle.read(end - start)
+        if not data:
+            return
+        if not data.endswith(b"\n"):  # the file's last line lacks its newline
+            yield data + b"\n"
+            return
+        yield data
+        start += len(data)
+
+
+def _joined(handle: IO[bytes], chunk_bytes: int) -> Iterator[bytes]:
+    rest = b""
+    while True:
+        data = handle.read(chunk_bytes)
+        if not data:
+            if rest:
+                yield rest + b"\n"
+            return
+        cut = data.rfind(b"\n") + 1
+        if cut == 0:  # no line ends in this block: read on
+            rest += data
+            continue
+        if not rest and cut == len(data):
+            yield data
+        else:  # the lines begun before this block and ending in it, copied once
+            yield b"".join((rest, memoryview(data)[:cut]))
+        rest = data[cut:]
 
 
 def _newlines(block: bytes, scratch: NDArray[np.bool_] | None = None) -> int:
