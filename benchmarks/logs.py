@@ -1,7 +1,8 @@
 """The encoder-log reader against polars' plain read of the same file, in time and memory.
 
 Targets (issue 12): reading a 10,000,000-line counter log with every check at most 2x polars'
-plain ``read_csv`` of the same file; peak memory at most 3x the file's size; and memory
+plain ``read_csv`` of the same file (wall time; a row without a target gives both's CPU
+time, every thread counted); peak memory at most 3x the file's size; and memory
 bounded whatever the file's size: the chunked reader's peak over a 20M-line log against its
 peak over the 10M-line one (ratio at most 1.2: the peak does not grow with the file).
 
@@ -60,6 +61,15 @@ def rows(lines: int = LINES) -> list[Row]:
             lambda: pl.read_csv(path),
             targets=(Target(on="ratio", at_most=2.0),),
         )
+        work = timed(
+            f"log reader, {label}, CPU time",
+            lambda: read_encoder_log(path, counter="u16", spec=SPEC),
+            "polars read_csv",
+            lambda: pl.read_csv(path),
+            clock="cpu",
+            note="CPU seconds of every thread of the process: on an idle machine of two cores "
+            "the reader's wall time cannot fall below half of its own",
+        )
         code = (
             "from robosurvey.io.logs import read_encoder_log\n"
             "from robosurvey.robot import robot_from_toml\n"
@@ -101,7 +111,7 @@ def rows(lines: int = LINES) -> list[Row]:
             note="the peak does not grow with the file (twice the log, the same memory; "
             "also measured once: 82 MiB over a 3.07 GiB log of 150M lines)",
         )
-    return [speed, memory, bounded]
+    return [speed, work, memory, bounded]
 
 
 if __name__ == "__main__":
