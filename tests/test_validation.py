@@ -18,7 +18,14 @@ from robosurvey.odometry.runs import TruthRun
 from robosurvey.odometry.simulator import RobotErrors, arc, simulate, spin, straight, wait
 from robosurvey.odometry.streaming import Odometry
 from robosurvey.odometry.trajectory_fit import fit_trajectories
-from robosurvey.odometry.validation import Validation, ValidationRow, validate
+from robosurvey.odometry.validation import (
+    FIT_METHODS,
+    Validation,
+    ValidationRow,
+    clock_corrected_ape,
+    clock_rate_spread,
+    validate,
+)
 from robosurvey.robot import robot_from_toml
 
 SPEC = robot_from_toml(
@@ -170,7 +177,37 @@ def test_cli_fit_and_validate(cli, tmp_path, assert_figure):
     assert status == 0
     doc = json.loads(out)
     assert doc["estimate"]["model"] in ("constant", "scrub")
-    assert doc["model_chosen_by"] == "lower median leave-one-set-out APE"
+    assert doc["model_chosen_by"].startswith("lowest median leave-one-set-out APE")
+    # the fit chosen by the stated rule: validate's fit methods, the admissible best
+    spec, _, runs = read_optiodom([p for name in SETS for p in optiodom_runs(name)])
+    methods = ("nominal", *FIT_METHODS)
+    held = validate(runs, spec, methods=methods)
+    assert doc["fit_method"] == held.best(held.path_types, among=tuple(FIT_METHODS))
+    model, cost, clock = FIT_METHODS[doc["fit_method"]]
+    assert (doc["estimate"]["model"], doc["estimate"]["cost"]) == (model, cost)
+    assert doc["estimate"]["clock"] == clock
+    assert doc["held_out_ape_median_m"] == pytest.approx(
+        {m: held.pooled_median(m, held.path_types) for m in methods}, rel=1e-12
+    )
+    # held-out medians pinned (deterministic; cm): the APE cost with each training run's clock
+    pinned = {"square": 0.9763, "circular": 0.27437, "free": 0.88039}
+    for p, v in pinned.items():
+        assert held.median("fit-scrub-ape-clock", p) * 100 == pytest.approx(v, rel=1e-4)
+    assert held.median("fit-scrub", "free") * 100 == pytest.approx(0.95263, rel=1e-4)
+    # against the truth re-timed per held-out run: its own offset, its own offset and rate,
+    # the training runs' mean offset and rate
+    clock = clock_corrected_ape(held, runs, "fit-scrub-ape-clock")["free"]
+    assert [clock[k] * 100 for k in ("encoder_clock", "encoder_clock_rate")] == pytest.approx(
+        [0.77631, 0.57488], rel=1e-4
+    )
+    assert clock["training_clock"] * 100 == pytest.approx(0.79404, rel=1e-4)
+    # the clock rate is each run's, not the rig's: on the circles its spread between runs is
+    # 9 times the rates' own standard errors
+    spread = clock_rate_spread(held, runs, "fit-scrub")["circular-250620202104"]
+    assert len(spread["rates"]) == 6
+    assert spread["mean"] * 1e3 == pytest.approx(-0.3701, abs=1e-3)
+    assert spread["sd"] * 1e3 == pytest.approx(0.6462, abs=1e-3)
+    assert spread["sd"] > 8 * spread["se"]
     # the calibration's own error, from the 3 leave-one-set-out fits, goes into the spec
     from robosurvey.robot import load_robot
 
@@ -411,3 +448,91 @@ def test_the_docs_coverage_table_names_the_checks_and_path_types_as_printed():
     assert header[1:] == list(COVERAGE_LABELS.values())
     names = [r.strip("|").split("|")[0].strip().split(" (")[0] for r in rows]
     assert sorted(names) == sorted([*PATH_TYPES, "all"])
+
+
+def _clocked_runs(spec, errors, scrub, clocks):
+    """Simulated runs of three paths, each starting and ending at rest, whose truth is the
+    exact pose of a robot with wheel scrub recorded on a clock off the encoders' by the run's
+    (offset, rate): the recorded truth at t is the true pose at t + d + r (t - t_mid)."""
+    from robosurvey.odometry.methods import integrate_travel
+    from robosurvey.odometry.scrub import scrubbed_travel
+
+    t = spec.interval
+    rest, pause = wait(0.5), wait(t)
+    programs = [
+        [rest, straight(spec, 1.5), pause, spin(spec, math.pi / 2), pause, straight(spec, 1.0)],
+        [rest, arc(spec, 0.6, 4.0), pause, straight(spec, 1.0), pause, arc(spec, 0.3, -3.0)],
+        [rest, straight(spec, 1.2), pause, arc(spec, 1.2, -3.0), pause, spin(spec, -math.pi)],
+    ]
+    programs[0] += [pause, spin(spec, -math.pi), pause, straight(spec, 0.8)]
+    programs[2] += [pause, straight(spec, 1.2)]
+    for program in programs:
+        program.append(rest)
+    r_left, r_right, b = errors.true_geometry(spec)
+    runs = []
+    for k, (program, (d, r)) in enumerate(zip(programs, clocks, strict=True)):
+        sim = simulate(program, spec, errors=errors)
+        travel = sim.rotation * np.array([r_left, r_right])
+        poses = integrate_travel(
+            *scrubbed_travel(travel[:, 0], travel[:, 1], scrub), b, method="exact"
+        )
+        q = sim.times + d + r * (sim.times - sim.times.mean())
+        recorded = np.column_stack([np.interp(q, sim.times, poses[:, j]) for j in range(3)])
+        runs.append(TruthRun(name=str(k), ticks=sim.counts, truth=recorded, times=sim.times))
+    return runs, np.array([2 * r_left, 2 * r_right, b])
+
+
+def test_trajectory_fit_recovers_the_wheels_and_each_runs_clock():
+    # 20-50 ms offsets and rates of 1-2 ms/s, as measured on the OptiOdom runs
+    clocks = [(0.03, -0.002), (-0.02, 0.0015), (0.05, -0.001)]
+    errors = RobotErrors(ed=1.002, eb=1.01, scale=0.997)
+    runs, true = _clocked_runs(SPEC, errors, -0.02, clocks)
+
+    def geometry(fit):
+        return np.array([*fit.corrected.wheel_diameters, fit.corrected.wheel_separation])
+
+    for cost, rel, offset_tol, rate_tol in (
+        ("start", 1e-4, 1e-3, 1e-4),
+        ("aligned", 5e-4, 3e-3, 3e-4),
+    ):
+        blind = fit_trajectories(runs, SPEC, model="scrub", cost=cost)
+        aware = fit_trajectories(runs, SPEC, model="scrub", cost=cost, clock="drift")
+        # the clock, left out, biases the wheel constants by 1-2e-3; fitted, it is recovered
+        assert np.max(np.abs(geometry(blind) / true - 1)) > 1e-3
+        np.testing.assert_allclose(geometry(aware), true, rtol=rel)
+        assert aware.corrected.scrub == pytest.approx(-0.02, abs=5e-4)
+        assert aware.rms < blind.rms / 5
+        found = np.array(aware.clocks)
+        np.testing.assert_allclose(found[:, 0], [c[0] for c in clocks], atol=offset_tol)
+        np.testing.assert_allclose(found[:, 1], [c[1] for c in clocks], atol=rate_tol)
+        assert blind.clocks == ((0.0, 0.0),) * 3
+    # an offset alone takes up part of it
+    offset = fit_trajectories(runs, SPEC, model="scrub", clock="offset")
+    assert np.array(offset.clocks)[:, 1].tolist() == [0.0] * 3
+    assert aware.rms < offset.rms < blind.rms
+    with pytest.raises(ValueError, match="unknown clock model 'rate'"):
+        fit_trajectories(runs, SPEC, clock="rate")
+    with pytest.raises(ValueError, match="unknown fit cost 'end'"):
+        fit_trajectories(runs, SPEC, cost="end")
+
+
+def test_aligned_cost_ignores_a_truth_turned_about_its_start():
+    # the truth's frame turned by a yaw offset of 6 mrad about the start and shifted by 2 mm
+    # (a rigid body set up by hand): fitted from the start, the wheel constants bend the
+    # path to follow it; aligned, the rigid motion costs nothing
+    errors = RobotErrors(ed=1.002, eb=1.01, scale=0.997)
+    runs, true = _clocked_runs(SPEC, errors, 0.0, [(0.0, 0.0)] * 3)
+    a = 0.006
+    turn = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+    turned = []
+    for run in runs:
+        truth = run.truth.copy()
+        truth[:, :2] = (truth[:, :2] - truth[0, :2]) @ turn.T + truth[0, :2] + [0.002, -0.001]
+        turned.append(dataclasses.replace(run, truth=truth))
+    start = fit_trajectories(turned, SPEC, model="constant")
+    aligned = fit_trajectories(turned, SPEC, model="constant", cost="aligned")
+    found = np.array([*aligned.corrected.wheel_diameters, aligned.corrected.wheel_separation])
+    np.testing.assert_allclose(found, true, rtol=2e-4)
+    biased = np.array([*start.corrected.wheel_diameters, start.corrected.wheel_separation])
+    assert np.max(np.abs(biased / true - 1)) > 1e-3
+    assert aligned.rms < 1e-3 < start.rms

@@ -24,6 +24,7 @@ from robosurvey.cli.outputs import FIGURE, JSON, ROBOT_SPEC, add_input, add_outp
 from robosurvey.errors import InputError
 from robosurvey.io.text import counted
 from robosurvey.odometry.simulator import RobotErrors
+from robosurvey.odometry.validation import VALIDATION_METHODS
 from robosurvey.robot import PAPER_ROBOT, RobotSpec, resolve_robot, robot_to_toml
 
 __all__ = ["add_parsers"]
@@ -213,8 +214,23 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "--model",
         choices=("constant", "scrub", "auto"),
         default="auto",
-        help="constant wheelbase, wheel scrub, or 'auto' (default): the model with the lower "
-        "median leave-one-set-out APE (needs runs of 2 or more data sets; else constant)",
+        help="constant wheelbase, wheel scrub, or 'auto' (default): the fit (model, --cost "
+        "and --clock together, each of validate's fit methods) with the lowest median "
+        "leave-one-set-out APE (needs runs of 2 or more data sets; else constant, start, none)",
+    )
+    fit.add_argument(
+        "--cost",
+        choices=("start", "aligned"),
+        default="start",
+        help="with --model constant or scrub: positions from each run's true start (default) "
+        "or aligned to the truth by a rigid motion (the APE's own cost)",
+    )
+    fit.add_argument(
+        "--clock",
+        choices=("none", "offset", "drift"),
+        default="none",
+        help="with --model constant or scrub: each run's truth clock offset (and rate, "
+        "'drift') fitted as nuisance parameters beside the wheel constants (default none)",
     )
     _output_arguments(fit, plot=False)
     fit.set_defaults(handler=run_fit)
@@ -229,8 +245,8 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     _run_sources(val)
     val.add_argument(
         "--methods",
-        default="nominal,umbmark,lsq,fit,fit-scrub",
-        help="comma-separated (default nominal,umbmark,lsq,fit,fit-scrub)",
+        default="all",
+        help="comma-separated, or 'all' (default): " + ", ".join(VALIDATION_METHODS),
     )
     val.add_argument(
         "--delta", type=positive_int, default=20, help="RPE pair distance in frames (default 20)"
@@ -476,25 +492,37 @@ def run_lsq(args: argparse.Namespace) -> int:
 def run_fit(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey calibrate fit``."""
     from robosurvey.odometry.trajectory_fit import fit_trajectories
-    from robosurvey.odometry.validation import calibration_scatter, validate
+    from robosurvey.odometry.validation import FIT_METHODS, calibration_scatter, validate
 
     spec, _, runs = _recorded(args)
-    model, chosen_by = args.model, "given"
+    choice, chosen_by = (args.model, args.cost, args.clock), "given"
     validation = None
-    if model == "auto":
+    if args.model == "auto":
         if len({r.data_set for r in runs}) >= 2:
-            validation = validate(runs, spec, methods=("fit", "fit-scrub"))
-            types = validation.path_types
-            model = "scrub" if validation.best(types) == "fit-scrub" else "constant"
-            chosen_by = "lower median leave-one-set-out APE"
+            validation = validate(runs, spec, methods=("nominal", *FIT_METHODS))
+            best = validation.best(validation.path_types, among=tuple(FIT_METHODS))
+            choice = FIT_METHODS[best]
+            chosen_by = (
+                "lowest median leave-one-set-out APE of the fits that make no path type worse"
+                if not validation.made_worse(best)
+                else "lowest median leave-one-set-out APE (every fit makes a path type worse)"
+            )
         else:
-            model, chosen_by = "constant", "one data set: no held-out choice, constant"
-    fit = fit_trajectories(runs, spec, model=model)
-    name = "fit-scrub" if model == "scrub" else "fit"
+            choice = ("constant", "start", "none")
+            chosen_by = "one data set: no held-out choice, constant"
+    model, cost, clock = choice
+    fit = fit_trajectories(runs, spec, model=model, cost=cost, clock=clock)
     left_out = None
-    if validation is not None:
+    name = next((m for m, c in FIT_METHODS.items() if c == choice), None)
+    if validation is not None and name is not None:
         left_out = {held: by.get(name) for held, by in validation.specs.items()}
-    scatter = calibration_scatter(runs, spec, method=name, pooled=fit.corrected, left_out=left_out)
+
+    def refit(chosen: Any, given: RobotSpec) -> RobotSpec:
+        return fit_trajectories(chosen, given, model=model, cost=cost, clock=clock).corrected
+
+    scatter = calibration_scatter(
+        runs, spec, method=refit, pooled=fit.corrected, left_out=left_out
+    )
     # the new calibration's own error: estimated, or unknown (never the given spec's)
     corrected = replace(fit.corrected, calibration_covariance=None)
     if scatter is not None:
@@ -505,6 +533,7 @@ def run_fit(args: argparse.Namespace) -> int:
     doc: dict[str, Any] = {
         "estimate": fit.to_dict(spec),
         "model_chosen_by": chosen_by,
+        "fit_method": name,
         "data_sets": sorted({r.data_set for r in runs}),
         "calibration_scatter": None if scatter is None else scatter.to_dict(),
     }
@@ -514,7 +543,8 @@ def run_fit(args: argparse.Namespace) -> int:
         }
     est = doc["estimate"]
     summary = (
-        f"trajectory fit ({model}; {chosen_by}) on {counted(len(runs), 'run')} of "
+        f"trajectory fit ({model}, cost {cost}, clock {clock}; {chosen_by}) on "
+        f"{counted(len(runs), 'run')} of "
         f"{counted(len(doc['data_sets']), 'data set')}: wheel diameters "
         f"{est['wheel_diameters_m'][0]:.6f} m (left), {est['wheel_diameters_m'][1]:.6f} m "
         "(right), wheelbase "
@@ -536,14 +566,16 @@ def run_fit(args: argparse.Namespace) -> int:
 def run_validate(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey calibrate validate``."""
     from robosurvey.odometry.validation import (
-        VALIDATION_METHODS,
         clock_corrected_ape,
+        clock_rate_spread,
         coverage_summary,
         held_out_coverage,
         validate,
     )
 
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    if methods == ["all"]:
+        methods = list(VALIDATION_METHODS)
     for name in methods:
         if name not in VALIDATION_METHODS:
             raise InputError(
@@ -556,10 +588,11 @@ def run_validate(args: argparse.Namespace) -> int:
     result = validate(runs, spec, methods=methods, delta=args.delta)
     doc = result.to_dict()
     width = max(len(p) for p in result.path_types) + 2
+    name = max(len(m) for m in result.methods) + 2
     lines = [
         "median held-out APE / RPE / final-position error [cm], leave-one-set-out over "
         f"{len({r.data_set for r in runs})} data sets",
-        f"{'method':<11}" + "".join(f"{p:>{max(width, 22)}}" for p in result.path_types),
+        f"{'method':<{name}}" + "".join(f"{p:>{max(width, 22)}}" for p in result.path_types),
     ]
     for method in result.methods:
         cells = [
@@ -567,19 +600,25 @@ def run_validate(args: argparse.Namespace) -> int:
             f" / {result.median(method, p, 'final') * 100:.2f}"
             for p in result.path_types
         ]
-        lines.append(f"{method:<11}" + "".join(f"{c:>{max(width, 22)}}" for c in cells))
+        lines.append(f"{method:<{name}}" + "".join(f"{c:>{max(width, 22)}}" for c in cells))
     for method, worse in doc["made_worse"].items():
         lines.append(
             f"{method}: "
             + (f"worse than nominal on {', '.join(worse)}" if worse else "no path type made worse")
             + " (rule: median held-out APE above the nominal spec's)"
         )
+    best = result.best(result.path_types)
+    lines.append(f"best over every path type (lowest median held-out APE): {best}")
+    clock = {m: clock_corrected_ape(result, runs, m) for m in result.methods}
+    rates = clock_rate_spread(result, runs, best)
+    doc["ape_on_encoder_clock"] = clock
+    doc["clock_rates"] = {"method": best, "sets": rates}
+    lines += _clock_lines(clock, rates, best)
 
     if args.coverage:
-        best = result.best(result.path_types)
         rows = held_out_coverage(runs, spec, method=best, validation=result)
         doc["ellipse_coverage"] = {"method": best, **coverage_summary(rows)}
-        doc["ellipse_coverage"]["ape_on_encoder_clock"] = clock_corrected_ape(result, runs, best)
+        doc["ellipse_coverage"]["ape_on_encoder_clock"] = clock[best]
         lines += _coverage_lines(doc["ellipse_coverage"])
 
     def figure() -> Any:
@@ -588,6 +627,35 @@ def run_validate(args: argparse.Namespace) -> int:
         return validation_figure(result)
 
     return emit(args, doc, "\n".join(lines), figure)
+
+
+def _clock_lines(
+    clock: dict[str, dict[str, dict[str, float]]], rates: dict[str, dict[str, Any]], best: str
+) -> list[str]:
+    lines = [
+        "median held-out APE [cm] against the truth as recorded -> moved onto the encoders' "
+        "clock by each run's own offset -> its own offset and rate -> the training runs' mean "
+        "offset and rate"
+    ]
+    for method, by_type in clock.items():
+        lines.append(
+            f"  {method}: "
+            + ", ".join(
+                f"{p} {c['recorded'] * 100:.2f} -> {c['encoder_clock'] * 100:.2f} -> "
+                f"{c['encoder_clock_rate'] * 100:.2f} -> {c['training_clock'] * 100:.2f}"
+                for p, c in by_type.items()
+            )
+        )
+    lines.append(
+        f"clock rate per data set [ms/s] ({best}; mean, sd between runs, their own standard "
+        "error): "
+        + "; ".join(
+            f"{n} {r['mean'] * 1e3:.2f}, sd {r['sd'] * 1e3:.2f}, se {r['se'] * 1e3:.2f} "
+            f"({len(r['rates'])} of {r['runs']})"
+            for n, r in rates.items()
+        )
+    )
+    return lines
 
 
 def _coverage_lines(coverage: dict[str, Any]) -> list[str]:

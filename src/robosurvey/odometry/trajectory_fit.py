@@ -18,8 +18,35 @@ Models (:data:`MODELS`):
     The same plus the wheel-scrub constant of :mod:`robosurvey.odometry.scrub`: an effective
     wheelbase ``b (1 + scrub u)`` that depends on how tightly the robot turns.
 
-Which model generalises is decided by held-out error, not by in-sample fit (the scrub model
-always fits its training runs at least as well): :func:`robosurvey.odometry.validation.validate`.
+Costs (:data:`COSTS`):
+
+``start``
+    Each run's odometry from its true start against the true positions, as OptiOdom does.
+``aligned``
+    The positions after the rigid motion that best fits them to the truth: the cost of the
+    APE the calibration is judged by (``evo_ape --align``; Grupp 2017), so a start heading
+    that the truth's jitter or yaw offset turns, or a start position off by the marker, costs
+    nothing. The alignment is Umeyama's to first order (a translation and a small rotation
+    about the positions' mean, solved by linear least squares with the other nuisance
+    parameters): exact enough where the odometry starts at the true start (rotations below a
+    degree), and smooth where the exact one is not (a turn on the spot, whose positions barely
+    spread, has a best rotation that jumps with the parameters).
+
+Clocks (:data:`CLOCKS`): the motion capture's truth and the encoders run on different clocks
+(:func:`robosurvey.odometry.truth_error.clock_drift`: an offset and a rate per run), which a
+fit against the recorded truth absorbs into the wheel constants. With ``offset`` or ``drift``
+each run's offset (and rate) are nuisance parameters of the fit, solved per run by linear
+least squares on the odometry's velocity ``v`` and ``(t - t_mid) v`` for every trial of the
+wheel constants (variable projection: Golub and Pereyra 1973), the way Kalibr estimates a
+camera-IMU time offset jointly with the calibration (Furgale, Rehder and Siegwart 2013).
+They are fitted to the whole error, not its high-passed steps as ``clock_drift`` does, so on
+a circle, where a clock rate and a heading-gain error both move the odometry along the path
+in proportion to time, they also take up what no geometry explains; the spec carries only
+the wheel constants.
+
+Which model, cost and clock generalise is decided by held-out error, not by in-sample fit
+(the scrub model and the nuisance parameters always fit their training runs at least as
+well): :func:`robosurvey.odometry.validation.validate`.
 """
 
 from __future__ import annotations
@@ -36,12 +63,89 @@ from robosurvey.errors import InputError, UnknownNameError
 from robosurvey.odometry.runs import TruthRun
 from robosurvey.robot import RobotSpec
 
-__all__ = ["MODELS", "FitModel", "TrajectoryFit", "fit_trajectories", "spec_with"]
+__all__ = [
+    "CLOCKS",
+    "COSTS",
+    "MODELS",
+    "FitClock",
+    "FitCost",
+    "FitModel",
+    "TrajectoryFit",
+    "fit_trajectories",
+    "run_clock",
+    "run_residual",
+    "spec_with",
+]
 
 FitModel = Literal["constant", "scrub"]
 MODELS: Final[tuple[str, ...]] = get_args(FitModel)
+FitCost = Literal["start", "aligned"]
+COSTS: Final[tuple[str, ...]] = get_args(FitCost)
+FitClock = Literal["none", "offset", "drift"]
+CLOCKS: Final[tuple[str, ...]] = get_args(FitClock)
 
 Array = NDArray[np.float64]
+
+
+def _clock_design(run: TruthRun, odometry: Array, idx: NDArray[np.int64], clock: str) -> Array:
+    """``(len(idx), 2, k)``: the columns by which the truth's clock moves the odometry's
+    positions at ``idx``: the velocity ``v`` (an offset ``d``) and, for ``drift``, ``(t -
+    t_mid) v`` (a rate ``r``); the truth at t is the true pose at ``t + d + r (t - t_mid)``,
+    to first order ``v (d + r (t - t_mid))`` off it (:func:`~robosurvey.odometry.truth_error.
+    clock_drift`)."""
+    if clock == "none":
+        return np.zeros((len(idx), 2, 0))
+    velocity = np.gradient(odometry[:, :2], run.times, axis=0)[idx]
+    columns = [velocity]
+    if clock == "drift":
+        columns.append(velocity * (run.times[idx] - run.times.mean())[:, None])
+    return np.stack(columns, axis=-1)
+
+
+def run_clock(
+    run: TruthRun, odometry: Array, idx: NDArray[np.int64], cost: str, clock: str
+) -> tuple[Array, Array]:
+    """The run's nuisance parameters fitted to its truth at ``idx``, and the odometry's
+    positions there moved by them ``(len(idx), 2)``.
+
+    Least squares of ``truth - odometry`` on the clock's columns (:func:`_clock_design`) and,
+    for the ``aligned`` cost, on a translation and a small rotation about the positions' mean:
+    Umeyama's alignment, which the APE applies, to first order (the exact one turns a turn on
+    the spot, whose positions barely spread, by an angle that jumps with the parameters, which
+    a finite-difference Jacobian cannot follow). The first value is the clock's offset [s] and
+    rate [s/s] (0 where ``clock`` leaves them out)."""
+    design = _clock_design(run, odometry, idx, clock)
+    moved = odometry[idx, :2]
+    if cost == "aligned":
+        centred = moved - moved.mean(axis=0)
+        rigid = np.stack(
+            [
+                np.broadcast_to([1.0, 0.0], moved.shape),
+                np.broadcast_to([0.0, 1.0], moved.shape),
+                np.column_stack([-centred[:, 1], centred[:, 0]]),
+            ],
+            axis=-1,
+        )
+        design = np.concatenate([design, rigid], axis=-1)
+    found = np.zeros(2)
+    if design.shape[-1] == 0:
+        return found, moved
+    flat = design.reshape(-1, design.shape[-1])
+    coefficients = np.linalg.lstsq(flat, (run.truth[idx, :2] - moved).ravel(), rcond=None)[0]
+    clocks = CLOCKS.index(clock)  # none 0, offset 1, drift 2
+    found[:clocks] = coefficients[:clocks]
+    shifted: Array = moved + design @ coefficients
+    return found, shifted
+
+
+def run_residual(
+    run: TruthRun, odometry: Array, idx: NDArray[np.int64], cost: str, clock: str
+) -> Array:
+    """``(len(idx), 2)``: the odometry's positions at ``idx`` minus the truth's, after the
+    run's nuisance parameters (:func:`run_clock`: its clock, and for the ``aligned`` cost
+    the rigid motion that best fits them to the truth)."""
+    residual: Array = run_clock(run, odometry, idx, cost, clock)[1] - run.truth[idx, :2]
+    return residual
 
 
 def spec_with(spec: RobotSpec, params: Array) -> RobotSpec:
@@ -62,12 +166,16 @@ class TrajectoryFit:
     """Parameters fitted to whole trajectories.
 
     ``corrected`` is the calibrated spec; ``rms`` the root of the run-weighted mean squared
-    position error [m] before (``rms_before``, the given spec) and after; ``iterations`` the
-    Levenberg-Marquardt steps taken.
+    position error [m] (of the ``cost``, after the nuisance parameters) before (``rms_before``,
+    the given spec) and after; ``iterations`` the Levenberg-Marquardt steps taken; ``clocks``
+    each run's fitted clock offset [s] and rate [s/s] (zeros where ``clock`` leaves them out).
     """
 
     model: str
     corrected: RobotSpec
+    cost: str = "start"
+    clock: str = "none"
+    clocks: tuple[tuple[float, ...], ...] = ()
     rms_before: float
     rms: float
     iterations: int
@@ -78,6 +186,8 @@ class TrajectoryFit:
         c = self.corrected
         return {
             "model": self.model,
+            "cost": self.cost,
+            "clock": self.clock,
             "wheel_diameters_m": list(c.wheel_diameters),
             "wheelbase_m": c.wheel_separation,
             "scrub": c.scrub,
@@ -88,6 +198,9 @@ class TrajectoryFit:
             "rms_m": self.rms,
             "iterations": self.iterations,
             "runs": self.runs,
+            "clocks": [{"offset_s": c[0], "rate": c[1]} for c in self.clocks]
+            if self.clock != "none"
+            else None,
         }
 
 
@@ -96,6 +209,8 @@ def fit_trajectories(
     spec: RobotSpec,
     *,
     model: str = "constant",
+    cost: str = "start",
+    clock: str = "none",
     step: int = 5,
     method: str = "midpoint",
     max_iterations: int = 30,
@@ -110,6 +225,10 @@ def fit_trajectories(
         The robot; its calibration is the starting point.
     model
         One of :data:`MODELS`.
+    cost
+        One of :data:`COSTS`: positions from the true start, or aligned (module docstring).
+    clock
+        One of :data:`CLOCKS`: each run's clock offset (and rate) as nuisance parameters.
     step
         Use every ``step``-th true pose (the poses of a 20 Hz run are strongly correlated).
     method
@@ -127,6 +246,10 @@ def fit_trajectories(
         raise InputError("a trajectory fit needs at least one run")
     if isinstance(step, bool) or not isinstance(step, int) or step < 1:
         raise InputError(f"step must be a positive integer, got {step!r}")
+    if cost not in COSTS:
+        raise UnknownNameError(f"unknown fit cost {cost!r}; choose from {', '.join(COSTS)}")
+    if clock not in CLOCKS:
+        raise UnknownNameError(f"unknown clock model {clock!r}; choose from {', '.join(CLOCKS)}")
     samples = [np.arange(0, len(run.truth), step) for run in runs]
     weights = [1.0 / math.sqrt(len(s)) for s in samples]
 
@@ -134,7 +257,7 @@ def fit_trajectories(
         trial = spec_with(spec, params)
         return np.concatenate(
             [
-                (w * (run.odometry(trial, method)[idx, :2] - run.truth[idx, :2])).ravel()
+                (w * run_residual(run, run.odometry(trial, method), idx, cost, clock)).ravel()
                 for run, idx, w in zip(runs, samples, weights, strict=True)
             ]
         )
@@ -144,8 +267,8 @@ def fit_trajectories(
         params = np.append(params, spec.scrub)
     scale = np.abs(params) * 1e-6 + np.array([0, 0, 0, 1e-6][: len(params)])
     r = residuals(params)
-    cost = float(r @ r)
-    before = cost
+    objective = float(r @ r)
+    before = objective
     damping, iterations = 1e-3, 0
     for iterations in range(1, max_iterations + 1):  # noqa: B007 - the count is reported
         jacobian = np.column_stack(
@@ -162,21 +285,29 @@ def fit_trajectories(
             trial = params + delta
             if np.all(trial[:3] > 0) and (len(trial) < 4 or trial[3] > -1):
                 r_trial = residuals(trial)
-                cost_trial = float(r_trial @ r_trial)
-                if cost_trial < cost:
+                objective_trial = float(r_trial @ r_trial)
+                if objective_trial < objective:
                     params, r, improved = trial, r_trial, True
-                    done = cost - cost_trial < 1e-12 * cost
-                    cost, damping = cost_trial, max(damping / 10, 1e-9)
+                    done = objective - objective_trial < 1e-12 * objective
+                    objective, damping = objective_trial, max(damping / 10, 1e-9)
                     break
             damping *= 10
         if not improved or done:
             break
     total = len(runs)
+    corrected = spec_with(spec, params)
+    clocks = tuple(
+        tuple(run_clock(run, run.odometry(corrected, method), idx, cost, clock)[0].tolist())
+        for run, idx in zip(runs, samples, strict=True)
+    )
     return TrajectoryFit(
         model=model,
-        corrected=replace(spec_with(spec, params), name=f"{spec.name} (trajectory fit, {model})"),
+        corrected=replace(corrected, name=f"{spec.name} (trajectory fit, {model})"),
+        cost=cost,
+        clock=clock,
+        clocks=clocks,
         rms_before=math.sqrt(before / total),
-        rms=math.sqrt(cost / total),
+        rms=math.sqrt(objective / total),
         iterations=iterations,
         runs=total,
     )

@@ -13,11 +13,17 @@ Methods (:data:`VALIDATION_METHODS`):
 ``lsq``         least squares (Antonelli et al. 2005) on the training runs cut at their
                 motion breaks;
 ``fit``         the whole-trajectory fit, constant wheelbase (OptiOdom's idea);
-``fit-scrub``   the whole-trajectory fit with wheel scrub.
+``fit-scrub``   the whole-trajectory fit with wheel scrub;
+``fit-scrub-clock``      the same with each training run's clock offset and rate as
+                         nuisance parameters, fitted jointly;
+``fit-scrub-ape``        wheel scrub fitted to the aligned positions (the APE's own cost);
+``fit-scrub-ape-clock``  both: aligned positions and each run's clock
+                         (:data:`FIT_METHODS`; :mod:`~robosurvey.odometry.trajectory_fit`).
 
-The verdicts are computed by stated rules (:class:`Validation`): the best method is the one
-with the lowest median held-out APE over the path types asked for; a calibration makes a path
-type worse when its median held-out APE there exceeds the nominal spec's.
+The verdicts are computed by stated rules (:class:`Validation`): a calibration makes a path
+type worse when its median held-out APE there exceeds the nominal spec's; the best method is
+the one with the lowest median held-out APE over the path types asked for, among those that
+make no path type worse (or among all, asked so).
 
 :func:`held_out_coverage` checks the odometry's uncertainty the same way: the wheel noise is
 estimated from the training sets' repeated runs (:func:`~robosurvey.odometry.uncertainty.
@@ -68,6 +74,7 @@ from robosurvey.robot import RobotSpec
 __all__ = [
     "COVERAGE_LABELS",
     "COVERAGE_MODELS",
+    "FIT_METHODS",
     "VALIDATION_METHODS",
     "CalibrationScatter",
     "CoverageRow",
@@ -76,8 +83,10 @@ __all__ = [
     "calibration_parameters",
     "calibration_scatter",
     "clock_corrected_ape",
+    "clock_rate_spread",
     "coverage_summary",
     "held_out_coverage",
+    "measured_clock",
     "train",
     "validate",
 ]
@@ -103,12 +112,29 @@ Array = NDArray[np.float64]
 
 Trainer = Callable[[Sequence[TruthRun], RobotSpec], RobotSpec | None]
 
+FIT_METHODS: Final[dict[str, tuple[str, str, str]]] = {
+    "fit": ("constant", "start", "none"),
+    "fit-scrub": ("scrub", "start", "none"),
+    "fit-scrub-clock": ("scrub", "start", "drift"),
+    "fit-scrub-ape": ("scrub", "aligned", "none"),
+    "fit-scrub-ape-clock": ("scrub", "aligned", "drift"),
+}
+"""The whole-trajectory fits by name: (model, cost, clock) of
+:func:`~robosurvey.odometry.trajectory_fit.fit_trajectories`."""
+
+
+def _fit(model: str, cost: str, clock: str) -> Trainer:
+    def trainer(runs: Sequence[TruthRun], spec: RobotSpec) -> RobotSpec:
+        return fit_trajectories(runs, spec, model=model, cost=cost, clock=clock).corrected
+
+    return trainer
+
+
 VALIDATION_METHODS: Final[dict[str, Trainer]] = {
     "nominal": lambda runs, spec: spec,
     "umbmark": _umbmark,
     "lsq": _lsq,
-    "fit": lambda runs, spec: fit_trajectories(runs, spec, model="constant").corrected,
-    "fit-scrub": lambda runs, spec: fit_trajectories(runs, spec, model="scrub").corrected,
+    **{name: _fit(*choice) for name, choice in FIT_METHODS.items()},
 }
 """Calibration methods by name: each trains a spec on runs (None when it cannot)."""
 
@@ -156,8 +182,18 @@ class Validation:
         ]
         return float(np.median(values)) if values else float("nan")
 
-    def best(self, path_types: Sequence[str]) -> str:
-        """The method with the lowest median held-out APE over the runs of ``path_types``."""
+    def best(
+        self,
+        path_types: Sequence[str],
+        *,
+        admissible: bool = True,
+        among: Sequence[str] | None = None,
+    ) -> str:
+        """The method (of ``among``, default all) with the lowest median held-out APE over the
+        runs of ``path_types``; with ``admissible`` (the default) among the methods that make
+        no path type worse (:meth:`made_worse`; the nominal spec always qualifies), since a
+        calibration chosen for some paths must not cost the others. When none of ``among``
+        qualifies, the best of them all."""
 
         def score(method: str) -> float:
             values = [
@@ -165,10 +201,13 @@ class Validation:
             ]
             return float(np.median(values)) if values else float("inf")
 
-        return min(self.methods, key=score)
+        pool = [m for m in self.methods if among is None or m in among]
+        candidates = [m for m in pool if not admissible or m == "nominal" or not self.made_worse(m)]
+        return min(candidates or pool, key=score)
 
     def made_worse(self, method: str) -> list[str]:
-        """Path types whose median held-out APE under ``method`` exceeds the nominal spec's."""
+        """Path types whose median held-out APE under ``method`` exceeds the nominal spec's
+        (none when the nominal spec was not validated)."""
         return [p for p in self.path_types if self.median(method, p) > self.median("nominal", p)]
 
     def pooled_median(self, method: str, path_types: Sequence[str]) -> float:
@@ -300,16 +339,17 @@ def calibration_scatter(
     runs: Sequence[TruthRun],
     spec: RobotSpec,
     *,
-    method: str = "fit-scrub",
+    method: str | Trainer = "fit-scrub",
     pooled: RobotSpec | None = None,
     left_out: dict[str, RobotSpec | None] | None = None,
 ) -> CalibrationScatter | None:
     """The covariance of a calibration's parameter errors on a new data set, from the scatter
     of the leave-one-set-out calibrations over the sets of ``runs`` (the weighted jackknife).
 
-    ``method`` calibrates on all the sets (``pooled``, when already computed) and on all but
-    each set j in turn (``left_out[j]``, when already computed). The pooled calibration
-    weights each run alike, so to first order it is the runs-weighted mean of the sets' own
+    ``method`` (a name of :data:`VALIDATION_METHODS`, or a trainer) calibrates on all the sets
+    (``pooled``, when already computed) and on all but each set j in turn (``left_out[j]``,
+    when already computed). The pooled calibration weights each run alike, so to first order
+    it is the runs-weighted mean of the sets' own
     parameters, ``theta = sum w_j theta_j`` (``w_j`` set j's share of the runs), and the
     calibration without set j is ``(theta - w_j theta_j) / (1 - w_j)``; hence set j's
     deviation ``theta_j - theta = (1 - w_j) / w_j (theta - theta_(-j))``: Tukey's jackknife
@@ -340,7 +380,7 @@ def calibration_scatter(
 
     def calibrate(chosen: Sequence[TruthRun]) -> RobotSpec | None:
         try:
-            return train(method, chosen, spec)
+            return train(method, chosen, spec) if isinstance(method, str) else method(chosen, spec)
         except InputError:  # the runs do not determine the parameters
             return None
 
@@ -363,7 +403,7 @@ def calibration_scatter(
     square = float(np.sum(weights**2))
     between = spread / (1 - square)
     return CalibrationScatter(
-        method=method,
+        method=method if isinstance(method, str) else "given",
         sets=tuple(sets),
         weights=tuple(weights.tolist()),
         deviations=deviations,
@@ -537,23 +577,50 @@ def coverage_summary(rows: Sequence[CoverageRow]) -> dict[str, Any]:
     }
 
 
-def clock_corrected_ape(
-    validation: Validation, runs: Sequence[TruthRun], method: str
-) -> dict[str, dict[str, float]]:
-    """Median held-out APE [m] per path type under ``method``: against the truth as recorded
-    (``recorded``); against the truth moved onto the encoders' clock by each run's own clock
-    offset (``encoder_clock``; :func:`~robosurvey.odometry.truth_error.clock_offset`, measured
-    with the spec trained without the run's set; a run whose offset it cannot determine keeps
-    its truth); and by its offset and clock rate (``encoder_clock_rate``;
-    :func:`~robosurvey.odometry.truth_error.clock_drift`, the rate used when the lag it
-    implies at the run's ends is known to :data:`CLOCK_SE_LIMIT`, ``se_r T / 2 <= limit``,
-    else the offset alone); ``rate`` is the median rate used [s/s] (0 when none). How much of
-    the held-out error is the truth's clock, not the odometry."""
-    found: dict[str, list[tuple[float, float, float, float]]] = {}
+def measured_clock(run: TruthRun, spec: RobotSpec) -> tuple[float, float, float] | None:
+    """The run's clock by :func:`~robosurvey.odometry.truth_error.clock_drift` with ``spec``:
+    ``(offset at mid-time [s], rate [s/s], rate's standard error)`` when the lag it implies
+    at the run's ends is known to :data:`CLOCK_SE_LIMIT` (``se_d`` and ``se_r T / 2`` at most
+    the limit), else None."""
+    d, rate, se_d, se_rate = clock_drift(run, spec)
+    half = 0.5 * float(run.times[-1] - run.times[0])
+    if se_d <= CLOCK_SE_LIMIT and se_rate * half <= CLOCK_SE_LIMIT:
+        return d, rate, se_rate
+    return None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _ClockRow:
+    data_set: str
+    path_type: str
+    recorded: float
+    offset: float
+    drift: float
+    training: float
+    rate: float  # NaN when the run's rate is not determined
+    rate_se: float
+
+
+def _clock_rows(validation: Validation, runs: Sequence[TruthRun], method: str) -> list[_ClockRow]:
+    """Each held-out run's APE under ``method`` against its truth as recorded, moved by its own
+    offset, by its own offset and rate, and by the training runs' mean offset and rate."""
+    rows: list[_ClockRow] = []
+    learned: dict[str, tuple[float, float]] = {}
     for run in runs:
         trained = validation.specs.get(run.data_set, {}).get(method)
         if trained is None:
             continue
+        if run.data_set not in learned:
+            clocks = [
+                c
+                for c in (measured_clock(r, trained) for r in runs if r.data_set != run.data_set)
+                if c is not None
+            ]
+            learned[run.data_set] = (
+                (float(np.mean([c[0] for c in clocks])), float(np.mean([c[1] for c in clocks])))
+                if clocks
+                else (0.0, 0.0)
+            )
         odometry = run.odometry(trained)
         recorded = trajectory_errors(odometry, run.truth).ape
         d, se = clock_offset(run, trained)
@@ -562,23 +629,80 @@ def clock_corrected_ape(
             if se > CLOCK_SE_LIMIT
             else trajectory_errors(odometry, retimed(run, d).truth).ape
         )
-        d2, rate, se_d2, se_rate = clock_drift(run, trained)
-        half = 0.5 * float(run.times[-1] - run.times[0])
-        if se_d2 <= CLOCK_SE_LIMIT and se_rate * half <= CLOCK_SE_LIMIT:
-            drifted = trajectory_errors(odometry, retimed(run, d2, rate).truth).ape
-        else:
-            rate, drifted = math.nan, moved
-        found.setdefault(run.path_type or "unknown", []).append((recorded, moved, drifted, rate))
+        own = measured_clock(run, trained)
+        drifted = (
+            moved
+            if own is None
+            else trajectory_errors(odometry, retimed(run, own[0], own[1]).truth).ape
+        )
+        training = trajectory_errors(odometry, retimed(run, *learned[run.data_set]).truth).ape
+        rows.append(
+            _ClockRow(
+                data_set=run.data_set,
+                path_type=run.path_type or "unknown",
+                recorded=recorded,
+                offset=moved,
+                drift=drifted,
+                training=training,
+                rate=math.nan if own is None else own[1],
+                rate_se=math.nan if own is None else own[2],
+            )
+        )
+    return rows
+
+
+def clock_corrected_ape(
+    validation: Validation, runs: Sequence[TruthRun], method: str
+) -> dict[str, dict[str, float]]:
+    """Median held-out APE [m] per path type under ``method``: against the truth as recorded
+    (``recorded``); against the truth moved onto the encoders' clock by each run's own clock
+    offset (``encoder_clock``; :func:`~robosurvey.odometry.truth_error.clock_offset`, measured
+    with the spec trained without the run's set; a run whose offset it cannot determine keeps
+    its truth); by its offset and clock rate (``encoder_clock_rate``; :func:`measured_clock`,
+    else the offset alone); and by the mean offset and rate of the training runs
+    (``training_clock``: a time base learned without the held-out set, as a calibration
+    would carry it; the training runs' clocks measured with the same spec). ``rate`` is the
+    median of the held-out runs' own rates used [s/s] (0 when none). How much of the held-out
+    error is the truth's clock, not the odometry."""
+    found: dict[str, list[_ClockRow]] = {}
+    for row in _clock_rows(validation, runs, method):
+        found.setdefault(row.path_type, []).append(row)
     out: dict[str, dict[str, float]] = {}
-    for p, v in found.items():
-        a = np.array(v)
-        rates = a[:, 3][np.isfinite(a[:, 3])]
+    for p, rows in found.items():
+        rates = [r.rate for r in rows if math.isfinite(r.rate)]
         out[p] = {
-            "runs": len(v),
-            "recorded": float(np.median(a[:, 0])),
-            "encoder_clock": float(np.median(a[:, 1])),
-            "encoder_clock_rate": float(np.median(a[:, 2])),
-            "rate": float(np.median(rates)) if len(rates) else 0.0,
+            "runs": len(rows),
+            "recorded": float(np.median([r.recorded for r in rows])),
+            "encoder_clock": float(np.median([r.offset for r in rows])),
+            "encoder_clock_rate": float(np.median([r.drift for r in rows])),
+            "training_clock": float(np.median([r.training for r in rows])),
+            "rate": float(np.median(rates)) if rates else 0.0,
             "rate_runs": len(rates),
+        }
+    return out
+
+
+def clock_rate_spread(
+    validation: Validation, runs: Sequence[TruthRun], method: str
+) -> dict[str, dict[str, Any]]:
+    """Per data set, the clock rates of its runs (:func:`measured_clock`, with the spec
+    ``method`` trained without the set) [s/s]: ``rates``, their ``mean`` and standard deviation
+    ``sd`` (NaN with fewer than 2), and ``se`` the root mean square of their own standard
+    errors. A rate that belongs to the recording rig has ``sd`` near ``se`` in every set and
+    one mean across the sets; ``sd`` many times ``se`` means each run has its own."""
+    found: dict[str, list[_ClockRow]] = {}
+    for row in _clock_rows(validation, runs, method):
+        found.setdefault(row.data_set, []).append(row)
+    out: dict[str, dict[str, Any]] = {}
+    for name, rows in sorted(found.items()):
+        used = [r for r in rows if math.isfinite(r.rate)]
+        rates = [r.rate for r in used]
+        out[name] = {
+            "path_type": rows[0].path_type,
+            "runs": len(rows),
+            "rates": rates,
+            "mean": float(np.mean(rates)) if rates else math.nan,
+            "sd": float(np.std(rates, ddof=1)) if len(rates) >= 2 else math.nan,
+            "se": float(np.sqrt(np.mean([r.rate_se**2 for r in used]))) if used else math.nan,
         }
     return out
