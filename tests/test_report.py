@@ -304,6 +304,11 @@ def test_report_held_out_section_equals_calibrate_validate(capsys, report_dir, r
     assert mine["made_worse"]["fit-scrub"] == doc["made_worse"]["fit-scrub"]
     assert mine["real_coverage"]["all"] == doc["ellipse_coverage"]["all"]
     assert mine["ape_on_encoder_clock"] == doc["ellipse_coverage"]["ape_on_encoder_clock"]
+    assert mine["ape_on_encoder_clock_by_method"] == doc["ape_on_encoder_clock"]
+    assert mine["clock_rates"]["sets"] == doc["clock_rates"]["sets"]
+    assert mine["clock_rates"]["rig"] == doc["clock_rates"]["rate_is_the_rigs"]
+    # the best method, by the rule, makes no path type worse
+    assert mine["made_worse"][mine["best"]] == []
     assert mine["target"]["free"]["met"] == (mine["target"]["free"]["median_ape_m"] <= 0.005)
     html = (report_dir / "index.html").read_text()
     assert 'id="held_out_validation"' in html and 'id="held_out_ellipses"' in html

@@ -159,6 +159,28 @@ def test_leave_one_set_out_on_real_sets():
     ]
     made_up = Validation(rows=tuple(rows), methods=("nominal", "worse"), path_types=("free",))
     assert made_up.made_worse("worse") == ["free"] and made_up.best(["free"]) == "nominal"
+    assert made_up.worse_by("worse") == {"free": pytest.approx(1.0)}  # 0.02 against 0.01
+    assert made_up.best(["free"], admissible=False) == "nominal"
+    better = dataclasses.replace(rows[1], errors=TrajectoryErrors(ape=0.005, rpe=0.0, final=0.0))
+    chosen = Validation(rows=(rows[0], better), methods=("nominal", "worse"), path_types=("free",))
+    assert chosen.best(["free"]) == "worse" and chosen.worse_by("worse") == {}
+    # the lowest on free paths makes Ivanjko's worse: the rule takes the next
+    table = {"nominal": (0.01, 0.001), "a": (0.005, 0.0011), "b": (0.008, 0.0009)}
+    rows = [
+        ValidationRow(
+            data_set=p,
+            run="r",
+            path_type=p,
+            method=m,
+            errors=TrajectoryErrors(ape=e, rpe=e, final=e),
+        )
+        for m, pair in table.items()
+        for p, e in zip(("free", "ivanjko"), pair, strict=True)
+    ]
+    ruled = Validation(rows=tuple(rows), methods=tuple(table), path_types=("free", "ivanjko"))
+    assert ruled.made_worse("a") == ["ivanjko"] and ruled.made_worse("b") == []
+    assert ruled.best(["free"]) == "b" and ruled.best(["free"], admissible=False) == "a"
+    assert ruled.best(["free"], among=("a",)) == "a"  # none of them qualifies: the best of them
     doc = json.loads(json.dumps(result.to_dict()))
     assert doc["median_m"]["fit"]["circular"]["runs"] == 6
 
@@ -536,3 +558,32 @@ def test_aligned_cost_ignores_a_truth_turned_about_its_start():
     biased = np.array([*start.corrected.wheel_diameters, start.corrected.wheel_separation])
     assert np.max(np.abs(biased / true - 1)) > 1e-3
     assert aligned.rms < 1e-3 < start.rms
+
+
+def test_rate_is_the_rigs_by_its_rule():
+    from robosurvey.odometry.validation import rate_is_the_rigs
+
+    def spread(rates, se):
+        return {
+            "path_type": "square",
+            "runs": len(rates),
+            "rates": rates,
+            "mean": float(np.mean(rates)),
+            "sd": float(np.std(rates, ddof=1)) if len(rates) > 1 else math.nan,
+            "se": se,
+        }
+
+    rig = {
+        "a": spread([-1.0e-3, -1.05e-3, -0.95e-3], 5e-5),
+        "b": spread([-1.02e-3, -0.98e-3], 5e-5),
+    }
+    assert rate_is_the_rigs(rig)
+    # one set scatters 10 times its rates' own error (the shipped circles: sd 0.65, se 0.07)
+    runs = {**rig, "c": spread([-1.5e-3, -0.5e-3, -1.0e-3], 5e-5)}
+    assert not rate_is_the_rigs(runs)
+    # each set consistent, but their means apart by 20 standard errors
+    apart = {**rig, "d": spread([-2.0e-3, -2.05e-3], 5e-5)}
+    assert not rate_is_the_rigs(apart)
+    # a set of one rate says nothing; no set of two: no evidence for the rig
+    assert rate_is_the_rigs({**rig, "e": spread([-3e-3], 5e-5)})
+    assert not rate_is_the_rigs({"e": spread([-3e-3], 5e-5)})

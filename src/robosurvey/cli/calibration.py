@@ -24,7 +24,7 @@ from robosurvey.cli.outputs import FIGURE, JSON, ROBOT_SPEC, add_input, add_outp
 from robosurvey.errors import InputError
 from robosurvey.io.text import counted
 from robosurvey.odometry.simulator import RobotErrors
-from robosurvey.odometry.validation import VALIDATION_METHODS
+from robosurvey.odometry.validation import RIG_RATE_RULE, VALIDATION_METHODS
 from robosurvey.robot import PAPER_ROBOT, RobotSpec, resolve_robot, robot_to_toml
 
 __all__ = ["add_parsers"]
@@ -570,6 +570,7 @@ def run_validate(args: argparse.Namespace) -> int:
         clock_rate_spread,
         coverage_summary,
         held_out_coverage,
+        rate_is_the_rigs,
         validate,
     )
 
@@ -601,10 +602,16 @@ def run_validate(args: argparse.Namespace) -> int:
             for p in result.path_types
         ]
         lines.append(f"{method:<{name}}" + "".join(f"{c:>{max(width, 22)}}" for c in cells))
-    for method, worse in doc["made_worse"].items():
+    for method in doc["made_worse"]:
+        worse = result.worse_by(method)
         lines.append(
             f"{method}: "
-            + (f"worse than nominal on {', '.join(worse)}" if worse else "no path type made worse")
+            + (
+                "worse than nominal on "
+                + ", ".join(f"{p} (+{v * 100:.2g} %)" for p, v in worse.items())
+                if worse
+                else "no path type made worse"
+            )
             + " (rule: median held-out APE above the nominal spec's)"
         )
     best = result.best(result.path_types)
@@ -612,8 +619,17 @@ def run_validate(args: argparse.Namespace) -> int:
     clock = {m: clock_corrected_ape(result, runs, m) for m in result.methods}
     rates = clock_rate_spread(result, runs, best)
     doc["ape_on_encoder_clock"] = clock
-    doc["clock_rates"] = {"method": best, "sets": rates}
+    doc["clock_rates"] = {
+        "method": best,
+        "sets": rates,
+        "rate_is_the_rigs": rate_is_the_rigs(rates),
+        "rule": RIG_RATE_RULE,
+    }
     lines += _clock_lines(clock, rates, best)
+    lines.append(
+        f"the clock rate is the rig's: {'yes' if doc['clock_rates']['rate_is_the_rigs'] else 'no'}"
+        f" (rule: {RIG_RATE_RULE})"
+    )
 
     if args.coverage:
         rows = held_out_coverage(runs, spec, method=best, validation=result)

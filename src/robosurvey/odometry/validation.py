@@ -75,6 +75,8 @@ __all__ = [
     "COVERAGE_LABELS",
     "COVERAGE_MODELS",
     "FIT_METHODS",
+    "RIG_RATE_FACTOR",
+    "RIG_RATE_RULE",
     "VALIDATION_METHODS",
     "CalibrationScatter",
     "CoverageRow",
@@ -87,6 +89,7 @@ __all__ = [
     "coverage_summary",
     "held_out_coverage",
     "measured_clock",
+    "rate_is_the_rigs",
     "train",
     "validate",
 ]
@@ -202,13 +205,23 @@ class Validation:
             return float(np.median(values)) if values else float("inf")
 
         pool = [m for m in self.methods if among is None or m in among]
-        candidates = [m for m in pool if not admissible or m == "nominal" or not self.made_worse(m)]
+        candidates = [
+            m for m in pool if not admissible or m == "nominal" or not self.made_worse(m)
+        ]
         return min(candidates or pool, key=score)
 
     def made_worse(self, method: str) -> list[str]:
         """Path types whose median held-out APE under ``method`` exceeds the nominal spec's
         (none when the nominal spec was not validated)."""
         return [p for p in self.path_types if self.median(method, p) > self.median("nominal", p)]
+
+    def worse_by(self, method: str) -> dict[str, float]:
+        """Each path type :meth:`made_worse` by ``method`` with its median held-out APE's
+        relative increase over the nominal spec's (0.001: 0.1 % higher)."""
+        return {
+            p: self.median(method, p) / self.median("nominal", p) - 1
+            for p in self.made_worse(method)
+        }
 
     def pooled_median(self, method: str, path_types: Sequence[str]) -> float:
         """Median held-out APE over the runs of all of ``path_types`` together [m]."""
@@ -706,3 +719,34 @@ def clock_rate_spread(
             "se": float(np.sqrt(np.mean([r.rate_se**2 for r in used]))) if used else math.nan,
         }
     return out
+
+
+RIG_RATE_FACTOR: Final = 3.0
+""":func:`rate_is_the_rigs`: how many times their own standard error the runs' rates of one
+data set may scatter (standard deviation) for one rate to describe the rig."""
+RIG_RATE_RULE: Final = (
+    f"in every data set with 2 or more runs' rates, their standard deviation at most "
+    f"{RIG_RATE_FACTOR:g} times their own standard error and their mean within "
+    f"{RIG_RATE_FACTOR:g} standard errors of the sets' pooled mean"
+)
+""":func:`rate_is_the_rigs`'s rule in words, as the CLI and the report print it."""
+
+
+def rate_is_the_rigs(spread: dict[str, dict[str, Any]], factor: float = RIG_RATE_FACTOR) -> bool:
+    """Whether the clock rate is the recording rig's rather than each run's, by a stated rule
+    on :func:`clock_rate_spread`'s figures: in every data set with 2 or more rates their
+    standard deviation between runs is at most ``factor`` times their own standard error
+    (what measurement alone would scatter them by), and every such set's mean lies within
+    ``factor`` standard errors of the mean (``se / sqrt(n)``) from the sets' pooled mean. Only
+    then can a rate learned on training sets be carried to a new one as part of a calibration
+    (a time base, like Kalibr's camera-IMU time offset; Furgale, Rehder and Siegwart 2013).
+    False when no set has 2 rates."""
+    judged = [r for r in spread.values() if len(r["rates"]) >= 2]
+    if not judged:
+        return False
+    pooled = float(np.mean([v for r in judged for v in r["rates"]]))
+    return all(
+        r["sd"] <= factor * r["se"]
+        and abs(r["mean"] - pooled) <= factor * r["se"] / math.sqrt(len(r["rates"]))
+        for r in judged
+    )

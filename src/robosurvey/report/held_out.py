@@ -24,12 +24,15 @@ from robosurvey.odometry.uncertainty import (
 )
 from robosurvey.odometry.validation import (
     COVERAGE_LABELS,
+    RIG_RATE_RULE,
     CalibrationScatter,
     Validation,
     calibration_scatter,
     clock_corrected_ape,
+    clock_rate_spread,
     coverage_summary,
     held_out_coverage,
+    rate_is_the_rigs,
     validate,
 )
 from robosurvey.plot.odometry import trajectory_figure
@@ -103,10 +106,7 @@ def _worse(validation: Validation, method: str) -> str:
     """The path types ``method`` makes worse, each with its APE increase over nominal's."""
     if method == "nominal":
         return "-"
-    cells = []
-    for p in validation.made_worse(method):
-        before, after = validation.median("nominal", p), validation.median(method, p)
-        cells.append(f"{p} (+{(after / before - 1) * 100:.2g} %)")
+    cells = [f"{p} (+{v * 100:.2g} %)" for p, v in validation.worse_by(method).items()]
     return ", ".join(cells) or "none"
 
 
@@ -117,6 +117,64 @@ def _table_rows(validation: Validation, measure: str) -> list[list[object]]:
         row += [validation.median(method, p, measure) * 100 for p in validation.path_types]
         rows.append([*row, _worse(validation, method)] if measure == "ape" else row)
     return rows
+
+
+def _clock_tables(
+    report: Report,
+    validation: Validation,
+    clock: dict[str, dict[str, dict[str, float]]],
+    rates: dict[str, dict[str, Any]],
+    chosen: str,
+) -> None:
+    """The held-out APE against the truth re-timed four ways, per method; the clock rate's
+    spread per data set and the rule's verdict on whether it is the rig's."""
+    page = report.page
+    types = validation.path_types
+    page.raw(
+        table(
+            ["method", *types],
+            [
+                [m]
+                + [
+                    " / ".join(
+                        f"{clock[m][p][k] * 100:.2f}"
+                        for k in ("recorded", "encoder_clock", "encoder_clock_rate")
+                    )
+                    + f" / {clock[m][p]['training_clock'] * 100:.2f}"
+                    if p in clock[m]
+                    else "-"
+                    for p in types
+                ]
+                for m in validation.methods
+            ],
+            caption="median held-out APE (cm) against the truth as recorded / moved onto the "
+            "encoders' clock by each held-out run's own offset / by its own offset and rate / "
+            "by the training runs' mean offset and rate (a time base learned without the set)",
+        )
+    )
+    spread = ("mean", "sd", "se")
+    page.raw(
+        table(
+            ["data set", "runs with a rate", "mean (ms/s)", "sd between runs", "own se"],
+            [
+                [name, f"{len(r['rates'])} of {r['runs']}", *(r[k] * 1e3 for k in spread)]
+                for name, r in rates.items()
+            ],
+            caption=f"the truth's clock rate against the encoders' per held-out run ({chosen}, "
+            "trained without the set; clock_drift, the rate used when it fixes the lag at the "
+            "run's ends to 10 ms)",
+        )
+    )
+    rig = rate_is_the_rigs(rates)
+    page.text(
+        f"Is the clock rate the recording rig's? Rule: {RIG_RATE_RULE}. Verdict: "
+        + (
+            "<b>yes</b>: a rate learned on the training sets may be carried to a new set."
+            if rig
+            else "<b>no</b>: each run has its own rate, so a time base learned on training sets "
+            "cannot be carried to a new one, and it is not part of the calibration."
+        )
+    )
 
 
 def held_out_section(report: Report) -> None:
@@ -138,7 +196,12 @@ def held_out_section(report: Report) -> None:
         "Feng on the training squares; <em>lsq</em> least squares on the runs cut at their "
         "motion breaks; <em>fit</em> and <em>fit-scrub</em> the wheel diameters and wheelbase "
         "fitted to whole trajectories (OptiOdom's idea), the second with an effective "
-        "wheelbase b (1 + scrub u) that grows with the share of turning u."
+        "wheelbase b (1 + scrub u) that grows with the share of turning u; "
+        "<em>fit-scrub-clock</em> the same with each training run's truth clock offset and "
+        "rate fitted beside the wheel constants as nuisance parameters (the motion capture's "
+        "clock runs at its own rate); <em>fit-scrub-ape</em> fitted to the positions after "
+        "the rigid alignment the APE applies, not from the true start; "
+        "<em>fit-scrub-ape-clock</em> both."
     )
     header = ["method", *(f"{p} ({counted(counts[p], 'run')})" for p in types)]
     rule = "path types made worse (median above nominal's)"
@@ -161,17 +224,25 @@ def held_out_section(report: Report) -> None:
     target = {p: validation.median(best, p) for p in present}
     met = {p: v <= TARGET_APE for p, v in target.items()}
     worse = validation.made_worse(best)
+    unruled = validation.best(present, admissible=False)
     page.text(
         "Rules, computed from the table: a method makes a path type worse when its median "
         "held-out APE there exceeds the nominal spec's; the best method is the one with the "
-        f"lowest median held-out APE over the {' and '.join(present)} runs together: "
-        f"<b>{best}</b>, which makes "
-        + (f"{', '.join(worse)} worse." if worse else "no path type worse.")
+        f"lowest median held-out APE over the {' and '.join(present)} runs together, among "
+        f"those that make no path type worse: <b>{best}</b>"
+        + (f" (which makes {', '.join(worse)} worse: no method qualifies)." if worse else ".")
         + f" Target (median held-out APE at most {TARGET_APE * 100:g} cm with the best method): "
         + "; ".join(
             f"{p} {target[p] * 100:.2f} cm, {'met' if met[p] else 'missed'}" for p in present
         )
         + "."
+        + (
+            ""
+            if unruled == best
+            else f" Without the rule the lowest is {unruled} ("
+            + ", ".join(f"{p} {validation.median(unruled, p) * 100:.2f} cm" for p in present)
+            + f"), which makes {_worse(validation, unruled)} worse."
+        )
     )
     report.figure(
         "held_out_validation",
@@ -191,7 +262,10 @@ def held_out_section(report: Report) -> None:
     simulated = _simulated(trials, opts.seed, scatter)
     rows = held_out_coverage(runs, spec, method=chosen, validation=validation)
     coverage = coverage_summary(rows)
-    clock = clock_corrected_ape(validation, runs, chosen)
+    clock_by_method = {m: clock_corrected_ape(validation, runs, m) for m in validation.methods}
+    clock = clock_by_method[chosen]
+    rates = clock_rate_spread(validation, runs, chosen)
+    _clock_tables(report, validation, clock_by_method, rates, chosen)
     page.heading("The 95 % position ellipses: wheel noise and the calibration's own error")
     first, small = simulated["wheel noise"], simulated["a third of the noise"]
     page.text(
@@ -341,5 +415,8 @@ def held_out_section(report: Report) -> None:
             "calibration_scatter": None if scatter is None else scatter.to_dict(),
             "real_coverage": {"method": chosen, **coverage},
             "ape_on_encoder_clock": clock,
+            "best_without_rule": unruled,
+            "ape_on_encoder_clock_by_method": clock_by_method,
+            "clock_rates": {"method": chosen, "sets": rates, "rig": rate_is_the_rigs(rates)},
         }
     )
