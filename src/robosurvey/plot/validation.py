@@ -17,7 +17,9 @@ def plot_validation(ax: Axes, validation: Validation, *, measure: str = "ape") -
     the runs of each held-out set as dots."""
     methods, types = validation.methods, validation.path_types
     width = 0.8 / len(methods)
-    colors = ("#7f7f7f", "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd")
+    # nominal grey, then matplotlib's tab10 without its grey: ten methods, each its own
+    colors = ["#7f7f7f", "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
+    colors += ["#e377c2", "#bcbd22", "#17becf"]
     for k, method in enumerate(methods):
         x = np.arange(len(types)) + (k - (len(methods) - 1) / 2) * width
         medians = [validation.median(method, p, measure) * 100 for p in types]
