@@ -273,6 +273,26 @@ def test_cli_fit_and_validate(cli, tmp_path, assert_figure):
         se = math.sqrt(0.95 * 0.05 / runs_checked)
         hold = abs(c["ends_inside"] / runs_checked - 0.95) <= 3 * se
         assert c["verdict"] == ("ellipses hold" if hold else "ellipses do not hold")
+    status, _, err = cli("calibrate", "fit", "--sets", SETS[2], "--clock", "drift")
+    assert status == 2 and "--model auto chooses them" in err
+    status, out, _ = cli(
+        "calibrate",
+        "fit",
+        "--sets",
+        SETS[2],
+        "--model",
+        "scrub",
+        "--cost",
+        "aligned",
+        "--clock",
+        "drift",
+        "--json",
+        "-",
+    )
+    given = json.loads(out)
+    assert status == 0 and given["fit_method"] == "fit-scrub-ape-clock"
+    # the free runs' clock rates, fitted with the wheels: both negative, as clock_drift finds
+    assert [c["rate"] < -1e-3 for c in given["estimate"]["clocks"]] == [True, True]
     status, _, err = cli("calibrate", "validate", "--sets", SETS[0])
     assert status == 2 and "at least 2 data sets" in err
     status, _, err = cli("calibrate", "validate", "--sets", *SETS, "--methods", "magic")

@@ -221,14 +221,12 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     fit.add_argument(
         "--cost",
         choices=("start", "aligned"),
-        default="start",
         help="with --model constant or scrub: positions from each run's true start (default) "
         "or aligned to the truth by a rigid motion (the APE's own cost)",
     )
     fit.add_argument(
         "--clock",
         choices=("none", "offset", "drift"),
-        default="none",
         help="with --model constant or scrub: each run's truth clock offset (and rate, "
         "'drift') fitted as nuisance parameters beside the wheel constants (default none)",
     )
@@ -495,7 +493,11 @@ def run_fit(args: argparse.Namespace) -> int:
     from robosurvey.odometry.validation import FIT_METHODS, calibration_scatter, validate
 
     spec, _, runs = _recorded(args)
-    choice, chosen_by = (args.model, args.cost, args.clock), "given"
+    if args.model == "auto" and (args.cost is not None or args.clock is not None):
+        raise InputError(
+            "--cost and --clock need --model constant or scrub; --model auto chooses them"
+        )
+    choice, chosen_by = (args.model, args.cost or "start", args.clock or "none"), "given"
     validation = None
     if args.model == "auto":
         if len({r.data_set for r in runs}) >= 2:
