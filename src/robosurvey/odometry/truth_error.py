@@ -49,7 +49,10 @@ Clock rate (a diagnostic, not in :class:`TruthError`)
     independent signature). On a free path it moves the truth by up to ``v |r| T / 2``: 1.7
     cm on a 98 s run at 2.6 ms/s and 0.13 m/s (docs/calibration.md, "What the free paths'
     residual is"). It moves a truth onto the encoders' clock (:func:`retimed`) in the
-    held-out check, not in the ellipses.
+    held-out check, not in the ellipses; the clock-aware trajectory fits take each training
+    run's offset and rate as nuisance parameters (:mod:`robosurvey.odometry.trajectory_fit`).
+    Within a data set the runs' rates scatter 5-17 times their own standard errors: each run
+    has its own (:func:`robosurvey.odometry.validation.rate_is_the_rigs`).
 Jitter
     The truth scatters about a standing robot: ``position_sd`` per axis and ``heading_sd``,
     measured in stops of at least :data:`STILL_SAMPLES` intervals (their first two samples,
