@@ -578,6 +578,18 @@ def test_aligned_cost_ignores_a_truth_turned_about_its_start():
     biased = np.array([*start.corrected.wheel_diameters, start.corrected.wheel_separation])
     assert np.max(np.abs(biased / true - 1)) > 1e-3
     assert aligned.rms < 1e-3 < start.rms
+    # the aligned cost is the APE to first order: on these runs (the nominal spec's errors of
+    # up to 1 % turn them by a few degrees) the RMS of its residual is evo's aligned error to
+    # 1 % (the linearised rotation also stretches by 1 + phi^2 / 2)
+    from robosurvey.odometry.trajectory_fit import run_residual
+
+    for run in turned:
+        odometry = run.odometry(SPEC)
+        every = np.arange(len(run.truth))
+        residual = run_residual(run, odometry, every, "aligned", "none")
+        rms = math.sqrt(np.mean(np.sum(residual**2, axis=1)))
+        assert rms == pytest.approx(ape(odometry, run.truth), rel=1e-2)
+        assert ape(odometry, run.truth) > 2e-3  # nominal spec: millimetres off
 
 
 def test_rate_is_the_rigs_by_its_rule():
