@@ -212,7 +212,7 @@ def test_cli_fit_and_validate(cli, tmp_path, assert_figure):
         {m: held.pooled_median(m, held.path_types) for m in methods}, rel=1e-12
     )
     # held-out medians pinned (deterministic; cm): the APE cost with each training run's clock
-    pinned = {"square": 0.9763, "circular": 0.27437, "free": 0.88039}
+    pinned = {"square": 0.96752, "circular": 0.27648, "free": 0.87989}
     for p, v in pinned.items():
         assert held.median("fit-scrub-ape-clock", p) * 100 == pytest.approx(v, rel=1e-4)
     assert held.median("fit-scrub", "free") * 100 == pytest.approx(0.95263, rel=1e-4)
@@ -220,9 +220,9 @@ def test_cli_fit_and_validate(cli, tmp_path, assert_figure):
     # the training runs' mean offset and rate
     clock = clock_corrected_ape(held, runs, "fit-scrub-ape-clock")["free"]
     assert [clock[k] * 100 for k in ("encoder_clock", "encoder_clock_rate")] == pytest.approx(
-        [0.77631, 0.57488], rel=1e-4
+        [0.77572, 0.57324], rel=1e-4
     )
-    assert clock["training_clock"] * 100 == pytest.approx(0.79404, rel=1e-4)
+    assert clock["training_clock"] * 100 == pytest.approx(0.79333, rel=1e-4)
     # the clock rate is each run's, not the rig's: on the circles its spread between runs is
     # 9 times the rates' own standard errors
     spread = clock_rate_spread(held, runs, "fit-scrub")["circular-250620202104"]
@@ -578,9 +578,9 @@ def test_aligned_cost_ignores_a_truth_turned_about_its_start():
     biased = np.array([*start.corrected.wheel_diameters, start.corrected.wheel_separation])
     assert np.max(np.abs(biased / true - 1)) > 1e-3
     assert aligned.rms < 1e-3 < start.rms
-    # the aligned cost is the APE to first order: on these runs (the nominal spec's errors of
-    # up to 1 % turn them by a few degrees) the RMS of its residual is evo's aligned error to
-    # 1 % (the linearised rotation also stretches by 1 + phi^2 / 2)
+    # the aligned cost is the APE: on these runs (the nominal spec's errors of up to 1 % turn
+    # them by a few degrees) the RMS of its residual is evo's aligned error to 1e-4 (the
+    # first-order rotation's error, of second order, removed by a second pass)
     from robosurvey.odometry.trajectory_fit import run_residual
 
     for run in turned:
@@ -588,7 +588,7 @@ def test_aligned_cost_ignores_a_truth_turned_about_its_start():
         every = np.arange(len(run.truth))
         residual = run_residual(run, odometry, every, "aligned", "none")
         rms = math.sqrt(np.mean(np.sum(residual**2, axis=1)))
-        assert rms == pytest.approx(ape(odometry, run.truth), rel=1e-2)
+        assert rms == pytest.approx(ape(odometry, run.truth), rel=1e-4)
         assert ape(odometry, run.truth) > 2e-3  # nominal spec: millimetres off
 
 

@@ -26,11 +26,13 @@ Costs (:data:`COSTS`):
     The positions after the rigid motion that best fits them to the truth: the cost of the
     APE the calibration is judged by (``evo_ape --align``; Grupp 2017), so a start heading
     that the truth's jitter or yaw offset turns, or a start position off by the marker, costs
-    nothing. The alignment is Umeyama's to first order (a translation and a small rotation
-    about the positions' mean, solved by linear least squares with the other nuisance
-    parameters): exact enough where the odometry starts at the true start (rotations below a
-    degree), and smooth where the exact one is not (a turn on the spot, whose positions barely
-    spread, has a best rotation that jumps with the parameters).
+    nothing. The alignment is Umeyama's by Gauss-Newton: a translation and a small rotation
+    about the positions' mean solved by linear least squares with the other nuisance
+    parameters, the positions turned by that angle exactly, and solved again (the second
+    rotation is then of second order, so the cost is the APE to its square: within 1.4 % on
+    every shipped run). It is smooth in the parameters where Umeyama's SVD is not (a turn on
+    the spot, whose positions barely spread, has a best rotation that jumps with them, which a
+    finite-difference Jacobian cannot follow).
 
 Clocks (:data:`CLOCKS`): the motion capture's truth and the encoders run on different clocks
 (:func:`robosurvey.odometry.truth_error.clock_drift`: an offset and a rate per run), which a
@@ -110,31 +112,40 @@ def run_clock(
 
     Least squares of ``truth - odometry`` on the clock's columns (:func:`_clock_design`) and,
     for the ``aligned`` cost, on a translation and a small rotation about the positions' mean:
-    Umeyama's alignment, which the APE applies, to first order (the exact one turns a turn on
-    the spot, whose positions barely spread, by an angle that jumps with the parameters, which
-    a finite-difference Jacobian cannot follow). The first value is the clock's offset [s] and
-    rate [s/s] (0 where ``clock`` leaves them out)."""
+    Umeyama's alignment, which the APE applies, by two Gauss-Newton passes (the positions and
+    the clock's columns turned by the first pass's angle exactly, then solved again; module
+    docstring). The first value is the clock's offset [s] and rate [s/s] (0 where ``clock``
+    leaves them out)."""
     design = _clock_design(run, odometry, idx, clock)
     moved = odometry[idx, :2]
-    if cost == "aligned":
-        centred = moved - moved.mean(axis=0)
-        rigid = np.stack(
-            [
-                np.broadcast_to([1.0, 0.0], moved.shape),
-                np.broadcast_to([0.0, 1.0], moved.shape),
-                np.column_stack([-centred[:, 1], centred[:, 0]]),
-            ],
-            axis=-1,
-        )
-        design = np.concatenate([design, rigid], axis=-1)
     found = np.zeros(2)
-    if design.shape[-1] == 0:
-        return found, moved
-    flat = design.reshape(-1, design.shape[-1])
-    coefficients = np.linalg.lstsq(flat, (run.truth[idx, :2] - moved).ravel(), rcond=None)[0]
     clocks = CLOCKS.index(clock)  # none 0, offset 1, drift 2
+    passes = 2 if cost == "aligned" else 1
+    for k in range(passes):
+        full = design
+        if cost == "aligned":
+            centred = moved - moved.mean(axis=0)
+            rigid = np.stack(
+                [
+                    np.broadcast_to([1.0, 0.0], moved.shape),
+                    np.broadcast_to([0.0, 1.0], moved.shape),
+                    np.column_stack([-centred[:, 1], centred[:, 0]]),
+                ],
+                axis=-1,
+            )
+            full = np.concatenate([design, rigid], axis=-1)
+        if full.shape[-1] == 0:
+            return found, moved
+        flat = full.reshape(-1, full.shape[-1])
+        coefficients = np.linalg.lstsq(flat, (run.truth[idx, :2] - moved).ravel(), rcond=None)[0]
+        if k + 1 < passes:  # turn by the angle found, exactly, and solve again
+            c, s_ = math.cos(coefficients[-1]), math.sin(coefficients[-1])
+            turn = np.array([[c, -s_], [s_, c]])
+            mean = moved.mean(axis=0)
+            moved = (moved - mean) @ turn.T + mean
+            design = np.einsum("ij,njk->nik", turn, design)
     found[:clocks] = coefficients[:clocks]
-    shifted: Array = moved + design @ coefficients
+    shifted: Array = moved + full @ coefficients
     return found, shifted
 
 
