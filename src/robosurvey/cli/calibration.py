@@ -238,7 +238,10 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="leave-one-set-out: held-out APE, RPE and final error per path type and method",
         description="Hold out each data set in turn, calibrate with every method on the "
         "others, and measure the held-out runs: APE (Umeyama-aligned, as evo), RPE over "
-        "--delta frames and the final-position error, per path type, beside the nominal spec.",
+        "--delta frames and the final-position error, per path type, beside the nominal spec; "
+        "the APE again against each held-out run's truth moved onto the encoders' clock (by "
+        "its own clock offset, its offset and rate, the training runs' mean offset and rate), "
+        "and the clock rate's spread per data set.",
     )
     _run_sources(val)
     val.add_argument(
