@@ -18,7 +18,14 @@ from robosurvey.odometry.runs import TruthRun
 from robosurvey.odometry.simulator import RobotErrors, arc, simulate, spin, straight, wait
 from robosurvey.odometry.streaming import Odometry
 from robosurvey.odometry.trajectory_fit import fit_trajectories
-from robosurvey.odometry.validation import Validation, ValidationRow, validate
+from robosurvey.odometry.validation import (
+    FIT_METHODS,
+    Validation,
+    ValidationRow,
+    clock_corrected_ape,
+    clock_rate_spread,
+    validate,
+)
 from robosurvey.robot import robot_from_toml
 
 SPEC = robot_from_toml(
@@ -152,6 +159,28 @@ def test_leave_one_set_out_on_real_sets():
     ]
     made_up = Validation(rows=tuple(rows), methods=("nominal", "worse"), path_types=("free",))
     assert made_up.made_worse("worse") == ["free"] and made_up.best(["free"]) == "nominal"
+    assert made_up.worse_by("worse") == {"free": pytest.approx(1.0)}  # 0.02 against 0.01
+    assert made_up.best(["free"], admissible=False) == "nominal"
+    better = dataclasses.replace(rows[1], errors=TrajectoryErrors(ape=0.005, rpe=0.0, final=0.0))
+    chosen = Validation(rows=(rows[0], better), methods=("nominal", "worse"), path_types=("free",))
+    assert chosen.best(["free"]) == "worse" and chosen.worse_by("worse") == {}
+    # the lowest on free paths makes Ivanjko's worse: the rule takes the next
+    table = {"nominal": (0.01, 0.001), "a": (0.005, 0.0011), "b": (0.008, 0.0009)}
+    rows = [
+        ValidationRow(
+            data_set=p,
+            run="r",
+            path_type=p,
+            method=m,
+            errors=TrajectoryErrors(ape=e, rpe=e, final=e),
+        )
+        for m, pair in table.items()
+        for p, e in zip(("free", "ivanjko"), pair, strict=True)
+    ]
+    ruled = Validation(rows=tuple(rows), methods=tuple(table), path_types=("free", "ivanjko"))
+    assert ruled.made_worse("a") == ["ivanjko"] and ruled.made_worse("b") == []
+    assert ruled.best(["free"]) == "b" and ruled.best(["free"], admissible=False) == "a"
+    assert ruled.best(["free"], among=("a",)) == "a"  # none of them qualifies: the best of them
     doc = json.loads(json.dumps(result.to_dict()))
     assert doc["median_m"]["fit"]["circular"]["runs"] == 6
 
@@ -170,7 +199,37 @@ def test_cli_fit_and_validate(cli, tmp_path, assert_figure):
     assert status == 0
     doc = json.loads(out)
     assert doc["estimate"]["model"] in ("constant", "scrub")
-    assert doc["model_chosen_by"] == "lower median leave-one-set-out APE"
+    assert doc["model_chosen_by"].startswith("lowest median leave-one-set-out APE")
+    # the fit chosen by the stated rule: validate's fit methods, the admissible best
+    spec, _, runs = read_optiodom([p for name in SETS for p in optiodom_runs(name)])
+    methods = ("nominal", *FIT_METHODS)
+    held = validate(runs, spec, methods=methods)
+    assert doc["fit_method"] == held.best(held.path_types, among=tuple(FIT_METHODS))
+    model, cost, clock = FIT_METHODS[doc["fit_method"]]
+    assert (doc["estimate"]["model"], doc["estimate"]["cost"]) == (model, cost)
+    assert doc["estimate"]["clock"] == clock
+    assert doc["held_out_ape_median_m"] == pytest.approx(
+        {m: held.pooled_median(m, held.path_types) for m in methods}, rel=1e-12
+    )
+    # held-out medians pinned (deterministic; cm): the APE cost with each training run's clock
+    pinned = {"square": 0.96752, "circular": 0.27648, "free": 0.87989}
+    for p, v in pinned.items():
+        assert held.median("fit-scrub-ape-clock", p) * 100 == pytest.approx(v, rel=1e-4)
+    assert held.median("fit-scrub", "free") * 100 == pytest.approx(0.95263, rel=1e-4)
+    # against the truth re-timed per held-out run: its own offset, its own offset and rate,
+    # the training runs' mean offset and rate
+    clock = clock_corrected_ape(held, runs, "fit-scrub-ape-clock")["free"]
+    assert [clock[k] * 100 for k in ("encoder_clock", "encoder_clock_rate")] == pytest.approx(
+        [0.77572, 0.57324], rel=1e-4
+    )
+    assert clock["training_clock"] * 100 == pytest.approx(0.79333, rel=1e-4)
+    # the clock rate is each run's, not the rig's: on the circles its spread between runs is
+    # 9 times the rates' own standard errors
+    spread = clock_rate_spread(held, runs, "fit-scrub")["circular-250620202104"]
+    assert len(spread["rates"]) == 6
+    assert spread["mean"] * 1e3 == pytest.approx(-0.3701, abs=1e-3)
+    assert spread["sd"] * 1e3 == pytest.approx(0.6462, abs=1e-3)
+    assert spread["sd"] > 8 * spread["se"]
     # the calibration's own error, from the 3 leave-one-set-out fits, goes into the spec
     from robosurvey.robot import load_robot
 
@@ -214,6 +273,26 @@ def test_cli_fit_and_validate(cli, tmp_path, assert_figure):
         se = math.sqrt(0.95 * 0.05 / runs_checked)
         hold = abs(c["ends_inside"] / runs_checked - 0.95) <= 3 * se
         assert c["verdict"] == ("ellipses hold" if hold else "ellipses do not hold")
+    status, _, err = cli("calibrate", "fit", "--sets", SETS[2], "--clock", "drift")
+    assert status == 2 and "--model auto chooses them" in err
+    status, out, _ = cli(
+        "calibrate",
+        "fit",
+        "--sets",
+        SETS[2],
+        "--model",
+        "scrub",
+        "--cost",
+        "aligned",
+        "--clock",
+        "drift",
+        "--json",
+        "-",
+    )
+    given = json.loads(out)
+    assert status == 0 and given["fit_method"] == "fit-scrub-ape-clock"
+    # the free runs' clock rates, fitted with the wheels: both negative, as clock_drift finds
+    assert [c["rate"] < -1e-3 for c in given["estimate"]["clocks"]] == [True, True]
     status, _, err = cli("calibrate", "validate", "--sets", SETS[0])
     assert status == 2 and "at least 2 data sets" in err
     status, _, err = cli("calibrate", "validate", "--sets", *SETS, "--methods", "magic")
@@ -411,3 +490,132 @@ def test_the_docs_coverage_table_names_the_checks_and_path_types_as_printed():
     assert header[1:] == list(COVERAGE_LABELS.values())
     names = [r.strip("|").split("|")[0].strip().split(" (")[0] for r in rows]
     assert sorted(names) == sorted([*PATH_TYPES, "all"])
+
+
+def _clocked_runs(spec, errors, scrub, clocks):
+    """Simulated runs of three paths, each starting and ending at rest, whose truth is the
+    exact pose of a robot with wheel scrub recorded on a clock off the encoders' by the run's
+    (offset, rate): the recorded truth at t is the true pose at t + d + r (t - t_mid)."""
+    from robosurvey.odometry.methods import integrate_travel
+    from robosurvey.odometry.scrub import scrubbed_travel
+
+    t = spec.interval
+    rest, pause = wait(0.5), wait(t)
+    programs = [
+        [rest, straight(spec, 1.5), pause, spin(spec, math.pi / 2), pause, straight(spec, 1.0)],
+        [rest, arc(spec, 0.6, 4.0), pause, straight(spec, 1.0), pause, arc(spec, 0.3, -3.0)],
+        [rest, straight(spec, 1.2), pause, arc(spec, 1.2, -3.0), pause, spin(spec, -math.pi)],
+    ]
+    programs[0] += [pause, spin(spec, -math.pi), pause, straight(spec, 0.8)]
+    programs[2] += [pause, straight(spec, 1.2)]
+    for program in programs:
+        program.append(rest)
+    r_left, r_right, b = errors.true_geometry(spec)
+    runs = []
+    for k, (program, (d, r)) in enumerate(zip(programs, clocks, strict=True)):
+        sim = simulate(program, spec, errors=errors)
+        travel = sim.rotation * np.array([r_left, r_right])
+        poses = integrate_travel(
+            *scrubbed_travel(travel[:, 0], travel[:, 1], scrub), b, method="exact"
+        )
+        q = sim.times + d + r * (sim.times - sim.times.mean())
+        recorded = np.column_stack([np.interp(q, sim.times, poses[:, j]) for j in range(3)])
+        runs.append(TruthRun(name=str(k), ticks=sim.counts, truth=recorded, times=sim.times))
+    return runs, np.array([2 * r_left, 2 * r_right, b])
+
+
+def test_trajectory_fit_recovers_the_wheels_and_each_runs_clock():
+    # 20-50 ms offsets and rates of 1-2 ms/s, as measured on the OptiOdom runs
+    clocks = [(0.03, -0.002), (-0.02, 0.0015), (0.05, -0.001)]
+    errors = RobotErrors(ed=1.002, eb=1.01, scale=0.997)
+    runs, true = _clocked_runs(SPEC, errors, -0.02, clocks)
+
+    def geometry(fit):
+        return np.array([*fit.corrected.wheel_diameters, fit.corrected.wheel_separation])
+
+    for cost, rel, offset_tol, rate_tol in (
+        ("start", 1e-4, 1e-3, 1e-4),
+        ("aligned", 5e-4, 3e-3, 3e-4),
+    ):
+        blind = fit_trajectories(runs, SPEC, model="scrub", cost=cost)
+        aware = fit_trajectories(runs, SPEC, model="scrub", cost=cost, clock="drift")
+        # the clock, left out, biases the wheel constants by 1-2e-3; fitted, it is recovered
+        assert np.max(np.abs(geometry(blind) / true - 1)) > 1e-3
+        np.testing.assert_allclose(geometry(aware), true, rtol=rel)
+        assert aware.corrected.scrub == pytest.approx(-0.02, abs=5e-4)
+        assert aware.rms < blind.rms / 5
+        found = np.array(aware.clocks)
+        np.testing.assert_allclose(found[:, 0], [c[0] for c in clocks], atol=offset_tol)
+        np.testing.assert_allclose(found[:, 1], [c[1] for c in clocks], atol=rate_tol)
+        assert blind.clocks == ((0.0, 0.0),) * 3
+    # an offset alone takes up part of it
+    offset = fit_trajectories(runs, SPEC, model="scrub", clock="offset")
+    assert np.array(offset.clocks)[:, 1].tolist() == [0.0] * 3
+    assert aware.rms < offset.rms < blind.rms
+    with pytest.raises(ValueError, match="unknown clock model 'rate'"):
+        fit_trajectories(runs, SPEC, clock="rate")
+    with pytest.raises(ValueError, match="unknown fit cost 'end'"):
+        fit_trajectories(runs, SPEC, cost="end")
+
+
+def test_aligned_cost_ignores_a_truth_turned_about_its_start():
+    # the truth's frame turned by a yaw offset of 6 mrad about the start and shifted by 2 mm
+    # (a rigid body set up by hand): fitted from the start, the wheel constants bend the
+    # path to follow it; aligned, the rigid motion costs nothing
+    errors = RobotErrors(ed=1.002, eb=1.01, scale=0.997)
+    runs, true = _clocked_runs(SPEC, errors, 0.0, [(0.0, 0.0)] * 3)
+    a = 0.006
+    turn = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+    turned = []
+    for run in runs:
+        truth = run.truth.copy()
+        truth[:, :2] = (truth[:, :2] - truth[0, :2]) @ turn.T + truth[0, :2] + [0.002, -0.001]
+        turned.append(dataclasses.replace(run, truth=truth))
+    start = fit_trajectories(turned, SPEC, model="constant")
+    aligned = fit_trajectories(turned, SPEC, model="constant", cost="aligned")
+    found = np.array([*aligned.corrected.wheel_diameters, aligned.corrected.wheel_separation])
+    np.testing.assert_allclose(found, true, rtol=2e-4)
+    biased = np.array([*start.corrected.wheel_diameters, start.corrected.wheel_separation])
+    assert np.max(np.abs(biased / true - 1)) > 1e-3
+    assert aligned.rms < 1e-3 < start.rms
+    # the aligned cost is the APE: on these runs (the nominal spec's errors of up to 1 % turn
+    # them by a few degrees) the RMS of its residual is evo's aligned error to 1e-4 (the
+    # first-order rotation's error, of second order, removed by a second pass)
+    from robosurvey.odometry.trajectory_fit import run_residual
+
+    for run in turned:
+        odometry = run.odometry(SPEC)
+        every = np.arange(len(run.truth))
+        residual = run_residual(run, odometry, every, "aligned", "none")
+        rms = math.sqrt(np.mean(np.sum(residual**2, axis=1)))
+        assert rms == pytest.approx(ape(odometry, run.truth), rel=1e-4)
+        assert ape(odometry, run.truth) > 2e-3  # nominal spec: millimetres off
+
+
+def test_rate_is_the_rigs_by_its_rule():
+    from robosurvey.odometry.validation import rate_is_the_rigs
+
+    def spread(rates, se):
+        return {
+            "path_type": "square",
+            "runs": len(rates),
+            "rates": rates,
+            "mean": float(np.mean(rates)),
+            "sd": float(np.std(rates, ddof=1)) if len(rates) > 1 else math.nan,
+            "se": se,
+        }
+
+    rig = {
+        "a": spread([-1.0e-3, -1.05e-3, -0.95e-3], 5e-5),
+        "b": spread([-1.02e-3, -0.98e-3], 5e-5),
+    }
+    assert rate_is_the_rigs(rig)
+    # one set scatters 10 times its rates' own error (the shipped circles: sd 0.65, se 0.07)
+    runs = {**rig, "c": spread([-1.5e-3, -0.5e-3, -1.0e-3], 5e-5)}
+    assert not rate_is_the_rigs(runs)
+    # each set consistent, but their means apart by 20 standard errors
+    apart = {**rig, "d": spread([-2.0e-3, -2.05e-3], 5e-5)}
+    assert not rate_is_the_rigs(apart)
+    # a set of one rate says nothing; no set of two: no evidence for the rig
+    assert rate_is_the_rigs({**rig, "e": spread([-3e-3], 5e-5)})
+    assert not rate_is_the_rigs({"e": spread([-3e-3], 5e-5)})
