@@ -135,18 +135,30 @@ class BlockModel:
     table: NDArray[np.float64]
     weights: NDArray[np.float64]
 
-    def probabilities(self, cells: NDArray[np.int64]) -> NDArray[np.float64]:
+    def probabilities(
+        self, cells: NDArray[np.int64], *, from_step: int = 0
+    ) -> NDArray[np.float64]:
         """``(K,)`` probability that each step of a path detects the object; equal to
         :func:`~robosurvey.coverage.exact.detection_probabilities` for the same case.
 
         For each free cell x the block cells are reached at their first visits; at each of
         those events Phi drops from its value before to its value after, and the drop times
         ``w_x`` is what that step detects of x's object centres.
+
+        With ``from_step`` only the steps from it on are computed (the entries before are
+        not, and hold partial sums): only the cells x with an event at or after it, the
+        cells within one of a cell first entered from it on. A step's probability depends
+        only on the steps up to it, so two paths that share their first ``from_step`` cells
+        share the probabilities of those steps, and a caller scoring many paths that differ
+        from one known path after a shared prefix computes only the rest. The events are
+        summed in the same order as for the whole path, so the entries computed are equal
+        to its bit for bit.
         """
         cells = check_cells(cells, self.grid)
         first = _first_visits(cells, self.grid)
         out = np.zeros(len(cells))
-        for times, weight in _block_times(first, self.weights):
+        late = None if from_step <= 0 else _within_one((first >= from_step) & (first != NEVER))
+        for times, weight in _block_times(first, self.weights, late):
             for bit in range(9):
                 t = times[:, bit]
                 before = np.zeros(len(t), dtype=np.int64)
@@ -200,16 +212,32 @@ def _first_visits(cells: NDArray[np.int64], grid: Grid) -> NDArray[np.int64]:
     return first.reshape(grid.shape)
 
 
+def _within_one(cells: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """``(rows, cols)``: the cells whose 3 x 3 block holds one of ``cells``."""
+    rows, cols = cells.shape
+    padded = np.pad(cells, 1)
+    out = np.zeros(cells.shape, dtype=bool)
+    for di, dj in BLOCK:
+        out |= padded[1 + di : 1 + di + rows, 1 + dj : 1 + dj + cols]
+    return out
+
+
 def _block_times(
-    first: NDArray[np.int64], weights: NDArray[np.float64]
+    first: NDArray[np.int64],
+    weights: NDArray[np.float64],
+    only: NDArray[np.bool_] | None = None,
 ) -> Iterator[tuple[NDArray[np.int64], NDArray[np.float64]]]:
-    """Chunks of ``(times (n, 9), weights (n,))``: for the cells with a positive weight, the
-    first visit of each cell of their block (:data:`NEVER` outside the grid)."""
+    """Chunks of ``(times (n, 9), weights (n,))``: for the cells with a positive weight (and
+    in ``only`` when given), the first visit of each cell of their block (:data:`NEVER`
+    outside the grid). The chunks are those of all the cells with a positive weight, each
+    restricted to ``only``, so the cells are met in the same order and groups either way."""
     cols = first.shape[1]
     padded = np.pad(first, 1, constant_values=NEVER)
     where = np.flatnonzero(weights.ravel() > 0)
     offsets = np.array([(di + 1) * (cols + 2) + dj + 1 for di, dj in BLOCK])
     for i in range(0, len(where), _CHUNK):
         part = where[i : i + _CHUNK]
+        if only is not None:
+            part = part[only.ravel()[part]]
         base = (part // cols) * (cols + 2) + part % cols
         yield padded.ravel()[base[:, None] + offsets[None, :]], weights.ravel()[part]

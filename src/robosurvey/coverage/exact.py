@@ -387,6 +387,7 @@ def detection_probabilities(
     *,
     sensor_range: float | None = None,
     orientations: int = DEFAULT_ORIENTATIONS,
+    from_step: int = 0,
 ) -> NDArray[np.float64]:
     """Probability that each step of a path is the one that detects the object.
 
@@ -402,6 +403,11 @@ def detection_probabilities(
     orientations
         Number of object orientations averaged (midpoint rule on ``[0, pi)``); an even
         number keeps the result invariant under the grid's rotations.
+    from_step
+        Compute only the steps from this one on (the entries before are 0). A step's
+        probability depends only on the path up to it, so two paths that share their first
+        ``from_step`` cells share the probabilities of those steps; each step's value is
+        its pattern's, the same bit for bit whichever steps are computed.
 
     Returns
     -------
@@ -422,10 +428,11 @@ def detection_probabilities(
         if grid.is_uniform
         else np.pad(grid.cell_weights(), padded.pad, constant_values=0.0).ravel()
     )
-    groups = [(first, np.array([0]), _ROTATIONS[(0, 1)])]
+    groups = [(first, np.array([0]), _ROTATIONS[(0, 1)])] if from_step <= 0 else []
     if len(cells) > 1:
         moves = np.diff(cells, axis=0)
         active = ~_already_covered(cells, reached, r)
+        active[: max(from_step, 0)] = False
         for direction, rotation in _ROTATIONS.items():
             steps = 1 + np.flatnonzero(
                 (moves[:, 0] == direction[0]) & (moves[:, 1] == direction[1])

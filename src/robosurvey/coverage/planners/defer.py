@@ -20,12 +20,14 @@ end, when almost nothing is; the planner keeps the result only when its exact E[
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.coverage.planners.improve import first_visits
+from robosurvey.coverage.planners.scoring import ExpectedTime
 from robosurvey.coverage.planners.walks import Walk, component_labels
 
 __all__ = [
@@ -35,6 +37,7 @@ __all__ = [
     "defer_hop_cells",
     "left_for_the_end",
     "ordered_tail",
+    "scored",
     "walk_through",
 ]
 
@@ -98,20 +101,42 @@ def defer_hop_cells(cells: NDArray[np.int64], free: NDArray[np.bool_]) -> NDArra
     return walk.cells()
 
 
-def walk_through(order: Sequence[Cell], free: NDArray[np.bool_]) -> NDArray[np.int64]:
+def walk_through(
+    order: Sequence[Cell], free: NDArray[np.bool_], *, walked: NDArray[np.int64] | None = None
+) -> NDArray[np.int64]:
     """The walk from ``order[0]`` that enters the cells of ``order`` in turn, each by a move
     when it is beside the position, else by a shortest transfer through free cells; a cell
-    that a transfer entered before its turn is skipped."""
-    walk = Walk(free, order[0])
-    for cell in order[1:]:
-        if walk.visited[cell]:
-            continue
-        r, c = walk.position
-        if abs(r - cell[0]) + abs(c - cell[1]) == 1:
-            walk.step(cell)
-        else:
-            walk.transfer_to(cell)
-    return walk.cells()
+    that a transfer entered before its turn is skipped.
+
+    With ``walked`` ``(K, 2)`` the walk has walked those cells first and goes on from where
+    they end into every cell of ``order`` in turn: ``walk_through(order[q:], free,
+    walked=w)`` is ``walk_through(order, free)`` when ``w`` is the latter's walk as it stood
+    after the cells ``order[:q]`` (a transfer depends only on where the walk is, its
+    heading, the free mask and the goal, not on what it has visited)."""
+    return _walk_through(order, free, walked)[0]
+
+
+def _walk_through(
+    order: Sequence[Cell], free: NDArray[np.bool_], walked: NDArray[np.int64] | None
+) -> tuple[NDArray[np.int64], list[int]]:
+    """:func:`walk_through`, and the length of the walk after each cell of ``order``."""
+    if walked is None:
+        walk, rest = Walk(free, order[0]), order[1:]
+        marks = [1]
+    else:
+        walk, rest = Walk.along(free, walked), order
+        marks = []
+    width, seen = walk.width, walk.seen_at
+    beside = set(walk.offsets)
+    for cell in rest:
+        index = (cell[0] + 1) * width + cell[1] + 1
+        if not seen[index]:
+            if index - walk.at in beside:
+                walk.advance(index)
+            else:
+                walk.transfer_to(cell)
+        marks.append(walk.moves + 1)
+    return walk.cells(), marks
 
 
 def collect_on_the_way(
@@ -141,28 +166,30 @@ def collected(
 ) -> tuple[NDArray[np.int64], float]:
     """:func:`collect_on_the_way` of a walk whose score is known, ``cells_score``, and the
     score of the walk it returns (so a caller scores neither again)."""
-    best, best_score = cells, cells_score
-    order, steps, new = _order(best)
+    best = _Walked.of(cells, cells_score, free)
+    new = best.new
     lone = [
         (int(cells[k, 0]), int(cells[k, 1]))
         for k in range(1, len(cells))
         if new[k] and not new[k - 1] and (k + 1 == len(cells) or not new[k + 1])
     ]
-    where = {cell: q for q, cell in enumerate(order)}
     for x in reversed(lone):
+        order, steps, new, where = best.order, best.steps, best.new, best.where
         i = where[x]
         for dr, dc in ((0, 1), (1, 0), (0, -1), (-1, 0)):
             q = where.get((x[0] + dr, x[1] + dc), i)
-            if q >= i or steps[q] + 1 >= len(best) or new[steps[q] + 1]:
+            if q >= i or steps[q] + 1 >= len(best.cells) or new[steps[q] + 1]:
                 continue
-            trial = walk_through([*order[: q + 1], x, *order[q + 1 : i], *order[i + 1 :]], free)
-            trial_score = score(trial)
-            if trial_score < best_score - 1e-12:
-                best, best_score = trial, trial_score
-                order, steps, new = _order(best)
-                where = {cell: q for q, cell in enumerate(order)}
+            # the walk rebuilt from the order with x after order[q]: the same as the walk
+            # rebuilt from the order unchanged up to order[q], and scored from there
+            shared = best.marks[q]
+            rest = [x, *order[q + 1 : i], *order[i + 1 :]]
+            trial = walk_through(rest, free, walked=best.rebuilt[:shared])
+            trial_score = scored(score, trial, best.rebuilt, shared)
+            if trial_score < best.score - 1e-12:
+                best = _Walked.of(trial, trial_score, free, best)
                 break
-    return best, best_score
+    return best.cells, best.score
 
 
 def left_for_the_end(
@@ -204,34 +231,35 @@ def left_for_the_end(
     """
     parts = _components(free)
     cap = max(256, int(free.sum()) // TRIES_PER_CELLS) if tries is None else tries
-    best, best_score = cells, cells_score
+    best = _Walked.of(cells, cells_score, free)
     tried: set[tuple[Cell, ...]] = set()
     while len(tried) < cap:  # dead ends
-        order, steps, new = _order(best)
+        order, steps, new = best.order, best.steps, best.new
         dead = [
-            (order[q],)
+            (q,)
             for q in range(1, len(order) - 1)
-            if steps[q] + 2 < len(best) and not new[steps[q] + 1] and not new[steps[q] + 2]
+            if steps[q] + 2 < len(best.cells) and not new[steps[q] + 1] and not new[steps[q] + 2]
         ]
-        dead = [xs for xs in dead if xs not in tried]
+        dead = [qs for qs in dead if (order[qs[0]],) not in tried]
         if not dead:
             break
-        tried.add(dead[-1])
-        best, best_score = _left_out(best, best_score, dead[-1], free, parts, score)
-    order, steps, new = _order(best)
-    pairs = [(order[q], order[q + 1]) for q in range(1, len(order) - 1) if not new[steps[q] + 1]]
+        tried.add((order[dead[-1][0]],))
+        best = _left_out(best, dead[-1], free, parts, score)
+    order, steps, new = best.order, best.steps, best.new
+    pairs = [(q, q + 1) for q in range(1, len(order) - 1) if not new[steps[q] + 1]]
     left: set[Cell] = set()
     cap -= len(tried)
-    for xs in reversed(pairs):
+    for qs in reversed(pairs):
         if cap <= 0:
             break
+        xs = [order[q] for q in qs]  # the pairs are of this walk's order
         if not left.intersection(xs):
             cap -= 1
-            kept = _left_out(best, best_score, xs, free, parts, score)
-            if kept[0] is not best:
+            kept = _left_out(best, _positions(best, xs), free, parts, score)
+            if kept is not best:
                 left.update(xs)
-            best, best_score = kept
-    return ordered_tail(best, free, score, best_score)
+            best = kept
+    return ordered_tail(best.cells, free, score, best.score)
 
 
 def ordered_tail(
@@ -279,7 +307,7 @@ def ordered_tail(
         if not walk.visited[points[i]]:
             walk.transfer_to(points[i])
     trial = np.concatenate([prefix, walk.cells()[1:]])
-    trial_score = score(trial)
+    trial_score = scored(score, trial, cells, len(prefix))
     if trial_score < cells_score - 1e-12:
         return trial, trial_score
     return cells, cells_score
@@ -372,31 +400,112 @@ def _latency_descent(distance: NDArray[np.float64]) -> NDArray[np.int64]:
         perm = np.insert(np.delete(perm, src[k] - 1), dst[k] - 1, perm[src[k] - 1])
 
 
+@dataclass(frozen=True, slots=True)
+class _Walked:
+    """A walk, its score, its order of first visits, the step of each and whether each step
+    is a first visit (:func:`_order`), where each cell stands in the order, and the walk
+    rebuilt from that order (:func:`walk_through`) with its length after each cell of the
+    order (the rebuilt walk is the walk itself, the same object, when they are equal)."""
+
+    cells: NDArray[np.int64]
+    score: float
+    order: list[Cell]
+    steps: list[int]
+    new: NDArray[np.bool_]
+    where: dict[Cell, int]
+    rebuilt: NDArray[np.int64]
+    marks: list[int]
+
+    @classmethod
+    def of(
+        cls,
+        cells: NDArray[np.int64],
+        score: float,
+        free: NDArray[np.bool_],
+        like: _Walked | None = None,
+    ) -> _Walked:
+        """The walk ``cells`` and what tries need of it; its rebuilt walk is taken from that
+        of ``like`` as far as the two orders agree (the same cells in the same order from
+        the same start on the same mask: the same walk), and rebuilt from there."""
+        order, steps, new = _order(cells)
+        same = 0
+        if like is not None:
+            same = next(
+                (q for q, (a, b) in enumerate(zip(order, like.order, strict=False)) if a != b),
+                min(len(order), len(like.order)),
+            )
+        if same > 0 and like is not None:
+            walked = like.rebuilt[: like.marks[same - 1]]
+            rebuilt, later = _walk_through(order[same:], free, walked)
+            marks = like.marks[:same] + later
+        else:
+            rebuilt, marks = _walk_through(order, free, None)
+        if np.array_equal(rebuilt, cells):
+            rebuilt = cells
+        where = {cell: q for q, cell in enumerate(order)}
+        return cls(cells, score, order, steps, new, where, rebuilt, marks)
+
+
+def _positions(walked: _Walked, xs: Sequence[Cell]) -> tuple[int, ...]:
+    """Where the cells ``xs`` stand in the order of ``walked``."""
+    return tuple(walked.where[x] for x in xs)
+
+
 def _left_out(
-    cells: NDArray[np.int64],
-    cells_score: float,
-    xs: tuple[Cell, ...],
+    current: _Walked,
+    qs: tuple[int, ...],
     free: NDArray[np.bool_],
     parts: int,
     score: Callable[[NDArray[np.int64]], float],
-) -> tuple[NDArray[np.int64], float]:
-    """The walk rebuilt without the cells ``xs`` and then through them (see
-    :func:`left_for_the_end`) and its score when that is strictly lower than ``cells_score``,
-    else ``cells`` and ``cells_score``."""
+) -> _Walked:
+    """The walk rebuilt without the cells at the positions ``qs`` of its order and then
+    through them (see :func:`left_for_the_end`), when its score is strictly lower, else
+    ``current``.
+
+    Up to the cell before the first one left out, the walk rebuilt from the changed order is
+    the walk rebuilt from the unchanged one (``current.rebuilt``): the same cells entered in
+    the same order from the same start, by transfers that this one computed on the free
+    mask, where no transfer of that part enters the cells left out (checked; when one
+    does, the whole walk is rebuilt on the blocked mask). The try is taken from there,
+    goes on through the rest of the order on the blocked mask (:func:`walk_through`), and
+    only its steps after the shared ones are scored (:func:`scored`)."""
+    order = current.order
+    xs = [order[q] for q in qs]
     blocked = free.copy()
     for x in xs:
         blocked[x] = False
     if _components(blocked) != parts:
-        return cells, cells_score
-    rest = walk_through([cell for cell in _order(cells)[0] if cell not in xs], blocked)
-    tail = Walk(free, (int(rest[-1, 0]), int(rest[-1, 1])))
+        return current
+    first = min(qs)
+    shared = current.marks[first - 1]
+    if blocked[current.rebuilt[:shared, 0], current.rebuilt[:shared, 1]].all():
+        rest = [cell for q, cell in enumerate(order[first:], first) if q not in qs]
+        walked = walk_through(rest, blocked, walked=current.rebuilt[:shared])
+    else:  # the rebuilt walk enters a cell left out before its turn: rebuild it all
+        walked = walk_through([cell for q, cell in enumerate(order) if q not in qs], blocked)
+        shared = 0
+    tail = Walk(free, (int(walked[-1, 0]), int(walked[-1, 1])))
     for x in xs:
         tail.transfer_to(x)
-    trial = np.concatenate([rest, tail.cells()[1:]])
-    trial_score = score(trial)
-    if trial_score < cells_score - 1e-12:
-        return trial, trial_score
-    return cells, cells_score
+    trial = np.concatenate([walked, tail.cells()[1:]])
+    trial_score = scored(score, trial, current.rebuilt, shared)
+    if trial_score < current.score - 1e-12:
+        return _Walked.of(trial, trial_score, free, current)
+    return current
+
+
+def scored(
+    score: Callable[[NDArray[np.int64]], float],
+    cells: NDArray[np.int64],
+    base: NDArray[np.int64],
+    shared: int,
+) -> float:
+    """``score(cells)``, where ``cells`` shares its first ``shared`` cells with ``base``:
+    only the steps after those are computed when ``score`` is an
+    :class:`~robosurvey.coverage.planners.scoring.ExpectedTime` (the same number)."""
+    if isinstance(score, ExpectedTime):
+        return score.changed(cells, base, shared)
+    return score(cells)
 
 
 def _components(free: NDArray[np.bool_]) -> int:

@@ -52,7 +52,7 @@ from robosurvey.coverage.planners.lawnmower import (
     sweeps,
 )
 from robosurvey.coverage.planners.registry import PlanRequest, register
-from robosurvey.coverage.planners.scoring import expected_time
+from robosurvey.coverage.planners.scoring import ExpectedTime, expected_time
 from robosurvey.coverage.planners.starts import StripFrame, corner_flip, free_corners, strip_frame
 from robosurvey.coverage.planners.walks import Walk, ring_depth
 
@@ -265,13 +265,10 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
         if score < best_score - 1e-12:
             best, best_score = deferred, score
     if grid.n_free <= COLLECTED:  # lone first visits collected on the way, dead ends left
-        # for the end (planners/defer.py)
-        best, best_score = collected(
-            best, grid.free_mask(), lambda c: expected_time(c, request), best_score
-        )
-        best, best_score = left_for_the_end(
-            best, grid.free_mask(), lambda c: expected_time(c, request), best_score
-        )
+        # for the end (planners/defer.py), each try scored from where it leaves the walk
+        scorer = ExpectedTime(request)
+        best, best_score = collected(best, grid.free_mask(), scorer, best_score)
+        best, best_score = left_for_the_end(best, grid.free_mask(), scorer, best_score)
     improved = improve(best, request, default_effort(grid.n_free, request.budget, request.beam))
     if improved is not best and expected_time(improved, request) < best_score - 1e-12:
         return improved

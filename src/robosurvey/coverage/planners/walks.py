@@ -297,6 +297,33 @@ class Walk:
         self.advance(self.at)
         self.heading_index = NO_HEADING
 
+    @classmethod
+    def along(cls, free: NDArray[np.bool_], cells: NDArray[np.int64]) -> Walk:
+        """The walk on ``free`` that has walked ``cells`` ``(K, 2)`` (a path of free cells,
+        each a 4-neighbour of the one before), to go on from where it ends.
+
+        Raises
+        ------
+        PathError
+            A cell of ``cells`` is not free.
+        """
+        walk = cls(free, (int(cells[0, 0]), int(cells[0, 1])))
+        indices = (cells[1:, 0] + 1) * walk.width + cells[1:, 1] + 1
+        if len(indices) == 0:
+            return walk
+        if not walk._free.reshape(-1)[indices].all():
+            raise PathError("a walk to go on from enters a cell that is not free")
+        seen = walk.visited_flat
+        walk.remaining -= len(np.unique(indices[~seen[indices]]))
+        seen[indices] = True
+        walk._reserve(len(indices))
+        walk._path[1 : 1 + len(indices)] = indices
+        walk._length = 1 + len(indices)
+        walk.at = int(indices[-1])
+        before = int(indices[-2]) if len(indices) > 1 else walk._path[0]
+        walk.heading_index = walk._heading_of[walk.at - int(before)]
+        return walk
+
     def index(self, cell: Cell) -> int:
         """The index of a cell."""
         return (int(cell[0]) + 1) * self.width + int(cell[1]) + 1
