@@ -1,3 +1,5 @@
+import time
+
 import numpy as np
 
 from robosurvey.coverage.blocks import block_model, expected_sum
@@ -390,3 +392,31 @@ def test_left_for_the_end_scores_a_bounded_number_of_sets():
         assert scored <= len(calls) <= scored + 1  # + 1: the tail's order, scored once
         assert cells_score <= base
         np.testing.assert_allclose(cells_score, expected(cells, grid, target), rtol=1e-12)
+
+
+def test_a_deadline_lets_left_for_the_end_go_on_past_its_cap():
+    """On a 16 x 16 checker of one-cell holes: a deadline that has passed leaves the cap as
+    it is; one far off scores every set, as many as no cap does, with the same result."""
+    free = np.ones((16, 16), dtype=bool)
+    free[1::2, 1::2] = False
+    grid, target = Grid(rows=16, cols=16, cell_size=1.0, free=free), Target(dx=0.5, dy=0.5)
+    walk = plan("probabilistic", grid, target, beam=0)
+    base = expected(walk, grid, target)
+    counts, results = {}, {}
+    for label, tries, deadline in (
+        ("passed", 5, time.perf_counter() - 1),
+        ("far off", 5, time.perf_counter() + 3600),
+        ("no cap", 10**6, None),
+    ):
+        calls = []
+
+        def score(cells, calls=calls):
+            calls.append(1)
+            return expected(cells, grid, target)
+
+        results[label] = left_for_the_end(walk, free, score, base, tries=tries, deadline=deadline)
+        counts[label] = len(calls)
+    assert 5 <= counts["passed"] <= 6  # + 1: the tail's order, scored once
+    assert counts["far off"] == counts["no cap"] > 20
+    np.testing.assert_array_equal(results["far off"][0], results["no cap"][0])
+    assert results["far off"][1] < results["passed"][1] <= base

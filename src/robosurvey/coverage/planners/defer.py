@@ -19,6 +19,7 @@ end, when almost nothing is; the planner keeps the result only when its exact E[
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Final
@@ -45,12 +46,18 @@ Cell = tuple[int, int]
 
 TRIES_PER_CELLS: Final = 8
 """:func:`left_for_the_end` scores at most one set per this many free cells (and at least
-256), so its cost is bounded by a fixed share of the exact scores a walk has cells. Open
-rectangles need about one per 22-44 free cells (46 sets on 32 x 32, 94 on 64 x 64), fields
-with ponds one per 6-11 (81, 183 and 274 sets on the tests' pond fields of 525, 1393 and
-3029 cells); on a mask where nearly every first visit is a dead end it would score one per
-3 cells (a checker of one-cell holes, 64 x 64, 0.5 x 0.5 objects: 1080 sets in 43 s, E[T]
-1405.15 -> 1328.33)."""
+256) unless a deadline lets it go on, so its cost is bounded by a fixed share of the exact
+scores a walk has cells. Open rectangles need about one per 22-44 free cells (46 sets on
+32 x 32, 94 on 64 x 64), fields with ponds one per 6-11 (81, 183 and 274 sets on the tests'
+pond fields of 525, 1393 and 3029 cells); on a mask where nearly every first visit is a
+dead end it would score one per 3 cells. The worst case measured is such a mask, a checker
+of one-cell holes on 64 x 64 (3072 free cells, 0.5 x 0.5 objects), where the tries are
+dearest (nearly every cell of the order is reached by a transfer): 384 sets, 11.4 s CPU for
+the whole plan, E[T] 1381.97; one per 3 cells (1024 sets) 22.7 s, 1381.44; every set (about
+1080) 33.3 s, 1328.33 (before each try was scored and rebuilt only from where it leaves the
+walk: 43 s). Each try rebuilds the walk from its first changed cell and scores the steps
+after it, at most the whole walk, so the cap bounds the work by ``max(256, n / 8)`` whole
+walks of ``n`` free cells."""
 
 
 def defer_hop_cells(cells: NDArray[np.int64], free: NDArray[np.bool_]) -> NDArray[np.int64]:
@@ -198,11 +205,13 @@ def left_for_the_end(
     score: Callable[[NDArray[np.int64]], float],
     cells_score: float,
     tries: int | None = None,
+    deadline: float | None = None,
 ) -> tuple[NDArray[np.int64], float]:
     """The walk ``cells`` ``(K, 2)`` with first visits beside its moves through explored cells
     left for the end where that lowers ``score`` (the exact E[T]), and the score of the walk
     it returns; at most ``tries`` sets are scored (default one per :data:`TRIES_PER_CELLS`
-    free cells, at least 256), so the time stays a bounded number of exact scores.
+    free cells, at least 256), so the time stays a bounded number of exact scores, and more
+    while :func:`time.perf_counter` is before ``deadline`` (the planner's ``budget``).
 
     Where the walk leaves a first visit W by moves through explored cells to the next first
     visit Y, two sets are tried:
@@ -233,7 +242,7 @@ def left_for_the_end(
     cap = max(256, int(free.sum()) // TRIES_PER_CELLS) if tries is None else tries
     best = _Walked.of(cells, cells_score, free)
     tried: set[tuple[Cell, ...]] = set()
-    while len(tried) < cap:  # dead ends
+    while len(tried) < cap or _before(deadline):  # dead ends
         order, steps, new = best.order, best.steps, best.new
         dead = [
             (q,)
@@ -250,7 +259,7 @@ def left_for_the_end(
     left: set[Cell] = set()
     cap -= len(tried)
     for qs in reversed(pairs):
-        if cap <= 0:
+        if cap <= 0 and not _before(deadline):
             break
         xs = [order[q] for q in qs]  # the pairs are of this walk's order
         if not left.intersection(xs):
@@ -260,6 +269,11 @@ def left_for_the_end(
                 left.update(xs)
             best = kept
     return ordered_tail(best.cells, free, score, best.score)
+
+
+def _before(deadline: float | None) -> bool:
+    """Whether there is a deadline and it has not passed."""
+    return deadline is not None and time.perf_counter() < deadline
 
 
 def ordered_tail(

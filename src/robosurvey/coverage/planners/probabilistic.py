@@ -33,6 +33,7 @@ latency order where that lowers E[T]), and improves it
 from __future__ import annotations
 
 import itertools
+import time
 from dataclasses import replace
 from typing import Final
 
@@ -264,12 +265,20 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
         score = expected_time(deferred, request)
         if score < best_score - 1e-12:
             best, best_score = deferred, score
+    began = time.perf_counter()
+    budget = request.budget
     if grid.n_free <= COLLECTED:  # lone first visits collected on the way, dead ends left
-        # for the end (planners/defer.py), each try scored from where it leaves the walk
+        # for the end (planners/defer.py), each try scored from where it leaves the walk;
+        # a budget lets the dead ends and pairs go on past the cap for half of it
         scorer = ExpectedTime(request)
         best, best_score = collected(best, grid.free_mask(), scorer, best_score)
-        best, best_score = left_for_the_end(best, grid.free_mask(), scorer, best_score)
-    improved = improve(best, request, default_effort(grid.n_free, request.budget, request.beam))
+        deadline = None if budget is None else began + budget / 2
+        best, best_score = left_for_the_end(
+            best, grid.free_mask(), scorer, best_score, deadline=deadline
+        )
+    if budget is not None:  # the improvement step has what is left of the budget
+        budget = max(0.0, budget - (time.perf_counter() - began))
+    improved = improve(best, request, default_effort(grid.n_free, budget, request.beam))
     if improved is not best and expected_time(improved, request) < best_score - 1e-12:
         return improved
     return best
