@@ -45,8 +45,11 @@ from robosurvey.coverage.exact import detection_probabilities
 from robosurvey.coverage.grid import Grid, world_from_cells
 from robosurvey.coverage.grid import Target as ObjectSize
 from robosurvey.coverage.planners import PLANNERS, plan, plan_turns
+from robosurvey.coverage.planners.defer import _Walked, walk_through
 from robosurvey.coverage.planners.improve import THOROUGH_BEAM
 from robosurvey.coverage.planners.probabilistic import strip_layout
+from robosurvey.coverage.planners.registry import PlanRequest
+from robosurvey.coverage.planners.scoring import ExpectedTime, expected_time
 from robosurvey.coverage.planners.walks import components
 from robosurvey.coverage.walksearch import WalkProblem, search_walks
 from robosurvey.io.paths import path_to_csv
@@ -165,6 +168,50 @@ def spacing_rows() -> list[Row]:
             )
         )
     return out
+
+
+def try_rows() -> list[Row]:
+    """One try of ``left_for_the_end`` on 64 x 64 (0.5 x 0.5 objects; the set tried first, the
+    walk's last dead end), rebuilt and scored from where it leaves the walk against rebuilt
+    and scored whole (the planner's way before; CPU seconds, one thread). Measured on the
+    loaded 2-core machine (2026-12-15): 0.0017 / 0.0018 s against 0.0048 / 0.0050 s best /
+    median, 2.8x (the rest is the walk's and the score's fixed cost); the planner on 64 x 64
+    1.17 / 1.24 s CPU before, 0.69 / 0.73 s after, the checker of one-cell holes 15.0 /
+    16.7 s before, 11.1 / 11.6 s after (``docs/surveying.md``)."""
+    grid, target = Grid(rows=64, cols=64, cell_size=1.0), ObjectSize(dx=0.5, dy=0.5)
+    request = PlanRequest(grid=grid, target=target, sensor_range=0.5, start=(0, 0))
+    free = grid.free_mask()
+    walk = plan("probabilistic", grid, target)
+    score = ExpectedTime(request)
+    current = _Walked.of(walk, score(walk), free)
+    q = max(q for q in range(1, len(current.order) - 1) if not current.new[current.steps[q] + 1])
+    x = current.order[q]
+    blocked = free.copy()
+    blocked[x] = False
+    rest = [cell for cell in current.order if cell != x]
+
+    def incremental() -> float:
+        shared = current.marks[q - 1]
+        cells = walk_through(rest[q:], blocked, walked=current.rebuilt[:shared])
+        trial = np.concatenate([cells, walk_through([tuple(cells[-1]), x], free)[1:]])
+        return score.changed(trial, current.rebuilt, shared)
+
+    def whole() -> float:
+        cells = walk_through(rest, blocked)
+        return expected_time(
+            np.concatenate([cells, walk_through([tuple(cells[-1]), x], free)[1:]]), request
+        )
+
+    assert incremental() == whole()
+    return [
+        timed(
+            "a try of left_for_the_end 64x64, from where it leaves the walk (CPU, one thread)",
+            incremental,
+            "the same try rebuilt and scored whole",
+            whole,
+            clock="cpu",
+        )
+    ]
 
 
 def bound_rows() -> list[Row]:
@@ -561,6 +608,7 @@ def rows() -> list[Row]:
         + bound_rows()
         + torus_rows()
         + spacing_rows()
+        + try_rows()
     )
 
 

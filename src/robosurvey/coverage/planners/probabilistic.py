@@ -182,9 +182,10 @@ on larger maps it builds the layout that wins on every measured grid (see :func:
 
 COLLECTED: Final = 4096
 """Free cells up to which the planner tries collecting its lone first visits earlier
-(:func:`~robosurvey.coverage.planners.defer.collect_on_the_way`: a rebuilt walk and an exact
-score a try, about a tenth of a second on 32 x 32) and leaving its dead ends for the end
-(:func:`~robosurvey.coverage.planners.defer.left_for_the_end`, the same per try)."""
+(:func:`~robosurvey.coverage.planners.defer.collect_on_the_way`: each try rebuilds the walk
+and scores it exactly from where it leaves the walk, about 2 ms of CPU on 64 x 64) and
+leaving its dead ends for the end (:func:`~robosurvey.coverage.planners.defer.left_for_the_end`,
+the same per try)."""
 
 
 PROXY: Final = 64
