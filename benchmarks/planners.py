@@ -183,7 +183,7 @@ def try_rows() -> list[Row]:
     free = grid.free_mask()
     walk = plan("probabilistic", grid, target)
     score = ExpectedTime(request)
-    current = _Walked.of(walk, score(walk), free)
+    current = _Walked(walk, score(walk), free)
     q = max(q for q in range(1, len(current.order) - 1) if not current.new[current.steps[q] + 1])
     x = current.order[q]
     blocked = free.copy()
@@ -191,10 +191,10 @@ def try_rows() -> list[Row]:
     rest = [cell for cell in current.order if cell != x]
 
     def incremental() -> float:
-        shared = current.marks[q - 1]
-        cells = walk_through(rest[q:], blocked, walked=current.rebuilt[:shared])
+        rebuilt, shared = current.rebuilt_to(q)
+        cells = walk_through(rest[q:], blocked, walked=rebuilt[:shared])
         trial = np.concatenate([cells, walk_through([tuple(cells[-1]), x], free)[1:]])
-        return score.changed(trial, current.rebuilt, shared)
+        return score.changed(trial, rebuilt, shared)
 
     def whole() -> float:
         cells = walk_through(rest, blocked)

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Final
 
 import numpy as np
@@ -173,7 +172,7 @@ def collected(
 ) -> tuple[NDArray[np.int64], float]:
     """:func:`collect_on_the_way` of a walk whose score is known, ``cells_score``, and the
     score of the walk it returns (so a caller scores neither again)."""
-    best = _Walked.of(cells, cells_score, free)
+    best = _Walked(cells, cells_score, free)
     new = best.new
     lone = [
         (int(cells[k, 0]), int(cells[k, 1]))
@@ -189,12 +188,12 @@ def collected(
                 continue
             # the walk rebuilt from the order with x after order[q]: the same as the walk
             # rebuilt from the order unchanged up to order[q], and scored from there
-            shared = best.marks[q]
+            rebuilt, shared = best.rebuilt_to(q + 1)
             rest = [x, *order[q + 1 : i], *order[i + 1 :]]
-            trial = walk_through(rest, free, walked=best.rebuilt[:shared])
-            trial_score = scored(score, trial, best.rebuilt, shared)
+            trial = walk_through(rest, free, walked=rebuilt[:shared])
+            trial_score = scored(score, trial, rebuilt, shared)
             if trial_score < best.score - 1e-12:
-                best = _Walked.of(trial, trial_score, free, best)
+                best = _Walked(trial, trial_score, free, best)
                 break
     return best.cells, best.score
 
@@ -240,7 +239,7 @@ def left_for_the_end(
     """
     parts = _components(free)
     cap = max(256, int(free.sum()) // TRIES_PER_CELLS) if tries is None else tries
-    best = _Walked.of(cells, cells_score, free)
+    best = _Walked(cells, cells_score, free)
     tried: set[tuple[Cell, ...]] = set()
     while len(tried) < cap or _before(deadline):  # dead ends
         order, steps, new = best.order, best.steps, best.new
@@ -414,50 +413,73 @@ def _latency_descent(distance: NDArray[np.float64]) -> NDArray[np.int64]:
         perm = np.insert(np.delete(perm, src[k] - 1), dst[k] - 1, perm[src[k] - 1])
 
 
-@dataclass(frozen=True, slots=True)
 class _Walked:
     """A walk, its score, its order of first visits, the step of each and whether each step
     is a first visit (:func:`_order`), where each cell stands in the order, and the walk
-    rebuilt from that order (:func:`walk_through`) with its length after each cell of the
-    order (the rebuilt walk is the walk itself, the same object, when they are equal)."""
+    rebuilt from that order (:func:`walk_through`) as far as a try needs it
+    (:meth:`rebuilt_to`).
 
-    cells: NDArray[np.int64]
-    score: float
-    order: list[Cell]
-    steps: list[int]
-    new: NDArray[np.bool_]
-    where: dict[Cell, int]
-    rebuilt: NDArray[np.int64]
-    marks: list[int]
+    The rebuilt walk of a walk made from another (``like``) is that one's as far as their
+    orders agree (the same cells in the same order from the same start on the same mask: the
+    same walk), and is rebuilt beyond that only when a try asks for more (the tries go from
+    the end of the walk back, so after a try kept the next one mostly lies before it)."""
 
-    @classmethod
-    def of(
-        cls,
+    __slots__ = (
+        "_like",
+        "_marks",
+        "_rebuilt",
+        "_same",
+        "cells",
+        "free",
+        "new",
+        "order",
+        "score",
+        "steps",
+        "where",
+    )
+
+    def __init__(
+        self,
         cells: NDArray[np.int64],
         score: float,
         free: NDArray[np.bool_],
         like: _Walked | None = None,
-    ) -> _Walked:
-        """The walk ``cells`` and what tries need of it; its rebuilt walk is taken from that
-        of ``like`` as far as the two orders agree (the same cells in the same order from
-        the same start on the same mask: the same walk), and rebuilt from there."""
-        order, steps, new = _order(cells)
-        same = 0
+    ) -> None:
+        self.cells, self.score, self.free = cells, score, free
+        self.order, self.steps, self.new = _order(cells)
+        self.where = {cell: q for q, cell in enumerate(self.order)}
+        self._like = like
+        self._same = 0
         if like is not None:
-            same = next(
-                (q for q, (a, b) in enumerate(zip(order, like.order, strict=False)) if a != b),
-                min(len(order), len(like.order)),
+            pairs = enumerate(zip(self.order, like.order, strict=False))
+            self._same = next(
+                (q for q, (a, b) in pairs if a != b), min(len(self.order), len(like.order))
             )
-        if same > 0 and like is not None:
-            walked = like.rebuilt[: like.marks[same - 1]]
-            rebuilt, later = _walk_through(order[same:], free, walked)
-            marks = like.marks[:same] + later
-        else:
-            rebuilt, marks = _walk_through(order, free, None)
-        if np.array_equal(rebuilt, cells):
-            rebuilt = cells
-        where = {cell: q for q, cell in enumerate(order)}
-        return cls(cells, score, order, steps, new, where, rebuilt, marks)
+        self._rebuilt: NDArray[np.int64] | None = None
+        self._marks: list[int] = []
+
+    def rebuilt_to(self, q: int) -> tuple[NDArray[np.int64], int]:
+        """A rebuilt walk and its length after the cells ``order[:q]`` (``q >= 1``): the walk
+        the rebuild of this order has walked by then is its first that many cells."""
+        if self._rebuilt is None and self._like is not None and q <= self._same:
+            return self._like.rebuilt_to(q)
+        rebuilt, marks = self._whole()
+        return rebuilt, marks[q - 1]
+
+    def _whole(self) -> tuple[NDArray[np.int64], list[int]]:
+        """The whole rebuilt walk (the walk itself, the same object, when they are equal) and
+        its length after each cell of the order."""
+        if self._rebuilt is None:
+            if self._like is not None and self._same > 0:
+                before, marks = self._like._whole()
+                walked = before[: marks[self._same - 1]]
+                rebuilt, later = _walk_through(self.order[self._same :], self.free, walked)
+                self._marks = marks[: self._same] + later
+            else:
+                rebuilt, self._marks = _walk_through(self.order, self.free, None)
+            self._rebuilt = self.cells if np.array_equal(rebuilt, self.cells) else rebuilt
+            self._like = None  # no longer needed: let the walks before it go
+        return self._rebuilt, self._marks
 
 
 def _positions(walked: _Walked, xs: Sequence[Cell]) -> tuple[int, ...]:
@@ -477,7 +499,7 @@ def _left_out(
     ``current``.
 
     Up to the cell before the first one left out, the walk rebuilt from the changed order is
-    the walk rebuilt from the unchanged one (``current.rebuilt``): the same cells entered in
+    the walk rebuilt from the unchanged one (:meth:`_Walked.rebuilt_to`): the same cells entered in
     the same order from the same start, by transfers that this one computed on the free
     mask, where no transfer of that part enters the cells left out (checked; when one
     does, the whole walk is rebuilt on the blocked mask). The try is taken from there,
@@ -491,10 +513,10 @@ def _left_out(
     if _components(blocked) != parts:
         return current
     first = min(qs)
-    shared = current.marks[first - 1]
-    if blocked[current.rebuilt[:shared, 0], current.rebuilt[:shared, 1]].all():
+    rebuilt, shared = current.rebuilt_to(first)
+    if blocked[rebuilt[:shared, 0], rebuilt[:shared, 1]].all():
         rest = [cell for q, cell in enumerate(order[first:], first) if q not in qs]
-        walked = walk_through(rest, blocked, walked=current.rebuilt[:shared])
+        walked = walk_through(rest, blocked, walked=rebuilt[:shared])
     else:  # the rebuilt walk enters a cell left out before its turn: rebuild it all
         walked = walk_through([cell for q, cell in enumerate(order) if q not in qs], blocked)
         shared = 0
@@ -502,9 +524,9 @@ def _left_out(
     for x in xs:
         tail.transfer_to(x)
     trial = np.concatenate([walked, tail.cells()[1:]])
-    trial_score = scored(score, trial, current.rebuilt, shared)
+    trial_score = scored(score, trial, rebuilt, shared)
     if trial_score < current.score - 1e-12:
-        return _Walked.of(trial, trial_score, free, current)
+        return _Walked(trial, trial_score, free, current)
     return current
 
 
