@@ -33,6 +33,7 @@ latency order where that lowers E[T]), and improves it
 from __future__ import annotations
 
 import itertools
+import time
 from dataclasses import replace
 from typing import Final
 
@@ -52,7 +53,7 @@ from robosurvey.coverage.planners.lawnmower import (
     sweeps,
 )
 from robosurvey.coverage.planners.registry import PlanRequest, register
-from robosurvey.coverage.planners.scoring import expected_time
+from robosurvey.coverage.planners.scoring import ExpectedTime, expected_time
 from robosurvey.coverage.planners.starts import StripFrame, corner_flip, free_corners, strip_frame
 from robosurvey.coverage.planners.walks import Walk, ring_depth
 
@@ -181,9 +182,10 @@ on larger maps it builds the layout that wins on every measured grid (see :func:
 
 COLLECTED: Final = 4096
 """Free cells up to which the planner tries collecting its lone first visits earlier
-(:func:`~robosurvey.coverage.planners.defer.collect_on_the_way`: a rebuilt walk and an exact
-score a try, about a tenth of a second on 32 x 32) and leaving its dead ends for the end
-(:func:`~robosurvey.coverage.planners.defer.left_for_the_end`, the same per try)."""
+(:func:`~robosurvey.coverage.planners.defer.collect_on_the_way`: each try rebuilds the walk
+and scores it exactly from where it leaves the walk, about 2 ms of CPU on 64 x 64) and
+leaving its dead ends for the end (:func:`~robosurvey.coverage.planners.defer.left_for_the_end`,
+the same per try)."""
 
 
 PROXY: Final = 64
@@ -264,15 +266,20 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
         score = expected_time(deferred, request)
         if score < best_score - 1e-12:
             best, best_score = deferred, score
+    began = time.perf_counter()
+    budget = request.budget
     if grid.n_free <= COLLECTED:  # lone first visits collected on the way, dead ends left
-        # for the end (planners/defer.py)
-        best, best_score = collected(
-            best, grid.free_mask(), lambda c: expected_time(c, request), best_score
-        )
+        # for the end (planners/defer.py), each try scored from where it leaves the walk;
+        # a budget lets the dead ends and pairs go on past the cap for half of it
+        scorer = ExpectedTime(request)
+        best, best_score = collected(best, grid.free_mask(), scorer, best_score)
+        deadline = None if budget is None else began + budget / 2
         best, best_score = left_for_the_end(
-            best, grid.free_mask(), lambda c: expected_time(c, request), best_score
+            best, grid.free_mask(), scorer, best_score, deadline=deadline
         )
-    improved = improve(best, request, default_effort(grid.n_free, request.budget, request.beam))
+    if budget is not None:  # the improvement step has what is left of the budget
+        budget = max(0.0, budget - (time.perf_counter() - began))
+    improved = improve(best, request, default_effort(grid.n_free, budget, request.beam))
     if improved is not best and expected_time(improved, request) < best_score - 1e-12:
         return improved
     return best
