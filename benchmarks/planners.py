@@ -81,7 +81,8 @@ BEFORE = {
     (64, 0.5, 0.5): 1419.3053850986164,
     (64, 0.9, 0.4): 1227.4965342789828,
     (64, 1.0, 1.0): 1042.0718620840078,
-    # objects beyond the block table (R + half diagonal > 1.5 cells), scored by the exact model
+    # objects larger than a cell, still within the block table (R + half diagonal = 1.35 and
+    # 1.26 cells, at most 1.5)
     (32, 1.2, 1.2): 258.6743670541665,
     (32, 1.4, 0.6): 273.0814408915342,
     (64, 1.2, 1.2): 1030.0083873684373,

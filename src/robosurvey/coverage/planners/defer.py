@@ -132,16 +132,8 @@ def _walk_through(
     else:
         walk, rest = Walk.along(free, walked), order
         marks = []
-    width, seen = walk.width, walk.seen_at
-    beside = set(walk.offsets)
-    for cell in rest:
-        index = (cell[0] + 1) * width + cell[1] + 1
-        if not seen[index]:
-            if index - walk.at in beside:
-                walk.advance(index)
-            else:
-                walk.transfer_to(cell)
-        marks.append(walk.moves + 1)
+    width = walk.width
+    walk.enter_in_turn(((r + 1) * width + c + 1 for r, c in rest), marks)
     return walk.cells(), marks
 
 
@@ -241,18 +233,24 @@ def left_for_the_end(
     cap = max(256, int(free.sum()) // TRIES_PER_CELLS) if tries is None else tries
     best = _Walked(cells, cells_score, free)
     tried: set[tuple[Cell, ...]] = set()
+    dead: list[tuple[int]] = []
+    found: _Walked | None = None  # the walk ``dead`` was found on
     while len(tried) < cap or _before(deadline):  # dead ends
         order, steps, new = best.order, best.steps, best.new
-        dead = [
-            (q,)
-            for q in range(1, len(order) - 1)
-            if steps[q] + 2 < len(best.cells) and not new[steps[q] + 1] and not new[steps[q] + 2]
-        ]
-        dead = [qs for qs in dead if (order[qs[0]],) not in tried]
+        if best is not found:  # else ``dead`` is as found on it, less the ones tried since
+            dead = [
+                (q,)
+                for q in range(1, len(order) - 1)
+                if steps[q] + 2 < len(best.cells)
+                and not new[steps[q] + 1]
+                and not new[steps[q] + 2]
+                and (order[q],) not in tried
+            ]
+            found = best
         if not dead:
             break
         tried.add((order[dead[-1][0]],))
-        best = _left_out(best, dead[-1], free, parts, score)
+        best = _left_out(best, dead.pop(), free, parts, score)
     order, steps, new = best.order, best.steps, best.new
     pairs = [(q, q + 1) for q in range(1, len(order) - 1) if not new[steps[q] + 1]]
     left: set[Cell] = set()
@@ -555,7 +553,7 @@ def _order(cells: NDArray[np.int64]) -> tuple[list[Cell], list[int], NDArray[np.
     firsts, steps = first_visits(cells)
     new = np.zeros(len(cells), dtype=bool)
     new[steps] = True
-    return [(int(r), int(c)) for r, c in firsts.tolist()], steps.tolist(), new
+    return [(r, c) for r, c in firsts.tolist()], steps.tolist(), new
 
 
 def _common_explored_neighbour(

@@ -11,7 +11,7 @@ cell and is as short as the free space allows).
 from __future__ import annotations
 
 import heapq
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from itertools import chain, pairwise
 from typing import Any, Final, Literal
 
@@ -248,6 +248,14 @@ def cells_from_turns(points: NDArray[np.int64]) -> NDArray[np.int64]:
     return np.concatenate([points[:1], points[0] + np.cumsum(steps, axis=0)])
 
 
+def _padded(free: NDArray[np.bool_], width: int) -> NDArray[np.bool_]:
+    """``free`` with ``width`` blocked cells added on every side (``np.pad``'s result, built
+    without its general machinery: a walk is made for every try of the planners)."""
+    out = np.zeros((free.shape[0] + 2 * width, free.shape[1] + 2 * width), dtype=free.dtype)
+    out[width:-width, width:-width] = free
+    return out
+
+
 class Walk:
     """A walk under construction on a free mask: appended cells, visited cells, position.
 
@@ -268,7 +276,7 @@ class Walk:
         self.free = free
         self.rows, self.cols = (int(n) for n in free.shape)
         self.width: int = self.cols + 2
-        self._free = np.pad(free, 1)
+        self._free = _padded(free, 1)
         self._seen = np.zeros(self._free.shape, dtype=bool)
         self.visited = self._seen[1:-1, 1:-1]
         """``(rows, cols)`` cells visited so far (a view the walk updates)."""
@@ -284,7 +292,7 @@ class Walk:
         self._diamond_steps = tuple(
             tuple(dr * self.width + dc for dr, dc in diamond) for diamond in _DIAMONDS
         )
-        self._wide = np.pad(free, WINDOW + 1)
+        self._wide: NDArray[np.bool_] | None = None  # padded for _remembered, when it is used
         self._memory: dict[tuple[object, ...], tuple[int, ...]] = {}
         self._dtype = np.int32 if self._free.size < 2**31 else np.int64
         self._path = np.empty(1024, dtype=self._dtype)
@@ -463,6 +471,8 @@ class Walk:
         walk keeps at most :data:`REMEMBERED` of them (it forgets them all when full)."""
         at = self.at
         r, c = divmod(at, self.width)
+        if self._wide is None:
+            self._wide = _padded(self.free, WINDOW + 1)
         key = (
             self.heading_index,
             goals,
@@ -502,8 +512,41 @@ class Walk:
 
     def transfer_to(self, cell: Cell) -> None:
         """Walk a shortest path to ``cell``."""
-        end = self.index(cell)
-        self.transfer(end.__eq__, lambda: np.array([end], dtype=np.int64))
+        self._go_to(self.index(cell))
+
+    def _go_to(self, end: int) -> None:
+        """:meth:`transfer_to` the index ``end``."""
+        if end != self.at:
+            goal, goals = end.__eq__, lambda: np.array([end], dtype=np.int64)
+            self._append(self._transfer(goal, goals, "search", only=end)[0])
+
+    def enter_in_turn(self, indices: Iterable[int], marks: list[int]) -> None:
+        """Enter each of ``indices`` in turn that is not visited by then, by a move when it
+        is beside the position, else by :meth:`transfer_to`, and append the walk's length
+        after each to ``marks`` (:meth:`advance` and :meth:`transfer_to` one by one, with
+        the position and the path's buffer held in locals between transfers)."""
+        seen, heading_of = self.seen_at, self._heading_of
+        path, n, at = self._path, self._length, self.at
+        for index in indices:
+            if not seen[index]:
+                heading = heading_of.get(index - at)
+                if heading is None:
+                    self._length, self.at = n, at
+                    self._go_to(index)
+                    path, n, at = self._path, self._length, self.at
+                else:
+                    seen[index] = True
+                    self.remaining -= 1
+                    if n == len(path):
+                        self._length = n
+                        self._reserve(1)
+                        path = self._path
+                    path[n] = index
+                    n += 1
+                    self.heading_index = heading
+                    at = index
+            marks.append(n)
+        self._length, self.at = n, at
 
     def transfer(
         self,
@@ -544,11 +587,17 @@ class Walk:
         return int(indices[-1])
 
     def _transfer(
-        self, goal: Callable[[int], bool], goals: Callable[[], NDArray[np.int64]], ties: Ties
+        self,
+        goal: Callable[[int], bool],
+        goals: Callable[[], NDArray[np.int64]],
+        ties: Ties,
+        *,
+        only: int | None = None,
     ) -> tuple[NDArray[np.int64], bool]:
         """The indices after the position of :meth:`transfer`'s path (the position is not a
-        goal), and whether :meth:`_direct` or the first search found it."""
-        direct = self._direct(goal, goals, ties)
+        goal), and whether :meth:`_direct` or the first search found it; ``only``: the one
+        goal's index, when there is one (see :meth:`_direct`)."""
+        direct = self._direct(goal, goals, ties, only=only)
         if direct is not None:
             return direct, True
         path = self._search(goal, _nothing, budget=LOCAL)
@@ -577,6 +626,8 @@ class Walk:
         goal: Callable[[int], bool],
         goals: Callable[[], NDArray[np.int64]],
         ties: Ties,
+        *,
+        only: int | None = None,
     ) -> NDArray[np.int64] | None:
         """The indices after the position of a transfer made of straight legs, when one
         provably costs least; ``None`` when the searches of :meth:`transfer` must decide.
@@ -600,10 +651,17 @@ class Walk:
 
         Goals up to :data:`NEAR` moves away (the hop past a visited cell, most transfers of
         ring peeling) are found from the cells around the position with ``goal``, without
-        listing the goals; farther ones from ``goals()``.
+        listing the goals; farther ones from ``goals()``. With ``only``, the index of the one
+        goal (:meth:`transfer_to`), that goal is the nearest found either way, and it is taken
+        at once: the same result without looking at the cells around the position.
         """
         at, width = self.at, self.width
         r, c = divmod(at, width)
+        if only is not None:
+            gr, gc = divmod(only, width)
+            if abs(gr - r) + abs(gc - c) == 1:
+                return None  # one move away: the local search takes it
+            return self._cheapest_legs(goal, [(gr, gc)], ties)
         for offset in self.offsets:
             if goal(at + offset):
                 return None  # a goal one move away: the local search takes it
