@@ -14,8 +14,10 @@ from robosurvey.coverage.planners.defer import (
     ordered_tail,
     walk_through,
 )
+from robosurvey.coverage.planners.improve import first_visits
 from robosurvey.coverage.planners.lawnmower import boustrophedon
 from robosurvey.coverage.planners.probabilistic import strip_layout
+from robosurvey.coverage.planners.walks import SharedTransfers
 
 
 def expected(cells, grid, target):
@@ -420,3 +422,28 @@ def test_a_deadline_lets_left_for_the_end_go_on_past_its_cap():
     assert counts["far off"] == counts["no cap"] > 20
     np.testing.assert_array_equal(results["far off"][0], results["no cap"][0])
     assert results["far off"][1] < results["passed"][1] <= base
+
+
+def test_shared_transfers_give_each_try_the_walk_it_builds_alone():
+    grid = Grid(rows=20, cols=20, cell_size=1.0)
+    free = grid.free_mask()
+    strips = strip_layout(free, (0, 0), parity=1, sense=1, spacing=2)
+    order = [tuple(c) for c in first_visits(strips)[0].tolist()]
+    shared = SharedTransfers()
+    base = walk_through(order, free, shared=(shared, ()))
+    assert np.array_equal(base, walk_through(order, free))
+    kept = len(shared.paths)
+    assert kept > 0
+    told_wrong = 0
+    for x in order[5::7]:
+        blocked = free.copy()
+        blocked[x] = False
+        rest = [cell for cell in order if cell != x]
+        alone = walk_through(rest, blocked)
+        assert np.array_equal(walk_through(rest, blocked, shared=(shared, [x])), alone)
+        # told the masks are the same, the walk takes transfers through the blocked cell
+        misled = SharedTransfers()
+        misled.paths.update(shared.paths)
+        wrong = walk_through(rest, blocked, shared=(misled, ()))
+        told_wrong += not np.array_equal(wrong, alone)
+    assert told_wrong > 0

@@ -582,8 +582,27 @@ def test_a_transfer_of_straight_legs_is_the_searches_own_path(case):
         return walk.cells()
 
     np.testing.assert_array_equal(
-        transferred(Walk._direct), transferred(lambda self, goal, goals, ties: None)
+        transferred(Walk._direct), transferred(lambda self, goal, goals, ties, only=None: None)
     )
+
+
+@settings(max_examples=150, deadline=None)
+@given(case=transfer_cases())
+def test_a_transfer_to_one_cell_is_the_searches_own_path(case):
+    free, start, heading, goals = case
+    goal = min(goals)
+
+    def transferred(direct):
+        walk, _ = walk_to_transfer((free, start, heading, {goal}))
+        with mock.patch.object(Walk, "_direct", direct):
+            walk.transfer_to(goal)
+        return walk.cells()
+
+    searched = transferred(lambda self, goal, goals, ties, only=None: None)
+    np.testing.assert_array_equal(transferred(Walk._direct), searched)
+    walk, _ = walk_to_transfer((free, start, heading, {goal}))  # and as a set of one goal
+    walk.transfer(walk.index(goal).__eq__, lambda: np.array([walk.index(goal)]))
+    np.testing.assert_array_equal(walk.cells(), searched)
 
 
 @settings(max_examples=200, deadline=None)

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from robosurvey.coverage.planners.improve import first_visits
 from robosurvey.coverage.planners.scoring import ExpectedTime
-from robosurvey.coverage.planners.walks import Walk, component_labels
+from robosurvey.coverage.planners.walks import SharedTransfers, Walk, component_labels
 
 __all__ = [
     "TRIES_PER_CELLS",
@@ -108,7 +108,11 @@ def defer_hop_cells(cells: NDArray[np.int64], free: NDArray[np.bool_]) -> NDArra
 
 
 def walk_through(
-    order: Sequence[Cell], free: NDArray[np.bool_], *, walked: NDArray[np.int64] | None = None
+    order: Sequence[Cell],
+    free: NDArray[np.bool_],
+    *,
+    walked: NDArray[np.int64] | None = None,
+    shared: tuple[SharedTransfers, Sequence[Cell]] | None = None,
 ) -> NDArray[np.int64]:
     """The walk from ``order[0]`` that enters the cells of ``order`` in turn, each by a move
     when it is beside the position, else by a shortest transfer through free cells; a cell
@@ -118,12 +122,19 @@ def walk_through(
     they end into every cell of ``order`` in turn: ``walk_through(order[q:], free,
     walked=w)`` is ``walk_through(order, free)`` when ``w`` is the latter's walk as it stood
     after the cells ``order[:q]`` (a transfer depends only on where the walk is, its
-    heading, the free mask and the goal, not on what it has visited)."""
-    return _walk_through(order, free, walked)[0]
+    heading, the free mask and the goal, not on what it has visited).
+
+    With ``shared``, ``(transfers, cells)``, its transfers are taken from and kept in
+    ``transfers``, whose base mask is ``free`` but for ``cells``
+    (:class:`~robosurvey.coverage.planners.walks.SharedTransfers`: the same walk)."""
+    return _walk_through(order, free, walked, shared)[0]
 
 
 def _walk_through(
-    order: Sequence[Cell], free: NDArray[np.bool_], walked: NDArray[np.int64] | None
+    order: Sequence[Cell],
+    free: NDArray[np.bool_],
+    walked: NDArray[np.int64] | None,
+    shared: tuple[SharedTransfers, Sequence[Cell]] | None = None,
 ) -> tuple[NDArray[np.int64], list[int]]:
     """:func:`walk_through`, and the length of the walk after each cell of ``order``."""
     if walked is None:
@@ -132,6 +143,8 @@ def _walk_through(
     else:
         walk, rest = Walk.along(free, walked), order
         marks = []
+    if shared is not None:
+        walk.share_transfers(*shared)
     width = walk.width
     walk.enter_in_turn(((r + 1) * width + c + 1 for r, c in rest), marks)
     return walk.cells(), marks
@@ -164,7 +177,7 @@ def collected(
 ) -> tuple[NDArray[np.int64], float]:
     """:func:`collect_on_the_way` of a walk whose score is known, ``cells_score``, and the
     score of the walk it returns (so a caller scores neither again)."""
-    best = _Walked(cells, cells_score, free)
+    best = _Walked(cells, cells_score, free, shared=SharedTransfers())
     new = best.new
     lone = [
         (int(cells[k, 0]), int(cells[k, 1]))
@@ -182,7 +195,7 @@ def collected(
             # rebuilt from the order unchanged up to order[q], and scored from there
             rebuilt, shared = best.rebuilt_to(q + 1)
             rest = [x, *order[q + 1 : i], *order[i + 1 :]]
-            trial = walk_through(rest, free, walked=rebuilt[:shared])
+            trial = walk_through(rest, free, walked=rebuilt[:shared], shared=best._sharing(()))
             trial_score = scored(score, trial, rebuilt, shared)
             if trial_score < best.score - 1e-12:
                 best = _Walked(trial, trial_score, free, best)
@@ -231,7 +244,7 @@ def left_for_the_end(
     """
     parts = _components(free)
     cap = max(256, int(free.sum()) // TRIES_PER_CELLS) if tries is None else tries
-    best = _Walked(cells, cells_score, free)
+    best = _Walked(cells, cells_score, free, shared=SharedTransfers())
     tried: set[tuple[Cell, ...]] = set()
     dead: list[tuple[int]] = []
     found: _Walked | None = None  # the walk ``dead`` was found on
@@ -432,6 +445,7 @@ class _Walked:
         "new",
         "order",
         "score",
+        "shared",
         "steps",
         "where",
     )
@@ -442,8 +456,14 @@ class _Walked:
         score: float,
         free: NDArray[np.bool_],
         like: _Walked | None = None,
+        *,
+        shared: SharedTransfers | None = None,
     ) -> None:
         self.cells, self.score, self.free = cells, score, free
+        self.shared: SharedTransfers | None = (
+            like.shared if like is not None and shared is None else shared
+        )
+        """Transfers shared by the rebuilds and tries on ``free`` (its base mask), if any."""
         self.order, self.steps, self.new = _order(cells)
         self.where = {cell: q for q, cell in enumerate(self.order)}
         self._like = like
@@ -471,13 +491,22 @@ class _Walked:
             if self._like is not None and self._same > 0:
                 before, marks = self._like._whole()
                 walked = before[: marks[self._same - 1]]
-                rebuilt, later = _walk_through(self.order[self._same :], self.free, walked)
+                rebuilt, later = _walk_through(
+                    self.order[self._same :], self.free, walked, self._sharing(())
+                )
                 self._marks = marks[: self._same] + later
             else:
-                rebuilt, self._marks = _walk_through(self.order, self.free, None)
+                rebuilt, self._marks = _walk_through(
+                    self.order, self.free, None, self._sharing(())
+                )
             self._rebuilt = self.cells if np.array_equal(rebuilt, self.cells) else rebuilt
             self._like = None  # no longer needed: let the walks before it go
         return self._rebuilt, self._marks
+
+    def _sharing(self, differs: Sequence[Cell]) -> tuple[SharedTransfers, Sequence[Cell]] | None:
+        """The ``shared`` argument of :func:`walk_through` for a walk on ``free`` but for the
+        cells ``differs``."""
+        return None if self.shared is None else (self.shared, differs)
 
 
 def _positions(walked: _Walked, xs: Sequence[Cell]) -> tuple[int, ...]:
@@ -514,11 +543,14 @@ def _left_out(
     rebuilt, shared = current.rebuilt_to(first)
     if blocked[rebuilt[:shared, 0], rebuilt[:shared, 1]].all():
         rest = [cell for q, cell in enumerate(order[first:], first) if q not in qs]
-        walked = walk_through(rest, blocked, walked=rebuilt[:shared])
+        walked = walk_through(rest, blocked, walked=rebuilt[:shared], shared=current._sharing(xs))
     else:  # the rebuilt walk enters a cell left out before its turn: rebuild it all
-        walked = walk_through([cell for q, cell in enumerate(order) if q not in qs], blocked)
+        rest = [cell for q, cell in enumerate(order) if q not in qs]
+        walked = walk_through(rest, blocked, shared=current._sharing(xs))
         shared = 0
     tail = Walk(free, (int(walked[-1, 0]), int(walked[-1, 1])))
+    if current.shared is not None:
+        tail.share_transfers(current.shared)
     for x in xs:
         tail.transfer_to(x)
     trial = np.concatenate([walked, tail.cells()[1:]])

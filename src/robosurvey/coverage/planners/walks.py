@@ -28,6 +28,7 @@ __all__ = [
     "NO_HEADING",
     "STEER",
     "Run",
+    "SharedTransfers",
     "Walk",
     "cells_from_turns",
     "component_labels",
@@ -248,6 +249,34 @@ def cells_from_turns(points: NDArray[np.int64]) -> NDArray[np.int64]:
     return np.concatenate([points[:1], points[0] + np.cumsum(steps, axis=0)])
 
 
+class SharedTransfers:
+    """Transfers to one cell (:meth:`Walk.transfer_to`) shared by walks on masks that differ
+    from one *base* mask in a few known cells (:meth:`Walk.share_transfers`): the planners'
+    tries, each a walk on the free mask with one or two cells blocked, make the same hops
+    again and again.
+
+    A transfer is kept by where it starts, the heading there and its goal, when
+    :meth:`Walk._direct` or the first (unsteered) search found it: such a transfer, L moves
+    long, reads the mask only within L + 1 moves of its start (see
+    :meth:`Walk._remembered`), so it is the base mask's own transfer when every cell where
+    the walk's mask differs from the base lies farther than that; only such are kept, and
+    one is taken from here only by a walk whose differing cells lie that far too. The
+    walks are thus the same as without sharing, bit for bit. At most :data:`REMEMBERED`
+    transfers are kept (all forgotten when full)."""
+
+    __slots__ = ("paths",)
+
+    def __init__(self) -> None:
+        self.paths: dict[tuple[int, int, int], NDArray[np.int64]] = {}
+
+    def keep(self, key: tuple[int, int, int], indices: NDArray[np.int64]) -> None:
+        """Keep the transfer ``indices`` (after its start) made from ``key``: ``(start index,
+        heading index, goal index)``."""
+        if len(self.paths) >= REMEMBERED:
+            self.paths.clear()
+        self.paths[key] = indices
+
+
 def _padded(free: NDArray[np.bool_], width: int) -> NDArray[np.bool_]:
     """``free`` with ``width`` blocked cells added on every side (``np.pad``'s result, built
     without its general machinery: a walk is made for every try of the planners)."""
@@ -293,6 +322,8 @@ class Walk:
             tuple(dr * self.width + dc for dr, dc in diamond) for diamond in _DIAMONDS
         )
         self._wide: NDArray[np.bool_] | None = None  # padded for _remembered, when it is used
+        self._shared: SharedTransfers | None = None
+        self._differs: tuple[tuple[int, int], ...] = ()  # padded cells unlike the base mask
         self._memory: dict[tuple[object, ...], tuple[int, ...]] = {}
         self._dtype = np.int32 if self._free.size < 2**31 else np.int64
         self._path = np.empty(1024, dtype=self._dtype)
@@ -514,11 +545,36 @@ class Walk:
         """Walk a shortest path to ``cell``."""
         self._go_to(self.index(cell))
 
+    def share_transfers(self, shared: SharedTransfers, differs: Iterable[Cell] = ()) -> None:
+        """Take and keep transfers to one cell in ``shared``, whose base mask is this walk's
+        but for the cells ``differs`` (see :class:`SharedTransfers`)."""
+        self._shared = shared
+        self._differs = tuple((r + 1, c + 1) for r, c in differs)
+
     def _go_to(self, end: int) -> None:
-        """:meth:`transfer_to` the index ``end``."""
-        if end != self.at:
-            goal, goals = end.__eq__, lambda: np.array([end], dtype=np.int64)
-            self._append(self._transfer(goal, goals, "search", only=end)[0])
+        """:meth:`transfer_to` the index ``end``, taken from or kept in the shared transfers
+        when there are some and the cells unlike their base mask are far enough."""
+        at = self.at
+        if end == at:
+            return
+        shared = self._shared
+        if shared is not None:
+            key = (at, self.heading_index, end)
+            known = shared.paths.get(key)
+            if known is not None and self._far(len(known)):
+                self._append(known)
+                return
+        goal, goals = end.__eq__, lambda: np.array([end], dtype=np.int64)
+        indices, local = self._transfer(goal, goals, "search", only=end)
+        self._append(indices)
+        if shared is not None and local and self._far(len(indices)):
+            shared.keep(key, indices)
+
+    def _far(self, moves: int) -> bool:
+        """Whether every cell unlike the shared transfers' base mask lies more than ``moves +
+        1`` moves from the position (by Manhattan distance)."""
+        r, c = divmod(self.at, self.width)
+        return all(abs(dr - r) + abs(dc - c) > moves + 1 for dr, dc in self._differs)
 
     def enter_in_turn(self, indices: Iterable[int], marks: list[int]) -> None:
         """Enter each of ``indices`` in turn that is not visited by then, by a move when it
