@@ -114,7 +114,8 @@ def _commands(parser: argparse.ArgumentParser, prefix: str = "") -> Iterator[tup
     yield prefix, parser
 
 
-BAD_NUMBERS = ["nan", "inf", "-inf", "-1", "1e400", "abc", "", "9" * 400]
+BAD_NUMBERS = ["nan", "inf", "-inf", "-1", "1e400", "abc", "", "9" * 400, "1_0"]
+"""``1_0``: Python's int() and float() read it as 10, a user never means that."""
 SIGNED = {"--grid-angle"}
 """Numeric options for which a negative value is allowed (so "-1" is not a bad row)."""
 EXCLUSIVE = {"--area": ["--rows", "--cols"], "--runs": ["--sets", "--errors"]}
@@ -409,6 +410,10 @@ CASES: list[Case] = [
     Case([*BASE["mission"], "--object", "5cmx0.25"], "or 15cmx7.5cm"),
     # a side that does not read as a length: the message names the option and its text
     Case([*SURVEY, "--object", "15cmx7.5in"], "--object '15cmx7.5in': unknown unit 'in'"),
+    Case([*SURVEY, "--object", "1_0x1"], "--object '1_0x1': expected a number written plainly"),
+    Case([*SURVEY, "--object", "0.5x0.2_5"], "got '0.2_5'"),
+    Case([*SURVEY, "--object", "\u0661x1"], "got '\u0661'"),
+    Case([*SURVEY, "--object", "infx1"], "must be finite, got 'inf'"),
     Case([*SURVEY, "--range", "100m"], "range"),
     Case([*SURVEY, "--planners", "nosuch"], "nosuch"),
     Case([*SURVEY, "--planners", ","], "--planners"),

@@ -211,3 +211,5 @@ def test_start_cells_read_as_text_or_arrays():
         parse(text.replace('"auto"', '"middle"'))
     with pytest.raises(InputError, match=r"start = \[-1, 0\]"):
         parse(text.replace('"auto"', "[-1, 0]"))
+    with pytest.raises(InputError, match="start = '1_0,2': must be ROW,COL"):  # int() reads 10
+        parse(text.replace('"auto"', '"1_0,2"'))

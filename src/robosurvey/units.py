@@ -35,7 +35,9 @@ __all__ = [
     "format_length",
     "parse_angle",
     "parse_angular_speed",
+    "parse_integer",
     "parse_length",
+    "parse_number",
     "parse_quantity",
     "parse_time",
 ]
@@ -63,7 +65,13 @@ _DEFAULT_UNIT: Final[dict[str, str]] = {
     "angle": "rad",
     "angular speed": "rad/s",
 }
-_QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([a-zA-Z/]*)\s*$")
+_NUMBER: Final = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+"""A plain decimal number: ASCII digits, an optional sign, point and exponent. Python's
+float() and int() take more that nobody types meaning a number here: digits grouped by
+underscores (``1_0`` is 10), ``inf``, ``nan``, ``infinity`` and other scripts' digits."""
+_QUANTITY = re.compile(rf"^\s*({_NUMBER})\s*([a-zA-Z/]*)\s*$", re.ASCII)
+_PLAIN_NUMBER = re.compile(rf"^\s*{_NUMBER}\s*$", re.ASCII)
+_WHOLE = re.compile(r"^\s*[-+]?\d+\s*$", re.ASCII)
 _PLAIN: Final = str.maketrans({"\u2212": "-", "\u00b5": "u", "\u03bc": "u"})
 """The typographic minus sign (U+2212, as documents and PDFs print it) read as '-'; the micro
 sign and the Greek mu as u, as the unit tables write it (um, us)."""
@@ -113,6 +121,44 @@ def parse_quantity(text: str | float, kind: Kind, *, default_unit: str | None = 
     if not math.isfinite(value):
         raise UnitError(f"{kind} must be finite, got {text!r}")
     return value
+
+
+def parse_number(text: str) -> float:
+    """Read a plain, finite decimal number (``"0.5"``, ``"-2e-3"``, ``".5"``).
+
+    Unlike :class:`float`, refuses underscores (``"1_0"``), ``"inf"``, ``"nan"``, digits of
+    other scripts and a number too large for a float (``"1e400"``).
+
+    >>> parse_number("2.5e-1")
+    0.25
+    >>> parse_number("1_0")
+    Traceback (most recent call last):
+    ...
+    robosurvey.errors.UnitError: expected a number written plainly, such as 0.5 or 2e-3, got '1_0'
+    """
+    plain = str(text).translate(_PLAIN)
+    if _PLAIN_NUMBER.match(plain) is None:
+        if plain.strip().lower().lstrip("+-") in ("inf", "infinity", "nan"):
+            raise UnitError(f"must be finite, got {text!r}")
+        raise UnitError(f"expected a number written plainly, such as 0.5 or 2e-3, got {text!r}")
+    value = float(plain)
+    if not math.isfinite(value):
+        raise UnitError(f"must be finite, got {text!r}")
+    return value
+
+
+def parse_integer(text: str) -> int:
+    """Read a whole number written in ASCII digits with an optional sign (``"12"``, ``"-3"``).
+
+    Unlike :class:`int`, refuses underscores (``"1_0"``) and digits of other scripts.
+
+    >>> parse_integer(" 12 ")
+    12
+    """
+    plain = str(text).translate(_PLAIN)
+    if _WHOLE.match(plain) is None:
+        raise UnitError(f"expected a whole number such as 12, got {text!r}")
+    return int(plain)
 
 
 def parse_length(text: str | float, *, default_unit: str | None = "m") -> float:

@@ -22,7 +22,7 @@ from robosurvey.coverage.grid import Target
 from robosurvey.data import OPTIODOM_SETS
 from robosurvey.errors import InputError, RobosurveyError
 from robosurvey.robot import resolve_robot, robot_to_toml
-from robosurvey.units import parse_length
+from robosurvey.units import parse_integer, parse_length
 
 __all__ = [
     "ColumnType",
@@ -162,7 +162,7 @@ def start_cell(value: Any, folder: Path) -> str:
     else:
         parts = []
     try:
-        row, col = (whole(0)(int(p) if isinstance(p, str) else p, folder) for p in parts)
+        row, col = (whole(0)(parse_integer(p) if isinstance(p, str) else p, folder) for p in parts)
     except (ValueError, TypeError):
         raise InputError(
             f'must be ROW,COL (e.g. "0,0" or [0, 0]) or "auto", got {value!r}'

@@ -17,7 +17,7 @@ from robosurvey.coverage.grid import CELL_SIZE_RANGE, Grid, Target, sensor_range
 from robosurvey.errors import InputError, RobosurveyError
 from robosurvey.io.results import dumps
 from robosurvey.odometry.simulator import ERROR_RATIO_RANGE
-from robosurvey.units import parse_length, parse_time
+from robosurvey.units import parse_integer, parse_length, parse_number, parse_time
 
 if TYPE_CHECKING:
     from robosurvey.coverage.planners.registry import Start
@@ -93,26 +93,13 @@ _LARGEST_WHOLE = 10**15
 def _integer(text: str) -> int:
     if len(text.strip()) > 24:
         raise InputError("too many digits")
-    try:
-        return int(text)
-    except ValueError:
-        raise InputError("expected a whole number") from None
+    return parse_integer(text)
 
 
 def _whole(text: str) -> int:
     value = _integer(text)
     if abs(value) > _LARGEST_WHOLE:
         raise InputError(f"too large; at most {_LARGEST_WHOLE:.0e}")
-    return value
-
-
-def _finite(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise InputError("expected a number") from None
-    if not math.isfinite(value):
-        raise InputError("must be finite")
     return value
 
 
@@ -128,17 +115,17 @@ cell_size = checked(
     "must be between 0.01mm and 10km",
 )
 duration = checked("duration", parse_time, lambda v: v > 0, "must be positive")
-ratio = checked("ratio", _finite, lambda v: v > 0, "must be positive")
-non_negative = checked("number", _finite, lambda v: v >= 0, "must be at least 0")
-slip = checked("slip", _finite, lambda v: 0 <= v < 0.5, "must be in [0, 0.5)")
+ratio = checked("ratio", parse_number, lambda v: v > 0, "must be positive")
+non_negative = checked("number", parse_number, lambda v: v >= 0, "must be at least 0")
+slip = checked("slip", parse_number, lambda v: 0 <= v < 0.5, "must be in [0, 0.5)")
 error_ratio = checked(
     "ratio",
-    _finite,
+    parse_number,
     lambda v: ERROR_RATIO_RANGE[0] <= v <= ERROR_RATIO_RANGE[1],
     "must be between 0.5 and 2 (a true wheel or wheelbase within a factor 2 of nominal)",
 )
-probability = checked("probability", _finite, lambda v: 0 <= v <= 1, "must be in [0, 1]")
-angle_std = checked("angle", _finite, lambda v: 0 <= v <= math.pi, "must be in [0, pi] rad")
+probability = checked("probability", parse_number, lambda v: 0 <= v <= 1, "must be in [0, 1]")
+angle_std = checked("angle", parse_number, lambda v: 0 <= v <= math.pi, "must be in [0, pi] rad")
 seed = checked(
     "seed", _integer, lambda v: 0 <= v < 2**64, "must be a whole number from 0 to 2**64 - 1"
 )
@@ -176,7 +163,7 @@ def start_cell(text: str) -> Start:
         return "auto"
     parts = text.split(",")
     try:
-        row, col = (int(p) for p in parts)
+        row, col = (parse_integer(p) for p in parts)
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"invalid start {text!r}: expected ROW,COL (e.g. 0,0) or auto"

@@ -17,6 +17,7 @@ from robosurvey.cli.outputs import FIGURE, JSON, OutputKind, add_input, add_outp
 from robosurvey.coverage.field import Field
 from robosurvey.coverage.frames import scale_error_bound
 from robosurvey.errors import InputError
+from robosurvey.units import parse_number
 
 __all__ = ["add_field_arguments", "add_parsers", "field_from_args", "field_summary"]
 
@@ -25,8 +26,8 @@ def _angle(text: str) -> float | str:
     if text.strip().lower() == "auto":
         return "auto"
     try:
-        value = float(text)
-    except ValueError:
+        value = parse_number(text)
+    except InputError:
         raise InputError("expected degrees or auto") from None
     return math.radians(value)
 
@@ -37,7 +38,7 @@ CELLS = OutputKind(name="cell table", formats={".csv": "csv"}, default_format="c
 grid_angle = checked(
     "grid angle", _angle, lambda v: v == "auto" or math.isfinite(v), "must be finite"
 )
-fraction = checked("fraction", float, lambda v: 0 < v <= 1, "must be in (0, 1]")
+fraction = checked("fraction", parse_number, lambda v: 0 < v <= 1, "must be in (0, 1]")
 
 
 def add_field_arguments(parser: argparse.ArgumentParser) -> None:
@@ -59,7 +60,9 @@ def add_field_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         default=None,
         metavar="FILE",
-        help="polygons the robot must not enter (.geojson or .wkt, in the area's frame)",
+        help="polygons the robot must not enter (.geojson or .wkt), each file in its own "
+        "frame, read as --area's (lon/lat, a crs member, an SRID=EPSG; prefix, or metres) and "
+        "projected into the area's (both geo-referenced, or both in metres)",
     )
     add_input(
         group,

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robosurvey.errors import InputError, PathError
-from robosurvey.units import parse_length
+from robosurvey.units import parse_length, parse_number
 
 __all__ = [
     "CELL_SIZE_RANGE",
@@ -263,25 +263,24 @@ class Target:
         parts = text.lower().replace("\N{MULTIPLICATION SIGN}", "x").split("x")
         if len(parts) != 2 or not all(p.strip() for p in parts):
             raise InputError(f"{name} must look like {forms}, got {text!r}")
-        cells: list[float | None] = []
+        sides: list[tuple[float, bool]] = []  # (metres, with a unit)
         for part in parts:
+            word = part.strip().lower().lstrip("+-")
+            unit = word[-1:].isalpha() or word.endswith("/")
+            unit = unit and word not in ("inf", "infinity", "nan")
             try:
-                cells.append(float(part))
-            except ValueError:
-                cells.append(None)
-        if (cells[0] is None) != (cells[1] is None):
+                if unit:
+                    sides.append((parse_length(part.strip(), default_unit=None), True))
+                else:
+                    sides.append((parse_number(part) * cell_size, False))
+            except InputError as err:
+                raise InputError(f"{name} {text!r}: {err}") from None
+        if sides[0][1] != sides[1][1]:
             raise InputError(
                 f"{name} {text!r} gives one side a unit and the other none; write both sides "
                 f"in cells or both with units, like {forms}"
             )
-        try:
-            sides = [
-                c * cell_size if c is not None else parse_length(p.strip())
-                for c, p in zip(cells, parts, strict=True)
-            ]
-        except InputError as err:
-            raise InputError(f"{name} {text!r}: {err}") from None
-        return cls(dx=sides[0], dy=sides[1])
+        return cls(dx=sides[0][0], dy=sides[1][0])
 
     @property
     def mean_width(self) -> float:

@@ -438,8 +438,10 @@ def load_field(
     min_free: float = 0.5,
 ) -> Field:
     """Assemble a field from files: the area (a polygon file, a mask file, or, without one,
-    the open ``rows x cols`` rectangle in a local metric frame), obstacles (in the area's
-    frame) and a prior.
+    the open ``rows x cols`` rectangle in a local metric frame), obstacles (each file in its
+    own frame, read as the area's is: longitude/latitude, a GeoJSON ``crs`` member, an EWKT
+    ``SRID=n;`` prefix or metres; projected into the area's metric frame, so a geo-referenced
+    obstacle file needs a geo-referenced area and one in metres a local one) and a prior.
 
     Raises
     ------
@@ -459,7 +461,10 @@ def load_field(
             raise InputError(f"{area}: a mask is its own grid; --grid-angle is for polygons")
         mask = read_cell_values(area, kind="mask")
         if obstacle_shapes is not None:
-            blocked = to_metric(obstacle_shapes.geometry, Frame.local(), obstacle_shapes.crs)
+            try:
+                blocked = to_metric(obstacle_shapes.geometry, Frame.local(), obstacle_shapes.crs)
+            except InputError as err:
+                raise InputError(f"{obstacles}: {err}") from None
         try:
             field = field_from_mask(
                 mask, cell_size=cell_size, obstacles=blocked, min_free=min_free
