@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, Final
+from typing import TYPE_CHECKING, Any, Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -73,6 +73,9 @@ __all__ = [
     "run_mission",
     "started_on_the_clock",
 ]
+
+if TYPE_CHECKING:
+    from robosurvey.coverage.field import Field
 
 Rng = np.random.Generator | int | None
 
@@ -432,8 +435,16 @@ class MissionResult:
         d: NDArray[np.float64] = np.hypot(*(self.estimate[:, :2] - self.simulation.poses[:, :2]).T)
         return d
 
-    def to_dict(self) -> dict[str, Any]:
-        """The JSON of ``robosurvey mission``."""
+    def to_dict(self, area: Field | None = None) -> dict[str, Any]:
+        """The JSON of ``robosurvey mission``.
+
+        Positions are in the grid frame (cell (0, 0)'s outer corner at the origin, x along the
+        columns). With ``area``, the field the grid was rasterised from, each object also
+        carries ``area_frame``: its centre, true and reported points in the area's metric
+        frame (``*_xy_m``; the input's own metres for a local area) and, for a geo-referenced
+        area, in the input's frame (``*_world``, axes ``world_axes``), as ``plan --out``
+        writes a path; the object's angle turned by the grid's (``angle_rad``).
+        """
         drift = self.drift
         errors = self.reporting_errors
         # the found objects' ellipses and inside tests in one pass; None for the others
@@ -452,19 +463,30 @@ class MissionResult:
                 "found": found,
                 "fraction": count / found if found else None,
             }
+        reports = [
+            _report_dict(o, a, h) for o, a, h in zip(self.objects, axes, inside, strict=True)
+        ]
+        frames: dict[str, Any] = {}
+        if area is not None:
+            if not area.grid.same_as(self.grid):
+                raise InputError("the field's grid is not the grid the mission surveyed")
+            frames["field"] = area.to_dict()
+            if area.frame.is_georeferenced:
+                frames["world_axes"] = list(area.frame.world_axes)
+            for report, in_area in zip(reports, _in_area(self.objects, area), strict=True):
+                report["area_frame"] = in_area
         return {
             "grid": {
                 "rows": self.grid.rows,
                 "cols": self.grid.cols,
                 "cell_size_m": self.grid.cell_size,
             },
+            **frames,
             "planner": self.planner,
             "start_cell": self.cells[0].tolist(),
             "drive": self.drive,
             "duration_s": float(self.simulation.times[-1]),
-            "objects": [
-                _report_dict(o, a, h) for o, a, h in zip(self.objects, axes, inside, strict=True)
-            ],
+            "objects": reports,
             "reporting_error_m": {
                 "mean": float(np.mean(errors)) if len(errors) else None,
                 "max": float(np.max(errors)) if len(errors) else None,
@@ -487,6 +509,28 @@ class MissionResult:
                 },
             },
         }
+
+
+def _in_area(objects: Sequence[ObjectReport], area: Field) -> list[dict[str, Any]]:
+    """Each report's positions in the area's frames (:meth:`MissionResult.to_dict`), every
+    point transformed at once."""
+    names = ("object", "true", "reported")
+    points = [[o.object[:2], o.true_point, o.reported_point] for o in objects]
+    given = np.array([[p is not None for p in row] for row in points], dtype=bool).reshape(-1, 3)
+    xy = np.array([p for row in points for p in row if p is not None], dtype=np.float64)
+    metric = area.placement.metric_from_grid(xy.reshape(-1, 2))
+    world = area.frame.world_from_metric(metric) if area.frame.is_georeferenced else None
+    out: list[dict[str, Any]] = []
+    k = 0
+    for o, row in zip(objects, given.tolist(), strict=True):
+        doc: dict[str, Any] = {"angle_rad": o.object[2] + area.placement.angle}
+        for name, present in zip(names, row, strict=True):
+            doc[f"{name}_xy_m"] = metric[k].round(9).tolist() if present else None
+            if world is not None:
+                doc[f"{name}_world"] = world[k].round(12).tolist() if present else None
+            k += present
+        out.append(doc)
+    return out
 
 
 def _coverage(

@@ -12,14 +12,27 @@ from typing import Any
 import numpy as np
 
 from robosurvey.cli.budgets import check_field
-from robosurvey.cli.common import OneLineParser, cell_size, checked, emit, positive_int
+from robosurvey.cli.common import (
+    OneLineParser,
+    add_cell_arguments,
+    cell_size,
+    checked,
+    emit,
+    positive_int,
+)
 from robosurvey.cli.outputs import FIGURE, JSON, OutputKind, add_input, add_output
 from robosurvey.coverage.field import Field
 from robosurvey.coverage.frames import scale_error_bound
 from robosurvey.errors import InputError
 from robosurvey.units import parse_number
 
-__all__ = ["add_field_arguments", "add_parsers", "field_from_args", "field_summary"]
+__all__ = [
+    "add_area_arguments",
+    "add_field_arguments",
+    "add_parsers",
+    "field_from_args",
+    "field_summary",
+]
 
 
 def _angle(text: str) -> float | str:
@@ -89,6 +102,26 @@ def add_field_arguments(parser: argparse.ArgumentParser) -> None:
         help="a cell is free when at least this fraction of it is in the area and off the "
         "obstacles (default 0.5; 1 keeps only cells wholly inside)",
     )
+
+
+def add_area_arguments(parser: argparse.ArgumentParser) -> None:
+    """Everything that says what is surveyed, as ``survey``, ``plan`` and ``mission`` take it:
+    ``--rows``/``--cols`` (an open rectangle) or the field options, the cell, the object and
+    the sensor range; read back with :func:`field_from_args`."""
+    parser.add_argument(
+        "--rows",
+        type=positive_int,
+        default=None,
+        help="cells along y (default 8; not with --area)",
+    )
+    parser.add_argument(
+        "--cols",
+        type=positive_int,
+        default=None,
+        help="cells along x (default 8; not with --area)",
+    )
+    add_cell_arguments(parser)
+    add_field_arguments(parser)
 
 
 def uses_field(args: argparse.Namespace) -> bool:

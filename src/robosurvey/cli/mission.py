@@ -8,14 +8,12 @@ from typing import TYPE_CHECKING, Any
 from robosurvey.cli.budgets import check_mission
 from robosurvey.cli.common import (
     OneLineParser,
-    add_cell_arguments,
     angle_std,
     check_sensor_range,
     emit,
     error_ratio,
     length,
     non_negative_int,
-    positive_int,
     probability,
     progress_wanted,
     seed,
@@ -23,8 +21,8 @@ from robosurvey.cli.common import (
     start_cell,
     target_from_text,
 )
+from robosurvey.cli.field import add_area_arguments, field_from_args, field_summary, uses_field
 from robosurvey.cli.outputs import FIGURE, JSON, add_input, add_output
-from robosurvey.coverage.grid import Grid
 from robosurvey.coverage.planners import PLANNERS
 from robosurvey.errors import UnknownNameError
 from robosurvey.odometry.methods import METHODS
@@ -45,12 +43,11 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         help="plan, drive, count pulses, estimate, detect and report objects",
         description="A surveying mission on the ground-truth simulator: the planned path is "
         "driven by the true robot, steering by its odometry from cell to cell (--drive), its "
-        "pulses integrated by the odometry, hidden objects found by the true sensor footprint "
-        "and reported at the estimated pose. A progress bar shows on a terminal (--quiet).",
+        "pulses integrated by the odometry, hidden objects (placed by --prior, never under "
+        "an obstacle) found by the true sensor footprint and reported at the estimated pose, "
+        "in the area's own frame with --area. A progress bar shows on a terminal (--quiet).",
     )
-    p.add_argument("--rows", type=positive_int, default=8, help="cells along y (default 8)")
-    p.add_argument("--cols", type=positive_int, default=8, help="cells along x (default 8)")
-    add_cell_arguments(p)
+    add_area_arguments(p)
     p.add_argument(
         "--planner",
         default="probabilistic",
@@ -61,7 +58,8 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         type=start_cell,
         default=None,
         metavar="ROW,COL|auto",
-        help="start cell, or auto to let the planner choose (default: the planner's, 0,0)",
+        help="start cell (a free one), or auto to let the planner choose (default: 0,0, or "
+        "the first free cell row by row)",
     )
     add_input(
         p,
@@ -124,7 +122,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "--objects",
         type=non_negative_int,
         default=10,
-        help="hidden objects placed at random (default 10)",
+        help="hidden objects, placed at random by the prior (default 10)",
     )
     p.add_argument("--seed", type=seed, default=1, help="random seed (default 1)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -134,7 +132,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "--plot",
         kind=FIGURE,
         metavar="FILE.png",
-        help="the mission figure: path, tracks, objects",
+        help="the mission figure: the area, obstacles and prior, tracks, objects",
     )
     p.set_defaults(handler=run)
 
@@ -151,7 +149,8 @@ def run(args: argparse.Namespace) -> int:
         raise UnknownNameError(
             f"unknown odometry method {args.method!r}; choose from {', '.join(METHODS)}"
         )
-    grid = Grid(rows=args.rows, cols=args.cols, cell_size=args.cell)
+    field = field_from_args(args)
+    grid = field.grid
     target = target_from_text(args.object, grid)
     check_sensor_range(grid, args.sensor_range)
     check_mission(grid, objects=args.objects, json=args.outputs.wanted("json"))
@@ -183,7 +182,7 @@ def run(args: argparse.Namespace) -> int:
         progress=progress_wanted(args.quiet),
     )
     # the JSON of a million objects takes longer than the mission: built only when asked for
-    doc = result.to_dict() if args.outputs.wanted("json") else None
+    doc = result.to_dict(field) if args.outputs.wanted("json") else None
     reporting, drift = result.reporting_errors, result.drift
     found = len(reporting)
     error_line = (
@@ -196,22 +195,24 @@ def run(args: argparse.Namespace) -> int:
         f"exactly: {result.planned_fraction * 100:.1f} %); cells it sweeps left less than "
         f"half explored: {len(result.missed_cells)}"
     )
-    summary = "\n".join(
-        [
-            f"mission: {args.planner} on {args.rows} x {args.cols}, "
-            f"{args.drive.replace('-', ' ')}, {result.simulation.times[-1]:.0f} s",
-            f"objects found: {found} of {len(result.objects)}; {error_line}",
-            _coverage_line(result),
-            f"drift of the estimate from the truth: final {drift[-1] * 100:.2f} cm, "
-            f"max {drift.max() * 100:.2f} cm",
-            explored,
-        ]
-    )
+    shape = f"{grid.rows} x {grid.cols}" + ("" if grid.is_open else f" ({grid.n_free} free)")
+    lines = [
+        f"mission: {args.planner} on {shape}, {args.drive.replace('-', ' ')}, "
+        f"{result.simulation.times[-1]:.0f} s",
+        f"objects found: {found} of {len(result.objects)}; {error_line}",
+        _coverage_line(result),
+        f"drift of the estimate from the truth: final {drift[-1] * 100:.2f} cm, "
+        f"max {drift.max() * 100:.2f} cm",
+        explored,
+    ]
+    if uses_field(args):
+        lines.insert(0, field_summary(field, None if args.area is None else str(args.area)))
+    summary = "\n".join(lines)
 
     def figure() -> Any:
         from robosurvey.plot.mission import mission_figure
 
-        return mission_figure(result)
+        return mission_figure(result, field)
 
     return emit(args, doc, summary, figure)
 

@@ -6,9 +6,8 @@ import argparse
 from typing import Any
 
 from robosurvey.cli.common import OneLineParser, start_cell, target_from_text
-from robosurvey.cli.field import field_from_args
+from robosurvey.cli.field import add_area_arguments, field_from_args
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_output
-from robosurvey.cli.survey import _area_arguments
 from robosurvey.coverage.blocks import block_model, expected_sum
 from robosurvey.coverage.grid import Grid, sensor_range_of
 from robosurvey.coverage.optimum import MAX_FREE, Optimum, optimum
@@ -32,7 +31,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "Needs a sensor range of at least half a cell; refuses maps too big for the machine, "
         "with the estimate.",
     )
-    _area_arguments(p)
+    add_area_arguments(p)
     for action in p._actions:  # the optimum's default map is the paper's 5 x 6
         if action.dest in DEFAULT_SHAPE:
             action.help = f"cells along {'y' if action.dest == 'rows' else 'x'} (default "

@@ -10,18 +10,16 @@ from typing import Any
 from robosurvey.cli.budgets import check_plan, check_survey
 from robosurvey.cli.common import (
     OneLineParser,
-    add_cell_arguments,
     check_sensor_range,
     emit,
     non_negative,
     non_negative_int,
-    positive_int,
     progress_wanted,
     seed,
     start_cell,
     target_from_text,
 )
-from robosurvey.cli.field import add_field_arguments, field_from_args, field_summary, uses_field
+from robosurvey.cli.field import add_area_arguments, field_from_args, field_summary, uses_field
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
 from robosurvey.coverage.planners import PLANNERS, plan, plan_turns
 from robosurvey.coverage.planners.improve import DEFAULT_BEAM, DEFAULT_BEAM_CELLS, THOROUGH_BEAM
@@ -32,23 +30,6 @@ from robosurvey.io.paths import path_text, read_path_csv, turns_text
 from robosurvey.robot import TURN_KINDS, resolve_robot
 
 __all__ = ["add_parsers"]
-
-
-def _area_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--rows",
-        type=positive_int,
-        default=None,
-        help="cells along y (default 8; not with --area)",
-    )
-    parser.add_argument(
-        "--cols",
-        type=positive_int,
-        default=None,
-        help="cells along x (default 8; not with --area)",
-    )
-    add_cell_arguments(parser)
-    add_field_arguments(parser)
 
 
 def _planning_arguments(parser: argparse.ArgumentParser) -> None:
@@ -89,7 +70,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "cumulative probability of detection, expected detection time and search efficiency, "
         "and check them by Monte Carlo.",
     )
-    _area_arguments(survey)
+    add_area_arguments(survey)
     _planning_arguments(survey)
     survey.add_argument(
         "--planners",
@@ -136,7 +117,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         description="Plan a coverage path and write it as CSV (step,row,col,x_m,y_m, plus "
         "lon,lat for a geo-referenced --area), JSON or GeoJSON (in the area's own frame).",
     )
-    _area_arguments(plan_parser)
+    add_area_arguments(plan_parser)
     _planning_arguments(plan_parser)
     plan_parser.add_argument(
         "--planner",

@@ -7,10 +7,12 @@ from typing import Final
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.patches import Polygon, Rectangle
+from matplotlib.patches import Polygon
 from numpy.typing import NDArray
 
+from robosurvey.coverage.field import Field, field_of_grid
 from robosurvey.mission import MissionResult
+from robosurvey.plot.fields import plot_field
 from robosurvey.plot.odometry import draw_ellipses
 
 __all__ = ["mission_figure"]
@@ -41,27 +43,33 @@ def _envelope(
     return times[where], drift[where]
 
 
-def mission_figure(result: MissionResult) -> Figure:
-    """Left: the area, the true track, the estimated track, objects and reports. Right: the
-    plan's and the true run's cumulative probability of detection over time, and the drift."""
-    fig = Figure(figsize=(11, 4.8))
+def mission_figure(result: MissionResult, area: Field | None = None) -> Figure:
+    """Left: the area (its outline, obstacles and prior, as :func:`plot_field` draws a
+    field), the true track, the estimated track, objects and reports, in the area's metric
+    frame. Right: the plan's and the true run's cumulative probability of detection over
+    time, and the drift.
+
+    ``area`` is the field the mission's grid was rasterised from (default: the grid as a
+    field of its own, in the grid frame)."""
+    fig = Figure(figsize=(11, 4.8), layout="constrained")
     ax, ax2 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.1, 1]})
     g = result.grid
+    area = field_of_grid(g) if area is None else area
+    to_area = area.placement.metric_from_grid
     s = g.cell_size
+    plot_field(ax, area, legend=False, colorbar=not g.is_uniform)
+    unit = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     for r, c in result.missed_cells.tolist():
-        ax.add_patch(Rectangle((c * s, r * s), s, s, color="#f5b7b1", zorder=0))
-    for x in np.arange(g.cols + 1) * s:
-        ax.plot([x, x], [0, g.rows * s], color="0.88", lw=0.7, zorder=0)
-    for y in np.arange(g.rows + 1) * s:
-        ax.plot([0, g.cols * s], [y, y], color="0.88", lw=0.7, zorder=0)
-    truth, est = result.simulation.poses, result.estimate
-    ax.plot(truth[:, 0], truth[:, 1], color="black", lw=1.6, label="true track")
+        corners = to_area((unit + np.array([c, r])) * s)
+        ax.add_patch(Polygon(corners, closed=True, color="#f5b7b1", zorder=1))
+    truth, est = to_area(result.simulation.poses[:, :2]), to_area(result.estimate[:, :2])
+    ax.plot(truth[:, 0], truth[:, 1], color="black", lw=1.6, label="true track", zorder=2)
     ax.plot(est[:, 0], est[:, 1], "--", color="#1f77b4", lw=1.2, label="odometry estimate")
     t = result.target
     for o in result.objects:
         ax.add_patch(
             Polygon(
-                _corners(*o.object, t.dx, t.dy),
+                to_area(_corners(*o.object, t.dx, t.dy)),
                 closed=True,
                 color="#2ca02c" if o.detected else "0.6",
                 alpha=0.8,
@@ -69,10 +77,9 @@ def mission_figure(result: MissionResult) -> Figure:
             )
         )
         if o.true_point and o.reported_point:
-            ax.plot(
-                *zip(o.true_point, o.reported_point, strict=True), color="#d62728", lw=1, zorder=4
-            )
-            ax.plot(*o.reported_point, "x", color="#d62728", ms=6, zorder=5)
+            pair = to_area([o.true_point, o.reported_point])
+            ax.plot(pair[:, 0], pair[:, 1], color="#d62728", lw=1, zorder=4)
+            ax.plot(*pair[1], "x", color="#d62728", ms=6, zorder=5)
     ax.plot([], [], "s", color="#2ca02c", label="object (found)")
     if not all(o.detected for o in result.objects):
         ax.plot([], [], "s", color="0.6", label="object (not found)")
@@ -84,23 +91,22 @@ def mission_figure(result: MissionResult) -> Figure:
     ]
     if reported:
         inside, found = result.ellipse_coverage or (0, 0)
+        c, sn = np.cos(area.placement.angle), np.sin(area.placement.angle)
+        turn = np.array([[c, -sn], [sn, c]])
+        blocks = np.array([[[xx, xy], [xy, yy]] for _, (xx, xy, yy) in reported])
         draw_ellipses(
             ax,
-            [point for point, _ in reported],
-            [[[xx, xy], [xy, yy]] for _, (xx, xy, yy) in reported],
+            to_area([point for point, _ in reported]),
+            turn @ blocks @ turn.T,
             color="#d62728",
             label=f"95 % ellipse ({inside} of {found} hold the object)",
         )
     if len(result.missed_cells):
         ax.plot([], [], "s", color="#f5b7b1", label="cell missed")
-    ax.set_aspect("equal")
-    ax.set_xlim(-0.1 * s, (g.cols + 0.1) * s)
-    ax.set_ylim(-0.1 * s, (g.rows + 0.1) * s)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
     ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, frameon=False)
+    shape = f"{g.rows} x {g.cols}" + ("" if g.is_open else f" ({g.n_free} free)")
     ax.set_title(
-        f"{result.planner} on {g.rows} x {g.cols}, {result.drive.replace('-', ' ')}: true and "
+        f"{result.planner} on {shape}, {result.drive.replace('-', ' ')}: true and "
         "estimated tracks",
         fontsize=9,
     )
