@@ -17,6 +17,11 @@
   0.5 s and 1.2 s against a 0.58 s mission).
 - ``run_mission`` closed loop (``waypoint_program``) against open loop on 16 x 16 cells, 10
   objects: the controller's many more moves (12x as many on 32 x 32) and their simulation.
+- ``run_mission`` on 8 x 8 with a 1 m sensor range (``robosurvey mission --range 1m``), the
+  exact model's explored footprints pruned to those that matter and its regions cached,
+  against the same with every explored footprint's octagon united for every pattern (the
+  model before; the probabilities agree to 1e-13, ``tests/test_exact_pruning.py``), caches
+  emptied before each run.
 
 Run: ``.venv/bin/python benchmarks/mission.py``
 """
@@ -27,6 +32,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+import robosurvey.coverage.exact as exact
 from _bench import Row, Target, main, timed
 from robosurvey.cli.budgets import MISSION_SECONDS_PER_OBJECT
 from robosurvey.coverage.grid import Grid
@@ -100,6 +106,26 @@ def detection_row() -> Row:
     )
 
 
+def _cold(every_footprint: bool) -> Callable[[], object]:
+    """The wide-range mission from empty caches, pruned or with every footprint."""
+    grid = Grid(rows=8, cols=8, cell_size=0.3)
+    pruned = exact._relevant_boxes
+
+    def every(boxes: list[exact.Box], new: exact.Box, reach: float) -> tuple[exact.Box, ...]:
+        return tuple(exact._merge_boxes(boxes))
+
+    def run() -> object:
+        for cache in (exact._pattern_probability, exact._new_region, exact._mean_area_inside):
+            cache.cache_clear()
+        exact._relevant_boxes = every if every_footprint else pruned  # type: ignore[assignment]
+        try:
+            return run_mission(grid, PAPER_ROBOT, sensor_range=1.0, objects=10, rng=1)
+        finally:
+            exact._relevant_boxes = pruned
+
+    return run
+
+
 def rows() -> list[Row]:
     small, large = Grid(rows=8, cols=8, cell_size=0.3), Grid(rows=16, cols=16, cell_size=0.3)
     result = noisy(small, ELLIPSE_OBJECTS)
@@ -124,6 +150,13 @@ def rows() -> list[Row]:
             lambda: run_mission(large, PAPER_ROBOT, objects=10, rng=1),
             "the same mission open loop",
             lambda: run_mission(large, PAPER_ROBOT, objects=10, rng=1, drive="open-loop"),
+        ),
+        timed(
+            "mission, 8 x 8, 1 m sensor range, 10 objects",
+            _cold(every_footprint=False),
+            "the same, every explored footprint united (before)",
+            _cold(every_footprint=True),
+            note="cold caches each run",
         ),
     ]
 

@@ -182,7 +182,11 @@ def run(args: argparse.Namespace) -> int:
         progress=progress_wanted(args.quiet),
     )
     # the JSON of a million objects takes longer than the mission: built only when asked for
-    doc = result.to_dict(field) if args.outputs.wanted("json") else None
+    doc = (
+        result.to_dict(field if uses_field(args) else None)
+        if args.outputs.wanted("json")
+        else None
+    )
     reporting, drift = result.reporting_errors, result.drift
     found = len(reporting)
     error_line = (

@@ -193,9 +193,9 @@ def _merge_boxes(boxes: list[Box]) -> list[Box]:
     return boxes
 
 
-def _newly_detected(window: _Window, key: tuple[int, ...]) -> tuple[Any, list[Box]]:
-    """Per orientation, the centres the step newly detects (before clipping to the area), and
-    the boxes of the window's cells that are inside the area (empty when none is)."""
+def _newly_detected(window: _Window, key: tuple[int, ...]) -> tuple[_Region | None, list[Box]]:
+    """The centres the step newly detects (before clipping to the area), and the boxes of
+    the window's cells that are inside the area (empty, and no region, when none is)."""
     n_area, n_nodes = len(window.area_cells), len(window.prior_nodes)
     bits = _key_bits(key, n_area + n_nodes + len(window.prior_edges))
     in_area = bits[:n_area].astype(bool)
@@ -222,24 +222,95 @@ def _newly_detected(window: _Window, key: tuple[int, ...]) -> tuple[Any, list[Bo
         if e
     ]
     m = 1 if window.dx == window.dy == 0 else window.orientations
-    angles = (np.arange(m, dtype=np.float64) + 0.5) * (np.pi / m)
-    new = shapely.polygons(minkowski_octagons(window.new_box, window.dx, window.dy, angles))
-    if priors:
-        rings = np.stack(
-            [minkowski_octagons(b, window.dx, window.dy, angles) for b in _merge_boxes(priors)]
+    explored = _relevant_boxes(priors, window.new_box, math.hypot(window.dx, window.dy))
+    return _Region(window.new_box, explored, window.dx, window.dy, m), cells
+
+
+@dataclass(frozen=True, slots=True)
+class _Region:
+    """The centres one step newly detects, per orientation, as the boxes that define them:
+    the octagons of ``new`` less those of ``explored`` (:func:`_relevant_boxes`), for a
+    ``dx x dy`` object at ``m`` orientations; hashable, so results are cached by it."""
+
+    new: Box
+    explored: tuple[Box, ...]
+    dx: float
+    dy: float
+    m: int
+
+    def geometry(self) -> Any:
+        """``(m,)`` polygons of the region (:func:`_new_region`)."""
+        return _new_region(self.new, self.explored, self.dx, self.dy, self.m)
+
+
+def _angles(m: int) -> NDArray[np.float64]:
+    """The midpoint rule's ``m`` orientations on ``[0, pi)``."""
+    return (np.arange(m, dtype=np.float64) + 0.5) * (np.pi / m)
+
+
+def _octagons(box: Box, dx: float, dy: float, m: int) -> Any:
+    """``(m,)`` polygons ``box + O(a)`` at the midpoint rule's orientations."""
+    return shapely.polygons(minkowski_octagons(box, dx, dy, _angles(m)))
+
+
+def _relevant_boxes(boxes: list[Box], new: Box, reach: float) -> tuple[Box, ...]:
+    """The explored footprints as far as they matter to the octagons of ``new``: each box
+    clipped to ``new`` widened by ``reach`` (the object's diameter, ``2 h``), the boxes held
+    inside another dropped, the rest merged (:func:`_merge_boxes`).
+
+    The same set of centres, so the same newly detected region: an object centre ``x`` in
+    both ``new + O`` and ``b + O`` has ``x = n + o = p + o'`` with ``n`` in ``new``, ``p`` in
+    ``b`` and ``|o - o'| <= 2 h``, so ``p`` lies in ``b`` clipped as above; and a box inside
+    another adds nothing to the union. With a wide sensor range most of a window's explored
+    footprints overlap the same few cells around the step, and the union of their octagons,
+    the costly part of the model, then has a few members instead of dozens (``robosurvey
+    mission --range 1m`` on 8 x 8: 9.3 s of planning -> 1.2 s, ``docs/surveying.md``).
+    """
+    ex0, ey0, ex1, ey1 = new[0] - reach, new[1] - reach, new[2] + reach, new[3] + reach
+    clipped = {
+        (max(b[0], ex0), max(b[1], ey0), min(b[2], ex1), min(b[3], ey1))
+        for b in boxes
+        if b[0] <= ex1 and b[2] >= ex0 and b[1] <= ey1 and b[3] >= ey0
+    }
+    kept = [
+        a
+        for a in clipped
+        if not any(
+            b != a and b[0] <= a[0] and b[1] <= a[1] and b[2] >= a[2] and b[3] >= a[3]
+            for b in clipped
         )
-        new = shapely.difference(new, shapely.union_all(shapely.polygons(rings), axis=0))
-    return new, cells
+    ]
+    return tuple(sorted(_merge_boxes(sorted(kept))))
+
+
+@functools.lru_cache(maxsize=1 << 12)
+def _new_region(new: Box, explored: tuple[Box, ...], dx: float, dy: float, m: int) -> Any:
+    """``(m,)`` per orientation, the centres that the octagon of ``new`` holds and those of
+    ``explored`` do not; cached, since with :func:`_relevant_boxes` many patterns share
+    their explored neighbourhood (31 distinct ones among 687 patterns in that mission)."""
+    region = _octagons(new, dx, dy, m)
+    if not explored:
+        return region
+    angles = _angles(m)
+    rings = np.stack([minkowski_octagons(b, dx, dy, angles) for b in explored])
+    return shapely.difference(region, shapely.union_all(shapely.polygons(rings), axis=0))
 
 
 @functools.lru_cache(maxsize=1 << 16)
 def _pattern_probability(window: _Window, key: tuple[int, ...]) -> float:
     """Mean over orientations of the area (in cell areas) newly detected in one pattern."""
     new, cells = _newly_detected(window, key)
-    if not cells:
+    if new is None:
         return 0.0
+    return _mean_area_inside(new, tuple(cells))
+
+
+@functools.lru_cache(maxsize=1 << 12)
+def _mean_area_inside(new: _Region, cells: tuple[Box, ...]) -> float:
+    """Mean over orientations of the area of ``new`` inside the union of ``cells``; cached,
+    since patterns that differ only far from the step share it."""
     area = shapely.union_all([shapely.box(*cell) for cell in cells])
-    return float(np.mean(shapely.area(shapely.intersection(new, area))))
+    return float(np.mean(shapely.area(shapely.intersection(new.geometry(), area))))
 
 
 @functools.lru_cache(maxsize=1 << 14)
@@ -248,10 +319,11 @@ def _pattern_cell_areas(window: _Window, key: tuple[int, ...]) -> NDArray[np.flo
     newly detected inside each of the window's cells (0 for cells outside the area)."""
     out = np.zeros(len(window.area_cells))
     new, cells = _newly_detected(window, key)
-    if not cells:
+    if new is None:
         return out
     inside = _key_bits(key, len(window.area_cells))
-    pieces = np.stack([shapely.area(shapely.clip_by_rect(new, *cell)) for cell in cells])
+    region = new.geometry()
+    pieces = np.stack([shapely.area(shapely.clip_by_rect(region, *cell)) for cell in cells])
     out[np.flatnonzero(inside)] = pieces.mean(axis=1)
     out.setflags(write=False)
     return out
