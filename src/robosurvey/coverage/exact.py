@@ -283,11 +283,13 @@ def _relevant_boxes(boxes: list[Box], new: Box, reach: float) -> tuple[Box, ...]
     return tuple(sorted(_merge_boxes(sorted(kept))))
 
 
-@functools.lru_cache(maxsize=1 << 12)
+@functools.lru_cache(maxsize=1 << 10)
 def _new_region(new: Box, explored: tuple[Box, ...], dx: float, dy: float, m: int) -> Any:
     """``(m,)`` per orientation, the centres that the octagon of ``new`` holds and those of
     ``explored`` do not; cached, since with :func:`_relevant_boxes` many patterns share
-    their explored neighbourhood (31 distinct ones among 687 patterns in that mission)."""
+    their explored neighbourhood (31 distinct ones among 687 patterns in that mission, 91
+    among 701 on a 40 x 40 mask with two walls). An entry holds about 1400 vertices at 128
+    orientations (some 60 kB), so at most 1024 are kept (about 60 MB)."""
     region = _octagons(new, dx, dy, m)
     if not explored:
         return region
