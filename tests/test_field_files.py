@@ -565,6 +565,44 @@ BAD = [
         ["--obstacles", "o.wkt"],
         "cannot mix a geo-referenced file with one in a local metric frame",
     ),
+    (
+        # each polygon checked before the file's are united (GEOS raised on the union)
+        "invalid second line",
+        {
+            "a.wkt": "POLYGON ((0 0, 90 0, 90 90, 0 90, 0 0))\n"
+            "POLYGON ((0 0, 9 9, 9 0, 0 9, 0 0))\n"
+        },
+        [],
+        "a.wkt: line 2 is not a valid polygon (Self-intersection",
+    ),
+    (
+        "invalid second feature",
+        {
+            "a.geojson": json.dumps(
+                {
+                    "type": "FeatureCollection",
+                    "features": [
+                        json.loads(weighted(1)),
+                        json.loads(weighted(1)),
+                        {"type": "Feature", "geometry": json.loads(polygon(BOWTIE))},
+                    ],
+                }
+            )
+        },
+        [],
+        "a.geojson: feature 3 is not a valid polygon",
+    ),
+    (
+        # named the area's file, in the metric frame's coordinates
+        "invalid obstacle",
+        {
+            "a.wkt": "POLYGON ((0 0, 90 0, 90 90, 0 90, 0 0))\n",
+            "o.wkt": "POLYGON ((10 10, 20 10, 20 20, 10 20, 10 10))\n"
+            "POLYGON ((30 30, 40 40, 40 30, 30 40, 30 30))\n",
+        },
+        ["--obstacles", "o.wkt"],
+        "o.wkt: line 2 is not a valid polygon (Self-intersection[35 35])",
+    ),
     ("grid angle", {"a.geojson": AREA}, ["--grid-angle", "north"], "invalid grid angle"),
     ("min free", {"a.geojson": AREA}, ["--min-free", "0"], "must be in (0, 1]"),
     (
@@ -576,7 +614,7 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize("command", ["plan", "survey", "field"])
+@pytest.mark.parametrize("command", ["plan", "survey", "field", "mission"])
 @pytest.mark.parametrize(("case", "files", "options", "words"), BAD, ids=[b[0] for b in BAD])
 def test_bad_field_input_is_one_line_and_exit_2_and_writes_nothing(
     cli, tmp_path, monkeypatch, command, case, files, options, words
@@ -592,6 +630,7 @@ def test_bad_field_input_is_one_line_and_exit_2_and_writes_nothing(
         "plan": ["--out", "out.geojson", "--plot", "out.png"],
         "survey": ["--json", "out.json", "--plot", "out.png", "--trials", "0"],
         "field": ["--json", "out.json", "--plot", "out.png", "--cells", "out.csv"],
+        "mission": ["--json", "out.json", "--plot", "out.png", "--objects", "1", "--quiet"],
     }[command]
     argv = [command, "--area", area, "--cell", "5m", *outputs, *options]
     if "--cell" in options:

@@ -53,6 +53,7 @@ __all__ = [
     "Placement",
     "cell_fractions",
     "check_area",
+    "check_polygonal",
     "field_from_mask",
     "field_from_polygon",
     "field_of_grid",
@@ -236,7 +237,15 @@ class Field:
         return dataclasses.replace(self, grid=grid)
 
 
-def _polygonal(geometry: BaseGeometry, what: str) -> BaseGeometry:
+def check_polygonal(geometry: BaseGeometry, what: str) -> BaseGeometry:
+    """``geometry`` when it is a non-empty, valid (Multi)Polygon with finite coordinates.
+
+    Raises
+    ------
+    InputError
+        Anything else, naming ``what`` (``"the area"``, ``"an obstacle"``) and shapely's
+        reason for an invalid one.
+    """
     if not isinstance(geometry, BaseGeometry):
         raise InputError(f"{what} must be a shapely geometry, got {type(geometry).__name__}")
     if geometry.is_empty:
@@ -262,7 +271,7 @@ def check_area(area: BaseGeometry, *, cell_size: float, what: str = "the area") 
     InputError
         Naming what is wrong with it.
     """
-    _polygonal(area, what)
+    check_polygonal(area, what)
     if area.area < cell_size**2:
         raise InputError(
             f"{what} is {area.area:.4g} m^2, smaller than one cell of {cell_size:g} m x "
@@ -281,7 +290,7 @@ def frame_for(area: BaseGeometry, crs: str | None) -> Frame:
         The coordinates are not in the CRS's range (not longitude/latitude where the CRS is
         geographic), or the area is not a valid polygon.
     """
-    _polygonal(area, "the area")
+    check_polygonal(area, "the area")
     if crs is None:
         return Frame.local()
     xy = shapely.get_coordinates(area)
@@ -534,7 +543,7 @@ def field_from_polygon(
     min_free = _check_min_free(min_free)
     check_area(area, cell_size=s)
     if obstacles is not None and not obstacles.is_empty:
-        _polygonal(obstacles, "the obstacles")
+        check_polygonal(obstacles, "an obstacle")
     else:
         obstacles = shapely.Polygon()
     if frame.is_georeferenced:
@@ -625,7 +634,7 @@ def field_from_mask(
     min_free = _check_min_free(min_free)
     fractions = free.astype(np.float64)
     if obstacles is not None and not obstacles.is_empty:
-        _polygonal(obstacles, "the obstacles")
+        check_polygonal(obstacles, "an obstacle")
         fractions -= cell_fractions(obstacles, rows=grid.rows, cols=grid.cols, cell_size=s)
         fractions = np.where(free, np.clip(fractions, 0.0, 1.0), 0.0)
         free = fractions >= min_free - 1e-9
@@ -707,7 +716,7 @@ def prior_from_polygons(
     # Weights are relative: scaled by the largest when the prior's sum could overflow.
     scale = max(ws) if ws and not math.isfinite(sum(ws) * g.rows * g.cols) else 1.0
     for i, ((polygon, _), w) in enumerate(zip(polygons, ws, strict=True), start=1):
-        part = _polygonal(field.placement.geometry_to_grid(polygon), f"prior polygon {i}")
+        part = check_polygonal(field.placement.geometry_to_grid(polygon), f"prior polygon {i}")
         if w > 0:
             total += (w / scale) * cell_fractions(
                 part.intersection(free_space), rows=g.rows, cols=g.cols, cell_size=g.cell_size

@@ -31,6 +31,7 @@ from shapely.geometry.base import BaseGeometry
 
 from robosurvey.coverage.field import (
     Field,
+    check_polygonal,
     field_from_mask,
     field_from_polygon,
     field_of_grid,
@@ -103,7 +104,7 @@ def _checked_polygon(geometry: BaseGeometry, where: str) -> BaseGeometry:
         raise InputError(f"{where} is a {geometry.geom_type}; only Polygon and MultiPolygon")
     if geometry.is_empty:
         raise InputError(f"{where} is empty")
-    return geometry
+    return check_polygonal(geometry, where)  # valid, finite: before any union of the parts
 
 
 def _geojson_crs(doc: dict[str, Any], source: str) -> str:
@@ -451,7 +452,13 @@ def load_field(
     if area is not None and (rows is not None or cols is not None):
         raise InputError("give either --area or --rows/--cols: an area file sets the grid")
     blocked = None
-    obstacle_shapes = read_shapes(obstacles, what="obstacles") if obstacles is not None else None
+    obstacle_shapes = None
+    if obstacles is not None:
+        obstacle_shapes = read_shapes(obstacles, what="obstacles")
+        try:  # in the file's own coordinates, as the area's are checked
+            check_polygonal(obstacle_shapes.geometry, "an obstacle")
+        except InputError as err:
+            raise InputError(f"{obstacles}: {err}") from None
     if area is None and obstacle_shapes is None:
         if rows is None or cols is None:
             raise InputError("give an area file, or the rows and cols of an open rectangle")
