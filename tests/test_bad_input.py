@@ -411,6 +411,10 @@ CASES: list[Case] = [
     # a side that does not read as a length: the message names the option and its text
     Case([*SURVEY, "--object", "15cmx7.5in"], "--object '15cmx7.5in': unknown unit 'in'"),
     Case([*SURVEY, "--object", "1_0x1"], "--object '1_0x1': expected a number written plainly"),
+    Case(
+        [*BASE["plan"], "--budget", "1e300"], "budget must be a number of seconds from 0 to 1e+09"
+    ),
+    Case([*BASE["plan"], "--budget", "2parsecs"], "unknown unit 'parsecs' for time"),
     Case([*SURVEY, "--object", "0.5x0.2_5"], "got '0.2_5'"),
     Case([*SURVEY, "--object", "\u0661x1"], "got '\u0661'"),
     Case([*SURVEY, "--object", "infx1"], "must be finite, got 'inf'"),

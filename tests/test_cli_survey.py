@@ -228,7 +228,7 @@ def test_files_are_written_with_ordinary_permissions(tmp_path):
         (["plan", "--rows", "4", "--cols", "5", "--start", "4,0"], "outside the 4x5 grid"),
         (["plan", "--start", "1;2"], "invalid start '1;2': expected ROW,COL"),
         (["survey", "--start=-1,0", "--trials", "0"], "start cell (-1, 0) is outside"),
-        (["plan", "--budget", "-2"], "invalid number '-2'"),
+        (["plan", "--budget", "-2"], "invalid time budget '-2': must be at least 0"),
         (["plan", "--beam", "-1"], "invalid count '-1'"),
         (["plan", "--beam", "100000"], "beam must be a whole number from 0 to 65536"),
         (["plan", "--format", "points"], "invalid choice: 'points'"),
@@ -329,3 +329,12 @@ def test_the_figure_labels_koopman_as_no_bound_under_a_prior(skewed):
     koopman = [label for label in labels if label.startswith("Koopman")]
     assert len(koopman) == 1
     assert ("no bound under the prior" in koopman[0]) is skewed  # a flat prior is uniform
+
+
+def test_the_planners_time_budget_takes_a_unit(cli, tmp_path):
+    """``--budget`` is a time like ``--max-gap``: ``500ms`` (it took only a bare number)."""
+    from robosurvey.cli.common import time_budget
+
+    assert time_budget("500ms") == 0.5 and time_budget("2") == 2.0 and time_budget("0") == 0.0
+    status, _, err = cli("plan", "--rows", "4", "--cols", "4", "--budget", "50ms", "--out", "-")
+    assert status == 0, err

@@ -43,6 +43,7 @@ __all__ = [
     "slip",
     "start_cell",
     "target_from_text",
+    "time_budget",
 ]
 
 
@@ -115,6 +116,7 @@ cell_size = checked(
     "must be between 0.01mm and 10km",
 )
 duration = checked("duration", parse_time, lambda v: v > 0, "must be positive")
+time_budget = checked("time budget", parse_time, lambda v: v >= 0, "must be at least 0")
 ratio = checked("ratio", parse_number, lambda v: v > 0, "must be positive")
 non_negative = checked("number", parse_number, lambda v: v >= 0, "must be at least 0")
 slip = checked("slip", parse_number, lambda v: 0 <= v < 0.5, "must be in [0, 0.5)")

@@ -12,12 +12,12 @@ from robosurvey.cli.common import (
     OneLineParser,
     check_sensor_range,
     emit,
-    non_negative,
     non_negative_int,
     progress_wanted,
     seed,
     start_cell,
     target_from_text,
+    time_budget,
 )
 from robosurvey.cli.field import add_area_arguments, field_from_args, field_summary, uses_field
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
@@ -43,11 +43,11 @@ def _planning_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--budget",
-        type=non_negative,
+        type=time_budget,
         default=None,
-        metavar="SECONDS",
-        help="time the probabilistic planner's improvement step may take (default: its own "
-        "choice, by the size of the area)",
+        metavar="TIME",
+        help="time the probabilistic planner's improvement step may take, e.g. 2s or 500ms "
+        "(seconds; default: its own choice, by the size of the area)",
     )
     parser.add_argument(
         "--beam",

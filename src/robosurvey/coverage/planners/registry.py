@@ -16,6 +16,7 @@ from robosurvey.robot import TURN_KINDS, RobotSpec, TurnKind
 
 __all__ = [
     "MAX_BEAM",
+    "MAX_BUDGET",
     "PLANNERS",
     "PlanOptions",
     "PlanRequest",
@@ -36,6 +37,8 @@ PLANNERS: Final[tuple[PlannerName, ...]] = get_args(PlannerName)
 """The planners' names, in the order the command line and the report list them."""
 
 MAX_BEAM: Final = 1 << 16
+MAX_BUDGET: Final = 1e9
+"""Longest time budget of the improvement step [s] (a budget of 31 years is a typo)."""
 """The widest beam a request may ask for (a layer of that many states fits in memory)."""
 
 Start = tuple[int, int] | Literal["auto"]
@@ -183,8 +186,10 @@ def _request(
     if name not in _REGISTRY:
         raise UnknownNameError(f"unknown planner {name!r}; choose from {', '.join(PLANNERS)}")
     target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size) if target is None else target
-    if budget is not None and not (isinstance(budget, int | float) and 0 <= budget < 1e9):
-        raise InputError(f"budget must be a non-negative number of seconds, got {budget!r}")
+    if budget is not None and not (isinstance(budget, int | float) and 0 <= budget < MAX_BUDGET):
+        raise InputError(
+            f"budget must be a number of seconds from 0 to {MAX_BUDGET:g}, got {budget!r}"
+        )
     if beam is not None and (
         isinstance(beam, bool) or not isinstance(beam, int) or not 0 <= beam <= MAX_BEAM
     ):
