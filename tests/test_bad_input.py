@@ -302,6 +302,14 @@ CASES: list[Case] = [
     Case([*BASE["odometry run"], "--wheel-noise", "1e-5m"], "only a CSV trajectory has"),
     Case([*BASE["odometry bag"], "--covariance"], "--covariance needs a wheel noise"),
     Case([*BASE["calibrate validate"], "--coverage"], "at least 2 data sets"),
+    Case([*BASE["calibrate validate"], "--methods", ","], "--methods ',' names no method"),
+    Case(
+        [
+            *("calibrate", "validate", "--sets", "square-230620202317", "square-231220200029"),
+            *("--methods", "nominal", "--delta", "100000"),
+        ],
+        "--delta 100000 frames is as long as the shortest run or longer (231220200029_run-04",
+    ),
     # path files
     Case(PATH, "line 2", {"bad.csv": b"row,col\n99999999999999999999999,0\n"}),
     Case(PATH, "line 3", {"bad.csv": b"row,col\n0,0\nnan,1\n"}),
