@@ -55,10 +55,35 @@ def test_tick_counts_beyond_exact_floats_are_named(tmp_path):
     (tmp_path / "x_metadata.csv").write_text(meta)
     run = tmp_path / "x_run-01.csv"
     run.write_text("0,0,0,0,0,0\n1,0.1,0,0,10,10\n2,0.2,0,0,10,101e+17\n")
-    with pytest.raises(LogFormatError, match=r"row 3: tick counts must be within"):
+    with pytest.raises(LogFormatError, match=r"line 3: tick counts must be within"):
         read_optiodom([run])
     run.write_text("0,0,0,0,0,0\n1,0.1,0,0,10,10\n2,0.2,0,0,9007199254740992,10\n")
     assert read_run(run).ticks[-1, 1] == 2**53  # (left, right): the file holds right first
+
+
+RUN = "0,0,0,0,0,0\n0.05,0.1,0,0,10,10\n0.1,0.2,0,0,10,10\n0.15,0.3,0,0,10,10\n"
+
+
+@pytest.mark.parametrize(
+    ("line_3", "message"),
+    [
+        ("0.05,0.2,0,0,10,10", r"line 3: the time 0.05 s is not after the line before's 0.05 s"),
+        ("0.01,0.2,0,0,10,10", r"line 3: the time 0.01 s is not after"),
+        ("0.1,0.2,0,0,1_0,10", r"line 3: not all numbers"),  # float() reads 10
+        ("0.1,0.2,0,0,\u0661\u0660,10", r"line 3: not all numbers"),  # float() reads 10
+        ("0.1,0.2,0,0,9.5,10", r"line 3: tick counts must be integers"),
+        ("0.1,inf,0,0,10,10", r"line 3: values must be finite"),
+    ],
+)
+def test_a_malformed_run_line_is_named_by_its_line(tmp_path, line_3, message):
+    run = tmp_path / "x_run-01.csv"
+    lines = RUN.splitlines()
+    run.write_text("\n".join([*lines[:2], line_3, *lines[3:]]) + "\n")
+    with pytest.raises(LogFormatError, match=message):
+        read_run(run)
+    run.write_text("\n\n" + "\n".join([*lines[:2], line_3, *lines[3:]]) + "\n")
+    with pytest.raises(LogFormatError, match=message.replace("line 3", "line 5")):
+        read_run(run)  # blank lines counted: the file's line, not the row's
 
 
 def test_motion_classes_and_breaks_by_hand():

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Final
 
 import numpy as np
+from numpy.typing import NDArray
 
 from robosurvey.errors import InputError, LogFormatError
 from robosurvey.io.text import read_user_text
@@ -137,7 +138,7 @@ def read_run(path: Path, meta: OptiodomMetadata | None = None) -> TruthRun:
     ``meta`` (the run's data set) labels the run with its data set, path type and side.
     """
     text = read_user_text(path, what="OptiOdom run")
-    rows = []
+    rows, numbers = [], []
     for line, fields in enumerate(csv.reader(text.splitlines()), start=1):
         if not fields:
             continue
@@ -145,24 +146,40 @@ def read_run(path: Path, meta: OptiodomMetadata | None = None) -> TruthRun:
             raise LogFormatError(
                 f"{path}: line {line}: expected 6 columns, got {len(fields)}", line=line
             )
-        try:
+        try:  # float() also reads '1_0' as 10 and other scripts' digits: plain ASCII only
+            if any("_" in f or not f.isascii() for f in fields):
+                raise ValueError
             rows.append([float(f) for f in fields])
         except ValueError:
             raise LogFormatError(f"{path}: line {line}: not all numbers", line=line) from None
+        numbers.append(line)
     if len(rows) < 2:
         raise LogFormatError(f"{path}: fewer than two rows")
     data = np.array(rows)
+    lines = np.array(numbers)
+
+    def fail(bad: NDArray[np.bool_], message: str) -> LogFormatError:
+        line = int(lines[np.flatnonzero(bad)[0]])
+        return LogFormatError(f"{path}: line {line}: {message}", line=line)
+
+    if not np.all(np.isfinite(data)):
+        raise fail(~np.all(np.isfinite(data), axis=1), "values must be finite")
     ticks = data[1:, [5, 4]]  # files hold (right, left); robosurvey uses (left, right)
     if np.any(ticks != np.round(ticks)):
-        raise LogFormatError(f"{path}: tick counts must be integers")
-    if not np.all(np.isfinite(data)):
-        row = int(np.flatnonzero(~np.all(np.isfinite(data), axis=1))[0])
-        raise LogFormatError(f"{path}: row {row + 1}: values must be finite", line=row + 1)
-    big = np.abs(ticks) > 2**53  # beyond it a float is no longer an exact count
-    if big.any():
-        row = int(np.flatnonzero(big.any(axis=1))[0]) + 1
-        raise LogFormatError(
-            f"{path}: row {row + 1}: tick counts must be within +-2**53", line=row + 1
+        raise fail(
+            np.r_[False, np.any(ticks != np.round(ticks), axis=1)], "tick counts must be integers"
+        )
+    if np.any(np.abs(ticks) > 2**53):  # beyond it a float is no longer an exact count
+        raise fail(
+            np.r_[False, np.any(np.abs(ticks) > 2**53, axis=1)],
+            "tick counts must be within +-2**53",
+        )
+    steps = np.diff(data[:, 0])
+    if np.any(steps <= 0):
+        k = int(np.flatnonzero(steps <= 0)[0])
+        raise fail(
+            np.arange(len(data)) == k + 1,
+            f"the time {data[k + 1, 0]:.15g} s is not after the line before's {data[k, 0]:.15g} s",
         )
     return TruthRun(
         name=path.stem,
