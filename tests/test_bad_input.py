@@ -303,6 +303,12 @@ CASES: list[Case] = [
     Case([*BASE["odometry bag"], "--covariance"], "--covariance needs a wheel noise"),
     Case([*BASE["calibrate validate"], "--coverage"], "at least 2 data sets"),
     Case([*BASE["calibrate validate"], "--methods", ","], "--methods ',' names no method"),
+    # --columns: both wheels from one column, or both kinds of count, were read silently
+    Case([*BASE["odometry run"], "--columns", "left=left,right=left"], "'left' two roles"),
+    Case(
+        [*BASE["odometry run"], "--columns", "left=left,left_total=right"], "left and left_total"
+    ),
+    Case([*BASE["odometry run"], "--columns", "t=t,t=left"], "--columns gives t twice (t, left)"),
     Case(
         [
             *("calibrate", "validate", "--sets", "square-230620202317", "square-231220200029"),

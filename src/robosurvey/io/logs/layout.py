@@ -88,7 +88,7 @@ def parse_columns(text: str) -> dict[str, str]:
     >>> parse_columns("t=time, left_total=L")
     {'t': 'time', 'left_total': 'L'}
     """
-    mapping = {}
+    mapping: dict[str, str] = {}
     for item in text.split(","):
         if not item.strip():
             continue
@@ -98,7 +98,25 @@ def parse_columns(text: str) -> dict[str, str]:
             raise LogFormatError(f"--columns entries look like role=name, got {item.strip()!r}")
         if role not in ROLES:
             raise LogFormatError(f"unknown column role {role!r}; roles are {', '.join(ROLES)}")
+        if role in mapping:
+            raise LogFormatError(f"--columns gives {role} twice ({mapping[role]}, {name})")
+        other = next((r for r, n in mapping.items() if n == name), None)
+        if other is not None:
+            raise LogFormatError(f"--columns gives column {name!r} two roles ({other}, {role})")
         mapping[role] = name
+    for pair in (
+        ("t", "stamp_ns"),
+        ("left", "left_total"),
+        ("right", "left_total"),
+        ("left", "right_total"),
+        ("right", "right_total"),
+    ):
+        if all(r in mapping for r in pair):
+            raise LogFormatError(
+                f"--columns gives both {pair[0]} and {pair[1]}: a log has one time column "
+                "(t or stamp_ns) and counts per interval (left, right) or counters "
+                "(left_total, right_total)"
+            )
     return mapping
 
 
