@@ -111,3 +111,22 @@ def test_a_start_inside_an_obstacle_is_refused(cli, tmp_path):
         assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
         assert f"({start.replace(',', ', ')})" in err, err
         assert not out.exists()
+
+
+def test_a_geo_referenced_missions_objects_are_reported_in_longitude_and_latitude(
+    shipped_l_field,
+):
+    field = shipped_l_field("auto")
+    result = run_mission(field.grid, PAPER_ROBOT, planner="lawnmower", objects=40, rng=5)
+    doc = result.to_dict(field)
+    assert doc["world_axes"] == ["lon", "lat"]
+    lonlat = field.frame.world_from_metric(shapely.get_coordinates(field.area))
+    for report, o in zip(doc["objects"], result.objects, strict=True):
+        metric = field.placement.metric_from_grid([o.object[:2]])
+        np.testing.assert_allclose(report["area_frame"]["object_xy_m"], metric[0], atol=1e-8)
+        lon, lat = report["area_frame"]["object_world"]
+        assert lonlat[:, 0].min() - 1e-4 < lon < lonlat[:, 0].max() + 1e-4  # about 8 m
+        assert lonlat[:, 1].min() - 1e-4 < lat < lonlat[:, 1].max() + 1e-4
+        if o.detected:
+            assert report["area_frame"]["reported_world"] is not None
+    assert "area_frame" not in result.to_dict()["objects"][0]  # only with the field
