@@ -106,7 +106,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         kind=TRAJECTORY,
         required=True,
         metavar="TRAJ.tum|TRAJ.csv",
-        help="the trajectory; - writes TUM to standard output",
+        help="the trajectory, as TUM when on standard output",
     )
     _log_arguments(run)
     run.add_argument("--strict", action="store_true", help="the first malformed line is an error")

@@ -138,7 +138,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         kind=PATH,
         default="-",
         metavar="path.csv|path.json|path.geojson",
-        help="output file; - is CSV on standard output",
+        help="the path, as CSV when on standard output",
     )
     add_output(plan_parser, "--plot", kind=FIGURE, metavar="FILE.png", help="draw the path")
     plan_parser.set_defaults(handler=run_plan)
