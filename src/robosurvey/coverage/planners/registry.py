@@ -37,9 +37,9 @@ PLANNERS: Final[tuple[PlannerName, ...]] = get_args(PlannerName)
 """The planners' names, in the order the command line and the report list them."""
 
 MAX_BEAM: Final = 1 << 16
+"""The widest beam a request may ask for (a layer of that many states fits in memory)."""
 MAX_BUDGET: Final = 1e9
 """Longest time budget of the improvement step [s] (a budget of 31 years is a typo)."""
-"""The widest beam a request may ask for (a layer of that many states fits in memory)."""
 
 Start = tuple[int, int] | Literal["auto"]
 """A start cell ``(row, col)``, or ``"auto"``: the planner picks the start."""
