@@ -429,6 +429,11 @@ CASES: list[Case] = [
         [*BASE["plan"], "--budget", "1e300"], "budget must be a number of seconds from 0 to 1e+09"
     ),
     Case([*BASE["plan"], "--budget", "2parsecs"], "unknown unit 'parsecs' for time"),
+    Case(  # it was ignored without a word
+        [*BASE["plan"], "--planner", "lawnmower", "--budget", "5", "--beam", "8"],
+        "--budget and --beam steer the probabilistic planner's improvement step; the "
+        "lawnmower planner has none",
+    ),
     Case([*SURVEY, "--object", "0.5x0.2_5"], "got '0.2_5'"),
     Case([*SURVEY, "--object", "\u0661x1"], "got '\u0661'"),
     Case([*SURVEY, "--object", "infx1"], "must be finite, got 'inf'"),

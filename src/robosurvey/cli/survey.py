@@ -25,7 +25,7 @@ from robosurvey.coverage.planners import PLANNERS, plan, plan_turns
 from robosurvey.coverage.planners.improve import DEFAULT_BEAM, DEFAULT_BEAM_CELLS, THOROUGH_BEAM
 from robosurvey.coverage.planners.walks import cells_from_turns
 from robosurvey.coverage.survey import COMPLETE, SurveyComparison, compare_planners
-from robosurvey.errors import UnknownNameError
+from robosurvey.errors import InputError, UnknownNameError
 from robosurvey.io.paths import path_text, read_path_csv, turns_text
 from robosurvey.robot import TURN_KINDS, resolve_robot
 
@@ -250,6 +250,12 @@ def format_comparison(comparison: SurveyComparison) -> str:
 
 def run_plan(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey plan``."""
+    given = [o for o, v in (("--budget", args.budget), ("--beam", args.beam)) if v is not None]
+    if given and args.planner != "probabilistic":  # as their help says: it alone improves
+        raise InputError(
+            f"{' and '.join(given)} steer the probabilistic planner's improvement step; "
+            f"the {args.planner} planner has none"
+        )
     field = field_from_args(args)
     grid = field.grid
     target = target_from_text(args.object, grid)
