@@ -88,3 +88,11 @@ def _float_reads(text: str) -> bool:
     except ValueError:
         return False
     return True
+
+
+@pytest.mark.parametrize("text", ["nan", "inf s", "-Infinity ms", "+infmin"])
+def test_non_finite_quantities_say_so(text):
+    with pytest.raises(UnitError, match="time must be finite"):
+        parse_time(text)
+    with pytest.raises(UnitError, match="cannot read time 'information'"):
+        parse_time("information")  # a word, not infinity with a unit

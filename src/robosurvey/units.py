@@ -72,6 +72,8 @@ underscores (``1_0`` is 10), ``inf``, ``nan``, ``infinity`` and other scripts' d
 _QUANTITY = re.compile(rf"^\s*({_NUMBER})\s*([a-zA-Z/]*)\s*$", re.ASCII)
 _PLAIN_NUMBER = re.compile(rf"^\s*{_NUMBER}\s*$", re.ASCII)
 _WHOLE = re.compile(r"^\s*[-+]?\d+\s*$", re.ASCII)
+_NOT_FINITE = re.compile(r"^\s*[-+]?(?:infinity|inf|nan)\s*([a-zA-Z/]*?)\s*$", re.IGNORECASE)
+"""What float() reads as infinite or not a number, with an optional unit after it."""
 _PLAIN: Final = str.maketrans({"\u2212": "-", "\u00b5": "u", "\u03bc": "u"})
 """The typographic minus sign (U+2212, as documents and PDFs print it) read as '-'; the micro
 sign and the Greek mu as u, as the unit tables write it (um, us)."""
@@ -106,6 +108,9 @@ def parse_quantity(text: str | float, kind: Kind, *, default_unit: str | None = 
         number, unit = float(text), ""
     else:
         match = _QUANTITY.match(str(text).translate(_PLAIN))
+        word = _NOT_FINITE.match(str(text))
+        if match is None and word is not None and word.group(1) in ("", *units):
+            raise UnitError(f"{kind} must be finite, got {text!r}")
         if match is None:
             raise UnitError(
                 f"cannot read {kind} {text!r}: expected a number and a unit ({allowed})"
@@ -138,7 +143,8 @@ def parse_number(text: str) -> float:
     """
     plain = str(text).translate(_PLAIN)
     if _PLAIN_NUMBER.match(plain) is None:
-        if plain.strip().lower().lstrip("+-") in ("inf", "infinity", "nan"):
+        word = _NOT_FINITE.match(plain)
+        if word is not None and not word.group(1):
             raise UnitError(f"must be finite, got {text!r}")
         raise UnitError(f"expected a number written plainly, such as 0.5 or 2e-3, got {text!r}")
     value = float(plain)
