@@ -303,6 +303,21 @@ CASES: list[Case] = [
     Case([*BASE["odometry bag"], "--covariance"], "--covariance needs a wheel noise"),
     Case([*BASE["calibrate validate"], "--coverage"], "at least 2 data sets"),
     Case([*BASE["calibrate validate"], "--methods", ","], "--methods ',' names no method"),
+    Case(  # a log without times has no gaps: --max-gap was ignored without a word
+        [
+            "odometry",
+            "run",
+            "untimed.csv",
+            "--robot",
+            "paper",
+            "--out",
+            "t.tum",
+            "--max-gap",
+            "1s",
+        ],
+        "--max-gap: untimed.csv has no time column",
+        {"untimed.csv": b"left,right\n1,1\n2,2\n"},
+    ),
     # --columns: both wheels from one column, or both kinds of count, were read silently
     Case([*BASE["odometry run"], "--columns", "left=left,right=left"], "'left' two roles"),
     Case(

@@ -408,6 +408,11 @@ def run_log(args: argparse.Namespace) -> int:
         strict=args.strict,
         max_gap=args.max_gap,
     )
+    if args.max_gap is not None and reader.layout.time_role is None:  # it was ignored
+        raise InputError(
+            f"--max-gap: {args.log} has no time column (t or stamp_ns), so no gap to report; "
+            "leave --max-gap out"
+        )
     outputs = args.outputs
     report = _IssueReport(args.log)
     if noise is None and not outputs.wanted("plot"):
