@@ -84,10 +84,16 @@ class Parsed(NamedTuple):
 
 
 def parse_ahead(
-    blocks: Iterator[bytes], first_line: int, layout: Layout, *, workers: int = PARSERS
+    blocks: Iterator[bytes],
+    first_line: int,
+    layout: Layout,
+    *,
+    counter: str | None = None,
+    workers: int = PARSERS,
 ) -> Iterator[Parsed]:
     """The blocks parsed in order (the first starting on line ``first_line``), the next few
-    parsed by ``workers`` threads while the caller works on this one.
+    parsed by ``workers`` threads while the caller works on this one; ``counter``: see
+    :func:`parse_block`.
 
     polars and numpy parse and count a block without holding the interpreter, so on two
     cores the parsing of two blocks and what the caller does with the readings (the rules)
@@ -102,7 +108,7 @@ def parse_ahead(
         scratch = getattr(local, "scratch", None)
         if scratch is None or len(scratch) < len(block):
             scratch = local.scratch = np.empty(len(block) + (len(block) >> 4), dtype=bool)
-        return parse_block(block, 1, layout, scratch)
+        return parse_block(block, 1, layout, scratch, counter=counter)
 
     line = first_line
     with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="log-parser") as pool:
@@ -145,28 +151,65 @@ def _with_last(blocks: Iterator[bytes]) -> Iterator[tuple[bytes, bool]]:
 
 def _blocks(handle: IO[bytes], chunk_bytes: int, path: str | Path) -> Iterator[bytes]:
     """Line-aligned blocks of about ``chunk_bytes``; the last one gets a newline if the file
-    lacks it. Closes ``handle`` when done."""
+    lacks it. Closes ``handle`` when done.
+
+    From a file that can seek, each block is read in one piece that ends at the first
+    newline at or after ``chunk_bytes`` (found in a short read ahead first), so no block is
+    copied after it is read; from a pipe, a block is the lines that end in ``chunk_bytes``
+    read, joined to what the block before left over."""
     with handle:
-        rest = b""
+        try:
+            aligned = handle.seekable()
+            yield from (_aligned(handle, chunk_bytes) if aligned else _joined(handle, chunk_bytes))
+        except OSError as err:
+            reason = err.strerror or str(err)
+            raise LogFormatError(f"cannot read log {str(path)!r}: {reason}") from err
+
+
+LOOK_AHEAD: Final = 4096
+"""Bytes read past a block's nominal end at a time, to find the newline that ends it."""
+
+
+def _aligned(handle: IO[bytes], chunk_bytes: int) -> Iterator[bytes]:
+    start = handle.tell()
+    while True:
+        end = start + max(chunk_bytes, 1) - 1  # the block ends at the first newline from here
         while True:
-            try:
-                data = handle.read(chunk_bytes)
-            except OSError as err:
-                reason = err.strerror or str(err)
-                raise LogFormatError(f"cannot read log {str(path)!r}: {reason}") from err
-            if not data:
-                if rest:
-                    yield rest + b"\n"
-                return
-            cut = data.rfind(b"\n") + 1
-            if cut == 0:  # no line ends in this block: read on
-                rest += data
-                continue
-            if not rest and cut == len(data):
-                yield data
-            else:  # the lines begun before this block and ending in it, copied once
-                yield b"".join((rest, memoryview(data)[:cut]))
-            rest = data[cut:]
+            handle.seek(end)
+            ahead = handle.read(LOOK_AHEAD)
+            found = ahead.find(b"\n")
+            if found >= 0 or len(ahead) < LOOK_AHEAD:  # a newline, or the end of the file
+                end += found + 1 if found >= 0 else len(ahead)
+                break
+            end += len(ahead)
+        handle.seek(start)
+        data = handle.read(end - start)
+        if not data:
+            return
+        if not data.endswith(b"\n"):  # the file's last line lacks its newline
+            yield data + b"\n"
+            return
+        yield data
+        start += len(data)
+
+
+def _joined(handle: IO[bytes], chunk_bytes: int) -> Iterator[bytes]:
+    rest = b""
+    while True:
+        data = handle.read(chunk_bytes)
+        if not data:
+            if rest:
+                yield rest + b"\n"
+            return
+        cut = data.rfind(b"\n") + 1
+        if cut == 0:  # no line ends in this block: read on
+            rest += data
+            continue
+        if not rest and cut == len(data):
+            yield data
+        else:  # the lines begun before this block and ending in it, copied once
+            yield b"".join((rest, memoryview(data)[:cut]))
+        rest = data[cut:]
 
 
 def _newlines(block: bytes, scratch: NDArray[np.bool_] | None = None) -> int:
@@ -177,15 +220,26 @@ def _newlines(block: bytes, scratch: NDArray[np.bool_] | None = None) -> int:
 
 
 def parse_block(
-    block: bytes, first_line: int, layout: Layout, scratch: NDArray[np.bool_] | None = None
+    block: bytes,
+    first_line: int,
+    layout: Layout,
+    scratch: NDArray[np.bool_] | None = None,
+    *,
+    counter: str | None = None,
 ) -> tuple[Readings, list[LogIssue], int]:
     """The readings of a block's good lines, the issues of the others (wrong column counts;
     blank and ``#`` lines are skipped silently), and the number of lines in the block.
-    ``scratch``: a boolean buffer as long as the block, reused from block to block."""
+    ``scratch``: a boolean buffer as long as the block, reused from block to block.
+
+    ``counter`` (``u16``, ``i16``, ``u32``, ``i32``; None: 64-bit integers): the width of a
+    cumulative log's counters. Their readings are then parsed in that type, so that a block of
+    good lines hands the rules counts a quarter (or half) the size of 64-bit ones and whose
+    range needs no check; a reading outside the range fails the typed parse and sends the
+    block through the line-by-line path, where the rules report it as before."""
     body = _commas(block) if layout.whitespace else block
     count = _newlines(body, scratch)
     if body.find(b"#") < 0:
-        frame = _typed(body, layout)
+        frame = _typed(body, layout, counter if layout.cumulative else None)
         # polars refuses a line with too many fields and reads a missing field or a blank
         # line as null: with no null, and a row for every line, every line is a reading
         if frame is not None and frame.height == count and not any(frame.null_count().row(0)):
@@ -201,9 +255,10 @@ def parse_block(
     return _converted(text, lines, layout), issues, count
 
 
-def _typed(block: bytes, layout: Layout) -> pl.DataFrame | None:
-    """The block parsed with the role columns typed; None when any value does not parse."""
-    types = {name: _dtype(role) for role, name in layout.roles.items()}
+def _typed(block: bytes, layout: Layout, counter: str | None) -> pl.DataFrame | None:
+    """The block parsed with the role columns typed (counter readings in the ``counter``'s
+    own type); None when any value does not parse."""
+    types = {name: _dtype(role, counter) for role, name in layout.roles.items()}
     schema = {name: types.get(name, pl.String) for name in layout.names}
     try:
         return pl.read_csv(block, has_header=False, schema=schema, quote_char=None)
@@ -216,9 +271,15 @@ def _indices(layout: Layout) -> list[int]:
     return sorted(layout.names.index(name) for name in layout.roles.values())
 
 
-def _dtype(role: str) -> Any:
+COUNTER_TYPES: Final = {"u16": pl.UInt16, "i16": pl.Int16, "u32": pl.UInt32, "i32": pl.Int32}
+"""The polars type of each counter width's readings (polars refuses a value outside it)."""
+
+
+def _dtype(role: str, counter: str | None) -> Any:
     if role == "t":
         return pl.Float64
+    if counter is not None and role in ("left_total", "right_total"):
+        return COUNTER_TYPES[counter]
     return pl.Int64
 
 
