@@ -45,7 +45,8 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "driven by the true robot, steering by its odometry from cell to cell (--drive), its "
         "pulses integrated by the odometry, hidden objects (placed by --prior, never under "
         "an obstacle) found by the true sensor footprint and reported at the estimated pose, "
-        "in the area's own frame with --area. A progress bar shows on a terminal (--quiet).",
+        "also in the area's own frame with the field options (--area, --obstacles, --prior). A "
+        "progress bar shows on a terminal (--quiet).",
     )
     add_area_arguments(p)
     p.add_argument(
