@@ -114,7 +114,8 @@ def _commands(parser: argparse.ArgumentParser, prefix: str = "") -> Iterator[tup
     yield prefix, parser
 
 
-BAD_NUMBERS = ["nan", "inf", "-inf", "-1", "1e400", "abc", "", "9" * 400]
+BAD_NUMBERS = ["nan", "inf", "-inf", "-1", "1e400", "abc", "", "9" * 400, "1_0"]
+"""``1_0``: Python's int() and float() read it as 10, a user never means that."""
 SIGNED = {"--grid-angle"}
 """Numeric options for which a negative value is allowed (so "-1" is not a bad row)."""
 EXCLUSIVE = {"--area": ["--rows", "--cols"], "--runs": ["--sets", "--errors"]}
@@ -301,6 +302,35 @@ CASES: list[Case] = [
     Case([*BASE["odometry run"], "--wheel-noise", "1e-5m"], "only a CSV trajectory has"),
     Case([*BASE["odometry bag"], "--covariance"], "--covariance needs a wheel noise"),
     Case([*BASE["calibrate validate"], "--coverage"], "at least 2 data sets"),
+    Case([*BASE["calibrate validate"], "--methods", ","], "--methods ',' names no method"),
+    Case(  # a log without times has no gaps: --max-gap was ignored without a word
+        [
+            "odometry",
+            "run",
+            "untimed.csv",
+            "--robot",
+            "paper",
+            "--out",
+            "t.tum",
+            "--max-gap",
+            "1s",
+        ],
+        "--max-gap: untimed.csv has no time column",
+        {"untimed.csv": b"left,right\n1,1\n2,2\n"},
+    ),
+    # --columns: both wheels from one column, or both kinds of count, were read silently
+    Case([*BASE["odometry run"], "--columns", "left=left,right=left"], "'left' two roles"),
+    Case(
+        [*BASE["odometry run"], "--columns", "left=left,left_total=right"], "left and left_total"
+    ),
+    Case([*BASE["odometry run"], "--columns", "t=t,t=left"], "--columns gives t twice (t, left)"),
+    Case(
+        [
+            *("calibrate", "validate", "--sets", "square-230620202317", "square-231220200029"),
+            *("--methods", "nominal", "--delta", "100000"),
+        ],
+        "--delta 100000 frames is as long as the shortest run or longer (231220200029_run-04",
+    ),
     # path files
     Case(PATH, "line 2", {"bad.csv": b"row,col\n99999999999999999999999,0\n"}),
     Case(PATH, "line 3", {"bad.csv": b"row,col\n0,0\nnan,1\n"}),
@@ -409,6 +439,19 @@ CASES: list[Case] = [
     Case([*BASE["mission"], "--object", "5cmx0.25"], "or 15cmx7.5cm"),
     # a side that does not read as a length: the message names the option and its text
     Case([*SURVEY, "--object", "15cmx7.5in"], "--object '15cmx7.5in': unknown unit 'in'"),
+    Case([*SURVEY, "--object", "1_0x1"], "--object '1_0x1': expected a number written plainly"),
+    Case(
+        [*BASE["plan"], "--budget", "1e300"], "budget must be a number of seconds from 0 to 1e+09"
+    ),
+    Case([*BASE["plan"], "--budget", "2parsecs"], "unknown unit 'parsecs' for time"),
+    Case(  # it was ignored without a word
+        [*BASE["plan"], "--planner", "lawnmower", "--budget", "5", "--beam", "8"],
+        "--budget and --beam steer the probabilistic planner's improvement step; the "
+        "lawnmower planner has none",
+    ),
+    Case([*SURVEY, "--object", "0.5x0.2_5"], "got '0.2_5'"),
+    Case([*SURVEY, "--object", "\u0661x1"], "got '\u0661'"),
+    Case([*SURVEY, "--object", "infx1"], "must be finite, got 'inf'"),
     Case([*SURVEY, "--range", "100m"], "range"),
     Case([*SURVEY, "--planners", "nosuch"], "nosuch"),
     Case([*SURVEY, "--planners", ","], "--planners"),

@@ -31,6 +31,7 @@ from shapely.geometry.base import BaseGeometry
 
 from robosurvey.coverage.field import (
     Field,
+    check_polygonal,
     field_from_mask,
     field_from_polygon,
     field_of_grid,
@@ -103,7 +104,7 @@ def _checked_polygon(geometry: BaseGeometry, where: str) -> BaseGeometry:
         raise InputError(f"{where} is a {geometry.geom_type}; only Polygon and MultiPolygon")
     if geometry.is_empty:
         raise InputError(f"{where} is empty")
-    return geometry
+    return check_polygonal(geometry, where)  # valid, finite: before any union of the parts
 
 
 def _geojson_crs(doc: dict[str, Any], source: str) -> str:
@@ -438,8 +439,10 @@ def load_field(
     min_free: float = 0.5,
 ) -> Field:
     """Assemble a field from files: the area (a polygon file, a mask file, or, without one,
-    the open ``rows x cols`` rectangle in a local metric frame), obstacles (in the area's
-    frame) and a prior.
+    the open ``rows x cols`` rectangle in a local metric frame), obstacles (each file in its
+    own frame, read as the area's is: longitude/latitude, a GeoJSON ``crs`` member, an EWKT
+    ``SRID=n;`` prefix or metres; projected into the area's metric frame, so a geo-referenced
+    obstacle file needs a geo-referenced area and one in metres a local one) and a prior.
 
     Raises
     ------
@@ -449,7 +452,13 @@ def load_field(
     if area is not None and (rows is not None or cols is not None):
         raise InputError("give either --area or --rows/--cols: an area file sets the grid")
     blocked = None
-    obstacle_shapes = read_shapes(obstacles, what="obstacles") if obstacles is not None else None
+    obstacle_shapes = None
+    if obstacles is not None:
+        obstacle_shapes = read_shapes(obstacles, what="obstacles")
+        try:  # in the file's own coordinates, as the area's are checked
+            check_polygonal(obstacle_shapes.geometry, "an obstacle")
+        except InputError as err:
+            raise InputError(f"{obstacles}: {err}") from None
     if area is None and obstacle_shapes is None:
         if rows is None or cols is None:
             raise InputError("give an area file, or the rows and cols of an open rectangle")
@@ -459,7 +468,10 @@ def load_field(
             raise InputError(f"{area}: a mask is its own grid; --grid-angle is for polygons")
         mask = read_cell_values(area, kind="mask")
         if obstacle_shapes is not None:
-            blocked = to_metric(obstacle_shapes.geometry, Frame.local(), obstacle_shapes.crs)
+            try:
+                blocked = to_metric(obstacle_shapes.geometry, Frame.local(), obstacle_shapes.crs)
+            except InputError as err:
+                raise InputError(f"{obstacles}: {err}") from None
         try:
             field = field_from_mask(
                 mask, cell_size=cell_size, obstacles=blocked, min_free=min_free
