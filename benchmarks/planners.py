@@ -178,7 +178,9 @@ def try_rows() -> list[Row]:
     loaded 2-core machine (2026-12-15): 0.0017 / 0.0018 s against 0.0048 / 0.0050 s best /
     median, 2.8x (the rest is the walk's and the score's fixed cost); the planner on 64 x 64
     1.17 / 1.24 s CPU before, 0.69 / 0.73 s after, the checker of one-cell holes 15.0 /
-    16.7 s before, 11.1 / 11.6 s after (``docs/surveying.md``)."""
+    16.7 s before, 11.1 / 11.6 s after (``docs/surveying.md``). After the one-goal
+    transfers and the walks' cheaper setup (later the same day): 0.0014 / 0.0015 s against
+    0.0034 / 0.0034 s (``docs/speed.md``)."""
     grid, target = Grid(rows=64, cols=64, cell_size=1.0), ObjectSize(dx=0.5, dy=0.5)
     request = PlanRequest(grid=grid, target=target, sensor_range=0.5, start=(0, 0))
     free = grid.free_mask()
