@@ -107,8 +107,8 @@ def test_malformed_lines_are_reported_and_skipped_and_nothing_after_is_lost(tmp_
     np.testing.assert_array_equal(log.right, [4, 4, 8, 4, 4, 0, 4])
     assert log.skipped == 2
     assert log.summary() == (
-        "7 intervals read; 1 wrong column count, 1 not a number, "
-        "1 impossible jump (not integrated), 1 gap"
+        "7 intervals read; wrong column count: 1, not a number: 1, "
+        "impossible jump (not integrated): 1, gap: 1"
     )
     with pytest.raises(LogFormatError, match="line 6: expected 3 columns, got 4"):
         read_encoder_log(path, counter="u16", spec=LIMITED, strict=True)

@@ -88,8 +88,8 @@ def test_a_repeated_last_time_counts_as_one_skipped_line(tmp_path, cli):
         "odometry", "run", str(path), "--robot", "paper", "--out", str(tmp_path / "t.csv")
     )
     assert status == 0
-    assert "1 time going backwards or repeated" in err
-    assert "1 repeated time's pulses left at the end (not integrated)" in err
+    assert "time going backwards or repeated: 1" in err
+    assert "repeated time's pulses left at the end (not integrated): 1" in err
 
 
 # --- robot files -------------------------------------------------------------------------

@@ -66,4 +66,4 @@ def test_a_stated_top_speed_rejects_loudly(cli, tmp_path, calibrated):
     assert f"{len(expected)} interval(s) REJECTED as impossible jumps" in warning
     lines = [int(n) for n in re.findall(r"\d+", warning.split("lines")[1])]
     assert lines == (expected + 3)[:20].tolist()  # line 1 header, 2 the first reading
-    assert f"{len(expected)} impossible jump (not integrated)" in err
+    assert f"impossible jump (not integrated): {len(expected)}" in err

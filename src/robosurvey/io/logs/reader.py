@@ -29,8 +29,9 @@ __all__ = ["EncoderLog", "LogReader", "iter_encoder_log", "read_counts_csv", "re
 
 
 def summarize(intervals: int, kinds: Mapping[str, int]) -> str:
-    """One line: intervals read, and how many of each kind of issue."""
-    parts = [f"{kinds[k]} {name}" for k, name in ISSUE_NAMES.items() if kinds.get(k)]
+    """One line: intervals read, and how many lines had each kind of issue (``kind: count``,
+    so no kind's name needs a plural)."""
+    parts = [f"{name}: {kinds[k]}" for k, name in ISSUE_NAMES.items() if kinds.get(k)]
     return f"{counted(intervals, 'interval')} read" + (f"; {', '.join(parts)}" if parts else "")
 
 
