@@ -7,7 +7,7 @@ from robosurvey.io.logs.columns import fresh_array, populate_behind
 
 def test_pages_populated_behind_the_writer_keep_every_value_written():
     n = 3 << 20  # 24 MiB an array: three steps of the populating thread each
-    arrays = [fresh_array(np.int64, n, populate=False), fresh_array(np.float64, n, populate=False)]
+    arrays = [fresh_array(np.int64, n), fresh_array(np.float64, n)]
     arrays[0][: n // 2] = np.arange(n // 2)  # written before the thread starts
     thread = populate_behind(arrays)
     arrays[0][n // 2 :] = np.arange(n // 2, n)  # and while it runs
@@ -18,7 +18,7 @@ def test_pages_populated_behind_the_writer_keep_every_value_written():
         thread.join()
     np.testing.assert_array_equal(arrays[0], np.arange(n))
     assert np.all(arrays[1] == 0.5)
-    fresh = fresh_array(np.int64, n, populate=False)
+    fresh = fresh_array(np.int64, n)
     if thread is not None:
         populate_behind([fresh]).join()
     assert not fresh.any()  # populated, not written: fresh memory reads as zeros

@@ -83,19 +83,18 @@ class Columns:
 
 
 def _allocated(room: int, timed: bool, *, populate: bool) -> Slots:
-    left, right, lines = (fresh_array(np.int64, room, populate=False) for _ in range(3))
-    times = fresh_array(np.float64, room + 1, populate=False) if timed else None
+    left, right, lines = (fresh_array(np.int64, room) for _ in range(3))
+    times = fresh_array(np.float64, room + 1) if timed else None
     slots = Slots(left, right, lines, times)
     if populate:
         populate_behind([a for a in slots if a is not None])
     return slots
 
 
-def fresh_array(dtype: type[np.generic], size: int, *, populate: bool = True) -> NDArray[Any]:
-    """An uninitialised array of ``size`` values in fresh memory of small pages, mapped (and
-    with ``populate``, populated) by the kernel in one call where the platform can (an
-    anonymous ``mmap``, for 1 MiB or more; Linux's ``MAP_POPULATE``), else ``np.empty``.
-    Unpopulated, the pages a caller never writes take no memory (the room a grown array keeps
+def fresh_array(dtype: type[np.generic], size: int) -> NDArray[Any]:
+    """An uninitialised array of ``size`` values in fresh memory of small pages, mapped but not
+    yet populated where the platform can (an anonymous ``mmap``, for 1 MiB or more), else
+    ``np.empty``. The pages a caller never writes take no memory (the room a grown array keeps
     in reserve), and :func:`populate_behind` can populate them while the caller works.
 
     A large array filled batch by batch otherwise takes its pages one fault at a time, and
@@ -107,8 +106,6 @@ def fresh_array(dtype: type[np.generic], size: int, *, populate: bool = True) ->
     if not hasattr(mmap, "MAP_ANONYMOUS") or nbytes < 1 << 20:
         return np.empty(size, dtype=dtype)
     flags = mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS
-    if populate:
-        flags |= getattr(mmap, "MAP_POPULATE", 0)
     return np.frombuffer(mmap.mmap(-1, nbytes, flags=flags), dtype=dtype)
 
 
