@@ -433,6 +433,12 @@ BAD = [
         [],
         "line 2, value 2 'free' is not a number; a mask holds",
     ),
+    (  # float() reads '1_0' as 10, which the mask rule would then name
+        "mask with an underscore",
+        {"a.csv": "1,1\n1,1_0\n"},
+        [],
+        "line 2, value 2 '1_0' is not a number; a mask holds",
+    ),
     ("binary mask", {"a.csv": b"\x00\x01\x02"}, [], "holds a NUL byte"),
     ("pickle npy", {"a.npy": b"\x93NUMPY garbage"}, [], "as a .npy array"),
     ("empty mask", {"a.csv": "0,0\n0,0\n"}, [], "no free cell"),

@@ -42,7 +42,14 @@ from robosurvey.coverage.field import (
 from robosurvey.coverage.frames import LONLAT, Frame, check_crs
 from robosurvey.coverage.grid import Grid
 from robosurvey.errors import InputError, LogFormatError
-from robosurvey.io.text import counted, csv_rows, read_user_bytes, read_user_text, shown
+from robosurvey.io.text import (
+    counted,
+    csv_rows,
+    file_float,
+    read_user_bytes,
+    read_user_text,
+    shown,
+)
 
 __all__ = [
     "GEOMETRY_SUFFIXES",
@@ -269,7 +276,7 @@ def _csv_values(
     lines: list[int] = []
     for line_no, fields in csv_rows(text):
         try:
-            rows.append([float(f) for f in fields])
+            rows.append([file_float(f) for f in fields])
         except ValueError:
             k, f = next((k, f) for k, f in enumerate(fields, start=1) if not _is_number(f))
             problem = (
@@ -296,7 +303,7 @@ def _csv_values(
 
 def _is_number(text: str) -> bool:
     try:
-        float(text)
+        file_float(text)
     except ValueError:
         return False
     return True

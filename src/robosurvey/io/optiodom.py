@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.errors import InputError, LogFormatError
-from robosurvey.io.text import read_user_text
+from robosurvey.io.text import file_float, read_user_text
 from robosurvey.odometry.runs import TruthRun
 from robosurvey.robot import RobotSpec
 
@@ -146,10 +146,8 @@ def read_run(path: Path, meta: OptiodomMetadata | None = None) -> TruthRun:
             raise LogFormatError(
                 f"{path}: line {line}: expected 6 columns, got {len(fields)}", line=line
             )
-        try:  # float() also reads '1_0' as 10 and other scripts' digits: plain ASCII only
-            if any("_" in f or not f.isascii() for f in fields):
-                raise ValueError
-            rows.append([float(f) for f in fields])
+        try:
+            rows.append([file_float(f) for f in fields])
         except ValueError:
             raise LogFormatError(f"{path}: line {line}: not all numbers", line=line) from None
         numbers.append(line)

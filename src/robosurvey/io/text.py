@@ -85,6 +85,15 @@ def csv_rows(text: str) -> list[tuple[int, list[str]]]:
     ]
 
 
+def file_float(text: str) -> float:
+    """``float(text)``, but refusing what :class:`float` reads that a file would not mean: an
+    underscore (``'1_0'`` is 10 to ``float``) and digits of other scripts. ``ValueError`` as
+    :class:`float` raises it; ``inf`` and ``nan`` are left to the caller's own checks."""
+    if "_" in text or not text.isascii():
+        raise ValueError(f"not a plain number: {text!r}")
+    return float(text)
+
+
 def shown(text: str, limit: int = 80) -> str:
     """``text`` cut to ``limit`` characters for a one-line message (``...`` marks the cut)."""
     return text if len(text) <= limit else text[: limit - 3] + "..."
