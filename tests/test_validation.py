@@ -235,6 +235,7 @@ def test_cli_fit_and_validate(cli, tmp_path, assert_figure):
 
     written = load_robot(tmp_path / "r.toml")
     scatter = doc["calibration_scatter"]
+    assert scatter["method"] == doc["fit_method"]  # named, not "given"
     assert scatter["sets"] == sorted(SETS) and all(0 < sd < 0.05 for sd in scatter["relative_sd"])
     np.testing.assert_allclose(written.calibration_covariance, scatter["covariance"], rtol=1e-15)
     status, out, _ = cli(

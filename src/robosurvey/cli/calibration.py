@@ -493,7 +493,12 @@ def run_lsq(args: argparse.Namespace) -> int:
 def run_fit(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey calibrate fit``."""
     from robosurvey.odometry.trajectory_fit import fit_trajectories
-    from robosurvey.odometry.validation import FIT_METHODS, calibration_scatter, validate
+    from robosurvey.odometry.validation import (
+        FIT_METHODS,
+        calibration_scatter,
+        fit_trainer,
+        validate,
+    )
 
     spec, _, runs = _recorded(args)
     if args.model == "auto" and (args.cost is not None or args.clock is not None):
@@ -521,12 +526,9 @@ def run_fit(args: argparse.Namespace) -> int:
     name = next((m for m, c in FIT_METHODS.items() if c == choice), None)
     if validation is not None and name is not None:
         left_out = {held: by.get(name) for held, by in validation.specs.items()}
-
-    def refit(chosen: Any, given: RobotSpec) -> RobotSpec:
-        return fit_trajectories(chosen, given, model=model, cost=cost, clock=clock).corrected
-
+    method = name if name is not None else fit_trainer(model, cost, clock)
     scatter = calibration_scatter(
-        runs, spec, method=refit, pooled=fit.corrected, left_out=left_out
+        runs, spec, method=method, pooled=fit.corrected, left_out=left_out
     )
     # the new calibration's own error: estimated, or unknown (never the given spec's)
     corrected = replace(fit.corrected, calibration_covariance=None)

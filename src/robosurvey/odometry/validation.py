@@ -126,7 +126,10 @@ FIT_METHODS: Final[dict[str, tuple[str, str, str]]] = {
 :func:`~robosurvey.odometry.trajectory_fit.fit_trajectories`."""
 
 
-def _fit(model: str, cost: str, clock: str) -> Trainer:
+def fit_trainer(model: str, cost: str, clock: str) -> Trainer:
+    """The trainer of :func:`~robosurvey.odometry.trajectory_fit.fit_trajectories` with this
+    model, cost and clock (those of :data:`FIT_METHODS`, or any other combination)."""
+
     def trainer(runs: Sequence[TruthRun], spec: RobotSpec) -> RobotSpec:
         return fit_trajectories(runs, spec, model=model, cost=cost, clock=clock).corrected
 
@@ -137,7 +140,7 @@ VALIDATION_METHODS: Final[dict[str, Trainer]] = {
     "nominal": lambda runs, spec: spec,
     "umbmark": _umbmark,
     "lsq": _lsq,
-    **{name: _fit(*choice) for name, choice in FIT_METHODS.items()},
+    **{name: fit_trainer(*choice) for name, choice in FIT_METHODS.items()},
 }
 """Calibration methods by name: each trains a spec on runs (None when it cannot)."""
 
