@@ -215,7 +215,8 @@ def test_retimed_with_a_rate_is_hand_derived():
     q = (t - d + r * 0.5) / (1 + r)
     inside = (q >= 0) & (q <= 1)
     np.testing.assert_allclose(retimed(run, d, r).truth[inside, 0], 0.2 * q[inside], atol=1e-15)
-    np.testing.assert_allclose(retimed(run, d).truth, retimed(run, d, 0.0).truth)
+    still = (t >= d) & (t <= 1 + d)  # no rate: the recorded truth at t - d
+    np.testing.assert_allclose(retimed(run, d).truth[still, 0], 0.2 * (t - d)[still], atol=1e-15)
 
 
 def test_jitter_is_the_scatter_in_stops():

@@ -307,9 +307,13 @@ def fit_trajectories(
             break
     total = len(runs)
     corrected = spec_with(spec, params)
-    clocks = tuple(
-        tuple(run_clock(run, run.odometry(corrected, method), idx, cost, clock)[0].tolist())
-        for run, idx in zip(runs, samples, strict=True)
+    clocks = (
+        ((0.0, 0.0),) * total  # no clock fitted: nothing to integrate again
+        if clock == "none"
+        else tuple(
+            tuple(run_clock(run, run.odometry(corrected, method), idx, cost, clock)[0].tolist())
+            for run, idx in zip(runs, samples, strict=True)
+        )
     )
     return TrajectoryFit(
         model=model,
