@@ -447,3 +447,22 @@ def test_shared_transfers_give_each_try_the_walk_it_builds_alone():
         wrong = walk_through(rest, blocked, shared=(misled, ()))
         told_wrong += not np.array_equal(wrong, alone)
     assert told_wrong > 0
+
+
+def test_a_long_chain_of_kept_walks_is_rebuilt_without_recursion():
+    # each walk kept from the one before (as the steps keep tries); a budget lets the chain
+    # grow past Python's recursion limit, so the rebuild walks it in a loop
+    import sys
+
+    free = np.ones((2, 3), dtype=bool)
+    cells = np.array([[0, 0], [0, 1], [0, 2], [1, 2], [1, 1], [1, 0]], dtype=np.int64)
+    root = defer._Walked(cells, 0.0, free, shared=SharedTransfers())
+    chain = [root]
+    for _ in range(sys.getrecursionlimit() + 100):
+        chain.append(defer._Walked(cells, 0.0, free, chain[-1]))
+    rebuilt, length = chain[-1].rebuilt_to(len(chain[-1].order))
+    np.testing.assert_array_equal(rebuilt, cells)
+    assert length == len(cells)
+    fresh = defer._Walked(cells, 0.0, free, chain[-1])
+    fresh._same = len(cells) - 1  # a try that leaves the last cell: rebuilt from the chain
+    np.testing.assert_array_equal(fresh._whole()[0], cells)

@@ -479,14 +479,30 @@ class _Walked:
     def rebuilt_to(self, q: int) -> tuple[NDArray[np.int64], int]:
         """A rebuilt walk and its length after the cells ``order[:q]`` (``q >= 1``): the walk
         the rebuild of this order has walked by then is its first that many cells."""
-        if self._rebuilt is None and self._like is not None and q <= self._same:
-            return self._like.rebuilt_to(q)
-        rebuilt, marks = self._whole()
+        walked = self  # down the chain of walks kept one from another (a loop: it can be long)
+        while walked._rebuilt is None and walked._like is not None and q <= walked._same:
+            walked = walked._like
+        rebuilt, marks = walked._whole()
         return rebuilt, marks[q - 1]
 
     def _whole(self) -> tuple[NDArray[np.int64], list[int]]:
         """The whole rebuilt walk (the walk itself, the same object, when they are equal) and
-        its length after each cell of the order."""
+        its length after each cell of the order: the walks it was kept from are rebuilt first,
+        the deepest first, in a loop (a budget lets the chain grow past the recursion limit)."""
+        pending: list[_Walked] = []
+        link: _Walked | None = self
+        while link is not None and link._rebuilt is None:
+            pending.append(link)
+            link = link._like if link._same > 0 else None
+        for walked in reversed(pending):
+            walked._rebuild()
+        rebuilt = self._rebuilt
+        assert rebuilt is not None  # rebuilt above, or before
+        return rebuilt, self._marks
+
+    def _rebuild(self) -> None:
+        """Rebuild this walk's order, from the rebuild of the walk it was kept from (already
+        made) as far as their orders agree."""
         if self._rebuilt is None:
             if self._like is not None and self._same > 0:
                 before, marks = self._like._whole()
@@ -501,7 +517,6 @@ class _Walked:
                 )
             self._rebuilt = self.cells if np.array_equal(rebuilt, self.cells) else rebuilt
             self._like = None  # no longer needed: let the walks before it go
-        return self._rebuilt, self._marks
 
     def _sharing(self, differs: Sequence[Cell]) -> tuple[SharedTransfers, Sequence[Cell]] | None:
         """The ``shared`` argument of :func:`walk_through` for a walk on ``free`` but for the
