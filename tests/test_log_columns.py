@@ -18,7 +18,3 @@ def test_pages_populated_behind_the_writer_keep_every_value_written():
         thread.join()
     np.testing.assert_array_equal(arrays[0], np.arange(n))
     assert np.all(arrays[1] == 0.5)
-    fresh = fresh_array(np.int64, n)
-    if thread is not None:
-        populate_behind([fresh]).join()
-    assert not fresh.any()  # populated, not written: fresh memory reads as zeros

@@ -7,6 +7,7 @@ caller sees."""
 
 import dataclasses
 import hashlib
+import mmap
 
 import numpy as np
 import pytest
@@ -172,5 +173,9 @@ def test_columns_hand_out_slots_that_keep_their_values_as_the_arrays_grow():
 
 def test_large_arrays_are_fresh_writable_memory():
     values = fresh_array(np.int64, 1 << 18)  # 2 MiB: mapped where the platform can
+    if hasattr(mmap, "MAP_ANONYMOUS"):
+        assert isinstance(values.base, memoryview)  # of its own mmap, not numpy's allocator
+        assert isinstance(values.base.obj, mmap.mmap)
     values[:] = np.arange(1 << 18)
     assert values.flags.writeable and values.dtype == np.int64 and values[-1] == (1 << 18) - 1
+    assert fresh_array(np.int64, 1000).base is None  # small: np.empty

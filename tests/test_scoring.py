@@ -72,6 +72,7 @@ def test_a_try_scored_from_where_it_leaves_the_walk_scores_as_the_whole(case):
     score = ExpectedTime(request)
     full = expected_time(trial, request)
     assert score.changed(trial, base, shared) == pytest.approx(full, rel=1e-12, abs=0)
+    assert score.changed(trial, base, shared) == score(trial)  # bit for bit, as it claims
     # the probabilities of the steps computed are the whole path's, bit for bit
     whole = score.probabilities(trial)
     later = score.probabilities(trial, from_step=shared)[shared:]
