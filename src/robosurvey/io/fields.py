@@ -461,11 +461,8 @@ def load_field(
     blocked = None
     obstacle_shapes = None
     if obstacles is not None:
+        # each part is checked where it is read (valid, finite, polygonal), so their union is
         obstacle_shapes = read_shapes(obstacles, what="obstacles")
-        try:  # in the file's own coordinates, as the area's are checked
-            check_polygonal(obstacle_shapes.geometry, "an obstacle")
-        except InputError as err:
-            raise InputError(f"{obstacles}: {err}") from None
     if area is None and obstacle_shapes is None:
         if rows is None or cols is None:
             raise InputError("give an area file, or the rows and cols of an open rectangle")
