@@ -93,7 +93,9 @@ def test_the_block_model_from_a_step_computes_only_the_steps_after_it():
     k = 40
     spliced = walk_through(_order(flood)[0], grid.free_mask(), walked=lawn[:k])
     whole = model.probabilities(spliced)
-    np.testing.assert_array_equal(model.probabilities(spliced, from_step=k)[k:], whole[k:])
+    later = model.probabilities(spliced, from_step=k)
+    np.testing.assert_array_equal(later[k:], whole[k:])
+    assert not later[:k].any()  # not computed: 0, as the exact model leaves them
     np.testing.assert_array_equal(model.probabilities(lawn)[:k], whole[:k])
     assert not np.array_equal(model.probabilities(lawn)[k:], whole[k : len(lawn)])
     assert whole.sum() == pytest.approx(1.0, abs=1e-12)

@@ -145,9 +145,10 @@ class BlockModel:
         those events Phi drops from its value before to its value after, and the drop times
         ``w_x`` is what that step detects of x's object centres.
 
-        With ``from_step`` only the steps from it on are computed (the entries before are
-        not, and hold partial sums): only the cells x with an event at or after it, the
-        cells within one of a cell first entered from it on. A step's probability depends
+        With ``from_step`` only the steps from it on are computed (the entries before are 0,
+        as :func:`~robosurvey.coverage.exact.detection_probabilities` leaves them): only the
+        cells x with an event at or after it, the cells within one of a cell first entered
+        from it on. A step's probability depends
         only on the steps up to it, so two paths that share their first ``from_step`` cells
         share the probabilities of those steps, and a caller scoring many paths that differ
         from one known path after a shared prefix computes only the rest. The events are
@@ -168,6 +169,7 @@ class BlockModel:
                 drop = self.table[before] - self.table[before | (1 << bit)]
                 seen = t != NEVER
                 out += np.bincount(t[seen], weights=(weight * drop)[seen], minlength=len(out))
+        out[: max(from_step, 0)] = 0.0  # partial sums there: not the steps' probabilities
         return out
 
 
