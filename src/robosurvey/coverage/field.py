@@ -104,20 +104,21 @@ class Placement:
         object.__setattr__(self, "origin", (x, y))
         object.__setattr__(self, "angle", float(self.angle))
 
-    def _rotation(self) -> NDArray[np.float64]:
+    def rotation(self) -> NDArray[np.float64]:
+        """``(2, 2)`` rotation from the grid frame's axes to the metric frame's (by ``angle``)."""
         c, s = math.cos(self.angle), math.sin(self.angle)
         return np.array([[c, -s], [s, c]])
 
     def metric_from_grid(self, points: ArrayLike) -> NDArray[np.float64]:
         """``(N, 2)`` grid-frame ``(x, y)`` [m] as ``(N, 2)`` metric ``(x, y)`` [m]."""
         xy = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        out: NDArray[np.float64] = xy @ self._rotation().T + np.array(self.origin)
+        out: NDArray[np.float64] = xy @ self.rotation().T + np.array(self.origin)
         return out
 
     def grid_from_metric(self, points: ArrayLike) -> NDArray[np.float64]:
         """``(N, 2)`` metric ``(x, y)`` [m] as ``(N, 2)`` grid-frame ``(x, y)`` [m]."""
         xy = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        out: NDArray[np.float64] = (xy - np.array(self.origin)) @ self._rotation()
+        out: NDArray[np.float64] = (xy - np.array(self.origin)) @ self.rotation()
         return out
 
     def geometry_to_grid(self, geometry: BaseGeometry) -> BaseGeometry:

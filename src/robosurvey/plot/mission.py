@@ -91,8 +91,7 @@ def mission_figure(result: MissionResult, area: Field | None = None) -> Figure:
     ]
     if reported:
         inside, found = result.ellipse_coverage or (0, 0)
-        c, sn = np.cos(area.placement.angle), np.sin(area.placement.angle)
-        turn = np.array([[c, -sn], [sn, c]])
+        turn = area.placement.rotation()
         blocks = np.array([[[xx, xy], [xy, yy]] for _, (xx, xy, yy) in reported])
         draw_ellipses(
             ax,
