@@ -329,7 +329,7 @@ CASES: list[Case] = [
             *("calibrate", "validate", "--sets", "square-230620202317", "square-231220200029"),
             *("--methods", "nominal", "--delta", "100000"),
         ],
-        "--delta 100000 frames is as long as the shortest run or longer (231220200029_run-04",
+        "delta 100000 frames is as long as the shortest run (231220200029_run-04) or longer",
     ),
     # path files
     Case(PATH, "line 2", {"bad.csv": b"row,col\n99999999999999999999999,0\n"}),

@@ -12,6 +12,7 @@ from robosurvey.odometry.evaluation import (
     ape,
     final_position_error,
     rpe,
+    trajectory_errors,
     umeyama,
 )
 from robosurvey.odometry.runs import TruthRun
@@ -87,6 +88,30 @@ def test_measures_by_hand():
     stretched = ref.copy()
     stretched[:, 0] *= 1.1  # a shape change no rigid motion undoes
     assert ape(stretched, ref) > 0.01
+
+
+def test_delta_is_never_shortened_to_fit():
+    """One rule for the RPE's pair distance, in the API: the CLI's --delta and validate()'s
+    delta alike must be shorter than the run; validate() shortened it silently before."""
+    ref = np.column_stack([np.arange(5.0), np.zeros(5), np.zeros(5)])
+    assert trajectory_errors(ref, ref, delta=4).rpe == 0.0
+    with pytest.raises(
+        ValueError,
+        match=r"delta 5 frames is as long as the trajectory or "
+        r"longer \(5 poses\); give at most 4",
+    ):
+        trajectory_errors(ref, ref, delta=5)
+    with pytest.raises(ValueError, match=r"positive whole number of frames, got 2\.0"):
+        rpe(ref, ref, 2.0)  # type: ignore[arg-type]
+    spec, _, runs = read_optiodom([p for name in SETS[:2] for p in optiodom_runs(name)])
+    shortest = min(runs, key=lambda run: len(run.truth))
+    n = len(shortest.truth)
+    with pytest.raises(
+        ValueError,
+        match=rf"delta {n} frames is as long as the shortest run "
+        rf"\({shortest.name}\) or longer \({n} poses\); give at most {n - 1}",
+    ):
+        validate(runs, spec, methods=("nominal",), delta=n)
 
 
 def test_trajectory_fit_recovers_simulated_geometry_with_scrub():

@@ -598,13 +598,6 @@ def run_validate(args: argparse.Namespace) -> int:
     if "nominal" not in methods:
         methods.insert(0, "nominal")
     spec, _, runs = _recorded(args)
-    shortest = min(runs, key=lambda run: len(run.truth))
-    if args.delta >= len(shortest.truth):  # validate would shorten it to fit, unsaid
-        raise InputError(
-            f"--delta {args.delta} frames is as long as the shortest run or longer "
-            f"({shortest.name}: {len(shortest.truth)} poses); give at most "
-            f"{len(shortest.truth) - 1}"
-        )
     result = validate(runs, spec, methods=methods, delta=args.delta)
     doc = result.to_dict()
     width = max(len(p) for p in result.path_types) + 2

@@ -34,6 +34,7 @@ from robosurvey.errors import InputError
 __all__ = [
     "TrajectoryErrors",
     "ape",
+    "check_delta",
     "final_position_error",
     "rpe",
     "trajectory_errors",
@@ -92,15 +93,33 @@ def _relative(poses: Array, i: NDArray[np.int64], j: NDArray[np.int64]) -> tuple
     return local, poses[j, 2] - poses[i, 2]
 
 
+def check_delta(delta: int, poses: int, what: str = "the trajectory") -> None:
+    """The one rule for an RPE pair distance: a positive whole number of frames shorter than
+    ``what`` (``poses`` poses long), so that at least one pair exists. It is never shortened to
+    fit: an RPE over fewer frames than asked for would be a different measure under the same
+    name.
+
+    Raises
+    ------
+    InputError
+        ``delta`` is not a positive integer, or not less than ``poses``.
+    """
+    if isinstance(delta, bool) or not isinstance(delta, (int, np.integer)) or delta < 1:
+        raise InputError(f"delta must be a positive whole number of frames, got {delta!r}")
+    if delta >= poses:
+        raise InputError(
+            f"delta {delta} frames is as long as {what} or longer ({poses} poses); give at "
+            f"most {poses - 1}"
+        )
+
+
 def rpe(estimate: Array, reference: Array, delta: int = 20) -> float:
     """RPE [m]: RMS translation of the relative pose errors over ``delta`` frames, consecutive
-    pairs (``evo_rpe --delta delta --delta_unit f``)."""
+    pairs (``evo_rpe --delta delta --delta_unit f``); ``delta`` must be less than the number of
+    poses (:func:`check_delta`)."""
     est, ref = _check_pair(estimate, reference)
-    if isinstance(delta, bool) or not isinstance(delta, int) or delta < 1:
-        raise InputError(f"delta must be a positive number of frames, got {delta!r}")
-    ids = np.arange(0, len(est), delta)
-    if len(ids) < 2:
-        raise InputError(f"delta {delta} leaves no pair in {len(est)} poses")
+    check_delta(delta, len(est))
+    ids = np.arange(0, len(est), int(delta))
     i, j = ids[:-1], ids[1:]
     t_ref, a_ref = _relative(ref, i, j)
     t_est, _ = _relative(est, i, j)
@@ -133,11 +152,12 @@ class TrajectoryErrors:
 def trajectory_errors(estimate: Array, reference: Array, *, delta: int = 20) -> TrajectoryErrors:
     """All three measures of :mod:`this module <robosurvey.odometry.evaluation>`.
 
-    ``delta`` is shortened to fit short trajectories (at least one pair).
+    ``delta`` must be less than the number of poses (:func:`check_delta`; it was shortened to
+    fit before, silently).
     """
     est, ref = _check_pair(estimate, reference)
     return TrajectoryErrors(
         ape=ape(est, ref),
-        rpe=rpe(est, ref, min(delta, len(est) - 1)),
+        rpe=rpe(est, ref, delta),
         final=final_position_error(est, ref),
     )

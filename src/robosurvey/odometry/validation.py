@@ -49,7 +49,7 @@ from numpy.typing import NDArray
 
 from robosurvey.errors import InputError, UnknownNameError
 from robosurvey.odometry.calibration import calibrate_lsq
-from robosurvey.odometry.evaluation import TrajectoryErrors, trajectory_errors
+from robosurvey.odometry.evaluation import TrajectoryErrors, ape, check_delta, trajectory_errors
 from robosurvey.odometry.runs import TruthRun
 from robosurvey.odometry.trajectory_fit import fit_trajectories
 from robosurvey.odometry.truth_error import (
@@ -273,7 +273,8 @@ def validate(
     Raises
     ------
     InputError
-        Fewer than two data sets, or an unknown method.
+        Fewer than two data sets, an unknown method, or a ``delta`` not shorter than every
+        run (:func:`~robosurvey.odometry.evaluation.check_delta`), checked before any training.
     """
     for name in methods:
         if name not in VALIDATION_METHODS:
@@ -285,6 +286,9 @@ def validate(
         raise InputError(
             f"leave-one-set-out validation needs runs of at least 2 data sets, got {len(sets)}"
         )
+    if runs:
+        shortest = min(runs, key=lambda run: len(run.truth))
+        check_delta(delta, len(shortest.truth), f"the shortest run ({shortest.name})")
     rows: list[ValidationRow] = []
     specs: dict[str, dict[str, RobotSpec | None]] = {}
     for held in sets:
@@ -638,20 +642,12 @@ def _clock_rows(validation: Validation, runs: Sequence[TruthRun], method: str) -
                 else (0.0, 0.0)
             )
         odometry = run.odometry(trained)
-        recorded = trajectory_errors(odometry, run.truth).ape
+        recorded = ape(odometry, run.truth)
         d, se = clock_offset(run, trained)
-        moved = (
-            recorded
-            if se > CLOCK_SE_LIMIT
-            else trajectory_errors(odometry, retimed(run, d).truth).ape
-        )
+        moved = recorded if se > CLOCK_SE_LIMIT else ape(odometry, retimed(run, d).truth)
         own = measured_clock(run, trained)
-        drifted = (
-            moved
-            if own is None
-            else trajectory_errors(odometry, retimed(run, own[0], own[1]).truth).ape
-        )
-        training = trajectory_errors(odometry, retimed(run, *learned[run.data_set]).truth).ape
+        drifted = moved if own is None else ape(odometry, retimed(run, own[0], own[1]).truth)
+        training = ape(odometry, retimed(run, *learned[run.data_set]).truth)
         rows.append(
             _ClockRow(
                 data_set=run.data_set,
