@@ -387,6 +387,11 @@ CASES: list[Case] = [
         {"bad.csv": b"t,left_total,right_total\n0,0,0\n0.25,99999999999999999999999,1\n"},
     ),
     Case(RUN, "bad.csv", {"bad.csv": b"a,b\n1,2\n"}),
+    Case(  # it was read by stamp_ns without a word
+        RUN,
+        "bad.csv: line 1: the log has two time columns, 't' (t, seconds) and 'stamp_ns'",
+        {"bad.csv": b"t,stamp_ns,left,right\n0,0,1,1\n0.25,250000000,1,1\n"},
+    ),
     Case([*RUN, "--strict"], "line 3", {"bad.csv": b"t,left,right\n0,1,1\n0.2"}),
     Case(RUN, "no usable readings", {"bad.csv": b"t,left,right\nnan,nan,nan\n"}),
     Case([*RUN, "--strict"], "line 3", {"bad.csv": b"t,left,right\n0,1,1\nx,y,z\n0.5,1,1\n"}),

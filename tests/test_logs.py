@@ -290,3 +290,31 @@ def test_a_log_read_through_a_pipe_gives_what_the_file_gives(tmp_path, chunk):
     assert piped.issues == read.issues and len(read.left) == len(lines) - 4
     for name in ("left", "right", "lines", "times"):
         np.testing.assert_array_equal(getattr(piped, name), getattr(read, name))
+
+
+def test_a_log_with_two_time_columns_uses_the_one_named(tmp_path):
+    """A log with both t and stamp_ns was read by stamp_ns without a word (even when
+    --columns named t): now refused unless one is named, and the named one is used."""
+    path = tmp_path / "both.csv"
+    path.write_text(
+        "t,stamp_ns,left,right\n0,5000000000,1,1\n0.25,5500000000,2,2\n0.5,6000000000,3,3\n"
+    )
+    with pytest.raises(
+        LogFormatError,
+        match=r"line 1: the log has two time columns, 't' \(t, seconds\) and 'stamp_ns' "
+        r"\(stamp_ns, nanoseconds\); name the one to use: --columns stamp_ns=stamp_ns or "
+        r"--columns t=t",
+    ):
+        read_encoder_log(path)
+    by_t = read_encoder_log(path, columns={"t": "t"})
+    by_stamp = read_encoder_log(path, columns={"stamp_ns": "stamp_ns"})
+    assert by_t.times.tolist() == [-0.25, 0.0, 0.25, 0.5]
+    assert by_stamp.times.tolist() == [4.5, 5.0, 5.5, 6.0]
+    renamed = tmp_path / "renamed.csv"
+    renamed.write_text(path.read_text().replace("t,stamp_ns", "time,stamp_ns", 1))
+    assert read_encoder_log(renamed, columns={"t": "time"}).times.tolist() == [
+        -0.25,
+        0.0,
+        0.25,
+        0.5,
+    ]

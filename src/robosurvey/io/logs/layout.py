@@ -200,6 +200,14 @@ def _roles(
             f"left_total,right_total (counters), found {found}",
             line=line,
         )
-    if "stamp_ns" in roles:
-        roles.pop("t", None)
+    if {"t", "stamp_ns"} <= roles.keys():  # two clocks: use the one named, never guess
+        named = [r for r in ("t", "stamp_ns") if r in columns]
+        if not named:
+            raise LogFormatError(
+                f"{source}: line {line}: the log has two time columns, {roles['t']!r} (t, "
+                f"seconds) and {roles['stamp_ns']!r} (stamp_ns, nanoseconds); name the one to "
+                f"use: --columns stamp_ns={roles['stamp_ns']} or --columns t={roles['t']}",
+                line=line,
+            )
+        roles.pop("stamp_ns" if named == ["t"] else "t")
     return roles
