@@ -387,6 +387,11 @@ CASES: list[Case] = [
         {"bad.csv": b"t,left_total,right_total\n0,0,0\n0.25,99999999999999999999999,1\n"},
     ),
     Case(RUN, "bad.csv", {"bad.csv": b"a,b\n1,2\n"}),
+    Case(  # it was "not a whole number"
+        [*RUN, "--strict"],
+        "line 3: stamp_ns 99999999999999999999 is beyond 64-bit integer nanoseconds",
+        {"bad.csv": b"stamp_ns,left,right\n0,1,1\n99999999999999999999,1,1\n"},
+    ),
     Case(  # it was read by stamp_ns without a word
         RUN,
         "bad.csv: line 1: the log has two time columns, 't' (t, seconds) and 'stamp_ns'",

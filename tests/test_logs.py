@@ -10,6 +10,8 @@ from robosurvey.errors import LogFormatError
 from robosurvey.io.logs import (
     COUNTERS,
     CounterStream,
+    EncoderLog,
+    LogReader,
     parse_columns,
     read_encoder_log,
     rules_for_robot,
@@ -318,3 +320,44 @@ def test_a_log_with_two_time_columns_uses_the_one_named(tmp_path):
         0.25,
         0.5,
     ]
+
+
+def test_a_stamp_beyond_64_bits_is_named_with_its_line(tmp_path):
+    """A stamp_ns beyond int64 was reported as "not a whole number": the file reader (whole
+    and in chunks) and the live stream now name the value and the line, and say the range."""
+    big, small = "99999999999999999999", "-9223372036854775809"
+    lines = [
+        "stamp_ns,left_total,right_total",
+        "1000000000,0,0",
+        f"{big},1,1",
+        "1250000000,2,2",
+        f"{small},3,3",
+        "1.5,4,4",  # not whole: the general message, as before
+        "1500000000,5,5",
+    ]
+    path = tmp_path / "log.csv"
+    path.write_text("\n".join(lines) + "\n")
+    wanted = [
+        (
+            3,
+            f"stamp_ns {big} is beyond 64-bit integer nanoseconds (-9223372036854775808 to "
+            "9223372036854775807, the years 1677 to 2262)",
+        ),
+        (5, f"stamp_ns {small} is beyond 64-bit integer nanoseconds"),
+        (6, "a value is not a number, or a count or stamp_ns is not a whole number"),
+    ]
+    stream = CounterStream(rules_for_robot(QUAD), fields=("stamp_ns", "left_total", "right_total"))
+    for n, line in enumerate(lines, start=1):
+        stream.feed(line, n, 0.0)
+    for issues in (
+        read_encoder_log(path).issues,
+        EncoderLog.gather(LogReader(path, rules_for_robot(QUAD), chunk_bytes=40)).issues,
+        stream.issues,
+    ):
+        assert [i.line for i in issues] == [3, 5, 6]
+        assert all(i.kind == "number" for i in issues)
+        for issue, (line, text) in zip(issues, wanted, strict=True):
+            assert str(issue).startswith(f"line {line}: {text}"), str(issue)
+    assert read_encoder_log(path).left.tolist() == [2, 3]  # the lines around them are kept
+    with pytest.raises(LogFormatError, match=f"line 3: stamp_ns {big} is beyond"):
+        read_encoder_log(path, strict=True)

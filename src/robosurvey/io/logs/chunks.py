@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from robosurvey.errors import LogFormatError
 from robosurvey.io.logs.layout import Layout, LogIssue, find_header, layout_from_header
-from robosurvey.io.logs.rules import Readings
+from robosurvey.io.logs.rules import Readings, stamp_note
 
 __all__ = ["CHUNK_BYTES", "Parsed", "open_log", "parse_ahead", "parse_block"]
 
@@ -324,13 +324,16 @@ def _converted(text: pl.DataFrame, lines: NDArray[np.int64], layout: Layout) -> 
         else:
             exprs.append(column.cast(pl.Float64, strict=False).fill_null(float("nan")))
     frame = text.select(exprs)
-    unreadable = None
+    unreadable, notes = None, None
     if "stamp_ns" in layout.roles:
         stamps = frame[layout.roles["stamp_ns"]]
         if stamps.null_count():
             unreadable = stamps.is_null().to_numpy()
             frame = frame.with_columns(stamps.fill_null(0))
-    return _readings(frame, lines, layout, unreadable)
+            raw = text[layout.roles["stamp_ns"]]
+            found = ((k, stamp_note(raw[k] or "")) for k in np.flatnonzero(unreadable).tolist())
+            notes = {k: note for k, note in found if note is not None}
+    return replace(_readings(frame, lines, layout, unreadable), notes=notes or None)
 
 
 def _structure(

@@ -42,7 +42,8 @@ median step.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Final, Literal, NamedTuple
 
@@ -52,6 +53,7 @@ from numpy.typing import NDArray
 from robosurvey.errors import LogFormatError
 from robosurvey.io.logs.columns import Columns, Slots, fresh_slots
 from robosurvey.io.logs.layout import LogIssue
+from robosurvey.io.text import shown
 from robosurvey.robot import RobotSpec
 from robosurvey.units import RPM
 
@@ -65,6 +67,7 @@ __all__ = [
     "RuleState",
     "apply_rules",
     "rules_for_robot",
+    "stamp_note",
 ]
 
 CounterKind = Literal["u16", "i16", "u32", "i32"]
@@ -84,6 +87,23 @@ NOT_A_NUMBER: Final = (
 )
 """Rule 1's message: ``1.7e18`` or ``1700000000.25`` in a ``stamp_ns`` column is a number,
 but not integer nanoseconds."""
+STAMP_RANGE: Final = (-(2**63), 2**63 - 1)
+"""The ``stamp_ns`` a 64-bit integer holds (about the years 1677 to 2262)."""
+WHOLE: Final = re.compile(r"[+-]?[0-9]+")
+
+
+def stamp_note(text: str) -> str | None:
+    """Rule 1's message for a ``stamp_ns`` that is a whole number beyond 64 bits, naming it (the
+    line is named by the issue); None for any other text (:data:`NOT_A_NUMBER` then)."""
+    text = text.strip(" \t\r")
+    if not WHOLE.fullmatch(text) or STAMP_RANGE[0] <= int(text) <= STAMP_RANGE[1]:
+        return None
+    return (
+        f"stamp_ns {shown(text)} is beyond 64-bit integer nanoseconds ({STAMP_RANGE[0]} to "
+        f"{STAMP_RANGE[1]}, the years 1677 to 2262)"
+    )
+
+
 EXACT: Final = 2**53
 """Counts and counter readings must be smaller than this in magnitude (exact in float64)."""
 
@@ -170,7 +190,7 @@ class Readings:
     ``left``, ``right`` ``(M,)`` counts or counter readings, int64 or float64 (NaN where a
     value did not parse), or a wrapping counter's readings in its own integer type (the file
     reader's typed parse: every value then in its range); ``unreadable`` ``(M,)`` True where
-    some value did not parse (None: every value did).
+    some value did not parse (None: every value did); ``notes``: see below.
     """
 
     lines: NDArray[np.int64]
@@ -179,6 +199,9 @@ class Readings:
     right: NDArray[Any]
     unreadable: NDArray[np.bool_] | None = None
     stamps_ns: bool = False
+    notes: Mapping[int, str] | None = None
+    """Rule 1's message for some unreadable readings, by their position in the batch, where
+    the parser knows why (:func:`stamp_note`); the others get :data:`NOT_A_NUMBER`."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -308,7 +331,15 @@ def _accepted(
     extremes = {id(v): _extremes(v) for v in (left, right)}  # each column's (min, max), once
     bad = _not_numbers(readings, extremes)
     if bad is not None:
-        _report(issues, lines[bad], "number", NOT_A_NUMBER)
+        if readings.notes:
+            issues.extend(
+                LogIssue(
+                    line=int(lines[k]), kind="number", message=readings.notes.get(k, NOT_A_NUMBER)
+                )
+                for k in np.flatnonzero(bad).tolist()
+            )
+        else:
+            _report(issues, lines[bad], "number", NOT_A_NUMBER)
     if rules.counter is not None and state.cumulative:
         bits, low = COUNTERS[rules.counter]
         high = low + 2**bits - 1

@@ -10,7 +10,7 @@ import numpy as np
 
 from robosurvey.errors import LogFormatError
 from robosurvey.io.logs.layout import LogIssue
-from robosurvey.io.logs.rules import LogRules, Readings, RuleState, apply_rules
+from robosurvey.io.logs.rules import LogRules, Readings, RuleState, apply_rules, stamp_note
 
 __all__ = ["FIELD_ROLES", "CounterStream"]
 
@@ -89,10 +89,11 @@ class CounterStream:
             )
             return None
         values = dict(zip(self.fields, parts, strict=True))
-        unreadable = False
+        unreadable, note = False, None
         if self._time == "stamp_ns":
             stamp = _integer(values["stamp_ns"])
             unreadable = stamp is None
+            note = stamp_note(values["stamp_ns"]) if unreadable else None
             time = np.array([stamp or 0], dtype=np.int64)
         elif self._time == "t":
             time = np.array([_number(values["t"])])
@@ -105,6 +106,7 @@ class CounterStream:
             right=np.array([_number(values["right_total"])]),
             unreadable=np.array([unreadable]) if unreadable else None,
             stamps_ns=self._time == "stamp_ns",
+            notes={0: note} if note is not None else None,
         )
         before = self._state.readings
         chunk = apply_rules(self.rules, self._state, readings)
