@@ -387,6 +387,11 @@ CASES: list[Case] = [
         {"bad.csv": b"t,left_total,right_total\n0,0,0\n0.25,99999999999999999999999,1\n"},
     ),
     Case(RUN, "bad.csv", {"bad.csv": b"a,b\n1,2\n"}),
+    Case(  # 138 m backwards in 0.25 s, without a word
+        [*RUN, "--strict"],
+        "line 3: counter step (-65525, 1) pulses is 32768 or more",
+        {"bad.csv": b"t,left_total,right_total\n0,65530,0\n0.25,5,1\n"},
+    ),
     Case(  # it was "not a whole number"
         [*RUN, "--strict"],
         "line 3: stamp_ns 99999999999999999999 is beyond 64-bit integer nanoseconds",

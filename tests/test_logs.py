@@ -361,3 +361,28 @@ def test_a_stamp_beyond_64_bits_is_named_with_its_line(tmp_path):
     assert read_encoder_log(path).left.tolist() == [2, 3]  # the lines around them are kept
     with pytest.raises(LogFormatError, match=f"line 3: stamp_ns {big} is beyond"):
         read_encoder_log(path, strict=True)
+
+
+def test_a_counter_step_no_16_bit_counter_makes_is_reported(tmp_path):
+    """With no jump limit and no --counter, a u16 counter wrapping from 65530 to 5 moved the
+    paper robot 138 m back in 0.25 s without a word: now a 'step' issue (rule 5), integrated as
+    read; 32767 is no issue, and a wrapping counter or a jump limit settle it as before."""
+    path = tmp_path / "log.csv"
+    path.write_text("t,left_total,right_total\n0,65530,0\n0.25,5,32767\n0.5,6,-1\n0.75,7,32767\n")
+    log = read_encoder_log(path)
+    assert [(i.line, i.kind) for i in log.issues] == [(3, "step"), (4, "step"), (5, "step")]
+    assert str(log.issues[0]).startswith(
+        "line 3: counter step (-65525, 32767) pulses is 32768 or more, more than a 16-bit "
+        "counter can step"
+    )
+    assert log.left.tolist() == [-65525, 1, 1]  # integrated as read
+    assert "counter step of 2^15 or more (integrated): 3" in log.summary()
+    quiet = tmp_path / "quiet.csv"
+    quiet.write_text("t,left_total,right_total\n0,0,0\n0.25,32767,-32767\n0.5,0,0\n")
+    assert read_encoder_log(quiet).issues == ()
+    wrapped = tmp_path / "u16.csv"
+    wrapped.write_text("t,left_total,right_total\n0,65530,0\n0.25,5,1\n")
+    assert read_encoder_log(wrapped, counter="u16").left.tolist() == [11]
+    assert [i.kind for i in read_encoder_log(wrapped, spec=LIMITED).issues] == ["jump"]
+    with pytest.raises(LogFormatError, match="line 3: counter step"):
+        read_encoder_log(wrapped, strict=True)

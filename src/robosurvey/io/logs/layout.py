@@ -25,13 +25,14 @@ ROLES: Final = ("t", "stamp_ns", "left", "right", "left_total", "right_total")
 per interval (``left``, ``right``) or cumulative counter readings (``left_total``,
 ``right_total``)."""
 
-IssueKind = Literal["columns", "number", "range", "time", "jump", "gap", "carried"]
+IssueKind = Literal["columns", "number", "range", "time", "jump", "step", "gap", "carried"]
 ISSUE_NAMES: Final[dict[str, str]] = {
     "columns": "wrong column count",
     "number": "not a number",
     "range": "counter value out of range",
     "time": "time going backwards or repeated",
     "jump": "impossible jump (not integrated)",
+    "step": "counter step of 2^15 or more (integrated)",
     "gap": "gap",
     "carried": "repeated time's pulses left at the end (not integrated)",
 }

@@ -25,7 +25,10 @@ then the accepted readings become intervals:
    (the robot spec's ``max_wheel_speed`` over the interval, plus one pulse of quantization)
    is reported and not integrated (its counts are set to zero). Without a stated maximum
    wheel speed no interval is rejected: the counter's range (rule 4) is then the only
-   limit. A robot's driving speed is never taken as its limit;
+   limit. A robot's driving speed is never taken as its limit. With neither a jump limit nor
+   a wrapping counter, a counter step of :data:`WIDE_STEP` pulses or more (more than any
+   16-bit counter can step, the mark of a counter that wrapped or reset) is reported as a
+   ``step`` issue and integrated as read;
 6. **gap**: an interval longer than ``max_gap`` is reported and integrated (the counters kept
    counting); the default is five times the median step between the first
    :data:`MEDIAN_WINDOW` + 1 accepted readings (all of them in a shorter log);
@@ -60,6 +63,7 @@ from robosurvey.units import RPM
 __all__ = [
     "COUNTERS",
     "MEDIAN_WINDOW",
+    "WIDE_STEP",
     "CountChunk",
     "CounterKind",
     "LogRules",
@@ -104,6 +108,9 @@ def stamp_note(text: str) -> str | None:
     )
 
 
+WIDE_STEP: Final = 2**15
+"""A counter step this large, with no jump limit and no wrapping counter, is reported (rule 5):
+half a 16-bit counter's range, the most such a counter can step the shortest way round."""
 EXACT: Final = 2**53
 """Counts and counter readings must be smaller than this in magnitude (exact in float64)."""
 
@@ -559,7 +566,7 @@ def _check_intervals(
     rejected intervals get zero counts in place."""
     if left.size == 0:
         return
-    if rules.max_pulse_rate is not None and (dt is not None or rules.interval is not None):
+    if rules.max_pulse_rate is not None and _jump_limited(rules, dt):
         span = dt if dt is not None else np.full(left.size, rules.interval)
         most = max(int(left.max()), -int(left.min()), int(right.max()), -int(right.min()))
         if most > rules.max_pulse_rate * float(span.min()) + 1:
@@ -585,6 +592,35 @@ def _check_intervals(
         state.unsettled.extend(zip(lines.tolist(), dt.tolist(), strict=True))
         return
     _gaps(issues, lines, dt, gap)
+
+
+def _jump_limited(rules: LogRules, dt: NDArray[np.float64] | None) -> bool:
+    """Whether rule 5 can judge intervals: a jump limit, and their durations."""
+    return rules.max_pulse_rate is not None and (dt is not None or rules.interval is not None)
+
+
+def _wide_steps(
+    left: NDArray[np.int64],
+    right: NDArray[np.int64],
+    lines: NDArray[np.int64],
+    issues: list[LogIssue],
+) -> None:
+    """Rule 5 without a jump limit or a wrapping counter: report every counter step of
+    :data:`WIDE_STEP` pulses or more (integrated as read)."""
+    most = max(int(left.max()), -int(left.min()), int(right.max()), -int(right.min()))
+    if most < WIDE_STEP:  # the usual case: no mask
+        return
+    for k in np.flatnonzero((np.abs(left) >= WIDE_STEP) | (np.abs(right) >= WIDE_STEP)):
+        issues.append(
+            LogIssue(
+                line=int(lines[k]),
+                kind="step",
+                message=f"counter step ({int(left[k])}, {int(right[k])}) pulses is "
+                f"{WIDE_STEP} or more, more than a 16-bit counter can step: a counter that "
+                "wrapped or reset? integrated as read; give --counter if it wraps, or the "
+                "robot's max_wheel_speed to reject impossible steps",
+            )
+        )
 
 
 def _gaps(
@@ -632,6 +668,8 @@ def _counter_intervals(
             out.times[:] = times[first:]
         dt = _time_steps(times, steps, state.last_time if begun else None)
         _check_intervals(rules, state, out.left, out.right, dt, out.lines, issues)
+        if rules.counter is None and not _jump_limited(rules, dt):
+            _wide_steps(out.left, out.right, out.lines, issues)
     if n:
         state.last_left, state.last_right = int(left[-1]), int(right[-1])
         if times is not None:
