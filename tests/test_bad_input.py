@@ -464,6 +464,15 @@ CASES: list[Case] = [
         "--budget and --beam steer the probabilistic planner's improvement step; the "
         "lawnmower planner has none",
     ),
+    Case(  # mission had no --budget, and survey ignored it without a word
+        [*BASE["mission"], "--planner", "floodfill", "--budget", "1s"],
+        "--budget steers the probabilistic planner's improvement step; the floodfill planner",
+    ),
+    Case(
+        [*SURVEY, "--planners", "lawnmower,floodfill", "--beam", "8"],
+        "the lawnmower, floodfill planners have none",
+    ),
+    Case([*SURVEY, "--path", "path.csv", "--budget", "1"], "no planner runs (only --path"),
     Case([*SURVEY, "--object", "0.5x0.2_5"], "got '0.2_5'"),
     Case([*SURVEY, "--object", "\u0661x1"], "got '\u0661'"),
     Case([*SURVEY, "--object", "infx1"], "must be finite, got 'inf'"),

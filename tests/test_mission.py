@@ -1,3 +1,4 @@
+import argparse
 import json
 import math
 
@@ -201,6 +202,40 @@ def test_mission_json(capsys, tmp_path, assert_figure):
     assert len(doc["curves"]["plan"]["cdf"]) == len(doc["curves"]["plan"]["time_s"])
     assert doc["curves"]["true"]["cdf"][-1] <= 1
     assert_figure(tmp_path / "m.png")
+
+
+def test_mission_takes_the_planning_options_of_plan(capsys, monkeypatch):
+    """mission lacked --budget and --beam; they now come from the same code as plan's
+    (cli/planning.py) and reach the planner, with the same refusal for a planner without an
+    improvement step."""
+    import robosurvey.mission as mission_module
+    from robosurvey.cli import build_parser
+
+    def options(command):
+        sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+        parser = sub.choices[command]
+        return {o: a.help for a in parser._actions for o in a.option_strings}
+
+    for option in ("--start", "--budget", "--beam"):
+        assert options("mission")[option] == options("plan")[option] == options("survey")[option]
+    seen = []
+
+    def planned(*args, **kwargs):
+        seen.append(kwargs)
+        return plan(*args, **kwargs)
+
+    monkeypatch.setattr(mission_module, "plan", planned)
+    argv = ["mission", "--rows", "3", "--cols", "4", "--objects", "1", "--quiet"]
+    assert main([*argv, "--budget", "500ms", "--beam", "7"]) == 0
+    assert (seen[-1]["budget"], seen[-1]["beam"]) == (0.5, 7)
+    assert main(argv) == 0
+    assert (seen[-1]["budget"], seen[-1]["beam"]) == (None, None)
+    capsys.readouterr()
+    assert main([*argv, "--planner", "lawnmower", "--beam", "7"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "robosurvey: error: --beam steers the probabilistic planner's improvement step; the "
+        "lawnmower planner has none"
+    )
 
 
 @pytest.mark.parametrize(

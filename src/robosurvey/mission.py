@@ -557,6 +557,8 @@ def run_mission(
     target: Target | None = None,
     sensor_range: float | None = None,
     start: Start | None = None,
+    budget: float | None = None,
+    beam: int | None = None,
     turns: TurnKind = "pivot",
     truth: RobotSpec | None = None,
     errors: RobotErrors = NO_ERRORS,
@@ -585,6 +587,9 @@ def run_mission(
     start
         The start cell ``(row, col)``, ``"auto"`` for the planner's choice, or None for the
         planner's default (:func:`~robosurvey.coverage.planners.plan`'s ``start``).
+    budget, beam
+        The probabilistic planner's improvement step, as for
+        :func:`~robosurvey.coverage.planners.plan` (None: its own choice).
     turns
         ``pivot`` (one wheel, compensated to stay on track) or ``spin``.
     method
@@ -626,7 +631,17 @@ def run_mission(
     with progress_bar(progress, total=len(stages) - 1 + chunks, unit="step") as bar:
         bar.set_description(stages[0])
         cells = check_cells(
-            plan(planner, grid, target, sensor_range=reach, start=start, robot=spec, turn=turns),
+            plan(
+                planner,
+                grid,
+                target,
+                sensor_range=reach,
+                start=start,
+                robot=spec,
+                turn=turns,
+                budget=budget,
+                beam=beam,
+            ),
             grid,
         )
         if len(cells) < 2:

@@ -18,11 +18,11 @@ from robosurvey.cli.common import (
     progress_wanted,
     seed,
     slip,
-    start_cell,
     target_from_text,
 )
 from robosurvey.cli.field import add_area_arguments, field_from_args, field_summary, uses_field
 from robosurvey.cli.outputs import FIGURE, JSON, add_input, add_output
+from robosurvey.cli.planning import add_planning_arguments, improvement_options
 from robosurvey.coverage.planners import PLANNERS
 from robosurvey.errors import UnknownNameError
 from robosurvey.odometry.methods import METHODS
@@ -54,14 +54,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         default="probabilistic",
         help=f"one of {', '.join(PLANNERS)} (default probabilistic)",
     )
-    p.add_argument(
-        "--start",
-        type=start_cell,
-        default=None,
-        metavar="ROW,COL|auto",
-        help="start cell (a free one), or auto to let the planner choose (default: 0,0, or "
-        "the first free cell row by row)",
-    )
+    add_planning_arguments(p)
     add_input(
         p,
         "--robot",
@@ -150,6 +143,7 @@ def run(args: argparse.Namespace) -> int:
         raise UnknownNameError(
             f"unknown odometry method {args.method!r}; choose from {', '.join(METHODS)}"
         )
+    improvement = improvement_options(args, [args.planner])
     field = field_from_args(args)
     grid = field.grid
     target = target_from_text(args.object, grid)
@@ -174,6 +168,7 @@ def run(args: argparse.Namespace) -> int:
         target=target,
         sensor_range=args.sensor_range,
         start=args.start,
+        **improvement,
         turns=args.turns,
         drive=args.drive,
         errors=errors,

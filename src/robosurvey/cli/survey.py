@@ -15,50 +15,19 @@ from robosurvey.cli.common import (
     non_negative_int,
     progress_wanted,
     seed,
-    start_cell,
     target_from_text,
-    time_budget,
 )
 from robosurvey.cli.field import add_area_arguments, field_from_args, field_summary, uses_field
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
+from robosurvey.cli.planning import add_planning_arguments, improvement_options
 from robosurvey.coverage.planners import PLANNERS, plan, plan_turns
-from robosurvey.coverage.planners.improve import DEFAULT_BEAM, DEFAULT_BEAM_CELLS, THOROUGH_BEAM
 from robosurvey.coverage.planners.walks import cells_from_turns
 from robosurvey.coverage.survey import COMPLETE, SurveyComparison, compare_planners
-from robosurvey.errors import InputError, UnknownNameError
+from robosurvey.errors import UnknownNameError
 from robosurvey.io.paths import path_text, read_path_csv, turns_text
 from robosurvey.robot import TURN_KINDS, resolve_robot
 
 __all__ = ["add_parsers"]
-
-
-def _planning_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--start",
-        type=start_cell,
-        default=None,
-        metavar="ROW,COL|auto",
-        help="start cell, or auto to let each planner choose (default: 0,0, or the first "
-        "free cell row by row)",
-    )
-    parser.add_argument(
-        "--budget",
-        type=time_budget,
-        default=None,
-        metavar="TIME",
-        help="time the probabilistic planner's improvement step may take, e.g. 2s or 500ms "
-        "(seconds; default: its own choice, by the size of the area)",
-    )
-    parser.add_argument(
-        "--beam",
-        type=non_negative_int,
-        default=None,
-        metavar="STATES",
-        help="widest beam of the probabilistic planner's search on areas of at most 64 free "
-        f"cells: reproducible, unlike --budget (default: {DEFAULT_BEAM} up to "
-        f"{DEFAULT_BEAM_CELLS} free cells, within 1 %% of the optimum on 4x4..5x6, none "
-        f"beyond; {THOROUGH_BEAM} is within 0.2 %%; 0: no search)",
-    )
 
 
 def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
@@ -71,7 +40,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "and check them by Monte Carlo.",
     )
     add_area_arguments(survey)
-    _planning_arguments(survey)
+    add_planning_arguments(survey)
     survey.add_argument(
         "--planners",
         default=None,
@@ -118,7 +87,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "lon,lat for a geo-referenced --area), JSON or GeoJSON (in the area's own frame).",
     )
     add_area_arguments(plan_parser)
-    _planning_arguments(plan_parser)
+    add_planning_arguments(plan_parser)
     plan_parser.add_argument(
         "--planner",
         default="probabilistic",
@@ -165,6 +134,7 @@ def run_survey(args: argparse.Namespace) -> int:
         names = _planner_names(args.planners)
     else:
         names = [] if args.path is not None else list(PLANNERS)
+    improvement = improvement_options(args, names)
     check_survey(
         grid,
         target,
@@ -185,8 +155,7 @@ def run_survey(args: argparse.Namespace) -> int:
         rng=args.seed,
         progress=progress_wanted(args.quiet),
         start=args.start,
-        budget=args.budget,
-        beam=args.beam,
+        **improvement,
     )
 
     def figure() -> Any:
@@ -250,20 +219,14 @@ def format_comparison(comparison: SurveyComparison) -> str:
 
 def run_plan(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey plan``."""
-    given = [o for o, v in (("--budget", args.budget), ("--beam", args.beam)) if v is not None]
-    if given and args.planner != "probabilistic":  # as their help says: it alone improves
-        raise InputError(
-            f"{' and '.join(given)} steer the probabilistic planner's improvement step; "
-            f"the {args.planner} planner has none"
-        )
+    improvement = improvement_options(args, [args.planner])
     field = field_from_args(args)
     grid = field.grid
     target = target_from_text(args.object, grid)
     options: dict[str, Any] = {
         "sensor_range": check_sensor_range(grid, args.sensor_range),
         "start": args.start,
-        "budget": args.budget,
-        "beam": args.beam,
+        **improvement,
     }
     outputs = args.outputs
     closed_form = args.planner == "lawnmower" and grid.is_open and not outputs.wanted("plot")
