@@ -1,5 +1,6 @@
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -220,3 +221,20 @@ def test_simulated_runs_report_each_run_and_the_calibration_shows_progress(capsy
     assert len(cal.history) >= 2
     err = capsys.readouterr().err  # a bar of at most 2 runs x 2 directions x 3 rounds
     assert "0/12 [" in err and "run/s" in err
+
+
+def test_a_perfect_robot_has_nothing_to_correct(capsys):
+    """`umbmark simulate` with its default perfect wheels printed "improvement 1.1x", the
+    ratio of two 5 nm round-off errors (and "infx" for 0 over 0): below a micrometre there is
+    nothing to correct, and the factor is undefined (null in the JSON)."""
+    from robosurvey.cli import main
+    from robosurvey.odometry.umbmark import NOTHING_TO_CORRECT, improvement
+
+    assert math.isnan(improvement(5.4e-9, 5.0e-9)) and math.isnan(improvement(0.0, 0.0))
+    assert improvement(NOTHING_TO_CORRECT, NOTHING_TO_CORRECT / 2) == 2.0
+    assert improvement(0.3, 0.0) == math.inf and improvement(0.3, 0.1) == pytest.approx(3.0)
+    assert main(["umbmark", "simulate", "--runs", "2", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "(nothing to correct: E_max,syst before is below 1e-06 m)" in out, out
+    assert main(["umbmark", "simulate", "--runs", "2", "--quiet", "--ed", "1.001"]) == 0
+    assert re.search(r"\(improvement \d+\.\dx\)", capsys.readouterr().out)

@@ -502,7 +502,7 @@ def _run_files(canonical: Mapping[str, str]) -> list[Path]:
 
 def _calibrate(p: Mapping[str, Any], seed: int) -> dict[str, Any]:
     from robosurvey.io.optiodom import read_optiodom
-    from robosurvey.odometry.umbmark import calibrate_recorded, umbmark_from_runs
+    from robosurvey.odometry.umbmark import calibrate_recorded, improvement, umbmark_from_runs
 
     spec, side, runs = read_optiodom(_run_files(p["data"]))
     side = p["side"] if p["side"] is not None else side
@@ -523,7 +523,7 @@ def _calibrate(p: Mapping[str, Any], seed: int) -> dict[str, Any]:
         "runs_used": len(runs),
         "emax_syst_before_m": before.emax_syst,
         "emax_syst_after_m": after.emax_syst,
-        "improvement": before.emax_syst / after.emax_syst if after.emax_syst > 0 else math.inf,
+        "improvement": improvement(before.emax_syst, after.emax_syst),
         "ed_found": corrected.right_scale / corrected.left_scale,
         "eb_found": corrected.wheel_separation / spec.wheel_separation,
         "left_diameter_m": left,

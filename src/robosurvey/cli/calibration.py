@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,7 @@ from robosurvey.cli.outputs import FIGURE, JSON, ROBOT_SPEC, add_input, add_outp
 from robosurvey.errors import InputError
 from robosurvey.io.text import counted
 from robosurvey.odometry.simulator import RobotErrors
+from robosurvey.odometry.umbmark import NOTHING_TO_CORRECT
 from robosurvey.odometry.validation import RIG_RATE_RULE, VALIDATION_METHODS
 from robosurvey.robot import PAPER_ROBOT, RobotSpec, resolve_robot, robot_to_toml
 
@@ -311,10 +313,14 @@ def _summary(doc: dict[str, Any]) -> str:
     est = doc["estimate"]
     lines = [f"E_max,syst before: {doc['before']['emax_syst_m'] * 100:.3f} cm"]
     if doc.get("after") is not None:
-        lines.append(
-            f"E_max,syst after:  {doc['after']['emax_syst_m'] * 100:.3f} cm "
-            f"(improvement {doc['improvement']:.1f}x)"
-        )
+        factor = doc["improvement"]
+        if math.isnan(factor):
+            said = f"nothing to correct: E_max,syst before is below {NOTHING_TO_CORRECT:g} m"
+        elif math.isinf(factor):
+            said = "corrected to 0"
+        else:
+            said = f"improvement {factor:.1f}x"
+        lines.append(f"E_max,syst after:  {doc['after']['emax_syst_m'] * 100:.3f} cm ({said})")
     lines += [
         f"E_d = {est['ed']:.6f}, E_b = {est['eb']:.6f} (alpha {est['alpha_rad']:.3e} rad, "
         f"beta {est['beta_rad']:.3e} rad)",

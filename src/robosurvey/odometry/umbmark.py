@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -46,12 +46,14 @@ from robosurvey.progress import progress_bar
 from robosurvey.robot import RobotSpec, TurnKind
 
 __all__ = [
+    "NOTHING_TO_CORRECT",
     "UmbmarkCalibration",
     "UmbmarkEstimate",
     "UmbmarkResult",
     "calibrate_recorded",
     "calibrate_simulated",
     "estimate_corrections",
+    "improvement",
     "odometry_driven_program",
     "simulate_runs",
     "simulate_umbmark",
@@ -60,6 +62,19 @@ __all__ = [
 ]
 
 # --- results and the correction ----------------------------------------------------------------
+
+NOTHING_TO_CORRECT: Final = 1e-6
+"""An E_max,syst below this [m] (a micrometre, a thousandth of what a tape measures a return
+error to) is no systematic error: the improvement over it is undefined, not a ratio of two
+round-off errors (a perfect robot's 4 m squares return within 5 nm)."""
+
+
+def improvement(before: float, after: float) -> float:
+    """E_max,syst before over after: NaN when ``before`` is below :data:`NOTHING_TO_CORRECT`
+    (nothing to correct), infinity when only ``after`` is 0."""
+    if not before >= NOTHING_TO_CORRECT:
+        return math.nan
+    return before / after if after > 0 else math.inf
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -373,10 +388,8 @@ class UmbmarkCalibration:
 
     @property
     def improvement(self) -> float:
-        """E_max,syst before over after."""
-        return (
-            self.before.emax_syst / self.after.emax_syst if self.after.emax_syst > 0 else math.inf
-        )
+        """E_max,syst before over after (:func:`improvement`)."""
+        return improvement(self.before.emax_syst, self.after.emax_syst)
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON of ``robosurvey umbmark``."""
