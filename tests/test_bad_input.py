@@ -186,6 +186,7 @@ OUTPUT_TARGETS = {
     "ro{ext}": "is read-only",
     "loop{ext}": "symbolic links",
     "x.unsupported": "not supported",
+    "x{ext}/": "ends in a slash, which names a folder",  # it wrote the file x{ext}
 }
 
 
@@ -195,7 +196,12 @@ def _output_rows() -> Iterator[Case]:
             kind = declared.kind
             ext = next(iter(kind.formats), ".json")
             for target, reason in OUTPUT_TARGETS.items():
-                if kind.shape != "file" and target in ("ro{ext}", "x.unsupported", "adir"):
+                if kind.shape != "file" and target in (
+                    "ro{ext}",
+                    "x.unsupported",
+                    "adir",
+                    "x{ext}/",
+                ):
                     continue
                 if not kind.formats and target == "x.unsupported":
                     continue
@@ -396,6 +402,16 @@ CASES: list[Case] = [
         [*RUN, "--strict"],
         "line 3: stamp_ns 99999999999999999999 is beyond 64-bit integer nanoseconds",
         {"bad.csv": b"stamp_ns,left,right\n0,1,1\n99999999999999999999,1,1\n"},
+    ),
+    Case(  # it was "column names must differ"
+        RUN,
+        "bad.csv: line 1: lines end in a carriage return alone (classic Mac text)",
+        {"bad.csv": b"t,left,right\r0,1,1\r0.25,1,1\r"},
+    ),
+    Case(RUN, "found no column names", {"bad.csv": b"\xef\xbb\xbf\n"}),
+    Case(  # it made a folder named '-'
+        ["campaign", "run", "camp.toml", "--out", "-", "--quiet"],
+        "--out -: a campaign's results are a folder, not standard output",
     ),
     Case(  # it was read by stamp_ns without a word
         RUN,

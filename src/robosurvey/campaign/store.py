@@ -110,9 +110,11 @@ def check_folder(folder: Path, campaign: Campaign) -> None:
     Raises
     ------
     StoreError
-        It is a file, it holds another campaign (another name or study), or it is not empty
+        It is ``-``, a file, it holds another campaign (another name or study), or it is not empty
         and holds no campaign, or its parent cannot be written.
     """
+    if str(folder) == "-":  # it made a folder named '-'
+        raise StoreError("--out -: a campaign's results are a folder, not standard output")
     if folder.exists() and not folder.is_dir():
         raise StoreError(f"--out {folder} is a file, not a folder")
     if not folder.exists():

@@ -447,6 +447,8 @@ def _check(item: _Declared, given: str, inputs: list[tuple[str, os.stat_result]]
                 item, given, f"a {kind.name} is binary; redirect standard output or name a file"
             )
         return _Target(declared=item, given=given, mode="stdout", path=None, format=_fmt(kind))
+    if kind.shape in ("file", "append") and given.endswith(("/", os.sep)):
+        raise _fail(item, given, "ends in a slash, which names a folder; give a file name")
     path = Path(given)
     info = _stat(item, given, path)
     if kind.shape in ("folder", "new_folder"):

@@ -158,6 +158,12 @@ def layout_from_header(
             "is it a binary file?",
             line=line,
         ) from None
+    if "\r" in text:  # the header is stripped: a carriage return inside it ends lines
+        raise LogFormatError(
+            f"{source}: line {line}: lines end in a carriage return alone (classic Mac text); "
+            "the log reader takes lines ending in LF or CRLF",
+            line=line,
+        )
     whitespace = "," not in text
     names = text.split() if whitespace else [h.strip() for h in text.split(",")]
     names = [n[1:-1] if len(n) > 1 and n[0] == n[-1] == '"' else n for n in names]  # RFC 4180
@@ -176,7 +182,7 @@ def _roles(
     names: list[str], columns: Mapping[str, str], source: str | Path, line: int
 ) -> dict[str, str]:
     """Which column plays which role; the error lists what was expected and what was found."""
-    found = shown(", ".join(names))
+    found = shown(", ".join(names)) or "no column names"
     for role, name in columns.items():
         if name not in names:
             raise LogFormatError(
