@@ -679,3 +679,35 @@ def test_every_command_reads_cell_the_same_way(cli, command):
     status, out, err = cli(command, "--cell", "100km")
     assert status == 2 and out == "", err
     assert "argument --cell: invalid cell size '100km': must be between 0.01mm and 10km" in err
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        "survey --trials 0 --quiet",
+        "plan --out p.csv",
+        "mission --objects 1 --quiet",
+        "field --cells c.csv",
+    ],
+)
+def test_work_too_big_for_a_field_is_refused_before_the_raster(
+    command, monkeypatch, capsys, tmp_path
+):
+    """--area at 1 cm: each command rasterised 7006 x 9569 cells (20-70 s) before its own
+    estimate refused the work; the estimate now runs on the raster's extent first."""
+    import robosurvey.coverage.field as field_module
+    from robosurvey.cli import main
+
+    def no_raster(*args, **kwargs):
+        raise AssertionError("rasterised before the estimate")
+
+    monkeypatch.setattr(field_module, "cell_fractions", no_raster)
+    monkeypatch.chdir(tmp_path)
+    argv = [*command.split(), "--area", str(FIELDS_DIR / "l-field.geojson"), "--cell", "1cm"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "7007 x 9570 cells" in err and "GiB of memory" in err, err
+    assert list(tmp_path.iterdir()) == []
+    # the same field at 5 m is rasterised, and the estimate passes
+    monkeypatch.undo()
+    assert main([*argv[:-1], "5m"]) == 0

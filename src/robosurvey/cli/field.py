@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import io
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +24,7 @@ from robosurvey.cli.common import (
 from robosurvey.cli.outputs import FIGURE, JSON, OutputKind, add_input, add_output
 from robosurvey.coverage.field import Field
 from robosurvey.coverage.frames import scale_error_bound
+from robosurvey.coverage.grid import Grid
 from robosurvey.errors import InputError
 from robosurvey.units import parse_number
 
@@ -129,15 +131,19 @@ def uses_field(args: argparse.Namespace) -> bool:
     return any(getattr(args, name) is not None for name in ("area", "obstacles", "prior"))
 
 
-def field_from_args(args: argparse.Namespace) -> Field:
+def field_from_args(
+    args: argparse.Namespace, check: Callable[[Grid], None] | None = None
+) -> Field:
     """The field the options describe (``--rows``/``--cols``, default 8 x 8, without
-    ``--area``)."""
+    ``--area``); ``check`` (the command's estimate, :mod:`robosurvey.cli.budgets`) is called
+    with the grid before any rasterising, and again with the field's grid, so that work too
+    big is refused before it starts."""
     from robosurvey.io.fields import load_field
 
     rows, cols = args.rows, args.cols
     if args.area is None:
         rows, cols = (8 if rows is None else rows), (8 if cols is None else cols)
-    return load_field(
+    field = load_field(
         cell_size=args.cell,
         area=args.area,
         rows=rows,
@@ -146,7 +152,11 @@ def field_from_args(args: argparse.Namespace) -> Field:
         prior=args.prior,
         angle=args.grid_angle,
         min_free=args.min_free,
+        check=check,
     )
+    if check is not None:
+        check(field.grid)
+    return field
 
 
 def field_summary(field: Field, source: str | None = None) -> str:
@@ -246,8 +256,8 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 
 def run_field(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey field``."""
-    field = field_from_args(args)
-    check_field(field.grid, cells=args.outputs.wanted("cells"), plot=args.outputs.wanted("plot"))
+    wanted = {"cells": args.outputs.wanted("cells"), "plot": args.outputs.wanted("plot")}
+    field = field_from_args(args, lambda grid: check_field(grid, **wanted))
     source = str(args.area) if args.area is not None else None
 
     def figure() -> Any:

@@ -144,11 +144,11 @@ def run(args: argparse.Namespace) -> int:
             f"unknown odometry method {args.method!r}; choose from {', '.join(METHODS)}"
         )
     improvement = improvement_options(args, [args.planner])
-    field = field_from_args(args)
+    json = args.outputs.wanted("json")
+    field = field_from_args(args, lambda g: check_mission(g, objects=args.objects, json=json))
     grid = field.grid
     target = target_from_text(args.object, grid)
     check_sensor_range(grid, args.sensor_range)
-    check_mission(grid, objects=args.objects, json=args.outputs.wanted("json"))
     errors = RobotErrors(
         ed=args.ed,
         eb=args.eb,

@@ -20,6 +20,7 @@ from robosurvey.cli.common import (
 from robosurvey.cli.field import add_area_arguments, field_from_args, field_summary, uses_field
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
 from robosurvey.cli.planning import add_planning_arguments, improvement_options
+from robosurvey.coverage.grid import Grid
 from robosurvey.coverage.planners import PLANNERS, plan, plan_turns
 from robosurvey.coverage.planners.walks import cells_from_turns
 from robosurvey.coverage.survey import COMPLETE, SurveyComparison, compare_planners
@@ -125,23 +126,28 @@ def _planner_names(text: str) -> list[str]:
 
 def run_survey(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey survey``."""
-    field = field_from_args(args)
-    grid = field.grid
-    target = target_from_text(args.object, grid)
-    check_sensor_range(grid, args.sensor_range)
-    robot = resolve_robot(args.robot)
     if args.planners is not None:
         names = _planner_names(args.planners)
     else:
         names = [] if args.path is not None else list(PLANNERS)
     improvement = improvement_options(args, names)
-    check_survey(
-        grid,
-        target,
-        sensor_range=args.sensor_range,
-        trials=args.trials,
-        paths=len(names) + (args.path is not None),
-    )
+
+    def estimate(grid: Grid) -> None:
+        target = target_from_text(args.object, grid)
+        check_sensor_range(grid, args.sensor_range)  # its message before the estimate's
+        check_survey(
+            grid,
+            target,
+            sensor_range=args.sensor_range,
+            trials=args.trials,
+            paths=len(names) + (args.path is not None),
+        )
+
+    field = field_from_args(args, estimate)
+    grid = field.grid
+    target = target_from_text(args.object, grid)
+    check_sensor_range(grid, args.sensor_range)
+    robot = resolve_robot(args.robot)
     paths = [(args.path.stem, read_path_csv(args.path, grid))] if args.path is not None else []
     comparison = compare_planners(
         grid,
@@ -220,7 +226,14 @@ def format_comparison(comparison: SurveyComparison) -> str:
 def run_plan(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey plan``."""
     improvement = improvement_options(args, [args.planner])
-    field = field_from_args(args)
+    outputs = args.outputs
+
+    def estimate(grid: Grid) -> None:
+        closed_form = args.planner == "lawnmower" and grid.is_open and not outputs.wanted("plot")
+        if args.format != "turns" or not closed_form:
+            check_plan(grid)  # the cells will be built
+
+    field = field_from_args(args, estimate)
     grid = field.grid
     target = target_from_text(args.object, grid)
     options: dict[str, Any] = {
@@ -228,10 +241,6 @@ def run_plan(args: argparse.Namespace) -> int:
         "start": args.start,
         **improvement,
     }
-    outputs = args.outputs
-    closed_form = args.planner == "lawnmower" and grid.is_open and not outputs.wanted("plot")
-    if args.format != "turns" or not closed_form:
-        check_plan(grid)  # the cells will be built
     fmt = outputs.format("out")
     if args.format == "turns":
         points = plan_turns(args.planner, grid, target, **options)

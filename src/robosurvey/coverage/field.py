@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Final, Literal
 
@@ -498,6 +498,7 @@ def field_from_polygon(
     frame: Frame | None = None,
     angle: float | Literal["auto"] = 0.0,
     min_free: float = 0.5,
+    check: Callable[[Grid], None] | None = None,
 ) -> Field:
     """Rasterise an area polygon (metric frame, metres) with optional obstacles into a field.
 
@@ -518,6 +519,11 @@ def field_from_polygon(
     min_free
         A cell is free when at least this fraction of it lies in the area minus the
         obstacles (module docstring).
+    check
+        Called with the open grid of the raster's extent (at least as large as the field's
+        grid) before rasterising: the caller's estimate of its own work
+        (:mod:`robosurvey.cli.budgets`), so that work too big is refused before the raster,
+        which on a large grid takes longer than the refusal.
 
     The grid's cell (0, 0) has its outer corner at the smallest grid-frame x and y of the
     free cells: rows and columns with no free cell are trimmed.
@@ -564,6 +570,8 @@ def field_from_polygon(
     cols = max(1, math.ceil((maxx - minx) / s - 1e-9))
     rows = max(1, math.ceil((maxy - miny) / s - 1e-9))
     _check_cells(rows, cols, s, (maxx - minx, maxy - miny))
+    if check is not None:  # the caller's own estimate, on the raster's extent (no larger)
+        check(Grid(rows=rows, cols=cols, cell_size=s))
     shifted = shapely.transform(turned, lambda xy: xy - np.array([minx, miny]))
     fractions = cell_fractions(shifted, rows=rows, cols=cols, cell_size=s)
     free = fractions >= min_free - 1e-9

@@ -127,9 +127,14 @@ def walk_problem(
 
 def estimate_optimum(grid: Grid, *, any_start: bool = False) -> tuple[float, float, float]:
     """Rough (states, bytes, seconds) of the optimum's search on ``grid``: the worst growth
-    measured on the issue's grids, about 1.52x per free cell (8x from any start)."""
+    measured on the issue's grids, about 1.52x per free cell (8x from any start); infinite
+    beyond what a float holds (some 1700 free cells)."""
     n = grid.n_free
-    states = _STATES_AT_30 * _GROWTH ** (n - 30) * (_ANY_START if any_start else 1.0)
+    try:
+        growth = _GROWTH ** (n - 30)
+    except OverflowError:  # a float's range, not the machine's: the search is hopeless
+        growth = math.inf
+    states = _STATES_AT_30 * growth * (_ANY_START if any_start else 1.0)
     return states, states * n * _STATE_BYTES, states * _STATE_SECONDS
 
 
@@ -180,10 +185,15 @@ def optimum(
     n = grid.n_free
     if n > min(MAX_FREE, MAX_CELLS):
         states, bytes_needed, seconds = estimate_optimum(grid, any_start=start == "auto")
+        cost = (
+            f"about {states:.2g} states, {format_bytes(bytes_needed)}, and take "
+            f"{format_seconds(seconds)}"
+            if math.isfinite(bytes_needed) and math.isfinite(seconds)
+            else "over 1e308 bytes"
+        )
         raise InputError(
             f"the optimum is for maps of at most {MAX_FREE} free cells, got {n} (its search "
-            f"would hold about {states:.2g} states, {format_bytes(bytes_needed)}, and take "
-            f"{format_seconds(seconds)})"
+            f"would hold {cost})"
         )
     check_connected(grid)
     states, bytes_needed, seconds = estimate_optimum(grid, any_start=start == "auto")

@@ -20,6 +20,7 @@ import io
 import json
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Final, Literal
@@ -444,12 +445,17 @@ def load_field(
     prior: str | Path | None = None,
     angle: float | Literal["auto"] = 0.0,
     min_free: float = 0.5,
+    check: Callable[[Grid], None] | None = None,
 ) -> Field:
     """Assemble a field from files: the area (a polygon file, a mask file, or, without one,
     the open ``rows x cols`` rectangle in a local metric frame), obstacles (each file in its
     own frame, read as the area's is: longitude/latitude, a GeoJSON ``crs`` member, an EWKT
     ``SRID=n;`` prefix or metres; projected into the area's metric frame, so a geo-referenced
     obstacle file needs a geo-referenced area and one in metres a local one) and a prior.
+
+    ``check``: for a polygon (an area file, or obstacles on the open rectangle), called with
+    the open grid of the raster's extent before rasterising
+    (:func:`~robosurvey.coverage.field.field_from_polygon`).
 
     Raises
     ------
@@ -511,6 +517,7 @@ def load_field(
                 frame=frame,
                 angle=angle,
                 min_free=min_free,
+                check=check,
             )
         except InputError as err:
             raise InputError(f"{where}: {err}") from None
