@@ -455,6 +455,10 @@ CASES: list[Case] = [
         {"run.csv": b"1,2,3,4,5,6\n"},
     ),
     Case(["umbmark", "calibrate", "--runs", str(SQUARES[0])], "--format"),
+    Case(  # 10^8 empty pieces a run: it ran out of time and memory
+        [*BASE["calibrate lsq"], "--pieces", "100000000"],
+        "pieces 100000000 is more than the 1812 intervals of run 230620202317_run-01",
+    ),
     Case(["umbmark", "calibrate", "--errors", "errors.csv"], "--side"),
     # absurd or impossible values
     Case([*SURVEY, "--cell", "1e-300"], "--cell"),

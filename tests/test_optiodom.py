@@ -112,3 +112,19 @@ def test_real_runs_cut_into_their_legs_and_turns(name):
             assert all(80 < t < 95 for t in turns[1::2]) and all(t < 5 for t in turns[::2])
         elif name.startswith(("circular", "ivanjko")):
             assert len(pieces) == 1
+
+
+def test_a_run_is_cut_into_at_most_one_piece_an_interval():
+    """calibrate lsq --pieces 100000000 built 10^8 empty pieces a run (it ran out of time and
+    memory); more pieces than intervals is now refused, naming the run and the most allowed."""
+    _, _, runs = read_optiodom(optiodom_runs("square-230620202317")[:1])
+    run = runs[0]
+    n = len(run.ticks)
+    pieces = run.pieces(n)
+    assert len(pieces) == n and all(len(p.ticks) == 1 for p in pieces)
+    with pytest.raises(
+        ValueError,
+        match=rf"pieces {n + 1} is more than the {n} intervals of "
+        rf"run {run.name}; give at most {n}",
+    ):
+        run.pieces(n + 1)

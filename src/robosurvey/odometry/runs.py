@@ -100,13 +100,18 @@ class TruthRun:
 
     def pieces(self, count: int) -> list[TruthRun]:
         """The run cut into ``count`` consecutive runs of (nearly) equal length in intervals,
-        each with its own true start and end.
+        each with its own true start and end (at most one piece an interval).
 
         Equal time chunks cut wherever the clock says, often in the middle of a leg or a turn,
         where the truth's and the encoders' time bases disagree most (see
         :meth:`motion_pieces`, which cuts where the motion changes)."""
         if isinstance(count, bool) or not isinstance(count, int) or count < 1:
             raise InputError(f"pieces must be a positive integer, got {count!r}")
+        if count > len(self.ticks):  # empty pieces: 10^8 of them ran out of memory
+            raise InputError(
+                f"pieces {count} is more than the {len(self.ticks)} intervals of run "
+                f"{self.name}; give at most {len(self.ticks)} (one interval a piece)"
+            )
         bounds = np.linspace(0, len(self.ticks), count + 1).round().astype(int)
         return self._cut(bounds)
 
