@@ -292,6 +292,7 @@ RUN = ["odometry", "run", "bad.csv", "--robot", "paper", "--out", "t.tum"]
 SURVEY = BASE["survey"]
 UMB = ["umbmark", "calibrate", "--errors", "bad.csv", "--side", "4m"]
 PATH = [*SURVEY, "--path", "bad.csv"]
+CAMPAIGN = ["campaign", "run", "c.toml", "--out", "cdir", "--quiet"]
 
 CASES: list[Case] = [
     # output problems across outputs
@@ -409,6 +410,41 @@ CASES: list[Case] = [
         {"bad.csv": b"t,left,right\r0,1,1\r0.25,1,1\r"},
     ),
     Case(RUN, "found no column names", {"bad.csv": b"\xef\xbb\xbf\n"}),
+    # campaign files
+    Case(  # "not enough memory; try a smaller size"
+        CAMPAIGN,
+        "axis rows: { from = 1, to = 100000000000, step = 1 } is 100000000000 values",
+        {
+            "c.toml": b'[campaign]\nstudy = "survey"\n[axes]\n'
+            b"rows = {from = 1, to = 100000000000}\n"
+        },
+    ),
+    Case(
+        CAMPAIGN,
+        "axis cell: count must be a whole number from 1 to 1,000,000",
+        {
+            "c.toml": b'[campaign]\nstudy = "survey"\n[axes]\ncell = {from = 0.2, to = 0.5, '
+            b"count = 100000000000}\n"
+        },
+    ),
+    Case(  # "no such file"
+        CAMPAIGN,
+        "adir' is a folder, not a file",
+        {"c.toml": b'[campaign]\nstudy = "survey"\n[axes]\narea = ["adir"]\n'},
+    ),
+    Case(  # accepted, then every case failed as it ran: RobotErrors' range, as --ed's
+        CAMPAIGN,
+        "c.toml: ed = 1000000000.0: must be in [0.5, 2], got 1000000000.0",
+        {"c.toml": b'[campaign]\nstudy = "umbmark"\n[axes]\ned = [1e9]\n'},
+    ),
+    Case(
+        CAMPAIGN,
+        "bump_heading = 4: must be in [0, 3.14159], got 4",
+        {
+            "c.toml": b'[campaign]\nstudy = "mission"\n[fixed]\nbump_heading = 4\n'
+            b"[axes]\nrows = [3]\n"
+        },
+    ),
     Case(  # it made a folder named '-'
         ["campaign", "run", "camp.toml", "--out", "-", "--quiet"],
         "--out -: a campaign's results are a folder, not standard output",

@@ -701,13 +701,13 @@ def test_work_too_big_for_a_field_is_refused_before_the_raster(
     def no_raster(*args, **kwargs):
         raise AssertionError("rasterised before the estimate")
 
-    monkeypatch.setattr(field_module, "cell_fractions", no_raster)
     monkeypatch.chdir(tmp_path)
     argv = [*command.split(), "--area", str(FIELDS_DIR / "l-field.geojson"), "--cell", "1cm"]
-    assert main(argv) == 2
+    with monkeypatch.context() as patched:
+        patched.setattr(field_module, "cell_fractions", no_raster)
+        assert main(argv) == 2
     err = capsys.readouterr().err
     assert "7007 x 9570 cells" in err and "GiB of memory" in err, err
     assert list(tmp_path.iterdir()) == []
     # the same field at 5 m is rasterised, and the estimate passes
-    monkeypatch.undo()
     assert main([*argv[:-1], "5m"]) == 0

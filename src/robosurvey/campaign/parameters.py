@@ -221,6 +221,8 @@ def field_file(value: Any, folder: Path) -> dict[str, str]:
     if not isinstance(value, str) or not value:
         raise InputError(f"must be a file name, got {value!r}")
     path = (folder / value).resolve()
+    if path.is_dir():
+        raise InputError(f"{str(path)!r} is a folder, not a file")
     if not path.is_file():
         raise InputError(f"no such file {str(path)!r}")
     return {"file": value, "path": str(path), "sha256": _sha256([path])}

@@ -363,8 +363,11 @@ def _range(axis: str, spec: Mapping[str, Any]) -> list[Any]:
         raise InputError(f"axis {axis}: range bounds must be numbers, got {dict(spec)!r}")
     if keys == {"from", "to", "count"}:
         start, stop, count = float(spec["from"]), float(spec["to"]), spec["count"]
-        if not isinstance(count, int) or count < 1:
-            raise InputError(f"axis {axis}: count must be a positive whole number, got {count!r}")
+        if not isinstance(count, int) or not 1 <= count <= MAX_CASES:
+            raise InputError(
+                f"axis {axis}: count must be a whole number from 1 to {MAX_CASES:,} (a "
+                f"campaign's most cases), got {count!r}"
+            )
         if count == 1:
             return [start]
         # rounded to 12 significant digits: the numbers a person would type (0.9995, not
@@ -378,7 +381,14 @@ def _range(axis: str, spec: Mapping[str, Any]) -> list[Any]:
                 f"axis {axis}: from/to/step must be whole numbers with step >= 1 (use count "
                 f"for evenly spaced numbers), got {dict(spec)!r}"
             )
-        return list(range(start_, stop_ + 1, step_))
+        values = range(start_, stop_ + 1, step_)
+        if len(values) > MAX_CASES:  # listed whole, it ran out of memory ("not enough memory")
+            raise InputError(
+                f"axis {axis}: {{ from = {start_}, to = {stop_}, step = {step_} }} is "
+                f"{len(values)} values; a campaign may have at most {MAX_CASES:,} cases (split "
+                "it into campaigns)"
+            )
+        return list(values)
     raise InputError(
         f"axis {axis}: a range is {{ from = A, to = B }} (whole numbers, optional step) or "
         f"{{ from = A, to = B, count = N }}, got {dict(spec)!r}"

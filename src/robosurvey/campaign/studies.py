@@ -35,7 +35,7 @@ from robosurvey.coverage.grid import Grid, Target
 from robosurvey.coverage.planners import PLANNERS, Start
 from robosurvey.errors import InputError, UnknownNameError
 from robosurvey.odometry.methods import METHODS
-from robosurvey.odometry.simulator import RobotErrors
+from robosurvey.odometry.simulator import ERROR_RATIO_RANGE, RobotErrors
 from robosurvey.robot import TURN_KINDS, RobotSpec, robot_from_toml
 
 __all__ = ["STUDIES", "Study", "StudyName", "get_study"]
@@ -160,13 +160,17 @@ _PLANNER = Parameter(
 
 _ERROR_MODEL = (
     Parameter(
-        name="ed", column="float", default=1.0, read=real(0, low_open=True), help="true D_R / D_L"
+        name="ed",
+        column="float",
+        default=1.0,
+        read=real(*ERROR_RATIO_RANGE, high_open=False),  # RobotErrors' own range
+        help="true D_R / D_L",
     ),
     Parameter(
         name="eb",
         column="float",
         default=1.0,
-        read=real(0, low_open=True),
+        read=real(*ERROR_RATIO_RANGE, high_open=False),
         help="true / nominal wheelbase",
     ),
     Parameter(
@@ -403,7 +407,7 @@ MISSION: Final = Study(
             name="bump_heading",
             column="float",
             default=0.0,
-            read=real(0),
+            read=real(0, math.pi, high_open=False),  # RobotErrors' own range
             help="bump heading std [rad]",
         ),
         Parameter(name="objects", column="int", default=10, read=whole(0), help="hidden objects"),
