@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import subprocess
 import sys
 from collections.abc import Callable, Iterator
@@ -648,3 +649,95 @@ def test_every_command_has_a_base_line():
     commands = {name for name, _ in _commands(build_parser())}
     assert commands == set(BASE), "add the new command's valid command line to BASE"
     assert isinstance(build_parser(), OneLineParser)
+
+
+# --- the Python API ----------------------------------------------------------------------
+def _api_rows() -> list[tuple[str, Callable[[], Any], str]]:
+    """(id, call, text): each call must raise a ValueError whose message holds the text."""
+    from robosurvey.coverage.exact import detection_cdf
+    from robosurvey.coverage.grid import Grid, Target
+    from robosurvey.coverage.montecarlo import simulate_detections
+    from robosurvey.coverage.planners import plan
+    from robosurvey.io.logs import LogRules
+    from robosurvey.io.trajectories import tum_text
+    from robosurvey.mission import run_mission
+    from robosurvey.odometry.evaluation import ape, final_position_error, rpe, trajectory_errors
+    from robosurvey.odometry.methods import integrate
+    from robosurvey.odometry.simulator import RobotErrors, straight
+    from robosurvey.odometry.streaming import Odometry
+    from robosurvey.odometry.umbmark import simulate_umbmark, umbmark_result
+    from robosurvey.robot import PAPER_ROBOT as S
+    from robosurvey.units import parse_length, parse_time
+
+    g = Grid(rows=3, cols=3, cell_size=0.3)
+    t = Target(dx=0.15, dy=0.075)
+    p = plan("lawnmower", g, t)
+    nan, inf = float("nan"), float("inf")
+    counts = np.array([1, 2, 3])
+    zeros = np.zeros((3, 3))
+    with_nan = np.array([[0.0, 0, 0], [nan, 0, 0], [1, 0, 0]])
+
+    def grid(**kw: Any) -> Callable[[], Any]:
+        return lambda: Grid(**{"rows": 2, "cols": 2, "cell_size": 0.3, **kw})
+
+    return [
+        ("Grid rows '3'", grid(rows="3"), "rows must be a positive integer, got '3'"),
+        ("Grid rows 3.5", grid(rows=3.5), "got 3.5"),
+        ("Grid rows True", grid(rows=True), "got True"),
+        ("Grid cell nan", grid(cell_size=nan), "cell size must be positive and finite, got nan"),
+        ("Grid free 1-D", grid(free=np.ones(4, bool)), "grid's shape (2, 2), got (4,)"),
+        # new: a 2 or a NaN in a mask was read as free
+        ("Grid free 2", grid(free=np.array([[1, 1], [1, 2]])), "the free mask holds 2"),
+        ("Grid free nan", grid(free=np.array([[1, nan], [1, 1]])), "the free mask holds nan"),
+        ("Grid free none", grid(free=np.zeros((2, 2), bool)), "the free mask has no free cell"),
+        ("Grid prior nan", grid(prior=np.array([[1, nan], [1, 1]])), "got nan at cell (0, 1)"),
+        ("Grid prior -1", grid(prior=np.array([[1, -1], [1, 1.0]])), "got -1.0 at cell (0, 1)"),
+        ("Grid prior 0", grid(prior=np.zeros((2, 2))), "the prior sums to zero"),
+        ("Target nan", lambda: Target(dx=nan, dy=0.1), "object length dx must be"),
+        ("path 1-D", lambda: detection_cdf(np.array([0, 1]), g, t), "got shape (2,)"),
+        ("path 0.5", lambda: detection_cdf(np.array([[0, 0], [0, 0.5]]), g, t), "integers"),
+        ("path outside", lambda: detection_cdf(np.array([[0, 0], [0, 5]]), g, t), "(0, 5)"),
+        ("path jump", lambda: detection_cdf(np.array([[0, 0], [2, 2]]), g, t), "4-neighbour"),
+        ("range nan", lambda: detection_cdf(p, g, t, sensor_range=nan), "got nan"),
+        ("plan nope", lambda: plan("nope", g, t), "unknown planner 'nope'"),
+        # new: (0.5, 0) was taken as (0, 0)
+        ("plan start 0.5", lambda: plan("lawnmower", g, t, start=(0.5, 0)), "got (0.5, 0)"),
+        ("plan start out", lambda: plan("lawnmower", g, t, start=(5, 5)), "(5, 5) is outside"),
+        ("plan beam 2.5", lambda: plan("probabilistic", g, t, beam=2.5), "got 2.5"),
+        ("trials -1", lambda: simulate_detections(p, g, t, trials=-1), "got -1"),
+        ("counts 2-D", lambda: integrate(np.ones((3, 2), int), np.ones((3, 2), int), S), "1-D"),
+        ("counts lengths", lambda: integrate(counts, counts[:2], S), "3 and 2"),
+        ("counts nan", lambda: integrate(np.array([1.0, nan]), np.ones(2), S), "interval 1"),
+        ("counts inf", lambda: integrate(np.array([1.0, inf]), np.ones(2), S), "got inf"),
+        ("counts 1.5", lambda: integrate(np.array([1.5, 2]), np.ones(2), S), "got 1.5"),
+        ("counts bool", lambda: integrate(np.array([True]), np.array([True]), S), "dtype bool"),
+        ("stream nan", lambda: Odometry(S).update_signed(nan, 1), "got nan"),
+        # new: NaN poses gave "SVD did not converge", or a NaN error without a word
+        ("ape nan", lambda: ape(with_nan, zeros), "the estimate's pose 1 is not finite"),
+        ("final nan", lambda: final_position_error(zeros, with_nan), "reference's pose 1"),
+        ("rpe delta 0", lambda: rpe(zeros, zeros, 0), "got 0"),
+        ("errors delta 3", lambda: trajectory_errors(zeros, zeros, delta=3), "give at most 2"),
+        ("umbmark nan", lambda: umbmark_result(np.array([[nan, 0]]), np.zeros((1, 2))), "finite"),
+        ("umbmark none", lambda: umbmark_result(np.zeros((0, 2)), np.zeros((0, 2))), "got none"),
+        ("umbmark runs 0", lambda: simulate_umbmark(S, errors=RobotErrors(), runs=0), "got 0"),
+        ("RobotErrors ed", lambda: RobotErrors(ed=1e9), "ed must be between 0.5 and 2"),
+        ("straight nan", lambda: straight(S, nan), "got nan"),
+        ("length None", lambda: parse_length(None), "cannot read length None"),  # type: ignore[arg-type]
+        ("time True", lambda: parse_time(True), "got True"),
+        ("LogRules gap", lambda: LogRules(max_gap=-1.0), "max_gap must be positive"),
+        ("mission 2.5", lambda: run_mission(g, S, objects=2.5), "got 2.5"),  # type: ignore[arg-type]
+        # new: a NaN was written into the file as 'nan'
+        ("TUM nan", lambda: tum_text(np.array([0.0, nan]), np.zeros((2, 3))), "row 1 (t nan"),
+        ("TUM inf", lambda: tum_text(np.zeros(2), np.array([[0, 0, 0], [0, inf, 0]])), "row 1"),
+    ]
+
+
+API_ROWS = _api_rows()
+
+
+@pytest.mark.parametrize(("name", "call", "text"), API_ROWS, ids=[r[0] for r in API_ROWS])
+def test_bad_api_input_is_a_value_error_naming_it(name, call, text):
+    TALLY["cases"] += 1
+    with pytest.raises(ValueError, match=re.escape(text)):
+        call()
+    TALLY["clean"] += 1

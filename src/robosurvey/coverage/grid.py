@@ -101,6 +101,12 @@ class Grid:
                 f"cell size must be between {low:g} m and {high:g} m, got {self.cell_size!r}"
             )
         if self.free is not None:
+            given = np.asarray(self.free)
+            if given.dtype != bool and given.size and not np.isin(given, (0, 1)).all():
+                wrong = given[~np.isin(given, (0, 1))].flat[0].item()  # NaN or 2 read as free
+                raise InputError(
+                    f"the free mask holds {wrong!r}; it must be True/False (or 1/0) per cell"
+                )
             free = np.array(self.free, dtype=bool, copy=True)
             if free.shape != self.shape:
                 raise InputError(

@@ -22,6 +22,7 @@ whole (:func:`write_trajectory`, :func:`trajectory_writer`) or chunk by chunk
 from __future__ import annotations
 
 import io
+import math
 import re
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -121,6 +122,8 @@ class TrajectoryStream:
             raise InputError(
                 f"a trajectory is (N,) times and (N, 3) poses, got {times.shape} and {poses.shape}"
             )
+        if not math.isfinite(float(times.sum()) + float(poses.sum())):  # one pass each
+            _check_finite(times, poses, self.lines)
         data: dict[str, Any] = {"t": times, "x": poses[:, 0], "y": poses[:, 1]}
         first = self.lines == 0
         if self.fmt == "tum":
@@ -143,6 +146,18 @@ class TrajectoryStream:
                 frame = frame.with_columns(pl.Series(name, values))
             frame.write_csv(self.handle, include_header=first)
         self.lines += len(times)
+
+
+def _check_finite(times: NDArray[np.float64], poses: NDArray[np.float64], before: int) -> None:
+    """Refuse a time or pose that is NaN or infinite (written as ``nan``, no reader of TUM or
+    CSV trajectories takes it), naming its row; ``before``: rows already written."""
+    bad = ~(np.isfinite(times) & np.isfinite(poses).all(axis=1))
+    if bad.any():  # else the sums overflowed: every value is finite
+        k = int(np.flatnonzero(bad)[0])
+        raise InputError(
+            f"trajectory row {before + k} (t {float(times[k])!r}, pose {poses[k].tolist()}) is not "
+            "finite; a written trajectory holds finite numbers only"
+        )
 
 
 def covariance_columns(covariances: NDArray[np.float64], n: int) -> dict[str, Any]:

@@ -54,6 +54,11 @@ def _check_pair(estimate: Array, reference: Array) -> tuple[Array, Array]:
         )
     if len(est) < 2:
         raise InputError(f"a trajectory needs at least 2 poses, got {len(est)}")
+    for name, poses in (("estimate", est), ("reference", ref)):
+        finite = np.isfinite(poses).all(axis=1)
+        if not finite.all():  # NaN gave "SVD did not converge", or a NaN error
+            k = int(np.flatnonzero(~finite)[0])
+            raise InputError(f"the {name}'s pose {k} is not finite: {poses[k].tolist()}")
     return est, ref
 
 

@@ -142,8 +142,11 @@ def _check_start(start: object, grid: Grid) -> Start:
         return "auto"
     try:
         row, col = (int(v) for v in start)  # type: ignore[attr-defined]
+        whole = all(not isinstance(v, bool) and v == int(v) for v in start)  # type: ignore[attr-defined]
     except (TypeError, ValueError):
-        raise InputError(f"start must be a (row, col) cell or 'auto', got {start!r}") from None
+        whole = False
+    if not whole:  # (0.5, 0) was taken as (0, 0)
+        raise InputError(f"start must be a (row, col) cell or 'auto', got {start!r}")
     if not (0 <= row < grid.rows and 0 <= col < grid.cols):
         raise InputError(f"start cell ({row}, {col}) is outside the {grid.rows}x{grid.cols} grid")
     if not grid.is_free((row, col)):
