@@ -260,6 +260,94 @@ def bound_rows() -> list[Row]:
     return out
 
 
+MISSED = ((32, 0.5, 0.5), (64, 0.5, 0.5), (64, 0.9, 0.4))
+"""(side, dx, dy) of the open squares where the 3 % target is missed (:func:`phase_rows`)."""
+
+
+def phase_rows() -> list[Row]:
+    """Where the planner's E[T] goes where the 3 % target is missed (:data:`MISSED`), by the
+    exact block model, each of the walk's steps by the cell it enters: a first visit to an
+    inner cell of the first phase's strips (the rows, or columns, of the walk's first inner
+    cell's parity), to another inner cell (the joins of the first phase and the strips
+    between), to the border ring, or a move through an explored cell.
+
+    - detection per step of each kind (probability x free cells: cells' worth a step), against
+      the most one step can detect far from the border, ``a0 + 3 b + 2 c``
+      (:func:`cell_types`: a cell entered from an explored one with three unexplored
+      neighbours carries its own pieces, three edges and at most two squares);
+    - what the moves through explored cells cost (each delays every later detection by one
+      step, so it adds exactly the probability still undetected before it), and the walk's
+      E[T] with all of them free, against the target: above it, the walk's order of first
+      visits cannot reach the target however it is joined.
+
+    The note of each kind gives its share of the mass and of E[T] (``sum over its steps of the
+    probability undetected before the step``)."""
+    out = []
+    for side, dx, dy in MISSED:
+        grid, target = Grid(rows=side, cols=side, cell_size=1.0), ObjectSize(dx=dx, dy=dy)
+        walk = plan("probabilistic", grid, target)
+        p = block_model(grid, target).probabilities(walk)
+        before = np.concatenate([[1.0], 1.0 - np.cumsum(p)[:-1]])  # undetected before each
+        cost = float(before[1:].sum())  # E[T] as expected_steps gives it (p sums to 1)
+        flat = walk[:, 0] * side + walk[:, 1]
+        first = np.zeros(len(walk), dtype=bool)
+        first[np.unique(flat, return_index=True)[1]] = True
+        inner = np.flatnonzero(first & (walk.min(axis=1) > 0) & (walk.max(axis=1) < side - 1))
+        a, b = walk[inner[0]], walk[inner[1]]
+        axis = 0 if a[0] == b[0] else 1  # the first strip runs along a row (0) or column
+        on_strips = walk[:, axis] % 2 == a[axis] % 2
+        ring = (walk.min(axis=1) == 0) | (walk.max(axis=1) == side - 1)
+        kinds = {
+            "phase one (inner strips)": first & ~ring & on_strips,
+            "border ring": first & ring,
+            "other inner cells (joins, strips between)": first & ~ring & ~on_strips,
+        }
+        a0, b_, c = cell_types(target)
+        most = a0 + 3 * b_ + 2 * c
+        case = f"{side}x{side}, object {dx:g}x{dy:g}"
+        for kind, steps in kinds.items():
+            steps[0] = False  # the start detects nothing by moving
+            rate = float(p[steps].sum()) * grid.n_free / int(steps.sum())
+            share = float(before[steps].sum()) / cost
+            out.append(
+                Row.once(
+                    f"detection per step, {kind}, {case}",
+                    "cells",
+                    rate,
+                    "most one step detects (a0 + 3b + 2c)",
+                    most,
+                    note=f"{int(steps.sum())} steps, {100 * float(p[steps].sum()):.1f} % of the "
+                    f"mass, {100 * share:.1f} % of E[T]",
+                )
+            )
+        through = ~first
+        spent = float(before[through].sum())
+        needed = 0.97 * BEFORE[side, dx, dy]
+        out.append(
+            Row.once(
+                f"E[T] of the moves through explored cells, {case}",
+                "steps",
+                spent,
+                "E[T] above the 3 % target",
+                cost - needed,
+                note=f"{int(through.sum())} moves",
+            )
+        )
+        out.append(
+            Row.once(
+                f"E[T] with every move through explored cells free, {case}",
+                "steps",
+                cost - spent,
+                "3 % below 41bc3ef",
+                needed,
+                note="above the target: no joining of this walk's first visits reaches it"
+                if cost - spent > needed
+                else "below the target: fewer moves through explored cells could reach it",
+            )
+        )
+    return out
+
+
 TORUS = (4, 6)
 """Rows and columns of the torus of :func:`torus_rows` (24 cells: both optima in about a
 minute; a 4 x 8 torus takes 375 s for the paths entering each cell once alone)."""
@@ -609,6 +697,7 @@ def rows() -> list[Row]:
         + floodfill_rows()
         + quality_rows()
         + bound_rows()
+        + phase_rows()
         + torus_rows()
         + spacing_rows()
         + try_rows()
