@@ -72,7 +72,7 @@ def test_the_block_model_on_every_planner_with_a_pond_and_a_prior():
     target = Target(dx=0.9, dy=0.4)
     model = block_model(grid, target)
     for name in PLANNERS:
-        cells = plan(name, grid, target, budget=0)
+        cells = plan(name, grid, target, beam=0)
         exact = detection_probabilities(cells, grid, target)
         np.testing.assert_allclose(model.probabilities(cells), exact, rtol=0, atol=1e-12)
         # every object is found, so E[T] is the sum of the undetected probability before moves

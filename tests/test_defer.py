@@ -396,16 +396,19 @@ def test_left_for_the_end_scores_a_bounded_number_of_sets():
         np.testing.assert_allclose(cells_score, expected(cells, grid, target), rtol=1e-12)
 
 
-def test_a_deadline_lets_left_for_the_end_go_on_past_its_cap():
-    """On a 16 x 16 checker of one-cell holes: a deadline that has passed leaves the cap as
-    it is; one far off scores every set, as many as no cap does, with the same result."""
+def test_a_deadline_bounds_left_for_the_end_by_time_instead_of_by_count():
+    """On a 16 x 16 checker of one-cell holes: without a deadline the cap bounds the sets
+    scored; a deadline that has passed scores nothing (not even the tail's order) and gives
+    the walk back; one far off scores every set, past the cap, as many as no cap does, with
+    the same result."""
     free = np.ones((16, 16), dtype=bool)
     free[1::2, 1::2] = False
     grid, target = Grid(rows=16, cols=16, cell_size=1.0, free=free), Target(dx=0.5, dy=0.5)
-    walk = plan("probabilistic", grid, target, beam=0)
+    walk = plan("probabilistic", grid, target, budget=0)
     base = expected(walk, grid, target)
     counts, results = {}, {}
     for label, tries, deadline in (
+        ("cap", 5, None),
         ("passed", 5, time.perf_counter() - 1),
         ("far off", 5, time.perf_counter() + 3600),
         ("no cap", 10**6, None),
@@ -418,10 +421,31 @@ def test_a_deadline_lets_left_for_the_end_go_on_past_its_cap():
 
         results[label] = left_for_the_end(walk, free, score, base, tries=tries, deadline=deadline)
         counts[label] = len(calls)
-    assert 5 <= counts["passed"] <= 6  # + 1: the tail's order, scored once
+    assert 5 <= counts["cap"] <= 6  # + 1: the tail's order, scored once
+    assert counts["passed"] == 0
+    assert results["passed"][0] is walk and results["passed"][1] == base
     assert counts["far off"] == counts["no cap"] > 20
     np.testing.assert_array_equal(results["far off"][0], results["no cap"][0])
-    assert results["far off"][1] < results["passed"][1] <= base
+    assert results["far off"][1] < results["cap"][1] <= base
+
+
+def test_collected_starts_no_try_after_its_deadline():
+    grid, target = Grid(rows=16, cols=16, cell_size=1.0), Target(dx=0.5, dy=0.5)
+    free = grid.free_mask()
+    walk = defer_hop_cells(strip_layout(free, (0, 0), parity=1, sense=1, spacing=2), free)
+    base = expected(walk, grid, target)
+    counts, results = {}, {}
+    for label, deadline in (("passed", time.perf_counter() - 1), ("none", None)):
+        calls = []
+
+        def score(cells, calls=calls):
+            calls.append(1)
+            return expected(cells, grid, target)
+
+        results[label] = defer.collected(walk, free, score, base, deadline)
+        counts[label] = len(calls)
+    assert counts["passed"] == 0 and results["passed"][0] is walk
+    assert counts["none"] > 0 and results["none"][1] < base  # it has tries that gain here
 
 
 def test_shared_transfers_give_each_try_the_walk_it_builds_alone():
@@ -466,3 +490,37 @@ def test_a_long_chain_of_kept_walks_is_rebuilt_without_recursion():
     fresh = defer._Walked(cells, 0.0, free, chain[-1])
     fresh._same = len(cells) - 1  # a try that leaves the last cell: rebuilt from the chain
     np.testing.assert_array_equal(fresh._whole()[0], cells)
+
+
+def test_the_planners_budget_bounds_its_tries(monkeypatch):
+    """With a clock that reads 1 ms later each time it is read, the tries of the steps after
+    the layouts are a function of the budget: none for 0, more for a larger budget, and for
+    a long one every try, which on an open square is the default's fixed number (its cap,
+    one set per eight free cells, is not reached there), with the default's walk. E[T] is
+    never higher for more tries (they are made in the same order, each kept only if it
+    scores lower)."""
+    from types import SimpleNamespace
+
+    from robosurvey.coverage.planners import improve, probabilistic
+
+    grid, target = Grid(rows=24, cols=24, cell_size=1.0), Target(dx=0.5, dy=0.5)
+    tick = iter(range(10**9))
+    clock = SimpleNamespace(perf_counter=lambda: next(tick) * 1e-3)
+    for module in (defer, probabilistic, improve):
+        monkeypatch.setattr(module, "time", clock)
+    scored = defer.scored
+    counts, walks = {}, {}
+    for budget in (0.0, 0.004, 0.02, 60.0, None):
+        calls = []
+
+        def counted(*args, calls=calls):
+            calls.append(1)
+            return scored(*args)
+
+        monkeypatch.setattr(defer, "scored", counted)
+        walks[budget] = plan("probabilistic", grid, target, budget=budget)
+        counts[budget] = len(calls)
+    assert counts[0.0] == 0 < counts[0.004] < counts[0.02] < counts[60.0] == counts[None]
+    np.testing.assert_array_equal(walks[60.0], walks[None])
+    scores = [expected(walks[b], grid, target) for b in (0.0, 0.004, 0.02, 60.0)]
+    assert scores == sorted(scores, reverse=True) and scores[-1] < scores[0]

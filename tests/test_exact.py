@@ -52,7 +52,7 @@ def test_orientation_quadrature_error_is_below_1e_4(rows, cols, dx, dy):
     grid = Grid(rows=rows, cols=cols, cell_size=1.0)
     target = Target(dx=dx, dy=dy)
     for name in PLANNERS:
-        cells = plan(name, grid, target, budget=0)
+        cells = plan(name, grid, target, beam=0)
         coarse = detection_cdf(cells, grid, target)
         fine = detection_cdf(cells, grid, target, orientations=1024)
         assert np.max(np.abs(coarse - fine)) < 1e-4
@@ -82,7 +82,7 @@ def test_cdf_is_monotone_in_unit_interval_and_reaches_one_when_everything_is_see
         prior = rng.random((rows, cols)) + 0.01
     grid = Grid(rows=rows, cols=cols, cell_size=1.0, free=free, prior=prior)
     target = Target(dx=min(dx, cols), dy=min(dy, rows))
-    cells = plan(name, grid, target, sensor_range=r, budget=0)
+    cells = plan(name, grid, target, sensor_range=r, beam=0)
     p = detection_probabilities(cells, grid, target, sensor_range=r)
     assert np.all(p >= -1e-12)
     cdf = np.cumsum(p)
@@ -125,7 +125,7 @@ def test_a_prior_that_is_the_same_everywhere_gives_the_uniform_numbers():
     target = Target.in_cells(0.9, 0.4, cell_size=0.3)
     for name in PLANNERS:
         for r in (0.15, 0.09, 0.24):
-            cells = plan(name, grid, target, sensor_range=r, budget=0)
+            cells = plan(name, grid, target, sensor_range=r, beam=0)
             np.testing.assert_allclose(
                 detection_probabilities(cells, flat, target, sensor_range=r),
                 detection_probabilities(cells, grid, target, sensor_range=r),

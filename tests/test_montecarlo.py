@@ -25,7 +25,7 @@ def test_exact_cdf_and_monte_carlo_agree_within_four_standard_errors(rows, cols,
     s = 0.3
     grid = Grid(rows=rows, cols=cols, cell_size=s)
     target = Target.in_cells(dx, dy, cell_size=s)
-    cells = plan(name, grid, target, sensor_range=r * s, budget=0)
+    cells = plan(name, grid, target, sensor_range=r * s, beam=0)
     exact = detection_cdf(cells, grid, target, sensor_range=r * s)
     result = simulate_detections(cells, grid, target, trials=TRIALS, sensor_range=r * s, rng=7)
     empirical = empirical_cdf(result, len(cells))

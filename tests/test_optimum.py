@@ -55,7 +55,7 @@ def test_the_optimum_reproduces_the_issues_table(rows, cols, dx, dy, printed):
         best.expected_steps, abs=1e-9
     )
     for name in PLANNERS:  # and no planner beats it
-        cells = plan(name, grid, target, budget=0)
+        cells = plan(name, grid, target, beam=0)
         assert exact_expected_steps(cells, grid, target) >= best.expected_steps - 1e-9
 
 

@@ -82,7 +82,7 @@ def test_every_planner_covers_any_connected_mask_from_any_start(case, name, targ
 def test_on_open_rectangles_the_baselines_enter_every_cell_once_from_any_corner(rows, cols, name):
     grid = Grid(rows=rows, cols=cols, cell_size=1.0)
     for start in ((0, 0), (0, cols - 1), (rows - 1, 0), (rows - 1, cols - 1)):
-        cells = plan(name, grid, Target(dx=0.5, dy=0.25), start=start, budget=0)
+        cells = plan(name, grid, Target(dx=0.5, dy=0.25), start=start, beam=0)
         check_cells(cells, grid, start=start)
         if name != "probabilistic":
             assert len(cells) == rows * cols
@@ -159,8 +159,8 @@ def test_auto_start_is_no_worse_than_the_corner():
     grid = Grid(rows=5, cols=7, cell_size=1.0)
     target = Target(dx=0.5, dy=0.5)
     for name in PLANNERS:
-        corner = expected_steps(plan(name, grid, target, budget=0), grid, target)
-        auto = expected_steps(plan(name, grid, target, start="auto", budget=0), grid, target)
+        corner = expected_steps(plan(name, grid, target, beam=0), grid, target)
+        auto = expected_steps(plan(name, grid, target, start="auto", beam=0), grid, target)
         assert auto <= corner + 1e-12
 
 
@@ -187,9 +187,7 @@ def test_probabilistic_beats_both_baselines_for_objects_a_quarter_cell_and_large
             if rows * cols < 30 or rows > cols:
                 continue
             grid = Grid(rows=rows, cols=cols, cell_size=1.0)
-            e = {
-                n: expected_steps(plan(n, grid, target, budget=0), grid, target) for n in PLANNERS
-            }
+            e = {n: expected_steps(plan(n, grid, target, beam=0), grid, target) for n in PLANNERS}
             margin = min(e["lawnmower"], e["floodfill"]) - e["probabilistic"]
             assert margin > 0, (rows, cols, e)
             worst = min(worst, margin / e["probabilistic"])
@@ -459,7 +457,7 @@ def pond_fields(draw):
     return grid, tuple(int(v) for v in cells[draw(st.integers(0, len(cells) - 1))])
 
 
-# sha256 of the int64 path bytes of the lawn mower and the probabilistic planner (budget 0)
+# sha256 of the int64 path bytes of the lawn mower and the probabilistic planner (beam 0)
 # on pond fields, from the code without the fast transfers (lawn mower: commit fe5dddd; the
 # probabilistic planner as main has it at commit 6210288, then with its lone first visits
 # collected on the way, planners/defer.py: E[T] 195.47, 519.90, 1108.81 -> 195.44, 519.26,
@@ -479,7 +477,7 @@ OTHERS_ON_PONDS = {
 
 @pytest.mark.parametrize(("side", "ponds", "seed", "name"), list(OTHERS_ON_PONDS))
 def test_the_other_planners_on_pond_fields_are_unchanged_bit_for_bit(side, ponds, seed, name):
-    cells = plan(name, pond_field(side, ponds, seed), Target(dx=0.5, dy=0.5), budget=0)
+    cells = plan(name, pond_field(side, ponds, seed), Target(dx=0.5, dy=0.5), beam=0)
     digest = hashlib.sha256(cells.tobytes()).hexdigest()[:16]
     assert digest == OTHERS_ON_PONDS[side, ponds, seed, name]
 

@@ -46,8 +46,9 @@ def _planning_arguments(parser: argparse.ArgumentParser) -> None:
         type=time_budget,
         default=None,
         metavar="TIME",
-        help="time the probabilistic planner's improvement step may take, e.g. 2s or 500ms "
-        "(seconds; default: its own choice, by the size of the area)",
+        help="time the probabilistic planner may spend improving its walk once built, e.g. "
+        "2s or 500ms: its tries stop when it is up, more time tries more (0: none; "
+        "default: a fixed number of tries, by the size of the area, the same on any machine)",
     )
     parser.add_argument(
         "--beam",

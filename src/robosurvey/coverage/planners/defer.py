@@ -45,7 +45,7 @@ Cell = tuple[int, int]
 
 TRIES_PER_CELLS: Final = 8
 """:func:`left_for_the_end` scores at most one set per this many free cells (and at least
-256) unless a deadline lets it go on, so its cost is bounded by a fixed share of the exact
+256) unless it is given a deadline instead, so its cost is bounded by a fixed share of the exact
 scores a walk has cells. Open rectangles need about one per 22-44 free cells (46 sets on
 32 x 32, 94 on 64 x 64), fields with ponds one per 6-11 (81, 183 and 274 sets on the tests'
 pond fields of 525, 1393 and 3029 cells); on a mask where nearly every first visit is a
@@ -174,9 +174,11 @@ def collected(
     free: NDArray[np.bool_],
     score: Callable[[NDArray[np.int64]], float],
     cells_score: float,
+    deadline: float | None = None,
 ) -> tuple[NDArray[np.int64], float]:
     """:func:`collect_on_the_way` of a walk whose score is known, ``cells_score``, and the
-    score of the walk it returns (so a caller scores neither again)."""
+    score of the walk it returns (so a caller scores neither again). With a ``deadline``
+    (:func:`time.perf_counter`, the planner's ``budget``) no try starts after it."""
     best = _Walked(cells, cells_score, free, shared=SharedTransfers())
     new = best.new
     lone = [
@@ -191,6 +193,8 @@ def collected(
             q = where.get((x[0] + dr, x[1] + dc), i)
             if q >= i or steps[q] + 1 >= len(best.cells) or new[steps[q] + 1]:
                 continue
+            if _after(deadline):
+                return best.cells, best.score
             # the walk rebuilt from the order with x after order[q]: the same as the walk
             # rebuilt from the order unchanged up to order[q], and scored from there
             rebuilt, shared = best.rebuilt_to(q + 1)
@@ -214,8 +218,10 @@ def left_for_the_end(
     """The walk ``cells`` ``(K, 2)`` with first visits beside its moves through explored cells
     left for the end where that lowers ``score`` (the exact E[T]), and the score of the walk
     it returns; at most ``tries`` sets are scored (default one per :data:`TRIES_PER_CELLS`
-    free cells, at least 256), so the time stays a bounded number of exact scores, and more
-    while :func:`time.perf_counter` is before ``deadline`` (the planner's ``budget``).
+    free cells, at least 256), so the time stays a bounded number of exact scores. With a
+    ``deadline`` (:func:`time.perf_counter`, the planner's ``budget``) the time is bounded
+    instead: sets are scored, past the cap too, until it has passed, and the tail is
+    ordered only if it has not.
 
     Where the walk leaves a first visit W by moves through explored cells to the next first
     visit Y, two sets are tried:
@@ -248,7 +254,7 @@ def left_for_the_end(
     tried: set[tuple[Cell, ...]] = set()
     dead: list[tuple[int]] = []
     found: _Walked | None = None  # the walk ``dead`` was found on
-    while len(tried) < cap or _before(deadline):  # dead ends
+    while (len(tried) < cap) if deadline is None else not _after(deadline):  # dead ends
         order, steps, new = best.order, best.steps, best.new
         if best is not found:  # else ``dead`` is as found on it, less the ones tried since
             dead = [
@@ -269,7 +275,7 @@ def left_for_the_end(
     left: set[Cell] = set()
     cap -= len(tried)
     for qs in reversed(pairs):
-        if cap <= 0 and not _before(deadline):
+        if (cap <= 0) if deadline is None else _after(deadline):
             break
         xs = [order[q] for q in qs]  # the pairs are of this walk's order
         if not left.intersection(xs):
@@ -278,12 +284,14 @@ def left_for_the_end(
             if kept is not best:
                 left.update(xs)
             best = kept
+    if _after(deadline):
+        return best.cells, best.score
     return ordered_tail(best.cells, free, score, best.score)
 
 
-def _before(deadline: float | None) -> bool:
-    """Whether there is a deadline and it has not passed."""
-    return deadline is not None and time.perf_counter() < deadline
+def _after(deadline: float | None) -> bool:
+    """Whether there is a deadline and it has passed."""
+    return deadline is not None and time.perf_counter() >= deadline
 
 
 def ordered_tail(

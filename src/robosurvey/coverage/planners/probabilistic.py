@@ -230,7 +230,14 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
     (:func:`~robosurvey.coverage.planners.defer.collect_on_the_way`) and its dead ends left
     for the end where that scores lower
     (:func:`~robosurvey.coverage.planners.defer.left_for_the_end`), both on maps of at most
-    :data:`COLLECTED` free cells;
+    :data:`COLLECTED` free cells, and improved
+    (:func:`~robosurvey.coverage.planners.improve.improve`). Without a ``budget`` these steps
+    make a fixed number of tries, so the plan does not depend on the machine; a ``budget``
+    bounds their time instead: the tries of the two steps go on, past the fixed number too,
+    until it is used up or nothing is left to try, and the improvement has what is left
+    (the beams of small maps, where the tries take milliseconds; ``budget=0``: the
+    best layout with its hops shortened, nothing tried). Building and scoring the layouts
+    comes first and is not part of the budget (about 0.3 s of CPU on 64 x 64);
     ``start="auto"`` tries the corners of the free space. Maps too large to score take the
     layout of :func:`_by_rule` as it is. For a point
     object on an open rectangle every path that enters each cell once has the same curve,
@@ -270,10 +277,10 @@ def probabilistic(request: PlanRequest) -> NDArray[np.int64]:
     budget = request.budget
     if grid.n_free <= COLLECTED:  # lone first visits collected on the way, dead ends left
         # for the end (planners/defer.py), each try scored from where it leaves the walk;
-        # a budget lets the dead ends and pairs go on past the cap for half of it
+        # a budget bounds their tries by time instead of by count
         scorer = ExpectedTime(request)
-        best, best_score = collected(best, grid.free_mask(), scorer, best_score)
-        deadline = None if budget is None else began + budget / 2
+        deadline = None if budget is None else began + budget
+        best, best_score = collected(best, grid.free_mask(), scorer, best_score, deadline)
         best, best_score = left_for_the_end(
             best, grid.free_mask(), scorer, best_score, deadline=deadline
         )

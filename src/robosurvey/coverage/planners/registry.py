@@ -39,7 +39,7 @@ PLANNERS: Final[tuple[PlannerName, ...]] = get_args(PlannerName)
 MAX_BEAM: Final = 1 << 16
 """The widest beam a request may ask for (a layer of that many states fits in memory)."""
 MAX_BUDGET: Final = 1e9
-"""Longest time budget of the improvement step [s] (a budget of 31 years is a typo)."""
+"""Longest time budget of a planner's improvement [s] (a budget of 31 years is a typo)."""
 
 Start = tuple[int, int] | Literal["auto"]
 """A start cell ``(row, col)``, or ``"auto"``: the planner picks the start."""
@@ -63,7 +63,10 @@ class PlanRequest:
         When ``robot`` is given, planners that optimise the detection time do so in seconds
         (moves at the robot's straight speed, turns of the given kind), else in steps.
     budget
-        Seconds the improvement step may take; ``None`` for the planner's default.
+        Seconds a planner may spend improving its walk after building it (the probabilistic
+        planner's tries stop when they are up, so a smaller budget tries less; 0: none);
+        ``None`` for the planner's default, a fixed effort that does not depend on the
+        machine.
     beam
         The widest beam of the improvement step's search on small maps (reproducible, unlike
         a budget); ``None`` for the planner's default, 0 for no search.
@@ -245,8 +248,9 @@ def plan(
           ``"auto"`` lets the planner choose;
         - ``robot``, ``turn``: optimise the expected detection time in seconds for this
           robot and turn kind (default ``"pivot"``);
-        - ``budget``: seconds the improvement step may take (``None``: the planner's
-          default);
+        - ``budget``: seconds the planner may spend improving its walk after building it
+          (a bound: its tries stop when they are up; 0: none; ``None``: the planner's
+          default, a fixed effort);
         - ``beam``: the widest beam of the improvement step's search on small maps
           (``None``: the planner's default; 0: none).
 
