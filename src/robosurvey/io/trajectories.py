@@ -155,8 +155,8 @@ def _check_finite(times: NDArray[np.float64], poses: NDArray[np.float64], before
     if bad.any():  # else the sums overflowed: every value is finite
         k = int(np.flatnonzero(bad)[0])
         raise InputError(
-            f"trajectory row {before + k} (t {float(times[k])!r}, pose {poses[k].tolist()}) is not "
-            "finite; a written trajectory holds finite numbers only"
+            f"trajectory row {before + k} (t {float(times[k])!r}, pose {poses[k].tolist()}) is "
+            "not finite; a written trajectory holds finite numbers only"
         )
 
 
