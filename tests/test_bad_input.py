@@ -531,6 +531,8 @@ CASES: list[Case] = [
     ),
     Case([*SURVEY, "--path", "path.csv", "--budget", "1"], "no planner runs (only --path"),
     Case([*SURVEY, "--object", "0.5x0.2_5"], "got '0.2_5'"),
+    Case([*SURVEY, "--grid-angle", "400"], "'400': must be within one turn (-360 to 360"),
+    Case([*SURVEY, "--grid-angle", "90degrees"], "unknown unit 'degrees' for angle"),
     Case([*SURVEY, "--object", "\u0661x1"], "got '\u0661'"),
     Case([*SURVEY, "--object", "infx1"], "must be finite, got 'inf'"),
     Case([*SURVEY, "--range", "100m"], "range"),

@@ -711,3 +711,19 @@ def test_work_too_big_for_a_field_is_refused_before_the_raster(
     assert list(tmp_path.iterdir()) == []
     # the same field at 5 m is rasterised, and the estimate passes
     assert main([*argv[:-1], "5m"]) == 0
+
+
+def test_the_grid_angle_takes_its_unit(capsys):
+    """--grid-angle 90deg was refused with "expected degrees"; a bare number is degrees, a
+    unit is read as the units module reads every angle."""
+    from robosurvey.cli import main
+
+    area = str(FIELDS_DIR / "l-field.geojson")
+    angles = []
+    for text in ("90", "90deg", f"{math.pi / 2!r}rad"):
+        assert (
+            main(["field", "--area", area, "--cell", "5m", "--grid-angle", text, "--json", "-"])
+            == 0
+        )
+        angles.append(json.loads(capsys.readouterr().out)["grid_angle_deg"])
+    assert angles == [90.0, 90.0, 90.0]

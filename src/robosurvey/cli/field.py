@@ -26,7 +26,7 @@ from robosurvey.coverage.field import Field
 from robosurvey.coverage.frames import scale_error_bound
 from robosurvey.coverage.grid import Grid
 from robosurvey.errors import InputError
-from robosurvey.units import parse_number
+from robosurvey.units import parse_angle, parse_number
 
 __all__ = [
     "add_area_arguments",
@@ -38,20 +38,24 @@ __all__ = [
 
 
 def _angle(text: str) -> float | str:
+    """``auto``, or an angle: degrees when bare (``30``), else in its unit (``30deg``,
+    ``0.52rad``; ``90deg`` was refused as "expected degrees")."""
     if text.strip().lower() == "auto":
         return "auto"
     try:
-        value = parse_number(text)
-    except InputError:
-        raise InputError("expected degrees or auto") from None
-    return math.radians(value)
+        return parse_angle(text, default_unit="deg")
+    except InputError as err:
+        raise InputError(f"{err}; give degrees (30, 30deg), radians (0.52rad) or auto") from None
 
 
 CELLS = OutputKind(name="cell table", formats={".csv": "csv"}, default_format="csv", stdout=True)
 """``field --cells``: one CSV line per cell."""
 
 grid_angle = checked(
-    "grid angle", _angle, lambda v: v == "auto" or math.isfinite(v), "must be finite"
+    "grid angle",
+    _angle,
+    lambda v: v == "auto" or abs(v) <= 2 * math.pi,
+    "must be within one turn (-360 to 360 degrees)",
 )
 fraction = checked("fraction", parse_number, lambda v: 0 < v <= 1, "must be in (0, 1]")
 
@@ -94,7 +98,8 @@ def add_field_arguments(parser: argparse.ArgumentParser) -> None:
         default=0.0,
         metavar="DEG|auto",
         help="direction of the grid's columns in the area's metric frame, degrees "
-        "counter-clockwise from x (east); auto: along the area's longer side (default 0)",
+        "counter-clockwise from x (east), -360 to 360 (30, 30deg or 0.52rad); auto: along "
+        "the area's longer side (default 0)",
     )
     group.add_argument(
         "--min-free",
