@@ -1,10 +1,19 @@
+import csv
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robosurvey.coverage.blocks import CENTRE, block_model, expected_sum, uncovered_table
-from robosurvey.coverage.bounds import detection_time_bound, piece_areas
+from robosurvey.coverage.bounds import (
+    _caps,
+    _charged_sum,
+    detection_time_bound,
+    piece_areas,
+    revisit_charged_bound,
+)
 from robosurvey.coverage.exact import DEFAULT_ORIENTATIONS
 from robosurvey.coverage.grid import Grid, Target
 from robosurvey.coverage.optimum import optimum
@@ -13,6 +22,7 @@ from robosurvey.coverage.strips import strip_widths
 from robosurvey.errors import InputError
 
 OBJECTS = [(0.25, 0.25), (0.5, 0.5), (0.9, 0.4), (1.0, 1.0)]
+DATA = Path(__file__).parent / "data"
 
 
 @pytest.mark.parametrize(("dx", "dy"), OBJECTS)
@@ -121,3 +131,106 @@ def test_the_bound_needs_the_block_model():
     grid = Grid(rows=4, cols=4, cell_size=1.0)
     with pytest.raises(InputError, match="block model does not apply"):
         detection_time_bound(grid, Target(dx=0.5, dy=0.5), sensor_range=0.3)
+
+
+def reference_optima():
+    """The stored exact optima (corner start, every walk) of every grid 4x4 .. 5x6."""
+    lines = (DATA / "optimum_small_grids.csv").read_text().splitlines()
+    rows = csv.DictReader(line for line in lines if not line.startswith("#"))
+    return {
+        (int(r["rows"]), int(r["cols"]), float(r["dx"]), float(r["dy"])): float(r["optimum"])
+        for r in rows
+    }
+
+
+def test_the_revisit_charged_bound_is_below_every_stored_optimum_and_above_the_free_one():
+    optima = reference_optima()
+    assert len(optima) == 25
+    for (rows, cols, dx, dy), value in optima.items():
+        grid, target = Grid(rows=rows, cols=cols, cell_size=1.0), Target(dx=dx, dy=dy)
+        charged = revisit_charged_bound(grid, target)
+        free = detection_time_bound(grid, target).any_walk
+        assert free <= charged <= value + 1e-9  # any start is below the corner start
+        if dx < 1.0:  # not a spanning object: charging the dead ends raises the bound
+            assert charged > free + 1e-3
+
+
+CORRIDOR = Grid(rows=1, cols=6, cell_size=1.0)
+
+
+@pytest.mark.parametrize(
+    ("grid", "dx", "dy"),
+    [
+        *((Grid(rows=4, cols=4, cell_size=1.0), dx, dy) for dx, dy in OBJECTS),
+        (CORRIDOR, 0.5, 0.5),
+        (CORRIDOR, 0.25, 0.25),
+        (Grid(rows=2, cols=3, cell_size=1.0), 0.25, 0.25),
+        (l_shaped_field(), 0.5, 0.25),
+    ],
+)
+def test_the_revisit_charged_bound_is_below_the_optimum_from_any_start(grid, dx, dy):
+    target = Target(dx=dx, dy=dy)
+    best = optimum(grid, target, start="auto").expected_steps
+    charged = revisit_charged_bound(grid, target)
+    assert detection_time_bound(grid, target).any_walk <= charged <= best + 1e-9
+    assert charged > 0.7 * best or dx == 1.0  # and not trivially low
+
+
+def test_charging_cells_with_one_unexplored_neighbour_too_is_wrong_and_caught():
+    # A cell entered with one unexplored neighbour may leave to it: charging it a revisit (and
+    # letting only cells with two carry two edges) puts the bound above the exact optimum of
+    # a corridor, where every cell but the start has at most one.
+    target = Target(dx=0.5, dy=0.5)
+    caps = _caps(CORRIDOR, target, None)
+    best = optimum(CORRIDOR, target, start="auto").expected_steps
+    assert _charged_sum(caps) <= best
+    assert _charged_sum(caps, forced_below=2) > 1.03 * best
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    rows=st.integers(1, 7),
+    cols=st.integers(2, 7),
+    seed=st.integers(0, 2**32 - 1),
+    size=st.sampled_from([(0.25, 0.25), (0.5, 0.5), (0.9, 0.4)]),
+)
+def test_no_walk_with_revisits_beats_the_revisit_charged_bound(rows, cols, seed, size):
+    # random walks from a random start: at each step a random unexplored neighbour if there
+    # is one, else a shortest way (through explored cells) to a random unexplored cell
+    grid = Grid(rows=rows, cols=cols, cell_size=1.0)
+    rng = np.random.default_rng(seed)
+    seen = np.zeros((rows, cols), dtype=bool)
+    here = (int(rng.integers(rows)), int(rng.integers(cols)))
+    seen[here], cells = True, [here]
+    while not seen.all():
+        fresh = [y for y in _around(here, rows, cols) if not seen[y]]
+        if fresh and rng.random() < 0.8:
+            way = [fresh[rng.integers(len(fresh))]]
+        else:
+            left = np.argwhere(~seen)
+            way = _way(here, tuple(int(v) for v in left[rng.integers(len(left))]), rows, cols)
+        for cell in way:
+            seen[cell] = True
+            cells.append(cell)
+        here = cells[-1]
+    target = Target(dx=size[0], dy=size[1])
+    value = expected_sum(block_model(grid, target).probabilities(np.array(cells)))
+    assert revisit_charged_bound(grid, target) <= value + 1e-9
+
+
+def _around(cell, rows, cols):
+    r, c = cell
+    near = ((r, c + 1), (r + 1, c), (r, c - 1), (r - 1, c))
+    return [(i, j) for i, j in near if 0 <= i < rows and 0 <= j < cols]
+
+
+def _way(start, goal, rows, cols):
+    """A shortest grid path from start to goal (its cells after start): rows, then columns."""
+    (r, c), way = start, []
+    while (r, c) != goal:
+        if r != goal[0]:
+            r += 1 if goal[0] > r else -1
+        else:
+            c += 1 if goal[1] > c else -1
+        way.append((r, c))
+    return way

@@ -38,6 +38,15 @@ such walk does better there (0.3408 for 0.5 x 0.5 objects, 0.2931 for 0.9 x 0.4)
 revisits the bound is lower (0.322 for 0.5 x 0.5: it ignores what a revisit costs), and it is
 not known to be attained. Pieces of objects that span a cell are counted as detected at the
 first step (the bound stays valid, and is loose for them).
+
+:func:`revisit_charged_bound` charges what revisits cost: a cell entered with no unexplored
+neighbour (a dead end) carries only its own pieces and forces a move through explored cells,
+which detects nothing and still counts the undetected probability. It takes the least cost
+over every sequence of dead ends by dynamic programming, so it is a bound for any walk and at
+least ``any_walk``. On 160 x 160 cells it is 0.3270 cells' worth per cell for 0.5 x 0.5
+objects (0.2796 for 0.9 x 0.4), against 0.3215 (0.2789) with revisits free and 0.3408 (0.2930)
+entering each cell once: dead ends left for the end, where U is small, cost little even at two
+moves each, so charging them closes 28 % of the gap between the two (5 % for 0.9 x 0.4).
 """
 
 from __future__ import annotations
@@ -50,8 +59,11 @@ from numpy.typing import NDArray
 
 from robosurvey.coverage.blocks import BLOCK, CENTRE, block_model
 from robosurvey.coverage.grid import Grid, Target
+from robosurvey.resources import check_time
 
-__all__ = ["DetectionBound", "detection_time_bound", "piece_areas"]
+__all__ = ["DetectionBound", "detection_time_bound", "piece_areas", "revisit_charged_bound"]
+
+_STEP_SECONDS: Final = 5e-8  # seconds per cell and state of the revisit-charged bound
 
 _NEIGHBOURS: Final = tuple(b for b in range(9) if b != CENTRE)
 _SIDES: Final = ((0, 1), (1, 0), (0, -1), (-1, 0))  # east, south, west, north
@@ -123,32 +135,25 @@ def _kinds(area: NDArray[np.float64], free_sets: NDArray[np.int64]) -> NDArray[n
     return out
 
 
-def detection_time_bound(
-    grid: Grid, target: Target, sensor_range: float | None = None
-) -> DetectionBound:
-    """Lower bounds on E[T] (in steps) of every walk covering ``grid`` (module docstring).
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Caps:
+    """What the bounds share: the probability P the pieces hold (``total``), the spanning
+    pieces, the caps ``W(j)`` (j = 1 .. n - 1) on what the first j new cells detect (for
+    paths entering each cell once and for any walk), and per free cell its own pieces and
+    its edge masses toward its free neighbours, smallest first (``toward``, inf where the
+    neighbour is not free); ``leave`` the least of them (0 for a cell with none)."""
 
-    Raises
-    ------
-    InputError
-        The block model does not apply (R < S / 2, or the object reaches beyond a block).
+    total: float
+    spanning: float
+    once: NDArray[np.float64]
+    any_walk: NDArray[np.float64]
+    own: NDArray[np.float64]
+    leave: NDArray[np.float64]
+    toward: NDArray[np.float64]
 
-    Returns
-    -------
-    DetectionBound
-        Both bounds in steps, for any start cell. Memory: about 300 bytes a cell (per-cell
-        arrays of the pieces' kinds); time: a few numpy passes over the grid.
 
-    Examples
-    --------
-    Strips two apart attain the bound far from the border, so no path entering each cell
-    once is 3 % below the planner of 41bc3ef (1419.31 steps) on 64 x 64:
-
-    >>> from robosurvey.coverage.grid import Grid, Target
-    >>> bound = detection_time_bound(Grid(rows=64, cols=64, cell_size=1.0), Target(dx=0.5, dy=0.5))
-    >>> round(bound.once, 2), round(bound.any_walk, 2), round(0.97 * 1419.31, 2)
-    (1394.85, 1313.79, 1376.73)
-    """
+def _caps(grid: Grid, target: Target, sensor_range: float | None) -> _Caps:
+    """The pieces of every free cell by kind, and the caps of the module docstring."""
     model = block_model(grid, target, sensor_range)
     free = grid.free_mask()
     rows, cols = free.shape
@@ -200,16 +205,17 @@ def detection_time_bound(
     # the start cell (entered from no cell) may carry all its edges and squares
     start_edges, start_squares = total_edges[free].max(), total_squares[free].max()
     start_all = (own + total_edges[free] + total_squares[free]).max()
-    leave = np.where(near, edges, np.inf).min(-1)[free]
+    toward = np.sort(np.where(near, edges, np.inf), axis=-1)[free]
+    leave = toward[:, 0].copy()
     leave[~np.isfinite(leave)] = 0.0
     edge_total, square_total = float(total_edges[free].sum() / 2), float(corner.sum())
     total = float(own.sum()) + edge_total + square_total
     spanning = float(kinds[..., 9][free].sum())
     n = int(free.sum())
 
-    def bound(lo: NDArray[np.float64], last_bonus: float) -> float:
-        """The bound when every cell but the last carries at least ``lo`` (the last
-        ``last_bonus`` less); every walk's own pieces bound it too."""
+    def detected(lo: NDArray[np.float64], last_bonus: float) -> NDArray[np.float64]:
+        """``W(j)`` for j = 1 .. n - 1 when every cell but the last carries at least ``lo``
+        (the last ``last_bonus`` less); every walk's own pieces bound it too."""
         j = np.arange(1, n)
 
         def top(values: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -226,7 +232,7 @@ def detection_time_bound(
             + np.minimum(top(lam_hi) + start_edges, edge_total)
             + np.minimum(top(mu_hi) + start_squares, square_total)
         )
-        detected = np.minimum.reduce(
+        found: NDArray[np.float64] = np.minimum.reduce(
             [
                 np.full(len(j), total),
                 top(hi) + start_all,
@@ -235,7 +241,149 @@ def detection_time_bound(
                 total - bottom(own),
             ]
         )
-        return float(np.maximum(total - detected, 0.0).sum())
+        return found
 
-    once = bound(own + leave, float(leave.max()) if n else 0.0)
-    return DetectionBound(once=once, any_walk=bound(own, 0.0), spanning=spanning)
+    return _Caps(
+        total=total,
+        spanning=spanning,
+        once=detected(own + leave, float(leave.max()) if n else 0.0),
+        any_walk=detected(own, 0.0),
+        own=own,
+        leave=leave,
+        toward=toward,
+    )
+
+
+def _undetected_sum(total: float, found: NDArray[np.float64]) -> float:
+    """``sum over j of (P - W(j))``: the bound of a walk entering a new cell at every move."""
+    return float(np.maximum(total - found, 0.0).sum())
+
+
+def detection_time_bound(
+    grid: Grid, target: Target, sensor_range: float | None = None
+) -> DetectionBound:
+    """Lower bounds on E[T] (in steps) of every walk covering ``grid`` (module docstring).
+
+    Raises
+    ------
+    InputError
+        The block model does not apply (R < S / 2, or the object reaches beyond a block).
+
+    Returns
+    -------
+    DetectionBound
+        Both bounds in steps, for any start cell. Memory: about 300 bytes a cell (per-cell
+        arrays of the pieces' kinds); time: a few numpy passes over the grid.
+
+    Examples
+    --------
+    Strips two apart attain the bound far from the border, so no path entering each cell
+    once is 3 % below the planner of 41bc3ef (1419.31 steps) on 64 x 64:
+
+    >>> from robosurvey.coverage.grid import Grid, Target
+    >>> bound = detection_time_bound(Grid(rows=64, cols=64, cell_size=1.0), Target(dx=0.5, dy=0.5))
+    >>> round(bound.once, 2), round(bound.any_walk, 2), round(0.97 * 1419.31, 2)
+    (1394.85, 1313.79, 1376.73)
+    """
+    caps = _caps(grid, target, sensor_range)
+    return DetectionBound(
+        once=_undetected_sum(caps.total, caps.once),
+        any_walk=_undetected_sum(caps.total, caps.any_walk),
+        spanning=caps.spanning,
+    )
+
+
+def _charged_sum(caps: _Caps, *, forced_below: int = 1) -> float:
+    """The least cost of the entry sequences of :func:`revisit_charged_bound`.
+
+    ``forced_below``: a cell entered with fewer fresh neighbours than this is taken to force
+    a revisit, and the others to carry their ``forced_below`` smallest edges. 1 (dead ends)
+    is the bound; 2 (cells with one fresh neighbour charged too) is a wrong charge, kept for
+    the test that shows the bound's test can fail: such a cell can leave to that neighbour.
+    """
+    n = len(caps.own)
+    if n < 2:
+        return 0.0
+    forward = np.maximum(caps.total - caps.any_walk, 0.0)  # P - W(k), k = 1 .. n - 1
+    own_low = np.concatenate([[0.0], np.cumsum(np.sort(caps.own))])  # S0(r)
+    extra = np.sort(caps.toward[:, :forced_below].sum(-1))  # inf: cannot be a non-dead end
+    extra_low = np.concatenate([[0.0], np.cumsum(extra)])  # Delta(m)
+
+    def g(k: int) -> NDArray[np.float64]:
+        """g(k, m) for m = 0 .. n - k non-dead ends among the n - k cells still to enter."""
+        values: NDArray[np.float64] = np.maximum(
+            forward[k - 1], own_low[n - k] + extra_low[: n - k + 1]
+        )
+        return values
+
+    cost = np.zeros(1)  # k = n: all entered (m = 0)
+    after = np.zeros(1)  # g(k + 1, .), 0 at k + 1 = n
+    for k in range(n - 1, 0, -1):
+        here = g(k)
+        best = np.full(n - k + 1, np.inf)
+        best[1:] = cost  # the next cell is no dead end: m - 1 of them after it
+        best[:-1] = np.minimum(best[:-1], after + cost)  # a dead end, and the revisit after it
+        cost, after = here + best, here
+    return float(cost.min())
+
+
+def revisit_charged_bound(grid: Grid, target: Target, sensor_range: float | None = None) -> float:
+    """A lower bound on E[T] (in steps) of every walk covering ``grid`` from any start, that
+    charges the moves through explored cells a walk cannot avoid.
+
+    A move onto an explored cell detects nothing new (what is detected depends only on the
+    cells explored) and still adds the probability U that the object is undetected. Call a
+    new cell a *dead end* if all its free 4-neighbours are explored when the walk first enters
+    it: the next move is a revisit, unless it is the last new cell. A cell that is not a dead
+    end has a neighbour entered after it, and the edge pieces between the two are first seen
+    from it; charging every piece to the cell that first sees it (square pieces to the first
+    cell of their square, as in the module docstring, which only makes detection earlier), a
+    dead end carries at least ``own`` and any other cell at least ``own + leave``, ``leave``
+    its least edge mass toward a free neighbour.
+
+    *Every walk maps to a feasible point.* Number the new cells 1 .. n in the order the walk
+    enters them; after cell k is entered let m be the number of non-dead ends among cells
+    k + 1 .. n. Until cell k + 1 is entered, U is
+
+    - at least ``P - W(k)``, ``W`` the any-walk caps of :func:`detection_time_bound`;
+    - at least what cells k + 1 .. n carry: ``L(k, m) = S0(n - k) + Delta(m)``, S0(r) the sum
+      of the r smallest ``own``, Delta(m) that of the m smallest ``leave``.
+
+    Between cells k and k + 1 the walk makes one move, and one more if cell k is a dead end
+    (k < n). So E[T] is at least the cost of its sequence of states (k, m) from (1, m_1) to
+    (n, 0), each step to k + 1 costing ``g(k, m) = max(P - W(k), L(k, m))``: with m - 1
+    after it if cell k + 1 is no dead end, and with m after it plus ``g(k + 1, m)`` for the
+    revisit if it is (nothing for the revisit when k + 1 = n).
+
+    *The minimum over the feasible points is the bound.* The least cost over all such
+    sequences (every m_1 and every choice of dead ends) is found exactly by dynamic
+    programming over k from n down to 1, all m at once: nothing is scanned or truncated, so
+    it is below every walk's E[T]. A sequence without dead ends is among them at no extra
+    cost, so the bound is at least ``any_walk`` of :func:`detection_time_bound`. It knows
+    nothing of where cells lie beyond their pieces (the caps W sort the cells by what they
+    can carry), which is why it stays below the exact optimum on small grids by 5-30 %.
+
+    The border is included through the per-cell pieces (a border cell's missing neighbours
+    see nothing). Time ``O(n^2)`` for n free cells (about 0.2-0.7 s on 64 x 64), memory
+    ``O(n)``.
+
+    Raises
+    ------
+    InputError
+        The block model does not apply.
+    ResourceError
+        The map has so many free cells that the n^2 steps would take too long.
+
+    Examples
+    --------
+    On 64 x 64 the bound is 2.9 % below the 3 % target for 0.5 x 0.5 objects (0.97 x
+    1419.31 steps), so it does not rule that target out:
+
+    >>> from robosurvey.coverage.grid import Grid, Target
+    >>> grid = Grid(rows=64, cols=64, cell_size=1.0)
+    >>> round(revisit_charged_bound(grid, Target(dx=0.5, dy=0.5)), 2)
+    1336.98
+    """
+    n = int(grid.free_mask().sum())
+    check_time(n * n * _STEP_SECONDS, "the revisit-charged bound")
+    return _charged_sum(_caps(grid, target, sensor_range))
