@@ -40,7 +40,7 @@ import polars as pl
 
 from _bench import Row, Target, main, peak_rss_mib, timed
 from robosurvey.coverage.blocks import BLOCK, CENTRE, block_model
-from robosurvey.coverage.bounds import detection_time_bound, piece_areas
+from robosurvey.coverage.bounds import detection_time_bound, piece_areas, revisit_charged_bound
 from robosurvey.coverage.exact import detection_probabilities
 from robosurvey.coverage.grid import Grid, world_from_cells
 from robosurvey.coverage.grid import Target as ObjectSize
@@ -228,7 +228,11 @@ def bound_rows() -> list[Row]:
             continue
         grid, target = Grid(rows=side, cols=side, cell_size=1.0), ObjectSize(dx=dx, dy=dy)
         bound = detection_time_bound(grid, target)
-        for kind, value in (("entering each cell once", bound.once), ("any", bound.any_walk)):
+        for kind, value in (
+            ("entering each cell once", bound.once),
+            ("any, revisits free", bound.any_walk),
+            ("any, revisits charged", revisit_charged_bound(grid, target)),
+        ):
             out.append(
                 Row.once(
                     f"lower bound on E[T], walks {kind}, {side}x{side}, object {dx:g}x{dy:g}",

@@ -192,3 +192,27 @@ def test_optimum_command(tmp_path, capsys):
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1
         assert not (tmp_path / "no.json").exists()
+
+
+def test_optimum_bound_command(tmp_path, capsys):
+    from robosurvey.coverage.bounds import detection_time_bound, revisit_charged_bound
+
+    doc = tmp_path / "bound.json"
+    args = ["optimum", "--bound", "--rows", "12", "--cols", "9", "--object", "0.5x0.5"]
+    assert main([*args, "--json", str(doc)]) == 0
+    text = capsys.readouterr().out
+    grid, target = Grid(rows=12, cols=9, cell_size=1.0), Target(dx=0.5, dy=0.5)
+    result = json.loads(doc.read_text())
+    walk = revisit_charged_bound(grid, target)
+    assert result["lower_bound_any_walk"] == pytest.approx(walk, rel=1e-12)
+    assert result["lower_bound_paths_once"] == pytest.approx(
+        detection_time_bound(grid, target).once, rel=1e-12
+    )
+    assert f"every walk {walk:.4f} steps" in text
+    model = block_model(grid, target)
+    for name, value in result["planners"].items():  # each planner's walk, and above the bound
+        assert value == pytest.approx(expected_sum(model.probabilities(plan(name, grid, target))))
+        assert value > walk
+    out = tmp_path / "walk.csv"
+    assert main([*args, "--out", str(out)]) == 2  # no walk to write
+    assert "writes no --out" in capsys.readouterr().err and not out.exists()

@@ -9,9 +9,11 @@ from robosurvey.cli.common import OneLineParser, start_cell, target_from_text
 from robosurvey.cli.field import add_area_arguments, field_from_args
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_output
 from robosurvey.coverage.blocks import block_model, expected_sum
+from robosurvey.coverage.bounds import detection_time_bound, revisit_charged_bound
 from robosurvey.coverage.grid import Grid, sensor_range_of
 from robosurvey.coverage.optimum import MAX_FREE, Optimum, optimum
-from robosurvey.coverage.planners import PLANNERS, plan
+from robosurvey.coverage.planners import PLANNERS, Start, plan
+from robosurvey.errors import InputError
 from robosurvey.io.paths import path_text
 from robosurvey.io.results import dumps
 
@@ -29,7 +31,8 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         f"over a map (default 5 x 6) of at most {MAX_FREE} free cells for the least exact "
         "expected detection time, print it beside each planner's, and write an optimal walk. "
         "Needs a sensor range of at least half a cell; refuses maps too big for the machine, "
-        "with the estimate.",
+        "with the estimate. With --bound, no search: each planner beside lower bounds on "
+        "every walk, for maps of any size the planners take.",
     )
     add_area_arguments(p)
     for action in p._actions:  # the optimum's default map is the paper's 5 x 6
@@ -47,6 +50,12 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "--once",
         action="store_true",
         help="only paths that enter each cell once (no revisits)",
+    )
+    p.add_argument(
+        "--bound",
+        action="store_true",
+        help="no exact search: print each planner's E[T] beside lower bounds on every walk "
+        "and on every path entering each cell once, from any start (any map size)",
     )
     add_output(p, "--json", kind=JSON, metavar="FILE|-", help="write the optimum as JSON")
     add_output(
@@ -68,6 +77,8 @@ def run_optimum(args: argparse.Namespace) -> int:
     grid = field_from_args(args).grid
     target = target_from_text(args.object, grid)
     r = sensor_range_of(grid, args.sensor_range)
+    if args.bound:
+        return _run_bound(args, grid, target, r)
     best = optimum(grid, target, sensor_range=r, start=args.start, revisits=not args.once)
     model = block_model(grid, target, r)
     planners: dict[str, float] = {}
@@ -92,6 +103,43 @@ def run_optimum(args: argparse.Namespace) -> int:
 
     outputs.put_figure("plot", figure)
     outputs.say(format_optimum(best, grid, planners))
+    return 0
+
+
+def _run_bound(args: argparse.Namespace, grid: Grid, target: Any, r: float) -> int:
+    """``optimum --bound``: each planner's E[T] beside the lower bounds, no search."""
+    outputs = args.outputs
+    for dest in ("out", "plot"):
+        if outputs.wanted(dest):
+            raise InputError(f"--bound finds no walk, so it writes no --{dest}")
+    walk = revisit_charged_bound(grid, target, r)
+    once = detection_time_bound(grid, target, r).once
+    start: Start | None = args.start
+    model = block_model(grid, target, r)
+    planners = {
+        name: expected_sum(
+            model.probabilities(plan(name, grid, target, sensor_range=r, start=start))
+        )
+        for name in PLANNERS
+    }
+    doc = {
+        "lower_bound_any_walk": walk,
+        "lower_bound_paths_once": once,
+        "start": "auto" if start == "auto" else list(start or (0, 0)),
+        "planners": planners,
+    }
+    if outputs.wanted("json"):
+        outputs.put("json", dumps(doc))
+    lines = [
+        f"{grid.rows} x {grid.cols} cells, {grid.n_free} free; lower bounds on E[T] from any "
+        f"start: every walk {walk:.4f} steps (revisits charged), every path entering each "
+        f"cell once {once:.4f}",
+        f"{'planner':<16}{'E[T] steps':>11}{'above the any-walk bound':>26}",
+    ]
+    for name, value in planners.items():
+        gap = (value / walk - 1) * 100 if walk > 0 else 0.0
+        lines.append(f"{name:<16}{value:>11.4f}{gap:>25.2f}%")
+    outputs.say("\n".join(lines))
     return 0
 
 

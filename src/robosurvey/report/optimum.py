@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from robosurvey.coverage.blocks import block_model, expected_sum
+from robosurvey.coverage.bounds import detection_time_bound, revisit_charged_bound
 from robosurvey.coverage.grid import Grid, Target
 from robosurvey.coverage.optimum import Optimum, estimate_optimum, optimum
 from robosurvey.coverage.planners import PLANNERS, plan
@@ -19,6 +20,9 @@ GAP_TARGET = 0.01
 """The probabilistic planner's target: within 1 % of the optimum (issue 10)."""
 
 OBJECTS = ((0.25, 0.25), (0.5, 0.25), (0.5, 0.5), (0.9, 0.4), (1.0, 1.0))
+LARGE = ((32, 32, 0.5, 0.5), (32, 32, 0.9, 0.4), (64, 64, 0.5, 0.5), (64, 64, 0.9, 0.4))
+"""Grids too big for the exact optimum, held against the lower bounds instead."""
+_LARGE_SECONDS = {32: 3.0, 64: 15.0}  # the planner's time on each (for the pool's balance)
 
 
 def optimum_section(report: Report) -> None:
@@ -41,11 +45,13 @@ def optimum_section(report: Report) -> None:
     )
     grids = ((4, 4), (4, 5)) if quick else ((4, 4), (4, 5), (4, 6), (5, 5), (5, 6))
     cases = [(r, c, dx, dy) for r, c in grids for dx, dy in OBJECTS]
-    solved = _solve_on_pool(report, cases)
+    large = [case for case in LARGE if not quick or case[0] <= 32]
+    solved, planned = _solve_on_pool(report, cases, large)
     rows: list[list[object]] = []
     records: list[dict[str, Any]] = []
     for r, c, dx, dy in cases:
         planners, default, best, once, anywhere = solved[(r, c, dx, dy)]
+        bound = revisit_charged_bound(Grid(rows=r, cols=c, cell_size=1.0), Target(dx=dx, dy=dy))
         gap = planners["probabilistic"] / best.expected_steps - 1
         default_gap = default / best.expected_steps - 1
         records.append(
@@ -56,6 +62,7 @@ def optimum_section(report: Report) -> None:
                 "optimum": best.expected_steps,
                 "optimum_paths_once": once,
                 "optimum_any_start": None if anywhere is None else anywhere.expected_steps,
+                "lower_bound_any_walk": bound,
                 "any_start_cell": None if anywhere is None else list(anywhere.start),
                 "probabilistic_gap": gap,
                 "probabilistic_default": default,
@@ -72,6 +79,7 @@ def optimum_section(report: Report) -> None:
                 best.expected_steps,
                 "" if once is None else once,
                 "" if anywhere is None else anywhere.expected_steps,
+                bound,
                 f"{gap * 100:+.2f} %",
                 f"{default_gap * 100:+.2f} %",
             ]
@@ -98,6 +106,7 @@ def optimum_section(report: Report) -> None:
                 "optimum E[T]",
                 "optimum, paths once",
                 "optimum, any start",
+                "lower bound, any walk",
                 "probabilistic above the optimum",
                 "default beam above the optimum",
             ],
@@ -105,6 +114,7 @@ def optimum_section(report: Report) -> None:
             caption="expected detection step of each planner and of the exact optima",
         )
     )
+    _large_grids(report, planned)
     page.text(
         f"Rule: the probabilistic planner meets its target when it is within "
         f"{GAP_TARGET:.0%} of the optimum on every grid. Its largest gap is "
@@ -145,6 +155,71 @@ Case = tuple[int, int, float, float]
 Solved = tuple[dict[str, float], float, Optimum, float | None, Optimum | None]
 
 
+def _large_grids(report: Report, planned: dict[Case, float]) -> None:
+    """The probabilistic planner against the lower bounds where the optimum is out of reach."""
+    rows: list[list[object]] = []
+    records: list[dict[str, Any]] = []
+    for (r, c, dx, dy), value in planned.items():
+        grid, target = Grid(rows=r, cols=c, cell_size=1.0), Target(dx=dx, dy=dy)
+        walk = revisit_charged_bound(grid, target)
+        once = detection_time_bound(grid, target).once
+        records.append(
+            {
+                "grid": [r, c],
+                "object_cells": [dx, dy],
+                "probabilistic": value,
+                "lower_bound_any_walk": walk,
+                "lower_bound_paths_once": once,
+            }
+        )
+        rows.append(
+            [
+                f"{r} x {c}",
+                f"{dx:g} x {dy:g}",
+                value,
+                walk,
+                once,
+                f"{(value / walk - 1) * 100:+.2f} %",
+                f"{(value / once - 1) * 100:+.2f} %",
+            ]
+        )
+    report.results["optimum"]["large_grids"] = records
+    report.page.text(
+        "Beyond some 30 cells the exact optimum is out of reach; the lower bounds of "
+        "robosurvey.coverage.bounds hold the planner instead. 'Lower bound, any walk' is below "
+        "the expected detection time of every walk from any start: it charges the move "
+        "through explored cells that follows each cell entered with no unexplored neighbour, "
+        "and takes the least over every sequence of such cells. 'Paths once' is below every "
+        "path that enters each cell once. On the small grids above the any-walk bound is 5-30 "
+        "% below the optimum (it knows what each cell can carry, not where the cells lie), so "
+        "a planner's distance from it is an upper end of its distance from the optimum."
+    )
+    report.page.raw(
+        table(
+            [
+                "grid",
+                "object (cells)",
+                "probabilistic E[T]",
+                "lower bound, any walk",
+                "lower bound, paths once",
+                "probabilistic above the any-walk bound",
+                "above the paths-once bound",
+            ],
+            rows,
+            caption="expected detection step of the probabilistic planner (corner start, "
+            "default beam) and the lower bounds (any start)",
+        )
+    )
+
+
+def plan_case(rows: int, cols: int, dx: float, dy: float) -> float:
+    """E[T] of the probabilistic planner at its default on an open grid, corner start."""
+    grid, target = Grid(rows=rows, cols=cols, cell_size=1.0), Target(dx=dx, dy=dy)
+    return expected_sum(
+        block_model(grid, target).probabilities(plan("probabilistic", grid, target))
+    )
+
+
 def solve_case(rows: int, cols: int, dx: float, dy: float) -> Solved:
     """One grid and object (cells of side 1, corner start): each planner's E[T] with the
     thorough beam, the probabilistic planner's at its default, the optimum, and on maps of at
@@ -163,19 +238,25 @@ def solve_case(rows: int, cols: int, dx: float, dy: float) -> Solved:
     return planners, default, best, once, anywhere
 
 
-def _solve_on_pool(report: Report, cases: list[Case]) -> dict[Case, Solved]:
-    """:func:`solve_case` for every case on the report's worker processes, each case to the
-    slot with the least estimated work so far (the optimum's own time estimate), the largest
-    first; the results do not depend on where a case ran."""
+def _solve_on_pool(
+    report: Report, cases: list[Case], large: list[Case]
+) -> tuple[dict[Case, Solved], dict[Case, float]]:
+    """:func:`solve_case` for every case and :func:`plan_case` for every large one on the
+    report's worker processes, each to the slot with the least estimated work so far (the
+    optimum's own time estimate, the planner's measured time), the largest first; the
+    results do not depend on where a case ran."""
     pool = report.pool()
     cost = {
-        case: estimate_optimum(Grid(rows=case[0], cols=case[1], cell_size=1.0))[2]
+        (case, "solve"): estimate_optimum(Grid(rows=case[0], cols=case[1], cell_size=1.0))[2]
         for case in cases
     }
+    cost.update({(case, "plan"): _LARGE_SECONDS[case[0]] for case in large})
     load = [0.0] * pool.workers
     futures = {}
-    for case in sorted(cases, key=lambda k: -cost[k]):
+    for job in sorted(cost, key=lambda k: -cost[k]):
         slot = load.index(min(load))
-        load[slot] += cost[case]
-        futures[case] = pool.submit(slot, solve_case, *case)
-    return {case: future.result() for case, future in futures.items()}
+        load[slot] += cost[job]
+        futures[job] = pool.submit(slot, solve_case if job[1] == "solve" else plan_case, *job[0])
+    solved = {case: futures[(case, "solve")].result() for case in cases}
+    planned = {case: futures[(case, "plan")].result() for case in large}
+    return solved, planned
