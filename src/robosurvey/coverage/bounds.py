@@ -361,7 +361,8 @@ def revisit_charged_bound(grid: Grid, target: Target, sensor_range: float | None
     it is below every walk's E[T]. A sequence without dead ends is among them at no extra
     cost, so the bound is at least ``any_walk`` of :func:`detection_time_bound`. It knows
     nothing of where cells lie beyond their pieces (the caps W sort the cells by what they
-    can carry), which is why it stays below the exact optimum on small grids by 5-30 %.
+    can carry), which is why it stays 6-28 % below the any-start optimum on 4 x 4 .. 5 x 5
+    for objects smaller than a cell.
 
     The border is included through the per-cell pieces (a border cell's missing neighbours
     see nothing). Time ``O(n^2)`` for n free cells (about 0.2-0.7 s on 64 x 64), memory

@@ -114,7 +114,7 @@ def optimum_section(report: Report) -> None:
             caption="expected detection step of each planner and of the exact optima",
         )
     )
-    _large_grids(report, planned)
+    _large_grids(report, planned, records)
     page.text(
         f"Rule: the probabilistic planner meets its target when it is within "
         f"{GAP_TARGET:.0%} of the optimum on every grid. Its largest gap is "
@@ -155,8 +155,14 @@ Case = tuple[int, int, float, float]
 Solved = tuple[dict[str, float], float, Optimum, float | None, Optimum | None]
 
 
-def _large_grids(report: Report, planned: dict[Case, float]) -> None:
-    """The probabilistic planner against the lower bounds where the optimum is out of reach."""
+def _large_grids(report: Report, planned: dict[Case, float], small: list[dict[str, Any]]) -> None:
+    """The probabilistic planner against the lower bounds where the optimum is out of reach;
+    ``small``: the small grids' records, whose optima show how loose the any-walk bound is."""
+    below = [
+        1 - rec["lower_bound_any_walk"] / rec["optimum"]
+        for rec in small
+        if rec["object_cells"][0] < 1.0  # a spanning object's bound counts pieces as found
+    ]
     rows: list[list[object]] = []
     records: list[dict[str, Any]] = []
     for (r, c, dx, dy), value in planned.items():
@@ -190,8 +196,9 @@ def _large_grids(report: Report, planned: dict[Case, float]) -> None:
         "the expected detection time of every walk from any start: it charges the move "
         "through explored cells that follows each cell entered with no unexplored neighbour, "
         "and takes the least over every sequence of such cells. 'Paths once' is below every "
-        "path that enters each cell once. On the small grids above the any-walk bound is 5-30 "
-        "% below the optimum (it knows what each cell can carry, not where the cells lie), so "
+        "path that enters each cell once. On the small grids above the any-walk bound is "
+        f"{min(below) * 100:.1f}-{max(below) * 100:.1f} % below the optimum for the objects "
+        "smaller than a cell (it knows what each cell can carry, not where the cells lie), so "
         "a planner's distance from it is an upper end of its distance from the optimum."
     )
     report.page.raw(
