@@ -1,5 +1,7 @@
-"""Fixtures shared by the tests: the command line, figures, the shipped field."""
+"""Fixtures shared by the tests: the command line, figures, the shipped field, the stored
+optima."""
 
+import csv
 from collections.abc import Callable
 from pathlib import Path
 
@@ -65,3 +67,16 @@ def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
             f"bad-input suite: {tally['cases']} cases, {tally['clean']} clean "
             f"(exit 2, one line naming the bad value, no traceback, no file changed)"
         )
+
+
+@pytest.fixture(scope="session")
+def stored_optima() -> dict[tuple[int, int, float, float], float]:
+    """The stored exact optima (every walk, corner start) of every grid 4x4 .. 5x6 and object
+    of the targets, by (rows, cols, dx, dy)."""
+    path = Path(__file__).parent / "data" / "optimum_small_grids.csv"
+    lines = path.read_text().splitlines()
+    rows = csv.DictReader(line for line in lines if not line.startswith("#"))
+    return {
+        (int(r["rows"]), int(r["cols"]), float(r["dx"]), float(r["dy"])): float(r["optimum"])
+        for r in rows
+    }

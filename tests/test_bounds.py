@@ -1,6 +1,3 @@
-import csv
-from pathlib import Path
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -22,7 +19,6 @@ from robosurvey.coverage.strips import strip_widths
 from robosurvey.errors import InputError
 
 OBJECTS = [(0.25, 0.25), (0.5, 0.5), (0.9, 0.4), (1.0, 1.0)]
-DATA = Path(__file__).parent / "data"
 
 
 @pytest.mark.parametrize(("dx", "dy"), OBJECTS)
@@ -133,18 +129,10 @@ def test_the_bound_needs_the_block_model():
         detection_time_bound(grid, Target(dx=0.5, dy=0.5), sensor_range=0.3)
 
 
-def reference_optima():
-    """The stored exact optima (corner start, every walk) of every grid 4x4 .. 5x6."""
-    lines = (DATA / "optimum_small_grids.csv").read_text().splitlines()
-    rows = csv.DictReader(line for line in lines if not line.startswith("#"))
-    return {
-        (int(r["rows"]), int(r["cols"]), float(r["dx"]), float(r["dy"])): float(r["optimum"])
-        for r in rows
-    }
-
-
-def test_the_revisit_charged_bound_is_below_every_stored_optimum_and_above_the_free_one():
-    optima = reference_optima()
+def test_the_revisit_charged_bound_is_below_every_stored_optimum_and_above_the_free_one(
+    stored_optima,
+):
+    optima = stored_optima
     assert len(optima) == 25
     for (rows, cols, dx, dy), value in optima.items():
         grid, target = Grid(rows=rows, cols=cols, cell_size=1.0), Target(dx=dx, dy=dy)

@@ -1,4 +1,3 @@
-import csv
 import itertools
 import json
 from pathlib import Path
@@ -18,16 +17,6 @@ from robosurvey.coverage.walksearch import search_walks
 from robosurvey.errors import InputError, ResourceError
 
 DATA = Path(__file__).parent / "data"
-
-
-def reference_optima():
-    """The stored optima of every grid 4x4 .. 5x6 and object of the targets."""
-    lines = (DATA / "optimum_small_grids.csv").read_text().splitlines()
-    rows = csv.DictReader(line for line in lines if not line.startswith("#"))
-    return {
-        (int(r["rows"]), int(r["cols"]), float(r["dx"]), float(r["dy"])): float(r["optimum"])
-        for r in rows
-    }
 
 
 def exact_expected_steps(cells, grid, target):
@@ -59,20 +48,22 @@ def test_the_optimum_reproduces_the_issues_table(rows, cols, dx, dy, printed):
         assert exact_expected_steps(cells, grid, target) >= best.expected_steps - 1e-9
 
 
-def test_the_issues_5x6_half_by_quarter_entry_is_above_a_walk_the_exact_model_confirms():
+def test_the_issues_5x6_half_by_quarter_entry_is_above_a_walk_the_exact_model_confirms(
+    stored_optima,
+):
     # The issue prints 11.512 for 5 x 6 cells and 0.5 x 0.25 objects; the search (16 s, so the
     # walk is stored) finds a walk of 11.5107, which the exact polygon model confirms.
     text = (DATA / "optimal_walk_5x6_0.5x0.25.csv").read_text().splitlines()
     cells = np.array([[int(v) for v in line.split(",")] for line in text if line[0].isdigit()])
     grid = Grid(rows=5, cols=6, cell_size=1.0)
     value = exact_expected_steps(cells, grid, Target(dx=0.5, dy=0.25))
-    assert value == pytest.approx(reference_optima()[(5, 6, 0.5, 0.25)], abs=1e-9)
+    assert value == pytest.approx(stored_optima[(5, 6, 0.5, 0.25)], abs=1e-9)
     assert round(value, 3) == 11.511 < 11.512
 
 
 @pytest.mark.parametrize("cols", [4, 5])
-def test_the_stored_optima_of_4_row_grids_are_recomputed(cols):
-    stored = reference_optima()
+def test_the_stored_optima_of_4_row_grids_are_recomputed(cols, stored_optima):
+    stored = stored_optima
     for dx, dy in ((0.25, 0.25), (0.5, 0.25), (0.5, 0.5), (0.9, 0.4), (1.0, 1.0)):
         best = optimum(Grid(rows=4, cols=cols, cell_size=1.0), Target(dx=dx, dy=dy))
         assert best.expected_steps == pytest.approx(stored[(4, cols, dx, dy)], abs=1e-9)
