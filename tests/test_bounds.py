@@ -1,3 +1,5 @@
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -222,3 +224,31 @@ def _way(start, goal, rows, cols):
             c += 1 if goal[1] > c else -1
         way.append((r, c))
     return way
+
+
+@pytest.mark.parametrize(
+    ("grid", "dx", "dy"),
+    [
+        (Grid(rows=3, cols=3, cell_size=1.0), 0.5, 0.5),
+        (Grid(rows=2, cols=5, cell_size=1.0), 0.9, 0.4),
+        (l_shaped_field(), 0.25, 0.25),
+    ],
+)
+def test_the_dynamic_program_finds_the_cheapest_sequence_of_dead_ends(grid, dx, dy):
+    # every sequence of dead ends (D) and other cells (N) for cells 2 .. n, costed directly
+    caps = _caps(grid, Target(dx=dx, dy=dy), None)
+    n = len(caps.own)
+    own_low = np.concatenate([[0.0], np.cumsum(np.sort(caps.own))])
+    leave_low = np.concatenate([[0.0], np.cumsum(np.sort(caps.leave))])
+
+    def g(k, m):
+        return max(caps.total - caps.any_walk[k - 1], own_low[n - k] + leave_low[m])
+
+    costs = []
+    for dead in itertools.product((False, True), repeat=n - 1):  # cells 2 .. n
+        left = [sum(not d for d in dead[k - 1 :]) for k in range(1, n)]  # N among k+1 .. n
+        cost = sum(g(k, left[k - 1]) for k in range(1, n))
+        cost += sum(g(k, left[k - 1]) for k in range(2, n) if dead[k - 2])  # revisit after k
+        costs.append(cost)
+    assert _charged_sum(caps) == pytest.approx(min(costs), rel=1e-12)
+    assert min(costs) < costs[0]  # a dead end somewhere is cheaper than none
