@@ -32,7 +32,8 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "expected detection time, print it beside each planner's, and write an optimal walk. "
         "Needs a sensor range of at least half a cell; refuses maps too big for the machine, "
         "with the estimate. With --bound, no search: each planner beside lower bounds on "
-        "every walk, for maps of any size the planners take.",
+        "every walk, on maps of up to some 500,000 free cells (the bound's time grows with the "
+        "square of the free cells: 0.2-0.7 s on 64 x 64).",
     )
     add_area_arguments(p)
     for action in p._actions:  # the optimum's default map is the paper's 5 x 6
@@ -55,7 +56,8 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "--bound",
         action="store_true",
         help="no exact search: print each planner's E[T] beside lower bounds on every walk "
-        "and on every path entering each cell once, from any start (any map size)",
+        "and on every path entering each cell once, from any start (any map size the bound's "
+        "time allows)",
     )
     add_output(p, "--json", kind=JSON, metavar="FILE|-", help="write the optimum as JSON")
     add_output(

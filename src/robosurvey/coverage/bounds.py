@@ -63,7 +63,7 @@ from robosurvey.resources import check_time
 
 __all__ = ["DetectionBound", "detection_time_bound", "piece_areas", "revisit_charged_bound"]
 
-_STEP_SECONDS: Final = 5e-8  # seconds per cell and state of the revisit-charged bound
+_STEP_SECONDS: Final = 1e-8  # seconds per cell and state (measured 4e-9 on 160 x 160)
 
 _NEIGHBOURS: Final = tuple(b for b in range(9) if b != CENTRE)
 _SIDES: Final = ((0, 1), (1, 0), (0, -1), (-1, 0))  # east, south, west, north
