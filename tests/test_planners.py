@@ -214,15 +214,13 @@ def test_point_objects_give_every_planner_the_same_expected_step(rows, cols):
         )
 
 
-def test_probabilistic_is_within_one_percent_of_the_exact_optimum_on_small_grids():
+def test_probabilistic_is_within_one_percent_of_the_exact_optimum_on_small_grids(stored_optima):
     # the target's small-grid part: every grid 4x4 .. 5x6 and object, corner start, with the
     # default (measured: worst +0.38 %) and with the thorough beam (+0.11 %; never above the
     # default, which is never above the layouts alone); the optimum (tests/data) is a lower
     # bound of all
-    from test_optimum import reference_optima
-
     worst = worst_default = 0.0
-    for (rows, cols, dx, dy), best in reference_optima().items():
+    for (rows, cols, dx, dy), best in stored_optima.items():
         grid = Grid(rows=rows, cols=cols, cell_size=1.0)
         target = Target(dx=dx, dy=dy)
         value = expected_steps(
