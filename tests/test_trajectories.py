@@ -80,3 +80,30 @@ def test_bad_columns_are_refused():
         trajectory_text("csv", times, poses, method="m", columns={"cov_xx": times[:2]})
     with pytest.raises(InputError, match=r"must end in \.tum, \.txt or \.csv"):
         write_trajectory("t.json", times, poses, method="m")
+
+
+def digest_case(n=20_000, seed=5):
+    """Poses whose headings span tiny, huge, signed-zero and many-turn values."""
+    rng = np.random.default_rng(seed)
+    times = np.arange(n) * 0.05
+    poses = np.cumsum(rng.normal(scale=0.3, size=(n, 3)), axis=0)
+    poses[:, 2] *= np.geomspace(1e-12, 1e6, n)
+    poses[:6, 2] = [0.0, -0.0, 1e-300, -np.pi, 2**60, -5e-324]
+    return times, poses
+
+
+@pytest.mark.parametrize(
+    ("fmt", "digest"),
+    [
+        ("tum", "35df827aa824f56f84cca150cd91cd7936f121577714bd74815dc2eb7f51ee54"),
+        ("csv", "490f8ba75506718b2f128ef268d0e088cedffbfdedfaea6057f6215d2e8a55c2"),
+    ],
+)
+def test_written_bytes_are_those_pinned(fmt, digest):
+    """The bytes of a trajectory as the writer of commit 0373756 wrote them (SHA-256): a
+    faster writer must write the same file."""
+    import hashlib
+
+    times, poses = digest_case()
+    text = trajectory_text(fmt, times, poses, method="midpoint")
+    assert hashlib.sha256(text.encode()).hexdigest() == digest

@@ -122,17 +122,19 @@ class TrajectoryStream:
                 f"a trajectory is (N,) times and (N, 3) poses, got {times.shape} and {poses.shape}"
             )
         data: dict[str, Any] = {"t": times, "x": poses[:, 0], "y": poses[:, 1]}
+        data["theta"] = poses[:, 2]
         first = self.lines == 0
         if self.fmt == "tum":
-            half = 0.5 * poses[:, 2]
-            data |= {"qz": np.sin(half), "qw": np.cos(half)}
             if first:
                 self.handle.write(TUM_HEADER.encode() + b"\n")
-            # z, qx, qy: one literal "0 0 0" column (a tenth faster than three numeric zeros)
-            frame = pl.DataFrame(data).select("t", "x", "y", pl.lit("0 0 0"), "qz", "qw")
-            frame.write_csv(self.handle, separator=" ", include_header=False, quote_style="never")
+            # The quaternion is computed in polars' streaming engine, a batch of rows at a
+            # time beside the formatting of the batches before (libm's sin and cos, the
+            # bits numpy gives); z, qx, qy are one literal "0 0 0" column.
+            half = pl.col("theta") * 0.5
+            quaternion = (half.sin().alias("qz"), half.cos().alias("qw"))
+            plan = pl.LazyFrame(data).select("t", "x", "y", pl.lit("0 0 0"), *quaternion)
+            plan.sink_csv(self.handle, separator=" ", include_header=False, quote_style="never")
         else:
-            data["theta"] = poses[:, 2]
             frame = pl.DataFrame(data).with_columns(method=pl.lit(self.method))
             for name, values in columns.items():
                 values = np.asarray(values, dtype=np.float64)
