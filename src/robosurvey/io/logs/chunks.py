@@ -2,7 +2,7 @@
 
 Each block (:data:`CHUNK_BYTES` of the file, cut after its last newline) is parsed in one go
 by polars' CSV reader with the role columns typed; a block in which every line is a good
-reading (the usual case) costs that parse and a newline count. Any surprise (a parse error, a
+reading (the usual case) costs that parse alone. Any surprise (a parse error, a
 missing value, a blank or comment line, a whitespace-separated log) sends the block through a
 line-structure check in numpy that finds and reports the lines at fault, and the good lines
 are parsed as text and converted, so a bad value costs only its line.
@@ -237,14 +237,17 @@ def parse_block(
     range needs no check; a reading outside the range fails the typed parse and sends the
     block through the line-by-line path, where the rules report it as before."""
     body = _commas(block) if layout.whitespace else block
-    count = _newlines(body, scratch)
     if body.find(b"#") < 0:
         frame = _typed(body, layout, counter if layout.cumulative else None)
-        # polars refuses a line with too many fields and reads a missing field or a blank
-        # line as null: with no null, and a row for every line, every line is a reading
-        if frame is not None and frame.height == count and not any(frame.null_count().row(0)):
+        # polars refuses a line with too many or too few fields (or a lone carriage return,
+        # a NUL, a quote) and reads a blank line, one of blanks or of commas as nulls: with
+        # no error and no null, every line is a reading and polars' rows are the lines, so
+        # the newlines need no count (tests/test_log_line_counts.py holds polars to it)
+        if frame is not None and not any(frame.null_count().row(0)):
+            count = frame.height
             lines = np.arange(first_line, first_line + count, dtype=np.int64)
             return _readings(frame, lines, layout, None), [], count
+    count = _newlines(body, scratch)
     good, lines, issues = _structure(body, first_line, len(layout.names))
     if not good.size:
         empty = pl.DataFrame(schema=dict.fromkeys(layout.roles.values(), pl.String))
