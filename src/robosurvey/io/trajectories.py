@@ -25,14 +25,14 @@ import io
 import re
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import IO, Any, BinaryIO, Final
+from typing import IO, Any, BinaryIO, Final, cast
 
 import numpy as np
 import polars as pl
 from numpy.typing import NDArray
 
 from robosurvey.errors import InputError
-from robosurvey.io.atomic import write_bytes_atomic
+from robosurvey.io.atomic import atomic_open
 
 __all__ = [
     "COVARIANCE_HEADER",
@@ -228,8 +228,8 @@ def write_trajectory(
     suffix = Path(path).suffix.lower()
     if suffix not in TRAJECTORY_FORMATS:
         raise InputError(f"trajectory output must end in .tum, .txt or .csv, got {str(path)!r}")
-    buffer = io.BytesIO()
-    trajectory_writer(TRAJECTORY_FORMATS[suffix], times, poses, method=method, columns=columns)(
-        buffer
+    write = trajectory_writer(
+        TRAJECTORY_FORMATS[suffix], times, poses, method=method, columns=columns
     )
-    write_bytes_atomic(path, buffer.getvalue())
+    with atomic_open(path, "wb") as handle:  # straight into the file, no copy in memory
+        write(cast(BinaryIO, handle))
