@@ -2,7 +2,6 @@ import dataclasses
 import json
 
 import numpy as np
-import polars as pl
 import pytest
 
 from robosurvey.cli import main
@@ -189,49 +188,3 @@ def test_run_in_small_chunks_writes_the_bytes_of_the_whole_trajectory(tmp_path, 
     argv += ["--method", "midpoint", "--out"]
     assert main([*argv, str(out)]) == 0
     assert len(want) > 100_000 and out.read_text() == want
-
-
-@pytest.mark.parametrize("fmt", ["csv", "tum"])
-def test_run_maps_its_output_pages_ahead_and_writes_the_same_bytes(tmp_path, monkeypatch, fmt):
-    """The streamed path with its output's pages mapped ahead of the writer (an output of
-    several MiB, the size estimated from the first chunk) writes what one call writes."""
-    import robosurvey.io.logs as logs
-    import robosurvey.io.pages as pages
-    from robosurvey.io.trajectories import trajectory_text
-    from robosurvey.robot import robot_from_toml
-
-    spec = robot_from_toml(ROBOT_TOML)
-    rng = np.random.default_rng(8)
-    n = 40_000
-    t = np.round(np.arange(n + 1) * 0.05, 2)
-    left = np.cumsum(rng.integers(-40, 41, n + 1)) % 65536
-    right = np.cumsum(rng.integers(-40, 41, n + 1)) % 65536
-    log = tmp_path / "log.csv"
-    pl.DataFrame({"t": t, "left_total": left, "right_total": right}).write_csv(log)
-    whole = logs.read_encoder_log(log, counter="u16", spec=spec)
-    want = trajectory_text(
-        fmt,
-        whole.times,
-        integrate(whole.left, whole.right, spec, method="midpoint"),
-        method="midpoint",
-    )
-    asked = []
-    real = pages.file_pages_ahead
-
-    def spy(handle, size):
-        asked.append(handle.tell() + size)  # the whole file's size, as estimated
-        return real(handle, size)
-
-    def chunks(path, *, columns, counter, spec, strict, max_gap):
-        rules = logs.rules_for_robot(spec, counter=counter, max_gap=max_gap, strict=strict)
-        return logs.LogReader(path, rules, columns=columns, chunk_bytes=1 << 16)
-
-    monkeypatch.setattr(pages, "file_pages_ahead", spy)
-    monkeypatch.setattr(logs, "iter_encoder_log", chunks)
-    robot = tmp_path / "robot.toml"
-    robot.write_text(ROBOT_TOML)
-    out = tmp_path / f"traj.{fmt}"
-    argv = ["odometry", "run", str(log), "--robot", str(robot), "--counter", "u16"]
-    assert main([*argv, "--method", "midpoint", "--out", str(out)]) == 0
-    assert out.read_bytes() == want.encode()
-    assert len(asked) == 1 and 0.95 < asked[0] / len(want) < 1.05  # estimated within 5 %

@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 from robosurvey.io.logs import COUNTERS, EncoderLog, LogReader, LogRules, read_encoder_log
-from robosurvey.io.logs.columns import Columns
-from robosurvey.io.pages import fresh_array
+from robosurvey.io.logs.columns import Columns, fresh_array
 from robosurvey.robot import PAPER_ROBOT
 from robosurvey.units import RPM
 

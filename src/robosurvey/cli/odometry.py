@@ -465,14 +465,9 @@ def _stream_log(
 
     The writing (polars' CSV writer, which runs outside the GIL) goes to one background
     thread, so that formatting a chunk overlaps reading and integrating the next; at most two
-    chunks wait, in order, so memory stays bounded. Once the first chunk is written, the
-    output's size is estimated from its bytes a pose and the log's bytes an interval, and the
-    file's pages are mapped ahead of the writer (:func:`robosurvey.io.pages.file_pages_ahead`:
-    on the benchmark machine a fresh 100 MB file took up to 1.5 s to write without)."""
+    chunks wait, in order, so memory stays bounded."""
     from concurrent.futures import Future, ThreadPoolExecutor
-    from contextlib import ExitStack
 
-    from robosurvey.io.pages import file_pages_ahead
     from robosurvey.io.trajectories import TrajectoryStream
     from robosurvey.odometry.streaming import Odometry
 
@@ -481,7 +476,7 @@ def _stream_log(
     odometry = Odometry(spec, method=args.method)
     lines = 0  # poses handed to the writer
     pending: deque[Future[None]] = deque()
-    with ExitStack() as ahead, ThreadPoolExecutor(max_workers=1) as writer:
+    with ThreadPoolExecutor(max_workers=1) as writer:
 
         def write(times: Any, poses: Any) -> None:
             while len(pending) >= 2:
@@ -507,13 +502,6 @@ def _stream_log(
                 write(
                     np.arange(lines, lines + len(chunk), dtype=np.float64) * spec.interval, poses
                 )
-            if lines == 1:  # the first chunk: how large the whole output will be
-                while pending:
-                    pending.popleft().result()
-                left = (reader.size - reader.bytes_done) * len(chunk) / max(reader.bytes_done, 1)
-                written = handle.tell() if handle.seekable() else 0
-                size = int(1.02 * left * written / (1 + len(chunk)))  # 2 % to spare
-                ahead.enter_context(file_pages_ahead(handle, size))
             lines += len(chunk)
         for future in pending:
             future.result()

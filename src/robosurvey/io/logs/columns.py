@@ -9,16 +9,19 @@ their own that are then copied; a stream of batches gets fresh arrays for each
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import math
-from collections.abc import Callable
-from typing import NamedTuple
+import mmap
+import sys
+import threading
+from collections.abc import Callable, Sequence
+from typing import Any, Final, NamedTuple, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
-from robosurvey.io.pages import fresh_array, populate_behind
-
-__all__ = ["Columns", "Slots", "fresh_slots"]
+__all__ = ["Columns", "Slots", "fresh_array", "fresh_slots", "populate_behind"]
 
 
 class Slots(NamedTuple):
@@ -86,3 +89,74 @@ def _allocated(room: int, timed: bool, *, populate: bool) -> Slots:
     if populate:
         populate_behind([a for a in slots if a is not None])
     return slots
+
+
+def fresh_array(dtype: type[np.generic], size: int) -> NDArray[Any]:
+    """An uninitialised array of ``size`` values in fresh memory of small pages, mapped but not
+    yet populated where the platform can (an anonymous ``mmap``, for 1 MiB or more), else
+    ``np.empty``. The pages a caller never writes take no memory (the room a grown array keeps
+    in reserve), and :func:`populate_behind` can populate them while the caller works.
+
+    A large array filled batch by batch otherwise takes its pages one fault at a time, and
+    numpy asks for huge pages there: when the kernel compacts memory to find them (its default
+    on a fault in such a range) the 330 MB of a 10M-line log took 0.65-2.0 s to fill on the
+    benchmark machine, against 0.3-0.4 s to populate small pages at once and fill them.
+    """
+    nbytes = np.dtype(dtype).itemsize * size
+    if not hasattr(mmap, "MAP_ANONYMOUS") or nbytes < 1 << 20:
+        return np.empty(size, dtype=dtype)
+    flags = mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS
+    return np.frombuffer(mmap.mmap(-1, nbytes, flags=flags), dtype=dtype)
+
+
+def populate_behind(arrays: Sequence[NDArray[Any]]) -> threading.Thread | None:
+    """Populate the pages of ``arrays`` (fresh, unpopulated mappings from :func:`fresh_array`)
+    in a thread of their own, front to back in steps of :data:`POPULATE_STEP` bytes taken from
+    each array in turn, so that a caller filling them from the front finds its pages there.
+
+    The thread asks the kernel through ``madvise(MADV_POPULATE_WRITE)`` (Linux 5.14 on), called
+    through ``ctypes``, which lets go of the interpreter during the call; ``mmap`` with
+    ``MAP_POPULATE`` holds it for the whole 0.1-0.2 s that 330 MB take, stopping every other
+    thread's Python (the log's parser threads) meanwhile. The advice maps pages without
+    touching their contents, so the caller may write the arrays while the thread runs (a page
+    the thread has not reached yet the caller's write maps itself). Where the advice is not
+    available nothing is done (None), and the caller's writes map the pages as they go.
+    """
+    madvise = _madvise()
+    if madvise is None:
+        return None
+    views = [a.reshape(-1).view(np.uint8) for a in arrays if a.nbytes >= 1 << 20]
+
+    def run() -> None:
+        longest = max((len(v) for v in views), default=0)
+        for offset in range(0, longest, POPULATE_STEP):
+            for view in views[:]:
+                part = view[offset : offset + POPULATE_STEP]
+                if part.size and madvise(part.ctypes.data, part.size, MADV_POPULATE_WRITE):
+                    views.remove(view)  # refused (not a mapping of ours): left to the caller
+
+    thread = threading.Thread(target=run, name="log-populate", daemon=True)
+    thread.start()
+    return thread
+
+
+POPULATE_STEP: Final = 8 << 20
+"""Bytes of one array populated at a time by :func:`populate_behind`."""
+
+MADV_POPULATE_WRITE: Final = 23
+"""Linux's advice to map pages writable (``<linux/mman.h>``, from Linux 5.14; Python's
+``mmap`` module names it only from 3.14)."""
+
+
+@functools.cache
+def _madvise() -> Callable[[int, int, int], int] | None:
+    """libc's ``madvise``, on Linux (None elsewhere, or without a libc to load)."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        function = ctypes.CDLL(None, use_errno=True).madvise
+    except (OSError, AttributeError):
+        return None
+    function.argtypes = (ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int)
+    function.restype = ctypes.c_int
+    return cast(Callable[[int, int, int], int], function)
