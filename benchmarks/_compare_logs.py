@@ -30,9 +30,8 @@ from logs import SPEC_TOML, write_log
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def past_reader(commit: str, folder: Path) -> Callable[..., Any]:
-    """``read_encoder_log`` and ``robot_from_toml`` of ``commit``, imported under a new name."""
-    name = f"robosurvey_{commit[:12]}"
+def archived(commit: str, folder: Path) -> Path:
+    """The package of ``commit`` copied out of git into ``folder``: its ``src`` folder."""
     archive = subprocess.run(
         ["git", "-C", str(ROOT), "archive", commit, "src/robosurvey"],
         check=True,
@@ -40,7 +39,13 @@ def past_reader(commit: str, folder: Path) -> Callable[..., Any]:
     ).stdout
     with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
         tar.extractall(folder, filter="data")
-    package = folder / "src" / "robosurvey"
+    return folder / "src"
+
+
+def past_reader(commit: str, folder: Path) -> Callable[..., Any]:
+    """``read_encoder_log`` and ``robot_from_toml`` of ``commit``, imported under a new name."""
+    name = f"robosurvey_{commit[:12]}"
+    package = archived(commit, folder) / "robosurvey"
     for source in package.rglob("*.py"):
         text = source.read_text()
         text = re.sub(r"\brobosurvey\b(?=[. ])", name, text)
