@@ -1,6 +1,6 @@
 import pytest
 
-from robosurvey.io.atomic import atomic_open, write_text_atomic
+from robosurvey.io.atomic import atomic_open, release_cache, stage, write_text_atomic
 from robosurvey.io.results import dumps, json_ready
 
 
@@ -57,3 +57,28 @@ def test_csv_trajectory_carries_the_covariance_columns():
         trajectory_text("tum", times, poses, method="exact", covariances=covs)
     with pytest.raises(ValueError, match=r"covariances must be \(2, 6\)"):
         trajectory_text("csv", times, poses, method="exact", covariances=covs[:1])
+
+
+def test_staging_over_a_file_drops_only_its_cache_until_published(tmp_path):
+    """The replaced file's cached pages are dropped before the new one is written: its bytes
+    stay, and are read back whole until the new file is published."""
+    target = tmp_path / "out.csv"
+    old = bytes(range(256)) * 40_000  # 10 MB, in the page cache once written
+    target.write_bytes(old)
+    staged = stage(target, lambda handle: handle.write(b"new\n"))
+    assert target.read_bytes() == old
+    staged.publish()
+    assert target.read_bytes() == b"new\n"
+
+
+def test_releasing_the_cache_of_what_is_no_regular_file_does_nothing(tmp_path):
+    import os
+    import sys
+
+    assert release_cache(tmp_path / "missing") is None
+    assert release_cache(tmp_path) is None  # a folder
+    if sys.platform != "win32":
+        fifo = tmp_path / "fifo"
+        os.mkfifo(fifo)
+        assert release_cache(fifo) is None  # at once, with no writer on the other end
+        assert fifo.exists()

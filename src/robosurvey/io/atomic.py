@@ -27,6 +27,7 @@ from typing import IO, Any, BinaryIO
 __all__ = [
     "Staged",
     "atomic_open",
+    "release_cache",
     "stage",
     "stage_directory",
     "write_bytes_atomic",
@@ -66,13 +67,40 @@ def _umask() -> int:
     return mask
 
 
+def release_cache(target: Path) -> None:
+    """Ask the kernel to drop the cached pages of the regular file ``target`` (about to be
+    replaced): its bytes on disk stay as they are, and nothing else is done (not a regular
+    file, missing, or no ``posix_fadvise`` on the platform).
+
+    The new file's pages are then taken from memory freed just before instead of after it is
+    written. On the benchmark machine, a virtual machine whose host takes back the guest's
+    free pages a few seconds after they are freed, ``odometry run`` writing 161 MB over its
+    last output took 1.34 s median against 1.72 s without (10 interleaved runs each;
+    ``docs/speed.md``, "odometry run").
+    """
+    advise = getattr(os, "posix_fadvise", None)
+    try:
+        if advise is None or not target.is_file():  # a FIFO is never opened here
+            return
+        fd = os.open(target, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError:
+        return
+    try:
+        with contextlib.suppress(OSError):
+            advise(fd, 0, 0, os.POSIX_FADV_DONTNEED)
+    finally:
+        os.close(fd)
+
+
 def stage(target: str | Path, write: Callable[[BinaryIO], Any]) -> Staged:
     """Write a temporary file beside ``target`` with ``write(handle)`` and return it staged.
 
     The file gets the usual permissions (0666 less the umask) and is flushed to disk. If
-    ``write`` raises, the temporary file is removed and the error propagates.
+    ``write`` raises, the temporary file is removed and the error propagates. The cached
+    pages of a file ``target`` replaces are dropped first (:func:`release_cache`).
     """
     target = Path(target)
+    release_cache(target)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
         os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
@@ -106,6 +134,7 @@ def atomic_open(path: str | Path, mode: str = "w") -> Iterator[IO[Any]]:
         raise ValueError(f"mode must be 'w' or 'wb', got {mode!r}")
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
+    release_cache(target)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
         os.fchmod(fd, 0o666 & ~_umask())
