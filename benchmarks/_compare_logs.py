@@ -96,12 +96,20 @@ def main(commit: str, runs: int, lines: int) -> None:
             )
 
 
-if __name__ == "__main__":
+def command_line(
+    run: Callable[[str, int, int], None], doc: str | None, runs: int, size: int
+) -> None:
+    """``run(COMMIT, RUNS, SIZE)`` from the command line's arguments (the usage, ``doc``,
+    without any); ``runs`` and ``size`` where they are left out."""
     arguments = sys.argv[1:]
     if not arguments:
-        sys.exit(__doc__)
-    main(
+        sys.exit(doc)
+    run(
         arguments[0],
-        int(arguments[1]) if len(arguments) > 1 else 11,
-        int(arguments[2]) if len(arguments) > 2 else 10_000_000,
+        int(arguments[1]) if len(arguments) > 1 else runs,
+        int(arguments[2]) if len(arguments) > 2 else size,
     )
+
+
+if __name__ == "__main__":
+    command_line(main, __doc__, 11, 10_000_000)

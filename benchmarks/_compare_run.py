@@ -20,7 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from _compare_logs import archived
+from _compare_logs import archived, command_line
 from odometry_run import REFERENCE, ROBOT, write_log
 
 
@@ -59,11 +59,4 @@ def main(commit: str, runs: int, intervals: int) -> None:
 
 
 if __name__ == "__main__":
-    arguments = sys.argv[1:]
-    if not arguments:
-        sys.exit(__doc__)
-    main(
-        arguments[0],
-        int(arguments[1]) if len(arguments) > 1 else 9,
-        int(arguments[2]) if len(arguments) > 2 else 2_000_000,
-    )
+    command_line(main, __doc__, 9, 2_000_000)
