@@ -121,8 +121,12 @@ class TrajectoryStream:
             raise InputError(
                 f"a trajectory is (N,) times and (N, 3) poses, got {times.shape} and {poses.shape}"
             )
-        data: dict[str, Any] = {"t": times, "x": poses[:, 0], "y": poses[:, 1]}
-        data["theta"] = poses[:, 2]
+        data: dict[str, Any] = {
+            "t": times,
+            "x": poses[:, 0],
+            "y": poses[:, 1],
+            "theta": poses[:, 2],
+        }
         first = self.lines == 0
         if self.fmt == "tum":
             if first:
