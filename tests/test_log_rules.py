@@ -7,11 +7,13 @@ import math
 import statistics
 
 import numpy as np
+import polars as pl
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robosurvey.io.logs import COUNTERS, MEDIAN_WINDOW, CounterStream, LogReader, LogRules
-from robosurvey.io.logs.rules import EXACT
+from robosurvey.io.logs.rules import EXACT, read_number, read_whole
 
 
 def reference(text, rules, cumulative, time_role):
@@ -89,9 +91,15 @@ def reference(text, rules, cumulative, time_role):
     return result, sorted(issues), start
 
 
-def _count(text):
-    if "_" in text:
+def _plain(text):
+    """Written as a CSV parser reads numbers: ASCII, no blank inside, no ``_`` (Python's int()
+    and float() take 1_000, other scripts' digits and a form feed; a CSV parser does not)."""
+    if "_" in text or not text.isascii() or any(c.isspace() for c in text):
         raise ValueError(text)
+
+
+def _count(text):
+    _plain(text)
     value = float(text)
     if not (math.isfinite(value) and value == round(value) and abs(value) < EXACT):
         raise ValueError(text)
@@ -99,8 +107,7 @@ def _count(text):
 
 
 def _time(text, role):
-    if "_" in text:  # Python's int() and float() take 1_000, a CSV parser does not
-        raise ValueError(text)
+    _plain(text)
     if role == "stamp_ns":
         stamp = int(text)
         if not -(2**63) <= stamp < 2**63:  # stamps are 64-bit integers
@@ -135,7 +142,10 @@ def read_all(path, rules, chunk_bytes=1 << 24):
     return rows, issues, start
 
 
-FAULTS = ["x", "", "nan", "inf", "1.5", "1_0", " 7 ", "1e3", "+4", "-0", "99999999999999999999"]
+FAULTS = [
+    *("x", "", "nan", "inf", "1.5", "1_0", " 7 ", "1e3", "+4", "-0", "99999999999999999999"),
+    *("\u0661\u0662", "\uff17", "7\x0c", "\xa07"),  # other scripts' digits, odd blanks
+]
 
 
 @st.composite
@@ -231,3 +241,46 @@ def test_a_gap_among_the_first_readings_waits_for_the_median(tmp_path):
         stream.feed(line, number, 0.0)
     assert stream.issues == []  # not yet known
     assert [(i.line, i.kind) for i in stream.finish()] == [(3, "gap")]  # median of 48 steps
+
+
+ODD = ["\u0661\u0662", "\uff11\uff12", "\u0663e2", "12\x0c", "\x0b12", "12\xa0", "1\xa02", "1_2"]
+"""Values Python's int() or float() read but the file reader's CSV parser refuses: Arabic-Indic
+and full-width digits, form feed, vertical tab and no-break space around or inside, ``_``."""
+
+
+@pytest.mark.parametrize("role", ["t", "stamp_ns", "left_total"])
+@pytest.mark.parametrize("separator", [",", " "])
+def test_the_live_stream_refuses_the_values_the_file_reader_refuses(tmp_path, role, separator):
+    names = ["stamp_ns" if role == "stamp_ns" else "t", "left_total", "right_total"]
+    good = {"t": ["0.0", "0.1", "0.2"], "stamp_ns": ["0", "100000000", "200000000"]}[names[0]]
+    for k, odd in enumerate(ODD):
+        rows = [[good[0], "0", "0"], [good[1], "12", "5"], [good[2], "20", "10"]]
+        rows[1][names.index(role)] = odd
+        lines = [separator.join(names), *(separator.join(r) for r in rows)]
+        path = tmp_path / f"log{k}.csv"
+        path.write_text("\n".join(lines) + "\n")
+        rows_read, issues, _ = read_all(path, LogRules())
+        assert issues == [(3, "number")], odd
+        stream = CounterStream(LogRules(), fields=tuple(names))
+        got = [stream.feed(line, n, 0.0) for n, line in enumerate(lines, start=1)]
+        assert got[2] is None, odd  # skipped, as the file reader skips it
+        assert [(i.line, i.kind) for i in stream.issues] == issues, odd
+        assert [r[1:3] for r in rows_read] == [got[3][1:]] == [(20, 10)]
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    texts=st.lists(
+        st.text(alphabet="0123456789+-.eEinfatyINFATY_ \t\x0c\xa0\u0661\uff11", max_size=7),
+        min_size=1,
+        max_size=300,
+    )
+)
+def test_read_number_and_read_whole_are_the_file_readers_parse(texts):
+    column = pl.Series(texts).str.strip_chars(" \t\r")
+    floats = column.cast(pl.Float64, strict=False).to_list()
+    wholes = column.cast(pl.Int64, strict=False).to_list()
+    for text, want, whole in zip(texts, floats, wholes, strict=True):
+        got = read_number(text)
+        assert (math.isnan(got) and (want is None or math.isnan(want))) or got == want, text
+        assert read_whole(text) == whole, text

@@ -26,6 +26,7 @@ import polars as pl
 from numpy.typing import NDArray
 
 from robosurvey.errors import LogFormatError
+from robosurvey.io.logs import rules
 from robosurvey.io.logs.layout import Layout, LogIssue, find_header, layout_from_header
 from robosurvey.io.logs.rules import Readings, stamp_note
 
@@ -40,7 +41,7 @@ PARSERS: Final = min(4, os.cpu_count() or 1)
 """Threads parsing blocks ahead of the rules: one a core, at most four (each holds a block)."""
 
 NEWLINE, COMMA, HASH = 10, 44, 35
-BLANKS: Final = (32, 9, 13)  # space, tab, carriage return
+BLANKS: Final = tuple(rules.BLANKS.encode())  # space, tab, carriage return
 
 
 def open_log(
@@ -321,7 +322,7 @@ def _converted(text: pl.DataFrame, lines: NDArray[np.int64], layout: Layout) -> 
     number; the rules check integers), integers for ``stamp_ns``."""
     exprs = []
     for role, name in layout.roles.items():
-        column = pl.col(name).str.strip_chars(" \t\r")
+        column = pl.col(name).str.strip_chars(rules.BLANKS)
         if role == "stamp_ns":
             exprs.append(column.cast(pl.Int64, strict=False))
         else:

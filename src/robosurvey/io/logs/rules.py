@@ -5,7 +5,10 @@ Readings arrive in batches (a chunk of a file, or one line of a serial port) and
 in this order; a reading that fails a check is skipped and reported with its line:
 
 1. **number**: every value is a finite number, counts integers of magnitude below 2^53
-   (exact in float64), ``stamp_ns`` 64-bit integers;
+   (exact in float64), ``stamp_ns`` 64-bit integers; a value is written in ASCII, with
+   blanks (:data:`BLANKS`) only around it, and no ``_`` (:func:`read_number`,
+   :func:`read_whole`: Python's ``float`` and ``int`` also take other scripts' digits,
+   ``1_000`` and form feeds, which the file reader's CSV parser refuses);
 2. **range**: with a wrapping counter (``u16``, ``i16``, ``u32``, ``i32``), a counter reading
    lies in the counter's range;
 3. **time**: a time is later than every one already accepted (``stamp_ns`` nanoseconds are
@@ -61,6 +64,7 @@ from robosurvey.robot import RobotSpec
 from robosurvey.units import RPM
 
 __all__ = [
+    "BLANKS",
     "COUNTERS",
     "MEDIAN_WINDOW",
     "WIDE_STEP",
@@ -70,6 +74,8 @@ __all__ = [
     "Readings",
     "RuleState",
     "apply_rules",
+    "read_number",
+    "read_whole",
     "rules_for_robot",
     "stamp_note",
 ]
@@ -94,12 +100,54 @@ but not integer nanoseconds."""
 STAMP_RANGE: Final = (-(2**63), 2**63 - 1)
 """The ``stamp_ns`` a 64-bit integer holds (about the years 1677 to 2262)."""
 WHOLE: Final = re.compile(r"[+-]?[0-9]+")
+BLANKS: Final = " \t\r"
+"""The blanks that separate and surround values (space, tab, carriage return); no other
+whitespace."""
+PLAIN: Final = re.compile(r"[!-~]+")
+"""A value's text once its blanks are stripped: printable ASCII, no blank."""
+
+
+def read_number(text: str) -> float:
+    """A value as rule 1 reads it (NaN when it is not a number): its :data:`BLANKS` stripped,
+    printable ASCII without ``_``, then a float (``inf`` and ``nan`` are numbers here; rule 1
+    refuses them).
+
+    The file reader's CSV parser reads values so (``tests/test_log_rules.py`` holds it to
+    this); the live stream reads each value with this function.
+
+    >>> read_number(" 1e3 "), read_number("\u0661\u0662"), read_number("1_000")
+    (1000.0, nan, nan)
+    """
+    text = text.strip(BLANKS)
+    if "_" in text or not PLAIN.fullmatch(text):
+        return math.nan
+    try:
+        return float(text)
+    except ValueError:
+        return math.nan
+
+
+def read_whole(text: str) -> int | None:
+    """A ``stamp_ns`` as rule 1 reads it: as :func:`read_number`, a 64-bit integer (None when
+    it is not one).
+
+    >>> read_whole("-12"), read_whole("\uff11\uff12"), read_whole(str(2**63))
+    (-12, None, None)
+    """
+    text = text.strip(BLANKS)
+    if "_" in text or not PLAIN.fullmatch(text):
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        return None
+    return value if STAMP_RANGE[0] <= value <= STAMP_RANGE[1] else None
 
 
 def stamp_note(text: str) -> str | None:
     """Rule 1's message for a ``stamp_ns`` that is a whole number beyond 64 bits, naming it (the
     line is named by the issue); None for any other text (:data:`NOT_A_NUMBER` then)."""
-    text = text.strip(" \t\r")
+    text = text.strip(BLANKS)
     if not WHOLE.fullmatch(text) or STAMP_RANGE[0] <= int(text) <= STAMP_RANGE[1]:
         return None
     return (

@@ -3,18 +3,28 @@ arrive."""
 
 from __future__ import annotations
 
-import math
+import re
 from typing import Final
 
 import numpy as np
 
 from robosurvey.errors import LogFormatError
 from robosurvey.io.logs.layout import LogIssue
-from robosurvey.io.logs.rules import LogRules, Readings, RuleState, apply_rules, stamp_note
+from robosurvey.io.logs.rules import (
+    BLANKS,
+    LogRules,
+    Readings,
+    RuleState,
+    apply_rules,
+    read_number,
+    read_whole,
+    stamp_note,
+)
 
 __all__ = ["FIELD_ROLES", "CounterStream"]
 
 FIELD_ROLES: Final = ("t", "stamp_ns", "left_total", "right_total")
+_BLANK_RUN: Final = re.compile(f"[{BLANKS}]+")
 
 
 class CounterStream:
@@ -73,10 +83,11 @@ class CounterStream:
         for a line that is not a reading (blank, comment, header) or is skipped (its issue
         is added to :attr:`issues`).
         """
-        stripped = text.strip()
-        if not stripped or stripped.startswith("#"):
+        stripped = text.strip(BLANKS + "\n")
+        if not text.strip() or stripped.startswith("#"):
             return None
-        parts = [p.strip() for p in (stripped.split(",") if "," in stripped else stripped.split())]
+        items = stripped.split(",") if "," in stripped else _BLANK_RUN.split(stripped)
+        parts = [p.strip(BLANKS) for p in items]  # the file reader's blanks, and no others
         if parts == list(self.fields):
             return None
         if len(parts) != len(self.fields):
@@ -91,19 +102,19 @@ class CounterStream:
         values = dict(zip(self.fields, parts, strict=True))
         unreadable, note = False, None
         if self._time == "stamp_ns":
-            stamp = _integer(values["stamp_ns"])
+            stamp = read_whole(values["stamp_ns"])
             unreadable = stamp is None
             note = stamp_note(values["stamp_ns"]) if unreadable else None
             time = np.array([stamp or 0], dtype=np.int64)
         elif self._time == "t":
-            time = np.array([_number(values["t"])])
+            time = np.array([read_number(values["t"])])
         else:
             time = np.array([now])
         readings = Readings(
             lines=np.array([line], dtype=np.int64),
             time=time,
-            left=np.array([_number(values["left_total"])]),
-            right=np.array([_number(values["right_total"])]),
+            left=np.array([read_number(values["left_total"])]),
+            right=np.array([read_number(values["right_total"])]),
             unreadable=np.array([unreadable]) if unreadable else None,
             stamps_ns=self._time == "stamp_ns",
             notes={0: note} if note is not None else None,
@@ -130,24 +141,3 @@ class CounterStream:
         )
         self.issues += chunk.issues
         return list(chunk.issues)
-
-
-def _number(text: str) -> float:
-    """A number as the file reader's parser reads it (NaN when it is not one)."""
-    if "_" in text:  # Python's float() takes 1_000, a CSV parser does not
-        return math.nan
-    try:
-        return float(text)
-    except ValueError:
-        return math.nan
-
-
-def _integer(text: str) -> int | None:
-    """A 64-bit integer as the file reader's parser reads it (None when it is not one)."""
-    if "_" in text:
-        return None
-    try:
-        value = int(text)
-    except ValueError:
-        return None
-    return value if -(2**63) <= value < 2**63 else None
