@@ -518,18 +518,18 @@ CASES: list[Case] = [
     Case([*BASE["plan"], "--budget", "2parsecs"], "unknown unit 'parsecs' for time"),
     Case(  # it was ignored without a word
         [*BASE["plan"], "--planner", "lawnmower", "--budget", "5", "--beam", "8"],
-        "--budget and --beam steer the probabilistic planner's improvement step; the "
+        "budget 5 s and beam 8 steer the probabilistic planner's improvement step; the "
         "lawnmower planner has none",
     ),
     Case(  # mission had no --budget, and survey ignored it without a word
         [*BASE["mission"], "--planner", "floodfill", "--budget", "1s"],
-        "--budget steers the probabilistic planner's improvement step; the floodfill planner",
+        "budget 1 s steers the probabilistic planner's improvement step; the floodfill planner",
     ),
     Case(
         [*SURVEY, "--planners", "lawnmower,floodfill", "--beam", "8"],
         "the lawnmower, floodfill planners have none",
     ),
-    Case([*SURVEY, "--path", "path.csv", "--budget", "1"], "no planner runs (only --path"),
+    Case([*SURVEY, "--path", "path.csv", "--budget", "1"], "improvement step; no planner runs"),
     Case([*SURVEY, "--object", "0.5x0.2_5"], "got '0.2_5'"),
     Case([*SURVEY, "--grid-angle", "400"], "'400': must be within one turn (-360 to 360"),
     Case([*SURVEY, "--grid-angle", "90degrees"], "unknown unit 'degrees' for angle"),
@@ -659,7 +659,8 @@ def _api_rows() -> list[tuple[str, Callable[[], Any], str]]:
     from robosurvey.coverage.exact import detection_cdf
     from robosurvey.coverage.grid import Grid, Target
     from robosurvey.coverage.montecarlo import simulate_detections
-    from robosurvey.coverage.planners import plan
+    from robosurvey.coverage.planners import plan, plan_turns
+    from robosurvey.coverage.survey import compare_planners
     from robosurvey.io.logs import LogRules
     from robosurvey.io.trajectories import tum_text
     from robosurvey.mission import run_mission
@@ -706,6 +707,22 @@ def _api_rows() -> list[tuple[str, Callable[[], Any], str]]:
         ("plan start 0.5", lambda: plan("lawnmower", g, t, start=(0.5, 0)), "got (0.5, 0)"),
         ("plan start out", lambda: plan("lawnmower", g, t, start=(5, 5)), "(5, 5) is outside"),
         ("plan beam 2.5", lambda: plan("probabilistic", g, t, beam=2.5), "got 2.5"),
+        # new: the API ignored a budget or beam given to a planner without an improvement step
+        (
+            "plan lawnmower budget",
+            lambda: plan("lawnmower", g, t, budget=1),
+            "budget 1 s steers the probabilistic planner's improvement step; the lawnmower",
+        ),
+        (
+            "turns floodfill beam",
+            lambda: plan_turns("floodfill", g, t, beam=8),
+            "beam 8 steers the probabilistic planner's improvement step; the floodfill planner",
+        ),
+        (
+            "compare beam",
+            lambda: compare_planners(g, t, planners=["lawnmower"], beam=8),
+            "beam 8 steers",
+        ),
         ("trials -1", lambda: simulate_detections(p, g, t, trials=-1), "got -1"),
         ("counts 2-D", lambda: integrate(np.ones((3, 2), int), np.ones((3, 2), int), S), "1-D"),
         ("counts lengths", lambda: integrate(counts, counts[:2], S), "3 and 2"),

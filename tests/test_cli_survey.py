@@ -338,3 +338,29 @@ def test_the_planners_time_budget_takes_a_unit(cli, tmp_path):
     assert time_budget("500ms") == 0.5 and time_budget("2") == 2.0 and time_budget("0") == 0.0
     status, _, err = cli("plan", "--rows", "4", "--cols", "4", "--budget", "50ms", "--out", "-")
     assert status == 0, err
+
+
+def test_budget_and_beam_go_to_the_planner_that_improves_and_zero_is_any_planners():
+    """plan() holds the rule the command line held: a budget or beam for a planner without an
+    improvement step is refused (it was ignored by the API); 0, no improvement, is what every
+    planner does; a comparison steers the probabilistic planner and plans the others as
+    they are."""
+    from robosurvey.coverage.planners import IMPROVING, improvement
+    from robosurvey.coverage.survey import compare_planners
+    from robosurvey.errors import InputError
+
+    grid, target = Grid(rows=4, cols=5, cell_size=1.0), Target(dx=0.5, dy=0.25)
+    for name in ("lawnmower", "floodfill"):
+        with pytest.raises(InputError, match=f"beam 8 steers .*; the {name} planner has none"):
+            plan(name, grid, target, beam=8)
+        assert np.array_equal(plan(name, grid, target, beam=0, budget=0), plan(name, grid, target))
+    assert {"probabilistic"} == IMPROVING and improvement("lawnmower", beam=8) == {}
+    beams = {b: plan("probabilistic", grid, target, beam=b) for b in (0, 64)}
+    assert not np.array_equal(beams[0], beams[64])  # the beam shows in the path
+    for b, walk in beams.items():
+        both = compare_planners(grid, target, planners=["lawnmower", "probabilistic"], beam=b)
+        assert (
+            both.evaluations[0].shape
+            == evaluate_path(plan("lawnmower", grid, target), grid, target).shape
+        )
+        assert np.array_equal(both.evaluations[1].cells, walk)

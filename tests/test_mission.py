@@ -204,6 +204,33 @@ def test_mission_json(capsys, tmp_path, assert_figure):
     assert_figure(tmp_path / "m.png")
 
 
+def test_mission_and_plan_record_the_planner_options_they_ran_with(tmp_path, capsys):
+    """mission --json recorded the planner but not its start, budget or beam (and plan's
+    files neither): both now record them, from one function (planner_record)."""
+    size = ["--rows", "3", "--cols", "4"]
+    given = ["--start", "0,1", "--budget", "50ms", "--beam", "7"]
+    want = {"start": [0, 1], "budget_s": 0.05, "beam": 7}
+    docs = {}
+    for options in (given, []):
+        assert main(["mission", *size, *options, "--objects", "1", "--quiet", "--json", "-"]) == 0
+        mission = json.loads(capsys.readouterr().out)
+        out = tmp_path / f"p{len(options)}"
+        assert main(["plan", *size, *options, "--out", f"{out}.json"]) == 0
+        assert main(["plan", *size, *options, "--out", f"{out}.geojson"]) == 0
+        assert main(["plan", *size, *options, "--format", "turns", "--out", f"{out}t.json"]) == 0
+        path = json.loads(out.with_suffix(".json").read_text())
+        line = json.loads(out.with_suffix(".geojson").read_text())["features"][0]["properties"]
+        turns = json.loads((tmp_path / f"{out.name}t.json").read_text())
+        docs[bool(options)] = [mission, path, line, turns]
+    for doc in docs[True]:
+        assert (doc["planner"], doc["planner_options"]) == ("probabilistic", want)
+    for doc in docs[False]:
+        assert doc["planner_options"] == {"start": None, "budget_s": None, "beam": None}
+    assert docs[True][0]["start_cell"] == [0, 1] and docs[False][0]["start_cell"] == [0, 0]
+    assert main(["plan", *size, "--start", "auto", "--out", str(tmp_path / "a.json")]) == 0
+    assert json.loads((tmp_path / "a.json").read_text())["planner_options"]["start"] == "auto"
+
+
 def test_mission_takes_the_planning_options_of_plan(capsys, monkeypatch):
     """mission lacked --budget and --beam; they now come from the same code as plan's
     (cli/planning.py) and reach the planner, with the same refusal for a planner without an
@@ -233,7 +260,7 @@ def test_mission_takes_the_planning_options_of_plan(capsys, monkeypatch):
     capsys.readouterr()
     assert main([*argv, "--planner", "lawnmower", "--beam", "7"]) == 2
     assert capsys.readouterr().err.strip() == (
-        "robosurvey: error: --beam steers the probabilistic planner's improvement step; the "
+        "robosurvey: error: beam 7 steers the probabilistic planner's improvement step; the "
         "lawnmower planner has none"
     )
 

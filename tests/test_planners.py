@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from robosurvey.coverage.exact import detection_probabilities
 from robosurvey.coverage.grid import Grid, Target, check_cells
-from robosurvey.coverage.planners import PLANNERS, PlanRequest, plan
+from robosurvey.coverage.planners import PLANNERS, PlanRequest, improvement, plan
 from robosurvey.coverage.planners.floodfill import floodfill, peel, spiral
 from robosurvey.coverage.planners.improve import THOROUGH_BEAM
 from robosurvey.coverage.planners.lawnmower import boustrophedon, decompose, sweep_runs, sweeps
@@ -72,7 +72,7 @@ def connected_masks(draw, max_side=9):
 def test_every_planner_covers_any_connected_mask_from_any_start(case, name, target):
     free, start = case
     grid = Grid(rows=free.shape[0], cols=free.shape[1], cell_size=1.0, free=free)
-    cells = plan(name, grid, target, start=start, budget=0.05)
+    cells = plan(name, grid, target, start=start, **improvement(name, budget=0.05))
     check_cells(cells, grid, start=start)  # starts there, 4-neighbour moves, never blocked
     assert {tuple(c) for c in cells.tolist()} == {tuple(c) for c in np.argwhere(free).tolist()}
 

@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from robosurvey.coverage.exact import detection_probabilities
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of, world_from_cells
 from robosurvey.coverage.objects import first_contacts, nearest_points, random_objects
-from robosurvey.coverage.planners import Start, plan
+from robosurvey.coverage.planners import Start, plan, planner_record
 from robosurvey.errors import InputError
 from robosurvey.odometry.simulator import (
     NO_ERRORS,
@@ -379,6 +379,12 @@ class MissionResult:
     the true footprint had met by each."""
     covariances: NDArray[np.float64] | None = None
     """``(N + 1, 6)`` compact covariances of the estimate, when the robot knows its noise."""
+    start: Start | None = None
+    """The start cell the planner was given (None: its default; ``cells[0]`` is the cell it
+    started from), with ``budget`` and ``beam``: the planner's options, as the JSON records
+    them (:func:`~robosurvey.coverage.planners.planner_record`)."""
+    budget: float | None = None
+    beam: int | None = None
     found_covariances: NDArray[np.float64] | None = field(init=False, repr=False, compare=False)
     """``(M, 2, 2)`` covariances [m^2] of the found objects' reported points (from each
     report's (xx, xy, yy), built once with the result), or None when the robot knows no
@@ -482,7 +488,7 @@ class MissionResult:
                 "cell_size_m": self.grid.cell_size,
             },
             **frames,
-            "planner": self.planner,
+            **planner_record(self.planner, start=self.start, budget=self.budget, beam=self.beam),
             "start_cell": self.cells[0].tolist(),
             "drive": self.drive,
             "duration_s": float(self.simulation.times[-1]),
@@ -722,6 +728,9 @@ def run_mission(
             plan_curve=(plan_times, np.cumsum(p)),
             true_curve=(grid_times, true_cdf),
             covariances=covariances,
+            start=start,
+            budget=budget,
+            beam=beam,
         )
 
 

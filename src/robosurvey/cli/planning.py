@@ -12,13 +12,10 @@ from collections.abc import Sequence
 from typing import Any
 
 from robosurvey.cli.common import non_negative_int, start_cell, time_budget
+from robosurvey.coverage.planners import check_improvement
 from robosurvey.coverage.planners.improve import DEFAULT_BEAM, DEFAULT_BEAM_CELLS, THOROUGH_BEAM
-from robosurvey.errors import InputError
 
 __all__ = ["add_planning_arguments", "improvement_options"]
-
-IMPROVED = "probabilistic"
-"""The planner whose improvement step ``--budget`` and ``--beam`` steer."""
 
 
 def add_planning_arguments(parser: argparse.ArgumentParser) -> None:
@@ -53,24 +50,15 @@ def add_planning_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def improvement_options(args: argparse.Namespace, planners: Sequence[str]) -> dict[str, Any]:
-    """``budget`` and ``beam`` as given, for :func:`~robosurvey.coverage.planners.plan`.
+    """``budget`` and ``beam`` as given, for :func:`~robosurvey.coverage.planners.plan`,
+    checked before any work by the planners' own rule
+    (:func:`~robosurvey.coverage.planners.check_improvement`, which ``plan`` applies too).
 
     Raises
     ------
     InputError
-        ``--budget`` or ``--beam`` is given but none of ``planners`` is the probabilistic
-        planner, which alone has an improvement step (they were ignored without a word).
+        ``--budget`` or ``--beam`` (other than 0) is given but none of ``planners`` has an
+        improvement step.
     """
-    given = [o for o, v in (("--budget", args.budget), ("--beam", args.beam)) if v is not None]
-    if given and IMPROVED not in planners:
-        if not planners:
-            which = "no planner runs (only --path is evaluated)"
-        elif len(planners) == 1:
-            which = f"the {planners[0]} planner has none"
-        else:
-            which = f"the {', '.join(planners)} planners have none"
-        raise InputError(
-            f"{' and '.join(given)} steer{'' if len(given) > 1 else 's'} the probabilistic "
-            f"planner's improvement step; {which}"
-        )
+    check_improvement(planners, budget=args.budget, beam=args.beam)
     return {"budget": args.budget, "beam": args.beam}

@@ -21,7 +21,7 @@ from robosurvey.cli.field import add_area_arguments, field_from_args, field_summ
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
 from robosurvey.cli.planning import add_planning_arguments, improvement_options
 from robosurvey.coverage.grid import Grid
-from robosurvey.coverage.planners import PLANNERS, plan, plan_turns
+from robosurvey.coverage.planners import PLANNERS, plan, plan_turns, planner_record
 from robosurvey.coverage.planners.walks import cells_from_turns
 from robosurvey.coverage.survey import COMPLETE, SurveyComparison, compare_planners
 from robosurvey.errors import UnknownNameError
@@ -242,14 +242,15 @@ def run_plan(args: argparse.Namespace) -> int:
         **improvement,
     }
     fmt = outputs.format("out")
+    record = planner_record(args.planner, start=args.start, **improvement)
     if args.format == "turns":
         points = plan_turns(args.planner, grid, target, **options)
-        outputs.put("out", turns_text(fmt, points, grid, field=field, planner=args.planner))
+        outputs.put("out", turns_text(fmt, points, grid, field=field, **record))
         if outputs.wanted("plot"):
             cells = cells_from_turns(points)
     else:
         cells = plan(args.planner, grid, target, **options)
-        outputs.put("out", path_text(fmt, cells, grid, field=field, planner=args.planner))
+        outputs.put("out", path_text(fmt, cells, grid, field=field, **record))
 
     def figure() -> Any:
         if uses_field(args):

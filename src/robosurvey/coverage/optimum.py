@@ -48,7 +48,7 @@ from numpy.typing import NDArray
 
 from robosurvey.coverage.blocks import block_model, expected_sum
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
-from robosurvey.coverage.planners import PLANNERS, Start, plan
+from robosurvey.coverage.planners import PLANNERS, Start, improvement, plan
 from robosurvey.coverage.planners.improve import THOROUGH_BEAM
 from robosurvey.coverage.planners.registry import check_connected
 from robosurvey.coverage.walksearch import MAX_CELLS, WalkProblem, search_walks, whole_map
@@ -248,7 +248,12 @@ def _upper_bound(
     best = math.inf
     for name in PLANNERS:
         cells = plan(
-            name, grid, target, sensor_range=sensor_range, start=start, beam=THOROUGH_BEAM
+            name,
+            grid,
+            target,
+            sensor_range=sensor_range,
+            start=start,
+            **improvement(name, beam=THOROUGH_BEAM),
         )
         if revisits or len(cells) == grid.n_free:
             best = min(best, expected_sum(model.probabilities(cells)))

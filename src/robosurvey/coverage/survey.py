@@ -26,7 +26,7 @@ from robosurvey.coverage.montecarlo import (
     empirical_cdf,
     simulate_detections,
 )
-from robosurvey.coverage.planners import PLANNERS, Start, plan
+from robosurvey.coverage.planners import PLANNERS, Start, check_improvement, improvement, plan
 from robosurvey.robot import PAPER_ROBOT, RobotSpec, TurnKind
 
 __all__ = [
@@ -307,15 +307,27 @@ def compare_planners(
 ) -> SurveyComparison:
     """Plan with each named planner, add the given ``(name, cells)`` paths, evaluate them all.
 
-    ``start``, ``budget`` and ``beam`` go to :func:`~robosurvey.coverage.planners.plan`. The Monte
-    Carlo runs share one generator, seeded once from ``rng``, so a seed gives the same
-    numbers on every run.
+    ``start`` goes to :func:`~robosurvey.coverage.planners.plan`, and ``budget`` and ``beam``
+    to the planners with an improvement step (refused when none of ``planners`` has one,
+    :func:`~robosurvey.coverage.planners.check_improvement`). The Monte Carlo runs share one
+    generator, seeded once from ``rng``, so a seed gives the same numbers on every run.
     """
+    check_improvement(planners, budget=budget, beam=beam)
     target.check_fits(grid)
     r = sensor_range_of(grid, sensor_range)
     generator = np.random.default_rng(rng)
     items = [
-        (name, plan(name, grid, target, sensor_range=r, start=start, budget=budget, beam=beam))
+        (
+            name,
+            plan(
+                name,
+                grid,
+                target,
+                sensor_range=r,
+                start=start,
+                **improvement(name, budget=budget, beam=beam),
+            ),
+        )
         for name in planners
     ]
     items += list(paths)

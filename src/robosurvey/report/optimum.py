@@ -8,7 +8,7 @@ from robosurvey.coverage.blocks import block_model, expected_sum
 from robosurvey.coverage.bounds import detection_time_bound, revisit_charged_bound
 from robosurvey.coverage.grid import Grid, Target
 from robosurvey.coverage.optimum import Optimum, estimate_optimum, optimum
-from robosurvey.coverage.planners import PLANNERS, plan
+from robosurvey.coverage.planners import PLANNERS, improvement, plan
 from robosurvey.coverage.planners.improve import DEFAULT_BEAM, THOROUGH_BEAM
 from robosurvey.plot.coverage import walks_figure
 from robosurvey.report.build import Report
@@ -234,7 +234,9 @@ def solve_case(rows: int, cols: int, dx: float, dy: float) -> Solved:
     grid, target = Grid(rows=rows, cols=cols, cell_size=1.0), Target(dx=dx, dy=dy)
     model = block_model(grid, target)
     planners: dict[str, float] = {
-        name: expected_sum(model.probabilities(plan(name, grid, target, beam=THOROUGH_BEAM)))
+        name: expected_sum(
+            model.probabilities(plan(name, grid, target, **improvement(name, beam=THOROUGH_BEAM)))
+        )
         for name in PLANNERS
     }
     default = expected_sum(model.probabilities(plan("probabilistic", grid, target)))

@@ -18,13 +18,17 @@ Examples
 from __future__ import annotations
 
 from robosurvey.coverage.planners.registry import (
+    IMPROVING,
     PLANNERS,
     Planner,
     PlannerName,
     PlanRequest,
     Start,
+    check_improvement,
+    improvement,
     plan,
     plan_turns,
+    planner_record,
     register,
     register_turns,
 )
@@ -39,13 +43,17 @@ from robosurvey.coverage.planners.registry import check_registry  # isort: skip
 check_registry()
 
 __all__ = [
+    "IMPROVING",
     "PLANNERS",
     "PlanRequest",
     "Planner",
     "PlannerName",
     "Start",
+    "check_improvement",
+    "improvement",
     "plan",
     "plan_turns",
+    "planner_record",
     "register",
     "register_turns",
 ]

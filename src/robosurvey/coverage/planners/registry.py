@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Final, Literal, TypedDict, Unpack, get_args
+from typing import Any, Final, Literal, TypedDict, Unpack, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,19 +15,24 @@ from robosurvey.errors import InputError, UnknownNameError
 from robosurvey.robot import TURN_KINDS, RobotSpec, TurnKind
 
 __all__ = [
+    "IMPROVING",
     "MAX_BEAM",
     "MAX_BUDGET",
     "PLANNERS",
+    "Improvement",
     "PlanOptions",
     "PlanRequest",
     "Planner",
     "PlannerName",
     "Start",
     "check_connected",
+    "check_improvement",
     "check_registry",
     "default_start",
+    "improvement",
     "plan",
     "plan_turns",
+    "planner_record",
     "register",
     "register_turns",
 ]
@@ -40,6 +45,9 @@ MAX_BEAM: Final = 1 << 16
 """The widest beam a request may ask for (a layer of that many states fits in memory)."""
 MAX_BUDGET: Final = 1e9
 """Longest time budget of a planner's improvement [s] (a budget of 31 years is a typo)."""
+
+IMPROVING: Final[frozenset[PlannerName]] = frozenset({"probabilistic"})
+"""The planners with an improvement step, which ``budget`` and ``beam`` steer."""
 
 Start = tuple[int, int] | Literal["auto"]
 """A start cell ``(row, col)``, or ``"auto"``: the planner picks the start."""
@@ -89,6 +97,13 @@ class PlanOptions(TypedDict, total=False):
     start: Start | None
     robot: RobotSpec | None
     turn: TurnKind
+    budget: float | None
+    beam: int | None
+
+
+class Improvement(TypedDict, total=False):
+    """The options that steer a planner's improvement step (see :func:`improvement`)."""
+
     budget: float | None
     beam: int | None
 
@@ -176,6 +191,62 @@ def check_connected(grid: Grid) -> None:
         )
 
 
+def check_improvement(
+    planners: Sequence[str], *, budget: float | None = None, beam: int | None = None
+) -> None:
+    """Refuse a ``budget`` or ``beam`` that none of ``planners`` can honour.
+
+    They steer an improvement step, which only the planners in :data:`IMPROVING` have; given
+    to the others they would be ignored without a word. 0 asks for no improvement, which
+    every planner honours (a loop over the planners may pass ``beam=0`` to each).
+
+    Raises
+    ------
+    InputError
+        A budget or beam other than ``None`` or 0, and no planner of ``planners`` in
+        :data:`IMPROVING`; the message names the values and the planners.
+    """
+    given = [f"budget {budget:g} s" if budget else "", f"beam {beam}" if beam else ""]
+    given = [g for g in given if g]
+    if not given or any(name in IMPROVING for name in planners):
+        return
+    if not planners:
+        which = "no planner runs"
+    elif len(planners) == 1:
+        which = f"the {planners[0]} planner has none"
+    else:
+        which = f"the {', '.join(planners)} planners have none"
+    raise InputError(
+        f"{' and '.join(given)} steer{'' if len(given) > 1 else 's'} the "
+        f"{' and '.join(sorted(IMPROVING))} planner's improvement step; {which}"
+    )
+
+
+def improvement(name: str, *, budget: float | None = None, beam: int | None = None) -> Improvement:
+    """``budget`` and ``beam`` for the planner ``name`` if it has an improvement step
+    (:data:`IMPROVING`), none for the others: for a loop over several planners that steers
+    the one that improves (``plan(name, grid, **improvement(name, beam=THOROUGH_BEAM))``)."""
+    return {"budget": budget, "beam": beam} if name in IMPROVING else {}
+
+
+def planner_record(
+    name: str, *, start: Start | None = None, budget: float | None = None, beam: int | None = None
+) -> dict[str, Any]:
+    """The planner and the options a path was planned with, JSON-ready, as ``plan --out``
+    and ``mission --json`` record them: ``planner``, and ``planner_options`` with ``start``
+    (``[row, col]``, ``"auto"``, or null for :func:`default_start`), ``budget_s`` and ``beam``
+    (null: the planner's default)."""
+    given = start if start is None or isinstance(start, str) else [int(v) for v in start]
+    return {
+        "planner": name,
+        "planner_options": {
+            "start": given,
+            "budget_s": None if budget is None else float(budget),
+            "beam": beam,
+        },
+    }
+
+
 def _request(
     name: str,
     grid: Grid,
@@ -202,6 +273,7 @@ def _request(
         raise InputError(f"beam must be a whole number from 0 to {MAX_BEAM}, got {beam!r}")
     if turn not in TURN_KINDS:
         raise InputError(f"turn must be one of {', '.join(TURN_KINDS)}, got {turn!r}")
+    check_improvement((name,), budget=budget, beam=beam)
     check_connected(grid)
     return PlanRequest(
         grid=grid,
@@ -257,6 +329,9 @@ def plan(
         - ``beam``: the widest beam of the improvement step's search on small maps
           (``None``: the planner's default; 0: none).
 
+        ``budget`` and ``beam`` other than 0 are for the planners with an improvement step
+        (:data:`IMPROVING`); the others refuse them (:func:`check_improvement`).
+
     Returns
     -------
     ``(K, 2)`` int64 path, checked: it starts at the start cell, moves between 4-neighbours,
@@ -268,8 +343,9 @@ def plan(
         ``name`` is not a planner.
     InputError
         The start cell is outside the grid or blocked, the budget is not a non-negative
-        number of seconds, the beam not a whole number from 0 to :data:`MAX_BEAM`, or the
-        free cells are not 4-connected.
+        number of seconds, the beam not a whole number from 0 to :data:`MAX_BEAM`, a budget
+        or beam is given to a planner without an improvement step, or the free cells are not
+        4-connected.
     """
     return _planned(name, _request(name, grid, target, **options))
 
