@@ -65,3 +65,12 @@ def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
             f"bad-input suite: {tally['cases']} cases, {tally['clean']} clean "
             f"(exit 2, one line naming the bad value, no traceback, no file changed)"
         )
+    docs = sys.modules.get("test_docs_examples") or sys.modules.get("tests.test_docs_examples")
+    if docs is not None and docs.TIMINGS:
+        terminalreporter.write_line(
+            f"docs examples: {len(docs.TIMINGS)} run in {sum(t for _, t in docs.TIMINGS):.1f} s "
+            f"(slowest: {max(docs.TIMINGS, key=lambda x: x[1])[0]}, "
+            f"{max(t for _, t in docs.TIMINGS):.1f} s); {len(docs.OPTED_OUT)} not run:"
+        )
+        for example in docs.OPTED_OUT:
+            terminalreporter.write_line(f"  {example.name}: {example.skip}")
