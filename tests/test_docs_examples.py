@@ -20,6 +20,10 @@ log, hand-measured UMBmark returns, a small campaign) are ``tests/data/docs/``.
   processes need); it must not raise.
 - A fenced block marked ``toml`` is loaded by what reads it: a ``[campaign]`` table by
   ``load_campaign``, anything else as a robot by ``load_robot``.
+- A fenced block marked ``text`` with ``<!-- output -->`` on the line above it is what the
+  ``sh`` block before it prints: each of its lines (spaces squeezed) must be a line of the
+  commands' standard output and error, in the same order. That keeps the figures a page
+  quotes from a command equal to what the command prints now.
 - A fenced block in any other language, or unmarked, is text (output, a layout, SQL) and is
   not run; an unmarked block with a line starting ``robosurvey`` or ``$R`` fails the test:
   commands go in ``sh`` blocks.
@@ -72,6 +76,7 @@ INPUTS = ROOT / "tests" / "data" / "docs"
 RUN_LANGUAGES = ("sh", "python", "toml")
 
 FENCE = re.compile(r"^(?P<indent> *)```(?P<lang>[\w-]*)\s*$")
+OUTPUT = re.compile(r"^\s*<!-- output -->\s*$")
 OPT_OUT = re.compile(r'^\s*<!-- not run(?: "(?P<words>[^"]+)")?: (?P<reason>.+?) -->\s*$')
 COMMAND = re.compile(r"^(?:robosurvey|\$R)(?:\s|$)")
 ASSIGNMENT = re.compile(r"^(?P<name>[A-Za-z_]\w*)=(?P<value>.*)$")
@@ -87,6 +92,7 @@ class Block:
     lang: str
     text: str
     opt_outs: tuple[tuple[str | None, str], ...]  # (words or None for the whole block, reason)
+    is_output: bool = False  # marked <!-- output -->: what the sh block before it prints
 
     @property
     def where(self) -> str:
@@ -120,6 +126,7 @@ def blocks_of(path: Path) -> list[Block]:
             end += 1
         opt_outs = []
         above = number - 1
+        is_output = above >= 0 and bool(OUTPUT.match(lines[above]))
         while above >= 0 and (match := OPT_OUT.match(lines[above])):
             opt_outs.insert(0, (match["words"], match["reason"]))
             above -= 1
@@ -130,6 +137,7 @@ def blocks_of(path: Path) -> list[Block]:
                 lang=lang,
                 text="\n".join(body),
                 opt_outs=tuple(opt_outs),
+                is_output=is_output,
             )
         )
         number = end + 1
@@ -175,7 +183,7 @@ class Example:
     """One thing the test runs (or lists as opted out): a command, a Python or TOML block."""
 
     block: Block
-    kind: str  # "assign", "command", "python", "toml"
+    kind: str  # "assign", "command", "python", "toml", "output"
     text: str
     skip: str | None  # the opt-out reason
 
@@ -188,8 +196,15 @@ class Example:
 def examples_of(page: Path) -> list[Example]:
     """What a page asks the reader to run, in order."""
     found: list[Example] = []
+    last_sh: Block | None = None
     for block in blocks_of(page):
-        if block.lang == "sh":
+        if block.is_output:
+            assert last_sh is not None, f"{block.where}: an output block follows no sh block"
+            found.append(
+                Example(block=block, kind="output", text=block.text, skip=last_sh.opted_out())
+            )
+        elif block.lang == "sh":
+            last_sh = block
             for line in logical_lines(block.text):
                 if COMMAND.match(line):
                     words = command_words(line)
@@ -225,6 +240,8 @@ class Shell:
     folder: Path
     variables: dict[str, str] = field(default_factory=dict)
     timings: list[tuple[str, float]] = field(default_factory=list)
+    printed: list[str] = field(default_factory=list)  # by the latest sh block's commands
+    printing_block: int = 0
 
     def environment(self) -> dict[str, str]:
         return {**os.environ, **self.variables}
@@ -297,6 +314,9 @@ def run_command(shell: Shell, example: Example, capsys: pytest.CaptureFixture[st
     status = main(argv)
     shell.timings.append((example.name, time.perf_counter() - started))
     out, err = capsys.readouterr()
+    if shell.printing_block != example.block.line:
+        shell.printing_block, shell.printed = example.block.line, []
+    shell.printed += (out + err).splitlines()
     assert status == 0, f"{example.name}: exit status {status}\n{err.strip()}"
     missing = [name for name in outputs if not (shell.folder / name).exists()]
     assert not missing, f"{example.name}: wrote no {', '.join(missing)}"
@@ -307,6 +327,20 @@ def run_command(shell: Shell, example: Example, capsys: pytest.CaptureFixture[st
         )
         values = jq_values(json.loads(out), tool[1])
         assert values, f"{example.name}: {tool[1]} leads to nothing in the JSON printed"
+
+
+def squeezed(line: str) -> str:
+    return " ".join(line.split())
+
+
+def check_output(shell: Shell, example: Example) -> None:
+    """Each line of an output block is a line printed by the sh block before it, in order."""
+    printed = iter(squeezed(line) for line in shell.printed)
+    for line in filter(None, map(squeezed, example.text.splitlines())):
+        assert line in printed, (
+            f"{example.name}: not printed (in this order): {line!r}; printed:\n"
+            + "\n".join(shell.printed)
+        )
 
 
 def run_python(shell: Shell, example: Example) -> None:
@@ -377,6 +411,8 @@ def test_the_examples_of_a_page_run(page, tmp_path, monkeypatch, capsys):
                 run_command(shell, example, capsys)
             elif example.kind == "python":
                 run_python(shell, example)
+            elif example.kind == "output":
+                check_output(shell, example)
             else:
                 run_toml(shell, example)
     finally:
@@ -438,6 +474,15 @@ def test_the_runner_reads_shell_lines_as_bash_does(tmp_path):
     assert jq_values({"planners": []}, ".planners[].e") == []
     with pytest.raises(KeyError):
         jq_values(doc, ".planners[].f")
+
+
+def test_an_output_block_must_match_what_was_printed(tmp_path):
+    block = Block(page="probe.md", line=3, lang="text", text="", opt_outs=(), is_output=True)
+    shell = Shell(tmp_path, printed=["E_max 0.513  cm", "eq. 17 0.256 cm"])
+    check_output(shell, Example(block=block, kind="output", text="E_max 0.513 cm", skip=None))
+    for stale in ("E_max 0.514 cm", "eq. 17 0.256 cm\nE_max 0.513 cm"):
+        with pytest.raises(AssertionError, match="not printed"):
+            check_output(shell, Example(block=block, kind="output", text=stale, skip=None))
 
 
 def test_a_failing_command_fails_the_page(tmp_path, monkeypatch, capsys):
