@@ -67,10 +67,11 @@ def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
         )
     docs = sys.modules.get("test_docs_examples") or sys.modules.get("tests.test_docs_examples")
     if docs is not None and docs.TIMINGS:
+        slowest = sorted(docs.TIMINGS, key=lambda x: -x[1])[:5]
         terminalreporter.write_line(
-            f"docs examples: {len(docs.TIMINGS)} run in {sum(t for _, t in docs.TIMINGS):.1f} s "
-            f"(slowest: {max(docs.TIMINGS, key=lambda x: x[1])[0]}, "
-            f"{max(t for _, t in docs.TIMINGS):.1f} s); {len(docs.OPTED_OUT)} not run:"
+            f"docs examples: {len(docs.TIMINGS)} run in {sum(t for _, t in docs.TIMINGS):.1f} s; "
+            "slowest: " + "; ".join(f"{name[:60]} {t:.1f} s" for name, t in slowest)
         )
+        terminalreporter.write_line(f"docs examples not run: {len(docs.OPTED_OUT)}")
         for example in docs.OPTED_OUT:
             terminalreporter.write_line(f"  {example.name}: {example.skip}")
