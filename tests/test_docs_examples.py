@@ -13,8 +13,9 @@ log, hand-measured UMBmark returns, a small campaign) are ``tests/data/docs/``.
   then it runs in this process (``robosurvey.cli.main``, so the interpreter starts once); it
   must exit 0 and every output it names (``--out``, ``--plot``, ``--json``, ...) must exist
   afterwards. A pipe into ``jq FILTER`` is checked by following FILTER's path (``.key``,
-  ``[]``) in the JSON printed: it must lead to at least one value. A command always shows
-  ``$R`` to be the environment's ``robosurvey``.
+  ``[]``) in the JSON printed: it must lead to at least one value (so the test needs no
+  jq). Where a command says ``$R``, the page must have set ``R`` to the environment's
+  ``robosurvey`` (``R=.venv/bin/robosurvey``).
 - A fenced block marked ``python`` runs with ``exec`` in a fresh namespace (as a script in a
   new interpreter when it guards on ``__name__ == "__main__"``, as a campaign's worker
   processes need); it must not raise.
@@ -37,7 +38,8 @@ Opting out. An HTML comment on the lines just above a block's fence:
 An opted-out command is still parsed by robosurvey's own parser (its options must exist);
 ``test_opt_outs_are_listed`` names each with its reason, and the terminal summary lists
 them. A command that takes more than about 10 s here is opted out with its measured time as
-the reason (the whole file stays near 30 s).
+the reason (the whole file takes 19 s on the 2 shared cores at a load of 4, 15 Dec 2026).
+pytest's terminal summary also gives their total time and the five slowest.
 
 References: every relative Markdown link and every path named in a code span (``docs/...``,
 ``benchmarks/...``, ``coverage/strips.py``) exists; every ``robosurvey.x.y`` names a module
