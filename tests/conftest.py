@@ -1,5 +1,7 @@
-"""Fixtures shared by the tests: the command line, figures, the shipped field."""
+"""Fixtures shared by the tests: the command line, figures, the shipped field, the stored
+optima."""
 
+import csv
 from collections.abc import Callable
 from pathlib import Path
 
@@ -55,7 +57,8 @@ def shipped_l_field() -> Callable[..., Field]:
 
 
 def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
-    """Print the bad-input suite's counts: rows run and rows that ended cleanly."""
+    """Print the bad-input suite's counts (rows run, rows that ended cleanly) and the docs
+    examples' times and opt-outs."""
     import sys
 
     module = sys.modules.get("test_bad_input") or sys.modules.get("tests.test_bad_input")
@@ -75,3 +78,16 @@ def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
         terminalreporter.write_line(f"docs examples not run: {len(docs.OPTED_OUT)}")
         for example in docs.OPTED_OUT:
             terminalreporter.write_line(f"  {example.name}: {example.skip}")
+
+
+@pytest.fixture(scope="session")
+def stored_optima() -> dict[tuple[int, int, float, float], float]:
+    """The stored exact optima (every walk, corner start) of every grid 4x4 .. 5x6 and object
+    of the targets, by (rows, cols, dx, dy)."""
+    path = Path(__file__).parent / "data" / "optimum_small_grids.csv"
+    lines = path.read_text().splitlines()
+    rows = csv.DictReader(line for line in lines if not line.startswith("#"))
+    return {
+        (int(r["rows"]), int(r["cols"]), float(r["dx"]), float(r["dy"])): float(r["optimum"])
+        for r in rows
+    }
