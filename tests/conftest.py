@@ -57,7 +57,8 @@ def shipped_l_field() -> Callable[..., Field]:
 
 
 def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
-    """Print the bad-input suite's counts: rows run and rows that ended cleanly."""
+    """Print the bad-input suite's counts (rows run, rows that ended cleanly) and the docs
+    examples' times and opt-outs."""
     import sys
 
     module = sys.modules.get("test_bad_input") or sys.modules.get("tests.test_bad_input")
@@ -67,6 +68,16 @@ def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
             f"bad-input suite: {tally['cases']} cases, {tally['clean']} clean "
             f"(exit 2, one line naming the bad value, no traceback, no file changed)"
         )
+    docs = sys.modules.get("test_docs_examples") or sys.modules.get("tests.test_docs_examples")
+    if docs is not None and docs.TIMINGS:
+        slowest = sorted(docs.TIMINGS, key=lambda x: -x[1])[:5]
+        terminalreporter.write_line(
+            f"docs examples: {len(docs.TIMINGS)} run in {sum(t for _, t in docs.TIMINGS):.1f} s; "
+            "slowest: " + "; ".join(f"{name[:60]} {t:.1f} s" for name, t in slowest)
+        )
+        terminalreporter.write_line(f"docs examples not run: {len(docs.OPTED_OUT)}")
+        for example in docs.OPTED_OUT:
+            terminalreporter.write_line(f"  {example.name}: {example.skip}")
 
 
 @pytest.fixture(scope="session")
