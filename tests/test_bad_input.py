@@ -707,6 +707,17 @@ def _api_rows() -> list[tuple[str, Callable[[], Any], str]]:
         ("plan start 0.5", lambda: plan("lawnmower", g, t, start=(0.5, 0)), "got (0.5, 0)"),
         ("plan start out", lambda: plan("lawnmower", g, t, start=(5, 5)), "(5, 5) is outside"),
         ("plan beam 2.5", lambda: plan("probabilistic", g, t, beam=2.5), "got 2.5"),
+        # new: a wrong type was an AttributeError ('NoneType' object has no attribute ...)
+        ("plan grid None", lambda: plan("lawnmower", None, t), "grid must be a Grid, got None"),
+        ("plan target str", lambda: plan("lawnmower", g, "1x1"), "target must be a Target"),
+        ("plan robot str", lambda: plan("lawnmower", g, t, robot="paper"), "a RobotSpec, got"),
+        ("cdf grid None", lambda: detection_cdf(p, None, t), "grid must be a Grid, got None"),
+        ("cdf target str", lambda: detection_cdf(p, g, "x"), "target must be a Target, got str"),
+        ("mc target str", lambda: simulate_detections(p, g, "x", trials=3), "must be a Target"),
+        ("compare grid", lambda: compare_planners(None, t), "grid must be a Grid, got None"),
+        ("mission errors", lambda: run_mission(g, S, errors={"ed": 1}), "a RobotErrors, got dict"),
+        ("mission spec", lambda: run_mission(g, None), "spec must be a RobotSpec, got None"),
+        ("counts spec", lambda: integrate(counts, counts, None), "spec must be a RobotSpec"),
         # new: the API ignored a budget or beam given to a planner without an improvement step
         (
             "plan lawnmower budget",
@@ -757,6 +768,8 @@ API_ROWS = _api_rows()
 @pytest.mark.parametrize(("name", "call", "text"), API_ROWS, ids=[r[0] for r in API_ROWS])
 def test_bad_api_input_is_a_value_error_naming_it(name, call, text):
     TALLY["cases"] += 1
-    with pytest.raises(ValueError, match=re.escape(text)):
+    with pytest.raises(ValueError, match=re.escape(text)) as raised:
         call()
+    wrong_type = re.search(r"must be a [A-Z]\w*, got", str(raised.value)) is not None
+    assert isinstance(raised.value, TypeError) == wrong_type  # a wrong type: a TypeError too
     TALLY["clean"] += 1

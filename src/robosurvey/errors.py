@@ -8,6 +8,8 @@ its message on one line and exits with status 2.
 
 from __future__ import annotations
 
+from typing import TypeVar
+
 __all__ = [
     "InputError",
     "LogFormatError",
@@ -18,7 +20,11 @@ __all__ = [
     "SpecError",
     "UnitError",
     "UnknownNameError",
+    "WrongTypeError",
+    "expect",
 ]
+
+T = TypeVar("T")
 
 
 class RobosurveyError(Exception):
@@ -70,3 +76,26 @@ class OutputError(InputError):
 class ResourceError(RobosurveyError):
     """Work too big for this machine, refused before it starts; the message gives the estimate
     and what is available ("needs about 40 GiB, 22 GiB available")."""
+
+
+class WrongTypeError(InputError, TypeError):
+    """An argument of the wrong type (``None`` for a grid, a string for a target): a
+    :class:`TypeError`, as Python's convention has it, and an :class:`InputError` (so a
+    :class:`ValueError`), as every bad input from the API is; raised by :func:`expect`."""
+
+
+def expect(value: object, kind: type[T], name: str) -> T:
+    """``value`` if it is a ``kind``, else :class:`WrongTypeError` naming the argument, the
+    type expected and the type given (one check at each public entry point, not scattered).
+
+    >>> expect("0.5", float, "sensor_range")
+    Traceback (most recent call last):
+    ...
+    robosurvey.errors.WrongTypeError: sensor_range must be a float, got str '0.5'
+    """
+    if not isinstance(value, kind):
+        shown = repr(value)
+        shown = shown if len(shown) <= 40 else shown[:37] + "..."
+        given = shown if value is None else f"{type(value).__name__} {shown}"
+        raise WrongTypeError(f"{name} must be a {kind.__name__}, got {given}")
+    return value

@@ -37,7 +37,7 @@ from robosurvey.coverage.exact import detection_probabilities
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of, world_from_cells
 from robosurvey.coverage.objects import first_contacts, nearest_points, random_objects
 from robosurvey.coverage.planners import Start, plan, planner_record
-from robosurvey.errors import InputError
+from robosurvey.errors import InputError, expect
 from robosurvey.odometry.simulator import (
     NO_ERRORS,
     STOP,
@@ -628,9 +628,12 @@ def run_mission(
         raise InputError(f"objects must be a non-negative integer, got {objects!r}")
     if drive not in DRIVES:
         raise InputError(f"drive must be one of {', '.join(DRIVES)}, got {drive!r}")
+    expect(grid, Grid, "grid")
+    expect(spec, RobotSpec, "spec")
+    expect(errors, RobotErrors, "errors")
     generator = np.random.default_rng(rng)
     target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size) if target is None else target
-    target.check_fits(grid)
+    expect(target, Target, "target").check_fits(grid)
     reach = sensor_range_of(grid, sensor_range)
     stages = ("plan", "drive and estimate", "detect objects", "explored area", "detection curve")
     chunks = max(1, -(-objects // _CHUNK))  # the objects are detected a chunk at a time

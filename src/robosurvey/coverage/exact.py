@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 
 from robosurvey.coverage.footprint import FirstSteps, first_steps
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
+from robosurvey.errors import expect
 
 __all__ = [
     "DEFAULT_ORIENTATIONS",
@@ -489,6 +490,7 @@ def detection_probabilities(
     (1 for a path that explores every free cell with R >= S / 2).
     """
     cells = check_cells(cells, grid)
+    expect(target, Target, "target")
     s = grid.cell_size
     r = sensor_range_of(grid, sensor_range) / s
     dx, dy = target.dx / s, target.dy / s

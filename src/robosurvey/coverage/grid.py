@@ -18,7 +18,7 @@ from typing import Final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robosurvey.errors import InputError, PathError
+from robosurvey.errors import InputError, PathError, expect
 from robosurvey.units import parse_length, parse_number
 
 __all__ = [
@@ -332,7 +332,10 @@ def check_cells(
     ------
     PathError
         Naming the first offending step (and its line when ``lines`` is given).
+    WrongTypeError
+        ``grid`` is not a :class:`Grid`.
     """
+    expect(grid, Grid, "grid")
     array = np.asarray(cells)
     if array.ndim != 2 or array.shape[1] != 2 or len(array) == 0:
         raise PathError(

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from robosurvey.coverage.footprint import NEVER, first_steps
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
 from robosurvey.coverage.objects import objects_meet_boxes, random_objects
-from robosurvey.errors import InputError
+from robosurvey.errors import InputError, expect
 from robosurvey.progress import progress_bar
 
 __all__ = ["MonteCarloResult", "empirical_cdf", "montecarlo_tests", "simulate_detections"]
@@ -127,6 +127,7 @@ def simulate_detections(
     if isinstance(trials, bool) or not isinstance(trials, int | np.integer) or trials < 1:
         raise InputError(f"trials must be a positive integer, got {trials!r}")
     cells = check_cells(cells, grid)
+    expect(target, Target, "target")
     generator = np.random.default_rng(rng)
     s = grid.cell_size
     r = sensor_range_of(grid, sensor_range)

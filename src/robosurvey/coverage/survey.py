@@ -27,6 +27,7 @@ from robosurvey.coverage.montecarlo import (
     simulate_detections,
 )
 from robosurvey.coverage.planners import PLANNERS, Start, check_improvement, improvement, plan
+from robosurvey.errors import expect
 from robosurvey.robot import PAPER_ROBOT, RobotSpec, TurnKind
 
 __all__ = [
@@ -313,7 +314,8 @@ def compare_planners(
     generator, seeded once from ``rng``, so a seed gives the same numbers on every run.
     """
     check_improvement(planners, budget=budget, beam=beam)
-    target.check_fits(grid)
+    expect(grid, Grid, "grid")
+    expect(target, Target, "target").check_fits(grid)
     r = sensor_range_of(grid, sensor_range)
     generator = np.random.default_rng(rng)
     items = [

@@ -50,7 +50,7 @@ from typing import Any, Final, Literal, get_args
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robosurvey.errors import InputError, UnknownNameError
+from robosurvey.errors import InputError, UnknownNameError, expect
 from robosurvey.odometry.headings import Headings, Lattice, chord_ratios, rotate, unit_vectors
 from robosurvey.odometry.scrub import scrubbed_travel
 from robosurvey.robot import RobotSpec
@@ -621,7 +621,11 @@ def integrate(
     chosen = get_method(method)
     start = _pose(pose)
     source, n = count_source(
-        counts_left, counts_right, spec, directions=directions, start=start[2]
+        counts_left,
+        counts_right,
+        expect(spec, RobotSpec, "spec"),
+        directions=directions,
+        start=start[2],
     )
     return batch(chosen, source, n, start, observe)
 

@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
 from robosurvey.coverage.planners.walks import component_labels, components, turn_points
-from robosurvey.errors import InputError, UnknownNameError
+from robosurvey.errors import InputError, UnknownNameError, expect
 from robosurvey.robot import TURN_KINDS, RobotSpec, TurnKind
 
 __all__ = [
@@ -262,7 +262,12 @@ def _request(
     """The checked request of :func:`plan` and :func:`plan_turns`."""
     if name not in _REGISTRY:
         raise UnknownNameError(f"unknown planner {name!r}; choose from {', '.join(PLANNERS)}")
-    target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size) if target is None else target
+    expect(grid, Grid, "grid")
+    if target is None:
+        target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size)
+    expect(target, Target, "target")
+    if robot is not None:
+        expect(robot, RobotSpec, "robot")
     if budget is not None and not (isinstance(budget, int | float) and 0 <= budget < MAX_BUDGET):
         raise InputError(
             f"budget must be a number of seconds from 0 to {MAX_BUDGET:g}, got {budget!r}"
