@@ -81,6 +81,8 @@ def reference(text, rules, cumulative, time_role):
             if abs(left) > limit or abs(right) > limit:
                 issues.append((n, "jump"))
                 left = right = 0
+        elif cumulative and rules.counter is None and max(abs(left), abs(right)) >= 2**15:
+            issues.append((n, "step"))  # no jump limit, no wrapping counter: reported, kept
         if dt is not None and gap is not None and dt > gap:
             issues.append((n, "gap"))
         result.append((n, left, right, t))
