@@ -1,4 +1,5 @@
 import itertools
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -168,13 +169,14 @@ def test_the_revisit_charged_bound_is_below_the_optimum_from_any_start(grid, dx,
 
 def test_charging_cells_with_one_unexplored_neighbour_too_is_wrong_and_caught():
     # A cell entered with one unexplored neighbour may leave to it: charging it a revisit (and
-    # letting only cells with two carry two edges) puts the bound above the exact optimum of
-    # a corridor, where every cell but the start has at most one.
+    # letting only cells with two carry two edges, their two least) puts the bound above the
+    # exact optimum of a corridor, where every cell but the start has at most one.
     target = Target(dx=0.5, dy=0.5)
     caps = _caps(CORRIDOR, target, None)
+    wrong = replace(caps, toward=caps.toward[:, :2].sum(-1, keepdims=True))
     best = optimum(CORRIDOR, target, start="auto").expected_steps
     assert _charged_sum(caps) <= best
-    assert _charged_sum(caps, forced_below=2) > 1.03 * best
+    assert _charged_sum(wrong) > 1.03 * best
 
 
 @settings(max_examples=30, deadline=None)

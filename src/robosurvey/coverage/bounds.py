@@ -293,20 +293,16 @@ def detection_time_bound(
     )
 
 
-def _charged_sum(caps: _Caps, *, forced_below: int = 1) -> float:
-    """The least cost of the entry sequences of :func:`revisit_charged_bound`.
-
-    ``forced_below``: a cell entered with fewer fresh neighbours than this is taken to force
-    a revisit, and the others to carry their ``forced_below`` smallest edges. 1 (dead ends)
-    is the bound; 2 (cells with one fresh neighbour charged too) is a wrong charge, kept for
-    the test that shows the bound's test can fail: such a cell can leave to that neighbour.
-    """
+def _charged_sum(caps: _Caps) -> float:
+    """The least cost of the entry sequences of :func:`revisit_charged_bound`: a non-dead
+    end carries at least ``caps.toward[:, 0]`` beside its own pieces (inf: a cell with no
+    free neighbour, which cannot be one)."""
     n = len(caps.own)
     if n < 2:
         return 0.0
     forward = np.maximum(caps.total - caps.any_walk, 0.0)  # P - W(k), k = 1 .. n - 1
     own_low = np.concatenate([[0.0], np.cumsum(np.sort(caps.own))])  # S0(r)
-    extra = np.sort(caps.toward[:, :forced_below].sum(-1))  # inf: cannot be a non-dead end
+    extra = np.sort(caps.toward[:, 0])
     extra_low = np.concatenate([[0.0], np.cumsum(extra)])  # Delta(m)
 
     def g(k: int) -> NDArray[np.float64]:
@@ -358,8 +354,8 @@ def revisit_charged_bound(grid: Grid, target: Target, sensor_range: float | None
     *The minimum over the feasible points is the bound.* The least cost over all such
     sequences (every m_1 and every choice of dead ends) is found exactly by dynamic
     programming over k from n down to 1, all m at once: nothing is scanned or truncated, so
-    it is below every walk's E[T]. A sequence without dead ends is among them at no extra
-    cost, so the bound is at least ``any_walk`` of :func:`detection_time_bound`. It knows
+    it is below every walk's E[T]. Every step of every sequence costs at least ``P - W(k)``,
+    so the bound is at least ``any_walk`` of :func:`detection_time_bound`. It knows
     nothing of where cells lie beyond their pieces (the caps W sort the cells by what they
     can carry), which is why it stays 6-28 % below the any-start optimum on 4 x 4 .. 5 x 5
     for objects smaller than a cell.
