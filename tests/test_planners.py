@@ -146,8 +146,9 @@ def test_bad_requests_are_refused():
         plan("floodfill", grid, start=(3, 0))
     with pytest.raises(InputError, match="start must be"):
         plan("floodfill", grid, start="corner")
-    with pytest.raises(InputError, match="budget"):
-        plan("probabilistic", grid, budget=-1)
+    for budget in (-1, -0.001, float("nan"), float("inf"), 1e9, True, "2s"):
+        with pytest.raises(InputError, match=f"budget must be .*, got {budget!r}"):
+            plan("probabilistic", grid, budget=budget)
     with pytest.raises(UnknownNameError, match="choose from lawnmower, floodfill, probabilistic"):
         plan("random-walk", Grid(rows=2, cols=2))
     split = Grid.with_blocked(rows=3, cols=3, blocked=[(0, 1), (1, 1), (2, 1)])

@@ -189,7 +189,11 @@ def _request(
     if name not in _REGISTRY:
         raise UnknownNameError(f"unknown planner {name!r}; choose from {', '.join(PLANNERS)}")
     target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size) if target is None else target
-    if budget is not None and not (isinstance(budget, int | float) and 0 <= budget < MAX_BUDGET):
+    if budget is not None and (
+        isinstance(budget, bool)
+        or not isinstance(budget, int | float)
+        or not 0 <= budget < MAX_BUDGET
+    ):
         raise InputError(
             f"budget must be a number of seconds from 0 to {MAX_BUDGET:g}, got {budget!r}"
         )
