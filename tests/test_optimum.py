@@ -207,3 +207,18 @@ def test_optimum_bound_command(tmp_path, capsys):
     out = tmp_path / "walk.csv"
     assert main([*args, "--out", str(out)]) == 2  # no walk to write
     assert "writes no --out" in capsys.readouterr().err and not out.exists()
+
+
+def test_optimum_bound_reports_the_start_the_planners_took(tmp_path):
+    # (0, 0) blocked: the planners start at the first free cell of row 0, (0, 1)
+    mask = tmp_path / "mask.csv"
+    mask.write_text("0,1,1,1\n1,1,1,1\n1,1,1,0\n")
+    doc = tmp_path / "bound.json"
+    assert main(["optimum", "--bound", "--area", str(mask), "--json", str(doc)]) == 0
+    result = json.loads(doc.read_text())
+    assert result["start"] == [0, 1]
+    grid = Grid(rows=3, cols=4, cell_size=0.3, free=np.loadtxt(mask, delimiter=",") == 1)
+    target = Target(dx=0.5 * 0.3, dy=0.25 * 0.3)
+    for name, value in result["planners"].items():
+        walk = plan(name, grid, target, start=(0, 1))
+        assert value == pytest.approx(expected_sum(block_model(grid, target).probabilities(walk)))

@@ -13,6 +13,7 @@ from robosurvey.coverage.bounds import detection_time_bound, revisit_charged_bou
 from robosurvey.coverage.grid import Grid, sensor_range_of
 from robosurvey.coverage.optimum import MAX_FREE, Optimum, optimum
 from robosurvey.coverage.planners import PLANNERS, Start, plan
+from robosurvey.coverage.planners.registry import default_start
 from robosurvey.errors import InputError
 from robosurvey.io.paths import path_text
 from robosurvey.io.results import dumps
@@ -127,7 +128,7 @@ def _run_bound(args: argparse.Namespace, grid: Grid, target: Any, r: float) -> i
     doc = {
         "lower_bound_any_walk": walk,
         "lower_bound_paths_once": once,
-        "start": "auto" if start == "auto" else list(start or (0, 0)),
+        "start": "auto" if start == "auto" else list(start or default_start(grid)),
         "planners": planners,
     }
     if outputs.wanted("json"):
