@@ -10,6 +10,8 @@ from robosurvey.errors import LogFormatError
 from robosurvey.io.logs import (
     COUNTERS,
     CounterStream,
+    EncoderLog,
+    LogReader,
     parse_columns,
     read_encoder_log,
     rules_for_robot,
@@ -290,3 +292,97 @@ def test_a_log_read_through_a_pipe_gives_what_the_file_gives(tmp_path, chunk):
     assert piped.issues == read.issues and len(read.left) == len(lines) - 4
     for name in ("left", "right", "lines", "times"):
         np.testing.assert_array_equal(getattr(piped, name), getattr(read, name))
+
+
+def test_a_log_with_two_time_columns_uses_the_one_named(tmp_path):
+    """A log with both t and stamp_ns was read by stamp_ns without a word (even when
+    --columns named t): now refused unless one is named, and the named one is used."""
+    path = tmp_path / "both.csv"
+    path.write_text(
+        "t,stamp_ns,left,right\n0,5000000000,1,1\n0.25,5500000000,2,2\n0.5,6000000000,3,3\n"
+    )
+    with pytest.raises(
+        LogFormatError,
+        match=r"line 1: the log has two time columns, 't' \(t, seconds\) and 'stamp_ns' "
+        r"\(stamp_ns, nanoseconds\); name the one to use: --columns stamp_ns=stamp_ns or "
+        r"--columns t=t",
+    ):
+        read_encoder_log(path)
+    by_t = read_encoder_log(path, columns={"t": "t"})
+    by_stamp = read_encoder_log(path, columns={"stamp_ns": "stamp_ns"})
+    assert by_t.times.tolist() == [-0.25, 0.0, 0.25, 0.5]
+    assert by_stamp.times.tolist() == [4.5, 5.0, 5.5, 6.0]
+    renamed = tmp_path / "renamed.csv"
+    renamed.write_text(path.read_text().replace("t,stamp_ns", "time,stamp_ns", 1))
+    assert read_encoder_log(renamed, columns={"t": "time"}).times.tolist() == [
+        -0.25,
+        0.0,
+        0.25,
+        0.5,
+    ]
+
+
+def test_a_stamp_beyond_64_bits_is_named_with_its_line(tmp_path):
+    """A stamp_ns beyond int64 was reported as "not a whole number": the file reader (whole
+    and in chunks) and the live stream now name the value and the line, and say the range."""
+    big, small = "99999999999999999999", "-9223372036854775809"
+    lines = [
+        "stamp_ns,left_total,right_total",
+        "1000000000,0,0",
+        f"{big},1,1",
+        "1250000000,2,2",
+        f"{small},3,3",
+        "1.5,4,4",  # not whole: the general message, as before
+        "1500000000,5,5",
+    ]
+    path = tmp_path / "log.csv"
+    path.write_text("\n".join(lines) + "\n")
+    wanted = [
+        (
+            3,
+            f"stamp_ns {big} is beyond 64-bit integer nanoseconds (-9223372036854775808 to "
+            "9223372036854775807, the years 1677 to 2262)",
+        ),
+        (5, f"stamp_ns {small} is beyond 64-bit integer nanoseconds"),
+        (6, "a value is not a number, or a count or stamp_ns is not a whole number"),
+    ]
+    stream = CounterStream(rules_for_robot(QUAD), fields=("stamp_ns", "left_total", "right_total"))
+    for n, line in enumerate(lines, start=1):
+        stream.feed(line, n, 0.0)
+    for issues in (
+        read_encoder_log(path).issues,
+        EncoderLog.gather(LogReader(path, rules_for_robot(QUAD), chunk_bytes=40)).issues,
+        stream.issues,
+    ):
+        assert [i.line for i in issues] == [3, 5, 6]
+        assert all(i.kind == "number" for i in issues)
+        for issue, (line, text) in zip(issues, wanted, strict=True):
+            assert str(issue).startswith(f"line {line}: {text}"), str(issue)
+    assert read_encoder_log(path).left.tolist() == [2, 3]  # the lines around them are kept
+    with pytest.raises(LogFormatError, match=f"line 3: stamp_ns {big} is beyond"):
+        read_encoder_log(path, strict=True)
+
+
+def test_a_counter_step_no_16_bit_counter_makes_is_reported(tmp_path):
+    """With no jump limit and no --counter, a u16 counter wrapping from 65530 to 5 moved the
+    paper robot 138 m back in 0.25 s without a word: now a 'step' issue (rule 5), integrated as
+    read; 32767 is no issue, and a wrapping counter or a jump limit settle it as before."""
+    path = tmp_path / "log.csv"
+    path.write_text("t,left_total,right_total\n0,65530,0\n0.25,5,32767\n0.5,6,-1\n0.75,7,32767\n")
+    log = read_encoder_log(path)
+    assert [(i.line, i.kind) for i in log.issues] == [(3, "step"), (4, "step"), (5, "step")]
+    assert str(log.issues[0]).startswith(
+        "line 3: counter step (-65525, 32767) pulses is 32768 or more, more than a 16-bit "
+        "counter can step"
+    )
+    assert log.left.tolist() == [-65525, 1, 1]  # integrated as read
+    assert "counter step of 2^15 or more (integrated): 3" in log.summary()
+    quiet = tmp_path / "quiet.csv"
+    quiet.write_text("t,left_total,right_total\n0,0,0\n0.25,32767,-32767\n0.5,0,0\n")
+    assert read_encoder_log(quiet).issues == ()
+    wrapped = tmp_path / "u16.csv"
+    wrapped.write_text("t,left_total,right_total\n0,65530,0\n0.25,5,1\n")
+    assert read_encoder_log(wrapped, counter="u16").left.tolist() == [11]
+    assert [i.kind for i in read_encoder_log(wrapped, spec=LIMITED).issues] == ["jump"]
+    with pytest.raises(LogFormatError, match="line 3: counter step"):
+        read_encoder_log(wrapped, strict=True)

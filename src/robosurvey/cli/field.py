@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import io
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -23,8 +24,9 @@ from robosurvey.cli.common import (
 from robosurvey.cli.outputs import FIGURE, JSON, OutputKind, add_input, add_output
 from robosurvey.coverage.field import Field
 from robosurvey.coverage.frames import scale_error_bound
+from robosurvey.coverage.grid import Grid
 from robosurvey.errors import InputError
-from robosurvey.units import parse_number
+from robosurvey.units import parse_angle, parse_number
 
 __all__ = [
     "add_area_arguments",
@@ -36,20 +38,24 @@ __all__ = [
 
 
 def _angle(text: str) -> float | str:
+    """``auto``, or an angle: degrees when bare (``30``), else in its unit (``30deg``,
+    ``0.52rad``; ``90deg`` was refused as "expected degrees")."""
     if text.strip().lower() == "auto":
         return "auto"
     try:
-        value = parse_number(text)
-    except InputError:
-        raise InputError("expected degrees or auto") from None
-    return math.radians(value)
+        return parse_angle(text, default_unit="deg")
+    except InputError as err:
+        raise InputError(f"{err}; give degrees (30, 30deg), radians (0.52rad) or auto") from None
 
 
 CELLS = OutputKind(name="cell table", formats={".csv": "csv"}, default_format="csv", stdout=True)
 """``field --cells``: one CSV line per cell."""
 
 grid_angle = checked(
-    "grid angle", _angle, lambda v: v == "auto" or math.isfinite(v), "must be finite"
+    "grid angle",
+    _angle,
+    lambda v: v == "auto" or abs(v) <= 2 * math.pi,
+    "must be within one turn (-360 to 360 degrees)",
 )
 fraction = checked("fraction", parse_number, lambda v: 0 < v <= 1, "must be in (0, 1]")
 
@@ -92,7 +98,8 @@ def add_field_arguments(parser: argparse.ArgumentParser) -> None:
         default=0.0,
         metavar="DEG|auto",
         help="direction of the grid's columns in the area's metric frame, degrees "
-        "counter-clockwise from x (east); auto: along the area's longer side (default 0)",
+        "counter-clockwise from x (east), -360 to 360 (30, 30deg or 0.52rad); auto: along "
+        "the area's longer side (default 0)",
     )
     group.add_argument(
         "--min-free",
@@ -129,15 +136,19 @@ def uses_field(args: argparse.Namespace) -> bool:
     return any(getattr(args, name) is not None for name in ("area", "obstacles", "prior"))
 
 
-def field_from_args(args: argparse.Namespace) -> Field:
+def field_from_args(
+    args: argparse.Namespace, check: Callable[[Grid], None] | None = None
+) -> Field:
     """The field the options describe (``--rows``/``--cols``, default 8 x 8, without
-    ``--area``)."""
+    ``--area``); ``check`` (the command's estimate, :mod:`robosurvey.cli.budgets`) is called
+    with the grid before any rasterising, and again with the field's grid, so that work too
+    big is refused before it starts."""
     from robosurvey.io.fields import load_field
 
     rows, cols = args.rows, args.cols
     if args.area is None:
         rows, cols = (8 if rows is None else rows), (8 if cols is None else cols)
-    return load_field(
+    field = load_field(
         cell_size=args.cell,
         area=args.area,
         rows=rows,
@@ -146,7 +157,11 @@ def field_from_args(args: argparse.Namespace) -> Field:
         prior=args.prior,
         angle=args.grid_angle,
         min_free=args.min_free,
+        check=check,
     )
+    if check is not None:
+        check(field.grid)
+    return field
 
 
 def field_summary(field: Field, source: str | None = None) -> str:
@@ -246,8 +261,8 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 
 def run_field(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey field``."""
-    field = field_from_args(args)
-    check_field(field.grid, cells=args.outputs.wanted("cells"), plot=args.outputs.wanted("plot"))
+    wanted = {"cells": args.outputs.wanted("cells"), "plot": args.outputs.wanted("plot")}
+    field = field_from_args(args, lambda grid: check_field(grid, **wanted))
     source = str(args.area) if args.area is not None else None
 
     def figure() -> Any:

@@ -15,51 +15,20 @@ from robosurvey.cli.common import (
     non_negative_int,
     progress_wanted,
     seed,
-    start_cell,
     target_from_text,
-    time_budget,
 )
 from robosurvey.cli.field import add_area_arguments, field_from_args, field_summary, uses_field
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
+from robosurvey.cli.planning import add_planning_arguments, improvement_options
+from robosurvey.coverage.grid import Grid
 from robosurvey.coverage.planners import PLANNERS, plan, plan_turns
-from robosurvey.coverage.planners.improve import DEFAULT_BEAM, DEFAULT_BEAM_CELLS, THOROUGH_BEAM
 from robosurvey.coverage.planners.walks import cells_from_turns
 from robosurvey.coverage.survey import COMPLETE, SurveyComparison, compare_planners
-from robosurvey.errors import InputError, UnknownNameError
+from robosurvey.errors import UnknownNameError
 from robosurvey.io.paths import path_text, read_path_csv, turns_text
 from robosurvey.robot import TURN_KINDS, resolve_robot
 
 __all__ = ["add_parsers"]
-
-
-def _planning_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--start",
-        type=start_cell,
-        default=None,
-        metavar="ROW,COL|auto",
-        help="start cell, or auto to let each planner choose (default: 0,0, or the first "
-        "free cell row by row)",
-    )
-    parser.add_argument(
-        "--budget",
-        type=time_budget,
-        default=None,
-        metavar="TIME",
-        help="time the probabilistic planner may spend improving its walk once built, e.g. "
-        "2s or 500ms: its tries stop when it is up, more time tries more (0: none; "
-        "default: a fixed number of tries, by the size of the area, the same on any machine)",
-    )
-    parser.add_argument(
-        "--beam",
-        type=non_negative_int,
-        default=None,
-        metavar="STATES",
-        help="widest beam of the probabilistic planner's search on areas of at most 64 free "
-        f"cells: reproducible, unlike --budget (default: {DEFAULT_BEAM} up to "
-        f"{DEFAULT_BEAM_CELLS} free cells, within 1 %% of the optimum on 4x4..5x6, none "
-        f"beyond; {THOROUGH_BEAM} is within 0.2 %%; 0: no search)",
-    )
 
 
 def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
@@ -72,7 +41,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "and check them by Monte Carlo.",
     )
     add_area_arguments(survey)
-    _planning_arguments(survey)
+    add_planning_arguments(survey)
     survey.add_argument(
         "--planners",
         default=None,
@@ -119,7 +88,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         "lon,lat for a geo-referenced --area), JSON or GeoJSON (in the area's own frame).",
     )
     add_area_arguments(plan_parser)
-    _planning_arguments(plan_parser)
+    add_planning_arguments(plan_parser)
     plan_parser.add_argument(
         "--planner",
         default="probabilistic",
@@ -157,22 +126,28 @@ def _planner_names(text: str) -> list[str]:
 
 def run_survey(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey survey``."""
-    field = field_from_args(args)
-    grid = field.grid
-    target = target_from_text(args.object, grid)
-    check_sensor_range(grid, args.sensor_range)
-    robot = resolve_robot(args.robot)
     if args.planners is not None:
         names = _planner_names(args.planners)
     else:
         names = [] if args.path is not None else list(PLANNERS)
-    check_survey(
-        grid,
-        target,
-        sensor_range=args.sensor_range,
-        trials=args.trials,
-        paths=len(names) + (args.path is not None),
-    )
+    improvement = improvement_options(args, names)
+
+    def estimate(grid: Grid) -> None:
+        target = target_from_text(args.object, grid)
+        check_sensor_range(grid, args.sensor_range)  # its message before the estimate's
+        check_survey(
+            grid,
+            target,
+            sensor_range=args.sensor_range,
+            trials=args.trials,
+            paths=len(names) + (args.path is not None),
+        )
+
+    field = field_from_args(args, estimate)
+    grid = field.grid
+    target = target_from_text(args.object, grid)
+    check_sensor_range(grid, args.sensor_range)
+    robot = resolve_robot(args.robot)
     paths = [(args.path.stem, read_path_csv(args.path, grid))] if args.path is not None else []
     comparison = compare_planners(
         grid,
@@ -186,8 +161,7 @@ def run_survey(args: argparse.Namespace) -> int:
         rng=args.seed,
         progress=progress_wanted(args.quiet),
         start=args.start,
-        budget=args.budget,
-        beam=args.beam,
+        **improvement,
     )
 
     def figure() -> Any:
@@ -251,25 +225,22 @@ def format_comparison(comparison: SurveyComparison) -> str:
 
 def run_plan(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey plan``."""
-    given = [o for o, v in (("--budget", args.budget), ("--beam", args.beam)) if v is not None]
-    if given and args.planner != "probabilistic":  # as their help says: it alone improves
-        raise InputError(
-            f"{' and '.join(given)} steer the probabilistic planner's improvement step; "
-            f"the {args.planner} planner has none"
-        )
-    field = field_from_args(args)
+    improvement = improvement_options(args, [args.planner])
+    outputs = args.outputs
+
+    def estimate(grid: Grid) -> None:
+        closed_form = args.planner == "lawnmower" and grid.is_open and not outputs.wanted("plot")
+        if args.format != "turns" or not closed_form:
+            check_plan(grid)  # the cells will be built
+
+    field = field_from_args(args, estimate)
     grid = field.grid
     target = target_from_text(args.object, grid)
     options: dict[str, Any] = {
         "sensor_range": check_sensor_range(grid, args.sensor_range),
         "start": args.start,
-        "budget": args.budget,
-        "beam": args.beam,
+        **improvement,
     }
-    outputs = args.outputs
-    closed_form = args.planner == "lawnmower" and grid.is_open and not outputs.wanted("plot")
-    if args.format != "turns" or not closed_form:
-        check_plan(grid)  # the cells will be built
     fmt = outputs.format("out")
     if args.format == "turns":
         points = plan_turns(args.planner, grid, target, **options)

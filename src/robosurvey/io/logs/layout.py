@@ -25,13 +25,14 @@ ROLES: Final = ("t", "stamp_ns", "left", "right", "left_total", "right_total")
 per interval (``left``, ``right``) or cumulative counter readings (``left_total``,
 ``right_total``)."""
 
-IssueKind = Literal["columns", "number", "range", "time", "jump", "gap", "carried"]
+IssueKind = Literal["columns", "number", "range", "time", "jump", "step", "gap", "carried"]
 ISSUE_NAMES: Final[dict[str, str]] = {
     "columns": "wrong column count",
     "number": "not a number",
     "range": "counter value out of range",
     "time": "time going backwards or repeated",
     "jump": "impossible jump (not integrated)",
+    "step": "counter step of 2^15 or more (integrated)",
     "gap": "gap",
     "carried": "repeated time's pulses left at the end (not integrated)",
 }
@@ -157,6 +158,12 @@ def layout_from_header(
             "is it a binary file?",
             line=line,
         ) from None
+    if "\r" in text:  # the header is stripped: a carriage return inside it ends lines
+        raise LogFormatError(
+            f"{source}: line {line}: lines end in a carriage return alone (classic Mac text); "
+            "the log reader takes lines ending in LF or CRLF",
+            line=line,
+        )
     whitespace = "," not in text
     names = text.split() if whitespace else [h.strip() for h in text.split(",")]
     names = [n[1:-1] if len(n) > 1 and n[0] == n[-1] == '"' else n for n in names]  # RFC 4180
@@ -175,7 +182,7 @@ def _roles(
     names: list[str], columns: Mapping[str, str], source: str | Path, line: int
 ) -> dict[str, str]:
     """Which column plays which role; the error lists what was expected and what was found."""
-    found = shown(", ".join(names))
+    found = shown(", ".join(names)) or "no column names"
     for role, name in columns.items():
         if name not in names:
             raise LogFormatError(
@@ -200,6 +207,14 @@ def _roles(
             f"left_total,right_total (counters), found {found}",
             line=line,
         )
-    if "stamp_ns" in roles:
-        roles.pop("t", None)
+    if {"t", "stamp_ns"} <= roles.keys():  # two clocks: use the one named, never guess
+        named = [r for r in ("t", "stamp_ns") if r in columns]
+        if not named:
+            raise LogFormatError(
+                f"{source}: line {line}: the log has two time columns, {roles['t']!r} (t, "
+                f"seconds) and {roles['stamp_ns']!r} (stamp_ns, nanoseconds); name the one to "
+                f"use: --columns stamp_ns={roles['stamp_ns']} or --columns t={roles['t']}",
+                line=line,
+            )
+        roles.pop("stamp_ns" if named == ["t"] else "t")
     return roles

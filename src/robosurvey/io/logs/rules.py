@@ -25,7 +25,10 @@ then the accepted readings become intervals:
    (the robot spec's ``max_wheel_speed`` over the interval, plus one pulse of quantization)
    is reported and not integrated (its counts are set to zero). Without a stated maximum
    wheel speed no interval is rejected: the counter's range (rule 4) is then the only
-   limit. A robot's driving speed is never taken as its limit;
+   limit. A robot's driving speed is never taken as its limit. With neither a jump limit nor
+   a wrapping counter, a counter step of :data:`WIDE_STEP` pulses or more (more than any
+   16-bit counter can step, the mark of a counter that wrapped or reset) is reported as a
+   ``step`` issue and integrated as read;
 6. **gap**: an interval longer than ``max_gap`` is reported and integrated (the counters kept
    counting); the default is five times the median step between the first
    :data:`MEDIAN_WINDOW` + 1 accepted readings (all of them in a shorter log);
@@ -42,7 +45,8 @@ median step.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Final, Literal, NamedTuple
 
@@ -52,12 +56,14 @@ from numpy.typing import NDArray
 from robosurvey.errors import LogFormatError
 from robosurvey.io.logs.columns import Columns, Slots, fresh_slots
 from robosurvey.io.logs.layout import LogIssue
+from robosurvey.io.text import shown
 from robosurvey.robot import RobotSpec
 from robosurvey.units import RPM
 
 __all__ = [
     "COUNTERS",
     "MEDIAN_WINDOW",
+    "WIDE_STEP",
     "CountChunk",
     "CounterKind",
     "LogRules",
@@ -65,6 +71,7 @@ __all__ = [
     "RuleState",
     "apply_rules",
     "rules_for_robot",
+    "stamp_note",
 ]
 
 CounterKind = Literal["u16", "i16", "u32", "i32"]
@@ -84,6 +91,26 @@ NOT_A_NUMBER: Final = (
 )
 """Rule 1's message: ``1.7e18`` or ``1700000000.25`` in a ``stamp_ns`` column is a number,
 but not integer nanoseconds."""
+STAMP_RANGE: Final = (-(2**63), 2**63 - 1)
+"""The ``stamp_ns`` a 64-bit integer holds (about the years 1677 to 2262)."""
+WHOLE: Final = re.compile(r"[+-]?[0-9]+")
+
+
+def stamp_note(text: str) -> str | None:
+    """Rule 1's message for a ``stamp_ns`` that is a whole number beyond 64 bits, naming it (the
+    line is named by the issue); None for any other text (:data:`NOT_A_NUMBER` then)."""
+    text = text.strip(" \t\r")
+    if not WHOLE.fullmatch(text) or STAMP_RANGE[0] <= int(text) <= STAMP_RANGE[1]:
+        return None
+    return (
+        f"stamp_ns {shown(text)} is beyond 64-bit integer nanoseconds ({STAMP_RANGE[0]} to "
+        f"{STAMP_RANGE[1]}, the years 1677 to 2262)"
+    )
+
+
+WIDE_STEP: Final = 2**15
+"""A counter step this large, with no jump limit and no wrapping counter, is reported (rule 5):
+half a 16-bit counter's range, the most such a counter can step the shortest way round."""
 EXACT: Final = 2**53
 """Counts and counter readings must be smaller than this in magnitude (exact in float64)."""
 
@@ -170,7 +197,7 @@ class Readings:
     ``left``, ``right`` ``(M,)`` counts or counter readings, int64 or float64 (NaN where a
     value did not parse), or a wrapping counter's readings in its own integer type (the file
     reader's typed parse: every value then in its range); ``unreadable`` ``(M,)`` True where
-    some value did not parse (None: every value did).
+    some value did not parse (None: every value did); ``notes``: see below.
     """
 
     lines: NDArray[np.int64]
@@ -179,6 +206,9 @@ class Readings:
     right: NDArray[Any]
     unreadable: NDArray[np.bool_] | None = None
     stamps_ns: bool = False
+    notes: Mapping[int, str] | None = None
+    """Rule 1's message for some unreadable readings, by their position in the batch, where
+    the parser knows why (:func:`stamp_note`); the others get :data:`NOT_A_NUMBER`."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -308,7 +338,15 @@ def _accepted(
     extremes = {id(v): _extremes(v) for v in (left, right)}  # each column's (min, max), once
     bad = _not_numbers(readings, extremes)
     if bad is not None:
-        _report(issues, lines[bad], "number", NOT_A_NUMBER)
+        if readings.notes:
+            issues.extend(
+                LogIssue(
+                    line=int(lines[k]), kind="number", message=readings.notes.get(k, NOT_A_NUMBER)
+                )
+                for k in np.flatnonzero(bad).tolist()
+            )
+        else:
+            _report(issues, lines[bad], "number", NOT_A_NUMBER)
     if rules.counter is not None and state.cumulative:
         bits, low = COUNTERS[rules.counter]
         high = low + 2**bits - 1
@@ -528,7 +566,7 @@ def _check_intervals(
     rejected intervals get zero counts in place."""
     if left.size == 0:
         return
-    if rules.max_pulse_rate is not None and (dt is not None or rules.interval is not None):
+    if rules.max_pulse_rate is not None and _jump_limited(rules, dt):
         span = dt if dt is not None else np.full(left.size, rules.interval)
         most = max(int(left.max()), -int(left.min()), int(right.max()), -int(right.min()))
         if most > rules.max_pulse_rate * float(span.min()) + 1:
@@ -554,6 +592,35 @@ def _check_intervals(
         state.unsettled.extend(zip(lines.tolist(), dt.tolist(), strict=True))
         return
     _gaps(issues, lines, dt, gap)
+
+
+def _jump_limited(rules: LogRules, dt: NDArray[np.float64] | None) -> bool:
+    """Whether rule 5 can judge intervals: a jump limit, and their durations."""
+    return rules.max_pulse_rate is not None and (dt is not None or rules.interval is not None)
+
+
+def _wide_steps(
+    left: NDArray[np.int64],
+    right: NDArray[np.int64],
+    lines: NDArray[np.int64],
+    issues: list[LogIssue],
+) -> None:
+    """Rule 5 without a jump limit or a wrapping counter: report every counter step of
+    :data:`WIDE_STEP` pulses or more (integrated as read)."""
+    most = max(int(left.max()), -int(left.min()), int(right.max()), -int(right.min()))
+    if most < WIDE_STEP:  # the usual case: no mask
+        return
+    for k in np.flatnonzero((np.abs(left) >= WIDE_STEP) | (np.abs(right) >= WIDE_STEP)):
+        issues.append(
+            LogIssue(
+                line=int(lines[k]),
+                kind="step",
+                message=f"counter step ({int(left[k])}, {int(right[k])}) pulses is "
+                f"{WIDE_STEP} or more, more than a 16-bit counter can step: a counter that "
+                "wrapped or reset? integrated as read; give --counter if it wraps, or the "
+                "robot's max_wheel_speed to reject impossible steps",
+            )
+        )
 
 
 def _gaps(
@@ -601,6 +668,8 @@ def _counter_intervals(
             out.times[:] = times[first:]
         dt = _time_steps(times, steps, state.last_time if begun else None)
         _check_intervals(rules, state, out.left, out.right, dt, out.lines, issues)
+        if rules.counter is None and not _jump_limited(rules, dt):
+            _wide_steps(out.left, out.right, out.lines, issues)
     if n:
         state.last_left, state.last_right = int(left[-1]), int(right[-1])
         if times is not None:
