@@ -167,15 +167,15 @@ def _large_grids(report: Report, planned: dict[Case, float], small: list[dict[st
     records: list[dict[str, Any]] = []
     for (r, c, dx, dy), value in planned.items():
         grid, target = Grid(rows=r, cols=c, cell_size=1.0), Target(dx=dx, dy=dy)
-        walk = revisit_charged_bound(grid, target)
-        once = detection_time_bound(grid, target).once
+        any_walk_bound = revisit_charged_bound(grid, target)
+        paths_once_bound = detection_time_bound(grid, target).once
         records.append(
             {
                 "grid": [r, c],
                 "object_cells": [dx, dy],
                 "probabilistic": value,
-                "lower_bound_any_walk": walk,
-                "lower_bound_paths_once": once,
+                "lower_bound_any_walk": any_walk_bound,
+                "lower_bound_paths_once": paths_once_bound,
             }
         )
         rows.append(
@@ -183,10 +183,10 @@ def _large_grids(report: Report, planned: dict[Case, float], small: list[dict[st
                 f"{r} x {c}",
                 f"{dx:g} x {dy:g}",
                 value,
-                walk,
-                once,
-                f"{(value / walk - 1) * 100:+.2f} %",
-                f"{(value / once - 1) * 100:+.2f} %",
+                any_walk_bound,
+                paths_once_bound,
+                f"{(value / any_walk_bound - 1) * 100:+.2f} %",
+                f"{(value / paths_once_bound - 1) * 100:+.2f} %",
             ]
         )
     report.results["optimum"]["large_grids"] = records
