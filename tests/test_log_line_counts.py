@@ -4,7 +4,8 @@ The fast path of ``parse_block`` takes a block's line count from polars' row cou
 refuses a line with too many or too few fields and reads a blank line (or one of blanks, or
 of commas) as nulls, so a parse with no error and no null has a row for every line. These
 tests hold polars to that, case by case, against the line-structure path (the block's lines
-found in numpy, independently of polars), alone and across blocks.
+found in numpy, independently of polars), alone (in comma- and whitespace-separated logs)
+and across blocks.
 """
 
 import numpy as np
@@ -60,16 +61,19 @@ def same_readings(a, b):
         np.testing.assert_array_equal(np.asarray(x, float), np.asarray(y, float))
 
 
+@pytest.mark.parametrize("sep", [b",", b" "])  # a whitespace log is made comma-separated first
 @pytest.mark.parametrize("counter", ["u16", None])
 @pytest.mark.parametrize("where", ["first", "middle", "last"])
 @pytest.mark.parametrize("case", sorted(ODD))
 def test_a_block_counts_its_lines_and_numbers_its_readings_as_the_line_structure_does(
-    tmp_path, monkeypatch, case, where, counter
+    tmp_path, monkeypatch, case, where, counter, sep
 ):
-    body = {"first": ODD[case] + GOOD, "middle": GOOD + ODD[case] + GOOD, "last": GOOD + ODD[case]}
+    odd, good = ODD[case].replace(b",", sep), GOOD.replace(b",", sep)
+    body = {"first": odd + good, "middle": good + odd + good, "last": good + odd}
     path = tmp_path / "log.csv"
-    path.write_bytes(b"t,left_total,right_total\n" + body[where])
+    path.write_bytes(b"t,left_total,right_total\n".replace(b",", sep) + body[where])
     layout, blocks = open_log(path, {})
+    assert layout.whitespace == (sep == b" ")
     block = next(blocks)
     readings, issues, count = parse_block(block, 2, layout, counter=counter)
     assert count == block.count(b"\n")
