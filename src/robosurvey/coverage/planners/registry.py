@@ -268,7 +268,11 @@ def _request(
     expect(target, Target, "target")
     if robot is not None:
         expect(robot, RobotSpec, "robot")
-    if budget is not None and not (isinstance(budget, int | float) and 0 <= budget < MAX_BUDGET):
+    if budget is not None and (
+        isinstance(budget, bool)
+        or not isinstance(budget, int | float)
+        or not 0 <= budget < MAX_BUDGET
+    ):
         raise InputError(
             f"budget must be a number of seconds from 0 to {MAX_BUDGET:g}, got {budget!r}"
         )
