@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Final, Literal, NamedTuple
 
@@ -118,11 +118,11 @@ def read_number(text: str) -> float:
     >>> read_number(" 1e3 "), read_number("\u0661\u0662"), read_number("1_000")
     (1000.0, nan, nan)
     """
-    text = text.strip(BLANKS)
-    if "_" in text or not PLAIN.fullmatch(text):
+    plain = _plain(text)
+    if plain is None:
         return math.nan
     try:
-        return float(text)
+        return float(plain)
     except ValueError:
         return math.nan
 
@@ -134,14 +134,21 @@ def read_whole(text: str) -> int | None:
     >>> read_whole("-12"), read_whole("\uff11\uff12"), read_whole(str(2**63))
     (-12, None, None)
     """
-    text = text.strip(BLANKS)
-    if "_" in text or not PLAIN.fullmatch(text):
+    plain = _plain(text)
+    if plain is None:
         return None
     try:
-        value = int(text)
+        value = int(plain)
     except ValueError:
         return None
     return value if STAMP_RANGE[0] <= value <= STAMP_RANGE[1] else None
+
+
+def _plain(text: str) -> str | None:
+    """A value's text with its :data:`BLANKS` stripped, or None when it is not printable ASCII
+    without ``_`` (rule 1's alphabet)."""
+    text = text.strip(BLANKS)
+    return text if "_" not in text and PLAIN.fullmatch(text) else None
 
 
 def stamp_note(text: str) -> str | None:
@@ -365,6 +372,20 @@ def _report(issues: list[LogIssue], lines: NDArray[np.int64], kind: str, message
     issues.extend(LogIssue(line=int(n), kind=kind, message=message) for n in lines)
 
 
+def _report_each(
+    issues: list[LogIssue],
+    lines: NDArray[np.int64],
+    where: NDArray[np.bool_],
+    kind: str,
+    message: Callable[[int], str],
+) -> None:
+    """One issue for each reading ``where`` is True, its message built from its position."""
+    issues.extend(
+        LogIssue(line=int(lines[k]), kind=kind, message=message(k))
+        for k in np.flatnonzero(where).tolist()
+    )
+
+
 class _Accepted(NamedTuple):
     """The readings that passed rules 1-3: lines, times [s] (None without), integer counts
     (int64, or a wrapping counter's readings in its own type), and the time since the
@@ -387,12 +408,8 @@ def _accepted(
     bad = _not_numbers(readings, extremes)
     if bad is not None:
         if readings.notes:
-            issues.extend(
-                LogIssue(
-                    line=int(lines[k]), kind="number", message=readings.notes.get(k, NOT_A_NUMBER)
-                )
-                for k in np.flatnonzero(bad).tolist()
-            )
+            notes = readings.notes
+            _report_each(issues, lines, bad, "number", lambda k: notes.get(k, NOT_A_NUMBER))
         else:
             _report(issues, lines[bad], "number", NOT_A_NUMBER)
     if rules.counter is not None and state.cumulative:
@@ -402,16 +419,17 @@ def _accepted(
             outside = (left < low) | (left > high) | (right < low) | (right > high)
             if bad is not None:
                 outside &= ~bad
-            for k in np.flatnonzero(outside):
-                issues.append(
-                    LogIssue(
-                        line=int(lines[k]),
-                        kind="range",
-                        message=f"counter reading ({_text(left[k])}, {_text(right[k])}) does "
-                        f"not fit a {rules.counter} counter ({low} to {high}); choose the "
-                        "counter width the device uses",
-                    )
-                )
+            _report_each(
+                issues,
+                lines,
+                outside,
+                "range",
+                lambda k: (
+                    f"counter reading ({_text(left[k])}, {_text(right[k])}) does not fit "
+                    f"a {rules.counter} counter ({low} to {high}); choose the counter width the "
+                    "device uses"
+                ),
+            )
             bad = outside if bad is None else bad | outside
     times = steps = repeated = None
     if readings.time is not None:
@@ -614,9 +632,9 @@ def _check_intervals(
     rejected intervals get zero counts in place."""
     if left.size == 0:
         return
-    if rules.max_pulse_rate is not None and _jump_limited(rules, dt):
+    if rules.max_pulse_rate is not None and _jump_limited(rules, dt):  # (narrows for mypy)
         span = dt if dt is not None else np.full(left.size, rules.interval)
-        most = max(int(left.max()), -int(left.min()), int(right.max()), -int(right.min()))
+        most = _largest_step(left, right)
         if most > rules.max_pulse_rate * float(span.min()) + 1:
             limit = rules.max_pulse_rate * np.maximum(span, 0.0) + 1.0
             jumps = np.flatnonzero((np.abs(left) > limit) | (np.abs(right) > limit))
@@ -655,20 +673,25 @@ def _wide_steps(
 ) -> None:
     """Rule 5 without a jump limit or a wrapping counter: report every counter step of
     :data:`WIDE_STEP` pulses or more (integrated as read)."""
-    most = max(int(left.max()), -int(left.min()), int(right.max()), -int(right.min()))
-    if most < WIDE_STEP:  # the usual case: no mask
+    if _largest_step(left, right) < WIDE_STEP:  # the usual case: no mask
         return
-    for k in np.flatnonzero((np.abs(left) >= WIDE_STEP) | (np.abs(right) >= WIDE_STEP)):
-        issues.append(
-            LogIssue(
-                line=int(lines[k]),
-                kind="step",
-                message=f"counter step ({int(left[k])}, {int(right[k])}) pulses is "
-                f"{WIDE_STEP} or more, more than a 16-bit counter can step: a counter that "
-                "wrapped or reset? integrated as read; give --counter if it wraps, or the "
-                "robot's max_wheel_speed to reject impossible steps",
-            )
-        )
+    _report_each(
+        issues,
+        lines,
+        (np.abs(left) >= WIDE_STEP) | (np.abs(right) >= WIDE_STEP),
+        "step",
+        lambda k: (
+            f"counter step ({int(left[k])}, {int(right[k])}) pulses is {WIDE_STEP} or "
+            "more, more than a 16-bit counter can step: a counter that wrapped or reset? "
+            "integrated as read; give --counter if it wraps, or the robot's max_wheel_speed to "
+            "reject impossible steps"
+        ),
+    )
+
+
+def _largest_step(left: NDArray[np.int64], right: NDArray[np.int64]) -> int:
+    """The largest count of either wheel in magnitude (one pass a column and bound)."""
+    return max(int(left.max()), -int(left.min()), int(right.max()), -int(right.min()))
 
 
 def _gaps(
@@ -676,12 +699,9 @@ def _gaps(
 ) -> None:
     if not dt.size or dt.max() <= gap:  # the usual case: no mask
         return
-    for k in np.flatnonzero(dt > gap):
-        issues.append(
-            LogIssue(
-                line=int(lines[k]), kind="gap", message=f"{dt[k]:.3g} s since the previous reading"
-            )
-        )
+    _report_each(
+        issues, lines, dt > gap, "gap", lambda k: f"{dt[k]:.3g} s since the previous reading"
+    )
 
 
 def _settle_gaps(rules: LogRules, state: RuleState, issues: list[LogIssue]) -> None:
