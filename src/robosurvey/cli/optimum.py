@@ -10,7 +10,7 @@ from robosurvey.cli.field import add_area_arguments, field_from_args
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_output
 from robosurvey.coverage.blocks import block_model, expected_sum
 from robosurvey.coverage.bounds import detection_time_bound, revisit_charged_bound
-from robosurvey.coverage.grid import Grid, sensor_range_of
+from robosurvey.coverage.grid import Grid, Target, sensor_range_of
 from robosurvey.coverage.optimum import MAX_FREE, Optimum, optimum
 from robosurvey.coverage.planners import PLANNERS, Start, plan
 from robosurvey.coverage.planners.registry import default_start
@@ -83,11 +83,7 @@ def run_optimum(args: argparse.Namespace) -> int:
     if args.bound:
         return _run_bound(args, grid, target, r)
     best = optimum(grid, target, sensor_range=r, start=args.start, revisits=not args.once)
-    model = block_model(grid, target, r)
-    planners: dict[str, float] = {}
-    for name in PLANNERS:
-        cells = plan(name, grid, target, sensor_range=r, start=best.start)
-        planners[name] = expected_sum(model.probabilities(cells))
+    planners = _planner_times(grid, target, r, best.start)
     doc = {**best.to_dict(), "planners_from_same_start": planners}
     outputs = args.outputs
     if outputs.wanted("json"):
@@ -109,24 +105,29 @@ def run_optimum(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_bound(args: argparse.Namespace, grid: Grid, target: Any, r: float) -> int:
-    """``optimum --bound``: each planner's E[T] beside the lower bounds, no search."""
-    outputs = args.outputs
-    for dest in ("out", "plot"):
-        if outputs.wanted(dest):
-            raise InputError(f"--bound finds no walk, so it writes no --{dest}")
-    walk = revisit_charged_bound(grid, target, r)
-    once = detection_time_bound(grid, target, r).once
-    start: Start | None = args.start
+def _planner_times(grid: Grid, target: Target, r: float, start: Start | None) -> dict[str, float]:
+    """Each planner's exact E[T] in steps from ``start`` (the block model)."""
     model = block_model(grid, target, r)
-    planners = {
+    return {
         name: expected_sum(
             model.probabilities(plan(name, grid, target, sensor_range=r, start=start))
         )
         for name in PLANNERS
     }
+
+
+def _run_bound(args: argparse.Namespace, grid: Grid, target: Target, r: float) -> int:
+    """``optimum --bound``: each planner's E[T] beside the lower bounds, no search."""
+    outputs = args.outputs
+    for dest in ("out", "plot"):
+        if outputs.wanted(dest):
+            raise InputError(f"--bound finds no walk, so it writes no --{dest}")
+    any_walk = revisit_charged_bound(grid, target, r)
+    once = detection_time_bound(grid, target, r).once
+    start: Start | None = args.start
+    planners = _planner_times(grid, target, r, start)
     doc = {
-        "lower_bound_any_walk": walk,
+        "lower_bound_any_walk": any_walk,
         "lower_bound_paths_once": once,
         "start": "auto" if start == "auto" else list(start or default_start(grid)),
         "planners": planners,
@@ -135,12 +136,12 @@ def _run_bound(args: argparse.Namespace, grid: Grid, target: Any, r: float) -> i
         outputs.put("json", dumps(doc))
     lines = [
         f"{grid.rows} x {grid.cols} cells, {grid.n_free} free; lower bounds on E[T] from any "
-        f"start: every walk {walk:.4f} steps (revisits charged), every path entering each "
+        f"start: every walk {any_walk:.4f} steps (revisits charged), every path entering each "
         f"cell once {once:.4f}",
         f"{'planner':<16}{'E[T] steps':>11}{'above the any-walk bound':>26}",
     ]
     for name, value in planners.items():
-        gap = (value / walk - 1) * 100 if walk > 0 else 0.0
+        gap = (value / any_walk - 1) * 100 if any_walk > 0 else 0.0
         lines.append(f"{name:<16}{value:>11.4f}{gap:>25.2f}%")
     outputs.say("\n".join(lines))
     return 0
