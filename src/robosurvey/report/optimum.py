@@ -51,7 +51,7 @@ def optimum_section(report: Report) -> None:
     records: list[dict[str, Any]] = []
     for r, c, dx, dy in cases:
         planners, default, best, once, anywhere = solved[(r, c, dx, dy)]
-        bound = revisit_charged_bound(Grid(rows=r, cols=c, cell_size=1.0), Target(dx=dx, dy=dy))
+        bound = revisit_charged_bound(*_open_case(r, c, dx, dy))
         gap = planners["probabilistic"] / best.expected_steps - 1
         default_gap = default / best.expected_steps - 1
         records.append(
@@ -125,7 +125,7 @@ def optimum_section(report: Report) -> None:
         f"{'met' if worst_default <= GAP_TARGET else 'missed'} there."
     )
     r, c, dx, dy = (4, 5, 0.5, 0.5) if quick else (5, 6, 1.0, 1.0)
-    grid, target = Grid(rows=r, cols=c, cell_size=1.0), Target(dx=dx, dy=dy)
+    grid, target = _open_case(r, c, dx, dy)
     best = solved[(r, c, dx, dy)][2]
     lawn = plan("lawnmower", grid, target)
     mine = plan("probabilistic", grid, target, beam=THOROUGH_BEAM)
@@ -166,7 +166,7 @@ def _large_grids(report: Report, planned: dict[Case, float], small: list[dict[st
     rows: list[list[object]] = []
     records: list[dict[str, Any]] = []
     for (r, c, dx, dy), value in planned.items():
-        grid, target = Grid(rows=r, cols=c, cell_size=1.0), Target(dx=dx, dy=dy)
+        grid, target = _open_case(r, c, dx, dy)
         any_walk_bound = revisit_charged_bound(grid, target)
         paths_once_bound = detection_time_bound(grid, target).once
         records.append(
@@ -219,9 +219,14 @@ def _large_grids(report: Report, planned: dict[Case, float], small: list[dict[st
     )
 
 
+def _open_case(rows: int, cols: int, dx: float, dy: float) -> tuple[Grid, Target]:
+    """A case's open grid of cells of side 1 and its object, ``dx`` x ``dy`` cells."""
+    return Grid(rows=rows, cols=cols, cell_size=1.0), Target(dx=dx, dy=dy)
+
+
 def plan_case(rows: int, cols: int, dx: float, dy: float) -> float:
     """E[T] of the probabilistic planner at its default on an open grid, corner start."""
-    grid, target = Grid(rows=rows, cols=cols, cell_size=1.0), Target(dx=dx, dy=dy)
+    grid, target = _open_case(rows, cols, dx, dy)
     return expected_sum(
         block_model(grid, target).probabilities(plan("probabilistic", grid, target))
     )
@@ -231,7 +236,7 @@ def solve_case(rows: int, cols: int, dx: float, dy: float) -> Solved:
     """One grid and object (cells of side 1, corner start): each planner's E[T] with the
     thorough beam, the probabilistic planner's at its default, the optimum, and on maps of at
     most 20 cells the optimum over paths entering each cell once and over every start."""
-    grid, target = Grid(rows=rows, cols=cols, cell_size=1.0), Target(dx=dx, dy=dy)
+    grid, target = _open_case(rows, cols, dx, dy)
     model = block_model(grid, target)
     planners: dict[str, float] = {
         name: expected_sum(
