@@ -13,6 +13,7 @@ from robosurvey.coverage.planners.defer import _order, walk_through
 from robosurvey.coverage.planners.registry import PlanRequest
 from robosurvey.coverage.planners.scoring import ExpectedTime, expected_time
 from robosurvey.coverage.planners.walks import Walk, components
+from robosurvey.errors import PathError
 from robosurvey.robot import PAPER_ROBOT
 
 OBJECTS = [(0.0, 0.0), (0.25, 0.25), (0.5, 0.5), (0.9, 0.4), (1.0, 1.0), (1.4, 0.6), (2.0, 1.0)]
@@ -144,5 +145,5 @@ def test_a_walk_along_cells_is_the_walk_that_stepped_through_them():
     along.transfer_to((1, 3))
     stepped.transfer_to((1, 3))
     np.testing.assert_array_equal(along.cells(), stepped.cells())
-    with pytest.raises(Exception, match="not free"):
+    with pytest.raises(PathError, match="a walk to go on from enters a cell that is not free"):
         Walk.along(free, np.array([(0, 2), (1, 2)]))
