@@ -453,6 +453,18 @@ def test_opt_out_comments_are_read():
         page.unlink()
     assert block.opt_outs == ((None, "needs a robot"), ("report", "340 s"))
     assert block.opted_out("report --out r") == "needs a robot"
+    # a words opt-out alone skips the commands it names and runs the others
+    text = '<!-- not run "report": 340 s -->\n```sh\n$R report --out r\n$R plan --out p\n```'
+    try:
+        page.write_text(text, encoding="utf-8")
+        examples = examples_of(page)
+    finally:
+        page.unlink()
+    assert [(e.kind, e.text, e.skip) for e in examples] == [
+        ("command", "$R report --out r", "340 s"),
+        ("command", "$R plan --out p", None),
+    ]
+    assert examples[0].block.opted_out() is None  # the block as a whole runs
 
 
 def test_the_runner_reads_shell_lines_as_bash_does(tmp_path):
