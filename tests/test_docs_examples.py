@@ -510,6 +510,15 @@ def test_a_failing_command_fails_the_page(tmp_path, monkeypatch, capsys):
         block=block, kind="command", text="robosurvey odometry bound --json -", skip=None
     )
     run_command(shell, unwritten, capsys)  # standard output is not a file to look for
+    assert declared_outputs(["odometry", "bound", "--json", "-"]) == []
+    assert declared_outputs(["odometry", "bound", "--json", "b.json"]) == ["b.json"]
+    # a command that exits 0 but writes no file it names fails the page
+    monkeypatch.setattr(sys.modules[__name__], "main", lambda argv: 0)
+    named = Example(
+        block=block, kind="command", text="robosurvey odometry bound --json b.json", skip=None
+    )
+    with pytest.raises(AssertionError, match=r"wrote no b\.json"):
+        run_command(shell, named, capsys)
 
 
 # --- references -------------------------------------------------------------------------------
