@@ -237,4 +237,9 @@ def test_a_perfect_robot_has_nothing_to_correct(capsys):
     out = capsys.readouterr().out
     assert "(nothing to correct: E_max,syst before is below 1e-06 m)" in out, out
     assert main(["umbmark", "simulate", "--runs", "2", "--quiet", "--ed", "1.001"]) == 0
-    assert re.search(r"\(improvement \d+\.\dx\)", capsys.readouterr().out)
+    out = capsys.readouterr().out
+    before, after = (
+        float(re.search(rf"E_max,syst {w}: +([\d.]+) cm", out)[1]) for w in ("before", "after")
+    )
+    factor = float(re.search(r"\(improvement (\d+\.\d)x\)", out)[1])
+    assert factor > 1 and factor == pytest.approx(before / after, abs=0.051), out
