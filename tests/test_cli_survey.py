@@ -363,4 +363,5 @@ def test_budget_and_beam_go_to_the_planner_that_improves_and_zero_is_any_planner
             both.evaluations[0].shape
             == evaluate_path(plan("lawnmower", grid, target), grid, target).shape
         )
+        assert np.array_equal(both.evaluations[0].cells, plan("lawnmower", grid, target))
         assert np.array_equal(both.evaluations[1].cells, walk)
