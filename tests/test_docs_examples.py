@@ -453,6 +453,18 @@ def test_opt_out_comments_are_read():
         page.unlink()
     assert block.opt_outs == ((None, "needs a robot"), ("report", "340 s"))
     assert block.opted_out("report --out r") == "needs a robot"
+    # a words opt-out alone skips the commands it names and runs the others
+    text = '<!-- not run "report": 340 s -->\n```sh\n$R report --out r\n$R plan --out p\n```'
+    try:
+        page.write_text(text, encoding="utf-8")
+        examples = examples_of(page)
+    finally:
+        page.unlink()
+    assert [(e.kind, e.text, e.skip) for e in examples] == [
+        ("command", "$R report --out r", "340 s"),
+        ("command", "$R plan --out p", None),
+    ]
+    assert examples[0].block.opted_out() is None  # the block as a whole runs
 
 
 def test_the_runner_reads_shell_lines_as_bash_does(tmp_path):
@@ -498,6 +510,15 @@ def test_a_failing_command_fails_the_page(tmp_path, monkeypatch, capsys):
         block=block, kind="command", text="robosurvey odometry bound --json -", skip=None
     )
     run_command(shell, unwritten, capsys)  # standard output is not a file to look for
+    assert declared_outputs(["odometry", "bound", "--json", "-"]) == []
+    assert declared_outputs(["odometry", "bound", "--json", "b.json"]) == ["b.json"]
+    # a command that exits 0 but writes no file it names fails the page
+    monkeypatch.setattr(sys.modules[__name__], "main", lambda argv: 0)
+    named = Example(
+        block=block, kind="command", text="robosurvey odometry bound --json b.json", skip=None
+    )
+    with pytest.raises(AssertionError, match=r"wrote no b\.json"):
+        run_command(shell, named, capsys)
 
 
 # --- references -------------------------------------------------------------------------------
