@@ -53,7 +53,7 @@ def test_the_hook_cases_are_one_line_and_exit_2(in_tmp, cli, argv, message):
 
 
 def test_a_bad_output_is_refused_before_any_computing(in_tmp, cli, monkeypatch):
-    import robosurvey.cli.survey as survey
+    import robosurvey.coverage.survey as survey  # where the handler finds it when it runs
 
     def never(*args, **kwargs):
         raise AssertionError("computed before checking the outputs")
@@ -165,7 +165,7 @@ def test_a_failure_after_computing_leaves_every_file_as_it_was(in_tmp, cli, monk
 
 
 def test_ctrl_c_exits_130_with_nothing_written(in_tmp, cli, monkeypatch):
-    import robosurvey.cli.survey as survey
+    import robosurvey.coverage.survey as survey  # where the handler finds it when it runs
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
@@ -177,7 +177,7 @@ def test_ctrl_c_exits_130_with_nothing_written(in_tmp, cli, monkeypatch):
 
 
 def test_a_bug_is_one_line_with_exit_1(in_tmp, cli, monkeypatch):
-    import robosurvey.cli.survey as survey
+    import robosurvey.coverage.survey as survey  # where the handler finds it when it runs
 
     def buggy(*args, **kwargs):
         raise TypeError("unsupported operand")

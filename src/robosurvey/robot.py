@@ -34,6 +34,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, Final, Literal, get_args
 
+from robosurvey.choices import TURN_KINDS, TurnKind
 from robosurvey.covariances import check_covariance
 from robosurvey.errors import SpecError, UnitError
 from robosurvey.units import (
@@ -48,6 +49,7 @@ from robosurvey.units import (
 __all__ = [
     "PAPER_ROBOT",
     "PRESETS",
+    "TURN_KINDS",
     "EncoderKind",
     "RobotSpec",
     "TurnKind",
@@ -61,12 +63,8 @@ EncoderKind = Literal["single", "quadrature"]
 """``single``: one channel, unsigned counts, direction known from the motor command;
 ``quadrature``: two channels, signed counts."""
 
-TurnKind = Literal["pivot", "spin"]
-"""``pivot``: turn on one wheel, the other inhibited (the paper's movement 2);
-``spin``: turn on the spot, wheels in opposite directions (Borenstein's UMBmark)."""
 
 ENCODER_KINDS: Final[tuple[str, ...]] = get_args(EncoderKind)
-TURN_KINDS: Final[tuple[str, ...]] = get_args(TurnKind)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -6,11 +6,9 @@ import argparse
 import math
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from robosurvey.cli.budgets import check_umbmark
+from robosurvey.choices import VALIDATION_NAMES
 from robosurvey.cli.common import (
     OneLineParser,
     emit,
@@ -24,10 +22,9 @@ from robosurvey.cli.common import (
 from robosurvey.cli.outputs import FIGURE, JSON, ROBOT_SPEC, add_input, add_output
 from robosurvey.errors import InputError
 from robosurvey.io.text import counted
-from robosurvey.odometry.simulator import RobotErrors
-from robosurvey.odometry.umbmark import NOTHING_TO_CORRECT
-from robosurvey.odometry.validation import RIG_RATE_RULE, VALIDATION_METHODS
-from robosurvey.robot import PAPER_ROBOT, RobotSpec, resolve_robot, robot_to_toml
+
+if TYPE_CHECKING:
+    from robosurvey.robot import RobotSpec
 
 __all__ = ["add_parsers"]
 
@@ -249,7 +246,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     val.add_argument(
         "--methods",
         default="all",
-        help="comma-separated, or 'all' (default): " + ", ".join(VALIDATION_METHODS),
+        help="comma-separated, or 'all' (default): " + ", ".join(VALIDATION_NAMES),
     )
     val.add_argument(
         "--delta", type=positive_int, default=20, help="RPE pair distance in frames (default 20)"
@@ -304,12 +301,16 @@ def _warn(args: argparse.Namespace, messages: Any) -> None:
 def _finish(
     args: argparse.Namespace, doc: dict[str, Any], corrected: RobotSpec, figure: Any, summary: str
 ) -> int:
+    from robosurvey.robot import robot_to_toml
+
     if args.outputs.wanted("write_spec"):
         args.outputs.put("write_spec", robot_to_toml(corrected))
     return emit(args, doc, summary, figure)
 
 
 def _summary(doc: dict[str, Any]) -> str:
+    from robosurvey.odometry.umbmark import NOTHING_TO_CORRECT
+
     est = doc["estimate"]
     lines = [f"E_max,syst before: {doc['before']['emax_syst_m'] * 100:.3f} cm"]
     if doc.get("after") is not None:
@@ -333,7 +334,10 @@ def _summary(doc: dict[str, Any]) -> str:
 
 def run_simulate(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey umbmark simulate``."""
+    from robosurvey.cli.budgets import check_umbmark
+    from robosurvey.odometry.simulator import RobotErrors
     from robosurvey.odometry.umbmark import calibrate_simulated
+    from robosurvey.robot import resolve_robot
 
     spec = resolve_robot(args.robot)
     errors = RobotErrors(ed=args.ed, eb=args.eb, slip=args.slip)
@@ -369,6 +373,7 @@ def run_simulate(args: argparse.Namespace) -> int:
 def _recorded(args: argparse.Namespace) -> tuple[RobotSpec, float | None, list[Any]]:
     from robosurvey.data import OPTIODOM_SETS, optiodom_runs
     from robosurvey.io.optiodom import read_optiodom
+    from robosurvey.robot import resolve_robot
 
     if getattr(args, "sets", None):
         if "all" in args.sets and len(set(args.sets)) > 1:
@@ -388,11 +393,14 @@ def _recorded(args: argparse.Namespace) -> tuple[RobotSpec, float | None, list[A
 
 def run_calibrate(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey umbmark calibrate``."""
+    import numpy as np
+
     from robosurvey.odometry.umbmark import (
         calibrate_recorded,
         estimate_corrections,
         umbmark_result,
     )
+    from robosurvey.robot import PAPER_ROBOT, resolve_robot
 
     if args.errors is not None:
         from robosurvey.io.returns import read_return_errors
@@ -579,6 +587,7 @@ def run_fit(args: argparse.Namespace) -> int:
 def run_validate(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey calibrate validate``."""
     from robosurvey.odometry.validation import (
+        RIG_RATE_RULE,
         clock_corrected_ape,
         clock_rate_spread,
         coverage_summary,
@@ -591,15 +600,14 @@ def run_validate(args: argparse.Namespace) -> int:
     if not methods:
         raise InputError(
             f"--methods {args.methods!r} names no method; choose from "
-            + ", ".join(VALIDATION_METHODS)
+            + ", ".join(VALIDATION_NAMES)
         )
     if methods == ["all"]:
-        methods = list(VALIDATION_METHODS)
+        methods = list(VALIDATION_NAMES)
     for name in methods:
-        if name not in VALIDATION_METHODS:
+        if name not in VALIDATION_NAMES:
             raise InputError(
-                f"unknown method {name!r} in --methods; choose from "
-                + ", ".join(VALIDATION_METHODS)
+                f"unknown method {name!r} in --methods; choose from " + ", ".join(VALIDATION_NAMES)
             )
     if "nominal" not in methods:
         methods.insert(0, "nominal")

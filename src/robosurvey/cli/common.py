@@ -13,13 +13,11 @@ import sys
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, NoReturn
 
-from robosurvey.coverage.grid import CELL_SIZE_RANGE, Grid, Target, sensor_range_of
 from robosurvey.errors import InputError, RobosurveyError
-from robosurvey.io.results import dumps
-from robosurvey.odometry.simulator import ERROR_RATIO_RANGE
 from robosurvey.units import parse_integer, parse_length, parse_number, parse_time
 
 if TYPE_CHECKING:
+    from robosurvey.coverage.grid import Grid, Target
     from robosurvey.coverage.planners.registry import Start
 
 __all__ = [
@@ -109,11 +107,22 @@ non_negative_int = checked("count", _whole, lambda v: v >= 0, "must be at least 
 length = checked(
     "length", parse_length, lambda v: 0 < v <= 1e6, "must be positive and at most 1000km"
 )
+
+
+def _cell_size_allowed(value: float) -> bool:
+    from robosurvey.coverage.grid import CELL_SIZE_RANGE  # numpy: only once a cell is given
+
+    return CELL_SIZE_RANGE[0] <= value <= CELL_SIZE_RANGE[1]
+
+
+def _error_ratio_allowed(value: float) -> bool:
+    from robosurvey.odometry.simulator import ERROR_RATIO_RANGE  # numpy: only once one is given
+
+    return ERROR_RATIO_RANGE[0] <= value <= ERROR_RATIO_RANGE[1]
+
+
 cell_size = checked(
-    "cell size",
-    parse_length,
-    lambda v: CELL_SIZE_RANGE[0] <= v <= CELL_SIZE_RANGE[1],
-    "must be between 0.01mm and 10km",
+    "cell size", parse_length, _cell_size_allowed, "must be between 0.01mm and 10km"
 )
 duration = checked("duration", parse_time, lambda v: v > 0, "must be positive")
 time_budget = checked("time budget", parse_time, lambda v: v >= 0, "must be at least 0")
@@ -123,7 +132,7 @@ slip = checked("slip", parse_number, lambda v: 0 <= v < 0.5, "must be in [0, 0.5
 error_ratio = checked(
     "ratio",
     parse_number,
-    lambda v: ERROR_RATIO_RANGE[0] <= v <= ERROR_RATIO_RANGE[1],
+    _error_ratio_allowed,
     "must be between 0.5 and 2 (a true wheel or wheelbase within a factor 2 of nominal)",
 )
 probability = checked("probability", parse_number, lambda v: 0 <= v <= 1, "must be in [0, 1]")
@@ -176,6 +185,8 @@ def start_cell(text: str) -> Start:
 def target_from_text(text: str, grid: Grid) -> Target:
     """Read ``--object``: ``DXxDY`` in cells when unitless (``0.5x0.25``) or with units
     (``15cmx7.5cm``), and check that it fits in ``grid``."""
+    from robosurvey.coverage.grid import Target
+
     target = Target.from_text(text, cell_size=grid.cell_size, name="--object")
     target.check_fits(grid)
     return target
@@ -185,6 +196,8 @@ def check_sensor_range(grid: Grid, sensor_range: float | None) -> float:
     """``--range`` as metres (default half a cell), refused when it exceeds the area's
     diagonal: the sensor would see every object from the start cell, so there is nothing to
     plan and no metric means anything."""
+    from robosurvey.coverage.grid import sensor_range_of
+
     r = sensor_range_of(grid, sensor_range)
     diagonal = math.hypot(grid.rows, grid.cols) * grid.cell_size
     if r > diagonal:
@@ -207,6 +220,8 @@ def emit(
     """Finish a command: JSON to ``--json`` (file or ``-``), the figure to ``--plot`` (built
     only when asked for), and the text summary; all written by the output writer after the
     handler returns (see :mod:`robosurvey.cli.outputs`)."""
+    from robosurvey.io.results import dumps  # numpy: results hold arrays
+
     outputs = args.outputs
     if outputs.wanted("json"):
         outputs.put("json", dumps(doc))

@@ -8,11 +8,8 @@ import io
 import math
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from robosurvey.cli.budgets import check_field
 from robosurvey.cli.common import (
     OneLineParser,
     add_cell_arguments,
@@ -22,11 +19,12 @@ from robosurvey.cli.common import (
     positive_int,
 )
 from robosurvey.cli.outputs import FIGURE, JSON, OutputKind, add_input, add_output
-from robosurvey.coverage.field import Field
-from robosurvey.coverage.frames import scale_error_bound
-from robosurvey.coverage.grid import Grid
 from robosurvey.errors import InputError
 from robosurvey.units import parse_angle, parse_number
+
+if TYPE_CHECKING:
+    from robosurvey.coverage.field import Field
+    from robosurvey.coverage.grid import Grid
 
 __all__ = [
     "add_area_arguments",
@@ -166,6 +164,10 @@ def field_from_args(
 
 def field_summary(field: Field, source: str | None = None) -> str:
     """Lines describing a field: grid, areas, frame, placement, prior."""
+    import numpy as np
+
+    from robosurvey.coverage.frames import scale_error_bound
+
     g = field.grid
     lines = [
         f"{'field ' + source + ': ' if source else ''}{g.rows} x {g.cols} cells of "
@@ -202,6 +204,8 @@ def field_summary(field: Field, source: str | None = None) -> str:
 def cells_csv(field: Field) -> str:
     """One line per cell: ``row,col,free,fraction,prior,x_m,y_m`` and the input frame's axes
     for a geo-referenced field (centres), row-major."""
+    import numpy as np
+
     g = field.grid
     cells = np.argwhere(np.ones(g.shape, dtype=bool))
     metric = field.metric_from_cells(cells)
@@ -261,6 +265,8 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 
 def run_field(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey field``."""
+    from robosurvey.cli.budgets import check_field
+
     wanted = {"cells": args.outputs.wanted("cells"), "plot": args.outputs.wanted("plot")}
     field = field_from_args(args, lambda grid: check_field(grid, **wanted))
     source = str(args.area) if args.area is not None else None

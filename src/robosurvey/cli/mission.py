@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING, Any
 
-from robosurvey.cli.budgets import check_mission
+from robosurvey.choices import DRIVES, METHOD_NAMES, PLANNERS
 from robosurvey.cli.common import (
     OneLineParser,
     angle_std,
@@ -23,12 +23,7 @@ from robosurvey.cli.common import (
 from robosurvey.cli.field import add_area_arguments, field_from_args, field_summary, uses_field
 from robosurvey.cli.outputs import FIGURE, JSON, add_input, add_output
 from robosurvey.cli.planning import add_planning_arguments, improvement_options
-from robosurvey.coverage.planners import PLANNERS
 from robosurvey.errors import UnknownNameError
-from robosurvey.odometry.methods import METHODS
-from robosurvey.odometry.simulator import RobotErrors
-from robosurvey.odometry.waypoints import DRIVES
-from robosurvey.robot import resolve_robot
 
 if TYPE_CHECKING:
     from robosurvey.mission import MissionResult
@@ -85,7 +80,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     p.add_argument(
         "--method",
         default="exact",
-        help=f"odometry: one of {', '.join(METHODS)} (default exact)",
+        help=f"odometry: one of {', '.join(METHOD_NAMES)} (default exact)",
     )
     p.add_argument("--ed", type=error_ratio, default=1.0, help="true D_R / D_L (default 1)")
     p.add_argument(
@@ -133,15 +128,18 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey mission``."""
+    from robosurvey.cli.budgets import check_mission
     from robosurvey.mission import run_mission
+    from robosurvey.odometry.simulator import RobotErrors
+    from robosurvey.robot import resolve_robot
 
     if args.planner not in PLANNERS:
         raise UnknownNameError(
             f"unknown planner {args.planner!r}; choose from {', '.join(PLANNERS)}"
         )
-    if args.method not in METHODS:
+    if args.method not in METHOD_NAMES:
         raise UnknownNameError(
-            f"unknown odometry method {args.method!r}; choose from {', '.join(METHODS)}"
+            f"unknown odometry method {args.method!r}; choose from {', '.join(METHOD_NAMES)}"
         )
     improvement = improvement_options(args, [args.planner])
     json = args.outputs.wanted("json")

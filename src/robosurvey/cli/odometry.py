@@ -7,11 +7,9 @@ import sys
 from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, BinaryIO, Final
+from typing import TYPE_CHECKING, Any, BinaryIO, Final
 
-import numpy as np
-
-from robosurvey.cli.budgets import check_square
+from robosurvey.choices import COUNTERS, METHOD_NAMES, TURN_KINDS
 from robosurvey.cli.common import OneLineParser, duration, emit, length, positive_int
 from robosurvey.cli.outputs import (
     BAG,
@@ -23,10 +21,10 @@ from robosurvey.cli.outputs import (
     add_output,
 )
 from robosurvey.errors import InputError, LogFormatError, UnknownNameError
-from robosurvey.io.logs import COUNTERS, MEDIAN_WINDOW
 from robosurvey.io.text import counted
-from robosurvey.odometry.methods import METHODS, integrate
-from robosurvey.robot import TURN_KINDS, RobotSpec, resolve_robot
+
+if TYPE_CHECKING:
+    from robosurvey.robot import RobotSpec
 
 __all__ = ["add_parsers"]
 
@@ -66,8 +64,8 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     )
     square.add_argument(
         "--methods",
-        default=",".join(METHODS),
-        help=f"comma-separated (default {','.join(METHODS)})",
+        default=",".join(METHOD_NAMES),
+        help=f"comma-separated (default {','.join(METHOD_NAMES)})",
     )
     add_output(square, "--json", kind=JSON, metavar="FILE|-", help="write the results as JSON")
     add_output(
@@ -98,7 +96,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     add_input(run, "log", type=Path, metavar="LOG", help="the encoder log")
     add_input(run, "--robot", required=True, help="paper or FILE.toml")
     run.add_argument(
-        "--method", default="paper", help=f"one of {', '.join(METHODS)} (default paper)"
+        "--method", default="paper", help=f"one of {', '.join(METHOD_NAMES)} (default paper)"
     )
     add_output(
         run,
@@ -141,7 +139,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     )
     add_input(live, "--robot", required=True, help="paper or FILE.toml")
     live.add_argument(
-        "--method", default="paper", help=f"one of {', '.join(METHODS)} (default paper)"
+        "--method", default="paper", help=f"one of {', '.join(METHOD_NAMES)} (default paper)"
     )
     add_output(
         live,
@@ -203,7 +201,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
     bag.add_argument("--right-joint", required=True, metavar="NAME", help="right wheel joint")
     add_input(bag, "--robot", required=True, help="paper or FILE.toml (wheel radii, width)")
     bag.add_argument(
-        "--method", default="exact", help=f"one of {', '.join(METHODS)} (default exact)"
+        "--method", default="exact", help=f"one of {', '.join(METHOD_NAMES)} (default exact)"
     )
     add_output(
         bag,
@@ -297,18 +295,20 @@ def _log_arguments(parser: argparse.ArgumentParser) -> None:
 def _methods(text: str) -> list[str]:
     names = [n.strip() for n in text.split(",") if n.strip()]
     for name in names:
-        if name not in METHODS:
+        if name not in METHOD_NAMES:
             raise UnknownNameError(
-                f"unknown odometry method {name!r}; choose from {', '.join(METHODS)}"
+                f"unknown odometry method {name!r}; choose from {', '.join(METHOD_NAMES)}"
             )
     if not names:
-        raise UnknownNameError(f"--methods is empty; choose from {', '.join(METHODS)}")
+        raise UnknownNameError(f"--methods is empty; choose from {', '.join(METHOD_NAMES)}")
     return names
 
 
 def run_square_cmd(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey odometry square``."""
+    from robosurvey.cli.budgets import check_square
     from robosurvey.odometry.square import run_square
+    from robosurvey.robot import resolve_robot
 
     spec = resolve_robot(args.robot)
     methods = _methods(args.methods)
@@ -337,6 +337,7 @@ def run_square_cmd(args: argparse.Namespace) -> int:
 def run_bound(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey odometry bound``."""
     from robosurvey.odometry.bounds import bound_table, interval_error_bound
+    from robosurvey.robot import resolve_robot
 
     spec = resolve_robot(args.robot)
     paper = interval_error_bound(spec, kinematics="paper")
@@ -379,9 +380,9 @@ def run_bound(args: argparse.Namespace) -> int:
 
 
 def _check_method(name: str) -> None:
-    if name not in METHODS:
+    if name not in METHOD_NAMES:
         raise UnknownNameError(
-            f"unknown odometry method {name!r}; choose from {', '.join(METHODS)}"
+            f"unknown odometry method {name!r}; choose from {', '.join(METHOD_NAMES)}"
         )
 
 
@@ -394,6 +395,7 @@ def run_log(args: argparse.Namespace) -> int:
     trajectory: then it is computed in memory first.
     """
     from robosurvey.io.logs import iter_encoder_log, parse_columns
+    from robosurvey.robot import resolve_robot
 
     spec = resolve_robot(args.robot)
     _check_method(args.method)
@@ -418,8 +420,11 @@ def run_log(args: argparse.Namespace) -> int:
     if noise is None and not outputs.wanted("plot"):
         outputs.put("out", lambda handle: _stream_log(args, spec, reader, report, handle))
         return 0
+    import numpy as np
+
     from robosurvey.io.logs import EncoderLog
     from robosurvey.io.trajectories import trajectory_writer
+    from robosurvey.odometry.methods import integrate
     from robosurvey.odometry.uncertainty import integrate_with_covariance
 
     log = EncoderLog.gather(reader)
@@ -467,6 +472,8 @@ def _stream_log(
     thread, so that formatting a chunk overlaps reading and integrating the next; at most two
     chunks wait, in order, so memory stays bounded."""
     from concurrent.futures import Future, ThreadPoolExecutor
+
+    import numpy as np
 
     from robosurvey.io.trajectories import TrajectoryStream
     from robosurvey.odometry.streaming import Odometry
@@ -563,6 +570,10 @@ class _IssueReport:
         seconds (microseconds in ``t``, say) would go into the trajectory as seconds."""
         if self.steps_checked or times is None or len(times) < 2:
             return
+        import numpy as np
+
+        from robosurvey.io.logs import MEDIAN_WINDOW
+
         self.steps_checked = True
         step = float(np.median(np.diff(times[: MEDIAN_WINDOW + 1])))
         ratio = step / interval
@@ -597,6 +608,7 @@ def run_live(args: argparse.Namespace) -> int:
     from robosurvey.io.logs import CounterStream, rules_for_robot
     from robosurvey.io.serial_port import follow_port
     from robosurvey.odometry.streaming import Odometry
+    from robosurvey.robot import resolve_robot
 
     spec = resolve_robot(args.robot)
     _check_method(args.method)
@@ -622,10 +634,13 @@ def run_live(args: argparse.Namespace) -> int:
 
 def run_bag(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey odometry bag``."""
+    import numpy as np
+
     from robosurvey.io.bags import read_wheel_angles, write_odometry_bag
     from robosurvey.io.trajectories import trajectory_writer
     from robosurvey.odometry.methods import integrate_travel
     from robosurvey.odometry.uncertainty import pose_covariances
+    from robosurvey.robot import resolve_robot
 
     spec = resolve_robot(args.robot)
     _check_method(args.method)

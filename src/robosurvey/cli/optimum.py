@@ -3,20 +3,18 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from robosurvey.choices import MAX_FREE, PLANNERS
 from robosurvey.cli.common import OneLineParser, start_cell, target_from_text
 from robosurvey.cli.field import add_area_arguments, field_from_args
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_output
-from robosurvey.coverage.blocks import block_model, expected_sum
-from robosurvey.coverage.bounds import detection_time_bound, revisit_charged_bound
-from robosurvey.coverage.grid import Grid, Target, sensor_range_of
-from robosurvey.coverage.optimum import MAX_FREE, Optimum, optimum
-from robosurvey.coverage.planners import PLANNERS, Start, plan
-from robosurvey.coverage.planners.registry import default_start
 from robosurvey.errors import InputError
-from robosurvey.io.paths import path_text
-from robosurvey.io.results import dumps
+
+if TYPE_CHECKING:
+    from robosurvey.coverage.grid import Grid, Target
+    from robosurvey.coverage.optimum import Optimum
+    from robosurvey.coverage.planners import Start
 
 __all__ = ["add_parsers"]
 
@@ -74,6 +72,11 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 
 def run_optimum(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey optimum``."""
+    from robosurvey.coverage.grid import sensor_range_of
+    from robosurvey.coverage.optimum import optimum
+    from robosurvey.io.paths import path_text
+    from robosurvey.io.results import dumps
+
     if args.area is None:
         args.rows = DEFAULT_SHAPE["rows"] if args.rows is None else args.rows
         args.cols = DEFAULT_SHAPE["cols"] if args.cols is None else args.cols
@@ -107,6 +110,9 @@ def run_optimum(args: argparse.Namespace) -> int:
 
 def _planner_times(grid: Grid, target: Target, r: float, start: Start | None) -> dict[str, float]:
     """Each planner's exact E[T] in steps from ``start`` (the block model)."""
+    from robosurvey.coverage.blocks import block_model, expected_sum
+    from robosurvey.coverage.planners import plan
+
     model = block_model(grid, target, r)
     return {
         name: expected_sum(
@@ -118,6 +124,10 @@ def _planner_times(grid: Grid, target: Target, r: float, start: Start | None) ->
 
 def _run_bound(args: argparse.Namespace, grid: Grid, target: Target, r: float) -> int:
     """``optimum --bound``: each planner's E[T] beside the lower bounds, no search."""
+    from robosurvey.coverage.bounds import detection_time_bound, revisit_charged_bound
+    from robosurvey.coverage.planners.registry import default_start
+    from robosurvey.io.results import dumps
+
     outputs = args.outputs
     for dest in ("out", "plot"):
         if outputs.wanted(dest):

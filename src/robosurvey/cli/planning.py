@@ -11,9 +11,8 @@ import argparse
 from collections.abc import Sequence
 from typing import Any
 
+from robosurvey.choices import DEFAULT_BEAM, DEFAULT_BEAM_CELLS, THOROUGH_BEAM
 from robosurvey.cli.common import non_negative_int, start_cell, time_budget
-from robosurvey.coverage.planners import check_improvement
-from robosurvey.coverage.planners.improve import DEFAULT_BEAM, DEFAULT_BEAM_CELLS, THOROUGH_BEAM
 
 __all__ = ["add_planning_arguments", "improvement_options"]
 
@@ -60,5 +59,7 @@ def improvement_options(args: argparse.Namespace, planners: Sequence[str]) -> di
         ``--budget`` or ``--beam`` (other than 0) is given but none of ``planners`` has an
         improvement step.
     """
+    from robosurvey.coverage.planners import check_improvement
+
     check_improvement(planners, budget=args.budget, beam=args.beam)
     return {"budget": args.budget, "beam": args.beam}

@@ -5,9 +5,9 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from robosurvey.cli.budgets import check_plan, check_survey
+from robosurvey.choices import PLANNERS, TURN_KINDS
 from robosurvey.cli.common import (
     OneLineParser,
     check_sensor_range,
@@ -20,13 +20,11 @@ from robosurvey.cli.common import (
 from robosurvey.cli.field import add_area_arguments, field_from_args, field_summary, uses_field
 from robosurvey.cli.outputs import FIGURE, JSON, PATH, add_input, add_output
 from robosurvey.cli.planning import add_planning_arguments, improvement_options
-from robosurvey.coverage.grid import Grid
-from robosurvey.coverage.planners import PLANNERS, plan, plan_turns, planner_record
-from robosurvey.coverage.planners.walks import cells_from_turns
-from robosurvey.coverage.survey import COMPLETE, SurveyComparison, compare_planners
 from robosurvey.errors import UnknownNameError
-from robosurvey.io.paths import path_text, read_path_csv, turns_text
-from robosurvey.robot import TURN_KINDS, resolve_robot
+
+if TYPE_CHECKING:
+    from robosurvey.coverage.grid import Grid
+    from robosurvey.coverage.survey import SurveyComparison
 
 __all__ = ["add_parsers"]
 
@@ -126,6 +124,11 @@ def _planner_names(text: str) -> list[str]:
 
 def run_survey(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey survey``."""
+    from robosurvey.cli.budgets import check_survey
+    from robosurvey.coverage.survey import compare_planners
+    from robosurvey.io.paths import read_path_csv
+    from robosurvey.robot import resolve_robot
+
     if args.planners is not None:
         names = _planner_names(args.planners)
     else:
@@ -183,6 +186,8 @@ def run_survey(args: argparse.Namespace) -> int:
 
 def format_comparison(comparison: SurveyComparison) -> str:
     """A plain-text table of a comparison."""
+    from robosurvey.coverage.survey import COMPLETE
+
     g, t, robot = comparison.grid, comparison.target, comparison.robot
     lines = [
         f"{g.rows} x {g.cols} cells of {g.cell_size:g} m; object {t.dx:g} m x {t.dy:g} m; "
@@ -225,6 +230,11 @@ def format_comparison(comparison: SurveyComparison) -> str:
 
 def run_plan(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey plan``."""
+    from robosurvey.cli.budgets import check_plan
+    from robosurvey.coverage.planners import plan, plan_turns, planner_record
+    from robosurvey.coverage.planners.walks import cells_from_turns
+    from robosurvey.io.paths import path_text, turns_text
+
     improvement = improvement_options(args, [args.planner])
     outputs = args.outputs
 

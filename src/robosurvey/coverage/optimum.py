@@ -46,10 +46,10 @@ from typing import Any, Final
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.choices import MAX_FREE, THOROUGH_BEAM
 from robosurvey.coverage.blocks import block_model, expected_sum
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
 from robosurvey.coverage.planners import PLANNERS, Start, improvement, plan
-from robosurvey.coverage.planners.improve import THOROUGH_BEAM
 from robosurvey.coverage.planners.registry import check_connected
 from robosurvey.coverage.walksearch import MAX_CELLS, WalkProblem, search_walks, whole_map
 from robosurvey.errors import InputError
@@ -63,9 +63,6 @@ from robosurvey.resources import (
 
 __all__ = ["MAX_FREE", "Optimum", "estimate_optimum", "optimum", "walk_problem"]
 
-MAX_FREE: Final = 40
-"""Free cells beyond which the optimum is refused outright (its states grow about 1.5x per
-cell: 40 cells would hold some 2 x 10^7 states, 28 GB, for 25 minutes)."""
 
 # The search's states, measured on the issue's grids (benchmarks/optimum.py): at most 312,659
 # on 5 x 6 (30 cells, 0.5 x 0.25 objects, the worst), 909 on 4 x 4; so about 1.52x per cell,

@@ -45,11 +45,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Final, Literal, get_args
+from typing import Any, Final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robosurvey.choices import METHOD_NAMES, MethodName
 from robosurvey.errors import InputError, UnknownNameError, expect
 from robosurvey.odometry.headings import Headings, Lattice, chord_ratios, rotate, unit_vectors
 from robosurvey.odometry.scrub import scrubbed_travel
@@ -74,8 +75,6 @@ __all__ = [
     "wheel_travel",
 ]
 
-MethodName = Literal["paper", "midpoint", "euler", "exact", "recursive-half"]
-METHOD_NAMES: Final[tuple[str, ...]] = get_args(MethodName)
 
 Pose = tuple[float, float, float]
 Array = NDArray[np.float64]

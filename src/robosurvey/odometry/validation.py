@@ -47,6 +47,7 @@ from typing import Any, Final
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.choices import FIT_METHODS, VALIDATION_NAMES
 from robosurvey.errors import InputError, UnknownNameError
 from robosurvey.odometry.calibration import calibrate_lsq
 from robosurvey.odometry.evaluation import TrajectoryErrors, ape, check_delta, trajectory_errors
@@ -115,16 +116,6 @@ Array = NDArray[np.float64]
 
 Trainer = Callable[[Sequence[TruthRun], RobotSpec], RobotSpec | None]
 
-FIT_METHODS: Final[dict[str, tuple[str, str, str]]] = {
-    "fit": ("constant", "start", "none"),
-    "fit-scrub": ("scrub", "start", "none"),
-    "fit-scrub-clock": ("scrub", "start", "drift"),
-    "fit-scrub-ape": ("scrub", "aligned", "none"),
-    "fit-scrub-ape-clock": ("scrub", "aligned", "drift"),
-}
-"""The whole-trajectory fits by name: (model, cost, clock) of
-:func:`~robosurvey.odometry.trajectory_fit.fit_trajectories`."""
-
 
 def fit_trainer(model: str, cost: str, clock: str) -> Trainer:
     """The trainer of :func:`~robosurvey.odometry.trajectory_fit.fit_trajectories` with this
@@ -143,6 +134,8 @@ VALIDATION_METHODS: Final[dict[str, Trainer]] = {
     **{name: fit_trainer(*choice) for name, choice in FIT_METHODS.items()},
 }
 """Calibration methods by name: each trains a spec on runs (None when it cannot)."""
+
+assert tuple(VALIDATION_METHODS) == VALIDATION_NAMES
 
 
 def train(name: str, runs: Sequence[TruthRun], spec: RobotSpec) -> RobotSpec | None:

@@ -35,11 +35,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Final, Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.choices import DRIVES, TURN_KINDS, Drive, TurnKind
 from robosurvey.errors import InputError
 from robosurvey.odometry.methods import Pose, integrate_travel
 from robosurvey.odometry.scrub import scrubbed_pair
@@ -52,15 +52,9 @@ from robosurvey.odometry.simulator import (
     pulse_count,
     wait,
 )
-from robosurvey.robot import TURN_KINDS, RobotSpec, TurnKind
+from robosurvey.robot import RobotSpec
 
 __all__ = ["DRIVES", "Drive", "Waypoint", "WaypointDrive", "waypoint_program"]
-
-Drive = Literal["closed-loop", "open-loop"]
-"""How a robot drives a plan: steering by its odometry from waypoint to waypoint
-(:func:`waypoint_program`), or by relative moves with nothing to close the loop
-(:func:`~robosurvey.odometry.simulator.odometry_driven_program`)."""
-DRIVES: Final[tuple[str, ...]] = get_args(Drive)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

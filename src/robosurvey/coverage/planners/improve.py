@@ -29,6 +29,7 @@ from typing import Final
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.choices import DEFAULT_BEAM, DEFAULT_BEAM_CELLS, THOROUGH_BEAM
 from robosurvey.coverage.blocks import (
     BLOCK,
     BlockModel,
@@ -70,20 +71,6 @@ class Effort:
     beams: tuple[int, ...]
     passes: int
     budget: float | None
-
-
-DEFAULT_BEAM: Final = 512
-"""The default widest beam (after 64 and 256), on maps of at most :data:`DEFAULT_BEAM_CELLS`
-free cells: within 1 % of the exact optimum on every grid 4 x 4 .. 5 x 6 (worst +0.38 %; a
-beam of 64 alone is +1.88 %, 256 +1.61 %), 0.2 s a map at the median, 0.5 s at most."""
-
-DEFAULT_BEAM_CELLS: Final = 30
-"""The largest map the default searches: beyond it a search costs seconds for little gain."""
-
-THOROUGH_BEAM: Final = 1024
-"""A beam that puts the planner within 1 % of the exact optimum on every grid 4 x 4 .. 5 x 6
-(worst +0.11 %, about 0.4 s a map; ``benchmarks/optimum.py``), used by the report's optimum
-section and by :func:`~robosurvey.coverage.optimum.optimum`'s upper bound."""
 
 
 def default_effort(n_free: int, budget: float | None, beam: int | None = None) -> Effort:

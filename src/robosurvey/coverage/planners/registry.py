@@ -4,15 +4,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Final, Literal, TypedDict, Unpack, get_args
+from typing import Any, Final, Literal, TypedDict, Unpack
 
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.choices import PLANNERS, TURN_KINDS, PlannerName, TurnKind
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
 from robosurvey.coverage.planners.walks import component_labels, components, turn_points
 from robosurvey.errors import InputError, UnknownNameError, expect
-from robosurvey.robot import TURN_KINDS, RobotSpec, TurnKind
+from robosurvey.robot import RobotSpec
 
 __all__ = [
     "IMPROVING",
@@ -37,9 +38,6 @@ __all__ = [
     "register_turns",
 ]
 
-PlannerName = Literal["lawnmower", "floodfill", "probabilistic"]
-PLANNERS: Final[tuple[PlannerName, ...]] = get_args(PlannerName)
-"""The planners' names, in the order the command line and the report list them."""
 
 MAX_BEAM: Final = 1 << 16
 """The widest beam a request may ask for (a layer of that many states fits in memory)."""

@@ -51,11 +51,12 @@ import math
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Final, Literal, NamedTuple
+from typing import Any, Final, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.choices import COUNTERS, CounterKind
 from robosurvey.errors import LogFormatError
 from robosurvey.io.logs.columns import Columns, Slots, fresh_slots
 from robosurvey.io.logs.layout import LogIssue
@@ -80,13 +81,6 @@ __all__ = [
     "stamp_note",
 ]
 
-CounterKind = Literal["u16", "i16", "u32", "i32"]
-COUNTERS: Final[dict[str, tuple[int, int]]] = {  # kind -> (bits, lowest value)
-    "u16": (16, 0),
-    "i16": (16, -(2**15)),
-    "u32": (32, 0),
-    "i32": (32, -(2**31)),
-}
 MEDIAN_WINDOW: Final = 1000
 """Steps between readings whose median sets the default gap limit and, in a log of counts per
 interval, the length of the first interval."""
