@@ -78,3 +78,19 @@ def test_the_choices_are_what_the_implementations_register():
     assert tuple(METHODS) == choices.METHOD_NAMES
     assert tuple(VALIDATION_METHODS) == choices.VALIDATION_NAMES
     assert COUNTERS is choices.COUNTERS
+
+
+def test_a_survey_and_a_path_written_as_json_import_no_polars(tmp_path):
+    # polars (0.15-0.25 s of a process's start) only where a CSV is read or written
+    path = tmp_path / "path.json"
+    code = f"""
+import contextlib, io
+from robosurvey.cli import main
+with contextlib.redirect_stdout(io.StringIO()):
+    assert main(["survey", "--rows", "3", "--cols", "4", "--quiet"]) == 0
+    assert main(["plan", "--rows", "3", "--cols", "4", "--out", {str(path)!r}]) == 0
+"""
+    assert "polars" not in _heavy_after(code)
+    assert path.read_text().startswith("{")
+    csv = 'from robosurvey.cli import main; main(["plan", "--rows", "3", "--cols", "4"])'
+    assert "polars" in _heavy_after(csv)  # the path's CSV writer is polars'

@@ -9,7 +9,6 @@ from pathlib import Path
 from typing import Any, Final
 
 import numpy as np
-import polars as pl
 from numpy.typing import NDArray
 
 from robosurvey.coverage.field import Field
@@ -97,6 +96,8 @@ def _points_csv(first: str, cells: NDArray[np.int64], grid: Grid, field: Field |
     geo-referenced ``field``, the input frame's two axes; written by polars' CSV writer (as
     :mod:`robosurvey.io.trajectories`), metric coordinates rounded to 1e-9 m and world ones to
     1e-12 (as the JSON formats), so each is written with the fewest digits that read back."""
+    import polars as pl  # only here: reading a path, or writing it as JSON, needs no polars
+
     metric, world = _positions(cells, grid, field)
     metric = metric.round(9)
     columns: dict[str, Any] = {
