@@ -12,6 +12,11 @@ traceback reaches the user. Two modules make that hold for every command:
 A new subcommand is a module with ``add_parsers(subparsers)`` (options through
 :func:`~robosurvey.cli.outputs.add_output` / :func:`~robosurvey.cli.outputs.add_input`) and a
 handler ``(args) -> int`` that reads ``args.outputs``; register it in :func:`build_parser`.
+The module imports at its top only what its parser needs (the standard library,
+:mod:`robosurvey.choices` for the names and limits its help lists, ``cli.common``,
+``cli.outputs``); the handler imports the implementation. So every command's parser and
+``--help`` load no numpy, polars, shapely, pyproj or matplotlib, and a command pays only for
+what it runs (``tests/test_core_light.py``, ``benchmarks/startup.py``).
 """
 
 from __future__ import annotations
