@@ -5,9 +5,9 @@ start counts. The reference is a Python process that only imports numpy, timed i
 run, interleaved: a command should start in about the time the interpreter and numpy take.
 Target (the session's brief): ``robosurvey --help`` at most that (ratio <= 1); it imports no
 numpy at all (``robosurvey.choices``; ``tests/test_core_light.py``). The two rows without a
-target are small real commands, whose time is their imports: ``odometry run`` needs numpy
-and polars (the log reader and the trajectory writer), ``plan`` numpy, shapely (the field and
-the block model) and polars (the path's CSV writer).
+target are small real commands, whose time is mostly their imports: ``odometry run`` needs
+numpy and polars (the log reader and the trajectory writer), ``plan`` numpy, shapely (the field
+and the block model) and polars (the path's CSV writer), and plans for about 0.15 s.
 
 Run: ``.venv/bin/python benchmarks/startup.py [RUNS]``; ``benchmarks/_compare_startup.py
 COMMIT`` times the same commands of a past commit beside this tree's.
