@@ -4,7 +4,8 @@ of ``python -c 'import numpy'``, as whole processes, interleaved.
 Not part of ``make bench`` (its name starts with ``_``): a tool for judging a change to the
 command line's imports on a shared machine, where two runs minutes apart see different
 machines. The past commit's package is copied out of git and put first on the path of its
-processes (the same console script runs both).
+processes (the same console script runs both); every process keeps its compiled bytecode, as
+in ``startup.py``.
 
 Run: ``.venv/bin/python benchmarks/_compare_startup.py COMMIT [RUNS] [INTERVALS]``
 """
@@ -19,7 +20,7 @@ import time
 from pathlib import Path
 
 from _compare_logs import archived, command_line
-from startup import REFERENCE, commands, process
+from startup import REFERENCE, cached_bytecode, commands, process
 
 
 def main(commit: str, runs: int, intervals: int) -> None:
@@ -27,13 +28,14 @@ def main(commit: str, runs: int, intervals: int) -> None:
     with tempfile.TemporaryDirectory() as folder:
         here = Path(folder)
         source = archived(commit, here / "past")
-        past = {**os.environ, "PYTHONPATH": str(source)}
+        now = cached_bytecode(here / "pyc")
+        past = cached_bytecode(here / "pyc", PYTHONPATH=str(source))
         print(f"load before: {os.getloadavg()}")
         for name, words in commands(here, intervals).items():
             cases = {
                 commit[:12]: process([cli, *words], past),
-                "this tree": process([cli, *words]),
-                "import numpy": process(REFERENCE),
+                "this tree": process([cli, *words], now),
+                "import numpy": process(REFERENCE, now),
             }
             wall: dict[str, list[float]] = {key: [] for key in cases}
             for run in cases.values():  # warm-up: caches, .pyc files

@@ -9,12 +9,18 @@ target are small real commands, whose time is mostly their imports: ``odometry r
 numpy and polars (the log reader and the trajectory writer), ``plan`` numpy, shapely (the field
 and the block model) and polars (the path's CSV writer), and plans for about 0.15 s.
 
+Every process runs as an installed package does, with its compiled bytecode: this workplace sets
+``PYTHONDONTWRITEBYTECODE=1``, under which each process would compile robosurvey's sources
+again (0.03-0.3 s, more the more modules a command imports), so the processes here keep their
+``.pyc`` files in a folder of their own (``PYTHONPYCACHEPREFIX``), filled by the warm-up run.
+
 Run: ``.venv/bin/python benchmarks/startup.py [RUNS]``; ``benchmarks/_compare_startup.py
 COMMIT`` times the same commands of a past commit beside this tree's.
 """
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import tempfile
@@ -47,6 +53,13 @@ def commands(here: Path, intervals: int = INTERVALS) -> dict[str, list[str]]:
     }
 
 
+def cached_bytecode(folder: Path, **more: str) -> dict[str, str]:
+    """This environment, with ``.pyc`` files written to and read from ``folder`` (and
+    ``more``), as a user's installed package has them."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    return {**env, "PYTHONPYCACHEPREFIX": str(folder), **more}
+
+
 def process(argv: list[str], env: dict[str, str] | None = None) -> Callable[[], None]:
     """A function running ``argv`` as a process (its output kept out of the table)."""
 
@@ -59,14 +72,15 @@ def process(argv: list[str], env: dict[str, str] | None = None) -> Callable[[], 
 def rows(runs: int = RUNS) -> list[Row]:
     cli = str(Path(sys.executable).with_name("robosurvey"))
     with tempfile.TemporaryDirectory() as folder:
+        env = cached_bytecode(Path(folder) / "pyc")
         out = []
         for name, words in commands(Path(folder)).items():
             targets = (Target(on="ratio", at_most=1.0),) if words == ["--help"] else ()
             row = timed(
                 name,
-                process([cli, *words]),
+                process([cli, *words], env),
                 "python -c 'import numpy' (a process)",
-                process(REFERENCE),
+                process(REFERENCE, env),
                 runs=runs,
                 targets=targets,
             )
