@@ -21,7 +21,6 @@ from robosurvey.cli.common import (
 )
 from robosurvey.cli.outputs import FIGURE, JSON, ROBOT_SPEC, add_input, add_output
 from robosurvey.errors import InputError
-from robosurvey.io.text import counted
 
 if TYPE_CHECKING:
     from robosurvey.robot import RobotSpec
@@ -463,6 +462,7 @@ def run_calibrate(args: argparse.Namespace) -> int:
 
 def run_lsq(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey calibrate lsq``."""
+    from robosurvey.io.text import counted
     from robosurvey.odometry.calibration import calibrate_lsq
     from robosurvey.odometry.umbmark import umbmark_from_runs
 
@@ -506,6 +506,7 @@ def run_lsq(args: argparse.Namespace) -> int:
 
 def run_fit(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey calibrate fit``."""
+    from robosurvey.io.text import counted
     from robosurvey.odometry.trajectory_fit import fit_trajectories
     from robosurvey.odometry.validation import (
         FIT_METHODS,
@@ -701,6 +702,7 @@ def _clock_lines(
 
 
 def _coverage_lines(coverage: dict[str, Any]) -> list[str]:
+    from robosurvey.io.text import counted
     from robosurvey.odometry.validation import COVERAGE_LABELS
 
     every = coverage["all"]

@@ -21,7 +21,6 @@ from robosurvey.cli.outputs import (
     add_output,
 )
 from robosurvey.errors import InputError, LogFormatError, UnknownNameError
-from robosurvey.io.text import counted
 
 if TYPE_CHECKING:
     from robosurvey.robot import RobotSpec
@@ -607,6 +606,7 @@ def run_live(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey odometry live``."""
     from robosurvey.io.logs import CounterStream, rules_for_robot
     from robosurvey.io.serial_port import follow_port
+    from robosurvey.io.text import counted
     from robosurvey.odometry.streaming import Odometry
     from robosurvey.robot import resolve_robot
 
