@@ -132,7 +132,17 @@ def test_hand_measured_errors(cli, tmp_path):
         (
             ["--side", "4"],
             "direction,x_error_m,y_error_m\ncw,a,0\n",
-            "line 2: the errors must be numbers",
+            "line 2: the errors must be plain numbers in metres (0.012, -1.5e-2), got a, 0",
+        ),
+        (  # float() reads "1_0" as 10 (a 10 m error refused as larger than the side, not here)
+            ["--side", "4"],
+            "direction,x_error_m,y_error_m\ncw,1_0,0\nccw,0,0\n",
+            "line 2: the errors must be plain numbers in metres (0.012, -1.5e-2), got 1_0, 0",
+        ),
+        (
+            ["--side", "4"],
+            "direction,x_error_m,y_error_m\ncw,0,2cm\nccw,0,0\n",
+            "line 2: the errors must be plain numbers in metres (0.012, -1.5e-2), got 0, 2cm",
         ),
     ],
 )

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.errors import LogFormatError
-from robosurvey.io.text import csv_rows, read_user_text, shown
+from robosurvey.io.text import csv_rows, file_float, read_user_text, shown
 
 __all__ = ["read_return_errors"]
 
@@ -57,10 +57,13 @@ def read_return_errors(path: str | Path) -> tuple[NDArray[np.float64], NDArray[n
                 line=line,
             )
         try:
-            x, y = float(fields[index[1]]), float(fields[index[2]])
+            x, y = file_float(fields[index[1]].strip()), file_float(fields[index[2]].strip())
         except ValueError:
             raise LogFormatError(
-                f"{path}: line {line}: the errors must be numbers (metres)", line=line
+                f"{path}: line {line}: the errors must be plain numbers in metres (0.012, "
+                f"-1.5e-2), got {shown(fields[index[1]].strip())}, "
+                f"{shown(fields[index[2]].strip())}",
+                line=line,
             ) from None
         if not (math.isfinite(x) and math.isfinite(y)):
             raise LogFormatError(
