@@ -63,6 +63,17 @@ def test_run_integrates_a_log(capsys, tmp_path):
         ("left,right\n1,2\n3\n", ["--strict"], "line 3: expected 2 columns, got 1"),
         ("left,right\n1,2\n3,x\n", ["--strict"], "line 3: a value is not a number"),
         ("a,b\n1,2\n", [], "expected columns left,right (per interval) or left_total,right_total"),
+        (  # an Arduino sketch's or a European spreadsheet's CSV
+            "\ufefft;left_total;right_total\r\n0.05;20;22\r\n",
+            [],
+            "line 1: the columns are separated by ';' (t;left_total;right_total); the log "
+            "reader takes commas or blanks (spaces, tabs): replace each ';' with ','",
+        ),
+        (
+            "ms;enc_l;enc_r\n50;20;22\n",
+            ["--columns", "left_total=enc_l,right_total=enc_r"],
+            "line 1: the columns are separated by ';' (ms;enc_l;enc_r)",
+        ),
         ("left,right\n1,2\n", ["--method", "kalman"], "unknown odometry method 'kalman'"),
         (
             "left,right\n1,2\n",
@@ -86,6 +97,7 @@ def test_run_bad_input_is_one_line(capsys, tmp_path, content, argv, message):
     assert status == 2
     assert message in err
     assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "t.csv").exists()
 
 
 def _covariance_log(tmp_path):

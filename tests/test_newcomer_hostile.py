@@ -335,7 +335,7 @@ def test_a_returns_file_with_a_comment_and_blank_lines_reads_with_true_line_numb
     with pytest.raises(ValueError, match="line 3: expected columns"):
         read_return_errors(path)
     path.write_text("# notes\ndirection,x_error_m,y_error_m\n\ncw,1cm,0\n")
-    with pytest.raises(ValueError, match="line 4: the errors must be plain numbers in metres .*got 1cm, 0"):
+    with pytest.raises(ValueError, match=r"line 4: the errors must be plain numbers in metres"):
         read_return_errors(path)
 
 

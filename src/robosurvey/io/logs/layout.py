@@ -166,6 +166,13 @@ def layout_from_header(
         )
     whitespace = "," not in text
     names = text.split() if whitespace else [h.strip() for h in text.split(",")]
+    if whitespace and len(names) == 1 and ";" in text:  # a spreadsheet's or sketch's CSV
+        raise LogFormatError(
+            f"{source}: line {line}: the columns are separated by ';' "
+            f"({shown(text)}); the log reader takes commas or blanks (spaces, tabs): "
+            "replace each ';' with ','",
+            line=line,
+        )
     names = [n[1:-1] if len(n) > 1 and n[0] == n[-1] == '"' else n for n in names]  # RFC 4180
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
