@@ -100,6 +100,26 @@ def test_run_bad_input_is_one_line(capsys, tmp_path, content, argv, message):
     assert not (tmp_path / "t.csv").exists()
 
 
+def test_a_millis_clock_is_warned_with_the_conversion_that_reads_it(capsys, tmp_path):
+    """An Arduino's millis() in t: the warning says how to give it, and the way it says reads
+    the log with no warning and the same poses, at the times in seconds."""
+    rows = [(250 * (k + 1), 7 * (k + 1), 8 * (k + 1)) for k in range(6)]
+    header = "t,left_total,right_total\n"
+    millis, seconds = tmp_path / "ms.csv", tmp_path / "s.csv"
+    millis.write_text(header + "".join(f"{t},{a},{b}\n" for t, a, b in rows))
+    seconds.write_text(header + "".join(f"{t / 1000},{a},{b}\n" for t, a, b in rows))
+    poses = {}
+    for log in (millis, seconds):
+        out = tmp_path / f"{log.stem}-poses.csv"
+        assert main(["odometry", "run", str(log), "--robot", "paper", "--out", str(out)]) == 0
+        err = capsys.readouterr().err
+        warned = "a millis() clock goes in as t = ms / 1000" in err
+        assert warned == (log is millis), err
+        poses[log.stem] = np.loadtxt(out, delimiter=",", skiprows=1, usecols=(0, 1, 2, 3))
+    np.testing.assert_array_equal(poses["ms"][:, 1:], poses["s"][:, 1:])
+    np.testing.assert_allclose(poses["s"][:, 0], [0.25 * k for k in range(1, 7)])
+
+
 def _covariance_log(tmp_path):
     log = tmp_path / "log.csv"
     rng = np.random.default_rng(4)

@@ -570,8 +570,9 @@ class _IssueReport:
             self.unit_warning = (
                 f"robosurvey: warning: {self.source}: the readings are a median {step:.3g} s "
                 f"apart, {ratio:.3g} times the robot's interval of {interval:.3g} s: is the "
-                "time column in seconds (t), or in integer nanoseconds (stamp_ns)? the "
-                "trajectory's times are written as read"
+                "time column in seconds? t is read as seconds and stamp_ns as integer "
+                "nanoseconds, so a millis() clock goes in as t = ms / 1000 and a micros() one "
+                "as stamp_ns = us * 1000; the trajectory's times are written as read"
             )
 
     def lines(self) -> list[str]:
