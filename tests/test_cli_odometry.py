@@ -220,3 +220,76 @@ def test_run_in_small_chunks_writes_the_bytes_of_the_whole_trajectory(tmp_path, 
     argv += ["--method", "midpoint", "--out"]
     assert main([*argv, str(out)]) == 0
     assert len(want) > 100_000 and out.read_text() == want
+
+
+def _joint_state_bag(path, positions, stamped=True):
+    """A rosbag2 of JointState messages 50 ms apart (bag time), with ``positions[k]`` the
+    message's positions of wheel_left_joint and wheel_right_joint, header stamps set only when
+    ``stamped`` (some drivers leave them zero)."""
+    pytest.importorskip("rosbags")
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    t = store.types
+    with Writer(path, version=9) as writer:
+        conn = writer.add_connection(
+            "/joint_states", "sensor_msgs/msg/JointState", typestore=store
+        )
+        for k, position in enumerate(positions):
+            ns = 1_700_000_000_000_000_000 + k * 50_000_000
+            sec, nanosec = divmod(ns, 1_000_000_000) if stamped else (0, 0)
+            msg = t["sensor_msgs/msg/JointState"](
+                header=t["std_msgs/msg/Header"](
+                    stamp=t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec), frame_id=""
+                ),
+                name=["wheel_left_joint", "wheel_right_joint"],
+                position=np.array(position, dtype=np.float64),
+                velocity=np.array([1.0, 1.0]),
+                effort=np.array([]),
+            )
+            writer.write(conn, ns, store.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
+
+
+BAG_JOINTS = ["--left-joint", "wheel_left_joint", "--right-joint", "wheel_right_joint"]
+
+
+def test_bag_with_a_velocity_only_joint_state_is_one_line(capsys, tmp_path):
+    """JointState allows an empty position array (a driver that publishes velocities only):
+    that was an IndexError, exit 1."""
+    bag = tmp_path / "run"
+    _joint_state_bag(bag, [[0.0, 0.0], [0.1, 0.11], [], [0.3, 0.33]])
+    out = tmp_path / "run.tum"
+    status = main(
+        ["odometry", "bag", str(bag), *BAG_JOINTS, "--robot", "paper", "--out", str(out)]
+    )
+    err = capsys.readouterr().err
+    assert status == 2, err
+    assert (
+        "message 2 on /joint_states names 2 joints but holds 0 positions; the wheels' positions "
+        "(angles) are needed" in err
+    )
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_bag_without_header_stamps_is_timed_by_the_bag_to_the_nanosecond(tmp_path):
+    """Zero header stamps: the bag's receive times, converted as the header's are (whole
+    seconds, then the rest), so both bags give the same TUM times (``ns * 1e-9`` was one
+    float64 step off)."""
+    positions = [[0.1 * k, 0.11 * k] for k in range(5)]
+    tables = []
+    for stamped in (True, False):
+        bag, out = tmp_path / f"run{stamped}", tmp_path / f"run{stamped}.tum"
+        _joint_state_bag(bag, positions, stamped=stamped)
+        argv = ["odometry", "bag", str(bag), *BAG_JOINTS, "--robot", "paper", "--out", str(out)]
+        assert main(argv) == 0
+        tables.append([line.split()[0] for line in out.read_text().splitlines()[1:]])
+    assert tables[0] == tables[1]
+    assert tables[1] == [
+        "1700000000.0",
+        "1700000000.05",
+        "1700000000.1",
+        "1700000000.15",
+        "1700000000.2",
+    ]

@@ -99,11 +99,17 @@ def read_wheel_angles(
                         f"message {index} on {topic} has no joint {joint!r}; it "
                         f"has {', '.join(names) or 'none'}"
                     )
+            if len(msg.position) != len(names):  # JointState lets a publisher leave it empty
+                raise LogFormatError(
+                    f"message {index} on {topic} names {len(names)} joints but holds "
+                    f"{len(msg.position)} positions; the wheels' positions (angles) are needed, "
+                    "not only their velocities or efforts"
+                )
             header = msg.header.stamp
             t = (
                 header.sec + header.nanosec * 1e-9
                 if (header.sec or header.nanosec)
-                else stamp * 1e-9
+                else stamp // 1_000_000_000 + (stamp % 1_000_000_000) * 1e-9
             )
             times.append(t)
             left.append(float(msg.position[names.index(left_joint)]))
