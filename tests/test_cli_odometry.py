@@ -293,3 +293,43 @@ def test_bag_without_header_stamps_is_timed_by_the_bag_to_the_nanosecond(tmp_pat
         "1700000000.15",
         "1700000000.2",
     ]
+
+
+def test_bag_out_by_default_is_beside_the_bag_named_after_it(tmp_path, monkeypatch):
+    """A rosbag2 given by its folder or by its storage file, and a ROS 1 bag: the new bag is
+    ``run_odometry`` beside it (the storage file gave a folder inside the bag, the ROS 1 bag
+    ``run.bag_odometry``)."""
+    pytest.importorskip("rosbags")
+    from rosbags.rosbag1 import Writer as Writer1
+    from rosbags.typesys import Stores, get_typestore
+
+    monkeypatch.chdir(tmp_path)
+    _joint_state_bag(tmp_path / "two", [[0.1 * k, 0.11 * k] for k in range(4)])
+    store = get_typestore(Stores.ROS1_NOETIC)
+    t = store.types
+    with Writer1(tmp_path / "one.bag") as writer:
+        conn = writer.add_connection(
+            "/joint_states", "sensor_msgs/msg/JointState", typestore=store
+        )
+        for k in range(4):
+            msg = t["sensor_msgs/msg/JointState"](
+                header=t["std_msgs/msg/Header"](
+                    seq=k, stamp=t["builtin_interfaces/msg/Time"](sec=k, nanosec=0), frame_id=""
+                ),
+                name=["wheel_left_joint", "wheel_right_joint"],
+                position=np.array([0.1 * k, 0.11 * k]),
+                velocity=np.array([]),
+                effort=np.array([]),
+            )
+            writer.write(conn, k * 10**9, store.serialize_ros1(msg, "sensor_msgs/msg/JointState"))
+    for bag, made in (("two/two.db3", "two_odometry"), ("one.bag", "one_odometry")):
+        argv = ["odometry", "bag", bag, *BAG_JOINTS, "--robot", "paper"]
+        assert main([*argv, "--write-odometry", "/odom"]) == 0
+        assert (tmp_path / made / "metadata.yaml").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "one.bag",
+        "one_odometry",
+        "two",
+        "two_odometry",
+    ]
+    assert sorted(p.name for p in (tmp_path / "two").iterdir()) == ["metadata.yaml", "two.db3"]

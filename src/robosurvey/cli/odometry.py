@@ -225,8 +225,9 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         kind=BAG,
         metavar="DIR",
         default_from=_default_bag_out,
-        help="the new bag, a folder that must not exist (default: BAG with _odometry "
-        "appended, when --write-odometry is given)",
+        help="the new bag, a folder that must not exist (default, when --write-odometry is "
+        "given: beside BAG, its name with _odometry: run/ or run/run.mcap -> run_odometry/, "
+        "run.bag -> run_odometry/)",
     )
     bag.set_defaults(handler=run_bag)
 
@@ -234,7 +235,12 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 def _default_bag_out(args: argparse.Namespace) -> str | None:
     if args.write_odometry is None:
         return None
-    return str(args.bag.with_name(args.bag.name + "_odometry"))
+    bag = args.bag
+    if bag.suffix in (".db3", ".mcap") and (bag.parent / "metadata.yaml").is_file():
+        bag = bag.parent if bag.parent.name else bag.absolute().parent  # the rosbag2 folder
+    elif bag.suffix == ".bag" and bag.is_file():  # a ROS 1 bag: its stem, not run.bag_odometry
+        bag = bag.with_suffix("")
+    return str(bag.with_name(bag.name + "_odometry"))
 
 
 def _covariance_arguments(parser: argparse.ArgumentParser, *, bag: bool = False) -> None:
