@@ -63,6 +63,18 @@ def test_run_integrates_a_log(capsys, tmp_path):
         ("left,right\n1,2\n3\n", ["--strict"], "line 3: expected 2 columns, got 1"),
         ("left,right\n1,2\n3,x\n", ["--strict"], "line 3: a value is not a number"),
         ("a,b\n1,2\n", [], "expected columns left,right (per interval) or left_total,right_total"),
+        (  # Serial.println(...) of the readings alone
+            "1000,20,22\r\n1050,40,44\r\n",
+            [],
+            "line 1: the log starts with numbers (1000, 20, 22), not a header; add a first line "
+            "naming the columns, such as t,left_total,right_total (counters)",
+        ),
+        (  # a sketch's banner from setup() before its header
+            "Encoder test v1.2\nt,left_total,right_total\n0.05,20,22\n",
+            [],
+            "found Encoder, test, v1.2 (the header is the first line that is neither blank nor "
+            "a # comment)",
+        ),
         (  # an Arduino sketch's or a European spreadsheet's CSV
             "\ufefft;left_total;right_total\r\n0.05;20;22\r\n",
             [],

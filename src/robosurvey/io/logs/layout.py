@@ -208,10 +208,18 @@ def _roles(
     elif {"left_total", "right_total"} <= roles.keys():
         roles.pop("left", None)
         roles.pop("right", None)
+    elif names and all(_is_number(n) for n in names):  # a sketch that prints no header
+        raise LogFormatError(
+            f"{source}: line {line}: the log starts with numbers ({found}), not a header; "
+            "add a first line naming the columns, such as t,left_total,right_total (counters) "
+            "or t,left,right (pulses per interval)",
+            line=line,
+        )
     else:
         raise LogFormatError(
             f"{source}: line {line}: expected columns left,right (per interval) or "
-            f"left_total,right_total (counters), found {found}",
+            f"left_total,right_total (counters), found {found} (the header is the first line "
+            "that is neither blank nor a # comment)",
             line=line,
         )
     if {"t", "stamp_ns"} <= roles.keys():  # two clocks: use the one named, never guess
@@ -225,3 +233,12 @@ def _roles(
             )
         roles.pop("stamp_ns" if named == ["t"] else "t")
     return roles
+
+
+def _is_number(name: str) -> bool:
+    """Whether a header's name reads as a number (a data line taken for the header)."""
+    try:
+        float(name)
+    except ValueError:
+        return False
+    return True
