@@ -1,3 +1,4 @@
+import argparse
 import dataclasses
 import json
 
@@ -112,24 +113,67 @@ def test_run_bad_input_is_one_line(capsys, tmp_path, content, argv, message):
     assert not (tmp_path / "t.csv").exists()
 
 
-def test_a_millis_clock_is_warned_with_the_conversion_that_reads_it(capsys, tmp_path):
-    """An Arduino's millis() in t: the warning says how to give it, and the way it says reads
-    the log with no warning and the same poses, at the times in seconds."""
-    rows = [(250 * (k + 1), 7 * (k + 1), 8 * (k + 1)) for k in range(6)]
+@pytest.mark.parametrize(("unit", "per_second"), [("ms", 1000), ("us", 1_000_000)])
+def test_a_millis_or_micros_clock_is_read_with_its_time_unit(capsys, tmp_path, unit, per_second):
+    """An Arduino's millis() or micros() in t: read as seconds it is warned of, naming
+    --time-unit; with it, the poses are those of the same log in seconds, at the same times to
+    the bit (1050 ms is the float 1.05), with no warning."""
+    rows = [(1050 + 250 * k, 7 * k, 8 * k) for k in range(6)]
     header = "t,left_total,right_total\n"
-    millis, seconds = tmp_path / "ms.csv", tmp_path / "s.csv"
-    millis.write_text(header + "".join(f"{t},{a},{b}\n" for t, a, b in rows))
+    clock, seconds = tmp_path / f"{unit}.csv", tmp_path / "s.csv"
+    clock.write_text(header + "".join(f"{t * per_second // 1000},{a},{b}\n" for t, a, b in rows))
     seconds.write_text(header + "".join(f"{t / 1000},{a},{b}\n" for t, a, b in rows))
-    poses = {}
-    for log in (millis, seconds):
-        out = tmp_path / f"{log.stem}-poses.csv"
-        assert main(["odometry", "run", str(log), "--robot", "paper", "--out", str(out)]) == 0
+    tables = {}
+    for log, extra in ((clock, []), (clock, ["--time-unit", unit]), (seconds, [])):
+        out = tmp_path / f"{log.stem}{len(extra)}-poses.csv"
+        argv = ["odometry", "run", str(log), "--robot", "paper", "--out", str(out), *extra]
+        assert main(argv) == 0
         err = capsys.readouterr().err
-        warned = "a millis() clock goes in as t = ms / 1000" in err
-        assert warned == (log is millis), err
-        poses[log.stem] = np.loadtxt(out, delimiter=",", skiprows=1, usecols=(0, 1, 2, 3))
-    np.testing.assert_array_equal(poses["ms"][:, 1:], poses["s"][:, 1:])
-    np.testing.assert_allclose(poses["s"][:, 0], [0.25 * k for k in range(1, 7)])
+        warned = "a millis() or micros() clock is read with --time-unit ms or us" in err
+        assert warned == (log is clock and not extra), err
+        tables[log.stem + str(len(extra))] = out.read_text().splitlines()
+    assert tables[f"{unit}2"] == tables["s0"]
+    assert [line.split(",")[0] for line in tables["s0"][1:3]] == ["1.05", "1.3"]
+    assert tables[f"{unit}0"][1].split(",")[0] == str(1050 * per_second // 1000) + ".0"
+
+
+@pytest.mark.parametrize(
+    ("content", "argv", "message"),
+    [
+        (
+            "stamp_ns,left_total,right_total\n1000,1,1\n2000,2,2\n",
+            ["--time-unit", "ms"],
+            "--time-unit ms: LOG has no t column (stamp_ns is always nanoseconds); leave "
+            "--time-unit out",
+        ),
+        (
+            "left_total,right_total\n1,1\n2,2\n",
+            ["--time-unit", "us"],
+            "--time-unit us: LOG has no t column; leave --time-unit out",
+        ),
+        ("t,left,right\n1,1,1\n", ["--time-unit", "min"], "invalid choice: 'min'"),
+    ],
+)
+def test_time_unit_without_a_t_column_is_one_line(capsys, tmp_path, content, argv, message):
+    log = tmp_path / "log.csv"
+    log.write_text(content)
+    out = tmp_path / "t.csv"
+    status = main(["odometry", "run", str(log), "--robot", "paper", "--out", str(out), *argv])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert message.replace("LOG", str(log)) in err
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_the_time_unit_choices_are_the_readers():
+    from robosurvey.cli import odometry
+    from robosurvey.io.logs import TIME_UNITS
+
+    parser = argparse.ArgumentParser()
+    odometry._time_unit_argument(parser)
+    (action,) = [a for a in parser._actions if a.dest == "time_unit"]
+    assert tuple(action.choices) == tuple(TIME_UNITS)
 
 
 def _covariance_log(tmp_path):
@@ -220,8 +264,10 @@ def test_run_in_small_chunks_writes_the_bytes_of_the_whole_trajectory(tmp_path, 
     poses = integrate(whole.left, whole.right, spec, method="midpoint")
     want = trajectory_text(fmt, whole.times, poses, method="midpoint")
 
-    def small_chunks(path, *, columns, counter, spec, strict, max_gap):
-        rules = logs.rules_for_robot(spec, counter=counter, max_gap=max_gap, strict=strict)
+    def small_chunks(path, *, columns, counter, spec, strict, max_gap, time_unit):
+        rules = logs.rules_for_robot(
+            spec, counter=counter, max_gap=max_gap, strict=strict, time_unit=time_unit
+        )
         return logs.LogReader(path, rules, columns=columns, chunk_bytes=600)  # about 30 lines
 
     monkeypatch.setattr(logs, "iter_encoder_log", small_chunks)

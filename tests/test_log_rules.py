@@ -286,3 +286,42 @@ def test_read_number_and_read_whole_are_the_file_readers_parse(texts):
         got = read_number(text)
         assert (math.isnan(got) and (want is None or math.isnan(want))) or got == want, text
         assert read_whole(text) == whole, text
+
+
+@pytest.mark.parametrize(("unit", "per_second"), [("ms", 1000), ("us", 1_000_000)])
+def test_a_t_column_in_ms_or_us_reads_as_the_same_log_in_seconds(tmp_path, unit, per_second):
+    """The file reader and the live stream divide a millis()/micros() clock into seconds once:
+    the times (to the bit, 1050 ms is the float 1.05), counts and issues of the same log in
+    seconds, a repeated and a backward time included."""
+    clock = [1050, 1300, 1300, 1550, 1500, 1800, 2050]  # ms; 1300 repeats, 1500 goes back
+    left, right = [0, 7, 9, 14, 15, 21, 28], [0, 8, 9, 16, 17, 24, 32]
+    header = "t,left_total,right_total\n"
+    logs = {}
+    for name, times in (
+        ("s", [c / 1000 for c in clock]),
+        (unit, [c * per_second // 1000 for c in clock]),
+    ):
+        path = tmp_path / f"{name}.csv"
+        path.write_text(
+            header + "".join(f"{t},{a},{b}\n" for t, a, b in zip(times, left, right, strict=True))
+        )
+        logs[name] = path
+    rules = {name: LogRules(time_unit=name) for name in logs}
+    read = {}
+    for name, path in logs.items():
+        chunks = list(LogReader(path, rules[name]))
+        read[name] = (
+            np.concatenate([c.times for c in chunks]).tolist(),
+            np.concatenate([c.left for c in chunks]).tolist(),
+            [(i.line, i.kind) for c in chunks for i in c.issues],
+        )
+        stream = CounterStream(rules[name], fields=("t", "left_total", "right_total"))
+        lines = path.read_text().splitlines()
+        fed = [stream.feed(text, k, now=0.0) for k, text in enumerate(lines, start=1)]
+        read[name + " live"] = [r for r in fed if r is not None]
+    assert read[unit] == read["s"]
+    assert read["s"][0] == [1.3, 1.55, 1.8, 2.05] and read["s"][2] == [(4, "time"), (6, "time")]
+    assert read[unit + " live"] == read["s live"]
+    assert [r[0] for r in read["s live"]] == [1.05, 1.3, 1.55, 1.8, 2.05]
+    with pytest.raises(ValueError, match="time_unit must be one of s, ms, us, got 'min'"):
+        LogRules(time_unit="min")

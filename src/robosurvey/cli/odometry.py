@@ -163,6 +163,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         default=None,
         help="counter width, for counters that wrap",
     )
+    _time_unit_argument(live)
     live.add_argument(
         "--readings",
         type=positive_int,
@@ -284,6 +285,16 @@ def _check_covariance_output(args: argparse.Namespace, dest: str) -> None:
         )
 
 
+def _time_unit_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--time-unit",
+        choices=("s", "ms", "us"),  # robosurvey.io.logs.TIME_UNITS (tests hold them equal)
+        default="s",
+        help="unit of the t column: s, or ms and us for a microcontroller's millis() and "
+        "micros() (default s; stamp_ns is always nanoseconds)",
+    )
+
+
 def _log_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--columns",
@@ -298,6 +309,7 @@ def _log_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="width of cumulative counters that wrap (u16, i16, u32, i32)",
     )
+    _time_unit_argument(parser)
 
 
 def _methods(text: str) -> list[str]:
@@ -413,7 +425,14 @@ def run_log(args: argparse.Namespace) -> int:
         spec=spec,
         strict=args.strict,
         max_gap=args.max_gap,
+        time_unit=args.time_unit,
     )
+    if args.time_unit != "s" and reader.layout.time_role != "t":
+        raise InputError(
+            f"--time-unit {args.time_unit}: {args.log} has no t column"
+            + (" (stamp_ns is always nanoseconds)" if reader.layout.time_role else "")
+            + "; leave --time-unit out"
+        )
     if args.max_gap is not None and reader.layout.time_role is None:  # it was ignored
         raise InputError(
             f"--max-gap: {args.log} has no time column (t or stamp_ns), so no gap to report; "
@@ -576,9 +595,8 @@ class _IssueReport:
             self.unit_warning = (
                 f"robosurvey: warning: {self.source}: the readings are a median {step:.3g} s "
                 f"apart, {ratio:.3g} times the robot's interval of {interval:.3g} s: is the "
-                "time column in seconds? t is read as seconds and stamp_ns as integer "
-                "nanoseconds, so a millis() clock goes in as t = ms / 1000 and a micros() one "
-                "as stamp_ns = us * 1000; the trajectory's times are written as read"
+                "time column in seconds? a millis() or micros() clock is read with "
+                "--time-unit ms or us; the trajectory's times are written as read"
             )
 
     def lines(self) -> list[str]:
@@ -608,7 +626,14 @@ def run_live(args: argparse.Namespace) -> int:
     spec = resolve_robot(args.robot)
     _check_method(args.method)
     fields = tuple(f.strip() for f in args.fields.split(",") if f.strip())
-    stream = CounterStream(rules_for_robot(spec, counter=args.counter), fields=fields)
+    if args.time_unit != "s" and "t" not in fields:
+        raise InputError(
+            f"--time-unit {args.time_unit} is the unit of a t field, and --fields "
+            f"{','.join(fields)} has none"
+        )
+    stream = CounterStream(
+        rules_for_robot(spec, counter=args.counter, time_unit=args.time_unit), fields=fields
+    )
     outputs = args.outputs
     readings = follow_port(
         args.port,

@@ -25,6 +25,7 @@ from robosurvey.io.logs.reader import (
 from robosurvey.io.logs.rules import (
     COUNTERS,
     MEDIAN_WINDOW,
+    TIME_UNITS,
     CountChunk,
     CounterKind,
     LogRules,
@@ -36,6 +37,7 @@ __all__ = [
     "COUNTERS",
     "MEDIAN_WINDOW",
     "ROLES",
+    "TIME_UNITS",
     "CountChunk",
     "CounterKind",
     "CounterStream",

@@ -190,10 +190,13 @@ def iter_encoder_log(
     spec: RobotSpec | None = None,
     strict: bool = False,
     max_gap: float | None = None,
+    time_unit: str = "s",
 ) -> LogReader:
     """A :class:`LogReader` of ``path`` with the rules for ``spec`` (see
     :func:`read_encoder_log` for the parameters)."""
-    rules = rules_for_robot(spec, counter=counter, max_gap=max_gap, strict=strict)
+    rules = rules_for_robot(
+        spec, counter=counter, max_gap=max_gap, strict=strict, time_unit=time_unit
+    )
     return LogReader(path, rules, columns=columns)
 
 
@@ -205,6 +208,7 @@ def read_encoder_log(
     spec: RobotSpec | None = None,
     strict: bool = False,
     max_gap: float | None = None,
+    time_unit: str = "s",
 ) -> EncoderLog:
     """Read a whole encoder log (see :mod:`robosurvey.io.logs`).
 
@@ -227,6 +231,9 @@ def read_encoder_log(
     max_gap
         Report pauses longer than this [s] (default: five median steps of the first
         readings).
+    time_unit
+        Unit of a ``t`` column: ``s``, or ``ms`` / ``us`` for a microcontroller's
+        ``millis()`` / ``micros()`` (:data:`~robosurvey.io.logs.rules.TIME_UNITS`).
 
     Raises
     ------
@@ -235,7 +242,13 @@ def read_encoder_log(
         ``strict``) has any problem; the message names the line.
     """
     reader = iter_encoder_log(
-        path, columns=columns, counter=counter, spec=spec, strict=strict, max_gap=max_gap
+        path,
+        columns=columns,
+        counter=counter,
+        spec=spec,
+        strict=strict,
+        max_gap=max_gap,
+        time_unit=time_unit,
     )
     return EncoderLog.gather(reader)
 

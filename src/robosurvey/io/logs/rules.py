@@ -40,6 +40,11 @@ then the accepted readings become intervals:
    encoder, and is an error naming its line (whether or not ``strict``). Cumulative counters
    are differenced, so their steps are signed whatever the encoder.
 
+A ``t`` column is in seconds, or in the rules' ``time_unit`` (``ms`` or ``us``: a
+microcontroller's ``millis()`` or ``micros()``), divided once into seconds as it is read (a
+division by 1000 is correctly rounded, so ``1050`` ms is the float ``1.05`` exactly as ``1.05``
+s is read); every limit and message is then in seconds.
+
 Logs without timestamps are taken as sampled every ``interval`` [s] (the robot spec's
 estimation interval). In a log of counts per interval the first interval is taken to last the
 median step.
@@ -67,6 +72,7 @@ __all__ = [
     "BLANKS",
     "COUNTERS",
     "MEDIAN_WINDOW",
+    "TIME_UNITS",
     "WIDE_STEP",
     "CountChunk",
     "CounterKind",
@@ -87,6 +93,9 @@ COUNTERS: Final[dict[str, tuple[int, int]]] = {  # kind -> (bits, lowest value)
     "u32": (32, 0),
     "i32": (32, -(2**31)),
 }
+TimeUnit = Literal["s", "ms", "us"]
+TIME_UNITS: Final[dict[str, int]] = {"s": 1, "ms": 1_000, "us": 1_000_000}
+"""Units of a ``t`` column, each with how many of it make a second."""
 MEDIAN_WINDOW: Final = 1000
 """Steps between readings whose median sets the default gap limit and, in a log of counts per
 interval, the length of the first interval."""
@@ -192,6 +201,8 @@ class LogRules:
         Counts per interval come from single-channel encoders: a negative one is an error.
     robot
         How messages name the robot (``"the robot 'paper'"``).
+    time_unit
+        Unit of a ``t`` column, a key of :data:`TIME_UNITS` (``stamp_ns`` is nanoseconds).
     """
 
     counter: CounterKind | None = None
@@ -202,8 +213,13 @@ class LogRules:
     strict: bool = False
     unsigned: bool = False
     robot: str = "the robot"
+    time_unit: TimeUnit = "s"
 
     def __post_init__(self) -> None:
+        if self.time_unit not in TIME_UNITS:
+            raise LogFormatError(
+                f"time_unit must be one of {', '.join(TIME_UNITS)}, got {self.time_unit!r}"
+            )
         if self.counter is not None and self.counter not in COUNTERS:
             raise LogFormatError(
                 f"counter must be one of {', '.join(COUNTERS)}, got {self.counter!r}"
@@ -220,14 +236,21 @@ def rules_for_robot(
     counter: str | None = None,
     max_gap: float | None = None,
     strict: bool = False,
+    time_unit: str = "s",
 ) -> LogRules:
     """The rules for a log of the robot ``spec``: its ``max_wheel_speed`` (if stated) as the
     jump limit, its estimation interval as the sample period of logs without timestamps, and
-    with single-channel encoders no negative count per interval."""
+    with single-channel encoders no negative count per interval; a ``t`` column in
+    ``time_unit``."""
     if counter is not None and counter not in COUNTERS:
         raise LogFormatError(f"counter must be one of {', '.join(COUNTERS)}, got {counter!r}")
     if spec is None:
-        return LogRules(counter=counter, max_gap=max_gap, strict=strict)  # type: ignore[arg-type]
+        return LogRules(
+            counter=counter,  # type: ignore[arg-type]
+            max_gap=max_gap,
+            strict=strict,
+            time_unit=time_unit,  # type: ignore[arg-type]
+        )
     source = "the stated limit"
     if spec.max_wheel_speed is not None:
         source = f"max_wheel_speed {spec.max_wheel_speed / RPM:.4g} rpm"
@@ -240,6 +263,7 @@ def rules_for_robot(
         strict=strict,
         unsigned=spec.encoder == "single",
         robot=f"the robot {spec.name!r}",
+        time_unit=time_unit,  # type: ignore[arg-type]
     )
 
 
@@ -437,7 +461,15 @@ def _accepted(
         if bad is not None:  # a skipped line's time must not raise the running maximum
             lowest = -np.inf if raw.dtype.kind == "f" else np.iinfo(np.int64).min
             raw = np.where(bad, lowest, raw)
+        per_second = TIME_UNITS[rules.time_unit]
+        if readings.stamps_ns and per_second != 1:
+            raise LogFormatError(
+                f"a time unit of {rules.time_unit} is for a t column; stamp_ns is integer "
+                "nanoseconds"
+            )
         times = _seconds(raw) if readings.stamps_ns else raw.astype(np.float64, copy=False)
+        if per_second != 1:
+            times = times / per_second
         steps = differences(times, state.last_time) if bad is None else None
         if steps is None or not steps.min(initial=np.inf) > 0:  # a time not after the last
             backwards, repeated = _backwards(times, state.last_time)
