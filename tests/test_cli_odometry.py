@@ -151,6 +151,12 @@ def test_a_millis_or_micros_clock_is_read_with_its_time_unit(capsys, tmp_path, u
             ["--time-unit", "us"],
             "--time-unit us: LOG has no t column; leave --time-unit out",
         ),
+        (
+            "stamp_ns,left_total,right_total\n1000,1,1\n2000,2,2\n",
+            ["--time-wraps"],
+            "--time-wraps: LOG has no t column (stamp_ns is always nanoseconds); leave "
+            "--time-wraps out",
+        ),
         ("t,left,right\n1,1,1\n", ["--time-unit", "min"], "invalid choice: 'min'"),
     ],
 )
@@ -264,9 +270,14 @@ def test_run_in_small_chunks_writes_the_bytes_of_the_whole_trajectory(tmp_path, 
     poses = integrate(whole.left, whole.right, spec, method="midpoint")
     want = trajectory_text(fmt, whole.times, poses, method="midpoint")
 
-    def small_chunks(path, *, columns, counter, spec, strict, max_gap, time_unit):
+    def small_chunks(path, *, columns, counter, spec, strict, max_gap, time_unit, time_wraps):
         rules = logs.rules_for_robot(
-            spec, counter=counter, max_gap=max_gap, strict=strict, time_unit=time_unit
+            spec,
+            counter=counter,
+            max_gap=max_gap,
+            strict=strict,
+            time_unit=time_unit,
+            time_wraps=time_wraps,
         )
         return logs.LogReader(path, rules, columns=columns, chunk_bytes=600)  # about 30 lines
 

@@ -325,3 +325,46 @@ def test_a_t_column_in_ms_or_us_reads_as_the_same_log_in_seconds(tmp_path, unit,
     assert [r[0] for r in read["s live"]] == [1.05, 1.3, 1.55, 1.8, 2.05]
     with pytest.raises(ValueError, match="time_unit must be one of s, ms, us, got 'min'"):
         LogRules(time_unit="min")
+
+
+@pytest.mark.parametrize("chunk", [64, 4 << 20])
+def test_a_wrapping_clock_reads_as_the_same_clock_unwrapped(tmp_path, chunk):
+    """micros() across its wrap at 2^32 us: the file reader (in small chunks or one) and the
+    live stream give the times, counts and issues of the same log with the clock written
+    unwrapped; a reading that is no 32-bit clock's is skipped and reported (rule 2), and a
+    step back across the wrap is a time going backwards (rule 3)."""
+    wrap = 2**32
+    clock = [wrap - 100_000 + 50_000 * k for k in range(8)]  # passes 2^32 at k = 2
+    clock[3] = clock[1]  # goes back across the wrap
+    counts = [(7 * k, 8 * k) for k in range(8)]
+    header = "t,left_total,right_total\n"
+
+    def log(name, times):
+        path = tmp_path / name
+        rows = "".join(f"{t},{a},{b}\n" for t, (a, b) in zip(times, counts, strict=True))
+        path.write_text(header + rows + "12.5,60,70\n" + f"{wrap},61,71\n")
+        return path
+
+    wrapped = log("wrapped.csv", [t % wrap for t in clock])
+    unwrapped = log("unwrapped.csv", clock)
+    results = {}
+    for path, wraps in ((wrapped, True), (unwrapped, False)):
+        rules = LogRules(time_unit="us", time_wraps=wraps)
+        chunks = list(LogReader(path, rules, chunk_bytes=chunk))
+        issues = [(i.line, i.kind) for c in chunks for i in c.issues]
+        results[path.stem] = (
+            np.concatenate([c.times for c in chunks]).tolist(),
+            np.concatenate([c.left for c in chunks]).tolist(),
+            issues,
+        )
+        stream = CounterStream(rules, fields=("t", "left_total", "right_total"))
+        lines = path.read_text().splitlines()
+        results[path.stem + " live"] = [
+            stream.feed(text, k, now=0.0) for k, text in enumerate(lines, start=1)
+        ]
+    want = [(wrap - 100_000 + 50_000 * k) / 1e6 for k in (1, 2, 4, 5, 6, 7)]  # k = 3 went back
+    assert results["wrapped"][0] == want and results["wrapped"][1] == [7, 7, 14, 7, 7, 7]
+    assert results["wrapped"][2] == [(5, "time"), (10, "range"), (11, "range")]
+    assert results["unwrapped"][0:2] == results["wrapped"][0:2]
+    assert results["wrapped live"][:9] == results["unwrapped live"][:9]
+    assert results["wrapped live"][9:] == [None, None]

@@ -293,6 +293,12 @@ def _time_unit_argument(parser: argparse.ArgumentParser) -> None:
         help="unit of the t column: s, or ms and us for a microcontroller's millis() and "
         "micros() (default s; stamp_ns is always nanoseconds)",
     )
+    parser.add_argument(
+        "--time-wraps",
+        action="store_true",
+        help="the t column is a 32-bit unsigned clock that wraps, as millis() and micros() "
+        "do: each step is taken the shortest way round 2^32",
+    )
 
 
 def _log_arguments(parser: argparse.ArgumentParser) -> None:
@@ -426,13 +432,18 @@ def run_log(args: argparse.Namespace) -> int:
         strict=args.strict,
         max_gap=args.max_gap,
         time_unit=args.time_unit,
+        time_wraps=args.time_wraps,
     )
-    if args.time_unit != "s" and reader.layout.time_role != "t":
-        raise InputError(
-            f"--time-unit {args.time_unit}: {args.log} has no t column"
-            + (" (stamp_ns is always nanoseconds)" if reader.layout.time_role else "")
-            + "; leave --time-unit out"
-        )
+    for given, option in (
+        (args.time_unit != "s", f"--time-unit {args.time_unit}"),
+        (args.time_wraps, "--time-wraps"),
+    ):
+        if given and reader.layout.time_role != "t":
+            raise InputError(
+                f"{option}: {args.log} has no t column"
+                + (" (stamp_ns is always nanoseconds)" if reader.layout.time_role else "")
+                + f"; leave {option.split()[0]} out"
+            )
     if args.max_gap is not None and reader.layout.time_role is None:  # it was ignored
         raise InputError(
             f"--max-gap: {args.log} has no time column (t or stamp_ns), so no gap to report; "
@@ -626,14 +637,18 @@ def run_live(args: argparse.Namespace) -> int:
     spec = resolve_robot(args.robot)
     _check_method(args.method)
     fields = tuple(f.strip() for f in args.fields.split(",") if f.strip())
-    if args.time_unit != "s" and "t" not in fields:
-        raise InputError(
-            f"--time-unit {args.time_unit} is the unit of a t field, and --fields "
-            f"{','.join(fields)} has none"
-        )
-    stream = CounterStream(
-        rules_for_robot(spec, counter=args.counter, time_unit=args.time_unit), fields=fields
+    for given, option in (
+        (args.time_unit != "s", f"--time-unit {args.time_unit}"),
+        (args.time_wraps, "--time-wraps"),
+    ):
+        if given and "t" not in fields:
+            raise InputError(
+                f"{option} is about a t field, and --fields {','.join(fields)} has none"
+            )
+    rules = rules_for_robot(
+        spec, counter=args.counter, time_unit=args.time_unit, time_wraps=args.time_wraps
     )
+    stream = CounterStream(rules, fields=fields)
     outputs = args.outputs
     readings = follow_port(
         args.port,

@@ -29,7 +29,7 @@ IssueKind = Literal["columns", "number", "range", "time", "jump", "step", "gap",
 ISSUE_NAMES: Final[dict[str, str]] = {
     "columns": "wrong column count",
     "number": "not a number",
-    "range": "counter value out of range",
+    "range": "counter or clock value out of range",
     "time": "time going backwards or repeated",
     "jump": "impossible jump (not integrated)",
     "step": "counter step of 2^15 or more (integrated)",

@@ -191,11 +191,17 @@ def iter_encoder_log(
     strict: bool = False,
     max_gap: float | None = None,
     time_unit: str = "s",
+    time_wraps: bool = False,
 ) -> LogReader:
     """A :class:`LogReader` of ``path`` with the rules for ``spec`` (see
     :func:`read_encoder_log` for the parameters)."""
     rules = rules_for_robot(
-        spec, counter=counter, max_gap=max_gap, strict=strict, time_unit=time_unit
+        spec,
+        counter=counter,
+        max_gap=max_gap,
+        strict=strict,
+        time_unit=time_unit,
+        time_wraps=time_wraps,
     )
     return LogReader(path, rules, columns=columns)
 
@@ -209,6 +215,7 @@ def read_encoder_log(
     strict: bool = False,
     max_gap: float | None = None,
     time_unit: str = "s",
+    time_wraps: bool = False,
 ) -> EncoderLog:
     """Read a whole encoder log (see :mod:`robosurvey.io.logs`).
 
@@ -234,6 +241,9 @@ def read_encoder_log(
     time_unit
         Unit of a ``t`` column: ``s``, or ``ms`` / ``us`` for a microcontroller's
         ``millis()`` / ``micros()`` (:data:`~robosurvey.io.logs.rules.TIME_UNITS`).
+    time_wraps
+        The ``t`` column is a 32-bit unsigned clock that wraps (``millis()``, ``micros()``):
+        each step is taken the shortest way round 2^32.
 
     Raises
     ------
@@ -249,6 +259,7 @@ def read_encoder_log(
         strict=strict,
         max_gap=max_gap,
         time_unit=time_unit,
+        time_wraps=time_wraps,
     )
     return EncoderLog.gather(reader)
 

@@ -43,7 +43,11 @@ then the accepted readings become intervals:
 A ``t`` column is in seconds, or in the rules' ``time_unit`` (``ms`` or ``us``: a
 microcontroller's ``millis()`` or ``micros()``), divided once into seconds as it is read (a
 division by 1000 is correctly rounded, so ``1050`` ms is the float ``1.05`` exactly as ``1.05``
-s is read); every limit and message is then in seconds.
+s is read); every limit and message is then in seconds. With ``time_wraps`` the ``t`` column
+is a 32-bit unsigned clock that wraps (``millis()`` after 49.7 days, ``micros()`` after 71.6
+minutes): each reading must be a whole number in 0 .. 2^32 - 1 (rule 2, else skipped and
+reported), and each step is taken the shortest way round 2^32 before rule 3, as a wrapping
+counter's are (so a step is at most half the clock's range).
 
 Logs without timestamps are taken as sampled every ``interval`` [s] (the robot spec's
 estimation interval). In a log of counts per interval the first interval is taken to last the
@@ -203,6 +207,8 @@ class LogRules:
         How messages name the robot (``"the robot 'paper'"``).
     time_unit
         Unit of a ``t`` column, a key of :data:`TIME_UNITS` (``stamp_ns`` is nanoseconds).
+    time_wraps
+        The ``t`` column is a 32-bit unsigned clock that wraps (see the module's description).
     """
 
     counter: CounterKind | None = None
@@ -214,6 +220,7 @@ class LogRules:
     unsigned: bool = False
     robot: str = "the robot"
     time_unit: TimeUnit = "s"
+    time_wraps: bool = False
 
     def __post_init__(self) -> None:
         if self.time_unit not in TIME_UNITS:
@@ -237,6 +244,7 @@ def rules_for_robot(
     max_gap: float | None = None,
     strict: bool = False,
     time_unit: str = "s",
+    time_wraps: bool = False,
 ) -> LogRules:
     """The rules for a log of the robot ``spec``: its ``max_wheel_speed`` (if stated) as the
     jump limit, its estimation interval as the sample period of logs without timestamps, and
@@ -250,6 +258,7 @@ def rules_for_robot(
             max_gap=max_gap,
             strict=strict,
             time_unit=time_unit,  # type: ignore[arg-type]
+            time_wraps=time_wraps,
         )
     source = "the stated limit"
     if spec.max_wheel_speed is not None:
@@ -264,6 +273,7 @@ def rules_for_robot(
         unsigned=spec.encoder == "single",
         robot=f"the robot {spec.name!r}",
         time_unit=time_unit,  # type: ignore[arg-type]
+        time_wraps=time_wraps,
     )
 
 
@@ -348,6 +358,7 @@ class RuleState:
     unsettled: list[tuple[int, float]] = field(default_factory=list)  # (line, dt) before median
     held: _Held = field(default_factory=_Held)
     carry: tuple[int, int, int] | None = None  # (last line, left, right) of repeated times
+    clock: tuple[float, float] | None = None  # a wrapping clock's last (reading, unwrapped)
 
 
 def apply_rules(
@@ -462,11 +473,26 @@ def _accepted(
             lowest = -np.inf if raw.dtype.kind == "f" else np.iinfo(np.int64).min
             raw = np.where(bad, lowest, raw)
         per_second = TIME_UNITS[rules.time_unit]
-        if readings.stamps_ns and per_second != 1:
+        if readings.stamps_ns and (per_second != 1 or rules.time_wraps):
             raise LogFormatError(
-                f"a time unit of {rules.time_unit} is for a t column; stamp_ns is integer "
-                "nanoseconds"
+                f"a time unit of {rules.time_unit} or a wrapping clock is for a t column; "
+                "stamp_ns is integer nanoseconds"
             )
+        if rules.time_wraps:
+            read = raw
+            raw, outside = _unwrapped(state, raw, bad)
+            if outside.any():
+                _report_each(
+                    issues,
+                    lines,
+                    outside,
+                    "range",
+                    lambda k: (
+                        f"time {_text(read[k])} is not a reading of a 32-bit clock (a whole "
+                        f"number from 0 to {CLOCK_RANGE - 1})"
+                    ),
+                )
+                bad = outside if bad is None else bad | outside
         times = _seconds(raw) if readings.stamps_ns else raw.astype(np.float64, copy=False)
         if per_second != 1:
             times = times / per_second
@@ -591,6 +617,36 @@ def _backwards(
     before[0] = last
     before[1:] = np.maximum(running[:-1], last)
     return times < before, times == before
+
+
+CLOCK_RANGE: Final = 2**32
+"""Readings of a wrapping clock (``time_wraps``): 0 .. 2^32 - 1, an Arduino's unsigned long."""
+
+
+def _unwrapped(
+    state: RuleState, raw: NDArray[Any], bad: NDArray[np.bool_] | None
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """A wrapping clock's readings unwrapped, each step the shortest way round
+    :data:`CLOCK_RANGE` from the reading before it (carried in ``state.clock`` from the last
+    batch), and where a reading is no clock reading (not a whole number in range, beside
+    ``bad``); those keep their value and are skipped by the caller."""
+    values = raw.astype(np.float64, copy=False)
+    with np.errstate(invalid="ignore"):
+        outside = ~((values >= 0) & (values < CLOCK_RANGE) & (values == np.floor(values)))
+    if bad is not None:
+        outside &= ~bad
+    ok = ~outside if bad is None else ~(outside | bad)
+    readings = values[ok]
+    out = values.copy()
+    if readings.size:
+        last, unwrapped = state.clock if state.clock is not None else (readings[0], readings[0])
+        steps = np.diff(readings, prepend=last)
+        half = CLOCK_RANGE // 2
+        steps = (steps + half) % CLOCK_RANGE - half  # exact: whole numbers below 2^53
+        out[ok] = unwrapped + np.cumsum(steps)
+        state.clock = (float(readings[-1]), float(out[ok][-1]))
+    out[outside] = -np.inf  # as a skipped line's time: it must not raise the running maximum
+    return out, outside
 
 
 def _integers(values: NDArray[Any]) -> NDArray[Any]:
