@@ -80,7 +80,9 @@ BASE: dict[str, list[str]] = {
         *("--robot", "paper"),
     ],
     "umbmark simulate": ["umbmark", "simulate", "--runs", "2"],
-    "umbmark calibrate": ["umbmark", "calibrate", "--errors", "errors.csv", "--side", "4m"],
+    "umbmark calibrate": [
+        *("umbmark", "calibrate", "--errors", "errors.csv", "--side", "4m", "--robot", "paper")
+    ],
     "calibrate lsq": ["calibrate", "lsq", "--runs", *map(str, SQUARES), "--format", "optiodom"],
     "calibrate fit": ["calibrate", "fit", "--sets", "square-230620202317"],
     "calibrate validate": ["calibrate", "validate", "--sets", "square-230620202317"],
@@ -291,7 +293,7 @@ def _robot(**changes: str) -> bytes:
 
 RUN = ["odometry", "run", "bad.csv", "--robot", "paper", "--out", "t.tum"]
 SURVEY = BASE["survey"]
-UMB = ["umbmark", "calibrate", "--errors", "bad.csv", "--side", "4m"]
+UMB = ["umbmark", "calibrate", "--errors", "bad.csv", "--side", "4m", "--robot", "paper"]
 PATH = [*SURVEY, "--path", "bad.csv"]
 CAMPAIGN = ["campaign", "run", "c.toml", "--out", "cdir", "--quiet"]
 

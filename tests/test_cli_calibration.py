@@ -104,14 +104,22 @@ def test_hand_measured_errors(cli, tmp_path):
     errors.write_text(
         "direction,x_error_m,y_error_m\ncw,-0.10,0.01\ncw,-0.11,0.0\nccw,-0.08,0.0\nCCW,-0.07,0.01\n"
     )
-    status, out, _ = cli(
-        "umbmark", "calibrate", "--errors", str(errors), "--side", "4m", "--json", "-"
-    )
+    argv = ["umbmark", "calibrate", "--errors", str(errors), "--side", "4m", "--json", "-"]
+    status, out, _ = cli(*argv, "--robot", "paper")
     assert status == 0
     doc = json.loads(out)
     assert doc["after"] is None
     # alpha = (x_cw + x_ccw) / (-4 L) = (-0.105 - 0.075) / -16
     assert doc["estimate"]["alpha_rad"] == pytest.approx(0.18 / 16)
+    # without --robot it was the paper's robot: a corrected spec of a robot the user never had
+    status, out, err = cli(*argv, "--write-spec", str(tmp_path / "c.toml"))
+    assert status == 2 and out == ""
+    assert err.strip() == (
+        "robosurvey: error: --robot is needed with --errors: the corrections and the "
+        "corrected spec are of the robot that drove the squares (its wheelbase and wheels); "
+        "give FILE.toml, or paper for the paper's robot"
+    )
+    assert not (tmp_path / "c.toml").exists()
 
 
 @pytest.mark.parametrize(
@@ -149,7 +157,9 @@ def test_hand_measured_errors(cli, tmp_path):
 def test_bad_error_files(cli, tmp_path, argv, content, message):
     errors = tmp_path / "e.csv"
     errors.write_text(content)
-    status, _, err = cli("umbmark", "calibrate", "--errors", str(errors), *argv)
+    status, _, err = cli(
+        "umbmark", "calibrate", "--errors", str(errors), *argv, "--robot", "paper"
+    )
     assert status == 2
     assert message in err
     assert len(err.strip().splitlines()) == 1

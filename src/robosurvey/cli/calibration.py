@@ -27,7 +27,7 @@ from robosurvey.io.text import counted
 from robosurvey.odometry.simulator import RobotErrors
 from robosurvey.odometry.umbmark import NOTHING_TO_CORRECT
 from robosurvey.odometry.validation import RIG_RATE_RULE, VALIDATION_METHODS
-from robosurvey.robot import PAPER_ROBOT, RobotSpec, resolve_robot, robot_to_toml
+from robosurvey.robot import RobotSpec, resolve_robot, robot_to_toml
 
 __all__ = ["add_parsers"]
 
@@ -137,7 +137,8 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         cal,
         "--robot",
         default=None,
-        help="paper or FILE.toml (default: the data set's robot, or paper)",
+        help="paper or FILE.toml (default with --runs: the data set's robot, or paper; "
+        "needed with --errors)",
     )
     cal.add_argument(
         "--side",
@@ -399,7 +400,6 @@ def run_calibrate(args: argparse.Namespace) -> int:
 
         if args.side is None:
             raise InputError("--side is needed with --errors (the CSV does not carry it)")
-        spec = resolve_robot(args.robot) if args.robot else PAPER_ROBOT
         cw, ccw = read_return_errors(args.errors)
         worst = float(np.max(np.hypot(*np.vstack([cw, ccw]).T), initial=0.0))
         if worst > args.side:
@@ -408,6 +408,13 @@ def run_calibrate(args: argparse.Namespace) -> int:
                 f"square's side {args.side:g} m; a run that misses by more than its side did "
                 "not drive the square (check the units: metres)"
             )
+        if args.robot is None:  # it was the paper's robot: a spec for a robot one never had
+            raise InputError(
+                "--robot is needed with --errors: the corrections and the corrected spec are "
+                "of the robot that drove the squares (its wheelbase and wheels); give "
+                "FILE.toml, or paper for the paper's robot"
+            )
+        spec = resolve_robot(args.robot)
         before = umbmark_result(cw, ccw)
         estimate = estimate_corrections(before, args.side, spec)
         doc = {
