@@ -365,3 +365,20 @@ def test_budget_and_beam_go_to_the_planner_that_improves_and_zero_is_any_planner
         )
         assert np.array_equal(both.evaluations[0].cells, plan("lawnmower", grid, target))
         assert np.array_equal(both.evaluations[1].cells, walk)
+
+
+def test_an_area_of_an_unknown_file_type_names_every_type_an_area_takes(cli, tmp_path):
+    """A mask (.csv, .npy) is an area too: the error listed only the polygon files."""
+    area = tmp_path / "field.txt"
+    area.write_text("POLYGON ((0 0, 10 0, 10 10, 0 10, 0 0))\n")
+    status, out, err = cli("field", "--area", str(area), "--cell", "1m")
+    assert status == 2 and out == ""
+    assert err.strip() == (
+        f"robosurvey: error: area {str(area)!r}: unknown file type '.txt'; use .geojson, .json, "
+        ".wkt, .csv, .npy"
+    )
+    mask = tmp_path / "mask.csv"
+    mask.write_text("1,1\n1,1\n")
+    status, _, err = cli("field", "--area", str(mask), "--obstacles", str(mask), "--cell", "1m")
+    assert status == 2
+    assert "unknown file type '.csv'; use .geojson, .json, .wkt" in err  # obstacles: polygons

@@ -496,6 +496,7 @@ def load_field(
             outline: BaseGeometry = shapely.box(0, 0, c * cell_size, r * cell_size)
             crs, where = None, f"the {r} x {c} area"
         else:
+            _suffix(Path(area), (*GEOMETRY_SUFFIXES, *GRID_SUFFIXES), "area")  # a mask too
             shapes = read_shapes(area, what="area")
             outline, crs, where = shapes.geometry, shapes.crs, str(area)
             _check_not_degrees(outline, crs, cell_size, where)
