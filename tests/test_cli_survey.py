@@ -382,3 +382,26 @@ def test_an_area_of_an_unknown_file_type_names_every_type_an_area_takes(cli, tmp
     status, _, err = cli("field", "--area", str(mask), "--obstacles", str(mask), "--cell", "1m")
     assert status == 2
     assert "unknown file type '.csv'; use .geojson, .json, .wkt" in err  # obstacles: polygons
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (  # a path written by another tool without a header
+            "0,0\n0,1\n1,1\n",
+            "line 1: the path starts with numbers (0,0), not a header; add a first line row,col",
+        ),
+        (  # int() reads "1_0" as 10, which on this grid is a cell
+            "row,col\n0,0\n0,1\n1,1\n1,1_0\n",
+            "line 5: expected integer row,col, got '1,1_0'",
+        ),
+    ],
+)
+def test_a_path_file_is_read_plainly_and_named_when_it_has_no_header(
+    cli, tmp_path, content, message
+):
+    path = tmp_path / "path.csv"
+    path.write_text(content)
+    status, out, err = cli("survey", "--rows", "12", "--cols", "12", "--path", str(path))
+    assert status == 2 and out == ""
+    assert message in err and len(err.strip().splitlines()) == 1

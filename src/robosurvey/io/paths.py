@@ -17,7 +17,7 @@ from robosurvey.coverage.frames import LONLAT
 from robosurvey.coverage.grid import Grid, check_cells, world_from_cells
 from robosurvey.errors import InputError, LogFormatError, PathError
 from robosurvey.io.atomic import write_text_atomic
-from robosurvey.io.text import csv_rows, read_user_text, shown
+from robosurvey.io.text import csv_rows, file_int, read_user_text, shown
 
 __all__ = [
     "PATH_FORMATS",
@@ -49,6 +49,12 @@ def read_path_csv(path: str | Path, grid: Grid) -> NDArray[np.int64]:
         raise LogFormatError(f"{path}: empty file, expected a header with columns row,col")
     first, header = rows[0]
     names = [h.strip() for h in header]
+    if len(names) >= 2 and all(n.lstrip("+-").isdigit() for n in names):
+        raise LogFormatError(
+            f"{path}: line {first}: the path starts with numbers ({shown(','.join(names))}), "
+            "not a header; add a first line row,col (the CSV plan --out path.csv writes has it)",
+            line=first,
+        )
     if "row" not in names or "col" not in names:
         raise LogFormatError(
             f"{path}: line {first}: expected columns row,col (a CSV such as plan --out "
@@ -59,7 +65,7 @@ def read_path_csv(path: str | Path, grid: Grid) -> NDArray[np.int64]:
     cells, lines = [], []
     for line_no, fields in rows[1:]:
         try:
-            cell = (int(fields[i_row]), int(fields[i_col]))
+            cell = (file_int(fields[i_row]), file_int(fields[i_col]))
             if max(abs(cell[0]), abs(cell[1])) > 2**31:
                 raise ValueError("too large")
             cells.append(cell)

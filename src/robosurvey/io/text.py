@@ -94,6 +94,20 @@ def file_float(text: str) -> float:
     return float(text)
 
 
+def file_int(text: str) -> int:
+    """``int(text)``, refusing what :func:`file_float` refuses (``'1_0'`` is 10 to ``int``,
+    and other scripts' digits); blanks around it allowed. ``ValueError`` as :class:`int`
+    raises it.
+
+    >>> file_int(" 12 ")
+    12
+    """
+    text = text.strip()
+    if "_" in text or not text.isascii():
+        raise ValueError(f"not a plain integer: {text!r}")
+    return int(text)
+
+
 def shown(text: str, limit: int = 80) -> str:
     """``text`` cut to ``limit`` characters for a one-line message (``...`` marks the cut)."""
     return text if len(text) <= limit else text[: limit - 3] + "..."
