@@ -47,6 +47,7 @@ from robosurvey.io.text import (
     counted,
     csv_rows,
     file_float,
+    is_file_number,
     read_user_bytes,
     read_user_text,
     shown,
@@ -279,7 +280,7 @@ def _csv_values(
         try:
             rows.append([file_float(f) for f in fields])
         except ValueError:
-            k, f = next((k, f) for k, f in enumerate(fields, start=1) if not _is_number(f))
+            k, f = next((k, f) for k, f in enumerate(fields, start=1) if not is_file_number(f))
             problem = (
                 "is empty (a comma at the end of the line, or two in a row?)"
                 if not f.strip()
@@ -300,14 +301,6 @@ def _csv_values(
     if not rows:
         raise LogFormatError(f"{source}: no values in the file")
     return np.array(rows, dtype=np.float64), lines
-
-
-def _is_number(text: str) -> bool:
-    try:
-        file_float(text)
-    except ValueError:
-        return False
-    return True
 
 
 def read_cell_values(

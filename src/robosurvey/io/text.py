@@ -94,6 +94,19 @@ def file_float(text: str) -> float:
     return float(text)
 
 
+def is_file_number(text: str) -> bool:
+    """Whether :func:`file_float` reads ``text`` (a data line taken for a header reads so).
+
+    >>> is_file_number("1e3"), is_file_number("left_total"), is_file_number("1_0")
+    (True, False, False)
+    """
+    try:
+        file_float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def file_int(text: str) -> int:
     """``int(text)``, refusing what :func:`file_float` refuses (``'1_0'`` is 10 to ``int``,
     and other scripts' digits); blanks around it allowed. ``ValueError`` as :class:`int`

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Final, Literal
 
 from robosurvey.errors import LogFormatError
-from robosurvey.io.text import shown
+from robosurvey.io.text import is_file_number, shown
 
 __all__ = [
     "ROLES",
@@ -208,7 +208,7 @@ def _roles(
     elif {"left_total", "right_total"} <= roles.keys():
         roles.pop("left", None)
         roles.pop("right", None)
-    elif names and all(_is_number(n) for n in names):  # a sketch that prints no header
+    elif names and all(is_file_number(n) for n in names):  # a sketch that prints no header
         raise LogFormatError(
             f"{source}: line {line}: the log starts with numbers ({found}), not a header; "
             "add a first line naming the columns, such as t,left_total,right_total (counters) "
@@ -233,12 +233,3 @@ def _roles(
             )
         roles.pop("stamp_ns" if named == ["t"] else "t")
     return roles
-
-
-def _is_number(name: str) -> bool:
-    """Whether a header's name reads as a number (a data line taken for the header)."""
-    try:
-        float(name)
-    except ValueError:
-        return False
-    return True

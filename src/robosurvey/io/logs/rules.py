@@ -454,18 +454,17 @@ def _accepted(
             outside = (left < low) | (left > high) | (right < low) | (right > high)
             if bad is not None:
                 outside &= ~bad
-            _report_each(
+            bad = _out_of_range(
                 issues,
                 lines,
                 outside,
-                "range",
+                bad,
                 lambda k: (
                     f"counter reading ({_text(left[k])}, {_text(right[k])}) does not fit "
                     f"a {rules.counter} counter ({low} to {high}); choose the counter width the "
                     "device uses"
                 ),
             )
-            bad = outside if bad is None else bad | outside
     times = steps = repeated = None
     if readings.time is not None:
         raw = readings.time
@@ -482,17 +481,16 @@ def _accepted(
             read = raw
             raw, outside = _unwrapped(state, raw, bad)
             if outside.any():
-                _report_each(
+                bad = _out_of_range(
                     issues,
                     lines,
                     outside,
-                    "range",
+                    bad,
                     lambda k: (
                         f"time {_text(read[k])} is not a reading of a 32-bit clock (a whole "
                         f"number from 0 to {CLOCK_RANGE - 1})"
                     ),
                 )
-                bad = outside if bad is None else bad | outside
         times = _seconds(raw) if readings.stamps_ns else raw.astype(np.float64, copy=False)
         if per_second != 1:
             times = times / per_second
@@ -617,6 +615,19 @@ def _backwards(
     before[0] = last
     before[1:] = np.maximum(running[:-1], last)
     return times < before, times == before
+
+
+def _out_of_range(
+    issues: list[LogIssue],
+    lines: NDArray[np.int64],
+    outside: NDArray[np.bool_],
+    bad: NDArray[np.bool_] | None,
+    message: Callable[[int], str],
+) -> NDArray[np.bool_]:
+    """Rule 2: report the readings ``outside`` their range (``message`` of each one's
+    position) and add them to those already skipped."""
+    _report_each(issues, lines, outside, "range", message)
+    return outside if bad is None else bad | outside
 
 
 CLOCK_RANGE: Final = 2**32
