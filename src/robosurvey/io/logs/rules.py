@@ -40,6 +40,15 @@ then the accepted readings become intervals:
    encoder, and is an error naming its line (whether or not ``strict``). Cumulative counters
    are differenced, so their steps are signed whatever the encoder.
 
+A ``t`` column is in seconds, or in the rules' ``time_unit`` (``ms`` or ``us``: a
+microcontroller's ``millis()`` or ``micros()``), divided once into seconds as it is read (a
+division by 1000 is correctly rounded, so ``1050`` ms is the float ``1.05`` exactly as ``1.05``
+s is read); every limit and message is then in seconds. With ``time_wraps`` the ``t`` column
+is a 32-bit unsigned clock that wraps (``millis()`` after 49.7 days, ``micros()`` after 71.6
+minutes): each reading must be a whole number in 0 .. 2^32 - 1 (rule 2, else skipped and
+reported), and each step is taken the shortest way round 2^32 before rule 3, as a wrapping
+counter's are (so a step is at most half the clock's range).
+
 Logs without timestamps are taken as sampled every ``interval`` [s] (the robot spec's
 estimation interval). In a log of counts per interval the first interval is taken to last the
 median step.
@@ -67,6 +76,7 @@ __all__ = [
     "BLANKS",
     "COUNTERS",
     "MEDIAN_WINDOW",
+    "TIME_UNITS",
     "WIDE_STEP",
     "CountChunk",
     "CounterKind",
@@ -87,6 +97,9 @@ COUNTERS: Final[dict[str, tuple[int, int]]] = {  # kind -> (bits, lowest value)
     "u32": (32, 0),
     "i32": (32, -(2**31)),
 }
+TimeUnit = Literal["s", "ms", "us"]
+TIME_UNITS: Final[dict[str, int]] = {"s": 1, "ms": 1_000, "us": 1_000_000}
+"""Units of a ``t`` column, each with how many of it make a second."""
 MEDIAN_WINDOW: Final = 1000
 """Steps between readings whose median sets the default gap limit and, in a log of counts per
 interval, the length of the first interval."""
@@ -192,6 +205,10 @@ class LogRules:
         Counts per interval come from single-channel encoders: a negative one is an error.
     robot
         How messages name the robot (``"the robot 'paper'"``).
+    time_unit
+        Unit of a ``t`` column, a key of :data:`TIME_UNITS` (``stamp_ns`` is nanoseconds).
+    time_wraps
+        The ``t`` column is a 32-bit unsigned clock that wraps (see the module's description).
     """
 
     counter: CounterKind | None = None
@@ -202,8 +219,14 @@ class LogRules:
     strict: bool = False
     unsigned: bool = False
     robot: str = "the robot"
+    time_unit: TimeUnit = "s"
+    time_wraps: bool = False
 
     def __post_init__(self) -> None:
+        if self.time_unit not in TIME_UNITS:
+            raise LogFormatError(
+                f"time_unit must be one of {', '.join(TIME_UNITS)}, got {self.time_unit!r}"
+            )
         if self.counter is not None and self.counter not in COUNTERS:
             raise LogFormatError(
                 f"counter must be one of {', '.join(COUNTERS)}, got {self.counter!r}"
@@ -220,14 +243,23 @@ def rules_for_robot(
     counter: str | None = None,
     max_gap: float | None = None,
     strict: bool = False,
+    time_unit: str = "s",
+    time_wraps: bool = False,
 ) -> LogRules:
     """The rules for a log of the robot ``spec``: its ``max_wheel_speed`` (if stated) as the
     jump limit, its estimation interval as the sample period of logs without timestamps, and
-    with single-channel encoders no negative count per interval."""
+    with single-channel encoders no negative count per interval; a ``t`` column in
+    ``time_unit``."""
     if counter is not None and counter not in COUNTERS:
         raise LogFormatError(f"counter must be one of {', '.join(COUNTERS)}, got {counter!r}")
     if spec is None:
-        return LogRules(counter=counter, max_gap=max_gap, strict=strict)  # type: ignore[arg-type]
+        return LogRules(
+            counter=counter,  # type: ignore[arg-type]
+            max_gap=max_gap,
+            strict=strict,
+            time_unit=time_unit,  # type: ignore[arg-type]
+            time_wraps=time_wraps,
+        )
     source = "the stated limit"
     if spec.max_wheel_speed is not None:
         source = f"max_wheel_speed {spec.max_wheel_speed / RPM:.4g} rpm"
@@ -240,6 +272,8 @@ def rules_for_robot(
         strict=strict,
         unsigned=spec.encoder == "single",
         robot=f"the robot {spec.name!r}",
+        time_unit=time_unit,  # type: ignore[arg-type]
+        time_wraps=time_wraps,
     )
 
 
@@ -324,6 +358,7 @@ class RuleState:
     unsettled: list[tuple[int, float]] = field(default_factory=list)  # (line, dt) before median
     held: _Held = field(default_factory=_Held)
     carry: tuple[int, int, int] | None = None  # (last line, left, right) of repeated times
+    clock: tuple[float, float] | None = None  # a wrapping clock's last (reading, unwrapped)
 
 
 def apply_rules(
@@ -419,25 +454,46 @@ def _accepted(
             outside = (left < low) | (left > high) | (right < low) | (right > high)
             if bad is not None:
                 outside &= ~bad
-            _report_each(
+            bad = _out_of_range(
                 issues,
                 lines,
                 outside,
-                "range",
+                bad,
                 lambda k: (
                     f"counter reading ({_text(left[k])}, {_text(right[k])}) does not fit "
                     f"a {rules.counter} counter ({low} to {high}); choose the counter width the "
                     "device uses"
                 ),
             )
-            bad = outside if bad is None else bad | outside
     times = steps = repeated = None
     if readings.time is not None:
         raw = readings.time
         if bad is not None:  # a skipped line's time must not raise the running maximum
             lowest = -np.inf if raw.dtype.kind == "f" else np.iinfo(np.int64).min
             raw = np.where(bad, lowest, raw)
+        per_second = TIME_UNITS[rules.time_unit]
+        if readings.stamps_ns and (per_second != 1 or rules.time_wraps):
+            raise LogFormatError(
+                f"a time unit of {rules.time_unit} or a wrapping clock is for a t column; "
+                "stamp_ns is integer nanoseconds"
+            )
+        if rules.time_wraps:
+            read = raw
+            raw, outside = _unwrapped(state, raw, bad)
+            if outside.any():
+                bad = _out_of_range(
+                    issues,
+                    lines,
+                    outside,
+                    bad,
+                    lambda k: (
+                        f"time {_text(read[k])} is not a reading of a 32-bit clock (a whole "
+                        f"number from 0 to {CLOCK_RANGE - 1})"
+                    ),
+                )
         times = _seconds(raw) if readings.stamps_ns else raw.astype(np.float64, copy=False)
+        if per_second != 1:
+            times = times / per_second
         steps = differences(times, state.last_time) if bad is None else None
         if steps is None or not steps.min(initial=np.inf) > 0:  # a time not after the last
             backwards, repeated = _backwards(times, state.last_time)
@@ -559,6 +615,49 @@ def _backwards(
     before[0] = last
     before[1:] = np.maximum(running[:-1], last)
     return times < before, times == before
+
+
+def _out_of_range(
+    issues: list[LogIssue],
+    lines: NDArray[np.int64],
+    outside: NDArray[np.bool_],
+    bad: NDArray[np.bool_] | None,
+    message: Callable[[int], str],
+) -> NDArray[np.bool_]:
+    """Rule 2: report the readings ``outside`` their range (``message`` of each one's
+    position) and add them to those already skipped."""
+    _report_each(issues, lines, outside, "range", message)
+    return outside if bad is None else bad | outside
+
+
+CLOCK_RANGE: Final = 2**32
+"""Readings of a wrapping clock (``time_wraps``): 0 .. 2^32 - 1, an Arduino's unsigned long."""
+
+
+def _unwrapped(
+    state: RuleState, raw: NDArray[Any], bad: NDArray[np.bool_] | None
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """A wrapping clock's readings unwrapped, each step the shortest way round
+    :data:`CLOCK_RANGE` from the reading before it (carried in ``state.clock`` from the last
+    batch), and where a reading is no clock reading (not a whole number in range, beside
+    ``bad``); those keep their value and are skipped by the caller."""
+    values = raw.astype(np.float64, copy=False)
+    with np.errstate(invalid="ignore"):
+        outside = ~((values >= 0) & (values < CLOCK_RANGE) & (values == np.floor(values)))
+    if bad is not None:
+        outside &= ~bad
+    ok = ~outside if bad is None else ~(outside | bad)
+    readings = values[ok]
+    out = values.copy()
+    if readings.size:
+        last, unwrapped = state.clock if state.clock is not None else (readings[0], readings[0])
+        steps = np.diff(readings, prepend=last)
+        half = CLOCK_RANGE // 2
+        steps = (steps + half) % CLOCK_RANGE - half  # exact: whole numbers below 2^53
+        out[ok] = unwrapped + np.cumsum(steps)
+        state.clock = (float(readings[-1]), float(out[ok][-1]))
+    out[outside] = -np.inf  # as a skipped line's time: it must not raise the running maximum
+    return out, outside
 
 
 def _integers(values: NDArray[Any]) -> NDArray[Any]:
