@@ -1,3 +1,4 @@
+import argparse
 import dataclasses
 import json
 
@@ -63,6 +64,29 @@ def test_run_integrates_a_log(capsys, tmp_path):
         ("left,right\n1,2\n3\n", ["--strict"], "line 3: expected 2 columns, got 1"),
         ("left,right\n1,2\n3,x\n", ["--strict"], "line 3: a value is not a number"),
         ("a,b\n1,2\n", [], "expected columns left,right (per interval) or left_total,right_total"),
+        (  # Serial.println(...) of the readings alone
+            "1000,20,22\r\n1050,40,44\r\n",
+            [],
+            "line 1: the log starts with numbers (1000, 20, 22), not a header; add a first line "
+            "naming the columns, such as t,left_total,right_total (counters)",
+        ),
+        (  # a sketch's banner from setup() before its header
+            "Encoder test v1.2\nt,left_total,right_total\n0.05,20,22\n",
+            [],
+            "found Encoder, test, v1.2 (the header is the first line that is neither blank nor "
+            "a # comment)",
+        ),
+        (  # an Arduino sketch's or a European spreadsheet's CSV
+            "\ufefft;left_total;right_total\r\n0.05;20;22\r\n",
+            [],
+            "line 1: the columns are separated by ';' (t;left_total;right_total); the log "
+            "reader takes commas or blanks (spaces, tabs): replace each ';' with ','",
+        ),
+        (
+            "ms;enc_l;enc_r\n50;20;22\n",
+            ["--columns", "left_total=enc_l,right_total=enc_r"],
+            "line 1: the columns are separated by ';' (ms;enc_l;enc_r)",
+        ),
         ("left,right\n1,2\n", ["--method", "kalman"], "unknown odometry method 'kalman'"),
         (
             "left,right\n1,2\n",
@@ -86,6 +110,76 @@ def test_run_bad_input_is_one_line(capsys, tmp_path, content, argv, message):
     assert status == 2
     assert message in err
     assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "t.csv").exists()
+
+
+@pytest.mark.parametrize(("unit", "per_second"), [("ms", 1000), ("us", 1_000_000)])
+def test_a_millis_or_micros_clock_is_read_with_its_time_unit(capsys, tmp_path, unit, per_second):
+    """An Arduino's millis() or micros() in t: read as seconds it is warned of, naming
+    --time-unit; with it, the poses are those of the same log in seconds, at the same times to
+    the bit (1050 ms is the float 1.05), with no warning."""
+    rows = [(1050 + 250 * k, 7 * k, 8 * k) for k in range(6)]
+    header = "t,left_total,right_total\n"
+    clock, seconds = tmp_path / f"{unit}.csv", tmp_path / "s.csv"
+    clock.write_text(header + "".join(f"{t * per_second // 1000},{a},{b}\n" for t, a, b in rows))
+    seconds.write_text(header + "".join(f"{t / 1000},{a},{b}\n" for t, a, b in rows))
+    tables = {}
+    for log, extra in ((clock, []), (clock, ["--time-unit", unit]), (seconds, [])):
+        out = tmp_path / f"{log.stem}{len(extra)}-poses.csv"
+        argv = ["odometry", "run", str(log), "--robot", "paper", "--out", str(out), *extra]
+        assert main(argv) == 0
+        err = capsys.readouterr().err
+        warned = "a millis() or micros() clock is read with --time-unit ms or us" in err
+        assert warned == (log is clock and not extra), err
+        tables[log.stem + str(len(extra))] = out.read_text().splitlines()
+    assert tables[f"{unit}2"] == tables["s0"]
+    assert [line.split(",")[0] for line in tables["s0"][1:3]] == ["1.05", "1.3"]
+    assert tables[f"{unit}0"][1].split(",")[0] == str(1050 * per_second // 1000) + ".0"
+
+
+@pytest.mark.parametrize(
+    ("content", "argv", "message"),
+    [
+        (
+            "stamp_ns,left_total,right_total\n1000,1,1\n2000,2,2\n",
+            ["--time-unit", "ms"],
+            "--time-unit ms: LOG has no t column (stamp_ns is always nanoseconds); leave "
+            "--time-unit out",
+        ),
+        (
+            "left_total,right_total\n1,1\n2,2\n",
+            ["--time-unit", "us"],
+            "--time-unit us: LOG has no t column; leave --time-unit out",
+        ),
+        (
+            "stamp_ns,left_total,right_total\n1000,1,1\n2000,2,2\n",
+            ["--time-wraps"],
+            "--time-wraps: LOG has no t column (stamp_ns is always nanoseconds); leave "
+            "--time-wraps out",
+        ),
+        ("t,left,right\n1,1,1\n", ["--time-unit", "min"], "invalid choice: 'min'"),
+    ],
+)
+def test_time_unit_without_a_t_column_is_one_line(capsys, tmp_path, content, argv, message):
+    log = tmp_path / "log.csv"
+    log.write_text(content)
+    out = tmp_path / "t.csv"
+    status = main(["odometry", "run", str(log), "--robot", "paper", "--out", str(out), *argv])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert message.replace("LOG", str(log)) in err
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_the_time_unit_choices_are_the_readers():
+    from robosurvey.cli import odometry
+    from robosurvey.io.logs import TIME_UNITS
+
+    parser = argparse.ArgumentParser()
+    odometry._time_unit_argument(parser)
+    (action,) = [a for a in parser._actions if a.dest == "time_unit"]
+    assert tuple(action.choices) == tuple(TIME_UNITS)
 
 
 def _covariance_log(tmp_path):
@@ -176,8 +270,15 @@ def test_run_in_small_chunks_writes_the_bytes_of_the_whole_trajectory(tmp_path, 
     poses = integrate(whole.left, whole.right, spec, method="midpoint")
     want = trajectory_text(fmt, whole.times, poses, method="midpoint")
 
-    def small_chunks(path, *, columns, counter, spec, strict, max_gap):
-        rules = logs.rules_for_robot(spec, counter=counter, max_gap=max_gap, strict=strict)
+    def small_chunks(path, *, columns, counter, spec, strict, max_gap, time_unit, time_wraps):
+        rules = logs.rules_for_robot(
+            spec,
+            counter=counter,
+            max_gap=max_gap,
+            strict=strict,
+            time_unit=time_unit,
+            time_wraps=time_wraps,
+        )
         return logs.LogReader(path, rules, columns=columns, chunk_bytes=600)  # about 30 lines
 
     monkeypatch.setattr(logs, "iter_encoder_log", small_chunks)
@@ -188,3 +289,116 @@ def test_run_in_small_chunks_writes_the_bytes_of_the_whole_trajectory(tmp_path, 
     argv += ["--method", "midpoint", "--out"]
     assert main([*argv, str(out)]) == 0
     assert len(want) > 100_000 and out.read_text() == want
+
+
+def _joint_state_bag(path, positions, stamped=True):
+    """A rosbag2 of JointState messages 50 ms apart (bag time), with ``positions[k]`` the
+    message's positions of wheel_left_joint and wheel_right_joint, header stamps set only when
+    ``stamped`` (some drivers leave them zero)."""
+    pytest.importorskip("rosbags")
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    t = store.types
+    with Writer(path, version=9) as writer:
+        conn = writer.add_connection(
+            "/joint_states", "sensor_msgs/msg/JointState", typestore=store
+        )
+        for k, position in enumerate(positions):
+            ns = 1_700_000_000_000_000_000 + k * 50_000_000
+            sec, nanosec = divmod(ns, 1_000_000_000) if stamped else (0, 0)
+            msg = t["sensor_msgs/msg/JointState"](
+                header=t["std_msgs/msg/Header"](
+                    stamp=t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec), frame_id=""
+                ),
+                name=["wheel_left_joint", "wheel_right_joint"],
+                position=np.array(position, dtype=np.float64),
+                velocity=np.array([1.0, 1.0]),
+                effort=np.array([]),
+            )
+            writer.write(conn, ns, store.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
+
+
+BAG_JOINTS = ["--left-joint", "wheel_left_joint", "--right-joint", "wheel_right_joint"]
+
+
+def test_bag_with_a_velocity_only_joint_state_is_one_line(capsys, tmp_path):
+    """JointState allows an empty position array (a driver that publishes velocities only):
+    that was an IndexError, exit 1."""
+    bag = tmp_path / "run"
+    _joint_state_bag(bag, [[0.0, 0.0], [0.1, 0.11], [], [0.3, 0.33]])
+    out = tmp_path / "run.tum"
+    status = main(
+        ["odometry", "bag", str(bag), *BAG_JOINTS, "--robot", "paper", "--out", str(out)]
+    )
+    err = capsys.readouterr().err
+    assert status == 2, err
+    assert (
+        "message 2 on /joint_states names 2 joints but holds 0 positions; the wheels' positions "
+        "(angles) are needed" in err
+    )
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_bag_without_header_stamps_is_timed_by_the_bag_to_the_nanosecond(tmp_path):
+    """Zero header stamps: the bag's receive times, converted as the header's are (whole
+    seconds, then the rest), so both bags give the same TUM times (``ns * 1e-9`` was one
+    float64 step off)."""
+    positions = [[0.1 * k, 0.11 * k] for k in range(5)]
+    tables = []
+    for stamped in (True, False):
+        bag, out = tmp_path / f"run{stamped}", tmp_path / f"run{stamped}.tum"
+        _joint_state_bag(bag, positions, stamped=stamped)
+        argv = ["odometry", "bag", str(bag), *BAG_JOINTS, "--robot", "paper", "--out", str(out)]
+        assert main(argv) == 0
+        tables.append([line.split()[0] for line in out.read_text().splitlines()[1:]])
+    assert tables[0] == tables[1]
+    assert tables[1] == [
+        "1700000000.0",
+        "1700000000.05",
+        "1700000000.1",
+        "1700000000.15",
+        "1700000000.2",
+    ]
+
+
+def test_bag_out_by_default_is_beside_the_bag_named_after_it(tmp_path, monkeypatch):
+    """A rosbag2 given by its folder or by its storage file, and a ROS 1 bag: the new bag is
+    ``run_odometry`` beside it (the storage file gave a folder inside the bag, the ROS 1 bag
+    ``run.bag_odometry``)."""
+    pytest.importorskip("rosbags")
+    from rosbags.rosbag1 import Writer as Writer1
+    from rosbags.typesys import Stores, get_typestore
+
+    monkeypatch.chdir(tmp_path)
+    _joint_state_bag(tmp_path / "two", [[0.1 * k, 0.11 * k] for k in range(4)])
+    store = get_typestore(Stores.ROS1_NOETIC)
+    t = store.types
+    with Writer1(tmp_path / "one.bag") as writer:
+        conn = writer.add_connection(
+            "/joint_states", "sensor_msgs/msg/JointState", typestore=store
+        )
+        for k in range(4):
+            msg = t["sensor_msgs/msg/JointState"](
+                header=t["std_msgs/msg/Header"](
+                    seq=k, stamp=t["builtin_interfaces/msg/Time"](sec=k, nanosec=0), frame_id=""
+                ),
+                name=["wheel_left_joint", "wheel_right_joint"],
+                position=np.array([0.1 * k, 0.11 * k]),
+                velocity=np.array([]),
+                effort=np.array([]),
+            )
+            writer.write(conn, k * 10**9, store.serialize_ros1(msg, "sensor_msgs/msg/JointState"))
+    for bag, made in (("two/two.db3", "two_odometry"), ("one.bag", "one_odometry")):
+        argv = ["odometry", "bag", bag, *BAG_JOINTS, "--robot", "paper"]
+        assert main([*argv, "--write-odometry", "/odom"]) == 0
+        assert (tmp_path / made / "metadata.yaml").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "one.bag",
+        "one_odometry",
+        "two",
+        "two_odometry",
+    ]
+    assert sorted(p.name for p in (tmp_path / "two").iterdir()) == ["metadata.yaml", "two.db3"]

@@ -22,12 +22,14 @@ __all__ = [
     "METHOD_NAMES",
     "PLANNERS",
     "THOROUGH_BEAM",
+    "TIME_UNITS",
     "TURN_KINDS",
     "VALIDATION_NAMES",
     "CounterKind",
     "Drive",
     "MethodName",
     "PlannerName",
+    "TimeUnit",
     "TurnKind",
 ]
 
@@ -91,3 +93,8 @@ COUNTERS: Final[dict[str, tuple[int, int]]] = {  # kind -> (bits, lowest value)
     "i32": (32, -(2**31)),
 }
 """The encoder counters a log may hold (:mod:`robosurvey.io.logs`)."""
+
+TimeUnit = Literal["s", "ms", "us"]
+TIME_UNITS: Final[dict[str, int]] = {"s": 1, "ms": 1_000, "us": 1_000_000}
+"""Units of a log's ``t`` column, each with how many of it make a second
+(:mod:`robosurvey.io.logs`)."""

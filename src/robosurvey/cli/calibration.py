@@ -133,7 +133,8 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         cal,
         "--robot",
         default=None,
-        help="paper or FILE.toml (default: the data set's robot, or paper)",
+        help="paper or FILE.toml (default with --runs: the data set's robot, or paper; "
+        "needed with --errors)",
     )
     cal.add_argument(
         "--side",
@@ -399,14 +400,13 @@ def run_calibrate(args: argparse.Namespace) -> int:
         estimate_corrections,
         umbmark_result,
     )
-    from robosurvey.robot import PAPER_ROBOT, resolve_robot
+    from robosurvey.robot import resolve_robot
 
     if args.errors is not None:
         from robosurvey.io.returns import read_return_errors
 
         if args.side is None:
             raise InputError("--side is needed with --errors (the CSV does not carry it)")
-        spec = resolve_robot(args.robot) if args.robot else PAPER_ROBOT
         cw, ccw = read_return_errors(args.errors)
         worst = float(np.max(np.hypot(*np.vstack([cw, ccw]).T), initial=0.0))
         if worst > args.side:
@@ -415,6 +415,13 @@ def run_calibrate(args: argparse.Namespace) -> int:
                 f"square's side {args.side:g} m; a run that misses by more than its side did "
                 "not drive the square (check the units: metres)"
             )
+        if args.robot is None:  # it was the paper's robot: a spec for a robot one never had
+            raise InputError(
+                "--robot is needed with --errors: the corrections and the corrected spec are "
+                "of the robot that drove the squares (its wheelbase and wheels); give "
+                "FILE.toml, or paper for the paper's robot"
+            )
+        spec = resolve_robot(args.robot)
         before = umbmark_result(cw, ccw)
         estimate = estimate_corrections(before, args.side, spec)
         doc = {
