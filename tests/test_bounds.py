@@ -132,6 +132,19 @@ def test_the_bound_needs_the_block_model():
         detection_time_bound(grid, Target(dx=0.5, dy=0.5), sensor_range=0.3)
 
 
+@pytest.mark.parametrize("bound", [detection_time_bound, revisit_charged_bound])
+def test_a_map_in_two_parts_is_refused_naming_both(bound):
+    # a wall down column 2 cuts a 3 x 5 field into 3 x 2 and 3 x 2 cells: no walk covers it
+    free = np.ones((3, 5), dtype=bool)
+    free[:, 2] = False
+    grid = Grid(rows=3, cols=5, cell_size=1.0, free=free)
+    with pytest.raises(InputError, match=r"2 separate areas \(6 cells at \(0, 0\), 6 cells at"):
+        bound(grid, Target(dx=0.5, dy=0.5))
+    free[1, 2] = True  # one gap in the wall joins them: bounded as before
+    joined = Grid(rows=3, cols=5, cell_size=1.0, free=free)
+    assert detection_time_bound(joined, Target(dx=0.5, dy=0.5)).once > 0
+
+
 def test_the_revisit_charged_bound_is_below_every_stored_optimum_and_above_the_free_one(
     stored_optima,
 ):

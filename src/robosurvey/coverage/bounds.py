@@ -59,6 +59,7 @@ from numpy.typing import NDArray
 
 from robosurvey.coverage.blocks import BLOCK, CENTRE, block_model
 from robosurvey.coverage.grid import Grid, Target
+from robosurvey.coverage.planners.registry import check_connected
 from robosurvey.resources import check_time
 
 __all__ = ["DetectionBound", "detection_time_bound", "piece_areas", "revisit_charged_bound"]
@@ -153,7 +154,13 @@ class _Caps:
 
 
 def _caps(grid: Grid, target: Target, sensor_range: float | None) -> _Caps:
-    """The pieces of every free cell by kind, and the caps of the module docstring."""
+    """The pieces of every free cell by kind, and the caps of the module docstring.
+
+    A map whose free cells are not 4-connected is refused (``check_connected``, the rule of
+    the planners and the optimum): no walk covers it, so a bound on "every walk covering the
+    map" would be a bound on nothing.
+    """
+    check_connected(grid)
     model = block_model(grid, target, sensor_range)
     free = grid.free_mask()
     rows, cols = free.shape
@@ -267,7 +274,8 @@ def detection_time_bound(
     Raises
     ------
     InputError
-        The block model does not apply (R < S / 2, or the object reaches beyond a block).
+        The block model does not apply (R < S / 2, or the object reaches beyond a block), or
+        the free cells are not 4-connected (no walk covers them; the message names the parts).
 
     Returns
     -------
@@ -367,7 +375,7 @@ def revisit_charged_bound(grid: Grid, target: Target, sensor_range: float | None
     Raises
     ------
     InputError
-        The block model does not apply.
+        The block model does not apply, or the free cells are not 4-connected.
     ResourceError
         The map has so many free cells that the n^2 steps would take too long.
 
