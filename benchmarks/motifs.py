@@ -1,0 +1,276 @@
+"""Walk motifs that revisit cells, against strips two apart, far from any border (issue 10:
+can the 64 x 64 targets for 0.5 x 0.5 and 0.9 x 0.4 objects be reached?).
+
+No path entering each cell once reaches them (``coverage/bounds.py``: its bound is 1394.85 /
+1199.02 steps on 64 x 64 against targets of 1376.73 / 1190.67); strips two apart attain that
+bound far from the border (0.3408 / 0.2931 cells' worth per cell). A walk reaches the targets
+only if it beats strips by about 1.3 % (0.7 % for 0.9 x 0.4) per cell in the interior. This
+script builds walks that revisit on a torus (every cell as far from a border as a cell can
+be) and scores them exactly:
+
+- ``torus_steps``: E[T] of a walk on a torus by the block model (``coverage/blocks.py``: U
+  depends on the explored set only), one pattern update per new cell. It is checked against
+  the walk search (``coverage/walksearch.py``), which scores the same walks independently;
+- the motifs: strips two apart (the reference), three apart, with teeth into the row between
+  during the first phase (a tooth entered from the strip carries three edges and two squares,
+  and costs a move back), with every k-th cell of the rows between left for the end (isolated
+  cells, a revisit each), with a detour round a gap every k cells (the gap left for the end),
+  and staircases (the cells with ``(r + 2c) % 3 != 0``, two thirds of the cells, each entered
+  with three unexplored neighbours) with the holes between them last;
+- the walk search's beam (``search_walks(beam=...)``) on an 8 x 8 torus, which revisits, against
+  strips on the same torus: a search over all walks that is not held to a motif.
+
+Each motif's first visits are given as an order; each cell is joined to the next by a
+shortest path through explored cells (through unexplored ones, exploring them, only when no
+such path exists: the joins of strips). A row's ratio is the motif's E[T] over that of strips
+on the same torus; its target (at most 0.987, 0.993 for 0.9 x 0.4) is what the 64 x 64 target
+needs in the interior.
+
+Run: ``nice -n 19 .venv/bin/python benchmarks/motifs.py`` (about a minute).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+
+import numpy as np
+
+from _bench import Row, Target, main
+from planners import BEFORE, torus_problem
+from robosurvey.coverage.blocks import BLOCK, block_model
+from robosurvey.coverage.bounds import detection_time_bound
+from robosurvey.coverage.grid import Grid
+from robosurvey.coverage.grid import Target as ObjectSize
+from robosurvey.coverage.walksearch import search_walks
+
+Cell = tuple[int, int]
+SIDES = ((0, 1), (1, 0), (0, -1), (-1, 0))
+SIDE = 48
+"""Rows and columns of the torus the motifs are built on (2304 cells)."""
+BEAM_TORUS, BEAM = (8, 8), 2000
+OBJECTS = ((0.5, 0.5), (0.9, 0.4))
+
+
+def needed(dx: float, dy: float) -> float:
+    """E[T] the 64 x 64 target allows over the bound of paths entering each cell once there
+    (attained by strips far from the border): the ratio a motif must reach in the interior."""
+    grid, target = Grid(rows=64, cols=64, cell_size=1.0), ObjectSize(dx=dx, dy=dy)
+    return 0.97 * BEFORE[64, dx, dy] / detection_time_bound(grid, target).once
+
+
+def torus_steps(walk: list[Cell], rows: int, cols: int, target: ObjectSize) -> float:
+    """E[T] in steps (``sum over moves of U before the move``) of a walk on a ``rows x cols``
+    torus with a uniform prior and R = S / 2: exploring cell v sets bit b of the block
+    pattern of cell ``v - BLOCK[b]`` and changes U by that cell's weight times the change in
+    its uncovered fraction."""
+    table = block_model(Grid(rows=3, cols=3, cell_size=1.0), target).table
+    pattern = np.zeros((rows, cols), dtype=np.int64)
+    seen = np.zeros((rows, cols), dtype=bool)
+    weight, undetected, total = 1.0 / (rows * cols), 1.0, 0.0
+    for k, (r, c) in enumerate(walk):
+        if k:
+            a, b = walk[k - 1]
+            if ((r - a) % rows, (c - b) % cols) not in {
+                (1, 0),
+                (rows - 1, 0),
+                (0, 1),
+                (0, cols - 1),
+            }:
+                raise ValueError(f"move {k} from {(a, b)} to {(r, c)} is not to a 4-neighbour")
+            total += undetected
+        if seen[r, c]:
+            continue
+        seen[r, c] = True
+        for bit, (di, dj) in enumerate(BLOCK):
+            x = ((r - di) % rows, (c - dj) % cols)
+            old = int(pattern[x])
+            pattern[x] = old | 1 << bit
+            undetected += weight * (table[old | 1 << bit] - table[old])
+    if not seen.all():
+        raise ValueError(f"the walk leaves {int((~seen).sum())} cells unexplored")
+    return total
+
+
+def joined(order: list[Cell], rows: int, cols: int) -> list[Cell]:
+    """A walk first entering the cells in ``order`` (cells already explored are skipped),
+    each joined to the next by a shortest path through explored cells; through any cells
+    (exploring them) when none exists."""
+    seen = np.zeros((rows, cols), dtype=bool)
+    walk = [order[0]]
+    seen[order[0]] = True
+    for goal in order[1:]:
+        goal = (goal[0] % rows, goal[1] % cols)
+        if seen[goal]:
+            continue
+        for through_any in (False, True):
+            came: dict[Cell, Cell | None] = {walk[-1]: None}
+            queue, end = deque([walk[-1]]), None
+            while queue and end is None:
+                x = queue.popleft()
+                for di, dj in SIDES:
+                    y = ((x[0] + di) % rows, (x[1] + dj) % cols)
+                    if y == goal:
+                        end = x
+                        break
+                    if y not in came and (seen[y] or through_any):
+                        came[y] = x
+                        queue.append(y)
+            if end is not None:
+                break
+        assert end is not None
+        way: list[Cell] = []
+        at: Cell | None = end
+        while at is not None and at != walk[-1]:
+            way.append(at)
+            at = came[at]
+        for y in [*reversed(way), goal]:
+            walk.append(y)
+            seen[y] = True
+    return walk
+
+
+def strips(
+    rows: int, cols: int, *, spacing: int = 2, teeth: int = 0, last_every: int = 0
+) -> list[Cell]:
+    """Rows 0, spacing, 2 spacing, ... as strips in a snake, then the rows between (last row
+    first, in a snake). ``teeth``: after every ``teeth``-th cell of a strip, the cell below it
+    (a tooth, and a move back); ``last_every``: every ``last_every``-th cell of the rows
+    between is left for the end (then taken column by column)."""
+    order: list[Cell] = []
+    on = list(range(0, rows, spacing))
+    for n, r in enumerate(on):
+        for j in range(cols) if n % 2 == 0 else range(cols - 1, -1, -1):
+            order.append((r, j))
+            if teeth and j % teeth == 0:
+                order.append((r + 1, j))
+    late: list[Cell] = []
+    reverse = order[-1][1] != 0
+    for n, r in enumerate(r for r in reversed(range(rows)) if r not in on):
+        cols_in = range(cols - 1, -1, -1) if (n % 2 == 0) == reverse else range(cols)
+        for j in cols_in:
+            (late if last_every and j % last_every == 0 else order).append((r, j))
+    return order + sorted(late, key=lambda x: (x[1], x[0]))
+
+
+def detours(rows: int, cols: int, every: int) -> list[Cell]:
+    """Strips two apart, each stepping round a gap every ``every`` cells through the row below
+    (three cells of it), then the rows between, the gaps last."""
+    order: list[Cell] = []
+    gaps: list[Cell] = []
+    for n, r in enumerate(range(0, rows, 2)):
+        cols_in = list(range(cols)) if n % 2 == 0 else list(range(cols - 1, -1, -1))
+        i = 0
+        while i < len(cols_in):
+            if i % every == every // 2 and 0 < i < len(cols_in) - 1:
+                before, gap, after = cols_in[i - 1 : i + 2]
+                order += [(r + 1, before), (r + 1, gap), (r + 1, after), (r, after)]
+                gaps.append((r, gap))
+                i += 2
+                continue
+            order.append((r, cols_in[i]))
+            i += 1
+    for n, r in enumerate(r for r in reversed(range(rows)) if r % 2):
+        order += [(r, j) for j in (range(cols) if n % 2 else range(cols - 1, -1, -1))]
+    return order + sorted(gaps, key=lambda x: (x[1], x[0]))
+
+
+def staircases(rows: int, cols: int) -> list[Cell]:
+    """The cells with ``(r + 2c) % 3 != 0`` (they form staircases: each has two such
+    neighbours, so each is entered with three unexplored ones), staircase by staircase, then
+    the holes (every neighbour of a hole is on a staircase) column by column."""
+    if rows % 3 or cols % 3:
+        raise ValueError(f"staircases need sides that are multiples of 3, got {rows} x {cols}")
+    on = {(r, c) for r in range(rows) for c in range(cols) if (r + 2 * c) % 3}
+    order: list[Cell] = []
+    for start in sorted(on):
+        x: Cell | None = start
+        while x is not None and x in on:
+            on.discard(x)
+            order.append(x)
+            nxt = [((x[0] + di) % rows, (x[1] + dj) % cols) for di, dj in SIDES]
+            x = next((y for y in nxt if y in on), None)
+    holes = [(r, c) for r in range(rows) for c in range(cols) if (r + 2 * c) % 3 == 0]
+    return order + sorted(holes, key=lambda x: (x[1], x[0]))
+
+
+MOTIFS: dict[str, Callable[[int, int], list[Cell]]] = {
+    "strips three apart": lambda r, c: strips(r, c, spacing=3),
+    "strips two apart, a tooth every 4 cells": lambda r, c: strips(r, c, teeth=4),
+    "strips two apart, a tooth every 8 cells": lambda r, c: strips(r, c, teeth=8),
+    "strips two apart, every 8th cell between last": lambda r, c: strips(r, c, last_every=8),
+    "strips two apart, every 16th cell between last": lambda r, c: strips(r, c, last_every=16),
+    "strips two apart, a detour every 16 cells": lambda r, c: detours(r, c, 16),
+    "staircases, then the holes": staircases,
+}
+
+
+def check_scorer() -> None:
+    """The torus scorer against the walk search's own cost of the walk it finds (4 x 6)."""
+    for dx, dy in OBJECTS:
+        target = ObjectSize(dx=dx, dy=dy)
+        found = search_walks(torus_problem(4, 6, target), np.zeros(1, dtype=np.int64), beam=200)
+        assert found is not None and len(found.walk) > 24  # it revisits
+        walk = [divmod(int(i), 6) for i in found.walk]
+        assert abs(torus_steps(walk, 4, 6, target) - found.cost) < 1e-9
+
+
+def motif_rows() -> list[Row]:
+    check_scorer()
+    out = []
+    for dx, dy in OBJECTS:
+        target = ObjectSize(dx=dx, dy=dy)
+        base_walk = joined(strips(SIDE, SIDE), SIDE, SIDE)
+        base = torus_steps(base_walk, SIDE, SIDE, target)
+        most = needed(dx, dy)
+        for name, build in MOTIFS.items():
+            walk = joined(build(SIDE, SIDE), SIDE, SIDE)
+            out.append(
+                Row.once(
+                    f"E[T] per cell, {name}, {SIDE}x{SIDE} torus, object {dx:g}x{dy:g}",
+                    "cells",
+                    torus_steps(walk, SIDE, SIDE, target) / SIDE**2,
+                    "strips two apart, same torus",
+                    base / SIDE**2,
+                    targets=(Target(on="ratio", at_most=round(most, 4)),),
+                    note=f"{len(walk) - SIDE**2} moves through explored cells (strips: "
+                    f"{len(base_walk) - SIDE**2})",
+                )
+            )
+    return out
+
+
+def beam_rows() -> list[Row]:
+    """The walk search's beam on a small torus (it may revisit anywhere) against strips."""
+    rows, cols = BEAM_TORUS
+    out = []
+    for dx, dy in OBJECTS:
+        target = ObjectSize(dx=dx, dy=dy)
+        found = search_walks(
+            torus_problem(rows, cols, target), np.zeros(1, dtype=np.int64), beam=BEAM
+        )
+        assert found is not None
+        walk = [divmod(int(i), cols) for i in found.walk]
+        reference = torus_steps(joined(strips(rows, cols), rows, cols), rows, cols, target)
+        out.append(
+            Row.once(
+                f"E[T] per cell, beam {BEAM} over all walks, {rows}x{cols} torus, "
+                f"object {dx:g}x{dy:g}",
+                "cells",
+                torus_steps(walk, rows, cols, target) / (rows * cols),
+                "strips two apart, same torus",
+                reference / (rows * cols),
+                note=f"{len(walk) - rows * cols} moves through explored cells; on a torus this "
+                "small the start and the closing of the walk on itself weigh a lot (the 4x6 "
+                "torus: 1.86 % / 2.74 % from where the first phase closes, planners.py)",
+            )
+        )
+    return out
+
+
+def rows() -> list[Row]:
+    return motif_rows() + beam_rows()
+
+
+if __name__ == "__main__":
+    main(rows)
