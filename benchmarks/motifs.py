@@ -17,8 +17,15 @@ be) and scores them exactly:
   cells, a revisit each), with a detour round a gap every k cells (the gap left for the end),
   and staircases (the cells with ``(r + 2c) % 3 != 0``, two thirds of the cells, each entered
   with three unexplored neighbours) with the holes between them last;
-- the walk search's beam (``search_walks(beam=...)``) on an 8 x 8 torus, which revisits, against
-  strips on the same torus: a search over all walks that is not held to a motif.
+- the walk search's beam (``search_walks(beam=...)``) on small tori (4 x 6 .. 4 x 16, 6 x 8,
+  8 x 8), over all walks (it revisits where that pays), against the reference: a search not
+  held to a motif. On 4 x C bands its gain over the reference stays about the same number of
+  steps as C grows: a gain once per field (the start, where the walk closes on itself), not
+  one per cell.
+
+The reference is strips two apart stopping one cell short, the last column the way back
+(:func:`way_back`, as the small grids' optima use the border ring); strips that run the whole
+way round close on themselves at their last cell, which costs about 1 % on 48 x 48.
 
 Each motif's first visits are given as an order; each cell is joined to the next by a
 shortest path through explored cells (through unexplored ones, exploring them, only when no
@@ -31,6 +38,7 @@ Run: ``nice -n 19 .venv/bin/python benchmarks/motifs.py`` (about a minute).
 
 from __future__ import annotations
 
+import itertools
 from collections import deque
 from collections.abc import Callable
 
@@ -48,7 +56,7 @@ Cell = tuple[int, int]
 SIDES = ((0, 1), (1, 0), (0, -1), (-1, 0))
 SIDE = 48
 """Rows and columns of the torus the motifs are built on (2304 cells)."""
-BEAM_TORUS, BEAM = (8, 8), 2000
+BEAM_TORI, BEAM = ((4, 6), (4, 8), (4, 12), (4, 16), (6, 8), (8, 8)), 500
 OBJECTS = ((0.5, 0.5), (0.9, 0.4))
 
 
@@ -153,6 +161,22 @@ def strips(
     return order + sorted(late, key=lambda x: (x[1], x[0]))
 
 
+def way_back(rows: int, cols: int) -> list[Cell]:
+    """Strips two apart (even ``rows``) stopping one cell short of the last column, in a snake;
+    then the last column, all of it, as the way back (the torus's counterpart of the border
+    ring of the small grids' optima); then the rows between, nearest first. It avoids the
+    strip closing on itself at its last cell, so it is the reference the motifs are held to."""
+    order: list[Cell] = []
+    for n, r in enumerate(range(0, rows, 2)):
+        order += [(r, j) for j in (range(cols - 1) if n % 2 == 0 else range(cols - 2, -1, -1))]
+    last = order[-1][0]
+    order += [((last + i) % rows, cols - 1) for i in range(rows)]
+    between = sorted((r for r in range(rows) if r % 2), key=lambda r: (r - last) % rows)
+    for n, r in enumerate(between):
+        order += [(r, j) for j in (range(cols - 2, -1, -1) if n % 2 == 0 else range(cols - 1))]
+    return order
+
+
 def detours(rows: int, cols: int, every: int) -> list[Cell]:
     """Strips two apart, each stepping round a gap every ``every`` cells through the row below
     (three cells of it), then the rows between, the gaps last."""
@@ -194,7 +218,10 @@ def staircases(rows: int, cols: int) -> list[Cell]:
     return order + sorted(holes, key=lambda x: (x[1], x[0]))
 
 
+REFERENCE = "strips two apart, the last column the way back, same torus"
+
 MOTIFS: dict[str, Callable[[int, int], list[Cell]]] = {
+    "strips two apart, each closing on itself": strips,
     "strips three apart": lambda r, c: strips(r, c, spacing=3),
     "strips two apart, a tooth every 4 cells": lambda r, c: strips(r, c, teeth=4),
     "strips two apart, a tooth every 8 cells": lambda r, c: strips(r, c, teeth=8),
@@ -220,7 +247,7 @@ def motif_rows() -> list[Row]:
     out = []
     for dx, dy in OBJECTS:
         target = ObjectSize(dx=dx, dy=dy)
-        base_walk = joined(strips(SIDE, SIDE), SIDE, SIDE)
+        base_walk = joined(way_back(SIDE, SIDE), SIDE, SIDE)
         base = torus_steps(base_walk, SIDE, SIDE, target)
         most = needed(dx, dy)
         for name, build in MOTIFS.items():
@@ -230,7 +257,7 @@ def motif_rows() -> list[Row]:
                     f"E[T] per cell, {name}, {SIDE}x{SIDE} torus, object {dx:g}x{dy:g}",
                     "cells",
                     torus_steps(walk, SIDE, SIDE, target) / SIDE**2,
-                    "strips two apart, same torus",
+                    REFERENCE,
                     base / SIDE**2,
                     targets=(Target(on="ratio", at_most=round(most, 4)),),
                     note=f"{len(walk) - SIDE**2} moves through explored cells (strips: "
@@ -241,28 +268,28 @@ def motif_rows() -> list[Row]:
 
 
 def beam_rows() -> list[Row]:
-    """The walk search's beam on a small torus (it may revisit anywhere) against strips."""
-    rows, cols = BEAM_TORUS
+    """The walk search's beam on small tori (it may revisit anywhere) against the reference
+    strips: the gain in steps on 4 x C bands, C = 6 .. 16, tells a gain per field (the
+    same number of steps whatever C) from one per cell (growing with C)."""
     out = []
-    for dx, dy in OBJECTS:
+    for (rows, cols), (dx, dy) in itertools.product(BEAM_TORI, OBJECTS):
         target = ObjectSize(dx=dx, dy=dy)
         found = search_walks(
             torus_problem(rows, cols, target), np.zeros(1, dtype=np.int64), beam=BEAM
         )
         assert found is not None
         walk = [divmod(int(i), cols) for i in found.walk]
-        reference = torus_steps(joined(strips(rows, cols), rows, cols), rows, cols, target)
+        reference = torus_steps(joined(way_back(rows, cols), rows, cols), rows, cols, target)
+        value = torus_steps(walk, rows, cols, target)
         out.append(
             Row.once(
-                f"E[T] per cell, beam {BEAM} over all walks, {rows}x{cols} torus, "
-                f"object {dx:g}x{dy:g}",
-                "cells",
-                torus_steps(walk, rows, cols, target) / (rows * cols),
-                "strips two apart, same torus",
-                reference / (rows * cols),
-                note=f"{len(walk) - rows * cols} moves through explored cells; on a torus this "
-                "small the start and the closing of the walk on itself weigh a lot (the 4x6 "
-                "torus: 1.86 % / 2.74 % from where the first phase closes, planners.py)",
+                f"E[T], beam {BEAM} over all walks, {rows}x{cols} torus, object {dx:g}x{dy:g}",
+                "steps",
+                value,
+                REFERENCE,
+                reference,
+                note=f"{reference - value:.3f} steps below it, "
+                f"{len(walk) - rows * cols} moves through explored cells",
             )
         )
     return out
