@@ -23,6 +23,12 @@ be) and scores them exactly:
   steps as C grows: a gain once per field (the start, where the walk closes on itself), not
   one per cell.
 
+- exact optima on bands 3 and 4 cells wide with a border (corner start), over all walks and
+  over paths entering each cell once: there revisits gain about the same fraction (3-5 % on
+  3 x C, 4-9 % on 4 x C) whatever the length, so a gain per cell of band, of the border and
+  of how a band this narrow can be swept (a path cannot come back along both sides), not of
+  the interior.
+
 The reference is strips two apart stopping one cell short, the last column the way back
 (:func:`way_back`, as the small grids' optima use the border ring); strips that run the whole
 way round close on themselves at their last cell, which costs about 1 % on 48 x 48.
@@ -50,6 +56,7 @@ from robosurvey.coverage.blocks import BLOCK, block_model
 from robosurvey.coverage.bounds import detection_time_bound
 from robosurvey.coverage.grid import Grid
 from robosurvey.coverage.grid import Target as ObjectSize
+from robosurvey.coverage.optimum import optimum
 from robosurvey.coverage.walksearch import search_walks
 
 Cell = tuple[int, int]
@@ -295,8 +302,35 @@ def beam_rows() -> list[Row]:
     return out
 
 
+BANDS = ((3, 4), (3, 6), (3, 8), (4, 4), (4, 5), (4, 6))
+"""Bordered bands whose exact optima (any walk, and paths entering each cell once, from the
+corner) take seconds; 3 x 10 and 4 x 7 take one to two minutes."""
+
+
+def band_rows() -> list[Row]:
+    """Exact optima on narrow bands with a border (``coverage/optimum.py``, corner start): what
+    revisits buy over paths entering each cell once, in steps, as the band grows longer."""
+    out = []
+    for (rows, cols), (dx, dy) in itertools.product(BANDS, OBJECTS):
+        grid, target = Grid(rows=rows, cols=cols, cell_size=1.0), ObjectSize(dx=dx, dy=dy)
+        once = optimum(grid, target, revisits=False).expected_steps
+        best = optimum(grid, target)
+        out.append(
+            Row.once(
+                f"exact optimum, any walk, {rows}x{cols} band, object {dx:g}x{dy:g}",
+                "steps",
+                best.expected_steps,
+                "exact optimum, paths entering each cell once",
+                once,
+                note=f"{once - best.expected_steps:.3f} steps below it, "
+                f"{len(best.cells) - rows * cols} moves through explored cells",
+            )
+        )
+    return out
+
+
 def rows() -> list[Row]:
-    return motif_rows() + beam_rows()
+    return motif_rows() + beam_rows() + band_rows()
 
 
 if __name__ == "__main__":
