@@ -24,7 +24,7 @@ be) and scores them exactly:
   one per cell.
 
 - exact optima on bands 3 and 4 cells wide with a border (corner start), over all walks and
-  over paths entering each cell once: there revisits gain about the same fraction (3-5 % on
+  over paths entering each cell once: there revisits gain about the same fraction (3-6 % on
   3 x C, 4-9 % on 4 x C) whatever the length, so a gain per cell of band, of the border and
   of how a band this narrow can be swept (a path cannot come back along both sides), not of
   the interior.
@@ -39,7 +39,7 @@ such path exists: the joins of strips). A row's ratio is the motif's E[T] over t
 on the same torus; its target (at most 0.987, 0.993 for 0.9 x 0.4) is what the 64 x 64 target
 needs in the interior.
 
-Run: ``nice -n 19 .venv/bin/python benchmarks/motifs.py`` (about a minute).
+Run: ``nice -n 19 .venv/bin/python benchmarks/motifs.py`` (a few minutes on the loaded machine).
 """
 
 from __future__ import annotations
