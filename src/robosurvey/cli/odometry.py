@@ -163,6 +163,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         default=None,
         help="counter width, for counters that wrap",
     )
+    _time_unit_argument(live)
     live.add_argument(
         "--readings",
         type=positive_int,
@@ -225,8 +226,9 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
         kind=BAG,
         metavar="DIR",
         default_from=_default_bag_out,
-        help="the new bag, a folder that must not exist (default: BAG with _odometry "
-        "appended, when --write-odometry is given)",
+        help="the new bag, a folder that must not exist (default, when --write-odometry is "
+        "given: beside BAG, its name with _odometry: run/ or run/run.mcap -> run_odometry/, "
+        "run.bag -> run_odometry/)",
     )
     bag.set_defaults(handler=run_bag)
 
@@ -234,7 +236,12 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 def _default_bag_out(args: argparse.Namespace) -> str | None:
     if args.write_odometry is None:
         return None
-    return str(args.bag.with_name(args.bag.name + "_odometry"))
+    bag = args.bag
+    if bag.suffix in (".db3", ".mcap") and (bag.parent / "metadata.yaml").is_file():
+        bag = bag.parent if bag.parent.name else bag.absolute().parent  # the rosbag2 folder
+    elif bag.suffix == ".bag" and bag.is_file():  # a ROS 1 bag: its stem, not run.bag_odometry
+        bag = bag.with_suffix("")
+    return str(bag.with_name(bag.name + "_odometry"))
 
 
 def _covariance_arguments(parser: argparse.ArgumentParser, *, bag: bool = False) -> None:
@@ -278,6 +285,22 @@ def _check_covariance_output(args: argparse.Namespace, dest: str) -> None:
         )
 
 
+def _time_unit_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--time-unit",
+        choices=("s", "ms", "us"),  # robosurvey.io.logs.TIME_UNITS (tests hold them equal)
+        default="s",
+        help="unit of the t column: s, or ms and us for a microcontroller's millis() and "
+        "micros() (default s; stamp_ns is always nanoseconds)",
+    )
+    parser.add_argument(
+        "--time-wraps",
+        action="store_true",
+        help="the t column is a 32-bit unsigned clock that wraps, as millis() and micros() "
+        "do: each step is taken the shortest way round 2^32",
+    )
+
+
 def _log_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--columns",
@@ -292,6 +315,7 @@ def _log_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="width of cumulative counters that wrap (u16, i16, u32, i32)",
     )
+    _time_unit_argument(parser)
 
 
 def _methods(text: str) -> list[str]:
@@ -407,7 +431,19 @@ def run_log(args: argparse.Namespace) -> int:
         spec=spec,
         strict=args.strict,
         max_gap=args.max_gap,
+        time_unit=args.time_unit,
+        time_wraps=args.time_wraps,
     )
+    for given, option in (
+        (args.time_unit != "s", f"--time-unit {args.time_unit}"),
+        (args.time_wraps, "--time-wraps"),
+    ):
+        if given and reader.layout.time_role != "t":
+            raise InputError(
+                f"{option}: {args.log} has no t column"
+                + (" (stamp_ns is always nanoseconds)" if reader.layout.time_role else "")
+                + f"; leave {option.split()[0]} out"
+            )
     if args.max_gap is not None and reader.layout.time_role is None:  # it was ignored
         raise InputError(
             f"--max-gap: {args.log} has no time column (t or stamp_ns), so no gap to report; "
@@ -570,8 +606,8 @@ class _IssueReport:
             self.unit_warning = (
                 f"robosurvey: warning: {self.source}: the readings are a median {step:.3g} s "
                 f"apart, {ratio:.3g} times the robot's interval of {interval:.3g} s: is the "
-                "time column in seconds (t), or in integer nanoseconds (stamp_ns)? the "
-                "trajectory's times are written as read"
+                "time column in seconds? a millis() or micros() clock is read with "
+                "--time-unit ms or us; the trajectory's times are written as read"
             )
 
     def lines(self) -> list[str]:
@@ -601,7 +637,18 @@ def run_live(args: argparse.Namespace) -> int:
     spec = resolve_robot(args.robot)
     _check_method(args.method)
     fields = tuple(f.strip() for f in args.fields.split(",") if f.strip())
-    stream = CounterStream(rules_for_robot(spec, counter=args.counter), fields=fields)
+    for given, option in (
+        (args.time_unit != "s", f"--time-unit {args.time_unit}"),
+        (args.time_wraps, "--time-wraps"),
+    ):
+        if given and "t" not in fields:
+            raise InputError(
+                f"{option} is about a t field, and --fields {','.join(fields)} has none"
+            )
+    rules = rules_for_robot(
+        spec, counter=args.counter, time_unit=args.time_unit, time_wraps=args.time_wraps
+    )
+    stream = CounterStream(rules, fields=fields)
     outputs = args.outputs
     readings = follow_port(
         args.port,
