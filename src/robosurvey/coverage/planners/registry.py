@@ -89,6 +89,60 @@ class PlanRequest:
     budget: float | None = None
     beam: int | None = None
 
+    def __post_init__(self) -> None:
+        """Check every field (a request built by hand is held to what :func:`plan` checks),
+        and store the start as a tuple of ints and the budget as a float.
+
+        Raises
+        ------
+        WrongTypeError
+            ``grid`` not a :class:`Grid`, ``target`` not a :class:`Target`, ``robot`` neither
+            None nor a :class:`RobotSpec`.
+        InputError
+            ``sensor_range`` not positive and finite, ``start`` neither ``"auto"`` nor a
+            free cell of the grid, ``turn`` not a turn kind, ``budget`` not None or a number
+            of seconds from 0 to :data:`MAX_BUDGET`, ``beam`` not None or a whole number from
+            0 to :data:`MAX_BEAM`.
+        """
+        expect(self.grid, Grid, "grid")
+        expect(self.target, Target, "target")
+        if self.sensor_range is None:
+            raise InputError("sensor_range must be a number of metres, got None")
+        object.__setattr__(self, "sensor_range", sensor_range_of(self.grid, self.sensor_range))
+        object.__setattr__(self, "start", _check_start(self.start, self.grid))
+        if self.robot is not None:
+            expect(self.robot, RobotSpec, "robot")
+        if self.turn not in TURN_KINDS:
+            raise InputError(f"turn must be one of {', '.join(TURN_KINDS)}, got {self.turn!r}")
+        object.__setattr__(self, "budget", _check_budget(self.budget))
+        object.__setattr__(self, "beam", _check_beam(self.beam))
+
+
+def _check_budget(budget: object) -> float | None:
+    if budget is None:
+        return None
+    if isinstance(budget, bool) or not isinstance(budget, int | float | np.integer | np.floating):
+        budget_ok = False
+    else:
+        budget_ok = bool(0 <= budget < MAX_BUDGET)  # False for NaN
+    if not budget_ok:
+        raise InputError(
+            f"budget must be a number of seconds from 0 to {MAX_BUDGET:g}, got {budget!r}"
+        )
+    return float(budget)  # type: ignore[arg-type]
+
+
+def _check_beam(beam: object) -> int | None:
+    if beam is None:
+        return None
+    if (
+        isinstance(beam, bool)
+        or not isinstance(beam, int | np.integer)
+        or not 0 <= int(beam) <= MAX_BEAM
+    ):
+        raise InputError(f"beam must be a whole number from 0 to {MAX_BEAM}, got {beam!r}")
+    return int(beam)
+
 
 class PlanOptions(TypedDict, total=False):
     """The keyword options :func:`plan` and :func:`plan_turns` share (see :func:`plan`)."""
@@ -152,8 +206,6 @@ def default_start(grid: Grid) -> tuple[int, int]:
 
 
 def _check_start(start: object, grid: Grid) -> Start:
-    if start is None:
-        return default_start(grid)
     if isinstance(start, str):
         if start != "auto":
             raise InputError(f"start must be a (row, col) cell or 'auto', got {start!r}")
@@ -265,35 +317,19 @@ def _request(
     expect(grid, Grid, "grid")
     if target is None:
         target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size)
-    expect(target, Target, "target")
-    if robot is not None:
-        expect(robot, RobotSpec, "robot")
-    if budget is not None and (
-        isinstance(budget, bool)
-        or not isinstance(budget, int | float)
-        or not 0 <= budget < MAX_BUDGET
-    ):
-        raise InputError(
-            f"budget must be a number of seconds from 0 to {MAX_BUDGET:g}, got {budget!r}"
-        )
-    if beam is not None and (
-        isinstance(beam, bool) or not isinstance(beam, int) or not 0 <= beam <= MAX_BEAM
-    ):
-        raise InputError(f"beam must be a whole number from 0 to {MAX_BEAM}, got {beam!r}")
-    if turn not in TURN_KINDS:
-        raise InputError(f"turn must be one of {', '.join(TURN_KINDS)}, got {turn!r}")
-    check_improvement((name,), budget=budget, beam=beam)
-    check_connected(grid)
-    return PlanRequest(
+    request = PlanRequest(
         grid=grid,
         target=target,
         sensor_range=sensor_range_of(grid, sensor_range),
-        start=_check_start(start, grid),
+        start=default_start(grid) if start is None else start,
         robot=robot,
         turn=turn,
-        budget=None if budget is None else float(budget),
+        budget=budget,
         beam=beam,
     )
+    check_improvement((name,), budget=request.budget, beam=request.beam)
+    check_connected(grid)
+    return request
 
 
 def plan_turns(
