@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -26,7 +27,14 @@ from robosurvey.coverage.montecarlo import (
     empirical_cdf,
     simulate_detections,
 )
-from robosurvey.coverage.planners import PLANNERS, Start, check_improvement, improvement, plan
+from robosurvey.coverage.planners import (
+    PLANNERS,
+    Start,
+    check_improvement,
+    improvement,
+    plan,
+    planner_record,
+)
 from robosurvey.errors import expect
 from robosurvey.robot import PAPER_ROBOT, RobotSpec, TurnKind
 
@@ -250,7 +258,13 @@ COMPLETE: Final = 1 - 1e-9
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class SurveyComparison:
-    """Planners (or given paths) evaluated on one area, beside Koopman's limit."""
+    """Planners (or given paths) evaluated on one area, beside Koopman's limit.
+
+    ``planner_records`` holds, for each of the first evaluations (those a planner made), the
+    planner and the options it ran with, as ``plan --out`` and ``mission --json`` record them
+    (:func:`~robosurvey.coverage.planners.planner_record`); the given paths after them have
+    none.
+    """
 
     grid: Grid
     target: Target
@@ -258,6 +272,7 @@ class SurveyComparison:
     robot: RobotSpec
     limit_s: float
     evaluations: tuple[PathEvaluation, ...]
+    planner_records: tuple[dict[str, Any], ...] = ()
 
     @property
     def limit_steps(self) -> float:
@@ -286,7 +301,10 @@ class SurveyComparison:
                 "expected_detection_steps": self.limit_steps,
                 "expected_detection_s": self.limit_s,
             },
-            "planners": [e.to_dict() for e in self.evaluations],
+            "planners": [
+                {**e.to_dict(), **(record or {})}
+                for e, record in itertools.zip_longest(self.evaluations, self.planner_records)
+            ],
         }
 
 
@@ -355,6 +373,10 @@ def compare_planners(
         robot=robot,
         limit_s=koopman_expected_time(grid, target, r, robot.straight_speed),
         evaluations=evaluations,
+        planner_records=tuple(
+            planner_record(name, start=start, **improvement(name, budget=budget, beam=beam))
+            for name in planners
+        ),
     )
 
 
