@@ -14,7 +14,7 @@ from robosurvey.plot.coverage import walks_figure
 from robosurvey.report.build import Report
 from robosurvey.report.html import table
 
-__all__ = ["GAP_TARGET", "optimum_section"]
+__all__ = ["GAP_TARGET", "any_walk_gaps", "optimum_section", "places_every_piece"]
 
 GAP_TARGET = 0.01
 """The probabilistic planner's target: within 1 % of the optimum (issue 10)."""
@@ -23,6 +23,29 @@ OBJECTS = ((0.25, 0.25), (0.5, 0.25), (0.5, 0.5), (0.9, 0.4), (1.0, 1.0))
 LARGE = ((32, 32, 0.5, 0.5), (32, 32, 0.9, 0.4), (64, 64, 0.5, 0.5), (64, 64, 0.9, 0.4))
 """Grids too big for the exact optimum, held against the lower bounds instead."""
 _LARGE_SECONDS = {32: 3.0, 64: 15.0}  # the planner's time on each (for the pool's balance)
+
+
+def places_every_piece(grid: Grid, target: Target) -> bool:
+    """Whether the lower bounds place every piece of the object's probability: no piece is
+    seen from cells farther apart than a 2 x 2 square (the bound's own classification,
+    :attr:`~robosurvey.coverage.bounds.DetectionBound.spanning` is 0). Where some pieces
+    span a cell the bounds count them as found at the first step and are loose for them.
+
+    This is what the object does, not its size along x: a 0.9 x 1.2-cell object, or a
+    0.71 x 0.71 one turned by 45 degrees (1.004 cells across), spans a cell; a 0.9 x 0.4 one
+    (0.985 across at most) never does.
+    """
+    return detection_time_bound(grid, target).spanning == 0.0
+
+
+def any_walk_gaps(records: list[dict[str, Any]]) -> list[float]:
+    """How far below the optimum the any-walk bound is, ``1 - bound / optimum``, on the small
+    grids' records whose objects the bound places whole (:func:`places_every_piece`)."""
+    return [
+        1 - rec["lower_bound_any_walk"] / rec["optimum"]
+        for rec in records
+        if rec["bound_places_every_piece"]
+    ]
 
 
 def optimum_section(report: Report) -> None:
@@ -51,7 +74,8 @@ def optimum_section(report: Report) -> None:
     records: list[dict[str, Any]] = []
     for r, c, dx, dy in cases:
         planners, default, best, once, anywhere = solved[(r, c, dx, dy)]
-        bound = revisit_charged_bound(*_open_case(r, c, dx, dy))
+        case_grid, case_target = _open_case(r, c, dx, dy)
+        bound = revisit_charged_bound(case_grid, case_target)
         gap = planners["probabilistic"] / best.expected_steps - 1
         default_gap = default / best.expected_steps - 1
         records.append(
@@ -63,6 +87,7 @@ def optimum_section(report: Report) -> None:
                 "optimum_paths_once": once,
                 "optimum_any_start": None if anywhere is None else anywhere.expected_steps,
                 "lower_bound_any_walk": bound,
+                "bound_places_every_piece": places_every_piece(case_grid, case_target),
                 "any_start_cell": None if anywhere is None else list(anywhere.start),
                 "probabilistic_gap": gap,
                 "probabilistic_default": default,
@@ -158,11 +183,7 @@ Solved = tuple[dict[str, float], float, Optimum, float | None, Optimum | None]
 def _large_grids(report: Report, planned: dict[Case, float], small: list[dict[str, Any]]) -> None:
     """The probabilistic planner against the lower bounds where the optimum is out of reach;
     ``small``: the small grids' records, whose optima show how loose the any-walk bound is."""
-    below = [
-        1 - rec["lower_bound_any_walk"] / rec["optimum"]
-        for rec in small
-        if rec["object_cells"][0] < 1.0  # a spanning object's bound counts pieces as found
-    ]
+    below = any_walk_gaps(small)
     rows: list[list[object]] = []
     records: list[dict[str, Any]] = []
     for (r, c, dx, dy), value in planned.items():
@@ -198,7 +219,8 @@ def _large_grids(report: Report, planned: dict[Case, float], small: list[dict[st
         "and takes the least over every sequence of such cells. 'Paths once' is below every "
         "path that enters each cell once. On the small grids above the any-walk bound is "
         f"{min(below) * 100:.1f}-{max(below) * 100:.1f} % below the optimum for the objects "
-        "smaller than a cell (it knows what each cell can carry, not where the cells lie), so "
+        "that never span a cell (every piece of their probability seen from within a 2 x 2 "
+        "square of cells; it knows what each cell can carry, not where the cells lie), so "
         "a planner's distance from it is an upper end of its distance from the optimum."
     )
     report.page.raw(
