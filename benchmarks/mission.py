@@ -5,7 +5,7 @@
   done a hundred thousand at a time (was a Python loop per object: 1,000,000 objects took
   81 s end to end in ``robosurvey mission``). From the same runs, the cost of one object (the
   difference over the objects) against the budget that refuses missions too big for the
-  machine (``robosurvey.cli.budgets.MISSION_SECONDS_PER_OBJECT``), and the same on 64 x 64
+  machine (``robosurvey.budgets.MISSION_SECONDS_PER_OBJECT``), and the same on 64 x 64
   with 200,000 objects, where each occupied cell is tested against more poses.
 - The detection alone (``first_contacts``) of the 5,000 objects of a detection curve against
   the true run's poses of a 64 x 64 mission, against the same on 8 x 8 (per object, CPU
@@ -34,7 +34,7 @@ import numpy as np
 
 import robosurvey.coverage.exact as exact
 from _bench import Row, Target, main, timed
-from robosurvey.cli.budgets import MISSION_SECONDS_PER_OBJECT
+from robosurvey.budgets import MISSION_SECONDS_PER_OBJECT
 from robosurvey.coverage.grid import Grid
 from robosurvey.coverage.objects import first_contacts, random_objects
 from robosurvey.mission import MissionResult, run_mission

@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any, Final
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.budgets import check_mission
 from robosurvey.coverage.exact import detection_probabilities
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of, world_from_cells
 from robosurvey.coverage.objects import first_contacts, nearest_points, random_objects
@@ -623,6 +624,12 @@ def run_mission(
     progress
         Show a bar of the mission's stages on stderr (plan, drive and estimate, detect the
         objects a hundred thousand at a time, the explored area, the detection curve).
+
+    Raises
+    ------
+    ResourceError
+        The mission would not fit in the memory available or take longer than the time
+        limit (:func:`~robosurvey.budgets.check_mission`); raised before it plans.
     """
     if isinstance(objects, bool) or not isinstance(objects, int) or objects < 0:
         raise InputError(f"objects must be a non-negative integer, got {objects!r}")
@@ -631,6 +638,7 @@ def run_mission(
     expect(grid, Grid, "grid")
     expect(spec, RobotSpec, "spec")
     expect(errors, RobotErrors, "errors")
+    check_mission(grid, objects=objects)
     generator = np.random.default_rng(rng)
     target = Target.in_cells(0.5, 0.25, cell_size=grid.cell_size) if target is None else target
     expect(target, Target, "target").check_fits(grid)

@@ -20,7 +20,9 @@ message that says how far off they are, not to budget tightly. Work whose estima
 The available memory is ``MemAvailable`` of ``/proc/meminfo`` (Linux), capped by a cgroup v2
 or v1 memory limit when one applies (containers), with ``os.sysconf`` as the fallback on other
 systems; when nothing can be read the check is skipped rather than guessed. psutil is not a
-dependency.
+dependency. A limit the system does not show (a shared machine's rule, a job scheduler's
+share, a watchdog that kills large processes) is given in the environment variable
+:data:`MEMORY_VARIABLE`: ``ROBOSURVEY_MEMORY=8GiB`` plans for at most 8 GiB.
 """
 
 from __future__ import annotations
@@ -30,9 +32,10 @@ import os
 from pathlib import Path
 from typing import Final
 
-from robosurvey.errors import ResourceError
+from robosurvey.errors import InputError, ResourceError
 
 __all__ = [
+    "MEMORY_VARIABLE",
     "SMALL",
     "TIME_LIMIT",
     "available_memory",
@@ -41,6 +44,7 @@ __all__ = [
     "check_work",
     "format_bytes",
     "format_seconds",
+    "memory_cap",
 ]
 
 TIME_LIMIT: Final = 3600.0
@@ -49,6 +53,22 @@ TIME_LIMIT: Final = 3600.0
 
 SMALL: Final = 256 * 2**20
 """Estimates below this many bytes (256 MiB) are never refused."""
+
+MEMORY_VARIABLE: Final = "ROBOSURVEY_MEMORY"
+"""The environment variable that caps the memory the guard plans for: a byte count with an
+optional unit, ``8GiB``, ``512MiB``, ``8e9`` (bytes), ``16GB`` (powers of 1000)."""
+
+_UNITS: Final = {
+    "B": 1,
+    "KiB": 2**10,
+    "MiB": 2**20,
+    "GiB": 2**30,
+    "TiB": 2**40,
+    "kB": 10**3,
+    "MB": 10**6,
+    "GB": 10**9,
+    "TB": 10**12,
+}
 
 _HEADROOM: Final = 0.8
 """Only this fraction of the available memory is planned for; the rest is the interpreter,
@@ -106,17 +126,49 @@ def _cgroup_room() -> int | None:
     return None
 
 
+def memory_cap(text: str | None = None) -> int | None:
+    """The bytes of :data:`MEMORY_VARIABLE` (or of ``text``), None when it is not set.
+
+    >>> memory_cap("8GiB"), memory_cap("1.5 MB"), memory_cap("4096"), memory_cap("")
+    (8589934592, 1500000, 4096, None)
+
+    Raises
+    ------
+    InputError
+        A value that is not a positive number of bytes with one of the units
+        (B, KiB, MiB, GiB, TiB, kB, MB, GB, TB).
+    """
+    value = os.environ.get(MEMORY_VARIABLE) if text is None else text
+    if value is None or not value.strip():
+        return None
+    body = value.strip()
+    number = body.rstrip("BbKkMmGgTtIi ")
+    unit = body[len(number) :].strip().upper()
+    scales = {name.upper(): scale for name, scale in _UNITS.items()} | {"": 1}
+    try:
+        count = float(number) * scales[unit]
+    except (ValueError, KeyError):
+        count = math.nan
+    if not (math.isfinite(count) and count >= 1):
+        raise InputError(
+            f"{MEMORY_VARIABLE} must be a positive amount of memory such as 8GiB or 512MiB "
+            f"(units {', '.join(_UNITS)}), got {value!r}"
+        )
+    return int(count)
+
+
 def available_memory() -> int | None:
-    """Bytes of memory a new allocation can use now without swapping, or None if unknown."""
+    """Bytes of memory a new allocation can use now without swapping, or None if unknown;
+    never more than :data:`MEMORY_VARIABLE` says."""
     found = _meminfo()
     if found is None:
         try:
             found = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
         except (ValueError, OSError, AttributeError):
             found = None
-    room = _cgroup_room()
-    if room is not None:
-        found = room if found is None else min(found, room)
+    for room in (_cgroup_room(), memory_cap()):
+        if room is not None:
+            found = room if found is None else min(found, room)
     return found
 
 
@@ -193,7 +245,7 @@ def check_time(seconds: float, what: str, *, limit: float = TIME_LIMIT) -> None:
     """Refuse ``what`` if its estimated duration exceeds ``limit`` seconds.
 
     The estimate comes from rates measured on the project's reference machine (see
-    :mod:`robosurvey.cli.budgets`); the message says so, and names the limit.
+    :mod:`robosurvey.budgets`); the message says so, and names the limit.
 
     >>> check_time(8280, "a mission")  # doctest: +ELLIPSIS
     Traceback (most recent call last):

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any, Final
 
 from robosurvey import __version__
+from robosurvey.campaign.budgets import check_cases
 from robosurvey.campaign.runners import Failure, Runner, RunnerError, TaskFuture
 from robosurvey.campaign.spec import Campaign, Case
 from robosurvey.campaign.store import ResultWriter, check_folder, open_store
@@ -194,8 +195,12 @@ def run_campaign(
         ``folder`` holds another campaign or is in use; nothing in it changed.
     RunnerError
         The runner stopped working; the rows finished until then are stored.
+    ResourceError
+        A case is too big for a worker like this machine
+        (:func:`~robosurvey.campaign.budgets.check_cases`); nothing ran.
     """
     folder = Path(folder)
+    check_cases(campaign)
     check_folder(folder, campaign)
     cases = campaign.cases()
     with open_store(folder, campaign) as writer:

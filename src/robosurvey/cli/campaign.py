@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
@@ -11,9 +10,8 @@ from typing import Any, Final
 
 from robosurvey.cli.common import OneLineParser, positive_int, progress_wanted
 from robosurvey.cli.outputs import JSON, OutputKind, add_input, add_output
-from robosurvey.errors import InputError
 
-__all__ = ["FIGURE_FOLDER", "add_parsers", "check_cases", "format_summary"]
+__all__ = ["FIGURE_FOLDER", "add_parsers", "format_summary"]
 
 FIGURE_FOLDER: Final = OutputKind(name="figure folder", shape="folder")
 """``campaign summary --figures DIR``: one PNG per axis, other files left alone."""
@@ -108,73 +106,12 @@ def _clock(seconds: float | None) -> str:
     return f"{hours}:{minutes:02d}:{secs:02d}" if hours else f"{minutes}:{secs:02d}"
 
 
-_BUDGETED: Final[dict[str, tuple[str, ...]]] = {
-    "survey": ("rows", "cols", "cell", "object", "sensor_range", "trials", "area"),
-    "mission": ("rows", "cols", "cell", "object", "objects"),
-    "umbmark": ("robot", "side", "runs", "iterations"),
-}
-"""The parameters the resource guard of each study's command reads."""
-
-
-def _check_case(study: str, p: dict[str, Any]) -> None:
-    """The resource check of the command a case stands for (``survey``, ``mission``,
-    ``umbmark simulate``); a case that cannot even be built is left to fail when it runs."""
-    from robosurvey.cli.budgets import check_mission, check_survey, check_umbmark
-    from robosurvey.coverage.grid import Grid, Target
-    from robosurvey.robot import robot_from_toml
-
-    if study == "umbmark":
-        spec = robot_from_toml(p["robot"]["spec"])
-        check_umbmark(spec, side=p["side"], runs=p["runs"], iterations=p["iterations"])
-        return
-    if p.get("area") or p.get("obstacles") or p.get("prior"):
-        return  # reading the field's files is guarded where they are read
-    try:
-        grid = Grid(rows=p["rows"] or 8, cols=p["cols"] or 8, cell_size=p["cell"])
-        target = Target.from_text(p["object"], cell_size=grid.cell_size)
-    except InputError:
-        return
-    if study == "survey":
-        check_survey(grid, target, sensor_range=p["sensor_range"], trials=p["trials"], paths=1)
-    else:
-        check_mission(grid, objects=p["objects"])
-
-
-def check_cases(campaign: Any) -> None:
-    """Refuse a campaign before it starts if one of its cases is too big for a worker like
-    this machine, with that case's parameters and the estimate.
-
-    Raises
-    ------
-    ResourceError
-        ``case rows=100000, cols=100000, ...: a survey of ... needs about 596 GiB, ...``.
-    """
-    from robosurvey.errors import ResourceError
-
-    names = _BUDGETED.get(campaign.study.name)
-    if names is None:
-        return
-    seen: set[str] = set()
-    for params in campaign.parameter_sets():
-        sizes = {n: params[n] for n in names}
-        text = json.dumps(sizes, sort_keys=True)
-        if text in seen:
-            continue
-        seen.add(text)
-        try:
-            _check_case(campaign.study.name, params)
-        except ResourceError as err:
-            shown = ", ".join(
-                f"{n}={campaign.study.parameter(n).column_value(v)}" for n, v in sizes.items()
-            )
-            raise ResourceError(f"campaign case {shown}: {err}") from err
-
-
 def run_run(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey campaign run``."""
     from tqdm import tqdm
 
     from robosurvey.campaign import load_campaign, make_runner, run_campaign
+    from robosurvey.campaign.budgets import check_cases
     from robosurvey.campaign.engine import Progress
     from robosurvey.campaign.store import check_folder
 

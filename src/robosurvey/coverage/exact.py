@@ -37,6 +37,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from robosurvey.budgets import check_detection
 from robosurvey.coverage.footprint import FirstSteps, first_steps
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
 from robosurvey.errors import expect
@@ -488,9 +489,16 @@ def detection_probabilities(
     -------
     ``(K,)`` probabilities summing to the probability that the path detects the object at all
     (1 for a path that explores every free cell with R >= S / 2).
+
+    Raises
+    ------
+    ResourceError
+        The path and the grid are too big for the memory available or the time limit
+        (:func:`~robosurvey.budgets.check_detection`); raised before anything is computed.
     """
     cells = check_cells(cells, grid)
     expect(target, Target, "target")
+    check_detection(grid, target, steps=len(cells), sensor_range=sensor_range)
     s = grid.cell_size
     r = sensor_range_of(grid, sensor_range) / s
     dx, dy = target.dx / s, target.dy / s

@@ -522,7 +522,7 @@ def field_from_polygon(
     check
         Called with the open grid of the raster's extent (at least as large as the field's
         grid) before rasterising: the caller's estimate of its own work
-        (:mod:`robosurvey.cli.budgets`), so that work too big is refused before the raster,
+        (:mod:`robosurvey.budgets`), so that work too big is refused before the raster,
         which on a large grid takes longer than the refusal.
 
     The grid's cell (0, 0) has its outer corner at the smallest grid-frame x and y of the

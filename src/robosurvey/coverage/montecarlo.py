@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.budgets import check_montecarlo
 from robosurvey.coverage.footprint import NEVER, first_steps
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
 from robosurvey.coverage.objects import objects_meet_boxes, random_objects
@@ -123,11 +124,22 @@ def simulate_detections(
         A numpy Generator or a seed; ``None`` draws fresh entropy.
     progress
         Show a progress bar on stderr.
+
+    Raises
+    ------
+    InputError
+        ``trials`` is not a positive integer, the path or the target is not valid.
+    ResourceError
+        The objects' detection steps would not fit in the memory available, or the tests
+        would take longer than :data:`~robosurvey.resources.TIME_LIMIT`
+        (:func:`~robosurvey.budgets.check_montecarlo`); raised before anything is drawn.
     """
     if isinstance(trials, bool) or not isinstance(trials, int | np.integer) or trials < 1:
         raise InputError(f"trials must be a positive integer, got {trials!r}")
     cells = check_cells(cells, grid)
     expect(target, Target, "target")
+    tests = montecarlo_tests(grid, target, trials=trials, sensor_range=sensor_range)
+    check_montecarlo(grid, target, trials=trials, sensor_range=sensor_range, tests=tests)
     generator = np.random.default_rng(rng)
     s = grid.cell_size
     r = sensor_range_of(grid, sensor_range)

@@ -20,7 +20,9 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.budgets import check_objects
 from robosurvey.coverage.grid import Grid, Target
+from robosurvey.errors import InputError
 
 __all__ = [
     "first_contacts",
@@ -38,7 +40,16 @@ def random_objects(grid: Grid, n: int, rng: np.random.Generator) -> NDArray[np.f
     with the probabilities of :meth:`~robosurvey.coverage.grid.Grid.cell_weights`), then the
     position inside it, then the angle in ``[0, pi)``: the same draws, in the same order, for
     the Monte Carlo check and for missions, so a seed fixes both.
+
+    Raises
+    ------
+    ResourceError
+        The objects would not fit in the memory available
+        (:func:`~robosurvey.budgets.check_objects`); raised before any is drawn.
     """
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
+        raise InputError(f"the number of objects must be a whole number >= 0, got {n!r}")
+    check_objects(grid, int(n))
     free = np.argwhere(grid.free_mask())
     if grid.is_uniform:
         cells = free[rng.integers(len(free), size=n)]

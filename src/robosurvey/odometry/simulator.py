@@ -25,6 +25,7 @@ from typing import Any, Final, Literal, get_args
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.budgets import check_simulation
 from robosurvey.errors import InputError
 from robosurvey.robot import RobotSpec
 
@@ -324,6 +325,13 @@ def simulate(
     Simulation
         ``N = ceil(total duration / T)`` intervals; the last one ends after the program, with
         the robot standing still.
+
+    Raises
+    ------
+    ResourceError
+        The drive's intervals would not fit in the memory available or take longer than the
+        time limit (:func:`~robosurvey.budgets.check_simulation`); raised before any is
+        simulated.
     """
     if not program:
         raise InputError("a motion program needs at least one segment")
@@ -333,6 +341,7 @@ def simulate(
     seg_end = np.cumsum(durations)
     total = float(seg_end[-1])
     n = max(1, math.ceil(total / t_interval - 1e-12))
+    check_simulation(n, total)
     sample_times = np.arange(n + 1, dtype=np.float64) * t_interval
     # pieces: between consecutive breakpoints of the program and the sampling
     breaks = np.union1d(np.concatenate([[0.0], seg_end]), sample_times)

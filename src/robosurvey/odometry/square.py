@@ -17,6 +17,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.budgets import check_square
 from robosurvey.errors import InputError
 from robosurvey.odometry.methods import METHODS, get_method, integrate
 from robosurvey.odometry.simulator import (
@@ -120,9 +121,11 @@ def run_square(
     errors: RobotErrors = NO_ERRORS,
     rng: np.random.Generator | int | None = None,
 ) -> SquareResult:
-    """Simulate the square path and integrate its pulses with each method."""
+    """Simulate the square path and integrate its pulses with each method (refused before
+    it starts when too big: :func:`~robosurvey.budgets.check_square`)."""
     for name in methods:
         get_method(name)
+    check_square(spec, side=side, methods=len(methods))
     program = square_program(spec, side, direction=direction, turns=turns)
     sim = simulate(program, spec, errors=errors, rng=rng)
     directions = None if spec.encoder == "quadrature" else sim.directions

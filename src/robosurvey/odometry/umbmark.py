@@ -31,6 +31,7 @@ from typing import Any, Final
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.budgets import check_umbmark
 from robosurvey.errors import InputError
 from robosurvey.odometry.runs import TruthRun
 from robosurvey.odometry.simulator import (
@@ -300,6 +301,7 @@ def simulate_runs(
     called after each."""
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
         raise InputError(f"runs must be a positive integer per direction, got {runs!r}")
+    check_umbmark(belief, side=side, runs=runs, iterations=0)
     built = truth if truth is not None else replace(belief, left_scale=1.0, right_scale=1.0)
     generator = np.random.default_rng(rng)
     out = []
@@ -418,8 +420,13 @@ def calibrate_simulated(
 ) -> UmbmarkCalibration:
     """UMBmark, correct, run UMBmark again with the corrected odometry; up to ``iterations``
     times, stopping early when E_max,syst stops improving (the best correction is kept).
-    ``progress`` shows a bar of the simulated runs on stderr."""
+    ``progress`` shows a bar of the simulated runs on stderr.
+
+    Raises :class:`~robosurvey.errors.ResourceError` before the first run when the runs would
+    not fit in the memory available or take longer than the time limit
+    (:func:`~robosurvey.budgets.check_umbmark`)."""
     _check_iterations(iterations)
+    check_umbmark(spec, side=side, runs=runs, iterations=iterations)
     generator = np.random.default_rng(rng)
     truth = replace(spec, left_scale=1.0, right_scale=1.0)
 

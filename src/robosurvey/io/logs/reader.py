@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.budgets import check_log
 from robosurvey.errors import LogFormatError
 from robosurvey.io.logs.chunks import CHUNK_BYTES, open_log, parse_ahead
 from robosurvey.io.logs.columns import Columns
@@ -233,10 +234,15 @@ def read_encoder_log(
     LogFormatError
         The file cannot be read, lacks the columns asked for, has no usable reading, or (with
         ``strict``) has any problem; the message names the line.
+    ResourceError
+        The log, read whole, would not fit in the memory available
+        (:func:`~robosurvey.budgets.check_log`; :func:`iter_encoder_log` reads it a chunk at
+        a time).
     """
     reader = iter_encoder_log(
         path, columns=columns, counter=counter, spec=spec, strict=strict, max_gap=max_gap
     )
+    check_log(reader.size, f"the log {str(path)!r}")
     return EncoderLog.gather(reader)
 
 
