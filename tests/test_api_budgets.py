@@ -19,7 +19,7 @@ from robosurvey.mission import run_mission
 from robosurvey.odometry.simulator import RobotErrors, simulate, straight
 from robosurvey.odometry.square import run_square
 from robosurvey.odometry.umbmark import calibrate_simulated, simulate_runs
-from robosurvey.resources import MEMORY_VARIABLE, SMALL, memory_cap
+from robosurvey.resources import MEMORY_VARIABLE, SMALL, format_bytes, memory_cap
 from robosurvey.robot import PAPER_ROBOT
 
 TARGET = Target(dx=0.5, dy=0.25)
@@ -54,15 +54,15 @@ def test_monte_carlo_of_1e13_objects_is_refused_with_its_estimate():
 
 def test_the_memory_cap_moves_the_verdict(cap):
     """One size, refused or run by the memory the guard may plan for (ROBOSURVEY_MEMORY)."""
-    grid = Grid(rows=800, cols=800, cell_size=1.0)
-    cells = boustrophedon(800, 800)
-    needed = (len(cells) + 800 * 800) * budgets.DETECTION_BYTES_PER_STEP
+    grid = Grid(rows=1200, cols=1200, cell_size=1.0)
+    cells = boustrophedon(1200, 1200)
+    needed = (len(cells) + 1200 * 1200) * budgets.DETECTION_BYTES_PER_STEP
     assert needed > SMALL
     cap(f"{math.ceil(needed / 0.8 / 2**20) - 1}MiB")
     with pytest.raises(
         ResourceError,
-        match=r"the exact detection model of a 640000-step path "
-        r"on 800 x 800 cells needs about 312 MiB of memory",
+        match=r"the exact detection model of a 1440000-step path "
+        rf"on 1200 x 1200 cells needs about {format_bytes(needed)} of memory",
     ):
         detection_probabilities(cells, grid, TARGET)
     cap(f"{math.ceil(needed / 0.8 / 2**20) + 1}MiB")

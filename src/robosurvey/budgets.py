@@ -48,9 +48,9 @@ SURVEY_BYTES_PER_CELL: Final = 1024.0
 SURVEY_SECONDS_PER_CELL: Final = 3e-5
 # the exact model alone (coverage.exact.detection_probabilities), a lawn mower path entering
 # each cell once (commit bfff321, nice 19 under load 2): 825 MB and 17.7 s for 3000 x 3000
-# cells (9e6 steps; the planner's 290 MB apart), 115 MB for 1000 x 1000: about 96-120 B and
-# 2e-6 s a step (and a cell), at R = S / 2
-DETECTION_BYTES_PER_STEP: Final = 256.0
+# cells (9e6 steps and 9e6 cells; the planner's 290 MB apart), 258 MB for 1500 x 1500
+# (`benchmarks/budgets.py`): 46-60 B and 1e-6 s for each step and each cell, at R = S / 2
+DETECTION_BYTES_PER_STEP: Final = 128.0
 DETECTION_SECONDS_PER_STEP: Final = 5e-6
 # Monte Carlo (coverage.montecarlo.simulate_detections): about 1e7 object-footprint tests per
 # second; 8.1 B per object held (its detection step; 444 MB for 5e7 objects on 4 x 4, of which

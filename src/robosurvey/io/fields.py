@@ -47,9 +47,11 @@ from robosurvey.io.text import (
     counted,
     csv_rows,
     file_float,
+    is_skipped,
     read_user_bytes,
     read_user_text,
     shown,
+    text_lines,
 )
 
 __all__ = [
@@ -215,8 +217,8 @@ def _srid_crs(srid: str, where: str) -> str:
 def _wkt(text: str, source: str) -> Shapes:
     parts = []
     frames: list[tuple[int, str | None, str]] = []  # (line, CRS or None, as said) per polygon
-    for line_no, line in enumerate(text.splitlines(), start=1):
-        if not line.strip() or line.lstrip().startswith("#"):
+    for line_no, line in enumerate(text_lines(text), start=1):
+        if is_skipped(line):
             continue
         where = f"{source}: line {line_no}"
         prefix = _SRID.fullmatch(line)

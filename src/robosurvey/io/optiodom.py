@@ -18,7 +18,6 @@ resolution, wheelbase and wheel diameters (:func:`read_optiodom`).
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 from dataclasses import dataclass
@@ -29,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.errors import InputError, LogFormatError
-from robosurvey.io.text import file_float, read_user_text
+from robosurvey.io.text import csv_rows, file_float, read_user_text
 from robosurvey.odometry.runs import TruthRun
 from robosurvey.robot import RobotSpec
 
@@ -82,10 +81,9 @@ def find_metadata(run_path: Path) -> Path:
 
 def read_metadata(path: Path) -> OptiodomMetadata:
     """Read an OptiOdom metadata file."""
-    rows = list(csv.reader(read_user_text(path, what="OptiOdom metadata").splitlines()))
     cells: dict[str, tuple[int, list[str]]] = {}
-    for line, row in enumerate(rows, start=1):
-        if row and row[0].strip():
+    for line, row in csv_rows(read_user_text(path, what="OptiOdom metadata")):
+        if row[0].strip():
             cells[row[0].strip()] = (line, [c for c in row[1:] if c.strip()])
 
     def numbers(key: str) -> list[float]:
@@ -139,9 +137,7 @@ def read_run(path: Path, meta: OptiodomMetadata | None = None) -> TruthRun:
     """
     text = read_user_text(path, what="OptiOdom run")
     rows, numbers = [], []
-    for line, fields in enumerate(csv.reader(text.splitlines()), start=1):
-        if not fields:
-            continue
+    for line, fields in csv_rows(text):
         if len(fields) != 6:
             raise LogFormatError(
                 f"{path}: line {line}: expected 6 columns, got {len(fields)}", line=line

@@ -5,6 +5,14 @@ it through :func:`read_user_text`, which turns the ways a file can fail to be te
 project error naming the file: it cannot be opened (missing, a folder, a symbolic-link loop,
 no permission), it is larger than the memory can hold, it holds NUL bytes (a binary file), or
 it is not UTF-8 (the message gives the line and the byte).
+
+It also holds the one rule for the lines every text reader skips (:func:`is_skipped`, and
+:func:`skipped_lines` for a block of bytes at once): a line of blanks only, and a comment, a
+line whose first character other than a blank is ``#``. Blanks are space, tab and carriage
+return (:data:`BLANKS`), as around a log's numbers; ``#`` anywhere else on a line is data
+(``1,2 # note`` is a line with a bad value, not a reading with a comment). The log reader
+(file and live stream), the path, return-error, OptiOdom and field readers all use it, so a
+line gets the same verdict from each (``docs/field-data.md``).
 """
 
 from __future__ import annotations
@@ -12,11 +20,33 @@ from __future__ import annotations
 import csv
 import os
 from pathlib import Path
+from typing import Final
+
+import numpy as np
+from numpy.typing import NDArray
 
 from robosurvey.errors import InputError, LogFormatError
 from robosurvey.resources import check_memory
 
-__all__ = ["counted", "csv_rows", "read_user_bytes", "read_user_text", "shown"]
+__all__ = [
+    "BLANKS",
+    "COMMENT",
+    "counted",
+    "csv_rows",
+    "is_skipped",
+    "read_user_bytes",
+    "read_user_text",
+    "shown",
+    "skipped_lines",
+    "text_lines",
+]
+
+BLANKS: Final = " \t\r"
+"""The characters every text reader takes as blank: space, tab, carriage return."""
+COMMENT: Final = "#"
+"""A line whose first character other than a blank is this is a comment."""
+_BLANK_BYTES: Final = BLANKS.encode()
+_COMMENT_BYTE: Final = ord(COMMENT)
 
 _TEXT_BYTES_FACTOR = 5
 """Peak memory of reading a text file and splitting it into lines, per byte of the file
@@ -75,13 +105,57 @@ def read_user_text(
         ) from None
 
 
+def is_skipped(line: str | bytes) -> bool:
+    """Whether a text reader skips ``line`` (without its newline): it holds only blanks
+    (:data:`BLANKS`), or its first character other than a blank is ``#`` (a comment).
+
+    >>> [is_skipped(s) for s in ["", " \\t", "# note", "  # note", "1,2 # note", ",,", "\\f"]]
+    [True, True, True, True, False, False, False]
+    >>> is_skipped(b" \\r"), is_skipped(b"\\t#"), is_skipped(b"x#")
+    (True, True, False)
+    """
+    if isinstance(line, bytes):
+        body = line.lstrip(_BLANK_BYTES)
+        return not body or body[0] == _COMMENT_BYTE
+    rest = line.lstrip(BLANKS)
+    return not rest or rest[0] == COMMENT
+
+
+def skipped_lines(
+    buf: NDArray[np.uint8], starts: NDArray[np.int64], ends: NDArray[np.int64]
+) -> NDArray[np.bool_]:
+    """:func:`is_skipped` of many lines at once: the lines ``buf[starts[i]:ends[i]]`` of a
+    block of bytes (``ends`` exclusive, no newline inside a line), as a boolean array."""
+    content = np.flatnonzero(~np.isin(buf, np.frombuffer(_BLANK_BYTES, dtype=np.uint8)))
+    first = np.searchsorted(content, starts)  # each line's first byte that is not a blank
+    where = content[np.minimum(first, max(len(content) - 1, 0))] if len(content) else starts
+    found = (first < len(content)) & (where < ends)
+    out: NDArray[np.bool_] = ~found | (buf[np.where(found, where, 0)] == _COMMENT_BYTE)
+    return out
+
+
+def text_lines(text: str) -> list[str]:
+    """The lines of ``text`` as every reader counts them: split at each ``\\n`` (the log
+    reader's line break; a form feed or a Unicode line separator is a character of its line,
+    not a break), the carriage return of a CRLF ending dropped.
+
+    >>> text_lines("a\\r\\nb\\x0cc\\n\\nd")
+    ['a', 'b\\x0cc', '', 'd']
+    """
+    lines = text.split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    return [line.removesuffix("\r") for line in lines]
+
+
 def csv_rows(text: str) -> list[tuple[int, list[str]]]:
-    """The CSV rows of ``text`` with their 1-based line numbers, blank lines and ``#`` comment
-    lines skipped (as every robosurvey text reader skips them)."""
+    """The CSV rows of ``text`` with their 1-based line numbers (:func:`text_lines`), the
+    lines every reader skips (:func:`is_skipped`: blank, or a ``#`` comment) left out. A
+    carriage return inside a line is a blank, as in the log reader."""
     return [
-        (line, fields)
-        for line, fields in enumerate(csv.reader(text.splitlines()), start=1)
-        if any(f.strip() for f in fields) and not fields[0].lstrip().startswith("#")
+        (number, next(csv.reader([line.replace("\r", " ")])))
+        for number, line in enumerate(text_lines(text), start=1)
+        if not is_skipped(line)
     ]
 
 

@@ -1,6 +1,7 @@
 """Encoder logs in: CSV or whitespace-separated text, per-interval or cumulative counts.
 
-A log has a header line naming its columns; ``#`` starts a comment line. The columns are:
+A log has a header line naming its columns; blank lines and ``#`` comment lines are skipped,
+by the rule every text reader holds (:func:`robosurvey.io.text.is_skipped`). The columns are:
 
 - a timestamp, ``t`` (seconds) or ``stamp_ns`` (integer nanoseconds), optional;
 - either per-interval counts ``left,right`` (pulses counted since the previous line) or

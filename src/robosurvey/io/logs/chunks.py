@@ -29,6 +29,7 @@ from robosurvey.errors import LogFormatError
 from robosurvey.io.logs import rules
 from robosurvey.io.logs.layout import Layout, LogIssue, find_header, layout_from_header
 from robosurvey.io.logs.rules import Readings, stamp_note
+from robosurvey.io.text import skipped_lines
 
 __all__ = ["CHUNK_BYTES", "Parsed", "open_log", "parse_ahead", "parse_block"]
 
@@ -40,7 +41,7 @@ file beyond a few times this."""
 PARSERS: Final = min(4, os.cpu_count() or 1)
 """Threads parsing blocks ahead of the rules: one a core, at most four (each holds a block)."""
 
-NEWLINE, COMMA, HASH = 10, 44, 35
+NEWLINE, COMMA = 10, 44
 BLANKS: Final = tuple(rules.BLANKS.encode())  # space, tab, carriage return
 
 
@@ -352,21 +353,18 @@ def _structure(
     ends = events[is_newline]
     per_line = np.diff(np.concatenate([[-1], np.flatnonzero(is_newline)]))  # commas + 1
     starts = np.concatenate([[0], ends[:-1] + 1])
-    length = ends - starts
-    first = buf[np.minimum(starts, len(buf) - 1)]
-    comment = (length > 0) & (first == HASH)
-    good = (per_line == fields) & (length > 0) & ~comment
+    skipped = skipped_lines(buf, starts, ends)  # blank or a comment: the one rule of io.text
+    good = (per_line == fields) & ~skipped
     lines = first_line + np.arange(len(ends), dtype=np.int64)
     issues = []
-    for i in np.flatnonzero(~good & ~comment):  # rare: wrong column count, or blank
-        if block[starts[i] : ends[i]].strip():
-            issues.append(
-                LogIssue(
-                    line=int(lines[i]),
-                    kind="columns",
-                    message=f"expected {fields} columns, got {int(per_line[i])}",
-                )
+    for i in np.flatnonzero(~good & ~skipped):  # rare: wrong column count
+        issues.append(
+            LogIssue(
+                line=int(lines[i]),
+                kind="columns",
+                message=f"expected {fields} columns, got {int(per_line[i])}",
             )
+        )
     rows = np.flatnonzero(good)
     return rows, lines[rows], issues
 

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Final, Literal
 
 from robosurvey.errors import LogFormatError
-from robosurvey.io.text import shown
+from robosurvey.io.text import BLANKS, is_skipped, shown
 
 __all__ = [
     "ROLES",
@@ -122,16 +122,17 @@ def parse_columns(text: str) -> dict[str, str]:
 
 
 def find_header(block: bytes) -> tuple[int, int, bytes] | None:
-    """The first line of ``block`` that is neither blank nor a ``#`` comment: its 0-based
-    index among the block's lines, the offset just after it, and its bytes; None if none."""
+    """The first line of ``block`` that is neither blank nor a ``#`` comment
+    (:func:`~robosurvey.io.text.is_skipped`): its 0-based index among the block's lines, the
+    offset just after it, and its bytes without the blanks around them; None if none."""
     offset, index = 0, 0
     while offset < len(block):
         end = block.find(b"\n", offset)
         if end < 0:
             end = len(block)
-        raw = block[offset:end].strip()
-        if raw and not raw.startswith(b"#"):
-            return index, end + 1, raw
+        raw = block[offset:end]
+        if not is_skipped(raw):
+            return index, end + 1, raw.strip(BLANKS.encode())
         offset, index = end + 1, index + 1
     return None
 

@@ -59,7 +59,7 @@ from numpy.typing import NDArray
 from robosurvey.errors import LogFormatError
 from robosurvey.io.logs.columns import Columns, Slots, fresh_slots
 from robosurvey.io.logs.layout import LogIssue
-from robosurvey.io.text import shown
+from robosurvey.io.text import BLANKS, shown
 from robosurvey.robot import RobotSpec
 from robosurvey.units import RPM
 
@@ -100,9 +100,6 @@ but not integer nanoseconds."""
 STAMP_RANGE: Final = (-(2**63), 2**63 - 1)
 """The ``stamp_ns`` a 64-bit integer holds (about the years 1677 to 2262)."""
 WHOLE: Final = re.compile(r"[+-]?[0-9]+")
-BLANKS: Final = " \t\r"
-"""The blanks that separate and surround values (space, tab, carriage return); no other
-whitespace."""
 PLAIN: Final = re.compile(r"[!-~]+")
 """A value's text once its blanks are stripped: printable ASCII, no blank."""
 

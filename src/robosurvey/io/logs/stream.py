@@ -20,6 +20,7 @@ from robosurvey.io.logs.rules import (
     read_whole,
     stamp_note,
 )
+from robosurvey.io.text import is_skipped
 
 __all__ = ["FIELD_ROLES", "CounterStream"]
 
@@ -84,7 +85,7 @@ class CounterStream:
         is added to :attr:`issues`).
         """
         stripped = text.strip(BLANKS + "\n")
-        if not text.strip() or stripped.startswith("#"):
+        if is_skipped(text.rstrip("\n")):
             return None
         items = stripped.split(",") if "," in stripped else _BLANK_RUN.split(stripped)
         parts = [p.strip(BLANKS) for p in items]  # the file reader's blanks, and no others
