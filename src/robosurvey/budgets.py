@@ -96,10 +96,12 @@ FIELD_PLOT_SECONDS_PER_CELL: Final = 3e-5
 # 11.3 s for 8e6: 330-355 B and 1.2-1.6e-6 s an interval
 SIMULATION_BYTES_PER_INTERVAL: Final = 512.0
 SIMULATION_SECONDS_PER_INTERVAL: Final = 5e-6
-# UMBmark simulation: 2 s and 210 MB for two 4 km squares (820,000 intervals); the runs of one
-# UMBmark held together (about 40 B per interval each); 1.16 GB and 131 s for the default
-# `umbmark simulate --side 10km` (20 runs of 1.02e6 intervals; nice 19, load 2)
-UMBMARK_BYTES_PER_HELD_INTERVAL: Final = 64.0
+# UMBmark simulation: 2 s and 210 MB for two 4 km squares (820,000 intervals); 1.16 GB and
+# 131 s for the default `umbmark simulate --side 10km` (20 runs of 1.02e6 intervals, nice 19,
+# load 2): one run's simulation (about 345 B an interval) and the 10 runs of one UMBmark,
+# held until its result is computed (about 70 B an interval each); the calibrations after
+# it hold no more
+UMBMARK_BYTES_PER_HELD_INTERVAL: Final = 128.0
 UMBMARK_SECONDS_PER_RUN: Final = 1e-3
 # an encoder log read whole (io.logs.read_encoder_log): peak memory 2.10-2.13 times the file
 # (`make bench BENCH=logs`, 10M lines)
@@ -236,8 +238,8 @@ def check_umbmark(spec: RobotSpec, *, side: float, runs: int, iterations: int) -
     per_run = _square_intervals(spec, side, "spin")
     total_runs = 2.0 * runs * (iterations + 1)
     what = f"UMBmark with {runs} runs per direction of {side:g} m squares"
-    # one run's arrays at a time, plus the stored results of all
-    held = UMBMARK_BYTES_PER_HELD_INTERVAL * total_runs
+    # one run's arrays at a time, plus the runs of one UMBmark
+    held = UMBMARK_BYTES_PER_HELD_INTERVAL * 2 * runs
     check_memory(per_run * (SIMULATION_BYTES_PER_INTERVAL + held), what)
     seconds = total_runs * (per_run * SIMULATION_SECONDS_PER_INTERVAL + UMBMARK_SECONDS_PER_RUN)
     check_time(seconds, what)
