@@ -170,3 +170,23 @@ def test_the_cli_and_the_api_refuse_with_one_message(capsys):
     with pytest.raises(ResourceError) as caught:
         calibrate_simulated(PAPER_ROBOT, errors=RobotErrors(), side=1e6)
     assert cli_line.endswith(str(caught.value))
+
+
+def test_a_survey_too_big_is_refused_before_the_first_plan_or_exact_curve(monkeypatch):
+    import robosurvey.coverage.survey as survey
+
+    def not_reached(*args, **kwargs):
+        raise AssertionError("work started before the refusal")
+
+    monkeypatch.setattr(survey, "detection_probabilities", not_reached)
+    monkeypatch.setattr(survey, "plan", not_reached)
+    grid = Grid(rows=40, cols=40, cell_size=1.0)
+    with pytest.raises(ResourceError, match=r"a survey of 40 x 40 cells with 100000000 Monte "):
+        survey.compare_planners(grid, TARGET, trials=10**8, sensor_range=10.0)
+    cells = boustrophedon(40, 40)
+    with pytest.raises(ResourceError, match=r"a Monte Carlo of 100000000 objects on 40 x 40"):
+        survey.evaluate_path(cells, grid, TARGET, trials=10**8, sensor_range=10.0)
+    with pytest.raises(InputError, match=r"trials must be a positive integer, got 'many'"):
+        survey.evaluate_path(cells, grid, TARGET, trials="many")
+    monkeypatch.undo()
+    assert survey.evaluate_path(cells, grid, TARGET, trials=100, rng=1).montecarlo.trials == 100

@@ -132,11 +132,14 @@ def check_detection(grid: Grid, target: Target, *, steps: int, sensor_range: flo
 
 
 def check_montecarlo(
-    grid: Grid, target: Target, *, trials: int, sensor_range: float | None, tests: float
+    grid: Grid, target: Target, *, trials: int, sensor_range: float | None
 ) -> None:
     """The Monte Carlo (:func:`~robosurvey.coverage.montecarlo.simulate_detections`) of
-    ``trials`` objects on ``grid``, making ``tests`` object-footprint tests
-    (:func:`~robosurvey.coverage.montecarlo.montecarlo_tests`)."""
+    ``trials`` objects on ``grid`` (its time from its object-footprint tests,
+    :func:`~robosurvey.coverage.montecarlo.montecarlo_tests`)."""
+    from robosurvey.coverage.montecarlo import montecarlo_tests  # it calls this module
+
+    tests = montecarlo_tests(grid, target, trials=trials, sensor_range=sensor_range)
     what = f"a Monte Carlo of {trials} objects on {_cells(grid)}"
     cells = float(grid.rows) * grid.cols
     check_memory(

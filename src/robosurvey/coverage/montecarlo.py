@@ -23,7 +23,13 @@ from robosurvey.coverage.objects import objects_meet_boxes, random_objects
 from robosurvey.errors import InputError, expect
 from robosurvey.progress import progress_bar
 
-__all__ = ["MonteCarloResult", "empirical_cdf", "montecarlo_tests", "simulate_detections"]
+__all__ = [
+    "MonteCarloResult",
+    "check_trials",
+    "empirical_cdf",
+    "montecarlo_tests",
+    "simulate_detections",
+]
 
 Rng = np.random.Generator | int | None
 _CHUNK = 1 << 16  # objects tested at once, at most
@@ -35,6 +41,14 @@ def _reach(grid: Grid, target: Target, sensor_range: float) -> int:
     grid's size (footprints farther out lie outside the area and never touch an object)."""
     reach = math.floor(0.5 + (sensor_range + target.circumradius) / grid.cell_size)
     return min(reach, max(grid.rows, grid.cols))
+
+
+def check_trials(trials: object) -> int:
+    """``trials`` as an int if it is a positive whole number of objects, else
+    :class:`~robosurvey.errors.InputError` naming it."""
+    if isinstance(trials, bool) or not isinstance(trials, int | np.integer) or trials < 1:
+        raise InputError(f"trials must be a positive integer, got {trials!r}")
+    return int(trials)
 
 
 def montecarlo_tests(
@@ -134,12 +148,10 @@ def simulate_detections(
         would take longer than :data:`~robosurvey.resources.TIME_LIMIT`
         (:func:`~robosurvey.budgets.check_montecarlo`); raised before anything is drawn.
     """
-    if isinstance(trials, bool) or not isinstance(trials, int | np.integer) or trials < 1:
-        raise InputError(f"trials must be a positive integer, got {trials!r}")
+    check_trials(trials)
     cells = check_cells(cells, grid)
     expect(target, Target, "target")
-    tests = montecarlo_tests(grid, target, trials=trials, sensor_range=sensor_range)
-    check_montecarlo(grid, target, trials=trials, sensor_range=sensor_range, tests=tests)
+    check_montecarlo(grid, target, trials=trials, sensor_range=sensor_range)
     generator = np.random.default_rng(rng)
     s = grid.cell_size
     r = sensor_range_of(grid, sensor_range)

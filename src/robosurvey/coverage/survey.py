@@ -11,6 +11,7 @@ from typing import Any, Final
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.budgets import check_detection, check_montecarlo, check_survey
 from robosurvey.coverage.exact import DEFAULT_ORIENTATIONS, detection_probabilities
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
 from robosurvey.coverage.metrics import (
@@ -24,6 +25,7 @@ from robosurvey.coverage.metrics import (
 from robosurvey.coverage.montecarlo import (
     MonteCarloResult,
     Rng,
+    check_trials,
     empirical_cdf,
     simulate_detections,
 )
@@ -211,10 +213,20 @@ def evaluate_path(
         Orientation samples of the exact average.
     progress
         Progress bar on stderr during Monte Carlo.
+
+    Raises
+    ------
+    ResourceError
+        The exact model or the Monte Carlo is too big for the memory available or the time
+        limit (:mod:`robosurvey.budgets`); raised before either starts.
     """
     cells = check_cells(cells, grid)
     target.check_fits(grid)
     r = sensor_range_of(grid, sensor_range)
+    # the Monte Carlo's size refused before the exact model's work, not after it
+    check_detection(grid, target, steps=len(cells), sensor_range=r)
+    if trials:
+        check_montecarlo(grid, target, trials=check_trials(trials), sensor_range=r)
     probabilities = detection_probabilities(
         cells, grid, target, sensor_range=r, orientations=orientations
     )
@@ -330,11 +342,16 @@ def compare_planners(
     to the planners with an improvement step (refused when none of ``planners`` has one,
     :func:`~robosurvey.coverage.planners.check_improvement`). The Monte Carlo runs share one
     generator, seeded once from ``rng``, so a seed gives the same numbers on every run.
+    The whole comparison's size is refused before the first plan when it is too big
+    (:func:`~robosurvey.budgets.check_survey`, the estimate of ``robosurvey survey``).
     """
     check_improvement(planners, budget=budget, beam=beam)
     expect(grid, Grid, "grid")
     expect(target, Target, "target").check_fits(grid)
     r = sensor_range_of(grid, sensor_range)
+    if trials:
+        check_trials(trials)
+    check_survey(grid, target, sensor_range=r, trials=trials, paths=len(planners) + len(paths))
     generator = np.random.default_rng(rng)
     items = [
         (
