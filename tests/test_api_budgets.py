@@ -190,3 +190,16 @@ def test_a_survey_too_big_is_refused_before_the_first_plan_or_exact_curve(monkey
         survey.evaluate_path(cells, grid, TARGET, trials="many")
     monkeypatch.undo()
     assert survey.evaluate_path(cells, grid, TARGET, trials=100, rng=1).montecarlo.trials == 100
+
+
+def test_a_bad_memory_cap_is_refused_even_for_small_work(cap, capsys):
+    from robosurvey.cli import main
+
+    cap("8 gigs")
+    with pytest.raises(InputError, match="ROBOSURVEY_MEMORY must be"):
+        plan("lawnmower", SMALL_GRID)
+    assert main(["plan", "--rows", "3", "--cols", "4"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "got '8 gigs'" in err[0]
+    cap("8GiB")
+    assert len(plan("lawnmower", SMALL_GRID)) == 12

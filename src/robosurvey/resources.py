@@ -188,6 +188,9 @@ def check_memory(needed: float, what: str, *, available: int | None = None) -> N
     ------
     ResourceError
         ``"<what> needs about 40 GiB, 22 GiB available"``.
+    InputError
+        :data:`MEMORY_VARIABLE` is set to something that is not an amount of memory (checked
+        for small work too, so a typo is found at once).
 
     Examples
     --------
@@ -196,9 +199,12 @@ def check_memory(needed: float, what: str, *, available: int | None = None) -> N
     ...
     robosurvey.errors.ResourceError: a 1 TiB array needs about 1 TiB of memory, 16 GiB available
     """
+    cap = memory_cap()  # a bad ROBOSURVEY_MEMORY is refused whatever the size of the work
     if math.isfinite(needed) and needed <= SMALL:
         return
     room = available_memory() if available is None else available
+    if cap is not None and room is not None:
+        room = min(room, cap)
     if room is None:
         return
     if not math.isfinite(needed) or needed > _HEADROOM * room:
