@@ -75,7 +75,7 @@ def test_plan_on_a_huge_grid_is_refused_before_the_planner_runs():
         with pytest.raises(
             ResourceError,
             match=r"a plan of 100000 x 100000 cells needs about "
-            r"4\.66 TiB of memory",
+            r"1\.16 TiB of memory",
         ):
             plan(name, grid)
 

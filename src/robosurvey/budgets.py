@@ -37,6 +37,7 @@ __all__ = [
     "check_montecarlo",
     "check_objects",
     "check_plan",
+    "check_planner",
     "check_simulation",
     "check_square",
     "check_survey",
@@ -63,9 +64,14 @@ MONTECARLO_BYTES_PER_CELL: Final = 64.0
 # temporaries of drawing them
 OBJECT_BYTES: Final = 96.0
 FREE_CELL_BYTES: Final = 32.0  # the free cells' (row, col), int64
-# plan: 8 s and 350 MB for the probabilistic planner on 1000 x 1000
+# plan: 8 s and 350 MB for the probabilistic planner on 1000 x 1000 (the command, with its
+# output's text)
 PLAN_BYTES_PER_CELL: Final = 512.0
 PLAN_SECONDS_PER_CELL: Final = 2e-5
+# a planner alone (coverage.planners.plan; nice 19, load 5, commit 740e8be): 33-36 MiB and
+# 0.9-10.8 s (probabilistic, floodfill) on 1000 x 1000 cells with two blocked rectangles,
+# 45 MiB open, 160 MiB for the lawn mower on 2000 x 2000: 35-47 B and up to 1.1e-5 s a cell
+PLANNER_BYTES_PER_CELL: Final = 128.0
 # mission: 22 s and 100 MB for 100 x 100 cells; 120 MB for 100000 objects
 MISSION_BYTES_PER_CELL: Final = 16384.0
 MISSION_SECONDS_PER_CELL: Final = 4e-3
@@ -180,9 +186,16 @@ def check_survey(
 
 
 def check_plan(grid: Grid) -> None:
-    """``plan`` and :func:`~robosurvey.coverage.planners.plan`: one planner's path."""
+    """``plan``: one planner's path, and the text of it written out."""
     cells = float(grid.rows) * grid.cols
     check_memory(cells * PLAN_BYTES_PER_CELL, f"a plan of {_cells(grid)}")
+    check_time(cells * PLAN_SECONDS_PER_CELL, f"a plan of {_cells(grid)}")
+
+
+def check_planner(grid: Grid) -> None:
+    """:func:`~robosurvey.coverage.planners.plan`: one planner's path."""
+    cells = float(grid.rows) * grid.cols
+    check_memory(cells * PLANNER_BYTES_PER_CELL, f"a plan of {_cells(grid)}")
     check_time(cells * PLAN_SECONDS_PER_CELL, f"a plan of {_cells(grid)}")
 
 

@@ -393,17 +393,17 @@ def plan(
         4-connected.
     ResourceError
         The grid is too big to plan on in the memory available or the time limit
-        (:func:`~robosurvey.budgets.check_plan`); raised before the planner starts.
+        (:func:`~robosurvey.budgets.check_planner`); raised before the planner starts.
     """
     return _planned(name, _request(name, grid, target, **options))
 
 
 def _planned(name: str, request: PlanRequest) -> NDArray[np.int64]:
     """Run a planner and check its path (a failed check is the planner's defect)."""
-    from robosurvey.budgets import check_plan
+    from robosurvey.budgets import check_planner
 
     grid = request.grid
-    check_plan(grid)
+    check_planner(grid)
     cells = check_cells(
         _REGISTRY[name](request), grid, start=None if request.start == "auto" else request.start
     )
