@@ -203,3 +203,35 @@ def test_a_bad_memory_cap_is_refused_even_for_small_work(cap, capsys):
     assert len(err) == 1 and "got '8 gigs'" in err[0]
     cap("8GiB")
     assert len(plan("lawnmower", SMALL_GRID)) == 12
+
+
+def test_odometry_run_refuses_a_log_too_big_to_integrate_whole(tmp_path, monkeypatch, capsys):
+    """Streamed (no covariance, no figure) memory does not grow with the log; read whole it
+    does, and a log too big for that is refused before anything is written."""
+    from robosurvey.cli import main
+
+    log = tmp_path / "log.csv"
+    log.write_text("t,left,right\n" + "".join(f"{k * 0.25},1,2\n" for k in range(50)))
+    monkeypatch.setattr(budgets, "LOG_INTEGRATED_BYTES_PER_FILE_BYTE", 1e12)
+    out, png = tmp_path / "run.tum", tmp_path / "run.png"
+    assert (
+        main(
+            [
+                "odometry",
+                "run",
+                str(log),
+                "--robot",
+                "paper",
+                "--out",
+                str(out),
+                "--plot",
+                str(png),
+            ]
+        )
+        == 2
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "whole (" in err[0] and "needs about" in err[0]
+    assert not out.exists() and not png.exists()
+    assert main(["odometry", "run", str(log), "--robot", "paper", "--out", str(out)]) == 0
+    assert out.exists()

@@ -110,8 +110,12 @@ SIMULATION_SECONDS_PER_INTERVAL: Final = 5e-6
 UMBMARK_BYTES_PER_HELD_INTERVAL: Final = 128.0
 UMBMARK_SECONDS_PER_RUN: Final = 1e-3
 # an encoder log read whole (io.logs.read_encoder_log): peak memory 2.10-2.13 times the file
-# (`make bench BENCH=logs`, 10M lines)
+# (`make bench BENCH=logs`, 10M lines); read whole and integrated with the poses' covariances
+# or drawn (`odometry run --wheel-noise` or `--plot`, a 53 MB log of 2e6 counter lines, nice
+# 19, commit a7a61e6): 432 MB and 434 MB peak, 8.1 times the file (the streamed run without
+# them: 180 MB whatever the file's size)
 LOG_BYTES_PER_FILE_BYTE: Final = 3.0
+LOG_INTEGRATED_BYTES_PER_FILE_BYTE: Final = 16.0
 
 
 def _cells(grid: Grid) -> str:
@@ -261,7 +265,9 @@ def check_umbmark(spec: RobotSpec, *, side: float, runs: int, iterations: int) -
     check_time(seconds, what)
 
 
-def check_log(size: float, what: str) -> None:
+def check_log(size: float, what: str, *, integrated: bool = False) -> None:
     """Reading a whole encoder log of ``size`` bytes
-    (:func:`~robosurvey.io.logs.read_encoder_log`)."""
-    check_memory(size * LOG_BYTES_PER_FILE_BYTE, f"reading {what} ({size:.3g} bytes)")
+    (:func:`~robosurvey.io.logs.read_encoder_log`), and with ``integrated`` its poses and
+    their covariances or figure (``odometry run --wheel-noise`` or ``--plot``)."""
+    rate = LOG_INTEGRATED_BYTES_PER_FILE_BYTE if integrated else LOG_BYTES_PER_FILE_BYTE
+    check_memory(size * rate, f"reading {what} ({size:.3g} bytes)")
