@@ -51,6 +51,41 @@ def test_survey_json_has_the_documented_fields(cli, tmp_path):
     assert doc["planners"][0]["turns"] == 8 and doc["planners"][0]["revisits"] == 0
 
 
+def test_survey_json_records_each_planners_options_as_plan_does(tmp_path, capsys):
+    """survey --json lacked the planner options plan --out and mission --json record: each
+    planned entry now records them the same way (planner_record), a given path none."""
+    size = ["--rows", "3", "--cols", "4"]
+    path = tmp_path / "mine.csv"
+    path.write_text("row,col\n0,0\n0,1\n0,2\n0,3\n1,3\n1,2\n1,1\n1,0\n2,0\n2,1\n2,2\n2,3\n")
+    for options in (["--start", "0,1", "--budget", "50ms", "--beam", "7"], []):
+        common = [
+            *size,
+            *options,
+            "--trials",
+            "0",
+            "--planners",
+            "lawnmower,floodfill,probabilistic",
+        ]
+        assert main(["survey", *common, "--path", str(path), "--json", "-", "--quiet"]) == 0
+        entries = {e["name"]: e for e in json.loads(capsys.readouterr().out)["planners"]}
+        assert set(entries) == {"lawnmower", "floodfill", "probabilistic", "mine"}
+        assert "planner_options" not in entries["mine"] and "planner" not in entries["mine"]
+        for name in ("lawnmower", "floodfill", "probabilistic"):
+            steer = options if name == "probabilistic" else options[:2]
+            out = tmp_path / f"{name}{len(options)}.json"
+            assert main(["plan", *size, *steer, "--planner", name, "--out", str(out)]) == 0
+            want = json.loads(out.read_text())
+            got = entries[name]
+            assert (got["planner"], got["planner_options"]) == (name, want["planner_options"])
+        if options:
+            assert entries["probabilistic"]["planner_options"] == {
+                "start": [0, 1],
+                "budget_s": 0.05,
+                "beam": 7,
+            }
+            assert entries["lawnmower"]["planner_options"]["beam"] is None
+
+
 def test_survey_writes_json_file_and_plot_and_prints_a_table(cli, tmp_path):
     status, out, _ = cli(
         "survey",
@@ -365,38 +400,3 @@ def test_budget_and_beam_go_to_the_planner_that_improves_and_zero_is_any_planner
         )
         assert np.array_equal(both.evaluations[0].cells, plan("lawnmower", grid, target))
         assert np.array_equal(both.evaluations[1].cells, walk)
-
-
-def test_survey_json_records_each_planners_options_as_plan_does(tmp_path, capsys):
-    """survey --json lacked the planner options plan --out and mission --json record: each
-    planned entry now records them the same way (planner_record), a given path none."""
-    size = ["--rows", "3", "--cols", "4"]
-    path = tmp_path / "mine.csv"
-    path.write_text("row,col\n0,0\n0,1\n0,2\n0,3\n1,3\n1,2\n1,1\n1,0\n2,0\n2,1\n2,2\n2,3\n")
-    for options in (["--start", "0,1", "--budget", "50ms", "--beam", "7"], []):
-        common = [
-            *size,
-            *options,
-            "--trials",
-            "0",
-            "--planners",
-            "lawnmower,floodfill,probabilistic",
-        ]
-        assert main(["survey", *common, "--path", str(path), "--json", "-", "--quiet"]) == 0
-        entries = {e["name"]: e for e in json.loads(capsys.readouterr().out)["planners"]}
-        assert set(entries) == {"lawnmower", "floodfill", "probabilistic", "mine"}
-        assert "planner_options" not in entries["mine"] and "planner" not in entries["mine"]
-        for name in ("lawnmower", "floodfill", "probabilistic"):
-            steer = options if name == "probabilistic" else options[:2]
-            out = tmp_path / f"{name}{len(options)}.json"
-            assert main(["plan", *size, *steer, "--planner", name, "--out", str(out)]) == 0
-            want = json.loads(out.read_text())
-            got = entries[name]
-            assert (got["planner"], got["planner_options"]) == (name, want["planner_options"])
-        if options:
-            assert entries["probabilistic"]["planner_options"] == {
-                "start": [0, 1],
-                "budget_s": 0.05,
-                "beam": 7,
-            }
-            assert entries["lawnmower"]["planner_options"]["beam"] is None

@@ -414,16 +414,18 @@ def run_log(args: argparse.Namespace) -> int:
             "leave --max-gap out"
         )
     outputs = args.outputs
+    if noise is not None or outputs.wanted("plot"):  # the whole log, read and integrated
+        from robosurvey.budgets import check_log
+
+        check_log(reader.size, f"the log {str(args.log)!r} whole", integrated=True)
     report = _IssueReport(args.log)
     if noise is None and not outputs.wanted("plot"):
         outputs.put("out", lambda handle: _stream_log(args, spec, reader, report, handle))
         return 0
-    from robosurvey.budgets import check_log
     from robosurvey.io.logs import EncoderLog
     from robosurvey.io.trajectories import trajectory_writer
     from robosurvey.odometry.uncertainty import integrate_with_covariance
 
-    check_log(reader.size, f"the log {str(args.log)!r} whole", integrated=True)
     log = EncoderLog.gather(reader)
     report.add(log.issues)
     report.check_steps(log.times, spec.interval)
