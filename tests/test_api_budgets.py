@@ -235,3 +235,25 @@ def test_odometry_run_refuses_a_log_too_big_to_integrate_whole(tmp_path, monkeyp
     assert not out.exists() and not png.exists()
     assert main(["odometry", "run", str(log), "--robot", "paper", "--out", str(out)]) == 0
     assert out.exists()
+
+
+def test_run_campaign_refuses_a_case_too_big_before_any_runs(tmp_path):
+    """The check the campaign command made is run_campaign's own: an API caller gets it too."""
+    from robosurvey.campaign import run_campaign
+    from robosurvey.campaign.spec import parse_campaign
+
+    class NoRunner:
+        description = "none"
+
+        def __getattr__(self, name):
+            raise AssertionError(f"a case was started ({name})")
+
+    text = '[campaign]\nstudy = "survey"\n[axes]\nrows = [4, 100000]\ncols = [100000]\n'
+    campaign = parse_campaign(text, folder=tmp_path)
+    with pytest.raises(
+        ResourceError,
+        match=r"campaign case rows=100000, cols=100000, .*: a "
+        r"survey of 100000 x 100000 cells needs about",
+    ):
+        run_campaign(campaign, tmp_path / "out", NoRunner())
+    assert not (tmp_path / "out").exists()
