@@ -184,38 +184,42 @@ def layout(
     return order + _between(order, rows)
 
 
+def _row(what: str, value: float, planned: float, note: str = "") -> Row:
+    """One E[T] against the planner's, with both to three decimals in the note (the table
+    rounds them to three digits) and the 3 % target on the figure."""
+    return Row.once(
+        f"E[T] {what}, {SIDE}x{SIDE}, object {OBJECT[0]:g}x{OBJECT[1]:g}",
+        "steps",
+        value,
+        "the planner's walk",
+        planned,
+        targets=(Target(on="figure", at_most=TARGET),),
+        note=f"{value:.3f} against {planned:.3f} (target {TARGET:.3f}){note}",
+    )
+
+
 def rows() -> list[Row]:
     grid, target, score = _case()
     free = grid.free_mask()
     cells = plan("probabilistic", grid, target)
     planned = score(cells)
-    case = f"{SIDE}x{SIDE}, object {OBJECT[0]:g}x{OBJECT[1]:g}"
-    at_target = (Target(on="figure", at_most=TARGET),)
     began = time.process_time()
     value, tries, passes = descent(cells, free, score)
+    spent = time.process_time() - began
     out = [
-        Row.once(
-            f"E[T] after or-opt and 2-opt descent, {case}",
-            "steps",
+        _row(
+            "after or-opt and 2-opt descent",
             value,
-            "the planner's walk",
             planned,
-            targets=at_target,
-            note=f"{value:.3f} against {planned:.3f} (target {TARGET:.3f}); {tries} tries, "
-            f"{passes} passes, {time.process_time() - began:.0f} s CPU",
+            f"; {tries} tries, {passes} passes, {spent:.0f} s CPU",
         )
     ]
     for width in (14, 18):
-        value = windows(cells, grid, target, width)
         out.append(
-            Row.once(
-                f"E[T] after windows of {width} first visits, {case}",
-                "steps",
-                value,
-                "the planner's walk",
+            _row(
+                f"after windows of {width} first visits",
+                windows(cells, grid, target, width),
                 planned,
-                targets=at_target,
-                note=f"{value:.3f} against {planned:.3f}",
             )
         )
     odd = list(range(1, SIDE - 2, 2))
@@ -230,18 +234,7 @@ def rows() -> list[Row]:
         "start through (1, 0)": layout(odd, head=((0, 0), (1, 0))),
     }
     for label, order in variants.items():
-        value = finished(order, free, score)
-        out.append(
-            Row.once(
-                f"E[T] layout: {label}, {case}",
-                "steps",
-                value,
-                "the planner's walk",
-                planned,
-                targets=at_target,
-                note=f"{value:.3f} against {planned:.3f}",
-            )
-        )
+        out.append(_row(f"layout: {label}", finished(order, free, score), planned))
     return out
 
 
