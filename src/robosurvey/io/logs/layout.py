@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Final, Literal
 
 from robosurvey.errors import LogFormatError
-from robosurvey.io.text import shown
+from robosurvey.io.text import is_file_number, shown
 
 __all__ = [
     "ROLES",
@@ -29,7 +29,7 @@ IssueKind = Literal["columns", "number", "range", "time", "jump", "step", "gap",
 ISSUE_NAMES: Final[dict[str, str]] = {
     "columns": "wrong column count",
     "number": "not a number",
-    "range": "counter value out of range",
+    "range": "counter or clock value out of range",
     "time": "time going backwards or repeated",
     "jump": "impossible jump (not integrated)",
     "step": "counter step of 2^15 or more (integrated)",
@@ -166,6 +166,13 @@ def layout_from_header(
         )
     whitespace = "," not in text
     names = text.split() if whitespace else [h.strip() for h in text.split(",")]
+    if whitespace and len(names) == 1 and ";" in text:  # a spreadsheet's or sketch's CSV
+        raise LogFormatError(
+            f"{source}: line {line}: the columns are separated by ';' "
+            f"({shown(text)}); the log reader takes commas or blanks (spaces, tabs): "
+            "replace each ';' with ','",
+            line=line,
+        )
     names = [n[1:-1] if len(n) > 1 and n[0] == n[-1] == '"' else n for n in names]  # RFC 4180
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
@@ -201,10 +208,18 @@ def _roles(
     elif {"left_total", "right_total"} <= roles.keys():
         roles.pop("left", None)
         roles.pop("right", None)
+    elif names and all(is_file_number(n) for n in names):  # a sketch that prints no header
+        raise LogFormatError(
+            f"{source}: line {line}: the log starts with numbers ({found}), not a header; "
+            "add a first line naming the columns, such as t,left_total,right_total (counters) "
+            "or t,left,right (pulses per interval)",
+            line=line,
+        )
     else:
         raise LogFormatError(
             f"{source}: line {line}: expected columns left,right (per interval) or "
-            f"left_total,right_total (counters), found {found}",
+            f"left_total,right_total (counters), found {found} (the header is the first line "
+            "that is neither blank nor a # comment)",
             line=line,
         )
     if {"t", "stamp_ns"} <= roles.keys():  # two clocks: use the one named, never guess
