@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -10,6 +11,7 @@ from typing import Any, Final
 import numpy as np
 from numpy.typing import NDArray
 
+from robosurvey.budgets import check_detection, check_montecarlo, check_survey
 from robosurvey.coverage.exact import DEFAULT_ORIENTATIONS, detection_probabilities
 from robosurvey.coverage.grid import Grid, Target, check_cells, sensor_range_of
 from robosurvey.coverage.metrics import (
@@ -23,10 +25,18 @@ from robosurvey.coverage.metrics import (
 from robosurvey.coverage.montecarlo import (
     MonteCarloResult,
     Rng,
+    check_trials,
     empirical_cdf,
     simulate_detections,
 )
-from robosurvey.coverage.planners import PLANNERS, Start, check_improvement, improvement, plan
+from robosurvey.coverage.planners import (
+    PLANNERS,
+    Start,
+    check_improvement,
+    improvement,
+    plan,
+    planner_record,
+)
 from robosurvey.errors import expect
 from robosurvey.robot import PAPER_ROBOT, RobotSpec, TurnKind
 
@@ -203,10 +213,20 @@ def evaluate_path(
         Orientation samples of the exact average.
     progress
         Progress bar on stderr during Monte Carlo.
+
+    Raises
+    ------
+    ResourceError
+        The exact model or the Monte Carlo is too big for the memory available or the time
+        limit (:mod:`robosurvey.budgets`); raised before either starts.
     """
     cells = check_cells(cells, grid)
     target.check_fits(grid)
     r = sensor_range_of(grid, sensor_range)
+    # the Monte Carlo's size refused before the exact model's work, not after it
+    check_detection(grid, target, steps=len(cells), sensor_range=r)
+    if trials:
+        check_montecarlo(grid, target, trials=check_trials(trials), sensor_range=r)
     probabilities = detection_probabilities(
         cells, grid, target, sensor_range=r, orientations=orientations
     )
@@ -250,7 +270,13 @@ COMPLETE: Final = 1 - 1e-9
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class SurveyComparison:
-    """Planners (or given paths) evaluated on one area, beside Koopman's limit."""
+    """Planners (or given paths) evaluated on one area, beside Koopman's limit.
+
+    ``planner_records`` holds, for each of the first evaluations (those a planner made), the
+    planner and the options it ran with, as ``plan --out`` and ``mission --json`` record them
+    (:func:`~robosurvey.coverage.planners.planner_record`); the given paths after them have
+    none.
+    """
 
     grid: Grid
     target: Target
@@ -258,6 +284,7 @@ class SurveyComparison:
     robot: RobotSpec
     limit_s: float
     evaluations: tuple[PathEvaluation, ...]
+    planner_records: tuple[dict[str, Any], ...] = ()
 
     @property
     def limit_steps(self) -> float:
@@ -286,7 +313,10 @@ class SurveyComparison:
                 "expected_detection_steps": self.limit_steps,
                 "expected_detection_s": self.limit_s,
             },
-            "planners": [e.to_dict() for e in self.evaluations],
+            "planners": [
+                {**e.to_dict(), **(record or {})}
+                for e, record in itertools.zip_longest(self.evaluations, self.planner_records)
+            ],
         }
 
 
@@ -312,11 +342,16 @@ def compare_planners(
     to the planners with an improvement step (refused when none of ``planners`` has one,
     :func:`~robosurvey.coverage.planners.check_improvement`). The Monte Carlo runs share one
     generator, seeded once from ``rng``, so a seed gives the same numbers on every run.
+    The whole comparison's size is refused before the first plan when it is too big
+    (:func:`~robosurvey.budgets.check_survey`, the estimate of ``robosurvey survey``).
     """
     check_improvement(planners, budget=budget, beam=beam)
     expect(grid, Grid, "grid")
     expect(target, Target, "target").check_fits(grid)
     r = sensor_range_of(grid, sensor_range)
+    if trials:
+        check_trials(trials)
+    check_survey(grid, target, sensor_range=r, trials=trials, paths=len(planners) + len(paths))
     generator = np.random.default_rng(rng)
     items = [
         (
@@ -355,6 +390,10 @@ def compare_planners(
         robot=robot,
         limit_s=koopman_expected_time(grid, target, r, robot.straight_speed),
         evaluations=evaluations,
+        planner_records=tuple(
+            planner_record(name, start=start, **improvement(name, budget=budget, beam=beam))
+            for name in planners
+        ),
     )
 
 
