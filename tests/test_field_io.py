@@ -165,6 +165,36 @@ def test_live_reconnects_after_a_lost_connection(capsys):
     assert "reconnecting" in capsys.readouterr().err
 
 
+def test_live_joins_a_line_read_in_pieces_and_reports_a_cut_last_line(capsys):
+    """pyserial's readline returns what came before its timeout, part of a line: the
+    pieces were fed as two lines (one refused, one misread). Now a line is taken at its line
+    end; the line still without one when the reading stops is reported, not integrated."""
+    pytest.importorskip("serial")
+    from robosurvey.io.logs import CounterStream, rules_for_robot
+    from robosurvey.io.serial_port import follow_port
+    from robosurvey.odometry.streaming import Odometry
+    from robosurvey.robot import PAPER_ROBOT
+
+    class Slow:
+        def __init__(self, port, baud, timeout):
+            self.pieces = [b"0,0,0\n", b"0.25,7", b",7\n", b"0.5,14,14\n", b"", b"0.75,2"]
+
+        def readline(self):
+            if not self.pieces:
+                raise KeyboardInterrupt
+            return self.pieces.pop(0)
+
+        def close(self):
+            pass
+
+    stream = CounterStream(rules_for_robot(PAPER_ROBOT), fields=("t", "left_total", "right_total"))
+    odometry = Odometry(PAPER_ROBOT)
+    assert follow_port("fake", 9600, stream, odometry, opener=Slow, echo=lambda _: None) == 3
+    assert odometry.pose[0] == pytest.approx(14 * PAPER_ROBOT.resolution)
+    assert [(i.line, i.kind) for i in stream.issues] == [(4, "cut")]
+    assert "fake: line 4: no line end" in capsys.readouterr().err
+
+
 def test_live_with_an_unreadable_port_is_one_line(capsys):
     pytest.importorskip("serial")
     status = main(["odometry", "live", "--port", "/dev/no-such-port", "--robot", "paper"])

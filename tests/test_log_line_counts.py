@@ -98,7 +98,9 @@ def test_odd_lines_anywhere_keep_every_later_line_number(tmp_path, monkeypatch, 
         parts.append(ODD[case])
     path = tmp_path / "log.csv"
     path.write_bytes(
-        b"t,left_total,right_total\n" + b"".join(parts) + b"%.2f,1,2" % (0.05 * k + 9)
+        b"t,left_total,right_total\n"
+        + b"".join(parts)
+        + b"%.2f,1,2\n%.2f,1,2" % (0.05 * k + 8, 0.05 * k + 9)
     )
 
     def read():
@@ -114,4 +116,5 @@ def test_odd_lines_anywhere_keep_every_later_line_number(tmp_path, monkeypatch, 
     want_issues, want_lines = read()
     assert issues == want_issues
     np.testing.assert_array_equal(lines, want_lines)
-    assert lines[-1] == path.read_bytes().count(b"\n") + 1  # the last line, without newline
+    last = path.read_bytes().count(b"\n") + 1  # the last line, without its newline: cut
+    assert issues[-1] == (last, "cut") and lines[-1] == last - 1

@@ -19,7 +19,8 @@ from robosurvey.io.logs.rules import EXACT, read_number, read_whole
 def reference(text, rules, cumulative, time_role):
     """The rules of ``robosurvey.io.logs.rules``, one line at a time in plain Python."""
     lines = text.split("\n")
-    if lines and lines[-1] == "":
+    cut = len(lines) if lines[-1] else None  # the last line has no line end: not read
+    if not lines[-1]:
         lines.pop()
     header = next(i for i, s in enumerate(lines) if s.strip() and not s.strip().startswith("#"))
     names = [h.strip() for h in lines[header].split(",")]
@@ -28,6 +29,9 @@ def reference(text, rules, cumulative, time_role):
     carry = None  # (line, left, right): counts per interval of repeated times, for the next
     for number, line in enumerate(lines[header + 1 :], start=header + 2):
         if not line.strip() or line.startswith("#"):
+            continue
+        if number == cut:
+            issues.append((number, "cut"))
             continue
         fields = line.split(",")
         if len(fields) != len(names):
@@ -220,10 +224,12 @@ def test_the_live_stream_gives_the_file_readers_counts_and_issues(tmp_path_facto
     names = text.split("\n")[1].split(",")
     stream = CounterStream(rules, fields=tuple(names))
     got = []
-    for number, line in enumerate(text.split("\n"), start=1):
+    *whole, rest = text.split("\n")  # rest: what follows the last line end
+    for number, line in enumerate(whole, start=1):
         reading = stream.feed(line, number, now=step * stream.readings)
         if reading is not None:
             got.append((number, *reading))
+    stream.cut(rest, len(whole) + 1)
     stream.finish()
     assert sorted((i.line, i.kind) for i in stream.issues) == issues
     assert [(n, a, b) for n, _, a, b in got[1:]] == [r[:3] for r in rows]

@@ -279,7 +279,7 @@ def test_a_log_read_through_a_pipe_gives_what_the_file_gives(tmp_path, chunk):
     lines = path.read_text().splitlines()
     lines.insert(20, "# " + "a note longer than the look-ahead " * 300)  # 10 kB
     lines.insert(50, "1.0,2")  # a line short of a column, line 51
-    path.write_text("\n".join(lines))  # and the last line without its newline
+    path.write_text("\n".join(lines))  # and the last line without its newline: cut
     pipe = tmp_path / "pipe"
     os.mkfifo(pipe)
     feeder = threading.Thread(target=lambda: pipe.write_bytes(path.read_bytes()))
@@ -288,10 +288,71 @@ def test_a_log_read_through_a_pipe_gives_what_the_file_gives(tmp_path, chunk):
     piped = EncoderLog.gather(LogReader(pipe, rules, chunk_bytes=chunk))
     feeder.join()
     read = EncoderLog.gather(LogReader(path, rules, chunk_bytes=chunk))
-    assert [(i.line, i.kind) for i in piped.issues] == [(51, "columns")]
-    assert piped.issues == read.issues and len(read.left) == len(lines) - 4
+    assert [(i.line, i.kind) for i in piped.issues] == [(51, "columns"), (len(lines), "cut")]
+    assert piped.issues == read.issues and len(read.left) == len(lines) - 5
     for name in ("left", "right", "lines", "times"):
         np.testing.assert_array_equal(getattr(piped, name), getattr(read, name))
+
+
+CUT = "t,left_total,right_total\n0.05,2000,2000\n0.10,2020,2022\n0.15,2040,20"
+"""A serial capture stopped while the robot printed its fourth line: ``20`` of ``2042``."""
+
+
+def _read_piped(path, tmp_path, **kwargs):
+    import os
+    import threading
+
+    pipe = tmp_path / "pipe"
+    os.mkfifo(pipe)
+    feeder = threading.Thread(target=lambda: pipe.write_bytes(path.read_bytes()))
+    feeder.start()
+    chunks = list(LogReader(pipe, rules_for_robot(None), **kwargs))
+    feeder.join()
+    pipe.unlink()
+    return chunks
+
+
+def test_a_last_line_without_a_line_end_is_reported_and_not_integrated(tmp_path):
+    """The cut line's 20 was integrated as -2002 pulses, silently: now it is reported by its
+    line and not used, in the whole log, and chunk by chunk when the cut line is a block of
+    its own (the chunk before it ends at a line end, which is not a cut), from a file and
+    from a pipe."""
+    path = tmp_path / "cut.csv"
+    path.write_text(CUT)
+    log = read_encoder_log(path)
+    assert [(i.line, i.kind) for i in log.issues] == [(4, "cut")]
+    assert "line 4: no line end: the log may have been cut" in str(log.issues[0])
+    assert log.left.tolist() == [20] and log.right.tolist() == [22] and log.skipped == 1
+    assert log.summary() == "1 interval read; last line without a line end (not used): 1"
+    boundary = CUT.rfind("\n") + 1  # the first block ends at the last line end
+    for chunks in (
+        list(LogReader(path, rules_for_robot(None), chunk_bytes=boundary)),
+        _read_piped(path, tmp_path, chunk_bytes=boundary),
+    ):
+        assert len(chunks) == 2 and not chunks[0].issues and len(chunks[1]) == 0
+        assert [(i.line, i.kind) for i in chunks[1].issues] == [(4, "cut")]
+        assert [c.left.tolist() for c in chunks] == [[20], []]
+    with pytest.raises(LogFormatError, match="line 4: no line end"):
+        read_encoder_log(path, strict=True)
+
+
+def test_a_whole_last_line_without_a_line_end_is_not_used_either(tmp_path):
+    """A number cut short cannot be told from a whole one: a last line that looks whole is
+    reported and not used too; with its line end it is read, and a log whose every line
+    ends is read as before. A last comment or blank line without a line end is no issue."""
+    path = tmp_path / "log.csv"
+    whole = CUT + "42"
+    path.write_text(whole)
+    log = read_encoder_log(path)
+    assert [(i.line, i.kind) for i in log.issues] == [(4, "cut")] and log.left.sum() == 20
+    path.write_text(whole + "\n")
+    log = read_encoder_log(path)
+    assert log.issues == () and log.left.tolist() == [20, 20] and log.right.sum() == 42
+    for last in ("# stopped", "   "):
+        path.write_text(whole + "\n" + last)
+        assert read_encoder_log(path, strict=True).left.tolist() == [20, 20]
+    path.write_text(whole.replace(",", " "))  # whitespace-separated
+    assert [(i.line, i.kind) for i in read_encoder_log(path).issues] == [(4, "cut")]
 
 
 def test_a_log_with_two_time_columns_uses_the_one_named(tmp_path):

@@ -53,7 +53,10 @@ def follow_port(
     ``stream`` checks each line (the log reader's rules) and gives its interval's counts;
     each reading's pose is echoed (``t x y theta``) and appended to ``out``, an open text
     file (TUM; the header is written only when the file is empty, so an existing recording is
-    continued, never truncated). Malformed
+    continued, never truncated). A line is taken once its line end has arrived (a read that
+    times out within a line waits for the rest); a line still without its end when the
+    reading stops (or the connection is lost) is reported and not used, as the log reader
+    treats a log's last line without a line end. Malformed
     lines are reported and skipped; a lost connection is reopened up to ``retries`` times,
     ``retry_delay`` seconds apart, the counters' last reading kept (a counter that reset shows
     as a jump and is not integrated). Returns the number of readings.
@@ -80,6 +83,15 @@ def follow_port(
         handle.flush()
     line = 0
     reported = 0
+    pending = b""  # what arrived since the last line end (a read times out within a line)
+
+    def cut() -> None:  # the line begun in ``pending`` never ends: reported, not used
+        nonlocal pending
+        issue = stream.cut(pending.decode("utf-8", "replace"), line + 1)
+        if issue is not None:
+            warn(f"robosurvey: {port}: {issue}")
+        pending = b""
+
     last_data = time.monotonic()
     try:
         while max_readings is None or stream.readings < max_readings:
@@ -90,13 +102,19 @@ def follow_port(
                 raw = device.readline()
             except errors as err:
                 warn(f"robosurvey: connection to {port} lost ({err}); reconnecting")
+                cut()
+                reported = len(stream.issues)
                 device = _reconnect(device, connect, retries, retry_delay, warn)
                 continue
             if not raw:
                 continue
             last_data = time.monotonic()
+            pending += raw
+            if not pending.endswith(b"\n"):  # the rest of the line is still to come
+                continue
             line += 1
-            result = stream.feed(raw.decode("utf-8", "replace"), line, time.monotonic())
+            text, pending = pending.decode("utf-8", "replace"), b""
+            result = stream.feed(text, line, time.monotonic())
             for issue in stream.issues[reported:]:
                 warn(f"robosurvey: {port}: {issue}")
             reported = len(stream.issues)
@@ -110,6 +128,7 @@ def follow_port(
     except KeyboardInterrupt:
         warn("robosurvey: stopped")
     finally:
+        cut()
         for issue in stream.finish():
             warn(f"robosurvey: {port}: {issue}")
         device.close()

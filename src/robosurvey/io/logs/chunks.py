@@ -27,7 +27,13 @@ from numpy.typing import NDArray
 
 from robosurvey.errors import LogFormatError
 from robosurvey.io.logs import rules
-from robosurvey.io.logs.layout import Layout, LogIssue, find_header, layout_from_header
+from robosurvey.io.logs.layout import (
+    Layout,
+    LogIssue,
+    cut_line,
+    find_header,
+    layout_from_header,
+)
 from robosurvey.io.logs.rules import Readings, stamp_note
 
 __all__ = ["CHUNK_BYTES", "Parsed", "open_log", "parse_ahead", "parse_block"]
@@ -47,8 +53,9 @@ BLANKS: Final = tuple(rules.BLANKS.encode())  # space, tab, carriage return
 def open_log(
     path: str | Path, columns: Mapping[str, str], *, chunk_bytes: int = CHUNK_BYTES
 ) -> tuple[Layout, Iterator[bytes]]:
-    """The log's layout, and its body as blocks of bytes, each
-    whole number of lines ending with a newline (:func:`parse_block` says how many).
+    """The log's layout, and its body as blocks of bytes, each a whole number of lines
+    ending with a newline (:func:`parse_block` says how many), but for the file's last line
+    when it has no line end.
 
     Raises
     ------
@@ -151,8 +158,8 @@ def _with_last(blocks: Iterator[bytes]) -> Iterator[tuple[bytes, bool]]:
 
 
 def _blocks(handle: IO[bytes], chunk_bytes: int, path: str | Path) -> Iterator[bytes]:
-    """Line-aligned blocks of about ``chunk_bytes``; the last one gets a newline if the file
-    lacks it. Closes ``handle`` when done.
+    """Line-aligned blocks of about ``chunk_bytes``; the last one ends without a newline if
+    the file does (:func:`parse_block` reports that line). Closes ``handle`` when done.
 
     From a file that can seek, each block is read in one piece that ends at the first
     newline at or after ``chunk_bytes`` (found in a short read ahead first), so no block is
@@ -187,10 +194,9 @@ def _aligned(handle: IO[bytes], chunk_bytes: int) -> Iterator[bytes]:
         data = handle.read(end - start)
         if not data:
             return
-        if not data.endswith(b"\n"):  # the file's last line lacks its newline
-            yield data + b"\n"
-            return
         yield data
+        if not data.endswith(b"\n"):  # the file's last line, without its line end
+            return
         start += len(data)
 
 
@@ -199,8 +205,8 @@ def _joined(handle: IO[bytes], chunk_bytes: int) -> Iterator[bytes]:
     while True:
         data = handle.read(chunk_bytes)
         if not data:
-            if rest:
-                yield rest + b"\n"
+            if rest:  # the file's last line, without its line end
+                yield rest
             return
         cut = data.rfind(b"\n") + 1
         if cut == 0:  # no line ends in this block: read on
@@ -236,7 +242,40 @@ def parse_block(
     cumulative log's counters. Their readings are then parsed in that type, so that a block of
     good lines hands the rules counts a quarter (or half) the size of 64-bit ones and whose
     range needs no check; a reading outside the range fails the typed parse and sends the
-    block through the line-by-line path, where the rules report it as before."""
+    block through the line-by-line path, where the rules report it as before.
+
+    A block that does not end with a newline is the file's last (blocks are cut after a
+    newline): its last line is not read but reported (:func:`~robosurvey.io.logs.layout.
+    cut_line`), unless it is blank or a ``#`` comment."""
+    if not block or block[-1] == NEWLINE:
+        return _parse_lines(block, first_line, layout, scratch, counter=counter)
+    end = block.rfind(b"\n") + 1
+    tail = block[end:]
+    if end:
+        readings, issues, count = _parse_lines(
+            block[:end], first_line, layout, scratch, counter=counter
+        )
+    else:  # the cut line is the block's only line
+        readings, issues, count = _no_readings(layout), [], 0
+    if tail.strip() and tail[0] != HASH:
+        issues.append(cut_line(first_line + count))
+    return readings, issues, count + 1
+
+
+def _no_readings(layout: Layout) -> Readings:
+    empty = pl.DataFrame(schema=dict.fromkeys(layout.roles.values(), pl.String))
+    return _converted(empty, np.zeros(0, dtype=np.int64), layout)
+
+
+def _parse_lines(
+    block: bytes,
+    first_line: int,
+    layout: Layout,
+    scratch: NDArray[np.bool_] | None = None,
+    *,
+    counter: str | None = None,
+) -> tuple[Readings, list[LogIssue], int]:
+    """:func:`parse_block` of a block whose every line ends with a newline."""
     body = _commas(block) if layout.whitespace else block
     if body.find(b"#") < 0:
         frame = _typed(body, layout, counter if layout.cumulative else None)
@@ -251,8 +290,7 @@ def parse_block(
     count = _newlines(body, scratch)
     good, lines, issues = _structure(body, first_line, len(layout.names))
     if not good.size:
-        empty = pl.DataFrame(schema=dict.fromkeys(layout.roles.values(), pl.String))
-        return _converted(empty, lines, layout), issues, count
+        return _no_readings(layout), issues, count
     text = _text_frame(_join_lines(body, good), layout)
     if text.height != lines.size:  # pragma: no cover - the line structure guarantees it
         raise LogFormatError("internal error: parsed rows do not match the lines")

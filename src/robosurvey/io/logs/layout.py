@@ -15,6 +15,7 @@ __all__ = [
     "IssueKind",
     "Layout",
     "LogIssue",
+    "cut_line",
     "find_header",
     "layout_from_header",
     "parse_columns",
@@ -25,19 +26,20 @@ ROLES: Final = ("t", "stamp_ns", "left", "right", "left_total", "right_total")
 per interval (``left``, ``right``) or cumulative counter readings (``left_total``,
 ``right_total``)."""
 
-IssueKind = Literal["columns", "number", "range", "time", "jump", "step", "gap", "carried"]
+IssueKind = Literal["columns", "number", "range", "time", "cut", "jump", "step", "gap", "carried"]
 ISSUE_NAMES: Final[dict[str, str]] = {
     "columns": "wrong column count",
     "number": "not a number",
     "range": "counter or clock value out of range",
     "time": "time going backwards or repeated",
+    "cut": "last line without a line end (not used)",
     "jump": "impossible jump (not integrated)",
     "step": "counter step of 2^15 or more (integrated)",
     "gap": "gap",
     "carried": "repeated time's pulses left at the end (not integrated)",
 }
 """Each kind of issue as the summaries name it, in the order they list them."""
-SKIPPED: Final = frozenset({"columns", "number", "range", "time"})
+SKIPPED: Final = frozenset({"columns", "number", "range", "time", "cut"})
 """Issues whose line is skipped (its reading is not used)."""
 
 
@@ -81,6 +83,19 @@ class Layout:
     def count_roles(self) -> tuple[str, str]:
         """The roles of the left and right counts."""
         return ("left_total", "right_total") if self.cumulative else ("left", "right")
+
+
+def cut_line(line: int) -> LogIssue:
+    """The issue of a log's last line when it has no line end: it is skipped, whatever it
+    holds, because a number cut short (``20`` of ``2040``) cannot be told from a whole one,
+    and a serial capture stopped while the robot printed ends so. A line that is blank or a
+    ``#`` comment is skipped silently, with or without its line end."""
+    return LogIssue(
+        line=line,
+        kind="cut",
+        message="no line end: the log may have been cut while it was written; the line is "
+        "not used (if it is whole, end it with a newline)",
+    )
 
 
 def parse_columns(text: str) -> dict[str, str]:

@@ -9,7 +9,7 @@ from typing import Final
 import numpy as np
 
 from robosurvey.errors import LogFormatError
-from robosurvey.io.logs.layout import LogIssue
+from robosurvey.io.logs.layout import LogIssue, cut_line
 from robosurvey.io.logs.rules import (
     BLANKS,
     LogRules,
@@ -83,9 +83,9 @@ class CounterStream:
         for a line that is not a reading (blank, comment, header) or is skipped (its issue
         is added to :attr:`issues`).
         """
-        stripped = text.strip(BLANKS + "\n")
-        if not text.strip() or stripped.startswith("#"):
+        if _skipped(text):
             return None
+        stripped = text.strip(BLANKS + "\n")
         items = stripped.split(",") if "," in stripped else _BLANK_RUN.split(stripped)
         parts = [p.strip(BLANKS) for p in items]  # the file reader's blanks, and no others
         if parts == list(self.fields):
@@ -129,6 +129,17 @@ class CounterStream:
         assert chunk.times is not None
         return (float(chunk.times[0]), int(chunk.left[0]), int(chunk.right[0]))
 
+    def cut(self, text: str, line: int) -> LogIssue | None:
+        """Take line ``line``, cut short: what arrived after the last line end when the
+        stream stopped or the connection was lost. It is reported (and returned) and not
+        used, as the file reader treats a log's last line without a line end
+        (:func:`~robosurvey.io.logs.layout.cut_line`); None for a blank or comment line."""
+        if _skipped(text):
+            return None
+        issue = cut_line(line)
+        self.issues.append(issue)
+        return issue
+
     def finish(self) -> list[LogIssue]:
         """Settle what waits for more readings (gaps among the first readings, when the log
         ended before the median step was known); returns the issues this adds."""
@@ -141,3 +152,8 @@ class CounterStream:
         )
         self.issues += chunk.issues
         return list(chunk.issues)
+
+
+def _skipped(text: str) -> bool:
+    """Whether a line is blank or a ``#`` comment (skipped silently)."""
+    return not text.strip() or text.strip(BLANKS + "\n").startswith("#")
