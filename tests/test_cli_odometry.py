@@ -113,6 +113,27 @@ def test_run_bad_input_is_one_line(capsys, tmp_path, content, argv, message):
     assert not (tmp_path / "t.csv").exists()
 
 
+def test_run_on_a_timed_log_needs_no_speed_or_interval(capsys, tmp_path):
+    """A robot file without speed and interval integrates a timed log; a log without times
+    needs the interval, and the error names the key and the file."""
+    robot = tmp_path / "r.toml"
+    text = robot_to_toml(PAPER_ROBOT).splitlines()
+    robot.write_text("\n".join(line for line in text if not line.startswith(("sp", "in"))))
+    log = tmp_path / "log.csv"
+    log.write_text("t,left,right\n0.25,10,10\n0.5,10,12\n")
+    out = tmp_path / "out.csv"
+    assert main(["odometry", "run", str(log), "--robot", str(robot), "--out", str(out)]) == 0
+    want = integrate([10, 10], [10, 12], PAPER_ROBOT)
+    got = np.loadtxt(out, delimiter=",", skiprows=1, usecols=(1, 2, 3))
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
+    log.write_text("left,right\n10,10\n10,12\n")
+    capsys.readouterr()
+    assert main(["odometry", "run", str(log), "--robot", str(robot), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "a log without timestamps" in err and "add interval = " in err
+    assert err.strip().endswith(f"to {robot}") and len(err.strip().splitlines()) == 1
+
+
 @pytest.mark.parametrize(("unit", "per_second"), [("ms", 1000), ("us", 1_000_000)])
 def test_a_millis_or_micros_clock_is_read_with_its_time_unit(capsys, tmp_path, unit, per_second):
     """An Arduino's millis() or micros() in t: read as seconds it is warned of, naming

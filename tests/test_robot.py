@@ -83,6 +83,37 @@ def test_missing_keys_are_listed():
         )
 
 
+def test_speed_and_interval_are_needed_only_where_they_are_used(tmp_path):
+    """A robot file without speed and interval loads (integrating a timed log needs
+    neither) and round-trips; what needs them raises naming the key and the file."""
+    from robosurvey.odometry.bounds import interval_error_bound
+    from robosurvey.odometry.simulator import simulate, straight
+
+    path = tmp_path / "r.toml"
+    text = "\n".join(line for line in PAPER_TOML.splitlines() if not line.startswith(("sp", "in")))
+    path.write_text(text)
+    spec = load_robot(path)
+    assert spec.wheel_speed is None and spec.interval is None
+    assert spec == dataclasses.replace(PAPER_ROBOT, wheel_speed=None, interval=None)
+    assert robot_from_toml(robot_to_toml(spec)) == spec and "speed" not in robot_to_toml(spec)
+    with pytest.raises(
+        SpecError,
+        match=r"simulating needs the robot's speed .*add speed = .* "
+        r"to .*r\.toml$",
+    ):
+        straight(spec, 1.0)
+    timed = dataclasses.replace(spec, wheel_speed=PAPER_ROBOT.wheel_speed)
+    assert timed.source == str(path)  # a copy still names its file
+    with pytest.raises(SpecError, match=r"simulating needs the robot's interval .*r\.toml"):
+        simulate([straight(timed, 1.0)], timed)
+    with pytest.raises(SpecError, match="the error bound needs the robot's interval"):
+        interval_error_bound(timed)
+    with pytest.raises(SpecError, match=r"D_max \(eq. 2\) needs the robot's interval"):
+        _ = timed.d_max
+    with pytest.raises(SpecError, match=r"needs the robot's speed .* to the robot 'x'"):
+        RobotSpec(**{**_fields(spec), "name": "x", "source": None}).turn_time()
+
+
 def test_spec_rejects_non_positive_dimensions():
     with pytest.raises(SpecError, match="wheel_separation must be positive"):
         RobotSpec(

@@ -82,9 +82,12 @@ class RobotSpec:
     wheel_diameter
         Nominal wheel diameter [m] (the paper's D_w).
     wheel_speed
-        Wheel angular speed when driving [rad/s] (the paper's S, given in rpm).
+        Wheel angular speed when driving [rad/s] (the paper's S, given in rpm), or None when
+        not stated: integrating a log with timestamps does not need it; what does (the
+        simulator, eq. 2-5, the planners' times) raises :class:`SpecError` saying so.
     interval
-        Estimation interval T [s]: the pose is computed every T seconds.
+        Estimation interval T [s]: the pose is computed every T seconds; or None when not
+        stated (a log with timestamps brings its own), raising where it is needed.
     encoder
         ``"single"`` (unsigned counts) or ``"quadrature"`` (signed counts).
     left_scale, right_scale
@@ -116,6 +119,8 @@ class RobotSpec:
         ``calibrate fit`` estimates it from the scatter of leave-one-set-out calibrations.
     name
         A label for reports.
+    source
+        Where the spec was read (``"r.toml"``), for messages; not part of its value.
 
     Examples
     --------
@@ -129,8 +134,8 @@ class RobotSpec:
     resolution: float
     wheel_separation: float
     wheel_diameter: float
-    wheel_speed: float
-    interval: float
+    wheel_speed: float | None
+    interval: float | None
     encoder: EncoderKind = "single"
     left_scale: float = 1.0
     right_scale: float = 1.0
@@ -139,15 +144,17 @@ class RobotSpec:
     wheel_noise: float = 0.0
     calibration_covariance: tuple[tuple[float, float, float], ...] | None = None
     name: str = field(default="robot")
+    source: str | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         for f in ("resolution", "wheel_separation", "wheel_diameter", "wheel_speed", "interval"):
-            _check_positive(f, getattr(self, f))
+            if getattr(self, f) is not None or f not in OPTIONAL_DRIVING:
+                _check_positive(f, getattr(self, f))
         for f in ("left_scale", "right_scale"):
             _check_positive(f, getattr(self, f))
         for f, (low, high, shown) in PHYSICAL_RANGES.items():
             value = getattr(self, f)
-            if not low <= value <= high:
+            if value is not None and not low <= value <= high:
                 raise SpecError(f"{f} {_show(f, value)} is outside the physical range {shown}")
         if self.resolution > self.circumference:
             raise SpecError(
@@ -158,7 +165,7 @@ class RobotSpec:
         top = self.max_wheel_speed
         if top is not None:
             _check_positive("max_wheel_speed", top)
-            if math.isfinite(top) and top < self.wheel_speed:
+            if self.wheel_speed is not None and math.isfinite(top) and top < self.wheel_speed:
                 raise SpecError(
                     f"max_wheel_speed {top / RPM:.4g} rpm is below speed "
                     f"{self.wheel_speed / RPM:.4g} rpm: the fastest a wheel can turn must be "
@@ -179,6 +186,31 @@ class RobotSpec:
                 f"encoder must be one of {', '.join(ENCODER_KINDS)}, got {self.encoder!r}"
             )
 
+    def needed(self, key: Literal["speed", "interval"], what: str) -> float:
+        """The spec's ``wheel_speed`` (``key`` ``"speed"``, as the robot file names it) or
+        ``interval``; ``what`` needs it (``"simulating"``), for the message.
+
+        Raises
+        ------
+        SpecError
+            The spec does not state it: the message names what needs it and the file to add
+            it to.
+
+        >>> from dataclasses import replace
+        >>> replace(PAPER_ROBOT, wheel_speed=None).needed("speed", "simulating")
+        Traceback (most recent call last):
+        ...
+        robosurvey.errors.SpecError: simulating needs the robot's speed ... to the robot 'paper'
+        """
+        value = self.wheel_speed if key == "speed" else self.interval
+        if value is not None:
+            return value
+        where = self.source if self.source is not None else f"the robot {self.name!r}"
+        meaning, example = _DRIVING_KEYS[key]
+        raise SpecError(
+            f"{what} needs the robot's {key} ({meaning}); add {key} = {example} (say) to {where}"
+        )
+
     # --- eq. 2-5 -------------------------------------------------------------------------
     @property
     def circumference(self) -> float:
@@ -188,12 +220,12 @@ class RobotSpec:
     @property
     def straight_speed(self) -> float:
         """Speed of the axle centre when both wheels drive [m/s]: S C_w / 60 with S in rpm."""
-        return self.wheel_speed * self.wheel_diameter / 2.0
+        return self.needed("speed", "simulating or timing a drive") * self.wheel_diameter / 2.0
 
     @property
     def d_max(self) -> float:
         """Largest distance a wheel travels in one interval, D_max = S C_w T / 60 (eq. 2) [m]."""
-        return self.straight_speed * self.interval
+        return self.straight_speed * self.needed("interval", "D_max (eq. 2)")
 
     @property
     def a_max(self) -> float:
@@ -213,9 +245,10 @@ class RobotSpec:
         the true turn (30 degrees instead of 15 for the paper's robot). It is kept to reproduce
         the paper's eq. 12-15, which use it.
         """
-        rpm = self.wheel_speed / RPM
+        rpm = self.needed("speed", "A_max (eq. 4)") / RPM
+        interval = self.needed("interval", "A_max (eq. 4)")
         return math.radians(
-            6.0 * rpm * self.wheel_diameter / CM * self.interval / (self.wheel_separation / CM)
+            6.0 * rpm * self.wheel_diameter / CM * interval / (self.wheel_separation / CM)
         )
 
     @property
@@ -266,6 +299,14 @@ class RobotSpec:
         radius = self.wheel_separation if kind == "pivot" else self.wheel_separation / 2.0
         return abs(angle) * radius / self.straight_speed
 
+
+OPTIONAL_DRIVING: Final = ("wheel_speed", "interval")
+"""The fields a spec may leave unstated (None): only driving and sampling on the clock need
+them (:meth:`RobotSpec.needed`)."""
+_DRIVING_KEYS: Final = {
+    "speed": ("how fast its wheels turn when driving", '"60rpm"'),
+    "interval": ("the estimation interval T, the sample period of a log without times", '"0.25s"'),
+}
 
 PHYSICAL_RANGES: Final[dict[str, tuple[float, float, str]]] = {
     "resolution": (1e-9, 10.0, "1 nm to 10 m per pulse"),
@@ -355,11 +396,12 @@ _TOML_KEYS: Final = (
 def robot_from_toml(text: str, *, source: str = "robot file") -> RobotSpec:
     """Build a :class:`RobotSpec` from TOML text with explicit units.
 
-    Required: ``width``, ``wheel_diameter``, ``speed``, ``interval`` and one of
-    ``resolution`` (a length per pulse) or ``pulses_per_revolution`` (a number). Optional:
-    ``name``, ``encoder``, ``left_scale``, ``right_scale``, ``scrub``, ``wheel_noise``,
-    ``max_wheel_speed`` (an angular speed with its unit, e.g. ``"300rpm"``),
-    ``calibration_covariance`` (a 3 x 3 array of numbers: relative errors, no unit).
+    Required: ``width``, ``wheel_diameter`` and one of ``resolution`` (a length per pulse) or
+    ``pulses_per_revolution`` (a number). Optional: ``speed`` and ``interval`` (needed to
+    simulate, plan or read a log without timestamps, and an error there when missing:
+    :meth:`RobotSpec.needed`), ``name``, ``encoder``, ``left_scale``, ``right_scale``,
+    ``scrub``, ``wheel_noise``, ``max_wheel_speed`` (an angular speed with its unit, e.g.
+    ``"300rpm"``), ``calibration_covariance`` (a 3 x 3 array of numbers: relative errors, no unit).
 
     Raises
     ------
@@ -392,7 +434,7 @@ def _robot_from_mapping(data: dict[str, Any], *, source: str) -> RobotSpec:
         raise SpecError(
             f"{source}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(_TOML_KEYS)}"
         )
-    missing = [k for k in ("width", "wheel_diameter", "speed", "interval") if k not in data]
+    missing = [k for k in ("width", "wheel_diameter") if k not in data]
     if "resolution" in data and "pulses_per_revolution" in data:
         raise SpecError(
             f"{source}: give exactly one of resolution, pulses_per_revolution, not both (each "
@@ -405,11 +447,15 @@ def _robot_from_mapping(data: dict[str, Any], *, source: str) -> RobotSpec:
     values: dict[str, Any] = {}
     readers = [(key, attr, parse_length) for key, attr in _LENGTH_KEYS.items() if key in data]
     readers += [
-        ("speed", "wheel_speed", parse_angular_speed),
-        ("interval", "interval", parse_time),
+        (key, attr, parse)
+        for key, attr, parse in (
+            ("speed", "wheel_speed", parse_angular_speed),
+            ("interval", "interval", parse_time),
+            ("max_wheel_speed", "max_wheel_speed", parse_angular_speed),
+        )
+        if key in data
     ]
-    if "max_wheel_speed" in data:
-        readers.append(("max_wheel_speed", "max_wheel_speed", parse_angular_speed))
+    values.update(dict.fromkeys(OPTIONAL_DRIVING))
     for key, attr, parse in readers:
         try:
             values[attr] = parse(data[key], default_unit=None)
@@ -434,7 +480,7 @@ def _robot_from_mapping(data: dict[str, Any], *, source: str) -> RobotSpec:
     if not isinstance(values.get("name", ""), str):
         raise SpecError(f"{source}: name must be a string, got {values['name']!r}")
     try:
-        return RobotSpec(**values)
+        return RobotSpec(**values, source=source)
     except SpecError as err:
         text = str(err)
         for key, attr in (*_LENGTH_KEYS.items(), ("speed", "wheel_speed")):
@@ -475,8 +521,8 @@ def robot_to_toml(spec: RobotSpec) -> str:
         f'resolution = "{values["resolution"]!r}m"',
         f'width = "{values["wheel_separation"]!r}m"',
         f'wheel_diameter = "{values["wheel_diameter"]!r}m"',
-        f'speed = "{values["wheel_speed"]!r}rad/s"',
-        f'interval = "{values["interval"]!r}s"',
+        *([f'speed = "{values["wheel_speed"]!r}rad/s"'] if spec.wheel_speed is not None else []),
+        *([f'interval = "{values["interval"]!r}s"'] if spec.interval is not None else []),
         f"encoder = {_toml_string(spec.encoder)}",
         f"left_scale = {values['left_scale']!r}",
         f"right_scale = {values['right_scale']!r}",
@@ -490,8 +536,8 @@ def robot_to_toml(spec: RobotSpec) -> str:
             "[" + ", ".join(repr(v) for v in r) + "]" for r in spec.calibration_covariance
         )
         lines.append(f"calibration_covariance = [{rows}]")
-    optional = (spec.max_wheel_speed, spec.calibration_covariance)
-    assert len(lines) == len(fields(spec)) - sum(v is None for v in optional)
+    optional = (spec.wheel_speed, spec.interval, spec.max_wheel_speed, spec.calibration_covariance)
+    assert len(lines) == len(fields(spec)) - 1 - sum(v is None for v in optional)  # not source
     return "\n".join(lines) + "\n"
 
 

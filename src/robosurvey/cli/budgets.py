@@ -125,7 +125,9 @@ def check_mission(grid: Grid, *, objects: int, json: bool = False) -> None:
 
 def check_square(spec: RobotSpec, *, side: float, methods: int) -> None:
     """``odometry square``: one square of ``side``, integrated by ``methods`` methods."""
-    intervals = 4 * side / spec.d_max + 4 * spec.turn_time("pivot", math.pi / 2) / spec.interval
+    intervals = 4 * side / spec.d_max + 4 * spec.turn_time("pivot", math.pi / 2) / spec.needed(
+        "interval", "simulating"
+    )
     what = f"a square of {side:g} m"
     check_memory(intervals * (UMBMARK_BYTES_PER_INTERVAL + 128 * methods), what)
     check_time(intervals * UMBMARK_SECONDS_PER_INTERVAL * (1 + methods), what)
@@ -134,7 +136,9 @@ def check_square(spec: RobotSpec, *, side: float, methods: int) -> None:
 def check_umbmark(spec: RobotSpec, *, side: float, runs: int, iterations: int) -> None:
     """``umbmark simulate``: ``runs`` squares of ``side`` per direction, before and after each
     of up to ``iterations`` calibrations."""
-    per_run = 4 * side / spec.d_max + 4 * spec.turn_time("spin", math.pi / 2) / spec.interval
+    per_run = 4 * side / spec.d_max + 4 * spec.turn_time("spin", math.pi / 2) / spec.needed(
+        "interval", "simulating"
+    )
     total_runs = 2.0 * runs * (iterations + 1)
     what = f"UMBmark with {runs} runs per direction of {side:g} m squares"
     # one run's arrays at a time, plus the stored results of all (about 40 B per interval)

@@ -476,7 +476,7 @@ def run_log(args: argparse.Namespace) -> int:
     times = (
         log.times
         if log.times is not None
-        else np.arange(len(poses), dtype=np.float64) * spec.interval
+        else np.arange(len(poses), dtype=np.float64) * spec.needed("interval", UNTIMED)
     )
     fmt = outputs.format("out")
     outputs.put(
@@ -536,7 +536,9 @@ def _stream_log(
                 write(chunk.times, poses)
             else:  # sampled every interval of the spec
                 write(
-                    np.arange(lines, lines + len(chunk), dtype=np.float64) * spec.interval, poses
+                    np.arange(lines, lines + len(chunk), dtype=np.float64)
+                    * spec.needed("interval", UNTIMED),
+                    poses,
                 )
             lines += len(chunk)
         for future in pending:
@@ -558,6 +560,8 @@ def _trajectory_figure(poses: Any, covariances: Any, title: str) -> Any:
     return trajectory_figure(poses, covariances, title=title)
 
 
+UNTIMED: Final = "a log without timestamps (sampled every interval)"
+"""What needs the robot's interval in ``odometry run`` (:meth:`RobotSpec.needed`)."""
 STEP_RATIO: Final = (1e-4, 1e2)
 """Median step between a log's readings over the robot's interval beyond which ``odometry
 run`` asks whether the time column is in seconds (milliseconds or microseconds read as
@@ -592,12 +596,13 @@ class _IssueReport:
                 if len(self.jump_lines) < self.limit:
                     self.jump_lines.append(issue.line)
 
-    def check_steps(self, times: Any, interval: float) -> None:
+    def check_steps(self, times: Any, interval: float | None) -> None:
         """Warn once when the readings' median step (of the first
         :data:`~robosurvey.io.logs.MEDIAN_WINDOW` + 1, as the gap rule takes) is outside
         :data:`STEP_RATIO` times the robot's interval: a time column in other units than
-        seconds (microseconds in ``t``, say) would go into the trajectory as seconds."""
-        if self.steps_checked or times is None or len(times) < 2:
+        seconds (microseconds in ``t``, say) would go into the trajectory as seconds. No
+        check for a robot that states no interval."""
+        if self.steps_checked or times is None or len(times) < 2 or interval is None:
             return
         self.steps_checked = True
         step = float(np.median(np.diff(times[: MEDIAN_WINDOW + 1])))

@@ -65,9 +65,9 @@ def _end_points(
 ) -> tuple[NDArray[np.float64], ...]:
     """End points ``(X1, Y1, X2, Y2)`` of the two cases for turn durations ``x`` [s]."""
     v = spec.straight_speed  # the driven wheel's surface speed, S C_w / 60
-    straight = v * (spec.interval - x)
+    straight = v * (spec.needed("interval", "the error bound") - x)
     if kinematics == "paper":
-        rpm = spec.wheel_speed / RPM
+        rpm = spec.needed("speed", "the error bound") / RPM
         ratio = spec.wheel_diameter / spec.wheel_separation  # D_w / W, unitless
         half_turn = np.radians(3 * rpm * ratio * x)  # 3 S D_w x / W degrees
         full_turn = np.radians(6 * rpm * ratio * x)  # 6 S D_w x / W degrees (eq. 4)
@@ -96,7 +96,7 @@ def interval_error_bound(spec: RobotSpec, *, kinematics: Kinematics = "correct")
     if kinematics not in KINEMATICS:
         raise InputError(f"kinematics must be one of {', '.join(KINEMATICS)}, got {kinematics!r}")
     # The gap is smooth in x: a dense grid, then a golden-section refinement of its best cell.
-    x = np.linspace(0.0, spec.interval, 2001)
+    x = np.linspace(0.0, spec.needed("interval", "the error bound"), 2001)
     gap = _gap(spec, x, kinematics)
     i = int(np.argmax(gap))
     lo, hi = x[max(i - 1, 0)], x[min(i + 1, len(x) - 1)]

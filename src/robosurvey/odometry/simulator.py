@@ -107,7 +107,7 @@ def straight(spec: RobotSpec, distance: float) -> Segment:
     slower, so that its odometry sees no turn.
     """
     rl, rr, _ = _belief(spec)
-    omega = spec.wheel_speed
+    omega = spec.needed("speed", "simulating")
     left, right = (omega, omega * rl / rr) if rr > rl else (omega * rr / rl, omega)
     speed = left * rl  # believed ground speed of both wheels
     sign = 1.0 if distance >= 0 else -1.0
@@ -124,7 +124,7 @@ def pivot(spec: RobotSpec, angle: float) -> Segment:
     """Turn by ``angle`` [rad] on one wheel (the paper's movement 2): for a left
     (counter-clockwise, positive) turn the right wheel drives and the left is inhibited."""
     rl, rr, b = _belief(spec)
-    omega = spec.wheel_speed
+    omega = spec.needed("speed", "simulating")
     radius = rr if angle >= 0 else rl
     duration = abs(angle) * b / (omega * radius)
     left, right = (0.0, omega) if angle >= 0 else (omega, 0.0)
@@ -140,7 +140,7 @@ def pivot(spec: RobotSpec, angle: float) -> Segment:
 def spin(spec: RobotSpec, angle: float) -> Segment:
     """Turn by ``angle`` [rad] on the spot, wheels at equal and opposite ground speeds."""
     rl, rr, b = _belief(spec)
-    omega = spec.wheel_speed
+    omega = spec.needed("speed", "simulating")
     left, right = (omega, omega * rl / rr) if rr > rl else (omega * rr / rl, omega)
     speed = left * rl
     sign = 1.0 if angle >= 0 else -1.0
@@ -161,7 +161,7 @@ def arc(spec: RobotSpec, radius: float, angle: float) -> Segment:
     rl, rr, b = _belief(spec)
     sign = 1.0 if angle >= 0 else -1.0
     inner_ground, outer_ground = radius - b / 2, radius + b / 2
-    outer_rate = spec.wheel_speed
+    outer_rate = spec.needed("speed", "simulating")
     if sign > 0:  # right wheel outside
         right = outer_rate
         left = outer_rate * rr / outer_ground * inner_ground / rl
@@ -328,7 +328,7 @@ def simulate(
     if not program:
         raise InputError("a motion program needs at least one segment")
     generator = np.random.default_rng(rng)
-    t_interval = spec.interval
+    t_interval = spec.needed("interval", "simulating")
     durations = np.array([s.duration for s in program])
     seg_end = np.cumsum(durations)
     total = float(seg_end[-1])
@@ -593,7 +593,7 @@ def odometry_driven_program(
     program: list[Segment] = []
     for kind, goal in moves:
         if kind == "wait":
-            program.append(wait(goal * belief.interval))
+            program.append(wait(goal * belief.needed("interval", "a wait of intervals")))
             continue
         end = end_move(kind, goal, belief, phase, stopping=stopping)
         if end.segment is not None:

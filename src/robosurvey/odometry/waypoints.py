@@ -194,12 +194,12 @@ def _drive(
         return phase, state
     pause = belief.encoder == "single" and (end.segment.left < 0 or end.segment.right < 0)
     if pause and not (moves and moves[-1][0] == "wait"):
-        program.append(wait(belief.interval))
+        program.append(wait(belief.needed("interval", "simulating")))
         moves.append(("wait", 1.0))
     program.append(end.segment)
     moves.append((kind, goal))
     if pause:
-        program.append(wait(belief.interval))
+        program.append(wait(belief.needed("interval", "simulating")))
         moves.append(("wait", 1.0))
     return end.phase, _advance(state, end.travel, belief)
 

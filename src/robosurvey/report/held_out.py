@@ -61,9 +61,9 @@ wheel noise) and Chong-Kleeman wheel noise k = 1e-5 m."""
 def _program() -> list[Segment]:
     return [
         straight(_SIMULATED, 1.0),
-        wait(_SIMULATED.interval),
+        wait(_SIMULATED.needed("interval", "simulating")),
         arc(_SIMULATED, 0.5, 2.5),
-        wait(_SIMULATED.interval),
+        wait(_SIMULATED.needed("interval", "simulating")),
         spin(_SIMULATED, -1.5),
         straight(_SIMULATED, 0.8),
     ]
