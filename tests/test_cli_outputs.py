@@ -52,6 +52,30 @@ def test_the_hook_cases_are_one_line_and_exit_2(in_tmp, cli, argv, message):
     assert sorted(p.name for p in in_tmp.iterdir()) == ["adir", "garbage.bin"]
 
 
+def test_errors_have_the_prefixes_docs_cli_md_states(in_tmp, cli):
+    """docs/cli.md promised ``robosurvey: error: ...`` for all bad input, but a subcommand's
+    parser prints its own name (``robosurvey umbmark simulate: error: ...``). The page now
+    states both forms; each kind of error is held to the form the page gives it."""
+    import re
+
+    page = (Path(__file__).parents[1] / "docs" / "cli.md").read_text()
+    row = next(line for line in page.splitlines() if line.startswith("| 2 |"))
+    forms = re.findall(r"`(robosurvey[^`]*: error: \.\.\.[^`]*)`", row)
+    assert len(forms) == 2, row
+
+    def pattern(form, command):
+        text = re.escape(form.replace("<command>", command)).replace(re.escape("..."), ".+")
+        return "^" + text + "$"
+
+    parsed, found = (f for f in sorted(forms, key=lambda f: "<command>" not in f))
+    status, _, err = cli("umbmark", "simulate", "--runs", "0")
+    assert status == 2 and re.match(pattern(parsed, "umbmark simulate"), one_error_line(err))
+    assert "--runs" in err
+    status, _, err = cli("umbmark", "simulate", "--robot", "no.toml")
+    assert status == 2 and re.match(pattern(found, ""), one_error_line(err))
+    assert "no.toml" in err
+
+
 def test_a_bad_output_is_refused_before_any_computing(in_tmp, cli, monkeypatch):
     import robosurvey.cli.survey as survey
 
