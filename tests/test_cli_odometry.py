@@ -312,10 +312,11 @@ def test_run_in_small_chunks_writes_the_bytes_of_the_whole_trajectory(tmp_path, 
     assert len(want) > 100_000 and out.read_text() == want
 
 
-def _joint_state_bag(path, positions, stamped=True):
+def _joint_state_bag(path, positions, stamped=True, stamps=None):
     """A rosbag2 of JointState messages 50 ms apart (bag time), with ``positions[k]`` the
     message's positions of wheel_left_joint and wheel_right_joint, header stamps set only when
-    ``stamped`` (some drivers leave them zero)."""
+    ``stamped`` (some drivers leave them zero), and then the bag times or ``stamps[k]`` [ns
+    after the first]."""
     pytest.importorskip("rosbags")
     from rosbags.rosbag2 import Writer
     from rosbags.typesys import Stores, get_typestore
@@ -328,7 +329,8 @@ def _joint_state_bag(path, positions, stamped=True):
         )
         for k, position in enumerate(positions):
             ns = 1_700_000_000_000_000_000 + k * 50_000_000
-            sec, nanosec = divmod(ns, 1_000_000_000) if stamped else (0, 0)
+            header = ns if stamps is None else 1_700_000_000_000_000_000 + stamps[k]
+            sec, nanosec = divmod(header, 1_000_000_000) if stamped else (0, 0)
             msg = t["sensor_msgs/msg/JointState"](
                 header=t["std_msgs/msg/Header"](
                     stamp=t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec), frame_id=""
@@ -383,6 +385,39 @@ def test_bag_without_header_stamps_is_timed_by_the_bag_to_the_nanosecond(tmp_pat
         "1700000000.15",
         "1700000000.2",
     ]
+
+
+def test_a_bag_message_whose_time_goes_back_is_skipped_and_reported(capsys, tmp_path):
+    """A time going backwards refused the whole bag while the log reader skips and reports
+    the line: now a message earlier than the latest kept, or repeating it, is skipped and
+    reported by its number; the positions of the next message kept hold the travel."""
+    from robosurvey.odometry.methods import integrate_travel
+
+    positions = [[0.1 * k, 0.11 * k] for k in range(6)]
+    ms = 1_000_000
+    bag, out = tmp_path / "run", tmp_path / "run.tum"
+    _joint_state_bag(bag, positions, stamps=[0, 50 * ms, 25 * ms, 50 * ms, 100 * ms, 150 * ms])
+    argv = ["odometry", "bag", str(bag), *BAG_JOINTS, "--robot", "paper", "--out", str(out)]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert (
+        "2 messages on /joint_states skipped, their time going backwards or repeated: 2, 3" in err
+    )
+    rows = [line.split() for line in out.read_text().splitlines()[1:]]
+    assert [r[0] for r in rows] == [
+        "1700000000.0",
+        "1700000000.05",
+        "1700000000.1",
+        "1700000000.15",
+    ]
+    kept = np.array([positions[k] for k in (0, 1, 4, 5)]) * PAPER_ROBOT.wheel_diameter / 2
+    want = integrate_travel(*np.diff(kept, axis=0).T, PAPER_ROBOT.wheel_separation, method="exact")
+    np.testing.assert_allclose(np.array(rows, dtype=float)[:, 1:3], want[:, :2], atol=1e-12)
+    bag2 = tmp_path / "back"
+    _joint_state_bag(bag2, positions[:3], stamps=[50 * ms, 0, 50 * ms])
+    argv[2] = str(bag2)
+    assert main([*argv[:-1], str(tmp_path / "back.tum")]) == 2
+    assert "only 1 message(s) left" in capsys.readouterr().err
 
 
 def test_bag_out_by_default_is_beside_the_bag_named_after_it(tmp_path, monkeypatch):

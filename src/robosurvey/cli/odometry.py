@@ -685,6 +685,14 @@ def run_bag(args: argparse.Namespace) -> int:
     if noise is not None:
         _check_covariance_output(args, "out")
     angles = read_wheel_angles(args.bag, args.joint_states, args.left_joint, args.right_joint)
+    if angles.skipped:
+        shown = ", ".join(str(k) for k in angles.skipped[:20])
+        more = ", ..." if len(angles.skipped) > 20 else ""
+        print(
+            f"robosurvey: {args.bag}: {counted(len(angles.skipped), 'message')} on "
+            f"{args.joint_states} skipped, their time going backwards or repeated: {shown}{more}",
+            file=sys.stderr,
+        )
     d_left, d_right = spec.wheel_diameters
     travel = (np.diff(angles.left) * d_left / 2, np.diff(angles.right) * d_right / 2)
     poses = integrate_travel(*travel, spec.wheel_separation, method=args.method)

@@ -51,11 +51,13 @@ def _rosbags() -> Any:
 @dataclass(frozen=True, slots=True, kw_only=True)
 class WheelAngles:
     """Wheel angles from joint states: ``times`` ``(N,)`` [s] and ``left``/``right`` ``(N,)``
-    [rad], in message order."""
+    [rad], in message order; ``skipped``: the (0-based) messages left out because their time
+    is not later than the latest one kept (the log reader's rule 3)."""
 
     times: NDArray[np.float64]
     left: NDArray[np.float64]
     right: NDArray[np.float64]
+    skipped: tuple[int, ...] = ()
 
 
 def read_wheel_angles(
@@ -67,7 +69,13 @@ def read_wheel_angles(
     ------
     LogFormatError
         The bag cannot be read, has no such topic (the message lists the topics it has), the
-        topic is not JointState, or a message lacks a joint.
+        topic is not JointState, a message lacks a joint, or fewer than two messages are
+        left.
+
+    A message whose time is earlier than the latest one kept, or repeats it, is skipped and
+    listed in ``skipped``, as the log reader skips and reports such a line (rule 3 of
+    :mod:`robosurvey.io.logs.rules`): the wheel angles are positions, so the next message
+    kept still holds the travel in between.
     """
     highlevel, _, typesys = _rosbags()
     path = Path(bag)
@@ -121,6 +129,28 @@ def read_wheel_angles(
             f"bag {path.name}: topic {topic!r} has {len(times)} message(s); at least 2 are needed"
         )
     angles = WheelAngles(times=np.array(times), left=np.array(left), right=np.array(right))
+    _check_finite(angles, path, topic, left_joint, right_joint)
+    latest = np.maximum.accumulate(np.concatenate([[-np.inf], angles.times[:-1]]))
+    later = angles.times > latest  # than every message before: the latest kept is their max
+    if later.all():
+        return angles
+    kept = int(np.count_nonzero(later))
+    if kept < 2:
+        raise LogFormatError(
+            f"bag {path.name}: topic {topic!r}: only {kept} message(s) left once those whose "
+            "time goes backwards or repeats are skipped; at least 2 are needed"
+        )
+    return WheelAngles(
+        times=angles.times[later],
+        left=angles.left[later],
+        right=angles.right[later],
+        skipped=tuple(np.flatnonzero(~later).tolist()),
+    )
+
+
+def _check_finite(
+    angles: WheelAngles, path: Path, topic: str, left_joint: str, right_joint: str
+) -> None:
     for name, values in (
         ("time", angles.times),
         (left_joint, angles.left),
@@ -133,10 +163,6 @@ def read_wheel_angles(
                 f"bag {path.name}: message {int(bad[0])} on {topic}: {what} is "
                 f"{values[bad[0]]} ({len(bad)} such messages); wheel angles must be finite"
             )
-    if np.any(np.diff(angles.times) < 0):
-        k = int(np.flatnonzero(np.diff(angles.times) < 0)[0]) + 1
-        raise LogFormatError(f"bag {path.name}: message {k} on {topic}: the time goes backwards")
-    return angles
 
 
 def write_odometry_bag(
