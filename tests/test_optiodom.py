@@ -49,6 +49,15 @@ def test_bad_metadata_is_named(tmp_path):
         read_optiodom(sorted(folder.glob("*_run-*.csv")))
 
 
+@pytest.mark.parametrize("written", ["4_3.7", "\u0664\u0663.7"])
+def test_a_metadata_number_is_written_plainly(tmp_path, written):
+    """float() read ngear 4_3.7 as 43.7 (and Arabic-Indic digits): the project's plain
+    number reader refuses them, naming the line, as every other file reader does."""
+    folder = _copy_set(tmp_path, "square-231220200045", ("ngear,43.7", f"ngear,{written}"))
+    with pytest.raises(LogFormatError, match=r"line \d+: ngear must be numbers, got"):
+        read_metadata(folder / "231220200045_metadata.csv")
+
+
 def test_tick_counts_beyond_exact_floats_are_named(tmp_path):
     # found by tests/test_fuzz_readers.py: 1.01e19 ticks overflowed the int64 cast
     meta = "Di,0.1,0.1\nngear,1\nencRes,1024\nLi,0.3\nL,1\n"

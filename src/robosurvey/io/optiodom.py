@@ -93,7 +93,7 @@ def read_metadata(path: Path) -> OptiodomMetadata:
             raise LogFormatError(f"{path}: missing metadata {key!r}")
         line, values = cells[key]
         try:
-            return [float(v) for v in values]
+            return [file_float(v) for v in values]
         except ValueError:
             raise LogFormatError(
                 f"{path}: line {line}: {key} must be numbers, got {','.join(values)!r}", line=line
