@@ -417,7 +417,89 @@ def test_a_bag_message_whose_time_goes_back_is_skipped_and_reported(capsys, tmp_
     _joint_state_bag(bag2, positions[:3], stamps=[50 * ms, 0, 50 * ms])
     argv[2] = str(bag2)
     assert main([*argv[:-1], str(tmp_path / "back.tum")]) == 2
-    assert "only 1 message(s) left" in capsys.readouterr().err
+    assert "1 time(s) with both wheels' positions" in capsys.readouterr().err
+
+
+def _wheel_messages_bag(path, messages):
+    """A rosbag2 of JointState messages ``(time [ns after the first], {joint: position})``."""
+    pytest.importorskip("rosbags")
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    t = store.types
+    with Writer(path, version=9) as writer:
+        conn = writer.add_connection(
+            "/joint_states", "sensor_msgs/msg/JointState", typestore=store
+        )
+        for offset, joints in messages:
+            ns = 1_700_000_000_000_000_000 + offset
+            sec, nanosec = divmod(ns, 1_000_000_000)
+            msg = t["sensor_msgs/msg/JointState"](
+                header=t["std_msgs/msg/Header"](
+                    stamp=t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec), frame_id=""
+                ),
+                name=list(joints),
+                position=np.array(list(joints.values()), dtype=np.float64),
+                velocity=np.array([]),
+                effort=np.array([]),
+            )
+            writer.write(conn, ns, store.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
+
+
+def test_a_bag_with_one_wheel_per_message_is_paired_by_interpolation(capsys, tmp_path):
+    """One JointState message per wheel was refused ("has no joint"): now each wheel's angle
+    is interpolated linearly to the other's times. Wheels turning at constant rates (an arc)
+    have angles linear in time, so the poses are those of a bag holding both wheels, exact,
+    at every time; a gap in one wheel's messages leaves its times out and loses no travel."""
+    from robosurvey.odometry.methods import integrate_travel
+
+    ms = 1_000_000
+    rate = {"wheel_left_joint": 4.0, "wheel_right_joint": 6.0}  # rad/s: an arc to the left
+
+    def messages(offsets, joint):
+        return [(k, {joint: rate[joint] * k * 1e-9}) for k in offsets]
+
+    left = messages(range(0, 1000 * ms, 50 * ms), "wheel_left_joint")
+    right = messages(range(20 * ms, 1000 * ms, 50 * ms), "wheel_right_joint")
+    bag, out = tmp_path / "run", tmp_path / "run.tum"
+    _wheel_messages_bag(bag, sorted(left + right, key=lambda m: m[0]))
+    argv = ["odometry", "bag", str(bag), *BAG_JOINTS, "--robot", "paper", "--out", str(out)]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "at 38 times of 38 one wheel's angle is interpolated" in err
+    assert "2 times left out (outside a wheel's messages" in err  # 0 ms and 970 ms
+
+    def truth(times):  # the poses from the wheels' true angles at ``times`` [s after 0]
+        angles = np.outer(times, list(rate.values()))
+        travel = np.diff(angles, axis=0) * PAPER_ROBOT.wheel_diameter / 2
+        return integrate_travel(*travel.T, PAPER_ROBOT.wheel_separation, method="exact")
+
+    rows = np.array([line.split() for line in out.read_text().splitlines()[1:]], dtype=float)
+    times = np.sort([k * 1e-9 for k, _ in left + right])[1:-1]  # within both wheels' messages
+    np.testing.assert_allclose(rows[:, 0] - 1.7e9, times, atol=1e-6)
+    np.testing.assert_allclose(rows[:, 1:3], truth(times)[:, :2], atol=1e-12)
+
+    gap = [m for m in right if not 300 * ms < m[0] < 700 * ms]  # right wheel silent 0.4 s
+    bag2, out2 = tmp_path / "gap", tmp_path / "gap.tum"
+    _wheel_messages_bag(bag2, sorted(left + gap, key=lambda m: m[0]))
+    assert main([*argv[:2], str(bag2), *argv[3:-1], str(out2)]) == 0
+    rows2 = np.array([line.split() for line in out2.read_text().splitlines()[1:]], dtype=float)
+    assert "left out" in capsys.readouterr().err
+    assert not np.any((rows2[:, 0] - 1.7e9 > 0.27 + 1e-6) & (rows2[:, 0] - 1.7e9 < 0.72 - 1e-6))
+    np.testing.assert_allclose(rows2[-1, 1:4], rows[-1, 1:4], atol=1e-12)  # no travel lost
+
+
+def test_a_bag_message_with_neither_wheel_is_named(capsys, tmp_path):
+    bag = tmp_path / "run"
+    _wheel_messages_bag(
+        bag,
+        [(0, {"wheel_left_joint": 0.0, "wheel_right_joint": 0.0}), (50_000_000, {"arm": 1.0})],
+    )
+    argv = ["odometry", "bag", str(bag), *BAG_JOINTS, "--robot", "paper"]
+    assert main([*argv, "--out", str(tmp_path / "run.tum")]) == 2
+    err = capsys.readouterr().err
+    assert "message 1 on /joint_states has neither joint 'wheel_left_joint' nor" in err
 
 
 def test_bag_out_by_default_is_beside_the_bag_named_after_it(tmp_path, monkeypatch):

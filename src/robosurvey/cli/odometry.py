@@ -693,6 +693,19 @@ def run_bag(args: argparse.Namespace) -> int:
             f"{args.joint_states} skipped, their time going backwards or repeated: {shown}{more}",
             file=sys.stderr,
         )
+    if angles.interpolated or angles.dropped:
+        print(
+            f"robosurvey: {args.bag}: the wheels are in messages of their own on "
+            f"{args.joint_states}: at {counted(angles.interpolated, 'time')} of "
+            f"{len(angles.times)} one wheel's angle is interpolated between its messages"
+            + (
+                f"; {counted(angles.dropped, 'time')} left out (outside a wheel's messages, "
+                "or a gap in them)"
+                if angles.dropped
+                else ""
+            ),
+            file=sys.stderr,
+        )
     d_left, d_right = spec.wheel_diameters
     travel = (np.diff(angles.left) * d_left / 2, np.diff(angles.right) * d_right / 2)
     poses = integrate_travel(*travel, spec.wheel_separation, method=args.method)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -51,13 +51,33 @@ def _rosbags() -> Any:
 @dataclass(frozen=True, slots=True, kw_only=True)
 class WheelAngles:
     """Wheel angles from joint states: ``times`` ``(N,)`` [s] and ``left``/``right`` ``(N,)``
-    [rad], in message order; ``skipped``: the (0-based) messages left out because their time
-    is not later than the latest one kept (the log reader's rule 3)."""
+    [rad], in time order; ``skipped``: the (0-based) messages left out because their time is
+    not later than the latest one kept of the same wheel (the log reader's rule 3);
+    ``interpolated``: how many of the ``N`` times had one wheel's position interpolated
+    (wheels in messages of their own, see :func:`pair_wheels`); ``dropped``: times left out
+    (outside a wheel's messages, or where they are too far apart)."""
 
     times: NDArray[np.float64]
     left: NDArray[np.float64]
     right: NDArray[np.float64]
     skipped: tuple[int, ...] = ()
+    interpolated: int = 0
+    dropped: int = 0
+
+
+GAP_STEPS: Final = 5.0
+"""A wheel's position is interpolated between two of its messages at most this many of its
+median steps apart (the log reader's default gap is five median steps too)."""
+
+
+@dataclass(slots=True)
+class _Wheel:
+    """One wheel joint's samples, in message order: message index, time [ns], angle [rad]."""
+
+    joint: str
+    messages: list[int]
+    times: list[int]
+    angles: list[float]
 
 
 def read_wheel_angles(
@@ -65,17 +85,19 @@ def read_wheel_angles(
 ) -> WheelAngles:
     """Read the two wheels' positions from the JointState messages on ``topic``.
 
+    A message may hold both wheels (as ros2_control's ``joint_state_broadcaster`` publishes
+    them) or one (a driver that publishes each wheel in a message of its own): see
+    :func:`pair_wheels`. A message whose time is earlier than the latest one kept of the
+    same wheel, or repeats it, is skipped and listed in ``skipped``, as the log reader skips
+    and reports such a line (rule 3 of :mod:`robosurvey.io.logs.rules`): the wheel angles
+    are positions, so the next message kept still holds the travel in between.
+
     Raises
     ------
     LogFormatError
         The bag cannot be read, has no such topic (the message lists the topics it has), the
-        topic is not JointState, a message lacks a joint, or fewer than two messages are
-        left.
-
-    A message whose time is earlier than the latest one kept, or repeats it, is skipped and
-    listed in ``skipped``, as the log reader skips and reports such a line (rule 3 of
-    :mod:`robosurvey.io.logs.rules`): the wheel angles are positions, so the next message
-    kept still holds the travel in between.
+        topic is not JointState, a message holds neither wheel, no message holds one of
+        them, or fewer than two times are left.
     """
     highlevel, _, typesys = _rosbags()
     path = Path(bag)
@@ -87,6 +109,7 @@ def read_wheel_angles(
         reader.open()
     except Exception as err:  # rosbags raises its own types; translate them at the boundary
         raise LogFormatError(f"cannot read bag {str(path)!r}: {err}") from err
+    wheels = (_Wheel(left_joint, [], [], []), _Wheel(right_joint, [], [], []))
     try:
         connections = [c for c in reader.connections if c.topic == topic]
         if not connections:
@@ -97,16 +120,14 @@ def read_wheel_angles(
                 f"topic {topic!r} carries {connections[0].msgtype}, expected "
                 "sensor_msgs/msg/JointState"
             )
-        times, left, right = [], [], []
         for index, (connection, stamp, raw) in enumerate(reader.messages(connections=connections)):
             msg = reader.deserialize(raw, connection.msgtype)
             names = list(msg.name)
-            for joint in (left_joint, right_joint):
-                if joint not in names:
-                    raise LogFormatError(
-                        f"message {index} on {topic} has no joint {joint!r}; it "
-                        f"has {', '.join(names) or 'none'}"
-                    )
+            if left_joint not in names and right_joint not in names:
+                raise LogFormatError(
+                    f"message {index} on {topic} has neither joint {left_joint!r} nor "
+                    f"{right_joint!r}; it has {', '.join(names) or 'none'}"
+                )
             if len(msg.position) != len(names):  # JointState lets a publisher leave it empty
                 raise LogFormatError(
                     f"message {index} on {topic} names {len(names)} joints but holds "
@@ -115,54 +136,113 @@ def read_wheel_angles(
                 )
             header = msg.header.stamp
             t = (
-                header.sec + header.nanosec * 1e-9
+                header.sec * 1_000_000_000 + header.nanosec
                 if (header.sec or header.nanosec)
-                else stamp // 1_000_000_000 + (stamp % 1_000_000_000) * 1e-9
+                else stamp
             )
-            times.append(t)
-            left.append(float(msg.position[names.index(left_joint)]))
-            right.append(float(msg.position[names.index(right_joint)]))
+            for wheel in wheels:
+                if wheel.joint in names:
+                    wheel.messages.append(index)
+                    wheel.times.append(t)
+                    wheel.angles.append(float(msg.position[names.index(wheel.joint)]))
     finally:
         reader.close()
+    return _angles(wheels, path.name, topic)
+
+
+def _angles(wheels: tuple[_Wheel, _Wheel], bag: str, topic: str) -> WheelAngles:
+    """The wheels' samples checked (finite, time order) and paired."""
+    kept, skipped = [], set()
+    for wheel in wheels:
+        if not wheel.times:
+            raise LogFormatError(f"bag {bag}: no message on {topic} holds joint {wheel.joint!r}")
+        index = np.array(wheel.messages)
+        times = np.array(wheel.times, dtype=np.int64)  # nanoseconds: compared exactly
+        angles = np.array(wheel.angles)
+        bad = np.flatnonzero(~np.isfinite(angles))
+        if len(bad):
+            raise LogFormatError(
+                f"bag {bag}: message {int(index[bad[0]])} on {topic}: the position of joint "
+                f"{wheel.joint!r} is {angles[bad[0]]} ({len(bad)} such messages); wheel angles "
+                "must be finite"
+            )
+        latest = np.maximum.accumulate(times)  # the latest kept is the most of those before
+        later = np.concatenate([[True], times[1:] > latest[:-1]])
+        skipped.update(index[~later].tolist())
+        kept.append((index[later], times[later], angles[later]))
+    (left_index, left_t, left), (right_index, right_t, right) = kept
+    if np.array_equal(left_index, right_index):  # both wheels in every message
+        stamps, interpolated, dropped = left_t, 0, 0
+    else:  # in nanoseconds from the first: exact in float64 for 104 days
+        first = min(left_t[0], right_t[0])
+        relative, left, right, interpolated, dropped = pair_wheels(
+            (left_t - first).astype(np.float64), left, (right_t - first).astype(np.float64), right
+        )
+        stamps = relative.astype(np.int64) + first
+    times = stamps // 1_000_000_000 + (stamps % 1_000_000_000) * 1e-9  # whole seconds first
     if len(times) < 2:
         raise LogFormatError(
-            f"bag {path.name}: topic {topic!r} has {len(times)} message(s); at least 2 are needed"
-        )
-    angles = WheelAngles(times=np.array(times), left=np.array(left), right=np.array(right))
-    _check_finite(angles, path, topic, left_joint, right_joint)
-    latest = np.maximum.accumulate(np.concatenate([[-np.inf], angles.times[:-1]]))
-    later = angles.times > latest  # than every message before: the latest kept is their max
-    if later.all():
-        return angles
-    kept = int(np.count_nonzero(later))
-    if kept < 2:
-        raise LogFormatError(
-            f"bag {path.name}: topic {topic!r}: only {kept} message(s) left once those whose "
-            "time goes backwards or repeats are skipped; at least 2 are needed"
+            f"bag {bag}: topic {topic!r}: {len(times)} time(s) with both wheels' positions once "
+            "the messages whose time goes backwards or repeats are skipped; at least 2 are "
+            "needed"
         )
     return WheelAngles(
-        times=angles.times[later],
-        left=angles.left[later],
-        right=angles.right[later],
-        skipped=tuple(np.flatnonzero(~later).tolist()),
+        times=times,
+        left=left,
+        right=right,
+        skipped=tuple(sorted(skipped)),
+        interpolated=interpolated,
+        dropped=dropped,
     )
 
 
-def _check_finite(
-    angles: WheelAngles, path: Path, topic: str, left_joint: str, right_joint: str
-) -> None:
-    for name, values in (
-        ("time", angles.times),
-        (left_joint, angles.left),
-        (right_joint, angles.right),
-    ):
-        bad = np.flatnonzero(~np.isfinite(values))
-        if len(bad):
-            what = "its time" if name == "time" else f"the position of joint {name!r}"
-            raise LogFormatError(
-                f"bag {path.name}: message {int(bad[0])} on {topic}: {what} is "
-                f"{values[bad[0]]} ({len(bad)} such messages); wheel angles must be finite"
-            )
+def pair_wheels(
+    left_t: NDArray[np.float64],
+    left: NDArray[np.float64],
+    right_t: NDArray[np.float64],
+    right: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int, int]:
+    """Both wheels' angles at the times of either wheel's messages: ``(times, left, right,
+    interpolated, dropped)``.
+
+    Each wheel's angle at a time it has no message for is interpolated linearly between its
+    messages just before and just after (a wheel's angle is continuous, and within one
+    message period its speed changes little). ROS's ``message_filters`` ``ApproximateTime``
+    pairs the messages nearest in time instead, which leaves the two angles of a pose up to
+    half a period apart (a wheel turning 10 rad/s at 20 Hz: 0.25 rad), and
+    ``joint_state_publisher``, which keeps each joint's latest value, up to a period. Times
+    outside either wheel's first and last message are left out (no extrapolation), and so
+    are times at which a wheel's two messages around are more than :data:`GAP_STEPS` of its
+    median steps apart (a dropout: its motion in between is unknown); ``dropped`` counts
+    them. Leaving a time out loses no travel: the angles are positions, so the next time
+    kept holds it.
+
+    >>> t = np.array([0.0, 0.25, 0.5])  # the right wheel's messages 0.125 s after the left's
+    >>> times, left, right, n, dropped = pair_wheels(
+    ...     t, np.array([0.0, 1.0, 2.0]), t + 0.125, np.array([0.5, 1.5, 2.5])
+    ... )
+    >>> times.tolist(), left.tolist(), right.tolist(), n, dropped
+    ([0.125, 0.25, 0.375, 0.5], [0.5, 1.0, 1.5, 2.0], [0.5, 1.0, 1.5, 2.0], 4, 2)
+    """
+    times = np.union1d(left_t, right_t)
+    keep = (times >= max(left_t[0], right_t[0])) & (times <= min(left_t[-1], right_t[-1]))
+    out = []
+    interpolated = np.zeros(len(times), dtype=bool)
+    for t, angle in ((left_t, left), (right_t, right)):
+        after = np.clip(np.searchsorted(t, times), 1, max(len(t) - 1, 1))
+        exact = np.isin(times, t)
+        interpolated |= ~exact
+        if len(t) > 1:
+            span = t[after] - t[after - 1]
+            keep &= exact | (span <= GAP_STEPS * float(np.median(np.diff(t))))
+        out.append(np.interp(times, t, angle))
+    return (
+        times[keep],
+        out[0][keep],
+        out[1][keep],
+        int(np.count_nonzero(interpolated & keep)),
+        int(np.count_nonzero(~keep)),
+    )
 
 
 def write_odometry_bag(
