@@ -317,29 +317,43 @@ def _joint_state_bag(path, positions, stamped=True, stamps=None):
     message's positions of wheel_left_joint and wheel_right_joint, header stamps set only when
     ``stamped`` (some drivers leave them zero), and then the bag times or ``stamps[k]`` [ns
     after the first]."""
+    names = ["wheel_left_joint", "wheel_right_joint"]
+    _wheel_messages_bag(
+        path,
+        [(k * 50_000_000, names, p) for k, p in enumerate(positions)],
+        stamped=stamped,
+        stamps=stamps,
+    )
+
+
+def _wheel_messages_bag(path, messages, stamped=True, stamps=None):
+    """A rosbag2 of JointState messages ``(bag time [ns after the first], joint names,
+    positions)``, each with a velocity per joint, header stamps as :func:`_joint_state_bag`
+    says."""
     pytest.importorskip("rosbags")
     from rosbags.rosbag2 import Writer
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_HUMBLE)
     t = store.types
+    first = 1_700_000_000_000_000_000
     with Writer(path, version=9) as writer:
         conn = writer.add_connection(
             "/joint_states", "sensor_msgs/msg/JointState", typestore=store
         )
-        for k, position in enumerate(positions):
-            ns = 1_700_000_000_000_000_000 + k * 50_000_000
-            header = ns if stamps is None else 1_700_000_000_000_000_000 + stamps[k]
+        for k, (offset, names, position) in enumerate(messages):
+            header = first + (offset if stamps is None else stamps[k])
             sec, nanosec = divmod(header, 1_000_000_000) if stamped else (0, 0)
             msg = t["sensor_msgs/msg/JointState"](
                 header=t["std_msgs/msg/Header"](
                     stamp=t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec), frame_id=""
                 ),
-                name=["wheel_left_joint", "wheel_right_joint"],
+                name=list(names),
                 position=np.array(position, dtype=np.float64),
-                velocity=np.array([1.0, 1.0]),
+                velocity=np.ones(len(names)),
                 effort=np.array([]),
             )
+            ns = first + offset
             writer.write(conn, ns, store.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
 
 
@@ -420,33 +434,6 @@ def test_a_bag_message_whose_time_goes_back_is_skipped_and_reported(capsys, tmp_
     assert "1 time(s) with both wheels' positions" in capsys.readouterr().err
 
 
-def _wheel_messages_bag(path, messages):
-    """A rosbag2 of JointState messages ``(time [ns after the first], {joint: position})``."""
-    pytest.importorskip("rosbags")
-    from rosbags.rosbag2 import Writer
-    from rosbags.typesys import Stores, get_typestore
-
-    store = get_typestore(Stores.ROS2_HUMBLE)
-    t = store.types
-    with Writer(path, version=9) as writer:
-        conn = writer.add_connection(
-            "/joint_states", "sensor_msgs/msg/JointState", typestore=store
-        )
-        for offset, joints in messages:
-            ns = 1_700_000_000_000_000_000 + offset
-            sec, nanosec = divmod(ns, 1_000_000_000)
-            msg = t["sensor_msgs/msg/JointState"](
-                header=t["std_msgs/msg/Header"](
-                    stamp=t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec), frame_id=""
-                ),
-                name=list(joints),
-                position=np.array(list(joints.values()), dtype=np.float64),
-                velocity=np.array([]),
-                effort=np.array([]),
-            )
-            writer.write(conn, ns, store.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
-
-
 def test_a_bag_with_one_wheel_per_message_is_paired_by_interpolation(capsys, tmp_path):
     """One JointState message per wheel was refused ("has no joint"): now each wheel's angle
     is interpolated linearly to the other's times. Wheels turning at constant rates (an arc)
@@ -458,7 +445,7 @@ def test_a_bag_with_one_wheel_per_message_is_paired_by_interpolation(capsys, tmp
     rate = {"wheel_left_joint": 4.0, "wheel_right_joint": 6.0}  # rad/s: an arc to the left
 
     def messages(offsets, joint):
-        return [(k, {joint: rate[joint] * k * 1e-9}) for k in offsets]
+        return [(k, [joint], [rate[joint] * k * 1e-9]) for k in offsets]
 
     left = messages(range(0, 1000 * ms, 50 * ms), "wheel_left_joint")
     right = messages(range(20 * ms, 1000 * ms, 50 * ms), "wheel_right_joint")
@@ -476,7 +463,7 @@ def test_a_bag_with_one_wheel_per_message_is_paired_by_interpolation(capsys, tmp
         return integrate_travel(*travel.T, PAPER_ROBOT.wheel_separation, method="exact")
 
     rows = np.array([line.split() for line in out.read_text().splitlines()[1:]], dtype=float)
-    times = np.sort([k * 1e-9 for k, _ in left + right])[1:-1]  # within both wheels' messages
+    times = np.sort([k * 1e-9 for k, _, _ in left + right])[1:-1]  # within both wheels' messages
     np.testing.assert_allclose(rows[:, 0] - 1.7e9, times, atol=1e-6)
     np.testing.assert_allclose(rows[:, 1:3], truth(times)[:, :2], atol=1e-12)
 
@@ -494,7 +481,7 @@ def test_a_bag_message_with_neither_wheel_is_named(capsys, tmp_path):
     bag = tmp_path / "run"
     _wheel_messages_bag(
         bag,
-        [(0, {"wheel_left_joint": 0.0, "wheel_right_joint": 0.0}), (50_000_000, {"arm": 1.0})],
+        [(0, ["wheel_left_joint", "wheel_right_joint"], [0, 0]), (50_000_000, ["arm"], [1.0])],
     )
     argv = ["odometry", "bag", str(bag), *BAG_JOINTS, "--robot", "paper"]
     assert main([*argv, "--out", str(tmp_path / "run.tum")]) == 2

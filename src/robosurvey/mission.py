@@ -661,7 +661,7 @@ def run_mission(
         bar.update()
         bar.set_description(stages[1])
         waypoints = path_waypoints(cells, grid, spec, turns=turns)
-        clock = spec.interval if on_the_clock else None
+        clock = spec.needed("interval", "a mission on the clock") if on_the_clock else None
         if drive == "closed-loop":
             driven = waypoint_program(waypoints, spec, pose=pose)
             moves = driven.moves
