@@ -74,6 +74,9 @@ def test_errors_have_the_prefixes_docs_cli_md_states(in_tmp, cli):
     status, _, err = cli("umbmark", "simulate", "--robot", "no.toml")
     assert status == 2 and re.match(pattern(found, ""), one_error_line(err))
     assert "no.toml" in err
+    status, _, err = cli("umbmark", "simulate", "--no-such-option")  # the top parser's
+    assert status == 2 and re.match(pattern(found, ""), one_error_line(err))
+    assert "--no-such-option" in err
 
 
 def test_a_bad_output_is_refused_before_any_computing(in_tmp, cli, monkeypatch):
