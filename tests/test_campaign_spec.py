@@ -119,6 +119,19 @@ def test_robot_files_travel_as_their_toml_text(tmp_path):
     assert again[0].key == cases[0].key and again[1].key != cases[1].key
 
 
+def test_a_campaign_robot_without_speed_is_refused_before_any_case(tmp_path):
+    """A robot file may leave out speed and interval (integrating timed logs needs neither),
+    but every study simulates or plans: the campaign is refused as it is read."""
+    text = robot_to_toml(PAPER_ROBOT)
+    (tmp_path / "slow.toml").write_text(
+        "\n".join(line for line in text.splitlines() if not line.startswith("speed"))
+    )
+    with pytest.raises(
+        InputError, match=r"a campaign's robot needs the robot's speed .*slow\.toml"
+    ):
+        parse('[campaign]\nstudy = "umbmark"\n[axes]\nrobot = ["slow.toml"]\n', tmp_path)
+
+
 def test_every_study_lists_distinct_parameters_with_readable_defaults():
     for study in STUDIES.values():
         names = [p.name for p in study.parameters]

@@ -174,12 +174,16 @@ def robot(value: Any, folder: Path) -> dict[str, str]:
     """A robot preset (``"paper"``) or a robot TOML file (relative to the campaign file).
 
     The canonical value carries the spec's TOML text, so the workers need no file and a
-    changed file makes new cases.
+    changed file makes new cases. The studies simulate and plan, so the robot must state its
+    speed and interval (a robot file may leave them out for integrating timed logs): refused
+    here, before any case runs.
     """
     if not isinstance(value, str):
         raise InputError(f"must be a preset name or a .toml file, got {value!r}")
     path = folder / value
     spec = resolve_robot(str(path) if value.endswith(".toml") or path.exists() else value)
+    for key in ("speed", "interval"):
+        spec.needed(key, "a campaign's robot")
     return {"robot": value, "spec": robot_to_toml(spec)}
 
 
