@@ -20,6 +20,7 @@ from robosurvey.io.logs.rules import (
     read_whole,
     stamp_note,
 )
+from robosurvey.io.text import is_skipped
 
 __all__ = ["FIELD_ROLES", "CounterStream"]
 
@@ -83,7 +84,7 @@ class CounterStream:
         for a line that is not a reading (blank, comment, header) or is skipped (its issue
         is added to :attr:`issues`).
         """
-        if _skipped(text):
+        if is_skipped(text.rstrip("\n")):
             return None
         stripped = text.strip(BLANKS + "\n")
         items = stripped.split(",") if "," in stripped else _BLANK_RUN.split(stripped)
@@ -134,7 +135,7 @@ class CounterStream:
         stream stopped or the connection was lost. It is reported (and returned) and not
         used, as the file reader treats a log's last line without a line end
         (:func:`~robosurvey.io.logs.layout.cut_line`); None for a blank or comment line."""
-        if _skipped(text):
+        if is_skipped(text):
             return None
         issue = cut_line(line)
         self.issues.append(issue)
@@ -152,8 +153,3 @@ class CounterStream:
         )
         self.issues += chunk.issues
         return list(chunk.issues)
-
-
-def _skipped(text: str) -> bool:
-    """Whether a line is blank or a ``#`` comment (skipped silently)."""
-    return not text.strip() or text.strip(BLANKS + "\n").startswith("#")
