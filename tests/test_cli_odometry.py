@@ -113,6 +113,27 @@ def test_run_bad_input_is_one_line(capsys, tmp_path, content, argv, message):
     assert not (tmp_path / "t.csv").exists()
 
 
+def test_run_on_a_timed_log_needs_no_speed_or_interval(capsys, tmp_path):
+    """A robot file without speed and interval integrates a timed log; a log without times
+    needs the interval, and the error names the key and the file."""
+    robot = tmp_path / "r.toml"
+    text = robot_to_toml(PAPER_ROBOT).splitlines()
+    robot.write_text("\n".join(line for line in text if not line.startswith(("sp", "in"))))
+    log = tmp_path / "log.csv"
+    log.write_text("t,left,right\n0.25,10,10\n0.5,10,12\n")
+    out = tmp_path / "out.csv"
+    assert main(["odometry", "run", str(log), "--robot", str(robot), "--out", str(out)]) == 0
+    want = integrate([10, 10], [10, 12], PAPER_ROBOT)
+    got = np.loadtxt(out, delimiter=",", skiprows=1, usecols=(1, 2, 3))
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
+    log.write_text("left,right\n10,10\n10,12\n")
+    capsys.readouterr()
+    assert main(["odometry", "run", str(log), "--robot", str(robot), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "a log without timestamps" in err and "add interval = " in err
+    assert err.strip().endswith(f"to {robot}") and len(err.strip().splitlines()) == 1
+
+
 @pytest.mark.parametrize(("unit", "per_second"), [("ms", 1000), ("us", 1_000_000)])
 def test_a_millis_or_micros_clock_is_read_with_its_time_unit(capsys, tmp_path, unit, per_second):
     """An Arduino's millis() or micros() in t: read as seconds it is warned of, naming
@@ -291,32 +312,48 @@ def test_run_in_small_chunks_writes_the_bytes_of_the_whole_trajectory(tmp_path, 
     assert len(want) > 100_000 and out.read_text() == want
 
 
-def _joint_state_bag(path, positions, stamped=True):
+def _joint_state_bag(path, positions, stamped=True, stamps=None):
     """A rosbag2 of JointState messages 50 ms apart (bag time), with ``positions[k]`` the
     message's positions of wheel_left_joint and wheel_right_joint, header stamps set only when
-    ``stamped`` (some drivers leave them zero)."""
+    ``stamped`` (some drivers leave them zero), and then the bag times or ``stamps[k]`` [ns
+    after the first]."""
+    names = ["wheel_left_joint", "wheel_right_joint"]
+    _wheel_messages_bag(
+        path,
+        [(k * 50_000_000, names, p) for k, p in enumerate(positions)],
+        stamped=stamped,
+        stamps=stamps,
+    )
+
+
+def _wheel_messages_bag(path, messages, stamped=True, stamps=None):
+    """A rosbag2 of JointState messages ``(bag time [ns after the first], joint names,
+    positions)``, each with a velocity per joint, header stamps as :func:`_joint_state_bag`
+    says."""
     pytest.importorskip("rosbags")
     from rosbags.rosbag2 import Writer
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_HUMBLE)
     t = store.types
+    first = 1_700_000_000_000_000_000
     with Writer(path, version=9) as writer:
         conn = writer.add_connection(
             "/joint_states", "sensor_msgs/msg/JointState", typestore=store
         )
-        for k, position in enumerate(positions):
-            ns = 1_700_000_000_000_000_000 + k * 50_000_000
-            sec, nanosec = divmod(ns, 1_000_000_000) if stamped else (0, 0)
+        for k, (offset, names, position) in enumerate(messages):
+            header = first + (offset if stamps is None else stamps[k])
+            sec, nanosec = divmod(header, 1_000_000_000) if stamped else (0, 0)
             msg = t["sensor_msgs/msg/JointState"](
                 header=t["std_msgs/msg/Header"](
                     stamp=t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec), frame_id=""
                 ),
-                name=["wheel_left_joint", "wheel_right_joint"],
+                name=list(names),
                 position=np.array(position, dtype=np.float64),
-                velocity=np.array([1.0, 1.0]),
+                velocity=np.ones(len(names)),
                 effort=np.array([]),
             )
+            ns = first + offset
             writer.write(conn, ns, store.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
 
 
@@ -362,6 +399,94 @@ def test_bag_without_header_stamps_is_timed_by_the_bag_to_the_nanosecond(tmp_pat
         "1700000000.15",
         "1700000000.2",
     ]
+
+
+def test_a_bag_message_whose_time_goes_back_is_skipped_and_reported(capsys, tmp_path):
+    """A time going backwards refused the whole bag while the log reader skips and reports
+    the line: now a message earlier than the latest kept, or repeating it, is skipped and
+    reported by its number; the positions of the next message kept hold the travel."""
+    from robosurvey.odometry.methods import integrate_travel
+
+    positions = [[0.1 * k, 0.11 * k] for k in range(6)]
+    ms = 1_000_000
+    bag, out = tmp_path / "run", tmp_path / "run.tum"
+    _joint_state_bag(bag, positions, stamps=[0, 50 * ms, 25 * ms, 50 * ms, 100 * ms, 150 * ms])
+    argv = ["odometry", "bag", str(bag), *BAG_JOINTS, "--robot", "paper", "--out", str(out)]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert (
+        "2 messages on /joint_states skipped, their time going backwards or repeated: 2, 3" in err
+    )
+    rows = [line.split() for line in out.read_text().splitlines()[1:]]
+    assert [r[0] for r in rows] == [
+        "1700000000.0",
+        "1700000000.05",
+        "1700000000.1",
+        "1700000000.15",
+    ]
+    kept = np.array([positions[k] for k in (0, 1, 4, 5)]) * PAPER_ROBOT.wheel_diameter / 2
+    want = integrate_travel(*np.diff(kept, axis=0).T, PAPER_ROBOT.wheel_separation, method="exact")
+    np.testing.assert_allclose(np.array(rows, dtype=float)[:, 1:3], want[:, :2], atol=1e-12)
+    bag2 = tmp_path / "back"
+    _joint_state_bag(bag2, positions[:3], stamps=[50 * ms, 0, 50 * ms])
+    argv[2] = str(bag2)
+    assert main([*argv[:-1], str(tmp_path / "back.tum")]) == 2
+    assert "1 time(s) with both wheels' positions" in capsys.readouterr().err
+
+
+def test_a_bag_with_one_wheel_per_message_is_paired_by_interpolation(capsys, tmp_path):
+    """One JointState message per wheel was refused ("has no joint"): now each wheel's angle
+    is interpolated linearly to the other's times. Wheels turning at constant rates (an arc)
+    have angles linear in time, so the poses are those of a bag holding both wheels, exact,
+    at every time; a gap in one wheel's messages leaves its times out and loses no travel."""
+    from robosurvey.odometry.methods import integrate_travel
+
+    ms = 1_000_000
+    rate = {"wheel_left_joint": 4.0, "wheel_right_joint": 6.0}  # rad/s: an arc to the left
+
+    def messages(offsets, joint):
+        return [(k, [joint], [rate[joint] * k * 1e-9]) for k in offsets]
+
+    left = messages(range(0, 1000 * ms, 50 * ms), "wheel_left_joint")
+    right = messages(range(20 * ms, 1000 * ms, 50 * ms), "wheel_right_joint")
+    bag, out = tmp_path / "run", tmp_path / "run.tum"
+    _wheel_messages_bag(bag, sorted(left + right, key=lambda m: m[0]))
+    argv = ["odometry", "bag", str(bag), *BAG_JOINTS, "--robot", "paper", "--out", str(out)]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "at 38 times of 38 one wheel's angle is interpolated" in err
+    assert "2 times left out (outside a wheel's messages" in err  # 0 ms and 970 ms
+
+    def truth(times):  # the poses from the wheels' true angles at ``times`` [s after 0]
+        angles = np.outer(times, list(rate.values()))
+        travel = np.diff(angles, axis=0) * PAPER_ROBOT.wheel_diameter / 2
+        return integrate_travel(*travel.T, PAPER_ROBOT.wheel_separation, method="exact")
+
+    rows = np.array([line.split() for line in out.read_text().splitlines()[1:]], dtype=float)
+    times = np.sort([k * 1e-9 for k, _, _ in left + right])[1:-1]  # within both wheels' messages
+    np.testing.assert_allclose(rows[:, 0] - 1.7e9, times, atol=1e-6)
+    np.testing.assert_allclose(rows[:, 1:3], truth(times)[:, :2], atol=1e-12)
+
+    gap = [m for m in right if not 300 * ms < m[0] < 700 * ms]  # right wheel silent 0.4 s
+    bag2, out2 = tmp_path / "gap", tmp_path / "gap.tum"
+    _wheel_messages_bag(bag2, sorted(left + gap, key=lambda m: m[0]))
+    assert main([*argv[:2], str(bag2), *argv[3:-1], str(out2)]) == 0
+    rows2 = np.array([line.split() for line in out2.read_text().splitlines()[1:]], dtype=float)
+    assert "left out" in capsys.readouterr().err
+    assert not np.any((rows2[:, 0] - 1.7e9 > 0.27 + 1e-6) & (rows2[:, 0] - 1.7e9 < 0.72 - 1e-6))
+    np.testing.assert_allclose(rows2[-1, 1:4], rows[-1, 1:4], atol=1e-12)  # no travel lost
+
+
+def test_a_bag_message_with_neither_wheel_is_named(capsys, tmp_path):
+    bag = tmp_path / "run"
+    _wheel_messages_bag(
+        bag,
+        [(0, ["wheel_left_joint", "wheel_right_joint"], [0, 0]), (50_000_000, ["arm"], [1.0])],
+    )
+    argv = ["odometry", "bag", str(bag), *BAG_JOINTS, "--robot", "paper"]
+    assert main([*argv, "--out", str(tmp_path / "run.tum")]) == 2
+    err = capsys.readouterr().err
+    assert "message 1 on /joint_states has neither joint 'wheel_left_joint' nor" in err
 
 
 def test_bag_out_by_default_is_beside_the_bag_named_after_it(tmp_path, monkeypatch):

@@ -239,7 +239,8 @@ def check_simulation(intervals: float, duration: float) -> None:
 
 def _square_intervals(spec: RobotSpec, side: float, turns: TurnKind) -> float:
     """Encoder intervals of one square of ``side`` [m] (four sides, four turns)."""
-    return 4 * side / spec.d_max + 4 * spec.turn_time(turns, math.pi / 2) / spec.interval
+    interval = spec.needed("interval", "simulating")
+    return 4 * side / spec.d_max + 4 * spec.turn_time(turns, math.pi / 2) / interval
 
 
 def check_square(spec: RobotSpec, *, side: float, methods: int) -> None:
