@@ -484,7 +484,7 @@ def run_log(args: argparse.Namespace) -> int:
     times = (
         log.times
         if log.times is not None
-        else np.arange(len(poses), dtype=np.float64) * spec.interval
+        else np.arange(len(poses), dtype=np.float64) * spec.needed("interval", UNTIMED)
     )
     fmt = outputs.format("out")
     outputs.put(
@@ -546,7 +546,9 @@ def _stream_log(
                 write(chunk.times, poses)
             else:  # sampled every interval of the spec
                 write(
-                    np.arange(lines, lines + len(chunk), dtype=np.float64) * spec.interval, poses
+                    np.arange(lines, lines + len(chunk), dtype=np.float64)
+                    * spec.needed("interval", UNTIMED),
+                    poses,
                 )
             lines += len(chunk)
         for future in pending:
@@ -568,6 +570,8 @@ def _trajectory_figure(poses: Any, covariances: Any, title: str) -> Any:
     return trajectory_figure(poses, covariances, title=title)
 
 
+UNTIMED: Final = "a log without timestamps (sampled every interval)"
+"""What needs the robot's interval in ``odometry run`` (:meth:`RobotSpec.needed`)."""
 STEP_RATIO: Final = (1e-4, 1e2)
 """Median step between a log's readings over the robot's interval beyond which ``odometry
 run`` asks whether the time column is in seconds (milliseconds or microseconds read as
@@ -602,12 +606,13 @@ class _IssueReport:
                 if len(self.jump_lines) < self.limit:
                     self.jump_lines.append(issue.line)
 
-    def check_steps(self, times: Any, interval: float) -> None:
+    def check_steps(self, times: Any, interval: float | None) -> None:
         """Warn once when the readings' median step (of the first
         :data:`~robosurvey.io.logs.MEDIAN_WINDOW` + 1, as the gap rule takes) is outside
         :data:`STEP_RATIO` times the robot's interval: a time column in other units than
-        seconds (microseconds in ``t``, say) would go into the trajectory as seconds."""
-        if self.steps_checked or times is None or len(times) < 2:
+        seconds (microseconds in ``t``, say) would go into the trajectory as seconds. No
+        check for a robot that states no interval."""
+        if self.steps_checked or times is None or len(times) < 2 or interval is None:
             return
         import numpy as np
 
@@ -699,6 +704,27 @@ def run_bag(args: argparse.Namespace) -> int:
     if noise is not None:
         _check_covariance_output(args, "out")
     angles = read_wheel_angles(args.bag, args.joint_states, args.left_joint, args.right_joint)
+    if angles.skipped:
+        shown = ", ".join(str(k) for k in angles.skipped[:20])
+        more = ", ..." if len(angles.skipped) > 20 else ""
+        print(
+            f"robosurvey: {args.bag}: {counted(len(angles.skipped), 'message')} on "
+            f"{args.joint_states} skipped, their time going backwards or repeated: {shown}{more}",
+            file=sys.stderr,
+        )
+    if angles.interpolated or angles.dropped:
+        print(
+            f"robosurvey: {args.bag}: the wheels are in messages of their own on "
+            f"{args.joint_states}: at {counted(angles.interpolated, 'time')} of "
+            f"{len(angles.times)} one wheel's angle is interpolated between its messages"
+            + (
+                f"; {counted(angles.dropped, 'time')} left out (outside a wheel's messages, "
+                "or a gap in them)"
+                if angles.dropped
+                else ""
+            ),
+            file=sys.stderr,
+        )
     d_left, d_right = spec.wheel_diameters
     travel = (np.diff(angles.left) * d_left / 2, np.diff(angles.right) * d_right / 2)
     poses = integrate_travel(*travel, spec.wheel_separation, method=args.method)
