@@ -693,6 +693,7 @@ def run_bag(args: argparse.Namespace) -> int:
     import numpy as np
 
     from robosurvey.io.bags import read_wheel_angles, write_odometry_bag
+    from robosurvey.io.text import counted
     from robosurvey.io.trajectories import trajectory_writer
     from robosurvey.odometry.methods import integrate_travel
     from robosurvey.odometry.uncertainty import pose_covariances
