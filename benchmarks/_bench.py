@@ -21,6 +21,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Literal
 
 RUNS = 5
@@ -170,6 +171,22 @@ def timed(
         targets=targets,
         note=note,
     )
+
+
+def cached_bytecode(folder: Path, **more: str) -> dict[str, str]:
+    """This environment, with ``.pyc`` files written to and read from ``folder`` (and
+    ``more``), as a user's installed package has them."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    return {**env, "PYTHONPYCACHEPREFIX": str(folder), **more}
+
+
+def process(argv: list[str], env: dict[str, str] | None = None) -> Callable[[], None]:
+    """A function running ``argv`` as a process (its output kept out of the table)."""
+
+    def run() -> None:
+        subprocess.run(argv, check=True, capture_output=True, env=env)
+
+    return run
 
 
 def _seconds(func: Callable[[], Any], timer: Callable[[], float] = time.perf_counter) -> float:

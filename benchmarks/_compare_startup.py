@@ -19,8 +19,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from _bench import cached_bytecode, process
 from _compare_logs import archived, command_line
-from startup import REFERENCE, cached_bytecode, commands, process
+from startup import REFERENCE, commands
 
 
 def main(commit: str, runs: int, intervals: int) -> None:

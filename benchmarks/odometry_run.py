@@ -3,21 +3,21 @@
 Target (issue 12): a 2,000,000-interval counter log, CSV in and CSV out, end to end at most
 2 s and at most 2x the reference: a Python process that reads the same log with polars and
 writes the same number of rows of four float columns (t, x, y, theta) with polars. Both are
-timed as whole processes (interpreter start and imports included).
+timed as whole processes (interpreter start and imports included), both with compiled
+bytecode.
 
 Run: ``.venv/bin/python benchmarks/odometry_run.py [INTERVALS]``
 """
 
 from __future__ import annotations
 
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from _bench import Row, Target, main, timed
+from _bench import Row, Target, cached_bytecode, main, process, timed
 
 INTERVALS = 2_000_000
 ROBOT = (
@@ -55,14 +55,17 @@ def rows(intervals: int = INTERVALS) -> list[Row]:
         ours += ["--method", "midpoint", "--out", str(here / "traj.csv")]
         theirs = [sys.executable, "-c", REFERENCE, str(log), str(here / "ref.csv")]
 
-        def run(argv: list[str]) -> None:
-            subprocess.run(argv, check=True, capture_output=True)
+        # Both processes read compiled bytecode, as an installed package does (this
+        # workplace sets PYTHONDONTWRITEBYTECODE, under which robosurvey's sources were
+        # compiled again in every run and polars', installed compiled, were not).
+        env = cached_bytecode(here / "pyc")
+        process(ours, env)()  # warm-up: fills the bytecode folder
 
         row = timed(
             f"odometry run, {intervals / 1e6:g}M intervals CSV to CSV, end to end",
-            lambda: run(ours),
+            process(ours, env),
             "polars read + write (a process)",
-            lambda: run(theirs),
+            process(theirs, env),
             targets=(Target(on="figure", at_most=2.0), Target(on="ratio", at_most=2.0)),
         )
         lines = sum(1 for _ in (here / "traj.csv").open()) - 1

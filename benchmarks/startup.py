@@ -20,14 +20,11 @@ COMMIT`` times the same commands of a past commit beside this tree's.
 
 from __future__ import annotations
 
-import os
-import subprocess
 import sys
 import tempfile
-from collections.abc import Callable
 from pathlib import Path
 
-from _bench import Row, Target, main, timed
+from _bench import Row, Target, cached_bytecode, main, process, timed
 from odometry_run import ROBOT, write_log
 
 RUNS = 9
@@ -51,22 +48,6 @@ def commands(here: Path, intervals: int = INTERVALS) -> dict[str, list[str]]:
         ],
         "robosurvey plan, 8 x 8": ["plan", "--rows", "8", "--cols", "8"],
     }
-
-
-def cached_bytecode(folder: Path, **more: str) -> dict[str, str]:
-    """This environment, with ``.pyc`` files written to and read from ``folder`` (and
-    ``more``), as a user's installed package has them."""
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-    return {**env, "PYTHONPYCACHEPREFIX": str(folder), **more}
-
-
-def process(argv: list[str], env: dict[str, str] | None = None) -> Callable[[], None]:
-    """A function running ``argv`` as a process (its output kept out of the table)."""
-
-    def run() -> None:
-        subprocess.run(argv, check=True, capture_output=True, env=env)
-
-    return run
 
 
 def rows(runs: int = RUNS) -> list[Row]:
