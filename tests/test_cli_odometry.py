@@ -275,6 +275,7 @@ def test_run_in_small_chunks_writes_the_bytes_of_the_whole_trajectory(tmp_path, 
     # the streamed path (chunks read, integrated and formatted in a background thread) against
     # the log read whole, integrated in one call and written in one go
     import robosurvey.io.logs as logs
+    from robosurvey.io.logs import reader
     from robosurvey.io.trajectories import trajectory_text
     from robosurvey.robot import robot_from_toml
 
@@ -291,24 +292,20 @@ def test_run_in_small_chunks_writes_the_bytes_of_the_whole_trajectory(tmp_path, 
     poses = integrate(whole.left, whole.right, spec, method="midpoint")
     want = trajectory_text(fmt, whole.times, poses, method="midpoint")
 
-    def small_chunks(path, *, columns, counter, spec, strict, max_gap, time_unit, time_wraps):
-        rules = logs.rules_for_robot(
-            spec,
-            counter=counter,
-            max_gap=max_gap,
-            strict=strict,
-            time_unit=time_unit,
-            time_wraps=time_wraps,
-        )
-        return logs.LogReader(path, rules, columns=columns, chunk_bytes=600)  # about 30 lines
+    made = []  # the command's own reader (its rules from iter_encoder_log), in small blocks
 
-    monkeypatch.setattr(logs, "iter_encoder_log", small_chunks)
+    def small_blocks(*args, **options):
+        made.append(logs.LogReader(*args, **options, chunk_bytes=600))  # about 30 lines
+        return made[-1]
+
+    monkeypatch.setattr(reader, "LogReader", small_blocks)
     robot = tmp_path / "robot.toml"
     robot.write_text(ROBOT_TOML)
     out = tmp_path / f"traj.{fmt}"
     argv = ["odometry", "run", str(log), "--robot", str(robot), "--counter", "u16"]
     argv += ["--method", "midpoint", "--out"]
     assert main([*argv, str(out)]) == 0
+    assert len(made) == 1 and made[0].intervals == n  # the command read through it
     assert len(want) > 100_000 and out.read_text() == want
 
 
