@@ -189,32 +189,33 @@ def check_survey(
     check_time(seconds, what + (f" with {trials} Monte Carlo objects per path" if trials else ""))
 
 
+def _check_per_cell(grid: Grid, what: str, *, memory: float, seconds: float) -> None:
+    """Work of ``memory`` bytes and ``seconds`` for each cell of ``grid``."""
+    cells = float(grid.rows) * grid.cols
+    what = f"{what} of {_cells(grid)}"
+    check_memory(cells * memory, what)
+    check_time(cells * seconds, what)
+
+
 def check_plan(grid: Grid) -> None:
     """``plan``: one planner's path, and the text of it written out."""
-    cells = float(grid.rows) * grid.cols
-    check_memory(cells * PLAN_BYTES_PER_CELL, f"a plan of {_cells(grid)}")
-    check_time(cells * PLAN_SECONDS_PER_CELL, f"a plan of {_cells(grid)}")
+    _check_per_cell(grid, "a plan", memory=PLAN_BYTES_PER_CELL, seconds=PLAN_SECONDS_PER_CELL)
 
 
 def check_planner(grid: Grid) -> None:
     """:func:`~robosurvey.coverage.planners.plan`: one planner's path."""
-    cells = float(grid.rows) * grid.cols
-    check_memory(cells * PLANNER_BYTES_PER_CELL, f"a plan of {_cells(grid)}")
-    check_time(cells * PLAN_SECONDS_PER_CELL, f"a plan of {_cells(grid)}")
+    _check_per_cell(grid, "a plan", memory=PLANNER_BYTES_PER_CELL, seconds=PLAN_SECONDS_PER_CELL)
 
 
 def check_field(grid: Grid, *, cells: bool, plot: bool) -> None:
     """``field``: writing every cell (``--cells``) and drawing every cell (``--plot``); the
     description alone costs nothing per cell of an open grid."""
-    n = float(grid.rows) * grid.cols
     for wanted, option, memory, seconds in (
         (cells, "--cells", FIELD_CELLS_BYTES_PER_CELL, FIELD_CELLS_SECONDS_PER_CELL),
         (plot, "--plot", FIELD_PLOT_BYTES_PER_CELL, FIELD_PLOT_SECONDS_PER_CELL),
     ):
         if wanted:
-            what = f"field {option} of {_cells(grid)}"
-            check_memory(n * memory, what)
-            check_time(n * seconds, what)
+            _check_per_cell(grid, f"field {option}", memory=memory, seconds=seconds)
 
 
 def check_mission(grid: Grid, *, objects: int, json: bool = False) -> None:
