@@ -182,7 +182,8 @@ def check_memory(needed: float, what: str, *, available: int | None = None) -> N
     what
         The work, as the message should name it: ``"survey of 10000 x 10000 cells"``.
     available
-        Bytes available; default :func:`available_memory` now.
+        Bytes available, as the caller knows them; default :func:`available_memory` now
+        (capped by :data:`MEMORY_VARIABLE`).
 
     Raises
     ------
@@ -199,12 +200,10 @@ def check_memory(needed: float, what: str, *, available: int | None = None) -> N
     ...
     robosurvey.errors.ResourceError: a 1 TiB array needs about 1 TiB of memory, 16 GiB available
     """
-    cap = memory_cap()  # a bad ROBOSURVEY_MEMORY is refused whatever the size of the work
+    memory_cap()  # a bad ROBOSURVEY_MEMORY is refused whatever the size of the work
     if math.isfinite(needed) and needed <= SMALL:
         return
-    room = available_memory() if available is None else available
-    if cap is not None and room is not None:
-        room = min(room, cap)
+    room = available_memory() if available is None else available  # the former is capped
     if room is None:
         return
     if not math.isfinite(needed) or needed > _HEADROOM * room:
