@@ -193,6 +193,24 @@ def test_time_unit_without_a_t_column_is_one_line(capsys, tmp_path, content, arg
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("argv", "option"),
+    [(["--time-unit", "us"], "--time-unit us"), (["--time-wraps"], "--time-wraps")],
+)
+def test_live_refuses_a_time_option_without_a_t_field(capsys, argv, option):
+    # refused before the port is opened (there is none here), as `odometry run` refuses it
+    base = ["odometry", "live", "--port", "/dev/no-such-port", "--robot", "paper"]
+    status = main([*base, "--fields", "left_total,right_total", *argv])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err.strip() == (
+        f"robosurvey: error: {option} is about a t field, and --fields left_total,right_total "
+        "has none"
+    )
+    assert main([*base, "--fields", "t,left_total,right_total", *argv]) == 2
+    assert "is about a t field" not in capsys.readouterr().err  # the port's error instead
+
+
 def test_the_time_unit_choices_are_the_readers():
     from robosurvey.cli import odometry
     from robosurvey.io.logs import TIME_UNITS

@@ -298,6 +298,16 @@ def _time_unit_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _clock_options(args: argparse.Namespace) -> list[str]:
+    """The options of :func:`_time_unit_argument` given, as the user wrote them: they are
+    about a ``t`` column, and refused for a log or stream without one."""
+    given = (
+        (args.time_unit != "s", f"--time-unit {args.time_unit}"),
+        (args.time_wraps, "--time-wraps"),
+    )
+    return [option for wanted, option in given if wanted]
+
+
 def _log_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--columns",
@@ -435,11 +445,8 @@ def run_log(args: argparse.Namespace) -> int:
         time_unit=args.time_unit,
         time_wraps=args.time_wraps,
     )
-    for given, option in (
-        (args.time_unit != "s", f"--time-unit {args.time_unit}"),
-        (args.time_wraps, "--time-wraps"),
-    ):
-        if given and reader.layout.time_role != "t":
+    for option in _clock_options(args):
+        if reader.layout.time_role != "t":
             raise InputError(
                 f"{option}: {args.log} has no t column"
                 + (" (stamp_ns is always nanoseconds)" if reader.layout.time_role else "")
@@ -658,11 +665,8 @@ def run_live(args: argparse.Namespace) -> int:
     spec = resolve_robot(args.robot)
     _check_method(args.method)
     fields = tuple(f.strip() for f in args.fields.split(",") if f.strip())
-    for given, option in (
-        (args.time_unit != "s", f"--time-unit {args.time_unit}"),
-        (args.time_wraps, "--time-wraps"),
-    ):
-        if given and "t" not in fields:
+    for option in _clock_options(args):
+        if "t" not in fields:
             raise InputError(
                 f"{option} is about a t field, and --fields {','.join(fields)} has none"
             )
