@@ -2,6 +2,7 @@
 the same checks as the command line (robosurvey.budgets), and takes the same work that fits."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -214,26 +215,15 @@ def test_odometry_run_refuses_a_log_too_big_to_integrate_whole(tmp_path, monkeyp
     log.write_text("t,left,right\n" + "".join(f"{k * 0.25},1,2\n" for k in range(50)))
     monkeypatch.setattr(budgets, "LOG_INTEGRATED_BYTES_PER_FILE_BYTE", 1e12)
     out, png = tmp_path / "run.tum", tmp_path / "run.png"
-    assert (
-        main(
-            [
-                "odometry",
-                "run",
-                str(log),
-                "--robot",
-                "paper",
-                "--out",
-                str(out),
-                "--plot",
-                str(png),
-            ]
-        )
-        == 2
-    )
+    streamed = ["odometry", "run", str(log), "--robot", "paper", "--out", str(out)]
+    assert main([*streamed, "--plot", str(png)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "whole (" in err[0] and "needs about" in err[0]
+    assert len(err) == 1
+    assert re.search(
+        rf"reading the log '.*log\.csv' whole \({log.stat().st_size} bytes\) needs about", err[0]
+    )
     assert not out.exists() and not png.exists()
-    assert main(["odometry", "run", str(log), "--robot", "paper", "--out", str(out)]) == 0
+    assert main(streamed) == 0
     assert out.exists()
 
 
