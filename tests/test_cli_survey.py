@@ -426,6 +426,10 @@ def test_an_area_of_an_unknown_file_type_names_every_type_an_area_takes(cli, tmp
             "0,0\n0,1\n1,1\n",
             "line 1: the path starts with numbers (0,0), not a header; add a first line row,col",
         ),
+        (  # numbers a spreadsheet wrote as floats are no header either
+            "0.0, 1e0\n0,1\n",
+            "line 1: the path starts with numbers (0.0,1e0), not a header; add a first line",
+        ),
         (  # int() reads "1_0" as 10, which on this grid is a cell
             "row,col\n0,0\n0,1\n1,1\n1,1_0\n",
             "line 5: expected integer row,col, got '1,1_0'",

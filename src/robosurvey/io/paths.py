@@ -16,7 +16,7 @@ from robosurvey.coverage.frames import LONLAT
 from robosurvey.coverage.grid import Grid, check_cells, world_from_cells
 from robosurvey.errors import InputError, LogFormatError, PathError
 from robosurvey.io.atomic import write_text_atomic
-from robosurvey.io.text import csv_rows, file_int, read_user_text, shown
+from robosurvey.io.text import csv_rows, file_int, is_file_number, read_user_text, shown
 
 __all__ = [
     "PATH_FORMATS",
@@ -48,7 +48,7 @@ def read_path_csv(path: str | Path, grid: Grid) -> NDArray[np.int64]:
         raise LogFormatError(f"{path}: empty file, expected a header with columns row,col")
     first, header = rows[0]
     names = [h.strip() for h in header]
-    if len(names) >= 2 and all(n.lstrip("+-").isdigit() for n in names):
+    if len(names) >= 2 and all(is_file_number(n) for n in names):  # the log reader's rule
         raise LogFormatError(
             f"{path}: line {first}: the path starts with numbers ({shown(','.join(names))}), "
             "not a header; add a first line row,col (the CSV plan --out path.csv writes has it)",
