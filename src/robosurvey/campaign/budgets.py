@@ -29,7 +29,7 @@ _BUDGETED: Final[dict[str, tuple[str, ...]]] = {
 def _check_case(study: str, p: dict[str, Any]) -> None:
     """The resource check of the command a case stands for (``survey``, ``mission``,
     ``umbmark simulate``); a case that cannot even be built is left to fail when it runs."""
-    from robosurvey.coverage.grid import Grid, Target
+    from robosurvey.campaign.studies import _grid_and_target  # the grid the case runs on
     from robosurvey.robot import robot_from_toml
 
     if study == "umbmark":
@@ -39,8 +39,7 @@ def _check_case(study: str, p: dict[str, Any]) -> None:
     if p.get("area") or p.get("obstacles") or p.get("prior"):
         return  # reading the field's files is guarded where they are read
     try:
-        grid = Grid(rows=p["rows"] or 8, cols=p["cols"] or 8, cell_size=p["cell"])
-        target = Target.from_text(p["object"], cell_size=grid.cell_size)
+        grid, target = _grid_and_target(p)
     except InputError:
         return
     if study == "survey":
