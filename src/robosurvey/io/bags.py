@@ -21,7 +21,14 @@ from numpy.typing import NDArray
 
 from robosurvey.errors import LogFormatError, RobosurveyError
 
-__all__ = ["WheelAngles", "read_wheel_angles", "ros_pose_covariance", "write_odometry_bag"]
+__all__ = [
+    "GAP_STEPS",
+    "WheelAngles",
+    "pair_wheels",
+    "read_wheel_angles",
+    "ros_pose_covariance",
+    "write_odometry_bag",
+]
 
 _ROS_INDEX = (0, 1, 5)  # x, y, yaw in ROS's (x, y, z, roll, pitch, yaw)
 
