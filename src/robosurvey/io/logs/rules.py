@@ -59,7 +59,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Final, NamedTuple
 
 import numpy as np
@@ -240,28 +240,25 @@ def rules_for_robot(
     ``time_unit``."""
     if counter is not None and counter not in COUNTERS:
         raise LogFormatError(f"counter must be one of {', '.join(COUNTERS)}, got {counter!r}")
+    rules = LogRules(
+        counter=counter,  # type: ignore[arg-type]
+        max_gap=max_gap,
+        strict=strict,
+        time_unit=time_unit,  # type: ignore[arg-type]
+        time_wraps=time_wraps,
+    )
     if spec is None:
-        return LogRules(
-            counter=counter,  # type: ignore[arg-type]
-            max_gap=max_gap,
-            strict=strict,
-            time_unit=time_unit,  # type: ignore[arg-type]
-            time_wraps=time_wraps,
-        )
+        return rules
     source = "the stated limit"
     if spec.max_wheel_speed is not None:
         source = f"max_wheel_speed {spec.max_wheel_speed / RPM:.4g} rpm"
-    return LogRules(
-        counter=counter,  # type: ignore[arg-type]
+    return replace(
+        rules,
         max_pulse_rate=spec.max_pulse_rate,
         limit_source=source,
         interval=spec.interval,
-        max_gap=max_gap,
-        strict=strict,
         unsigned=spec.encoder == "single",
         robot=f"the robot {spec.name!r}",
-        time_unit=time_unit,  # type: ignore[arg-type]
-        time_wraps=time_wraps,
     )
 
 
