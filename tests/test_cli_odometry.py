@@ -446,7 +446,28 @@ def test_a_bag_message_whose_time_goes_back_is_skipped_and_reported(capsys, tmp_
     _joint_state_bag(bag2, positions[:3], stamps=[50 * ms, 0, 50 * ms])
     argv[2] = str(bag2)
     assert main([*argv[:-1], str(tmp_path / "back.tum")]) == 2
-    assert "1 time(s) with both wheels' positions" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert (
+        "1 time(s) with both wheels' positions (2 messages skipped, their time going backwards "
+        "or repeated); at least 2 are needed" in err
+    )
+
+
+def test_a_bag_whose_wheels_never_overlap_in_time_says_why_no_pose_is_left(capsys, tmp_path):
+    # the left wheel's messages end before the right wheel's begin: no time has both angles
+    ms = 1_000_000
+    left = [(k * 50 * ms, ["wheel_left_joint"], [0.1 * k]) for k in range(3)]
+    right = [(k * 50 * ms, ["wheel_right_joint"], [0.1 * k]) for k in range(3, 6)]
+    bag, out = tmp_path / "apart", tmp_path / "apart.tum"
+    _wheel_messages_bag(bag, left + right)
+    argv = ["odometry", "bag", str(bag), *BAG_JOINTS, "--robot", "paper", "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert (
+        "0 time(s) with both wheels' positions (6 times outside a wheel's messages or in a "
+        "gap); at least 2 are needed" in err
+    )
+    assert len(err.strip().splitlines()) == 1 and not out.exists()
 
 
 def test_a_bag_with_one_wheel_per_message_is_paired_by_interpolation(capsys, tmp_path):

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.errors import LogFormatError, RobosurveyError
+from robosurvey.io.text import counted
 
 __all__ = [
     "GAP_STEPS",
@@ -188,10 +189,18 @@ def _angles(wheels: tuple[_Wheel, _Wheel], bag: str, topic: str) -> WheelAngles:
         stamps = relative.astype(np.int64) + first
     times = stamps // 1_000_000_000 + (stamps % 1_000_000_000) * 1e-9  # whole seconds first
     if len(times) < 2:
+        left_out = []  # why the other times are not there
+        if skipped:
+            left_out.append(
+                f"{counted(len(skipped), 'message')} skipped, their time going backwards or "
+                "repeated"
+            )
+        if dropped:
+            left_out.append(f"{counted(dropped, 'time')} outside a wheel's messages or in a gap")
         raise LogFormatError(
-            f"bag {bag}: topic {topic!r}: {len(times)} time(s) with both wheels' positions once "
-            "the messages whose time goes backwards or repeats are skipped; at least 2 are "
-            "needed"
+            f"bag {bag}: topic {topic!r}: {len(times)} time(s) with both wheels' positions"
+            + (f" ({'; '.join(left_out)})" if left_out else "")
+            + "; at least 2 are needed"
         )
     return WheelAngles(
         times=times,
