@@ -91,3 +91,26 @@ def test_objects_are_drawn_from_the_prior():
     sigma = np.sqrt(w * (1 - w) / len(objects))
     assert np.all(np.abs(counts / len(objects) - w) <= 4 * sigma + 1e-12)
     assert counts[~MASK].sum() == 0
+
+
+def test_a_sliver_left_by_the_octagons_is_clipped_and_the_model_still_agrees():
+    # Found by hypothesis (tests/test_scoring.py): on this mask, with a prior, a 1.4 x 0.6
+    # object and R = 0.3 S, the difference of octagons leaves a three-point sliver ring on
+    # which GEOS's clip_by_rect raises; the exact model now clips that one by the full overlay
+    rows = ["...#####", "....###.", ".....#..", "........", "........", "........"]
+    free = np.array([[c == "." for c in row] for row in rows])
+    grid = Grid(
+        rows=6, cols=8, cell_size=1.0, free=free, prior=np.where(free, 1.0 + np.arange(8), 0)
+    )
+    # the walk, two digits (row, column) a cell
+    digits = (
+        "2120304050515253545556574737271727263635342423131202010010112131414243444546363534333222"
+    )
+    walk = np.array([int(v) for v in digits]).reshape(-1, 2)
+    target = Target(dx=1.4, dy=0.6)
+    exact = detection_cdf(walk, grid, target, sensor_range=0.3)
+    result = simulate_detections(walk, grid, target, trials=TRIALS, sensor_range=0.3, rng=11)
+    empirical = empirical_cdf(result, len(walk))
+    sigma = np.sqrt(np.clip(exact * (1 - exact), 0, None) / TRIALS) + 1e-12
+    assert np.all(np.abs(empirical - exact) <= 4 * sigma + 1e-9)
+    assert exact[-1] == pytest.approx(1.0, abs=1e-12)  # every free cell is entered

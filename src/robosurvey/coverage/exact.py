@@ -327,10 +327,24 @@ def _pattern_cell_areas(window: _Window, key: tuple[int, ...]) -> NDArray[np.flo
         return out
     inside = _key_bits(key, len(window.area_cells))
     region = new.geometry()
-    pieces = np.stack([shapely.area(shapely.clip_by_rect(region, *cell)) for cell in cells])
+    pieces = np.stack([_area_in_box(region, cell) for cell in cells])
     out[np.flatnonzero(inside)] = pieces.mean(axis=1)
     out.setflags(write=False)
     return out
+
+
+def _area_in_box(region: Any, box: Box) -> NDArray[np.float64]:
+    """``(m,)`` area of each orientation's region inside ``box``.
+
+    GEOS's ``clip_by_rect`` is fast but not robust: on a sliver ring that the difference of
+    octagons can leave (three distinct points; found on a 6 x 8 mask with a prior, a 1.4 x 0.6
+    object and R = 0.3 S) it raises instead of clipping. Only then the regions are cut by the
+    full overlay (``intersection``), which gives the same areas up to rounding."""
+    try:
+        area: NDArray[np.float64] = shapely.area(shapely.clip_by_rect(region, *box))
+    except shapely.errors.GEOSException:
+        area = shapely.area(shapely.intersection(region, shapely.box(*box)))
+    return area
 
 
 # Canonical offsets (row, col), move arriving from the west, to actual offsets for each move
