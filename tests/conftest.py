@@ -2,17 +2,26 @@
 optima."""
 
 import csv
+import os
 from collections.abc import Callable
 from pathlib import Path
 
 import matplotlib.image
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from robosurvey.cli import main
 from robosurvey.coverage.field import Field
 from robosurvey.data import FIELDS_DIR
 from robosurvey.io.fields import load_field
+
+# Property tests draw fresh examples on every local run (that is how they find new failures);
+# CI (.ci/run) sets HYPOTHESIS_PROFILE=ci so that its verdict depends on the commit alone. A
+# failure prints the blob that replays it (@reproduce_failure).
+settings.register_profile("default", print_blob=True)
+settings.register_profile("ci", derandomize=True, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 
 @pytest.fixture
