@@ -9,7 +9,7 @@ import statistics
 import numpy as np
 import polars as pl
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from robosurvey.io.logs import COUNTERS, MEDIAN_WINDOW, CounterStream, LogReader, LogRules
@@ -211,6 +211,9 @@ def test_the_reader_follows_the_rules_line_by_line(tmp_path_factory, case, chunk
 
 @settings(max_examples=40, deadline=None)
 @given(case=logs())
+@example(  # the header without its line end: the file reader's header, not a cut line
+    case=("# a log\nleft_total,right_total", LogRules(), True, None)
+)
 def test_the_live_stream_gives_the_file_readers_counts_and_issues(tmp_path_factory, case):
     text, rules, cumulative, time_role = case
     step = rules.interval if time_role is None else 0.0  # the host's clock, without a time

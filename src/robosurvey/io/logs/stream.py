@@ -86,9 +86,7 @@ class CounterStream:
         """
         if is_skipped(text.rstrip("\n")):
             return None
-        stripped = text.strip(BLANKS + "\n")
-        items = stripped.split(",") if "," in stripped else _BLANK_RUN.split(stripped)
-        parts = [p.strip(BLANKS) for p in items]  # the file reader's blanks, and no others
+        parts = _fields_of(text)
         if parts == list(self.fields):
             return None
         if len(parts) != len(self.fields):
@@ -134,8 +132,10 @@ class CounterStream:
         """Take line ``line``, cut short: what arrived after the last line end when the
         stream stopped or the connection was lost. It is reported (and returned) and not
         used, as the file reader treats a log's last line without a line end
-        (:func:`~robosurvey.io.logs.layout.cut_line`); None for a blank or comment line."""
-        if is_skipped(text):
+        (:func:`~robosurvey.io.logs.layout.cut_line`); None for a blank or comment line, and
+        for the header (whole, it is no reading: the file reader takes a header without its
+        line end as the header)."""
+        if is_skipped(text) or _fields_of(text) == list(self.fields):
             return None
         issue = cut_line(line)
         self.issues.append(issue)
@@ -153,3 +153,11 @@ class CounterStream:
         )
         self.issues += chunk.issues
         return list(chunk.issues)
+
+
+def _fields_of(text: str) -> list[str]:
+    """The fields of a line, split at commas or else at runs of blanks, each stripped of the
+    file reader's blanks (and no others)."""
+    stripped = text.strip(BLANKS + "\n")
+    items = stripped.split(",") if "," in stripped else _BLANK_RUN.split(stripped)
+    return [p.strip(BLANKS) for p in items]
