@@ -193,6 +193,24 @@ def test_time_unit_without_a_t_column_is_one_line(capsys, tmp_path, content, arg
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("argv", "option"),
+    [(["--time-unit", "us"], "--time-unit us"), (["--time-wraps"], "--time-wraps")],
+)
+def test_live_refuses_a_time_option_without_a_t_field(capsys, argv, option):
+    # refused before the port is opened (there is none here), as `odometry run` refuses it
+    base = ["odometry", "live", "--port", "/dev/no-such-port", "--robot", "paper"]
+    status = main([*base, "--fields", "left_total,right_total", *argv])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err.strip() == (
+        f"robosurvey: error: {option} is about a t field, and --fields left_total,right_total "
+        "has none"
+    )
+    assert main([*base, "--fields", "t,left_total,right_total", *argv]) == 2
+    assert "is about a t field" not in capsys.readouterr().err  # the port's error instead
+
+
 def test_the_time_unit_choices_are_the_readers():
     from robosurvey.cli import odometry
     from robosurvey.io.logs import TIME_UNITS
@@ -275,6 +293,7 @@ def test_run_in_small_chunks_writes_the_bytes_of_the_whole_trajectory(tmp_path, 
     # the streamed path (chunks read, integrated and formatted in a background thread) against
     # the log read whole, integrated in one call and written in one go
     import robosurvey.io.logs as logs
+    from robosurvey.io.logs import reader
     from robosurvey.io.trajectories import trajectory_text
     from robosurvey.robot import robot_from_toml
 
@@ -291,24 +310,20 @@ def test_run_in_small_chunks_writes_the_bytes_of_the_whole_trajectory(tmp_path, 
     poses = integrate(whole.left, whole.right, spec, method="midpoint")
     want = trajectory_text(fmt, whole.times, poses, method="midpoint")
 
-    def small_chunks(path, *, columns, counter, spec, strict, max_gap, time_unit, time_wraps):
-        rules = logs.rules_for_robot(
-            spec,
-            counter=counter,
-            max_gap=max_gap,
-            strict=strict,
-            time_unit=time_unit,
-            time_wraps=time_wraps,
-        )
-        return logs.LogReader(path, rules, columns=columns, chunk_bytes=600)  # about 30 lines
+    made = []  # the command's own reader (its rules from iter_encoder_log), in small blocks
 
-    monkeypatch.setattr(logs, "iter_encoder_log", small_chunks)
+    def small_blocks(*args, **options):
+        made.append(logs.LogReader(*args, **options, chunk_bytes=600))  # about 30 lines
+        return made[-1]
+
+    monkeypatch.setattr(reader, "LogReader", small_blocks)
     robot = tmp_path / "robot.toml"
     robot.write_text(ROBOT_TOML)
     out = tmp_path / f"traj.{fmt}"
     argv = ["odometry", "run", str(log), "--robot", str(robot), "--counter", "u16"]
     argv += ["--method", "midpoint", "--out"]
     assert main([*argv, str(out)]) == 0
+    assert len(made) == 1 and made[0].intervals == n  # the command read through it
     assert len(want) > 100_000 and out.read_text() == want
 
 
@@ -431,7 +446,28 @@ def test_a_bag_message_whose_time_goes_back_is_skipped_and_reported(capsys, tmp_
     _joint_state_bag(bag2, positions[:3], stamps=[50 * ms, 0, 50 * ms])
     argv[2] = str(bag2)
     assert main([*argv[:-1], str(tmp_path / "back.tum")]) == 2
-    assert "1 time(s) with both wheels' positions" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert (
+        "1 time(s) with both wheels' positions (2 messages skipped, their time going backwards "
+        "or repeated); at least 2 are needed" in err
+    )
+
+
+def test_a_bag_whose_wheels_never_overlap_in_time_says_why_no_pose_is_left(capsys, tmp_path):
+    # the left wheel's messages end before the right wheel's begin: no time has both angles
+    ms = 1_000_000
+    left = [(k * 50 * ms, ["wheel_left_joint"], [0.1 * k]) for k in range(3)]
+    right = [(k * 50 * ms, ["wheel_right_joint"], [0.1 * k]) for k in range(3, 6)]
+    bag, out = tmp_path / "apart", tmp_path / "apart.tum"
+    _wheel_messages_bag(bag, left + right)
+    argv = ["odometry", "bag", str(bag), *BAG_JOINTS, "--robot", "paper", "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert (
+        "0 time(s) with both wheels' positions (6 times outside a wheel's messages or in a "
+        "gap); at least 2 are needed" in err
+    )
+    assert len(err.strip().splitlines()) == 1 and not out.exists()
 
 
 def test_a_bag_with_one_wheel_per_message_is_paired_by_interpolation(capsys, tmp_path):
