@@ -412,7 +412,7 @@ def test_a_mission_too_long_for_the_time_limit_is_refused(monkeypatch):
     # with memory to spare, the time alone refuses it: 1e8 objects at the measured rate
     # (MISSION_SECONDS_PER_OBJECT, 4e-5 s) take about 67 min, over the hour; 1e7 take 400 s
     import robosurvey.resources as resources
-    from robosurvey.cli.budgets import MISSION_SECONDS_PER_OBJECT, check_mission
+    from robosurvey.budgets import MISSION_SECONDS_PER_OBJECT, check_mission
     from robosurvey.coverage.grid import Grid
 
     monkeypatch.setattr(resources, "available_memory", lambda: 2**60)
@@ -433,7 +433,7 @@ def test_a_mission_counts_the_memory_of_its_json(monkeypatch):
     # budget is 2048 B an object and 6144 B more for the JSON; with 12 GiB available, 9.6 GiB
     # are planned for
     import robosurvey.resources as resources
-    from robosurvey.cli.budgets import check_mission
+    from robosurvey.budgets import check_mission
     from robosurvey.coverage.grid import Grid
 
     monkeypatch.setattr(resources, "available_memory", lambda: 12 * 2**30)

@@ -334,7 +334,7 @@ def _summary(doc: dict[str, Any]) -> str:
 
 def run_simulate(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey umbmark simulate``."""
-    from robosurvey.cli.budgets import check_umbmark
+    from robosurvey.budgets import check_umbmark
     from robosurvey.odometry.simulator import RobotErrors
     from robosurvey.odometry.umbmark import calibrate_simulated
     from robosurvey.robot import resolve_robot

@@ -138,7 +138,7 @@ def field_from_args(
     args: argparse.Namespace, check: Callable[[Grid], None] | None = None
 ) -> Field:
     """The field the options describe (``--rows``/``--cols``, default 8 x 8, without
-    ``--area``); ``check`` (the command's estimate, :mod:`robosurvey.cli.budgets`) is called
+    ``--area``); ``check`` (the command's estimate, :mod:`robosurvey.budgets`) is called
     with the grid before any rasterising, and again with the field's grid, so that work too
     big is refused before it starts."""
     from robosurvey.io.fields import load_field
@@ -265,7 +265,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 
 def run_field(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey field``."""
-    from robosurvey.cli.budgets import check_field
+    from robosurvey.budgets import check_field
 
     wanted = {"cells": args.outputs.wanted("cells"), "plot": args.outputs.wanted("plot")}
     field = field_from_args(args, lambda grid: check_field(grid, **wanted))

@@ -128,7 +128,7 @@ def add_parsers(subparsers: argparse._SubParsersAction[OneLineParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey mission``."""
-    from robosurvey.cli.budgets import check_mission
+    from robosurvey.budgets import check_mission
     from robosurvey.mission import run_mission
     from robosurvey.odometry.simulator import RobotErrors
     from robosurvey.robot import resolve_robot

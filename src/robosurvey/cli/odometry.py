@@ -339,7 +339,7 @@ def _methods(text: str) -> list[str]:
 
 def run_square_cmd(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey odometry square``."""
-    from robosurvey.cli.budgets import check_square
+    from robosurvey.budgets import check_square
     from robosurvey.odometry.square import run_square
     from robosurvey.robot import resolve_robot
 

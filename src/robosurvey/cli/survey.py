@@ -124,7 +124,7 @@ def _planner_names(text: str) -> list[str]:
 
 def run_survey(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey survey``."""
-    from robosurvey.cli.budgets import check_survey
+    from robosurvey.budgets import check_survey
     from robosurvey.coverage.survey import compare_planners
     from robosurvey.io.paths import read_path_csv
     from robosurvey.robot import resolve_robot
@@ -230,7 +230,7 @@ def format_comparison(comparison: SurveyComparison) -> str:
 
 def run_plan(args: argparse.Namespace) -> int:
     """Handler of ``robosurvey plan``."""
-    from robosurvey.cli.budgets import check_plan
+    from robosurvey.budgets import check_plan
     from robosurvey.coverage.planners import plan, plan_turns, planner_record
     from robosurvey.coverage.planners.walks import cells_from_turns
     from robosurvey.io.paths import path_text, turns_text
