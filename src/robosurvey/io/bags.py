@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosurvey.errors import LogFormatError, RobosurveyError
+from robosurvey.io.logs.rules import seconds_from_ns
 from robosurvey.io.text import counted
 
 __all__ = [
@@ -187,8 +188,8 @@ def _angles(wheels: tuple[_Wheel, _Wheel], bag: str, topic: str) -> WheelAngles:
             (left_t - first).astype(np.float64), left, (right_t - first).astype(np.float64), right
         )
         stamps = relative.astype(np.int64) + first
-    times = stamps // 1_000_000_000 + (stamps % 1_000_000_000) * 1e-9  # whole seconds first
-    if len(times) < 2:
+    seconds = seconds_from_ns(stamps)
+    if len(seconds) < 2:
         left_out = []  # why the other times are not there
         if skipped:
             left_out.append(
@@ -198,12 +199,12 @@ def _angles(wheels: tuple[_Wheel, _Wheel], bag: str, topic: str) -> WheelAngles:
         if dropped:
             left_out.append(f"{counted(dropped, 'time')} outside a wheel's messages or in a gap")
         raise LogFormatError(
-            f"bag {bag}: topic {topic!r}: {len(times)} time(s) with both wheels' positions"
+            f"bag {bag}: topic {topic!r}: {len(seconds)} time(s) with both wheels' positions"
             + (f" ({'; '.join(left_out)})" if left_out else "")
             + "; at least 2 are needed"
         )
     return WheelAngles(
-        times=times,
+        times=seconds,
         left=left,
         right=right,
         skipped=tuple(sorted(skipped)),

@@ -88,6 +88,7 @@ __all__ = [
     "read_number",
     "read_whole",
     "rules_for_robot",
+    "seconds_from_ns",
     "stamp_note",
 ]
 
@@ -476,7 +477,7 @@ def _accepted(
                         f"number from 0 to {CLOCK_RANGE - 1})"
                     ),
                 )
-        times = _seconds(raw) if readings.stamps_ns else raw.astype(np.float64, copy=False)
+        times = seconds_from_ns(raw) if readings.stamps_ns else raw.astype(np.float64, copy=False)
         if per_second != 1:
             times = times / per_second
         steps = differences(times, state.last_time) if bad is None else None
@@ -581,7 +582,7 @@ def _text(value: Any) -> str:
     return str(int(number)) if number.is_integer() else repr(number)
 
 
-def _seconds(stamps: NDArray[Any]) -> NDArray[np.float64]:
+def seconds_from_ns(stamps: NDArray[Any]) -> NDArray[np.float64]:
     """Integer nanoseconds to seconds: whole seconds, then the remainder (exact to 1 ns
     before the final rounding to float64)."""
     exact = stamps.astype(np.int64, copy=False)
